@@ -1,0 +1,179 @@
+"""The ``peisplan`` command line: an adapter that reads files, calls the core and prints."""
+from __future__ import annotations
+
+import os
+import sys
+
+import click
+
+from .config_planner import SearchStats, check_goal, plan_configurations
+from .errors import InputError, PeisplanError, Pos, UnsolvableError
+from .lint import check_domain, check_state, is_recursive
+from .loader import load_domain, load_state, read_goal
+from .render import configuration_dot, configuration_text, configuration_to_json, dumps
+from .scenario import load_scenario
+from .terms import term_str
+
+EXIT_UNSOLVABLE = 1
+EXIT_BAD_INPUT = 2
+
+
+def _emit(text: str, out: str | None) -> None:
+    if out:
+        try:
+            with open(out, "w", encoding="utf-8") as handle:
+                handle.write(text)
+        except OSError as exc:
+            raise InputError(f"cannot write output: {exc.strerror}", None) from None
+    else:
+        click.echo(text, nl=False)
+
+
+def _check_goal_at(goal, domain, pos):
+    try:
+        check_goal(goal, domain)
+    except InputError as exc:
+        raise InputError(exc.message, exc.pos or pos) from None
+
+
+def _problem(scenario, domain_files, state_files):
+    """Domain, state and the scenario (if any) from a scenario file and/or --domain/--state."""
+    sc = load_scenario(scenario) if scenario else None
+    if domain_files:
+        domain = load_domain(domain_files)
+    elif sc:
+        domain = sc.domain
+    else:
+        raise InputError("give a scenario file or --domain FILE")
+    if state_files:
+        state = load_state(state_files)
+    elif sc:
+        state = sc.state
+    else:
+        raise InputError("give a scenario file or --state FILE")
+    return sc, domain, state
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="peisplan")
+def cli():
+    """Plan, verify and execute configurations of robots that help each other."""
+
+
+@cli.command()
+@click.argument("scenario", required=False, type=click.Path(dir_okay=False))
+@click.option("--domain", "domain_files", multiple=True, type=click.Path(dir_okay=False), help="Domain file (repeatable).")
+@click.option("--state", "state_files", multiple=True, type=click.Path(dir_okay=False), help="State file (repeatable).")
+@click.option("--goal", help="Configuration goal, e.g. '(do-cross-door pippi door1)'.")
+@click.option("--top", type=click.IntRange(min=1), help="The K cheapest configurations, in cost order.")
+@click.option("--all", "all_", is_flag=True, help="Every admissible configuration, in cost order.")
+@click.option("--max-functionalities", type=click.IntRange(min=1), help="Bound on functionalities per configuration.")
+@click.option("--format", "fmt", type=click.Choice(["json", "text", "dot"]), default="json", show_default=True)
+@click.option("--out", type=click.Path(dir_okay=False), help="Write the output to FILE instead of stdout.")
+def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out):
+    """Find the optimal admissible configuration for a goal (Chapter 4)."""
+    if top is not None and all_:
+        raise InputError("--top and --all exclude each other")
+    sc, domain, state = _problem(scenario, domain_files, state_files)
+    goal_term = read_goal(goal) if goal else (sc.goal if sc else None)
+    if goal_term is None:
+        raise InputError("no goal: give --goal TERM or a scenario with a goal")
+    _check_goal_at(goal_term, domain, Pos("--goal", 1, 1) if goal else sc.goal_pos)
+    limit = None if all_ else (top or 1)
+    if limit is None and max_functionalities is None and is_recursive(domain):
+        raise InputError("the domain's methods recurse: --all needs --max-functionalities N")
+    stats = SearchStats()
+    configs = plan_configurations(domain, state, goal_term, top=limit, max_functionalities=max_functionalities,
+                                  stats=stats)
+    result = {"goal": term_str(goal_term), "configurations": [configuration_to_json(c) for c in configs],
+              "stats": {k: v for k, v in stats.as_dict().items() if k != "reason"}}
+    if not configs:
+        result["reason"] = f"no admissible configuration for {term_str(goal_term)}: {stats.reason}"
+    if fmt == "json":
+        _emit(dumps(result), out)
+    elif fmt == "text":
+        lines = [f"goal {term_str(goal_term)}: {len(configs)} configuration(s)"]
+        lines += [configuration_text(c, i + 1) for i, c in enumerate(configs)]
+        if not configs:
+            lines.append(result["reason"])
+        _emit("\n".join(lines) + "\n", out)
+    else:
+        _emit("".join(configuration_dot(c, f"configuration {i + 1}") for i, c in enumerate(configs)), out)
+    if not configs:
+        raise UnsolvableError(result["reason"])
+
+
+@cli.command()
+@click.argument("scenario", required=False, type=click.Path(dir_okay=False))
+@click.option("--domain", "domain_files", multiple=True, type=click.Path(dir_okay=False))
+@click.option("--state", "state_files", multiple=True, type=click.Path(dir_okay=False))
+def lint(scenario, domain_files, state_files):
+    """Static checks of a domain (and state): exit 0 clean, 1 warnings, 2 errors."""
+    from .scenario import _file_list, read_scenario_table
+
+    if scenario:
+        table, text = read_scenario_table(scenario)
+        domain_files = domain_files or _file_list(table, "domain", scenario, text)
+        state_files = state_files or (_file_list(table, "state", scenario, text) if "state" in table else ())
+    if not domain_files:
+        raise InputError("give a scenario file or --domain FILE")
+    domain = load_domain(domain_files, check=False)
+    findings = check_domain(domain)
+    if state_files and not any(f.severity == "error" for f in findings):
+        findings += check_state(domain, load_state(state_files))
+    for f in findings:
+        click.echo(str(f))
+    errors = sum(f.severity == "error" for f in findings)
+    click.echo(f"{errors} error(s), {len(findings) - errors} warning(s)", err=True)
+    if errors:
+        sys.exit(EXIT_BAD_INPUT)
+    if findings:
+        sys.exit(1)
+
+
+def _attach_optional_commands():
+    """Commands that live in their own adapter packages."""
+    try:
+        from .trace.cli import trace
+    except ImportError:
+        return
+    cli.add_command(trace)
+
+
+_attach_optional_commands()
+
+
+def main(argv=None) -> None:
+    """Entry point: every error is one line on stderr with the exit status of its kind."""
+    try:
+        cli.main(args=argv, prog_name="peisplan", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.Abort:
+        click.echo("peisplan: aborted", err=True)
+        sys.exit(130)
+    except click.UsageError as exc:
+        click.echo(f"peisplan: error: {exc.format_message()}", err=True)
+        sys.exit(EXIT_BAD_INPUT)
+    except InputError as exc:
+        click.echo(f"peisplan: error: {exc}", err=True)
+        sys.exit(EXIT_BAD_INPUT)
+    except UnsolvableError as exc:
+        click.echo(f"peisplan: {exc}", err=True)
+        sys.exit(EXIT_UNSOLVABLE)
+    except PeisplanError as exc:
+        click.echo(f"peisplan: error: {exc}", err=True)
+        sys.exit(EXIT_BAD_INPUT)
+    except KeyboardInterrupt:
+        click.echo("peisplan: interrupted", err=True)
+        sys.exit(130)
+    except Exception as exc:  # a bug: say so in one line, traceback only on request
+        if os.environ.get("PEISPLAN_DEBUG"):
+            raise
+        click.echo(f"peisplan: internal error: {type(exc).__name__}: {exc} (set PEISPLAN_DEBUG=1 for a traceback)",
+                   err=True)
+        sys.exit(3)
+
+
+if __name__ == "__main__":
+    main()

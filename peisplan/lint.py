@@ -1,0 +1,332 @@
+"""Static checks a domain author needs (``peisplan lint``), and the hard ones the loader enforces.
+
+Each check yields :class:`Finding` objects naming a place. Findings of
+severity ``error`` make a domain unusable (the loader refuses it); ``warning``
+findings point at something that is probably a mistake.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .errors import Pos
+from .model import BindingGroup, Domain
+from .terms import Var, subst, term_str, variables
+
+RESERVED_READ = {"funct", "failed", "cost", "re", "robot", "peis"}
+
+
+@dataclass(frozen=True)
+class Finding:
+    severity: str          # "error" | "warning"
+    code: str
+    message: str
+    pos: Pos | None
+
+    def __str__(self) -> str:
+        where = f"{self.pos}: " if self.pos else ""
+        return f"{where}{self.severity}: {self.message} [{self.code}]"
+
+
+def check_domain(domain: Domain) -> list:
+    """Every finding about a domain, errors first within each check, in file order."""
+    out = []
+    out += _unknown_names(domain)
+    if any(f.severity == "error" for f in out):
+        return out
+    out += _alternatives(domain)
+    out += _front_recursion(domain)
+    out += _method_variables(domain)
+    out += _ports(domain)
+    return out
+
+
+def check_state(domain: Domain, state) -> list:
+    """Facts no operator ever reads (warnings)."""
+    read = set(RESERVED_READ)
+    for op in domain.functionalities.values():
+        read |= _predicates(op.precond)
+    for alts in domain.methods.values():
+        for m in alts:
+            read |= _predicates(m.precond)
+    for alts in domain.actions.values():
+        for a in alts:
+            read |= _predicates(a.precond)
+            read |= {k[0] for k, _ in a.results}
+    out, reported = [], set()
+    for fact in state.facts:
+        pred = fact.key[0]
+        if pred not in read and pred not in reported:
+            reported.add(pred)
+            out.append(Finding("warning", "unread-fact",
+                               f"no operator reads facts of predicate {pred} (first: {fact})", fact.pos))
+    return out
+
+
+def is_recursive(domain: Domain) -> bool:
+    """Whether some method can (directly or indirectly) expand to itself."""
+    graph = {name: {t[0] for m in alts for _, t in m.body if t[0] in domain.methods}
+             for name, alts in domain.methods.items()}
+    return _cycle(graph) is not None
+
+
+# --------------------------------------------------------------------------- helpers
+
+def _predicates(precond) -> set:
+    preds = set()
+
+    def walk(f):
+        tag = f[0]
+        if tag == "lit":
+            preds.add(f[1][0])
+        elif tag == "eq":
+            for side in f[1:]:
+                if isinstance(side, tuple) and side and isinstance(side[0], str):
+                    preds.add(side[0])
+        elif tag == "not":
+            walk(f[1])
+        elif tag in ("and", "or"):
+            for g in f[1]:
+                walk(g)
+        elif tag in ("exists", "forall"):
+            walk(f[2])
+
+    for element in precond:
+        if isinstance(element, BindingGroup):
+            walk(element.gen)
+            if element.test is not None:
+                walk(element.test)
+        else:
+            walk(element)
+    return preds
+
+
+def _arity(domain, name):
+    if name in domain.functionalities:
+        return len(domain.functionalities[name].params)
+    return len(domain.methods[name][0].params)
+
+
+def _unknown_names(domain):
+    out = []
+    for alts in domain.methods.values():
+        for m in alts:
+            for label, t in m.body:
+                where = m.label_pos.get(label, m.pos)
+                if t[0] not in domain.functionalities and t[0] not in domain.methods:
+                    out.append(Finding("error", "unknown-name",
+                                       f"method {m.name}: body element {term_str(label)} names {t[0]}, "
+                                       "which is no functionality or method", where))
+                elif len(t) - 1 != _arity(domain, t[0]):
+                    out.append(Finding("error", "arity",
+                                       f"method {m.name}: {term_str(t)} has {len(t) - 1} arguments; "
+                                       f"{t[0]} takes {_arity(domain, t[0])}", where))
+    for alts in domain.actions.values():
+        for a in alts:
+            for goal in a.execute:
+                if goal[0] not in domain.functionalities and goal[0] not in domain.methods:
+                    out.append(Finding("error", "unknown-name",
+                                       f"action {a.name}: :execute names {goal[0]}, which is no functionality "
+                                       "or method", a.pos))
+                elif len(goal) - 1 != _arity(domain, goal[0]):
+                    out.append(Finding("error", "arity", f"action {a.name}: {term_str(goal)} has {len(goal) - 1} "
+                                       f"arguments; {goal[0]} takes {_arity(domain, goal[0])}", a.pos))
+    return out
+
+
+def _positional(m):
+    """A method's ports with its parameters replaced by their positions, to compare alternatives."""
+    sigma = {p: f"#{i}" for i, p in enumerate(m.params) if isinstance(p, Var)}
+    return (sorted({term_str(subst(p, sigma)) for _, p in m.inputs}),
+            sorted({term_str(subst(p, sigma)) for _, p in m.outputs}))
+
+
+def _alternatives(domain):
+    out = []
+    for name, alts in domain.methods.items():
+        first = alts[0]
+        for m in alts[1:]:
+            if len(m.params) != len(first.params):
+                out.append(Finding("error", "alternative-arity",
+                                   f"method {name} alternative {m.alternative + 1} takes {len(m.params)} parameters, "
+                                   f"the first (at {first.pos}) takes {len(first.params)}", m.pos))
+            elif _positional(m) != _positional(first):
+                out.append(Finding("error", "alternative-ports",
+                                   f"method {name} alternative {m.alternative + 1} has other ports than the first "
+                                   f"(at {first.pos}): alternatives must have the same :in and :out ports", m.pos))
+    return out
+
+
+def _cycle(graph):
+    """A cycle in a name graph as a list of names, or None."""
+    state, stack = {}, []
+
+    def visit(n):
+        state[n] = 1
+        stack.append(n)
+        for nxt in sorted(graph.get(n, ())):
+            if state.get(nxt) == 1:
+                return stack[stack.index(nxt):] + [nxt]
+            if nxt not in state:
+                found = visit(nxt)
+                if found:
+                    return found
+        stack.pop()
+        state[n] = 2
+        return None
+
+    for n in graph:
+        if n not in state:
+            found = visit(n)
+            if found:
+                return found
+    return None
+
+
+def _front_recursion(domain):
+    graph = {name: {m.body[0][1][0] for m in alts if m.body[0][1][0] in domain.methods}
+             for name, alts in domain.methods.items()}
+    cycle = _cycle(graph)
+    if cycle is None:
+        return []
+    m = domain.methods[cycle[0]][0]
+    return [Finding("error", "front-recursion",
+                    "front-recursive methods (Figure 4.7): " + " -> ".join(cycle)
+                    + "; each expands to the next as its first body element and never adds a functionality", m.pos)]
+
+
+def _bound_by(precond, start: set) -> set:
+    bound = set(start)
+    for element in precond:
+        if isinstance(element, BindingGroup):
+            bound |= variables(element.gen[1]) | variables(element.gen[2])
+        elif element[0] == "lit":
+            bound |= variables(element[1]) | variables(element[2])
+    return bound
+
+
+def _method_variables(domain):
+    """Variables a method's body uses but neither its name nor its preconditions bind."""
+    out = []
+    for alts in domain.methods.values():
+        for m in alts:
+            bound = _bound_by(m.precond, variables(m.params))
+            port_vars = variables(tuple(p for _, p in m.inputs + m.outputs)) | variables(
+                tuple(p for _, _, p in m.channels))
+            loose_ports = sorted(v.name for v in port_vars - bound)
+            if loose_ports:
+                out.append(Finding("error", "unbound-variable",
+                                   f"method {m.name}: ports use {', '.join(loose_ports)}, which neither the :name "
+                                   "nor the :precond binds", m.pos))
+            owners = {}
+            for label, t in m.body:
+                for v in variables(t) - bound:
+                    owners.setdefault(v, []).append(label)
+                    if t[0] in domain.methods:
+                        out.append(Finding("error", "unbound-variable",
+                                           f"method {m.name}: {v.name} in method element {term_str(t)} is not bound "
+                                           "by the :name or :precond", m.label_pos.get(label, m.pos)))
+            for v, labels in owners.items():
+                if len(labels) > 1:
+                    out.append(Finding("error", "unbound-variable",
+                                       f"method {m.name}: {v.name} is left free in several body elements "
+                                       f"({', '.join(term_str(lb) for lb in labels)}); bind it in :precond",
+                                       m.pos))
+    return out
+
+
+def _unify(a, b, sigma):
+    """Two-way unification (the variables of ``a`` and ``b`` are apart)."""
+    a, b = _walk(a, sigma), _walk(b, sigma)
+    if a == b:
+        return sigma
+    if isinstance(a, Var):
+        return {**sigma, a: b}
+    if isinstance(b, Var):
+        return {**sigma, b: a}
+    if isinstance(a, tuple) and isinstance(b, tuple) and len(a) == len(b):
+        for x, y in zip(a, b):
+            sigma = _unify(x, y, sigma)
+            if sigma is None:
+                return None
+        return sigma
+    return None
+
+
+def _walk(t, sigma):
+    while isinstance(t, Var) and t in sigma:
+        t = sigma[t]
+    if isinstance(t, tuple):
+        return tuple(_walk(x, sigma) for x in t)
+    return t
+
+
+def _apart(t, tag):
+    if isinstance(t, Var):
+        return Var(f"{t.name}#{tag}")
+    if isinstance(t, tuple):
+        return tuple(_apart(x, tag) for x in t)
+    return t
+
+
+def element_ports(domain, term):
+    """``(inputs, outputs)`` of a body element, in the calling method's variables."""
+    name = term[0]
+    if name in domain.functionalities:
+        op = domain.functionalities[name]
+        params, ins, outs = op.params, op.inputs, op.outputs
+    else:
+        m = domain.methods[name][0]
+        params, ins, outs = m.params, tuple(p for _, p in m.inputs), tuple(p for _, p in m.outputs)
+    params, ins, outs = _apart((params, ins, outs), name)
+    sigma = {}
+    for p, a in zip(params, term[1:]):
+        sigma = _unify(p, a, sigma) or sigma
+    return tuple(_walk(p, sigma) for p in ins), tuple(_walk(p, sigma) for p in outs)
+
+
+def _has(ports, port) -> bool:
+    return any(_unify(p, port, {}) is not None for p in ports)
+
+
+def _ports(domain):
+    """Ports in :channels/:in/:out that the body element lacks, and Section 4.8 information admissibility."""
+    return [f for alts in domain.methods.values() for m in alts for f in method_port_findings(domain, m)]
+
+
+def method_port_findings(domain, m) -> list:
+    out = []
+    io = {label: element_ports(domain, t) for label, t in m.body}
+    for src, dst, port in m.channels:
+        if not _has(io[src][1], port):
+            out.append(Finding("warning", "port-missing",
+                               f"method {m.name}: channel {term_str(src)} -> {term_str(dst)} carries "
+                               f"{term_str(port)}, which {term_str(src)} does not output", m.pos))
+        if not _has(io[dst][0], port):
+            out.append(Finding("warning", "port-missing",
+                               f"method {m.name}: channel {term_str(src)} -> {term_str(dst)} carries "
+                               f"{term_str(port)}, which {term_str(dst)} has no input for", m.pos))
+    for label, port in m.inputs:
+        if not _has(io[label][0], port):
+            out.append(Finding("warning", "port-missing",
+                               f"method {m.name}: :in feeds {term_str(port)} to {term_str(label)}, "
+                               "which has no such input", m.pos))
+    for label, port in m.outputs:
+        if not _has(io[label][1], port):
+            out.append(Finding("warning", "not-information-admissible",
+                               f"method {m.name}: :out takes {term_str(port)} from {term_str(label)}, "
+                               "which does not produce it (Section 4.8, condition 1)", m.pos))
+    for label, _ in m.body:
+        for port in io[label][0]:
+            fed = any(dst == label and _unify(p, port, {}) is not None for _, dst, p in m.channels) or any(
+                lb == label and _unify(p, port, {}) is not None for lb, p in m.inputs)
+            if not fed:
+                out.append(Finding("warning", "not-information-admissible",
+                                   f"method {m.name}: input {term_str(port)} of {term_str(label)} comes "
+                                   "from no channel and no :in entry (Section 4.8, condition 2)",
+                                   m.label_pos.get(label, m.pos)))
+    return out
+
+
+def information_admissible(domain, method) -> bool:
+    """Section 4.8: every output and every body input of ``method`` is bound."""
+    return not any(f.code == "not-information-admissible" for f in method_port_findings(domain, method))

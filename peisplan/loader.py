@@ -1,0 +1,58 @@
+"""Files to task model: domains, states and goals, with the whole-domain checks.
+
+This is the file-reading adapter around :mod:`peisplan.parser` (which is pure).
+"""
+from __future__ import annotations
+
+from .errors import InputError, Pos
+from .lint import check_domain
+from .model import Domain, State
+from .parser import add_domain_forms, check_state_facts, parse_formula, parse_term, state_facts
+from .sexpr import read_file, read_one
+from .terms import plain
+
+
+def _paths(paths) -> list:
+    if isinstance(paths, (str, bytes)) or hasattr(paths, "__fspath__"):
+        return [str(paths)]
+    return [str(p) for p in paths]
+
+
+def load_domain(paths, *, check: bool = True) -> Domain:
+    """Read and merge domain files in order; refuse a domain with an error finding."""
+    domain = Domain()
+    paths = _paths(paths)
+    if not paths:
+        raise InputError("no domain file given")
+    for path in paths:
+        add_domain_forms(domain, read_file(path), path)
+    if check:
+        for finding in check_domain(domain):
+            if finding.severity == "error":
+                raise InputError(finding.message, finding.pos)
+    return domain
+
+
+def load_state(paths) -> State:
+    """Read and merge state files in order (static facts, then dynamic ones)."""
+    facts = []
+    for path in _paths(paths):
+        facts.extend(state_facts(read_file(path), path))
+    check_state_facts(facts)
+    return State(facts)
+
+
+def read_goal(text: str, source: str = "--goal", start: tuple = (1, 1)):
+    """A configuration goal from text; it must be a list naming a method or functionality."""
+    term = parse_term(text, source, start)
+    if not isinstance(term, tuple) or not term or not isinstance(term[0], str):
+        raise InputError(f"a goal is (NAME args …), got {text!r}", Pos(source, *start))
+    return term
+
+
+def read_task(text: str, source: str = "--task", start: tuple = (1, 1)):
+    """A task formula from text (LANGUAGE.md Section 11)."""
+    return parse_formula(read_one(text, source, start))
+
+
+__all__ = ["load_domain", "load_state", "read_goal", "read_task", "plain"]

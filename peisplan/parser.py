@@ -1,0 +1,505 @@
+"""From s-expressions to the task model (LANGUAGE.md Sections 2-11).
+
+Each ``parse_*`` function takes what :mod:`peisplan.sexpr` read and either
+returns model objects or raises :class:`InputError` at the offending place.
+Checks that need the whole domain (unknown names, recursion, ports) live in
+:mod:`peisplan.lint`.
+"""
+from __future__ import annotations
+
+from .errors import InputError, Pos
+from .model import TRUE, ActionOp, BindingGroup, Domain, Fact, FunctionalityOp, Method, State
+from .sexpr import pos_of, read_one, read_text
+from .terms import Str, Var, is_ground, plain, term_str, variables
+
+_RESERVED_HEADS = {"and", "or", "not", "exists", "forall", "="}
+
+
+def _err(message: str, item, fallback: Pos | None = None) -> InputError:
+    return InputError(message, pos_of(item, fallback))
+
+
+def _is_empty(value) -> bool:
+    return value == "-" or (isinstance(value, tuple) and len(value) == 0) or value == "nil"
+
+
+def _as_list(value, what: str, where) -> tuple:
+    if _is_empty(value):
+        return ()
+    if not isinstance(value, tuple):
+        raise _err(f"{what} must be a list, got {term_str(plain(value))}", value, pos_of(where))
+    return value
+
+
+# --------------------------------------------------------------------------- terms
+
+def parse_term(text: str, source: str = "<term>", start: tuple = (1, 1)):
+    """Read one term from text (a goal such as ``(do-cross-door pippi door1)``)."""
+    return plain(read_one(text, source, start))
+
+
+def _symbol(item, what: str, where=None) -> str:
+    if not isinstance(item, str) or isinstance(item, Var):
+        raise _err(f"{what} must be a symbol, got {term_str(plain(item))}", item, pos_of(where))
+    return plain(item)
+
+
+# --------------------------------------------------------------------------- formulas
+
+def parse_formula(item, where=None):
+    """A formula (LANGUAGE.md Section 3) as a tagged tuple."""
+    pos = pos_of(item, pos_of(where))
+    if isinstance(item, str) and not isinstance(item, Var):
+        if item == "t":
+            return ("true",)
+        if item in ("nil", "f"):
+            return ("false",)
+        raise InputError(f"expected a formula, got the symbol {item}", pos)
+    if not isinstance(item, tuple) or not item:
+        raise InputError(f"expected a formula, got {term_str(plain(item))}", pos)
+    head = item[0]
+    if head == "and" or head == "or":
+        return (plain(head), tuple(parse_formula(x, item) for x in item[1:]))
+    if head == "not":
+        if len(item) != 2:
+            raise InputError("(not F) takes exactly one formula", pos)
+        return ("not", parse_formula(item[1], item))
+    if head in ("exists", "forall"):
+        if len(item) != 3 or not isinstance(item[1], tuple) or not all(isinstance(v, Var) for v in item[1]):
+            raise InputError(f"({head} (?v …) F): expected a list of variables and one formula", pos)
+        return (plain(head), tuple(item[1]), parse_formula(item[2], item))
+    if head == "=":
+        if len(item) != 3:
+            raise InputError("(= X Y) takes exactly two terms", pos)
+        return ("eq", plain(item[1]), plain(item[2]))
+    if isinstance(head, Var):
+        if len(item) == 3 and item[1] == "=":
+            return ("eq", head, plain(item[2]))
+        raise InputError("a formula cannot start with a variable (except (?x = Y))", pos)
+    if not isinstance(head, str):
+        raise InputError(f"a literal must start with a predicate symbol, got {term_str(plain(head))}", pos)
+    return _literal(item, pos)
+
+
+def _literal(item, pos):
+    """``(P a …)`` or ``(P a … = V)`` as ``('lit', key, value)``."""
+    if len(item) >= 3 and item[-2] == "=" and not isinstance(item[-2], Var):
+        key, value = item[:-2], item[-1]
+    else:
+        key, value = item, TRUE
+    if any(x == "=" for x in key[1:] if isinstance(x, str)):
+        raise InputError("'=' may only stand before the value, as in (P a … = V)", pos)
+    return ("lit", plain(tuple(key)), plain(value))
+
+
+def parse_preconditions(value, where, bound: set, context: str) -> tuple:
+    """A precondition list (LANGUAGE.md Section 4); checks that tests use bound variables only."""
+    if _is_empty(value):
+        return ()
+    if not isinstance(value, tuple):
+        raise _err(f":precond must be a list, got {term_str(plain(value))}", value, pos_of(where))
+    items = (value,) if _is_formula_head(value) else value
+    out = []
+    bound = set(bound)
+    for item in items:
+        pos = pos_of(item, pos_of(where))
+        if isinstance(item, tuple) and item and isinstance(item[0], tuple) and all(isinstance(v, Var) for v in item[0]):
+            if len(item) not in (2, 3):
+                raise InputError("a binding group is ((?v …) GENERATOR [TEST])", pos)
+            gen = parse_formula(item[1], item)
+            if gen[0] != "lit":
+                raise InputError("the generator of a binding group must be a literal such as (room ?r)", pos_of(item[1], pos))
+            bound |= variables(gen[1]) | variables(gen[2])
+            missing = [v.name for v in item[0] if v not in bound]
+            if missing:
+                raise InputError(f"binding group lists {', '.join(missing)} but its generator does not bind it", pos)
+            test = parse_formula(item[2], item) if len(item) == 3 else None
+            if test is not None:
+                _check_bound(test, bound, pos, context)
+            out.append(BindingGroup(tuple(item[0]), gen, test, pos))
+            continue
+        f = parse_formula(item, where)
+        if f[0] == "lit" and not (variables(f[1]) | variables(f[2])) <= bound:
+            bound |= variables(f[1]) | variables(f[2])
+        else:
+            _check_bound(f, bound, pos, context)
+        out.append(f)
+    return tuple(out)
+
+
+def _is_formula_head(value) -> bool:
+    head = value[0] if value else None
+    return isinstance(head, str) and not isinstance(head, Var) or (isinstance(head, Var) and len(value) == 3 and value[1] == "=")
+
+
+def _check_bound(f, bound: set, pos, context: str) -> None:
+    from .formula import free_vars
+
+    unbound = sorted(v.name for v in free_vars(f) if v not in bound)
+    if unbound:
+        raise InputError(f"unbound variable {', '.join(unbound)} in a test of {context} "
+                         "(bind it first with a generator or a binding group)", pos)
+
+
+def parse_effects(value, where) -> tuple:
+    """Effects (LANGUAGE.md Section 5) as ``(key, value)`` pairs with variables."""
+    if _is_empty(value):
+        return ()
+    if not isinstance(value, tuple):
+        raise _err(f"effects must be a list, got {term_str(plain(value))}", value, pos_of(where))
+    if value[0] == "and":
+        items = value[1:]
+    elif isinstance(value[0], str) and not isinstance(value[0], Var):
+        items = (value,)
+    else:
+        items = value
+    out = []
+    for item in items:
+        pos = pos_of(item, pos_of(where))
+        if isinstance(item, tuple) and item and item[0] == "not":
+            if len(item) != 2 or not isinstance(item[1], tuple):
+                raise InputError("(not (P args)) takes one literal", pos)
+            f = parse_formula(item[1], item)
+            if f[0] != "lit" or f[2] != TRUE:
+                raise InputError("only (not (P args)) may be negated in effects", pos)
+            out.append((f[1], "f"))
+            continue
+        f = parse_formula(item, where)
+        if f[0] != "lit":
+            raise InputError("an effect is (P args = V), (P args) or (not (P args))", pos)
+        out.append((f[1], f[2]))
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------- ports
+
+def parse_port(item, where):
+    """``(DESC DOM)`` or the flat ``(DOM DESCNAME a …)`` of Appendix A, as ``(desc, dom)``."""
+    pos = pos_of(item, pos_of(where))
+    if not isinstance(item, tuple) or len(item) < 2:
+        raise InputError(f"a port is (DESC DOM) or (DOM DESCNAME args …), got {term_str(plain(item))}", pos)
+    if isinstance(item[0], tuple):
+        if len(item) != 2:
+            raise InputError("a port (DESC DOM) has exactly two elements", pos)
+        desc, dom = item
+    else:
+        if isinstance(item[0], Var) or isinstance(item[1], tuple):
+            raise InputError(f"malformed port {term_str(plain(item))}", pos)
+        dom, desc = item[0], tuple(item[1:])
+    if not isinstance(dom, str) or isinstance(dom, Var):
+        raise InputError(f"the domain of a port must be a symbol, got {term_str(plain(dom))}", pos)
+    return (plain(desc), plain(dom))
+
+
+def _ports(value, where, what):
+    return tuple(parse_port(p, where) for p in _as_list(value, what, where))
+
+
+# --------------------------------------------------------------------------- forms
+
+def _fields(form, allowed: dict, kind: str) -> dict:
+    """The ``:keyword value`` pairs of a form, with aliases resolved."""
+    out, where = {}, {}
+    items = form[1:]
+    i = 0
+    while i < len(items):
+        key = items[i]
+        if not (isinstance(key, str) and key.startswith(":")):
+            raise _err(f"expected a :keyword in {kind}, got {term_str(plain(key))}", key, form.pos)
+        name = allowed.get(str(key))
+        if name is None:
+            known = ", ".join(sorted(set(allowed)))
+            raise _err(f"unknown field {key} in {kind} (known: {known})", key)
+        if i + 1 >= len(items):
+            raise _err(f"{key} has no value", key)
+        if name in out:
+            raise _err(f"{key} given twice (first at {where[name]})", key)
+        out[name] = items[i + 1]
+        where[name] = pos_of(key)
+        i += 2
+    return out
+
+
+def _head(value, kind: str, form, min_params: int = 0) -> tuple:
+    if not isinstance(value, tuple) or not value or not isinstance(value[0], str) or isinstance(value[0], Var):
+        raise _err(f"the :name of a {kind} must be a list (NAME args …)", value, form.pos)
+    if len(value) - 1 < min_params:
+        raise _err(f"{kind} {value[0]} needs at least {min_params} parameters "
+                   "(the device it runs on and the instance id)", value)
+    return plain(value[0]), plain(tuple(value[1:]))
+
+
+def _number(value, what: str, where, *, minimum=None):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _err(f"{what} must be a number, got {term_str(plain(value))}", value, pos_of(where))
+    if minimum is not None and value < minimum:
+        raise _err(f"{what} must be at least {minimum}, got {value}", value, pos_of(where))
+    return value
+
+
+def _flag(value, what: str, where) -> bool:
+    if value == "t":
+        return True
+    if _is_empty(value) or value == "f":
+        return False
+    raise _err(f"{what} must be t or nil, got {term_str(plain(value))}", value, pos_of(where))
+
+
+_FUNCT_FIELDS = {":name": "name", ":input": "input", ":in": "input", ":output": "output", ":out": "output",
+                 ":precond": "precond", ":postcond": "postcond", ":resource": "resource",
+                 ":resources": "resource", ":cost": "cost", ":term": "term", ":duration": "duration"}
+
+
+def parse_functionality(form) -> FunctionalityOp:
+    f = _fields(form, _FUNCT_FIELDS, "functionality")
+    if "name" not in f:
+        raise _err("functionality has no :name", form)
+    name, params = _head(f["name"], "functionality", form, min_params=2)
+    robot, ident = params[0], params[1]
+    implicit = (("lit", ("funct", robot, name, ident), TRUE),
+                ("not", ("lit", ("failed", robot, ident), TRUE)))
+    bound = variables(params)
+    precond = implicit + parse_preconditions(f.get("precond", "-"), f.get("precond", form), bound, f"functionality {name}")
+    inputs = _ports(f.get("input", "-"), form, ":input")
+    outputs = _ports(f.get("output", "-"), form, ":output")
+    resources = []
+    for entry in _as_list(f.get("resource", "-"), ":resource", form):
+        if not isinstance(entry, tuple) or not entry:
+            raise _err(f"a resource is (re RTYPE a …), got {term_str(plain(entry))}", entry, form.pos)
+        body = entry[1:] if entry[0] == "re" else entry
+        if not body:
+            raise _err("a resource needs a type: (re RTYPE a …)", entry)
+        resources.append(plain(tuple(body)))
+    cost = _number(f["cost"], ":cost", form, minimum=0) if "cost" in f else None
+    duration = _number(f["duration"], ":duration", form, minimum=0) if "duration" in f else None
+    op = FunctionalityOp(
+        name=name, params=params, inputs=inputs, outputs=outputs, precond=precond,
+        postcond=parse_effects(f.get("postcond", "-"), form), resources=tuple(resources), cost=cost,
+        terminating=_flag(f.get("term", "-"), ":term", form), duration=duration, pos=form.pos)
+    _check_determined(op, form)
+    return op
+
+
+def _check_determined(op: FunctionalityOp, form) -> None:
+    """Ports, effects and resources may only use variables the name or the preconditions bind."""
+    bound = variables(op.params)
+    for element in op.precond:
+        if isinstance(element, BindingGroup):
+            bound |= variables(element.gen[1]) | variables(element.gen[2])
+        elif element[0] == "lit":
+            bound |= variables(element[1]) | variables(element[2])
+    for what, terms in ((":input", op.inputs), (":output", op.outputs), (":postcond", op.postcond),
+                        (":resource", op.resources)):
+        loose = sorted(v.name for v in variables(terms) - bound)
+        if loose:
+            raise _err(f"{what} of functionality {op.name} uses {', '.join(loose)}, "
+                       "which neither the :name nor the :precond binds", form)
+
+
+_METHOD_FIELDS = {":name": "name", ":precond": "precond", ":in": "in", ":input": "in", ":out": "out",
+                  ":output": "out", ":channels": "channels", ":body": "body"}
+
+
+def _label(item, what, form):
+    if isinstance(item, Var):
+        return item
+    if isinstance(item, str):
+        return plain(item)
+    raise _err(f"{what} must be a label such as ?f1, got {term_str(plain(item))}", item, form.pos)
+
+
+def parse_method(form) -> Method:
+    f = _fields(form, _METHOD_FIELDS, "method")
+    if "name" not in f:
+        raise _err("method has no :name", form)
+    name, params = _head(f["name"], "method", form)
+    precond = parse_preconditions(f.get("precond", "-"), f.get("precond", form), variables(params), f"method {name}")
+    body, label_pos = [], {}
+    for entry in _as_list(f.get("body", "-"), ":body", form):
+        if not isinstance(entry, tuple) or len(entry) != 2 or not isinstance(entry[1], tuple) or not entry[1]:
+            raise _err("a body element is (?label (NAME args …))", entry, form.pos)
+        label = _label(entry[0], "a body label", form)
+        if label in label_pos:
+            raise _err(f"body label {term_str(label)} used twice (first at {label_pos[label]})", entry[0])
+        if not isinstance(entry[1][0], str) or isinstance(entry[1][0], Var):
+            raise _err("a body element must name a functionality or a method", entry[1])
+        label_pos[label] = pos_of(entry[0], pos_of(entry))
+        body.append((label, plain(entry[1])))
+    if not body:
+        raise _err(f"method {name} has an empty :body", form)
+
+    def known(label, item):
+        if label not in label_pos:
+            raise _err(f"label {term_str(label)} is not in the :body of method {name}", item)
+        return label
+
+    inputs, outputs = [], []
+    for key, acc in (("in", inputs), ("out", outputs)):
+        for entry in _as_list(f.get(key, "-"), f":{key}", form):
+            if not isinstance(entry, tuple) or len(entry) != 2:
+                raise _err(f"a :{key} entry is (?label PORT)", entry, form.pos)
+            acc.append((known(_label(entry[0], "a label", form), entry), parse_port(entry[1], entry)))
+    channels = []
+    for entry in _as_list(f.get("channels", "-"), ":channels", form):
+        if not isinstance(entry, tuple) or len(entry) != 3:
+            raise _err("a channel is (?from ?to PORT)", entry, form.pos)
+        channels.append((known(_label(entry[0], "a label", form), entry),
+                         known(_label(entry[1], "a label", form), entry), parse_port(entry[2], entry)))
+    return Method(name=name, params=params, precond=precond, inputs=tuple(inputs), outputs=tuple(outputs),
+                  channels=tuple(channels), body=tuple(body), pos=form.pos, label_pos=label_pos)
+
+
+_ACTION_FIELDS = {":name": "name", ":precond": "precond", ":results": "results", ":effects": "results",
+                  ":execute": "execute", ":cost": "cost", ":duration": "duration"}
+
+
+def parse_action(form) -> ActionOp:
+    f = _fields(form, _ACTION_FIELDS, "action")
+    if "name" not in f:
+        raise _err("action has no :name", form)
+    name, params = _head(f["name"], "action", form)
+    precond = parse_preconditions(f.get("precond", "-"), f.get("precond", form), variables(params), f"action {name}")
+    execute = _as_list(f.get("execute", "-"), ":execute", form)
+    if execute and isinstance(execute[0], str) and not isinstance(execute[0], Var):
+        execute = (execute,)
+    for goal in execute:
+        if not isinstance(goal, tuple) or not goal or not isinstance(goal[0], str) or isinstance(goal[0], Var):
+            raise _err("an :execute goal is (METHOD args …)", goal, form.pos)
+    cost = _number(f["cost"], ":cost", form, minimum=0) if "cost" in f else 1
+    duration = _number(f["duration"], ":duration", form, minimum=0) if "duration" in f else None
+    return ActionOp(name=name, params=params, precond=precond, results=parse_effects(f.get("results", "-"), form),
+                    execute=plain(tuple(execute)), cost=cost, duration=duration, pos=form.pos)
+
+
+def parse_costs(form, domain: Domain) -> None:
+    f = _fields(form, {":robot": "robot", ":channel": "channel"}, "costs")
+    if "robot" in f:
+        domain.robot_cost = _number(f["robot"], ":robot", form, minimum=0)
+    if "channel" in f:
+        domain.channel_cost = _number(f["channel"], ":channel", form, minimum=0)
+
+
+_DOMAIN_FORMS = {
+    "functionality": "functionality", "cfg-functionality": "functionality",
+    "method": "method", "config-method": "method", "cfg-method": "method",
+    "action": "action", "ptl-action": "action", "costs": "costs",
+}
+
+
+def add_domain_forms(domain: Domain, forms, source: str) -> None:
+    """Add the forms of one domain file to ``domain`` (files merge in order)."""
+    for form in forms:
+        if not isinstance(form, tuple) or not form or not isinstance(form[0], str):
+            raise _err("expected (functionality …), (method …), (action …) or (costs …)", form, Pos(source, 1, 1))
+        kind = _DOMAIN_FORMS.get(str(form[0]))
+        if kind is None:
+            raise _err(f"unknown form ({form[0]} …); expected functionality, method, action or costs", form)
+        if kind == "functionality":
+            op = parse_functionality(form)
+            if op.name in domain.functionalities:
+                raise _err(f"functionality {op.name} defined twice (first at {domain.functionalities[op.name].pos})", form)
+            if op.name in domain.methods:
+                raise _err(f"{op.name} is already a method (at {domain.methods[op.name][0].pos}); "
+                           "a name may not be both", form)
+            domain.functionalities[op.name] = op
+        elif kind == "method":
+            m = parse_method(form)
+            if m.name in domain.functionalities:
+                raise _err(f"{m.name} is already a functionality (at {domain.functionalities[m.name].pos}); "
+                           "a name may not be both", form)
+            alts = domain.methods.setdefault(m.name, [])
+            m.alternative = len(alts)
+            alts.append(m)
+        elif kind == "action":
+            a = parse_action(form)
+            alts = domain.actions.setdefault(a.name, [])
+            a.alternative = len(alts)
+            alts.append(a)
+        else:
+            parse_costs(form, domain)
+    domain.sources = domain.sources + (source,)
+
+
+def parse_domain(text: str, source: str = "<domain>") -> Domain:
+    """A domain from text (no whole-domain checks: see :func:`peisplan.loader.load_domain`)."""
+    domain = Domain()
+    add_domain_forms(domain, read_text(text, source), source)
+    return domain
+
+
+# --------------------------------------------------------------------------- states
+
+def state_facts(forms, source: str) -> list:
+    """The facts of one state file: ``(state FACT …)`` or a plain sequence of facts."""
+    if len(forms) == 1 and isinstance(forms[0], tuple) and forms[0] and forms[0][0] == "state":
+        items = forms[0][1:]
+    else:
+        items = forms
+    facts = []
+    for item in items:
+        if isinstance(item, tuple) and item and item[0] == "state":
+            raise _err("(state …) must be the only form of a state file", item)
+        facts.append(parse_fact(item, source))
+    return facts
+
+
+def parse_fact(item, source: str = "<state>") -> Fact:
+    pos = pos_of(item, Pos(source, 1, 1))
+    if not isinstance(item, tuple) or not item:
+        raise InputError(f"a fact is (P args …) or (P args … = V), got {term_str(plain(item))}", pos)
+    if not isinstance(item[0], str) or isinstance(item[0], Var) or item[0] in _RESERVED_HEADS:
+        raise InputError(f"a fact must start with a predicate symbol, got {term_str(plain(item[0]))}", pos)
+    f = _literal(item, pos)
+    key, value = f[1], f[2]
+    if not is_ground(key) or not is_ground(value):
+        raise InputError("a state fact must be ground (no ?variables)", pos)
+    _check_reserved(key, pos)
+    return Fact(key, value, pos)
+
+
+def _check_reserved(key: tuple, pos) -> None:
+    """Shape checks for the reserved predicates of LANGUAGE.md Section 2."""
+    pred, args = key[0], key[1:]
+    if pred in ("robot", "peis") and len(args) != 1:
+        raise InputError(f"({pred} X) takes one argument", pos)
+    if pred == "funct" and len(args) != 3:
+        raise InputError("(funct R TYPE ID) takes three arguments", pos)
+    if pred == "failed" and len(args) != 2:
+        raise InputError("(failed R ID) takes two arguments", pos)
+    if pred == "cost":
+        if len(args) not in (3, 4) or isinstance(args[2], bool) or not isinstance(args[2], (int, float)):
+            raise InputError("(cost R ID VALUE [on|off]) needs a numeric VALUE", pos)
+        if args[2] < 0:
+            raise InputError(f"cost must not be negative, got {args[2]}", pos)
+        if len(args) == 4 and args[3] not in ("on", "off"):
+            raise InputError("the last argument of (cost R ID VALUE [on|off]) must be on or off", pos)
+    if pred == "re":
+        if len(args) < 3 or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args[-2:]):
+            raise InputError("(re TYPE a … AVAIL MAX) needs a type and two numbers", pos)
+        avail, maximum = args[-2], args[-1]
+        if avail < 0 or maximum < 0 or avail > maximum:
+            raise InputError(f"resource needs 0 <= AVAIL <= MAX, got {avail} of {maximum}", pos)
+
+
+def check_state_facts(facts) -> None:
+    """Cross-fact checks: one cost per instance and one availability per resource."""
+    costs, resources = {}, {}
+    for fact in facts:
+        key = fact.key
+        if key[0] == "cost" and fact.value == TRUE:
+            prev = costs.setdefault(key[1:3], fact)
+            if prev is not fact and prev.key[3] != key[3]:
+                raise InputError(f"instance {term_str(key[1])} {term_str(key[2])} given two costs, "
+                                 f"{prev.key[3]} (at {prev.pos}) and {key[3]}", fact.pos)
+        if key[0] == "re" and fact.value == TRUE:
+            prev = resources.setdefault(key[1:-2], fact)
+            if prev is not fact and prev.key[-2:] != key[-2:]:
+                raise InputError(f"resource {term_str(key[1:-2])} given twice with different units "
+                                 f"(first at {prev.pos})", fact.pos)
+
+
+def parse_state(text: str, source: str = "<state>") -> State:
+    """A state from text: ``(state FACT …)`` or a sequence of facts."""
+    facts = state_facts(read_text(text, source), source)
+    check_state_facts(facts)
+    return State(facts)

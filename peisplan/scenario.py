@@ -1,0 +1,124 @@
+"""Scenario files (TOML): which domain and state files, and the goal or tasks.
+
+Paths are relative to the scenario file. Later issues add ``[world]``,
+``[simulation]`` and ``[[events]]`` tables; their contents are kept in
+``Scenario.extra`` for the components that read them, so a scenario file stays
+one format for ``plan`` and ``execute``.
+"""
+from __future__ import annotations
+
+import os
+import re
+import tomllib
+from dataclasses import dataclass, field
+
+from .errors import InputError, Pos
+from .loader import load_domain, load_state, read_goal, read_task
+
+KNOWN_KEYS = {"name", "description", "domain", "state", "goal", "task", "world", "simulation", "events",
+              "planner", "expect"}
+
+
+@dataclass
+class Scenario:
+    path: str
+    name: str
+    description: str
+    domain_files: list
+    state_files: list
+    domain: object
+    state: object
+    goal: tuple | None
+    goal_pos: Pos | None = None
+    tasks: list = field(default_factory=list)       # formulas
+    task_texts: list = field(default_factory=list)
+    extra: dict = field(default_factory=dict)
+
+
+def _key_pos(path: str, text: str, key: str) -> Pos:
+    """Where ``key = …`` stands in the file (TOML parsers do not keep positions)."""
+    m = re.search(rf"^[ \t]*{re.escape(key)}[ \t]*=", text, re.M)
+    if not m:
+        return Pos(path, 1, 1)
+    line = text.count("\n", 0, m.start()) + 1
+    return Pos(path, line, m.start() - (text.rfind("\n", 0, m.start()) + 1) + 1)
+
+
+def _value_start(path: str, text: str, key: str) -> tuple:
+    """Line and column of the first character inside a ``key = "…"`` string value."""
+    m = re.search(rf"^[ \t]*{re.escape(key)}[ \t]*=[ \t]*(\"\"\"|'''|\"|')", text, re.M)
+    if not m:
+        p = _key_pos(path, text, key)
+        return (p.line, p.col)
+    off = m.end()
+    line = text.count("\n", 0, off) + 1
+    return (line, off - (text.rfind("\n", 0, off) + 1) + 1)
+
+
+def read_scenario_table(path: str) -> tuple:
+    """The parsed TOML table and the raw text of a scenario file."""
+    try:
+        with open(path, "rb") as handle:
+            raw = handle.read()
+    except FileNotFoundError:
+        raise InputError("no such scenario file", Pos(path, 1, 1)) from None
+    except IsADirectoryError:
+        raise InputError("is a directory, not a scenario file", Pos(path, 1, 1)) from None
+    if b"\x00" in raw:
+        raise InputError("binary file, expected a TOML scenario", Pos(path, 1, 1))
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError("scenario is not UTF-8 text", Pos(path, 1, 1)) from None
+    try:
+        table = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = str(exc)
+        m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
+        pos = Pos(path, int(m.group(1)), int(m.group(2))) if m else Pos(path, 1, 1)
+        raise InputError("TOML syntax: " + re.sub(r"\s*\(at line \d+, column \d+\)", "", msg), pos) from None
+    return table, text
+
+
+def _file_list(table, key, path, text) -> list:
+    value = table.get(key)
+    if value is None:
+        raise InputError(f"scenario has no '{key}' (a file or a list of files)", Pos(path, 1, 1))
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+        raise InputError(f"'{key}' must be a file name or a non-empty list of file names", _key_pos(path, text, key))
+    base = os.path.dirname(os.path.abspath(path))
+    return [os.path.relpath(os.path.join(base, v)) for v in value]
+
+
+def load_scenario(path: str) -> Scenario:
+    """Read a scenario and the domain and state files it names."""
+    path = str(path)
+    table, text = read_scenario_table(path)
+    for key in table:
+        if key not in KNOWN_KEYS:
+            raise InputError(f"unknown scenario key '{key}' (known: {', '.join(sorted(KNOWN_KEYS))})",
+                             _key_pos(path, text, key))
+    domain_files = _file_list(table, "domain", path, text)
+    state_files = _file_list(table, "state", path, text)
+    domain = load_domain(domain_files)
+    state = load_state(state_files)
+    goal, goal_pos = None, None
+    if "goal" in table:
+        goal_pos = Pos(path, *_value_start(path, text, "goal"))
+        if not isinstance(table["goal"], str):
+            raise InputError("'goal' must be a string such as \"(do-cross-door pippi door1)\"",
+                             _key_pos(path, text, "goal"))
+        goal = read_goal(table["goal"], path, _value_start(path, text, "goal"))
+    task_texts = table.get("task", [])
+    if isinstance(task_texts, str):
+        task_texts = [task_texts]
+    if not isinstance(task_texts, list) or not all(isinstance(t, str) for t in task_texts):
+        raise InputError("'task' must be a formula string or a list of them", _key_pos(path, text, "task"))
+    tasks = [read_task(t, path, _value_start(path, text, "task")) for t in task_texts]
+    name = table.get("name", os.path.splitext(os.path.basename(path))[0])
+    extra = {k: v for k, v in table.items() if k in ("world", "simulation", "events", "planner", "expect")}
+    return Scenario(path=path, name=str(name), description=str(table.get("description", "")),
+                    domain_files=domain_files, state_files=state_files, domain=domain, state=state, goal=goal, goal_pos=goal_pos,
+                    tasks=tasks, task_texts=list(task_texts), extra=extra)
