@@ -61,15 +61,15 @@ def cli():
 
 
 @cli.command()
-@click.argument("scenario", required=False, type=click.Path(dir_okay=False))
-@click.option("--domain", "domain_files", multiple=True, type=click.Path(dir_okay=False), help="Domain file (repeatable).")
-@click.option("--state", "state_files", multiple=True, type=click.Path(dir_okay=False), help="State file (repeatable).")
+@click.argument("scenario", required=False, type=click.Path())
+@click.option("--domain", "domain_files", multiple=True, type=click.Path(), help="Domain file (repeatable).")
+@click.option("--state", "state_files", multiple=True, type=click.Path(), help="State file (repeatable).")
 @click.option("--goal", help="Configuration goal, e.g. '(do-cross-door pippi door1)'.")
 @click.option("--top", type=click.IntRange(min=1), help="The K cheapest configurations, in cost order.")
 @click.option("--all", "all_", is_flag=True, help="Every admissible configuration, in cost order.")
 @click.option("--max-functionalities", type=click.IntRange(min=1), help="Bound on functionalities per configuration.")
 @click.option("--format", "fmt", type=click.Choice(["json", "text", "dot"]), default="json", show_default=True)
-@click.option("--out", type=click.Path(dir_okay=False), help="Write the output to FILE instead of stdout.")
+@click.option("--out", type=click.Path(), help="Write the output to FILE instead of stdout.")
 def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out):
     """Find the optimal admissible configuration for a goal (Chapter 4)."""
     if top is not None and all_:
@@ -104,9 +104,9 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
 
 
 @cli.command()
-@click.argument("scenario", required=False, type=click.Path(dir_okay=False))
-@click.option("--domain", "domain_files", multiple=True, type=click.Path(dir_okay=False))
-@click.option("--state", "state_files", multiple=True, type=click.Path(dir_okay=False))
+@click.argument("scenario", required=False, type=click.Path())
+@click.option("--domain", "domain_files", multiple=True, type=click.Path())
+@click.option("--state", "state_files", multiple=True, type=click.Path())
 def lint(scenario, domain_files, state_files):
     """Static checks of a domain (and state): exit 0 clean, 1 warnings, 2 errors."""
     from .scenario import _file_list, read_scenario_table
@@ -129,6 +129,27 @@ def lint(scenario, domain_files, state_files):
         sys.exit(EXIT_BAD_INPUT)
     if findings:
         sys.exit(1)
+
+
+BENCHMARKS = {
+    "configurations": ("peisplan.bench", "bench_configurations"),
+}
+
+
+@cli.command()
+@click.argument("name", required=False, default="configurations")
+@click.option("--repeat", type=click.IntRange(min=1), default=21, show_default=True,
+              help="Runs per case; the median is reported.")
+@click.option("--out", type=click.Path(), help="Write the JSON to FILE instead of stdout.")
+def bench(name, repeat, out):
+    """Benchmarks, as JSON: configurations (Section 4.7 and synthetic ecologies) and others."""
+    import importlib
+
+    if name not in BENCHMARKS:
+        raise InputError(f"unknown benchmark {name!r} (known: {', '.join(sorted(BENCHMARKS))})")
+    module, function = BENCHMARKS[name]
+    result = getattr(importlib.import_module(module), function)(repeat=repeat)
+    _emit(dumps(result), out)
 
 
 def _attach_optional_commands():

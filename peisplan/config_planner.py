@@ -27,7 +27,7 @@ from .errors import InputError
 from .formula import formula_term, ground_precondition, precondition_bindings
 from .terms import Var, is_ground, subst, term_str
 
-DEFAULT_MAX_EXPANSIONS = 200
+DEFAULT_MAX_EXPANSIONS = 64
 
 
 @dataclass
@@ -89,8 +89,15 @@ class ConfigurationPlanner:
         heap = [(root.key(), root)]
         incumbents: list = []          # max-heap (negated) of the best complete costs seen
         results, seen, incumbent_sigs = [], set(), set()
+        expanded = set()
         while heap:
             _, node = heapq.heappop(heap)
+            if node.stack:
+                state_key = _canonical(node)
+                if state_key in expanded:
+                    self.stats.duplicates += 1
+                    continue
+                expanded.add(state_key)
             if top is not None and len(incumbents) >= top and node.bound > -incumbents[0]:
                 self.stats.pruned_bound += 1
                 continue
@@ -340,6 +347,21 @@ class ConfigurationPlanner:
                              goals=goals, choices=node.path)
 
 
+def _canonical(node: _Node):
+    """A partial configuration up to labels: members, pending goals, and channels between them.
+
+    Two derivations that reach the same partial configuration have the same
+    completions, so only the first one popped (the lowest key) is expanded;
+    this also ends recursion that only re-uses instances.
+    """
+    names = {f.label: ("f", f.name) for f in node.members}
+    for i, (label, _) in enumerate(node.stack):
+        names[label] = ("g", i)
+    return (frozenset((f.name, f.postconditions) for f in node.members),
+            tuple(term for _, term in node.stack),
+            frozenset((names[s], p, names[d]) for s, p, d in node.channels))
+
+
 def _label_order(label: str) -> int:
     return int(label[1:])
 
@@ -388,13 +410,14 @@ def check_goal(goal, domain):
 
 
 def plan_configurations(domain, state, goal, *, top=None, max_functionalities=None, require_terminating=False,
-                        fixed_post=None, stats: SearchStats | None = None):
+                        fixed_post=None, stats: SearchStats | None = None, max_depth=DEFAULT_MAX_EXPANSIONS):
     """The admissible configurations for ``goal`` (a term or list of terms) in cost order.
 
-    ``top=None`` returns all of them (bounded by ``max_functionalities`` when methods recurse).
+    ``top=None`` returns all of them (bounded by ``max_functionalities`` when methods recurse);
+    a derivation expands at most ``max_depth`` methods.
     """
     goals = [goal] if goal and isinstance(goal[0], str) else list(goal)
-    planner = ConfigurationPlanner(domain, state, fixed_post=fixed_post)
+    planner = ConfigurationPlanner(domain, state, fixed_post=fixed_post, max_expansions=max_depth)
     result = planner.plan(goals, top=top, max_functionalities=max_functionalities,
                           require_terminating=require_terminating)
     if stats is not None:

@@ -25,7 +25,11 @@ def load_domain(paths, *, check: bool = True) -> Domain:
     if not paths:
         raise InputError("no domain file given")
     for path in paths:
-        add_domain_forms(domain, read_file(path), path)
+        forms = read_file(path)
+        if not forms:
+            raise InputError("empty domain file: expected (functionality …), (method …) or (action …) forms",
+                             Pos(path, 1, 1))
+        add_domain_forms(domain, forms, path)
     if check:
         for finding in check_domain(domain):
             if finding.severity == "error":
@@ -37,7 +41,11 @@ def load_state(paths) -> State:
     """Read and merge state files in order (static facts, then dynamic ones)."""
     facts = []
     for path in _paths(paths):
-        facts.extend(state_facts(read_file(path), path))
+        forms = read_file(path)
+        if not forms:
+            raise InputError("empty state file: expected (state FACT …); write (state) for an empty state",
+                             Pos(path, 1, 1))
+        facts.extend(state_facts(forms, path))
     check_state_facts(facts)
     return State(facts)
 
