@@ -167,7 +167,9 @@ _attach_optional_commands()
 def main(argv=None) -> None:
     """Entry point: every error is one line on stderr with the exit status of its kind."""
     try:
-        cli.main(args=argv, prog_name="peisplan", standalone_mode=False)
+        code = cli.main(args=argv, prog_name="peisplan", standalone_mode=False)
+        if isinstance(code, int) and code:
+            sys.exit(code)
     except click.exceptions.Exit as exc:
         sys.exit(exc.exit_code)
     except click.Abort:

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import signal
+import struct
 import subprocess
 import sys
 import tempfile
@@ -62,7 +64,7 @@ def test_sigkill_mid_write_then_recover(tmp_path: Path) -> None:
     killed, recovered = tmp_path / "killed.mcap", tmp_path / "recovered.mcap"
     child = _start_child(killed, ready_at=400, pause=0.0)
     os.kill(child.pid, signal.SIGKILL)
-    child.wait(timeout=5)
+    child.communicate(timeout=5)
     assert child.returncode == -signal.SIGKILL
 
     assert not measure(killed).complete
@@ -120,23 +122,26 @@ def test_writer_without_signal_handling_leaves_handlers_alone(tmp_path: Path) ->
         assert signal.getsignal(signal.SIGTERM) == before
 
 
-@pytest.fixture(scope="module")
-def reference() -> tuple[bytes, list]:
+@functools.lru_cache(maxsize=1)
+def _reference() -> tuple[bytes, int, list]:
+    """A complete trace (tiny chunks, so cuts land everywhere), where its header record ends,
+    and its messages."""
     with tempfile.TemporaryDirectory() as d:
         path = os.path.join(d, "ref.mcap")
         write_synthetic_trace(path, chunk_size=512)
-        data = open(path, "rb").read()
+        data = Path(path).read_bytes()
         messages = [(m.topic, m.log_time, m.data) for m in iter_messages(path)]
-    return data, messages
+    header_end = 8 + 9 + struct.unpack_from("<Q", data, 9)[0]
+    return data, header_end, messages
 
 
 @settings(max_examples=60, deadline=None)
 @given(fraction=st.floats(min_value=0.0, max_value=1.0))
-def test_any_truncation_reads_a_prefix_of_the_messages(reference, fraction: float) -> None:
-    data, full = reference
+def test_any_truncation_reads_a_prefix_of_the_messages(fraction: float) -> None:
+    data, header_end, full = _reference()
     cut = int(len(data) * fraction)
     with tempfile.TemporaryDirectory() as d:
-        path = os.path.join(d, "cut.mcap")
+        path, fixed = os.path.join(d, "cut.mcap"), os.path.join(d, "fixed.mcap")
         with open(path, "wb") as f:
             f.write(data[:cut])
         if cut < 8:
@@ -146,9 +151,13 @@ def test_any_truncation_reads_a_prefix_of_the_messages(reference, fraction: floa
         got = [(m.topic, m.log_time, m.data) for m in iter_messages(path)]
         assert got == full[:len(got)]
         assert measure(path).complete == (cut == len(data))
-        report = recover(path, os.path.join(d, "fixed.mcap"))
+        if cut < header_end:
+            with pytest.raises(TraceError, match="nothing to recover"):
+                recover(path, fixed)
+            return
+        report = recover(path, fixed)
         assert report.messages == len(got)
-        assert [(m.topic, m.log_time, m.data) for m in iter_messages(report.destination)] == got
+        assert [(m.topic, m.log_time, m.data) for m in iter_messages(fixed)] == got
 
 
 def test_recover_refuses_to_overwrite_its_source(tmp_path: Path) -> None:

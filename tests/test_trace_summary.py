@@ -52,6 +52,7 @@ def test_summary_content(synthetic: Path) -> None:
 def test_summary_text(synthetic: Path) -> None:
     text = format_summary(summarize(read_trace(synthetic)))
     assert "scenario:  synthetic-exp5" in text
+    assert "metadata:  seed=7, step=0.01" in text
     assert "outcome:   success (goal reached), makespan 60.00 s" in text
     assert re.search(r"^  \(goto pippi kitchen\) +0\.00 -> +30\.00  done$", text, re.M)
     assert "reconfigurations (1):" in text and "replans (0):" in text

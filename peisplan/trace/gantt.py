@@ -1,0 +1,249 @@
+"""The temporal diagram of a run, as in the thesis (Figures 7.13, 7.19, 7.22, 7.27).
+
+Time runs left to right. From the top: the scenario's events (the experimenter's actions in the
+thesis), the actions (one lane per concurrently running action), the top-level process, then one
+row per functionality instance grouped by device, with a bar wherever it was active. Failures are
+crosses; re-configurations and re-plans are labelled vertical lines across the whole chart.
+
+``gantt_model`` builds the rows from a trace (tested directly); ``render`` draws them with
+matplotlib's Agg/SVG backends with fixed metadata and hash salt, so the output is byte-stable.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+from .errors import TraceError
+from .reader import Trace, read_trace
+from .timeline import action_intervals, activity_intervals, failures
+
+SCENARIO_GROUP = "scenario"
+ACTIONS_GROUP = "actions"
+TOP_LEVEL_GROUP = "top-level"
+
+TOP_LEVEL_EVENTS = ("state_acquired", "plan", "deploy", "reduce", "task_end")
+VERTICAL_LINE_EVENTS = {"reconfigure": "re-configuration", "replan": "re-plan"}
+
+
+@dataclass(frozen=True)
+class Bar:
+    """An activity interval; ``action`` picks its colour, ``text`` is drawn on it."""
+
+    start: float
+    end: float
+    status: str
+    action: str | None = None
+    text: str = ""
+
+
+@dataclass(frozen=True)
+class Mark:
+    """A point in time on a row (``kind`` is ``failure`` or an event type) or across the chart."""
+
+    t: float
+    kind: str
+    label: str = ""
+
+
+@dataclass
+class Row:
+    group: str
+    label: str
+    bars: list[Bar] = field(default_factory=list)
+    marks: list[Mark] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class GanttModel:
+    title: str
+    start: float
+    end: float
+    rows: tuple[Row, ...]
+    lines: tuple[Mark, ...]
+    actions: tuple[str, ...]
+
+    def row(self, group: str, label: str) -> Row:
+        for row in self.rows:
+            if row.group == group and row.label == label:
+                return row
+        raise KeyError((group, label))
+
+
+def _lanes(intervals: list) -> list[list]:
+    """Greedy interval partitioning: the fewest lanes in which no two intervals overlap."""
+    lanes: list[list] = []
+    for interval in intervals:
+        for lane in lanes:
+            if lane[-1].end <= interval.start:
+                lane.append(interval)
+                break
+        else:
+            lanes.append([interval])
+    return lanes
+
+
+def _action_rows(trace: Trace) -> list[Row]:
+    lanes = _lanes(action_intervals(trace))
+    failed_ends = {(e.get("action"), e.t) for e in trace.events_of("action_failed")}
+    rows = []
+    for n, lane in enumerate(lanes or [[]], start=1):
+        row = Row(ACTIONS_GROUP, "actions" if len(lanes) <= 1 else f"actions {n}")
+        for a in lane:
+            row.bars.append(Bar(a.start, a.end, a.status, a.action, a.action))
+            if (a.action, a.end) in failed_ends:
+                row.marks.append(Mark(a.end, "failure", a.action))
+        rows.append(row)
+    return rows
+
+
+def _functionality_rows(trace: Trace) -> list[Row]:
+    """One row per (device, instance), devices and instances in order of first appearance."""
+    rows: dict[tuple[str, str], Row] = {}
+    labels: dict[tuple[str, str], str] = {}
+    for a in trace.activities:
+        labels.setdefault((a.device, a.id), a.label)
+    for f in failures(trace):
+        labels.setdefault((f.device, f.id), f.functionality or f.id)
+    clashes = {k for k in labels
+               if sum(1 for o in labels if o[0] == k[0] and labels[o] == labels[k]) > 1}
+    order: dict[str, list[tuple[str, str]]] = {}
+    for key in labels:
+        order.setdefault(key[0], []).append(key)
+    for device, keys in order.items():
+        for key in keys:
+            label = f"{labels[key]} [{key[1]}]" if key in clashes else labels[key]
+            rows[key] = Row(device, label)
+    for a in activity_intervals(trace):
+        rows[(a.device, a.id)].bars.append(
+            Bar(a.start, a.end, a.status, a.actions[0] if a.actions else None))
+    for f in failures(trace):
+        rows[(f.device, f.id)].marks.append(Mark(f.t, "failure", f.reason))
+    return list(rows.values())
+
+
+def gantt_model(trace: Trace) -> GanttModel:
+    """The rows, marks and vertical lines of the temporal diagram of ``trace``."""
+    scenario = Row(SCENARIO_GROUP, "scenario events",
+                   marks=[Mark(e.t, e.type, str(e.get("label"))) for e in trace.events_of("scenario_event")])
+    top = Row(TOP_LEVEL_GROUP, "top-level process",
+              marks=[Mark(e.t, e.type, e.type) for e in trace.events_of(*TOP_LEVEL_EVENTS)])
+    lines = tuple(
+        Mark(e.t, e.type, VERTICAL_LINE_EVENTS[e.type])
+        for e in trace.events_of(*VERTICAL_LINE_EVENTS)
+    )
+    actions = tuple(dict.fromkeys(a.action for a in action_intervals(trace)))
+    title = trace.scenario or os.path.basename(trace.path)
+    if not trace.complete:
+        title += " (truncated trace)"
+    rows = (scenario, *_action_rows(trace), top, *_functionality_rows(trace))
+    return GanttModel(title, min(trace.start, 0.0), trace.end, rows, lines, actions)
+
+
+# -- drawing -----------------------------------------------------------------------------------
+
+_FORMATS = {".png": "png", ".svg": "svg"}
+_SAVE_METADATA = {"png": {"Software": None}, "svg": {"Date": None, "Creator": None}}
+_RC = {
+    "svg.hashsalt": "peisplan-gantt",
+    "svg.fonttype": "path",
+    "font.family": "DejaVu Sans",
+    "font.size": 8,
+}
+_TOP_LEVEL_MARKERS = {"state_acquired": "o", "plan": "^", "deploy": "s", "reduce": "D",
+                      "task_end": "*"}
+_LINE_COLOURS = {"reconfigure": "tab:orange", "replan": "tab:purple"}
+_IDLE_COLOUR = "0.6"
+
+
+def render(model: GanttModel, out_path: str | os.PathLike[str]) -> None:
+    """Draw ``model`` to a PNG or SVG file, chosen by the extension of ``out_path``."""
+    import matplotlib
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
+    out_path = os.fspath(out_path)
+    fmt = _FORMATS.get(os.path.splitext(out_path)[1].lower())
+    if fmt is None:
+        raise TraceError(out_path, "output must end in .png or .svg")
+    palette = matplotlib.colormaps["tab10"].colors
+    colours = {a: palette[i % len(palette)] for i, a in enumerate(model.actions)}
+
+    with matplotlib.rc_context(_RC):
+        n = len(model.rows)
+        fig = Figure(figsize=(11.0, 1.6 + 0.28 * n), dpi=100)
+        ax = fig.add_subplot()
+        span = max(model.end - model.start, 1.0)
+        for y, row in enumerate(model.rows):
+            for bar in row.bars:
+                colour = colours.get(bar.action, _IDLE_COLOUR)
+                ax.barh(y, max(bar.end - bar.start, span * 0.002), left=bar.start, height=0.6,
+                        color=colour, edgecolor="black" if bar.status == "failed" else colour,
+                        linewidth=0.8, hatch="//" if bar.status == "running" else None)
+                if bar.text:
+                    ax.text(bar.start + 0.005 * span, y, bar.text, va="center", ha="left",
+                            fontsize=6.5, clip_on=True)
+            for mark in row.marks:
+                _draw_mark(ax, y, mark)
+        _draw_lines(ax, model.lines, span)
+        _draw_groups(ax, model.rows)
+        ax.set_yticks(range(n), [row.label for row in model.rows])
+        ax.set_ylim(n - 0.5, -0.8)
+        ax.set_xlim(model.start - span * 0.01, model.start + span * 1.02)
+        ax.set_xlabel("simulated time (s)")
+        ax.set_title(model.title, fontsize=11, pad=30 if model.lines else 6)
+        ax.grid(axis="x", linewidth=0.3, color="0.85")
+        ax.set_axisbelow(True)
+        handles = [Line2D([], [], color="red", marker="x", linestyle="", label="failure")]
+        handles += [Line2D([], [], color=c, linestyle="--", label=VERTICAL_LINE_EVENTS[k])
+                    for k, c in _LINE_COLOURS.items()]
+        handles += [Line2D([], [], color="black", marker=m, linestyle="", label=k.replace("_", " "))
+                    for k, m in _TOP_LEVEL_MARKERS.items()]
+        fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=7,
+                   frameon=False)
+        fig.tight_layout(rect=(0, 0.05, 1, 1))
+        fig.savefig(out_path, format=fmt, metadata=_SAVE_METADATA[fmt])
+
+
+def _draw_lines(ax, lines: tuple[Mark, ...], span: float) -> None:
+    """Vertical lines across the chart, labelled above it; labels of nearby lines are staggered."""
+    level, previous = 0, None
+    for line in lines:
+        colour = _LINE_COLOURS.get(line.kind, "black")
+        ax.axvline(line.t, color=colour, linestyle="--", linewidth=1.0)
+        crowded = previous is not None and line.t - previous < 0.12 * span
+        level = (level + 1) % 2 if crowded else 0
+        ax.text(line.t, 1.01 + 0.05 * level, line.label, transform=ax.get_xaxis_transform(),
+                va="bottom", ha="center", fontsize=7, color=colour)
+        previous = line.t
+
+
+def _draw_mark(ax, y: int, mark: Mark) -> None:
+    if mark.kind == "failure":
+        ax.plot([mark.t], [y], marker="x", color="red", markersize=8, markeredgewidth=2)
+    elif mark.kind == "scenario_event":
+        ax.plot([mark.t], [y], marker="v", color="black", markersize=6)
+        ax.text(mark.t, y - 0.35, f" {mark.label}", fontsize=7, va="bottom", ha="left")
+    else:
+        ax.plot([mark.t], [y], marker=_TOP_LEVEL_MARKERS.get(mark.kind, "|"), color="black",
+                markersize=5, linestyle="")
+
+
+def _draw_groups(ax, rows: tuple[Row, ...]) -> None:
+    """Separate row groups with lines and name each device group just right of the chart."""
+    previous = None
+    for y, row in enumerate(rows):
+        if row.group != previous:
+            if y:
+                ax.axhline(y - 0.5, color="0.4", linewidth=0.6)
+            if row.group not in (SCENARIO_GROUP, ACTIONS_GROUP, TOP_LEVEL_GROUP):
+                ax.text(1.003, y - 0.5, row.group, transform=ax.get_yaxis_transform(),
+                        va="top", ha="left", fontsize=8, fontweight="bold")
+            previous = row.group
+
+
+def gantt(trace_path: str | os.PathLike[str], out_path: str | os.PathLike[str]) -> GanttModel:
+    """Read ``trace_path`` and draw its temporal diagram to ``out_path`` (.png or .svg)."""
+    model = gantt_model(read_trace(trace_path))
+    render(model, out_path)
+    return model
