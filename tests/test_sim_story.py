@@ -1,0 +1,22 @@
+"""Experiment 8 driven on the world: it completes, beats real time by far, and is reproducible."""
+
+import pytest
+
+from peisplan.sim.story import run_get_milk
+
+
+def test_get_milk_story_runs_much_faster_than_real_time():
+    result = run_get_milk(step=0.1, seed=0, sensor_hz=5.0)
+    assert result["ok"]
+    assert 150.0 < result["sim_time"] < 300.0
+    assert result["real_time_factor"] >= 20.0
+    assert "(have-object alex milk)" in result["facts"] and "(open fridge)" not in result["facts"]
+    assert "(in astrid = living-room)" in result["facts"]
+
+
+@pytest.mark.slow
+def test_get_milk_story_is_deterministic_per_seed_and_step():
+    a, b = run_get_milk(step=0.1, seed=4), run_get_milk(step=0.1, seed=4)
+    assert (a["trajectory_digest"], a["phases"], a["facts"]) == (b["trajectory_digest"], b["phases"], b["facts"])
+    c = run_get_milk(step=0.05, seed=4)
+    assert c["ok"] and c["trajectory_digest"] != a["trajectory_digest"]
