@@ -444,6 +444,9 @@ def state_facts(forms, source: str) -> list:
 
 
 def parse_fact(item, source: str = "<state>") -> Fact:
+    """One fact, from text such as ``"(light kitchen)"`` or from an item the reader returned."""
+    if type(item) is str:
+        item = read_one(item, source)
     pos = pos_of(item, Pos(source, 1, 1))
     if not isinstance(item, tuple) or not item:
         raise InputError(f"a fact is (P args …) or (P args … = V), got {term_str(plain(item))}", pos)
