@@ -70,11 +70,39 @@ def cli():
 @click.option("--max-functionalities", type=click.IntRange(min=1), help="Bound on functionalities per configuration.")
 @click.option("--format", "fmt", type=click.Choice(["json", "text", "dot"]), default="json", show_default=True)
 @click.option("--out", type=click.Path(), help="Write the output to FILE instead of stdout.")
-def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out):
-    """Find the optimal admissible configuration for a goal (Chapter 4)."""
+@click.option("--task", "tasks", multiple=True, help="Task formula (Chapter 5), e.g. '(object-smelled fridge)'.")
+@click.option("--mode", type=click.Choice(["loose", "independent", "integrated"]),
+              help="Coupling of action and configuration planning (Section 5.3; default loose).")
+@click.option("--configs-per-action", metavar="R|all", help="Configurations generated per action (default 3).")
+@click.option("--max-length", type=click.IntRange(min=0), help="Bound on actions per plan (default 12).")
+@click.option("--iterative-deepening", is_flag=True, help="When the loop gives up, deepen over plan length and "
+              "configuration size (Theorem 5.8).")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), help="Seconds (default 60).")
+@click.option("--parallel", is_flag=True, help="Also merge the plan into a parallel schedule (Chapter 6).")
+def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out, tasks, mode,
+         configs_per_action, max_length, iterative_deepening, timeout, parallel):
+    """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
+    (Chapter 5)."""
+    from . import task_cli
+
     if top is not None and all_:
         raise InputError("--top and --all exclude each other")
+    if goal and tasks:
+        raise InputError("--goal and --task exclude each other")
     sc, domain, state = _problem(scenario, domain_files, state_files)
+    task_options = {"mode": mode, "configs_per_action": configs_per_action, "max_length": max_length,
+                    "iterative_deepening": iterative_deepening or None, "timeout": timeout,
+                    "parallel": parallel or None}
+    if task_cli.wants_task(sc, goal, tasks):
+        if top is not None or all_:
+            raise InputError("--top and --all apply to --goal, not to a task")
+        task_options["iterative_deepening"] = bool(iterative_deepening)
+        task_options["parallel"] = parallel
+        return task_cli.run_task(sc, domain, state, tasks, max_functionalities=max_functionalities, fmt=fmt,
+                                 emit=_emit, out=out, **task_options)
+    given = [k for k, v in task_options.items() if v is not None]
+    if given:
+        raise InputError(f"--{given[0].replace('_', '-')} applies to --task, not to a configuration goal")
     goal_term = read_goal(goal) if goal else (sc.goal if sc else None)
     if goal_term is None:
         raise InputError("no goal: give --goal TERM or a scenario with a goal")
@@ -133,6 +161,9 @@ def lint(scenario, domain_files, state_files):
 
 BENCHMARKS = {
     "configurations": ("peisplan.bench", "bench_configurations"),
+    "table-5.1": ("peisplan.bench_plans", "bench_table_5_1"),
+    "parallel": ("peisplan.bench_parallel", "bench_parallel"),
+    "execute": ("peisplan.execute.bench", "bench_execute"),
 }
 
 
@@ -154,6 +185,8 @@ def bench(name, repeat, out):
 
 def _attach_optional_commands():
     """Commands that live in their own adapter packages."""
+    __import__("peisplan.verify.cli", fromlist=["attach"]).attach(cli)   # peisplan verify, peisplan check
+    cli.add_command(__import__("peisplan.execute.cli", fromlist=["execute_command"]).execute_command)
     try:
         from .trace.cli import trace
     except ImportError:

@@ -98,14 +98,15 @@ def solve(f, sigma: dict, state):
                 yield s
     elif tag == "eq":
         x, y = subst(f[1], sigma), subst(f[2], sigma)
+        # binding a variable by equality: quantified variables range over the state's terms only
         if isinstance(x, Var) and not isinstance(y, Var) and is_ground(y):
             value = _value(y, sigma, state)
-            if value is not None:
+            if value is not None and state.in_universe(value):
                 yield {**sigma, x: value}
             return
         if isinstance(y, Var) and not isinstance(x, Var) and is_ground(x):
             value = _value(x, sigma, state)
-            if value is not None:
+            if value is not None and state.in_universe(value):
                 yield {**sigma, y: value}
             return
         unbound = variables(x) | variables(y)

@@ -234,14 +234,19 @@ def _method_variables(domain):
     return out
 
 
+def _flexible(t) -> bool:
+    """Only an operator's own variables (renamed apart with '#') may be bound; the method's are fixed."""
+    return isinstance(t, Var) and "#" in t.name
+
+
 def _unify(a, b, sigma):
-    """Two-way unification (the variables of ``a`` and ``b`` are apart)."""
+    """Unification in which the calling method's variables are constants (they are distinct parameters)."""
     a, b = _walk(a, sigma), _walk(b, sigma)
     if a == b:
         return sigma
-    if isinstance(a, Var):
+    if _flexible(a):
         return {**sigma, a: b}
-    if isinstance(b, Var):
+    if _flexible(b):
         return {**sigma, b: a}
     if isinstance(a, tuple) and isinstance(b, tuple) and len(a) == len(b):
         for x, y in zip(a, b):
@@ -280,7 +285,8 @@ def element_ports(domain, term):
     params, ins, outs = _apart((params, ins, outs), name)
     sigma = {}
     for p, a in zip(params, term[1:]):
-        sigma = _unify(p, a, sigma) or sigma
+        bound = _unify(p, a, sigma)
+        sigma = sigma if bound is None else bound
     return tuple(_walk(p, sigma) for p in ins), tuple(_walk(p, sigma) for p in outs)
 
 
@@ -317,7 +323,8 @@ def method_port_findings(domain, m) -> list:
                                "which does not produce it (Section 4.8, condition 1)", m.pos))
     for label, _ in m.body:
         for port in io[label][0]:
-            fed = any(dst == label and _unify(p, port, {}) is not None for _, dst, p in m.channels) or any(
+            fed = any(dst == label and _unify(p, port, {}) is not None and _has(io[src][1], p)
+                      for src, dst, p in m.channels) or any(
                 lb == label and _unify(p, port, {}) is not None for lb, p in m.inputs)
             if not fed:
                 out.append(Finding("warning", "not-information-admissible",

@@ -149,6 +149,7 @@ class State:
         for fact in self._facts.values():
             self.by_pred.setdefault(fact.key[0], []).append(fact)
         self._universe = None
+        self._universe_set = None
         self._costs = None
         self._resources = None
 
@@ -176,6 +177,11 @@ class State:
                 atoms(fact.value, acc, seen)
             self._universe = acc
         return self._universe
+
+    def in_universe(self, term) -> bool:
+        if self._universe_set is None:
+            self._universe_set = set(self.universe)
+        return term in self._universe_set
 
     def cost_of(self, robot, ident):
         """The state's ``(cost R ID VALUE [on|off])`` for an instance, or ``None``."""

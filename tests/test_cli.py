@@ -5,21 +5,15 @@ import re
 
 import pytest
 
-from peisplan.cli import main
 
-from conftest import DATA, ROOT
+from conftest import run_cli, DATA, ROOT
 
 DOOR = os.path.join(DATA, "door.dom")
 DOOR_STATE = os.path.join(DATA, "door.state")
 LOCATED = re.compile(r"^peisplan: error: [^:\n]+:\d+:\d+: \S.*\n\Z")
 
 
-def run(capsys, *args):
-    with pytest.raises(SystemExit) as exc:
-        main(list(args))
-        raise SystemExit(0)
-    out, err = capsys.readouterr()
-    return exc.value.code or 0, out, err
+run = run_cli
 
 
 def write(tmp_path, name, text, mode="w"):

@@ -192,3 +192,176 @@ def test_exp2_laser_failed_leaves_only_the_two_expensive_configurations():
     configs = plan("exp2-carry-bar-laser-failed")
     assert [c["cost"] for c in configs] == [45, 45]
     assert "(follow-robot emil id26 pippi)" in names(plan("exp2-carry-bar-laser-failed", top=1)[0])
+
+
+# ------------------------------------------- PEIS-Home (Sections 5.4.5, 7.4, 7.5): single actions
+#
+# The configuration for an action is the configuration for its :execute goal.  These check the
+# configuration choices the thesis reports, in the scenario states (updated where the action
+# happens later in the plan).
+
+def configs_for(name, goal, *updates):
+    sc = peisplan.load_scenario(os.path.join(SCENARIOS, name + ".toml"))
+    state = sc.state
+    if updates:
+        extra = peisplan.parse_state("(state " + " ".join(updates) + ")")
+        state = state.updated([(f.key, f.value) for f in extra.facts])
+    goal_term = peisplan.read_goal(goal)
+    configs = peisplan.plan_configurations(sc.domain, state, goal_term, require_terminating=True)
+    return [peisplan.configuration_to_json(c) for c in configs]
+
+
+def test_exp3_goto_uses_the_tracker_cheapest_of_three_localizations():
+    configs = configs_for("exp3-smell-fridge", "(move-to-room pippi kitchen)")
+    assert [c["cost"] for c in configs] == [245, 435, 595]
+    tracker, astrid, odometry = configs
+    assert "(tracking-system tracker id32 pippi)" in names(tracker)
+    assert "(object-tracker astrid id45 pippi world)" in names(astrid)
+    assert "(odometry-localization pippi id17)" in names(odometry)
+
+
+def test_exp4_astrid_goto_uses_laser_scan_matching():
+    configs = configs_for("exp4-smell-fridge-astrid", "(move-to-room astrid kitchen)",
+                          "(docked astrid charger = f)")
+    assert [c["cost"] for c in configs] == [141, 150]
+    assert {"(laser astrid id42)", "(self-localization astrid id46)"} <= set(names(configs[0]))
+    assert not any("pippi" in n for c in configs for n in names(c))
+
+
+def test_exp5_tracker_failed_astrid_localizes_pippi():
+    configs = configs_for("exp5-reconfigure", "(move-to-room pippi kitchen)")
+    assert [c["cost"] for c in configs] == [435, 595]
+    assert sorted(configs[0]["robots"]) == ["astrid", "pippi"]
+    assert "(object-tracker astrid id45 pippi world)" in names(configs[0])
+
+
+def test_exp6_no_docking_configuration_in_the_dark_until_the_lamp_is_on():
+    assert configs_for("exp6-replan", "(dock-to-place pippi fridge)") == []
+    configs = configs_for("exp6-replan", "(dock-to-place pippi fridge)", "(light kitchen)")
+    assert len(configs) == 1
+    assert "(object-tracker pippi id11 fridge pippi)" in names(configs[0])
+
+
+def test_exp7_tracker_in_covered_rooms_laser_in_the_bedroom():
+    covered = configs_for("exp7-fetch-book", "(move-to-room astrid kitchen)")
+    assert [c["cost"] for c in covered] == [150, 221]
+    assert "(tracking-system tracker id32 astrid)" in names(covered[0])
+    bedroom = configs_for("exp7-fetch-book", "(move-to-place astrid bed)",
+                          "(in astrid = bedroom)", "(at astrid = bedroom)")
+    assert len(bedroom) == 1
+    assert "(self-localization astrid id46)" in names(bedroom[0])
+
+
+def test_newspaper_pippi_cannot_dock_to_the_bed_astrid_can():
+    after = ("(in pippi = bedroom)", "(at pippi = bedroom)", "(in astrid = bedroom)", "(at astrid = bedroom)")
+    assert configs_for("sec5.4.5-newspaper", "(dock-to-place pippi bed)", *after[:2]) == []
+    astrid = configs_for("sec5.4.5-newspaper", "(dock-to-place astrid bed)", *after[2:])
+    assert len(astrid) == 1 and "(laser astrid id47)" in names(astrid[0])
+
+
+def test_exp8_durations_give_270_s_sequential_and_230_s_parallel():
+    sc = peisplan.load_scenario(os.path.join(SCENARIOS, "exp8-get-milk.toml"))
+    d = {name: ops[0].duration for name, ops in sc.domain.actions.items()}
+    plan = ["goto", "open", "dock-to", "pick-up", "deliver", "undock", "close", "goto"]
+    assert sum(d[a] for a in plan) == 270
+    parallel = (max(d["goto"], d["open"], d["pick-up"]) + d["dock-to"] + d["deliver"] + d["undock"]
+                + max(d["close"], d["goto"]))
+    assert parallel == 230
+    assert d["open"] < d["pick-up"] < d["goto"]   # open finishes first, then pick-up (7.5.1 f, g)
+
+
+# --------------------------------- PEIS-Home action plans and configuration plans (Chapter 5, 7)
+
+from peisplan.config_plans import plan_task  # noqa: E402
+from peisplan.terms import term_str  # noqa: E402
+
+EXPECTED_PLANS = {
+    "exp3-smell-fridge": ["(goto pippi kitchen)", "(open fridge door)", "(dock-to pippi fridge)",
+                          "(smell pippi fridge)"],
+    "exp4-smell-fridge-astrid": ["(undock astrid charger)", "(goto astrid kitchen)", "(open fridge door)",
+                                 "(dock-to astrid fridge)", "(smell astrid fridge)"],
+    "exp5-reconfigure": ["(goto pippi kitchen)", "(open fridge door)", "(dock-to pippi fridge)",
+                         "(smell pippi fridge)"],
+    "exp6-replan": ["(turn-on lamp kitchen)", "(dock-to pippi fridge)", "(smell pippi fridge)"],
+    "exp7-fetch-book": ["(turn-on lamp kitchen)", "(goto astrid kitchen)", "(goto-position astrid table)",
+                        "(anchor astrid book1)", "(grasp astrid book1)", "(goto astrid living-room)",
+                        "(goto astrid bedroom)", "(goto-position astrid bed)", "(deliver astrid book1)"],
+    "exp8-get-milk": ["(goto astrid kitchen)", "(open fridge door)", "(dock-to astrid fridge)",
+                      "(pick-up fridge milk)", "(deliver fridge milk)", "(undock astrid fridge)",
+                      "(close fridge door)", "(goto astrid living-room)"],
+    "sec5.4.5-newspaper": ["(goto astrid living-room)", "(dock-to astrid entrance)", "(take astrid newspaper)",
+                           "(undock astrid entrance)", "(goto astrid bedroom)", "(dock-to astrid bed)",
+                           "(wake-up astrid johanna)"],
+}
+
+
+def task_result(name):
+    sc = peisplan.load_scenario(os.path.join(SCENARIOS, name + ".toml"))
+    assert sc.name == name and len(sc.tasks) == 1
+    return plan_task(sc.domain, sc.state, sc.tasks[0], timeout=60)
+
+
+def step_names(step):
+    return sorted(term_str(f.name) for f in step.configuration.functionalities)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED_PLANS))
+def test_action_plan_of_the_thesis(name):
+    result = task_result(name)
+    assert result.ok, result.reason
+    assert [term_str(s.action.head) for s in result.steps] == EXPECTED_PLANS[name]
+
+
+def test_exp3_configuration_plan():
+    steps = task_result("exp3-smell-fridge").steps
+    assert [s.configuration.cost for s in steps] == [245, 50, 365, 147]
+    assert "(tracking-system tracker id32 pippi)" in step_names(steps[0])
+    assert step_names(steps[1]) == ["(door fridge id21 open)"]
+    assert "(object-tracker pippi id11 fridge pippi)" in step_names(steps[2])
+    assert "(rfid-reader fridge id22 fridge)" in step_names(steps[3])
+
+
+def test_exp4_goto_with_laser_scan_matching():
+    steps = task_result("exp4-smell-fridge-astrid").steps
+    assert "(self-localization astrid id46)" in step_names(steps[1])
+
+
+def test_exp5_goto_with_astrid_tracking_pippi():
+    steps = task_result("exp5-reconfigure").steps
+    assert "(object-tracker astrid id45 pippi world)" in step_names(steps[0])
+
+
+def test_exp6_first_plan_fails_on_dock_to():
+    result = task_result("exp6-replan")
+    assert result.failures
+    assert term_str(result.failures[0].action.head) == "(dock-to pippi fridge)"
+
+
+def test_newspaper_first_plan_fails_on_pippi_docking_to_the_bed():
+    result = task_result("sec5.4.5-newspaper")
+    first = result.failures[0]
+    assert term_str(first.action.head) == "(dock-to pippi bed)"
+    assert [term_str(a.head) for a in first.plan] == [
+        "(dock-to pippi entrance)", "(take pippi newspaper)", "(undock pippi entrance)",
+        "(goto pippi bedroom)", "(dock-to pippi bed)", "(wake-up pippi johanna)"]
+    assert "(laser astrid id47)" in step_names(result.steps[5])
+
+
+def test_exp7_tracker_then_laser_in_the_bedroom():
+    steps = task_result("exp7-fetch-book").steps
+    assert "(tracking-system tracker id32 astrid)" in step_names(steps[1])
+    assert "(rfid-reader table id61 book1)" in step_names(steps[3])
+    assert "(self-localization astrid id46)" in step_names(steps[7])
+
+
+def test_exp8_parallel_schedule_230_s_against_270_s():
+    from peisplan.parallel import actions_from_steps
+    from peisplan.schedule import merged_schedule
+
+    sc = peisplan.load_scenario(os.path.join(SCENARIOS, "exp8-get-milk.toml"))
+    result = plan_task(sc.domain, sc.state, sc.tasks[0], timeout=60)
+    s = merged_schedule(actions_from_steps(result.steps), sc.state, task=sc.tasks[0])
+    assert s.complete and s.task_reached
+    assert (s.makespan, s.sequential_makespan) == (230, 270)
+    first = {k if isinstance(k, str) else term_str(k) for k in s.phases[0].running}
+    assert first == {"(goto astrid kitchen)", "(open fridge door)", "(pick-up fridge milk)"}

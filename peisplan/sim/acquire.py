@@ -14,7 +14,8 @@ from .geometry import rect_center
 from .sensors import CAMERA_KINDS
 from .world import World
 
-PREDICATE_ORDER = ("robot", "peis", "room", "door", "connects", "conn", "place", "object", "person",
+PREDICATE_ORDER = ("robot", "peis", "room", "door", "connects", "conn", "place", "dockable", "object", "person",
+                   "has-door", "covers",
                    "funct", "cost", "re", "in", "at", "docked", "open", "light", "blocked", "have-object",
                    "visible")
 _RANK = {p: i for i, p in enumerate(PREDICATE_ORDER)}
@@ -31,7 +32,9 @@ def fact_key(fact: str) -> tuple[int, str]:
 
 
 def structure_facts(world: World) -> list[str]:
-    """What the spec declares: robots, devices, rooms, doors and their connections, places, objects, persons."""
+    """What the spec declares: robots, devices, rooms, doors and their connections, places (and which are
+    docking places), objects, persons, which devices have a motorised door and which rooms a ceiling
+    tracker covers."""
     spec = world.spec
     facts = [f"(robot {r})" for r in world.robots()]
     facts += [f"(peis {d})" for d in world.robots() + sorted(spec["devices"])]
@@ -43,8 +46,14 @@ def structure_facts(world: World) -> list[str]:
         if door not in blocked:
             facts += [f"(conn {a} {b})", f"(conn {b} {a})"]
     facts += [f"(place {p} {info['room']})" for p, info in spec["places"].items()]
+    facts += [f"(dockable {p})" for p, info in spec["places"].items() if info["dockable"]]
     facts += [f"(object {o})" for o in world.objects()]
     facts += [f"(person {p})" for p in spec["persons"]]
+    for device, info in sorted(spec["devices"].items()):
+        if info["kind"] == "fridge":
+            facts.append(f"(has-door {device} door)")  # its motorised door: (open fridge door)
+        elif info["kind"] == "tracker":
+            facts += [f"(covers {device} {room})" for room in info["rooms"]]
     return facts
 
 
@@ -96,8 +105,9 @@ def situation_facts(world: World) -> list[str]:
     return facts
 
 
-def _observers(world: World) -> list[tuple[str, tuple[float, float, float], float]]:
-    """Robots and devices carrying a camera: eye point of the longest-ranged one, and that range."""
+def _observers(world: World) -> list[tuple[str, tuple[float, float, float], float, float]]:
+    """Robots and devices carrying a camera: eye point of the longest-ranged one, its range and its
+    minimum range (the thesis's cameras measured nothing closer than 2 m)."""
     out = []
     carriers = [(r, world.spec["robots"][r]) for r in world.robots()] + sorted(world.spec["devices"].items())
     for name, carrier in carriers:
@@ -106,12 +116,13 @@ def _observers(world: World) -> list[tuple[str, tuple[float, float, float], floa
             continue
         best = max(cams, key=lambda c: c["range"])
         x, y, _ = world.position(name)
-        out.append((name, (x, y, best["height"]), best["range"]))
+        out.append((name, (x, y, best["height"]), best["range"], best["min_range"]))
     return out
 
 
 def visibility_facts(world: World) -> list[str]:
-    """``(visible A B)``: B is within range of A's camera with a clear line of sight (any bearing, any light).
+    """``(visible A B)``: B is within range of A's camera (and not closer than its ``min_range``) with a
+    clear line of sight (any bearing, any light).
 
     Observers are camera carriers (what B is: a door, robot, object, person or a device with a
     body) and ceiling trackers (robots, persons and objects in the rooms they cover).
@@ -120,13 +131,13 @@ def visibility_facts(world: World) -> list[str]:
     bodied = [d for d, info in sorted(spec["devices"].items())
               if info["kind"] == "fridge" or info.get("rect") is not None]
     queries = []
-    for observer, eye, reach in _observers(world):
+    for observer, eye, reach, nearest in _observers(world):
         targets = sorted(spec["doors"]) + [r for r in world.robots() if r != observer]
         targets += [o for o in world.objects() if world.holder_of(o) != observer]
         targets += sorted(spec["persons"]) + [d for d in bodied if d != observer]
         for target in targets:
             tx, ty, _ = world.target_point(target, eye[2])
-            if math.hypot(tx - eye[0], ty - eye[1]) <= reach:
+            if nearest <= math.hypot(tx - eye[0], ty - eye[1]) <= reach:
                 queries.append((observer, eye, target))
     for tracker, info in sorted(spec["devices"].items()):
         if info["kind"] != "tracker":

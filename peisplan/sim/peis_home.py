@@ -4,8 +4,9 @@ About 25 m²: a living-room on the west, a small kitchen (north-east) and a bedr
 each opening onto the living-room (Figure 7.2: Door1 kitchen/living-room, Door2
 living-room/bedroom). The devices are those of Section 7.2.2; functionality instances, ids and costs
 follow Figure 7.17 (the Experiment 3 state), extended where later experiments need more: Astrid's
-gripper and odour classifier (Experiments 4 and 7), the Fridge manipulator (Experiment 8), the lamps,
-the ambient light sensor and the Table's RFID reader. Scenarios start from it with
+gripper, odour classifier and active anchoring (Experiments 4 and 7), Pippi's RFID reader and
+dead-reckoning localization (Experiment 3's options), the Fridge manipulator (Experiment 8), the
+lamps, the ambient light sensor and the Table's RFID reader. Scenarios start from it with
 ``base = "peis-home"`` and override any part.
 """
 
@@ -98,6 +99,8 @@ PEIS_HOME: dict = {
                 "id14": {"type": "e-nose", "cost": 50},
                 "id15": {"type": "odor-classifier", "cost": 40},
                 "id16": {"type": "wheel-actuators", "cost": 60},
+                "id17": {"type": "odometry-localization"},
+                "id18": {"type": "rfid-reader", "cost": 60},
             },
         },
         "emil": {
@@ -139,6 +142,7 @@ PEIS_HOME: dict = {
                 "id48": {"type": "gripper", "cost": 10},
                 "id49": {"type": "e-nose", "cost": 50},
                 "id50": {"type": "odor-classifier", "cost": 40},
+                "id55": {"type": "active-anchoring", "cost": 1},
             },
         },
     },

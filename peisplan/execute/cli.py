@@ -1,0 +1,91 @@
+"""``peisplan execute SCENARIO``: run a scenario's goal or task in the simulated PEIS-Home.
+
+Progress goes to stderr (a line per action, failure, re-configuration, re-plan and scenario event;
+on a terminal also a status line with the simulated time and the running actions); ``--json``
+prints the outcome on stdout. Exit status 0 when every goal and task was achieved, 1 when one
+failed, 2 on bad input (one ``peisplan: error: FILE:LINE:COL: message`` line).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+from ..errors import InputError, UnsolvableError
+
+LINE_EVENTS = {
+    "action_start": lambda f: f"start   {f['action']}",
+    "action_done": lambda f: f"done    {f['action']}",
+    "action_failed": lambda f: f"FAILED  {f['action']}: {f.get('reason', '')}",
+    "functionality_failed": lambda f: f"failure {f['device']}/{f['id']} ({f.get('functionality', '')}): "
+                                      f"{f.get('reason', '')}",
+    "reconfigure": lambda f: f"re-configure {f.get('action', '')}: {', '.join(f.get('replaced', []))} -> "
+                             f"{', '.join(f.get('by', []))}",
+    "replan": lambda f: f"re-plan: {' '.join(f.get('actions', []))}",
+    "plan": lambda f: f"plan    {' '.join(f.get('actions', []))}",
+    "scenario_event": lambda f: f"event   {f['label']}",
+    "task_end": lambda f: f"task    {f['outcome']}: {f.get('reason', '')}",
+}
+
+
+class Progress:
+    """The stderr display: one line per event worth reading, and a status line on a terminal."""
+
+    def __init__(self, stream=None) -> None:
+        self.stream = stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.running: list = []
+
+    def event(self, t: float, kind: str, fields: dict) -> None:
+        if kind == "action_start" and fields["action"] not in self.running:
+            self.running.append(fields["action"])
+        elif kind in ("action_done", "action_failed") and fields["action"] in self.running:
+            self.running.remove(fields["action"])
+        line = LINE_EVENTS.get(kind)
+        if line is None:
+            return
+        clear = "\r\x1b[K" if self.tty else ""
+        self.stream.write(f"{clear}[{t:8.1f} s] {line(fields)}\n")
+        if self.tty and self.running:
+            self.stream.write(f"[{t:8.1f} s] running: {', '.join(self.running)}")
+        self.stream.flush()
+
+    def finish(self) -> None:
+        if self.tty:
+            self.stream.write("\r\x1b[K")
+            self.stream.flush()
+
+
+@click.command("execute")
+@click.argument("scenario", type=click.Path())
+@click.option("--trace", "trace_path", type=click.Path(), metavar="FILE",
+              help="Trace file to write (default traces/<scenario>-<time>.mcap).")
+@click.option("--sequential", is_flag=True, help="One action at a time (Figure 5.8), no merged configurations.")
+@click.option("--seed", type=click.IntRange(min=0), help="Seed of the sensor noise (overrides [simulation] seed).")
+@click.option("--json", "as_json", is_flag=True, help="Print the outcome as JSON on stdout.")
+def execute_command(scenario, trace_path, sequential, seed, as_json):
+    """Execute a scenario in the simulated PEIS-Home: acquire, plan, deploy, monitor, re-configure, re-plan."""
+    from ..trace.errors import TraceError
+    from .run import default_trace_path, execute
+    from .scenario import load_execution
+
+    execution = load_execution(scenario)
+    trace = trace_path or default_trace_path(execution.name)
+    progress = Progress()
+    try:
+        result = execute(execution, parallel=not sequential, seed=seed, trace=trace, progress=progress)
+    except TraceError as exc:
+        raise InputError(f"cannot write the trace: {exc}") from None
+    except OSError as exc:
+        raise InputError(f"cannot write the trace {trace}: {exc.strerror or exc}") from None
+    finally:
+        progress.finish()
+    click.echo(f"peisplan: {result['outcome']} in {result['makespan']:.1f} s simulated "
+               f"({result['sim_time'] / max(result['wall_time'], 1e-9):.0f}x real time); trace {trace}", err=True)
+    if as_json:
+        keys = ("outcome", "reason", "makespan", "actions", "reconfigurations", "replans", "trace")
+        click.echo(json.dumps({k: result[k] for k in keys}, indent=2))
+    if result["outcome"] != "success":
+        raise UnsolvableError(f"execution failed: {result['reason']}")

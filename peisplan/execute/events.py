@@ -1,0 +1,194 @@
+"""Scenario events: what the experimenter does to the running ecology (the top row of Figures 7.13,
+7.19, 7.22, 7.27), at a simulated time or when an action has started, finished or failed.
+
+``[[events]]`` entries are parsed here with located errors; :class:`EventQueue` says which are due.
+What an event does to the world is the session's business (it owns the world and the deployment).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+
+from ..errors import InputError, Pos
+from ..loader import read_goal, read_task
+from ..terms import term_str
+
+KINDS = {
+    "fail": ("device", "id"),            # set the failure tuple of a functionality instance
+    "light-off": ("lamp",),              # switch a lamp off
+    "light-on": ("lamp",),               # switch it on again
+    "remove-robot": ("robot",),          # take a robot out of the ecology (switched off)
+    "block-door": ("door",),             # put an obstacle in a door
+    "unblock-door": ("door",),
+    "place-robot": ("robot", "pose"),    # the experimenter carries a robot to a pose [x, y, heading°]
+    "goal": ("goal",),                   # assign a configuration goal (Chapter 4)
+    "task": ("task",),                   # assign a task (Chapter 5)
+}
+CONDITIONS = ("started", "done", "failed")
+KEYS = {"label", "kind", "at", "when", "delay", "reason"} | {k for ks in KINDS.values() for k in ks}
+
+
+@dataclass(frozen=True)
+class ScenarioEvent:
+    """One ``[[events]]`` entry, validated."""
+
+    index: int
+    label: str
+    kind: str
+    at: float | None = None               # absolute simulated time
+    when: tuple | None = None             # (condition, action text)
+    delay: float = 0.0
+    fields: dict = field(default_factory=dict)   # kind-specific: device, id, lamp, robot, door, pose, reason
+    goal: tuple | None = None
+    task: tuple | None = None
+    text: str = ""                        # the goal or task as written
+
+    def record(self) -> dict:
+        """The fields of its ``scenario_event`` trace record."""
+        out = {"label": self.label, "kind": self.kind, **self.fields}
+        if self.text:
+            out[self.kind] = self.text
+        return out
+
+
+def _event_block(text: str, index: int) -> tuple:
+    """Start and end offsets of the ``index``-th ``[[events]]`` table in the TOML text."""
+    headers = [m.start() for m in re.finditer(r"^[ \t]*\[\[events\]\]", text, re.M)]
+    if index >= len(headers):
+        return 0, len(text)
+    start = headers[index]
+    body = text.find("\n", start)
+    body = len(text) if body < 0 else body
+    nxt = re.compile(r"^[ \t]*\[", re.M).search(text, body)
+    return start, nxt.start() if nxt else len(text)
+
+
+def event_pos(path: str, text: str, index: int, key: str | None = None, *, value: bool = False) -> Pos:
+    """Where an event, one of its keys, or (``value``) the inside of the first string after that
+    key is written."""
+    start, end = _event_block(text, index)
+    offset = start + len(text[start:end]) - len(text[start:end].lstrip(" \t"))
+    if key is not None:
+        m = re.compile(rf"^([ \t]*){re.escape(key)}[ \t]*=", re.M).search(text, start, end)
+        if m:
+            offset = m.start() + len(m.group(1))
+            if value:
+                q = re.compile(r"[\"']").search(text, m.end(), end)
+                offset = q.end() if q and "\n" not in text[m.end():q.start()] else m.end()
+    line = text.count("\n", 0, offset) + 1
+    col = offset - (text.rfind("\n", 0, offset) + 1) + 1
+    return Pos(path, line, col)
+
+
+def parse_events(raw, path: str, text: str, domain) -> list:
+    """The validated ``[[events]]`` of a scenario (an empty list if there are none)."""
+    if raw is None:
+        return []
+    if not isinstance(raw, list) or not all(isinstance(e, dict) for e in raw):
+        raise InputError("'events' must be an array of tables: [[events]]", Pos(path, 1, 1))
+    return [_parse_event(i, e, path, text, domain) for i, e in enumerate(raw)]
+
+
+def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent:
+    def bad(message, key=None):
+        raise InputError(f"event {i + 1}: {message}", event_pos(path, text, i, key))
+
+    for key in e:
+        if key not in KEYS:
+            bad(f"unknown key '{key}' (known: {', '.join(sorted(KEYS))})", key)
+    kind = e.get("kind")
+    if kind not in KINDS:
+        bad(f"'kind' must be one of {', '.join(KINDS)}", "kind" if "kind" in e else None)
+    label = e.get("label", kind)
+    if not isinstance(label, str) or not label:
+        bad("'label' must be a non-empty string", "label")
+    at, when = e.get("at"), e.get("when")
+    if (at is None) == (when is None):
+        bad("give exactly one of 'at' (simulated seconds) and 'when' ({started|done|failed = ACTION})")
+    if at is not None and (isinstance(at, bool) or not isinstance(at, (int, float)) or not at >= 0):
+        bad("'at' must be a number of seconds >= 0", "at")
+    cond = None
+    if when is not None:
+        if not isinstance(when, dict) or len(when) != 1 or next(iter(when)) not in CONDITIONS \
+                or not isinstance(next(iter(when.values())), str):
+            bad("'when' must be one of {started = ACTION}, {done = ACTION}, {failed = ACTION}", "when")
+        (c, action), = when.items()
+        cond = (c, term_str(read_goal(action, path, _value_start(path, text, i, "when"))))
+    delay = e.get("delay", 0.0)
+    if isinstance(delay, bool) or not isinstance(delay, (int, float)) or not delay >= 0 or not math.isfinite(delay):
+        bad("'delay' must be a number of seconds >= 0", "delay")
+    fields = {}
+    for key in KINDS[kind]:
+        if key not in e:
+            bad(f"a '{kind}' event needs '{key}'")
+        value = e[key]
+        if key == "pose":
+            if not (isinstance(value, list) and len(value) == 3 and
+                    all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+                bad("'pose' must be [x, y, heading in degrees]", key)
+            fields[key] = [float(v) for v in value]
+        elif key not in ("goal", "task"):
+            if not isinstance(value, str) or not value:
+                bad(f"'{key}' must be a name", key)
+            fields[key] = value.lower()
+    if "reason" in e:
+        if not isinstance(e["reason"], str):
+            bad("'reason' must be a string", "reason")
+        fields["reason"] = e["reason"]
+    goal = task = None
+    written = ""
+    if kind == "goal":
+        if not isinstance(e["goal"], str):
+            bad("'goal' must be a string such as \"(do-cross-door emil door1)\"", "goal")
+        goal = read_goal(e["goal"], path, _value_start(path, text, i, "goal"))
+        if domain.kind_of(goal[0]) not in ("method", "functionality"):
+            raise InputError(f"goal {term_str(goal)} names no method or functionality of the domain",
+                             event_pos(path, text, i, "goal"))
+        written = term_str(goal)
+    elif kind == "task":
+        if not isinstance(e["task"], str):
+            bad("'task' must be a formula string", "task")
+        task = read_task(e["task"], path, _value_start(path, text, i, "task"))
+        written = e["task"]
+    return ScenarioEvent(index=i, label=label, kind=kind, at=None if at is None else float(at), when=cond,
+                         delay=float(delay), fields=fields, goal=goal, task=task, text=written)
+
+
+def _value_start(path: str, text: str, index: int, key: str) -> tuple:
+    p = event_pos(path, text, index, key, value=True)
+    return (p.line, p.col)
+
+
+class EventQueue:
+    """Which scenario events are due: each fires once, at its time or ``delay`` after its condition
+    first held; events due at the same time fire in file order."""
+
+    def __init__(self, events) -> None:
+        self.pending = list(events)
+        self.fired: list = []
+        self._seen: dict[tuple, float] = {}
+
+    def notice(self, condition: str, action: str, t: float) -> None:
+        """An action started, finished or failed (the first occurrence counts)."""
+        self._seen.setdefault((condition, action), t)
+
+    def fire_time(self, event: ScenarioEvent) -> float | None:
+        if event.at is not None:
+            return event.at + event.delay
+        t = self._seen.get(event.when)
+        return None if t is None else t + event.delay
+
+    def due(self, t: float) -> list:
+        ready = [(self.fire_time(e), e.index, e) for e in self.pending]
+        ready = sorted((x for x in ready if x[0] is not None and x[0] <= t + 1e-9), key=lambda x: (x[0], x[1]))
+        for _, _, e in ready:
+            self.pending.remove(e)
+            self.fired.append(e)
+        return [e for _, _, e in ready]
+
+    def next_time(self) -> float | None:
+        """The earliest time a pending event is scheduled for (None if none is, yet)."""
+        times = [x for x in (self.fire_time(e) for e in self.pending) if x is not None]
+        return min(times) if times else None

@@ -1,0 +1,127 @@
+"""Planning during execution, with the memory of what failed where (Sections 5.5 and 7.4.4).
+
+A functionality that failed on its own (a tracker that lost its target, an object-tracker in the
+dark) is excluded when configurations are generated *in the state it failed in*, and only there:
+"the object-tracking functionality is not excluded ... since the state it failed in is different
+from the state it is now considered for" (Experiment 6). A failure tuple set by the operator is
+different: it stays in the acquired state as ``(failed R ID)`` (Experiment 5). The loosely coupled
+loop of Figure 5.2 is run here with a configuration generator that applies those exclusions.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+from ..action_planner import DEFAULT_MAX_LENGTH, ActionPlanner, PlanningTimeout, state_key
+from ..config_planner import plan_configurations
+from ..config_plans import (DEFAULT_CONFIGS_PER_ACTION, TASK_FAILS, ConfigurationGenerator, ConfigurationReads,
+                            TaskResult, TaskStats, generate_configuration_plan)
+from ..merge import admissibility_reason, mark
+from ..model import TRUE
+
+PLANNING_TIMEOUT = 60.0
+
+
+class Exclusions:
+    """Instances excluded in the (acquired) states they failed in."""
+
+    def __init__(self) -> None:
+        self._by_state: dict = {}
+
+    def add(self, state, device: str, fid: str) -> None:
+        self._by_state.setdefault(state_key(state), []).append((device, fid))
+
+    def apply(self, state):
+        """``state`` with ``(failed R ID)`` for what failed in exactly this state."""
+        failed = self._by_state.get(state_key(state))
+        if not failed:
+            return state
+        return state.updated([(("failed", d, i), TRUE) for d, i in failed])
+
+
+class ExcludingGenerator(ConfigurationGenerator):
+    """GENERATE-CONFIGURATIONS that honours :class:`Exclusions`."""
+
+    def __init__(self, domain, exclusions: Exclusions, **options) -> None:
+        super().__init__(domain, **options)
+        self.exclusions = exclusions
+
+    def __call__(self, action, state, *, key=None, **options):
+        excluded = self.exclusions.apply(state)
+        if excluded is not state:
+            return super().__call__(action, excluded, **options)
+        return super().__call__(action, state, key=key, **options)
+
+
+def plan_task(domain, state, task, exclusions: Exclusions, *, timeout: float = PLANNING_TIMEOUT) -> TaskResult:
+    """The loop of Figure 5.2 from ``state``: plan actions, turn the plan into a configuration plan,
+    remove the action that had none, and plan again. The removal is the core's
+    (:func:`peisplan.config_plans.plan_task`, ``removal="configuration"``: in every state that
+    agrees on what configuring it reads), except where an exclusion caused the failure: there
+    only that edge goes."""
+    deadline = time.monotonic() + timeout
+    stats = TaskStats()
+    result = TaskResult(task=task, mode="loose", steps=(), cost=None, stats=stats)
+    try:
+        planner = ActionPlanner(domain, state, task, max_length=DEFAULT_MAX_LENGTH, deadline=deadline)
+        generate = ExcludingGenerator(domain, exclusions, r=DEFAULT_CONFIGS_PER_ACTION, stats=stats,
+                                      deadline=deadline)
+        reads = ConfigurationReads(domain, state)
+        while True:
+            plan = planner.plan()
+            if plan is None:
+                result.reason = ("the task is unreachable from the current state" if planner.unreachable else
+                                 "no action plan with configurations for every action")
+                if result.failures:
+                    result.reason += f"; the last failure: {result.failures[-1].describe()}"
+                return result
+            stats.action_plans += 1
+            steps, failure = generate_configuration_plan(plan.actions, plan.states[0], task, generate)
+            if steps is not None:
+                result.steps, result.cost = steps, plan.cost
+                return result
+            result.failures.append(failure)
+            k = failure.position - 1
+            at, action = plan.states[k], plan.actions[k]
+            general = failure.state is not None and not failure.reason.startswith(TASK_FAILS) and \
+                state_key(failure.state) == state_key(at) and exclusions.apply(at) is at
+            if general:      # no configuration anywhere configuration planning reads the same (as the core)
+                planner.remove_where(at, action, reads(action))
+            else:            # an exclusion made it fail here: only this edge
+                planner.remove(at, action)
+    except PlanningTimeout as exc:
+        result.steps, result.reason, result.timed_out = (), f"{exc} ({timeout:g} s)", True
+        return result
+
+
+def configurations_for(domain, action, state, exclusions: Exclusions) -> tuple:
+    """Configurations for one ground action in the current state, cheapest first, and why there are
+    none (Algorithm 5.3, step 3)."""
+    generate = ExcludingGenerator(domain, exclusions, r=DEFAULT_CONFIGS_PER_ACTION)
+    return generate(action, state)
+
+
+def continuing_configurations(domain, action, state, exclusions: Exclusions) -> list:
+    """Configurations that can take over a *running* action (a re-configuration, Section 5.5.6): its
+    start preconditions are not checked again — the goto that is half-way into the bedroom may go on
+    — but it still needs a terminating functionality and must not contradict its results."""
+    configs = plan_configurations(domain, exclusions.apply(state), list(action.execute), top=DEFAULT_CONFIGS_PER_ACTION,
+                                  require_terminating=True, fixed_post=dict(action.effects))
+    return [replace(c, extra_postconditions=tuple(action.effects)) for c in configs]
+
+
+def without_start_conditions(config):
+    """A stored configuration as it would continue a running action (see above)."""
+    return replace(config, extra_preconditions=())
+
+
+def goal_configurations(domain, goal, state, exclusions: Exclusions) -> list:
+    """Configurations for a configuration goal (Chapter 4) in the current state, cheapest first."""
+    return plan_configurations(domain, exclusions.apply(state), goal, top=DEFAULT_CONFIGS_PER_ACTION,
+                               require_terminating=True)
+
+
+def inadmissible(config, key: str, state) -> str | None:
+    """Why a configuration may not be deployed in ``state`` now (step 6, Section 5.5.4), or None."""
+    return admissibility_reason(mark(config, key), state)

@@ -1,0 +1,55 @@
+"""One execution from start to end: the session, the top-level process and the trace file.
+
+:func:`execute` is what ``peisplan execute`` and ``peisplan bench execute`` call. The trace's
+metadata and content depend on the scenario, the seed, the step and the mode only — never on the
+wall clock — so the same inputs give the same events.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+
+from ..trace import TraceWriter
+from .process import TopLevel
+from .runtime import check_domain_implemented
+from .session import Session
+
+
+def default_trace_path(name: str, directory: str = "traces") -> str:
+    """``traces/<scenario>-<local time>.mcap`` (only the file name carries the wall clock)."""
+    return os.path.join(directory, f"{name}-{time.strftime('%Y%m%d-%H%M%S')}.mcap")
+
+
+def execute(execution, *, parallel: bool = True, seed: int | None = None, trace: str | None = None,
+            progress=None) -> dict:
+    """Run a loaded scenario (:func:`peisplan.execute.scenario.load_execution`); the ``--json`` result
+    plus ``sim_time``, ``wall_time``, ``messages`` and the run's ``events``."""
+    check_domain_implemented(execution.scenario.domain)
+    if seed is not None:
+        execution = dataclasses.replace(execution, seed=seed)
+    writer = None
+    if trace is not None:
+        os.makedirs(os.path.dirname(os.path.abspath(trace)), exist_ok=True)
+        writer = TraceWriter(trace, scenario=execution.name, metadata={
+            "seed": execution.seed, "step": execution.step, "mode": "parallel" if parallel else "sequential",
+            "scenario": execution.name})
+    started = time.perf_counter()
+    try:
+        session = Session(execution, writer=writer, progress=progress)
+        try:
+            outcome = TopLevel(session, parallel=parallel).run()
+            sim_time = session.time
+            messages = session.recorder.messages
+            events = session.recorder.events
+        finally:
+            session.close()
+    finally:
+        if writer is not None:
+            writer.close()
+    wall = time.perf_counter() - started
+    result = outcome.as_dict()
+    result["trace"] = trace
+    result.update(sim_time=sim_time, wall_time=wall, messages=messages, events=events)
+    return result

@@ -1,0 +1,147 @@
+"""The parts of a scenario that only execution reads: ``[world]``, ``[simulation]``, ``[[events]]``.
+
+``peisplan.scenario`` keeps them in ``Scenario.extra``; here they are validated, every error an
+``InputError`` at the line of the TOML key it is about (the world's own messages name the key
+path, e.g. ``world.robots.pippi.pose``). ``[simulation]`` takes, besides the simulator's ``step``,
+``seed`` and ``max_time`` (docs/world.md), the static state merged under the acquired one:
+``static`` (state files, relative to the scenario) and ``facts`` (inline facts).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+
+from ..errors import InputError, Pos
+from ..loader import load_state
+from ..parser import parse_state
+from ..scenario import Scenario, load_scenario, read_scenario_table
+from ..sim import WorldSpecError, load_world_spec, parse_simulation
+from .events import event_pos, parse_events
+
+STATIC_KEYS = ("static", "facts")
+
+
+@dataclass
+class Execution:
+    """A scenario ready to run: the planning problem, the world, the clock, the events."""
+
+    scenario: Scenario
+    world: dict                 # validated world spec
+    step: float
+    seed: int
+    max_time: float
+    static: object              # State: facts the world does not report (merged under the acquired ones)
+    events: list                # ScenarioEvent
+    text: str
+
+    @property
+    def name(self) -> str:
+        return self.scenario.name
+
+
+def key_path_pos(path: str, text: str, key_path: str) -> Pos:
+    """The line of a dotted key path (``world.robots.pippi.pose``) in TOML text: its table header
+    or its ``key =`` line, else the nearest enclosing one written."""
+    parts = [p for p in re.split(r"\.(?![^\[]*\])", re.sub(r"\[\d+\]", "", key_path)) if p]
+    for k in range(len(parts), 0, -1):
+        header = re.compile(rf"^[ \t]*\[{re.escape('.'.join(parts[:k]))}\][ \t]*$", re.M).search(text)
+        if header:
+            if k < len(parts):
+                end = re.compile(r"^[ \t]*\[", re.M).search(text, header.end())
+                stop = end.start() if end else len(text)
+                key = re.compile(rf"^[ \t]*{re.escape(parts[k])}[ \t.=]", re.M).search(text, header.end(), stop)
+                if key:
+                    return _pos(path, text, key.start())
+            return _pos(path, text, header.start())
+        if k >= 2:
+            dotted = re.compile(rf"^[ \t]*{re.escape('.'.join(parts[k - 1:]))}[ \t]*=", re.M)
+            parent = re.compile(rf"^[ \t]*\[{re.escape('.'.join(parts[:k - 1]))}\]", re.M).search(text)
+            if parent:
+                m = dotted.search(text, parent.end())
+                if m:
+                    return _pos(path, text, m.start())
+    return Pos(path, 1, 1)
+
+
+def _pos(path: str, text: str, offset: int) -> Pos:
+    line = text.count("\n", 0, offset) + 1
+    head = text.rfind("\n", 0, offset) + 1
+    col = offset - head + 1 + len(text[offset:]) - len(text[offset:].lstrip(" \t"))
+    return Pos(path, line, min(col, len(text[head:].split("\n", 1)[0]) + 1))
+
+
+def load_execution(path: str) -> Execution:
+    """Read a scenario for ``peisplan execute``: the core scenario plus world, simulation and events."""
+    sc = load_scenario(path)
+    table, text = read_scenario_table(path)
+    if "world" not in table:
+        raise InputError("this scenario has no [world] table; peisplan execute needs one (docs/scenarios.md)",
+                         Pos(path, 1, 1))
+    try:
+        world = load_world_spec(table["world"])
+    except WorldSpecError as exc:
+        raise InputError(str(exc), key_path_pos(path, text, exc.key_path)) from None
+    simulation = table.get("simulation", {})
+    if not isinstance(simulation, dict):
+        raise InputError("'simulation' must be a table", key_path_pos(path, text, "simulation"))
+    static = _static_state(simulation, path, text)
+    try:
+        sim = parse_simulation({k: v for k, v in simulation.items() if k not in STATIC_KEYS})
+    except WorldSpecError as exc:
+        raise InputError(f"{exc} (also allowed: {', '.join(STATIC_KEYS)})",
+                         key_path_pos(path, text, exc.key_path)) from None
+    events = parse_events(table.get("events"), path, text, sc.domain)
+    for event in events:
+        _check_names(event, world, path, text)
+    if sc.goal is None and not sc.tasks and not any(e.kind in ("goal", "task") for e in events):
+        raise InputError("nothing to execute: give a goal or a task (or an event that assigns one)", Pos(path, 1, 1))
+    return Execution(scenario=sc, world=world, step=sim["step"], seed=sim["seed"], max_time=sim["max_time"],
+                     static=static, events=events, text=text)
+
+
+def _static_state(simulation: dict, path: str, text: str):
+    files = simulation.get("static", [])
+    if isinstance(files, str):
+        files = [files]
+    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+        raise InputError("'simulation.static' must be a state file or a list of them",
+                         key_path_pos(path, text, "simulation.static"))
+    facts = simulation.get("facts", [])
+    if isinstance(facts, str):
+        facts = [facts]
+    if not isinstance(facts, list) or not all(isinstance(f, str) for f in facts):
+        raise InputError("'simulation.facts' must be a list of facts such as \"(object fridge)\"",
+                         key_path_pos(path, text, "simulation.facts"))
+    base = os.path.dirname(os.path.abspath(path))
+    state = load_state([os.path.relpath(os.path.join(base, f)) for f in files]) if files else parse_state("(state)")
+    if facts:
+        where = key_path_pos(path, text, "simulation.facts")
+        try:
+            extra = parse_state("(state " + " ".join(facts) + ")", f"{path}:{where.line}")
+        except InputError as exc:
+            raise InputError(f"in simulation.facts: {exc.message}", where) from None
+        state = state.updated([(f.key, f.value) for f in extra.facts])
+    return state
+
+
+def _check_names(event, world: dict, path: str, text: str) -> None:
+    """The robots, devices, lamps and doors an event names must exist in the world."""
+    f = event.fields
+    where = {"fail": "device", "light-off": "lamp", "light-on": "lamp", "remove-robot": "robot",
+             "place-robot": "robot", "block-door": "door", "unblock-door": "door"}.get(event.kind)
+    if where is None:
+        return
+    name = f[where]
+    ok = {"device": name in world["robots"] or name in world["devices"],
+          "lamp": world["devices"].get(name, {}).get("kind") == "lamp",
+          "robot": name in world["robots"], "door": name in world["doors"]}[where]
+    if not ok:
+        raise InputError(f"event {event.index + 1}: the world has no {where} named {name!r}",
+                         event_pos(path, text, event.index, where))
+    if event.kind == "fail":
+        carrier = world["robots"].get(name) or world["devices"][name]
+        if f["id"] not in carrier["functionalities"]:
+            raise InputError(f"event {event.index + 1}: {name} has no functionality instance {f['id']!r}",
+                             event_pos(path, text, event.index, "id"))

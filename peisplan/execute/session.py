@@ -1,0 +1,138 @@
+"""One execution's running parts: the world, the fabric, the devices, the deployment and the clock.
+
+:meth:`Session.run` steps the simulation — the world, the scenario's events, every deployed
+functionality that is due — until a functionality signals done or failed. :meth:`Session.acquire`
+is state acquisition (Sections 4.9.1, 5.5.1): what the world shows, what the devices announce on
+the fabric, the failure tuples set so far, merged over the scenario's static facts, and what
+finished actions achieved that no sensor reports (their results, as the functionalities posted
+them).
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..parser import parse_state
+from ..sim import World
+from ..sim.acquire import PREDICATE_ORDER, fact_key, situation_facts, structure_facts, visibility_facts
+from .deploy import Deployment
+from .events import EventQueue
+from .fabric import InProcessFabric
+from .peisinit import PeisInit, functionality_facts
+from .recorder import Recorder
+from .runtime import Context
+
+
+OBSERVED = frozenset(PREDICATE_ORDER) | {"failed"}
+
+
+class TimeUp(Exception):
+    """The simulation reached its ``max_time``."""
+
+
+class Session:
+    """The simulated ecology of one ``peisplan execute`` run."""
+
+    def __init__(self, execution, *, writer=None, progress=None) -> None:
+        self.execution = execution
+        self.world = World(execution.world, step=execution.step, seed=execution.seed)
+        self.fabric = InProcessFabric()
+        self.ctx = Context(self.world, self.fabric, step=execution.step)
+        self.recorder = Recorder(writer, progress=progress)
+        self.deployment = Deployment(self.ctx, self.recorder)
+        self.devices = PeisInit(self.world, self.fabric)
+        self.events = EventQueue(execution.events)
+        self.failed: dict[tuple, str] = {}       # (device, id) -> reason: failure tuples that stay set
+        self.assignments: list = []              # goals and tasks given by events, not yet started
+        self.beliefs: dict = {}                  # results of finished actions the world cannot show
+        self.recorder.world(0.0, self.world)
+
+    @property
+    def time(self) -> float:
+        return self.ctx.time
+
+    def close(self) -> None:
+        self.deployment.clear()
+        self.fabric.close()
+        self.world.close()
+
+    # -- state acquisition ------------------------------------------------------------------
+
+    def acquire(self, *, record: bool = True):
+        """The current state: world facts, announced instances, failure tuples, over the static facts."""
+        world = self.world
+        facts = structure_facts(world) + functionality_facts(self.fabric) + situation_facts(world) + \
+            visibility_facts(world)
+        alive = set(world.robots()) | set(world.spec["devices"])
+        failed = [f"(failed {d} {i})" for (d, i) in sorted(self.failed) if d in alive]
+        facts = sorted(set(facts + failed), key=fact_key)
+        acquired = parse_state("(state " + " ".join(facts) + ")", "<acquired>")
+        state = self.execution.static.updated([(f.key, f.value) for f in acquired.facts])
+        if self.beliefs:
+            state = state.updated(list(self.beliefs.items()))
+        if record:
+            instances = sum(1 for f in facts if f.startswith("(funct "))
+            self.recorder.event(self.time, "state_acquired", facts=len(state), instances=instances,
+                                failed=[f[8:-1].replace(" ", "/") for f in failed])
+        return state
+
+    # -- running ---------------------------------------------------------------------------
+
+    def run(self, *, idle: bool = False) -> list:
+        """Step until a deployed functionality signals done or failed (``idle``: until an event
+        assigns a goal or task, or no event is left to wait for). Returns the signals."""
+        while True:
+            if idle:
+                if self.assignments:
+                    return []
+                nxt = self.events.next_time()
+                if nxt is None:
+                    return []
+            if self.time >= self.execution.max_time - 1e-9:
+                raise TimeUp(f"the simulation reached max_time = {self.execution.max_time:g} s")
+            self.world.step()
+            self.ctx.tick += 1
+            for event in self.events.due(self.time):
+                self.apply(event)
+            self.deployment.tick()
+            self.recorder.world(self.time, self.world)
+            signals = self.deployment.take_signals()
+            if signals:
+                return signals
+
+    def apply(self, event) -> None:
+        """What the experimenter does (see :mod:`peisplan.execute.events`)."""
+        t, world, f = self.time, self.world, event.fields
+        self.recorder.event(t, "scenario_event", **event.record())
+        self.recorder.log(t, f"scenario: {event.label}")
+        kind = event.kind
+        if kind == "fail":
+            self.failed[(f["device"], f["id"])] = f.get("reason", "failure injected by the scenario")
+            self.deployment.inject_failure(f["device"], f["id"], f.get("reason", "failure injected by the scenario"))
+        elif kind in ("light-off", "light-on"):
+            world.set_lamp(f["lamp"], kind == "light-on")
+        elif kind == "remove-robot":
+            self.devices.withdraw(f["robot"])     # its deployed instances fail through the fabric's presence
+            world.remove_robot(f["robot"])
+        elif kind == "block-door":
+            world.block_door(f["door"])
+        elif kind == "unblock-door":
+            world.unblock_door(f["door"])
+        elif kind == "place-robot":
+            x, y, heading = f["pose"]
+            result = world.set_pose(f["robot"], x, y, math.radians(heading))
+            if not result["ok"]:
+                self.recorder.log(t, f"scenario: {event.label}: {result['reason']}", level="warning")
+        elif kind in ("goal", "task"):
+            self.assignments.append(event)
+
+    def believe(self, effects) -> None:
+        """Remember what a finished action achieved where no sensor reports it (``(object-smelled
+        fridge)``: the classifier told the HSM); what the world shows is always taken from the world."""
+        for key, value in effects:
+            if key[0] not in OBSERVED:
+                self.beliefs[key] = value
+
+    def notice(self, condition: str, action: str) -> None:
+        """Tell the event queue that an action started, finished or failed."""
+        self.events.notice(condition, action, self.time)

@@ -1,0 +1,568 @@
+"""Merging and reducing configurations (Sections 6.2-6.3 of the thesis), with producer sharing.
+
+A :class:`Merged` configuration remembers which actions each part belongs to, so
+that it can be reduced when one of them finishes or fails. Every functionality
+has ``own`` marks (the actions whose configuration contained it) and, derived
+from them, ``marks``: its own marks plus those of every functionality it feeds,
+directly or through others. Because a producer is always marked with at least
+the actions of its consumers, removing an action's marks never leaves a
+remaining functionality without its producer — that is why :func:`reduce`
+keeps the configuration admissible.
+
+:func:`merge` is Algorithm 6.1 (identical functionalities are shared and their
+channels redirected; conflicting postconditions or exhausted resources fail
+with a reason; REMOVE-REDUNDANCIES at the end). With ``share_producers`` it
+also does what the thesis shows Algorithm 6.1 cannot (Figure 6.4): when two
+functionalities produce an equal port, one may serve the consumers of both and
+the other is dropped, with the producers upstream of it that nothing else needs.
+Only functionalities that are neither terminating nor change the world
+(no postconditions) are ever dropped, so the guarantee of Theorem 6.5 stays:
+the result is admissible and keeps every terminating functionality. The search
+starts from Algorithm 6.1's result and only drops parts, so it never costs more.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+from functools import cached_property, lru_cache
+
+from .configuration import Channel, Configuration, Instance, configuration_cost
+from .formula import holds
+from .model import FALSE_VALUES
+from .parser import parse_formula
+from .render import effect_str
+from .terms import term_str
+
+DEFAULT_SHARING_BUDGET = 256          # producer substitutions scored per merge
+
+
+@dataclass(frozen=True)
+class MergeFailure:
+    """Why two configurations cannot run together."""
+
+    reason: str
+
+    def __bool__(self) -> bool:
+        return False
+
+
+@dataclass(frozen=True)
+class Merged:
+    """A configuration whose parts carry the actions they belong to (Section 6.2)."""
+
+    functionalities: tuple = ()       # Instance, labelled f1..fn
+    own: tuple = ()                   # frozenset of action keys, one per functionality
+    channels: tuple = ()              # Channel
+    action_preconditions: tuple = ()  # (formula term, frozenset of action keys)
+    action_postconditions: tuple = () # ((key, value), frozenset of action keys)
+    actions: tuple = ()               # action keys, in the order they joined
+    robot_cost: float | int = 10
+    channel_cost: float | int = 1
+
+    @property
+    def is_nil(self) -> bool:
+        return not self.actions
+
+    @cached_property
+    def marks(self) -> tuple:
+        """Own marks closed upstream: a producer belongs to every action its consumers belong to."""
+        return _close_marks(self.functionalities, self.own, self.channels)
+
+    def marks_of(self, label: str) -> frozenset:
+        return self.marks[self._index[label]]
+
+    @cached_property
+    def _index(self) -> dict:
+        return {f.label: i for i, f in enumerate(self.functionalities)}
+
+    @property
+    def cost(self):
+        return configuration_cost(self.functionalities, self.channels, self.robot_cost, self.channel_cost)
+
+    @property
+    def preconditions(self) -> list:
+        """``(term, actions)``: the action preconditions, then those of the functionalities."""
+        return _collect(self.action_preconditions,
+                        ((p, m) for f, m in zip(self.functionalities, self.marks) for p in f.preconditions))
+
+    @property
+    def postconditions(self) -> list:
+        """``((key, value), actions)``: the action results, then the functionalities' postconditions."""
+        return _collect(self.action_postconditions,
+                        ((p, m) for f, m in zip(self.functionalities, self.own) for p in f.postconditions))
+
+    @property
+    def resources(self) -> list:
+        """``(resource, units, actions)`` in first-use order."""
+        units, marks = {}, {}
+        for f, m in zip(self.functionalities, self.marks):
+            for r in f.resources:
+                units[r] = units.get(r, 0) + 1
+                marks[r] = marks.get(r, frozenset()) | m
+        return [(r, n, marks[r]) for r, n in units.items()]
+
+    def effects(self, key) -> tuple:
+        """What finishing ``key`` changes: its results and its own functionalities' postconditions."""
+        out = [e for e, m in self.action_postconditions if key in m]
+        for f, m in zip(self.functionalities, self.own):
+            if key in m:
+                out.extend(e for e in f.postconditions if e not in out)
+        return tuple(dict.fromkeys(out))
+
+    def terminating(self, key=None) -> list:
+        """Terminating functionalities (of one action, if ``key`` is given)."""
+        return [f for f, m in zip(self.functionalities, self.marks) if f.terminating and (key is None or key in m)]
+
+    def as_configuration(self) -> Configuration:
+        """The plain configuration (Section 3.4) this merged configuration deploys."""
+        return Configuration(functionalities=self.functionalities, channels=self.channels, cost=self.cost,
+                             robot_cost=self.robot_cost, channel_cost=self.channel_cost,
+                             extra_preconditions=tuple(p for p, _ in self.action_preconditions),
+                             extra_postconditions=tuple(e for e, _ in self.action_postconditions))
+
+    def signature(self) -> tuple:
+        """Identity up to labels and marks."""
+        return self.as_configuration().signature()
+
+
+NIL = Merged()
+
+
+def _collect(first, rest) -> list:
+    out: dict = {}
+    for item, m in first:
+        out[item] = out.get(item, frozenset()) | m
+    for item, m in rest:
+        out[item] = out.get(item, frozenset()) | m
+    return list(out.items())
+
+
+def _close_marks(functionalities, own, channels) -> tuple:
+    index = {f.label: i for i, f in enumerate(functionalities)}
+    marks = list(own)
+    changed = True
+    while changed:
+        changed = False
+        for ch in channels:
+            s, t = index[ch.source], index[ch.target]
+            if not marks[t] <= marks[s]:
+                marks[s] = marks[s] | marks[t]
+                changed = True
+    return tuple(marks)
+
+
+# --------------------------------------------------------------------------- marking
+
+
+def mark(config: Configuration, key, *, preconditions=(), results=()) -> Merged:
+    """Algorithm 6.1's input: ``config`` with every part marked as belonging to action ``key``.
+
+    ``preconditions`` (formula terms) and ``results`` (effects) are the action's
+    own, added to those the configuration already carries.
+    """
+    keys = frozenset([key])
+    pre = dict.fromkeys(tuple(config.extra_preconditions) + tuple(preconditions))
+    post = dict.fromkeys(tuple(config.extra_postconditions) + tuple(results))
+    return _build(config.functionalities, [keys] * len(config.functionalities), config.channels,
+                  tuple((p, keys) for p in pre), tuple((e, keys) for e in post), (key,),
+                  config.robot_cost, config.channel_cost)
+
+
+def _build(functionalities, own, channels, pre, post, actions, robot_cost, channel_cost) -> Merged:
+    """A Merged with labels f1..fn in member order and channels in the planner's order."""
+    relabel = {f.label: f"f{i + 1}" for i, f in enumerate(functionalities)}
+    instances = tuple(_relabel(f, relabel[f.label]) for f in functionalities)
+    chans = {Channel(relabel[c.source], relabel[c.target], c.port) for c in channels}
+    chans = tuple(sorted(chans, key=lambda c: (int(c.source[1:]), int(c.target[1:]), _port_text(c.port))))
+    return Merged(functionalities=instances, own=tuple(own), channels=chans, action_preconditions=tuple(pre),
+                  action_postconditions=tuple(post), actions=tuple(actions), robot_cost=robot_cost,
+                  channel_cost=channel_cost)
+
+
+@lru_cache(maxsize=8192)
+def _port_text(port) -> str:
+    return term_str(port)
+
+
+def _relabel(f: Instance, label: str) -> Instance:
+    if f.label == label:
+        return f
+    return Instance(label=label, name=f.name, cost=f.cost, terminating=f.terminating, inputs=f.inputs,
+                    outputs=f.outputs, preconditions=f.preconditions, postconditions=f.postconditions,
+                    resources=f.resources)
+
+
+def _keys_text(keys) -> str:
+    return ", ".join(sorted(term_str(k) if not isinstance(k, str) else k for k in keys))
+
+
+# --------------------------------------------------------------------------- merge (Algorithm 6.1)
+
+
+def _norm(value):
+    return "f" if value in FALSE_VALUES else value
+
+
+def postcondition_conflict(first, second) -> str | None:
+    """COMPATIBLE-POSTCONDITIONS: a reason if the two ``((key, value), actions)`` lists set a variable differently."""
+    seen = {}
+    for (key, value), m in first:
+        seen.setdefault(key, (value, m))
+    for (key, value), m in second:
+        if key in seen and _norm(seen[key][0]) != _norm(value):
+            v1, m1 = seen[key]
+            return (f"postconditions conflict: {effect_str((key, v1))} for {_keys_text(m1)} but "
+                    f"{effect_str((key, value))} for {_keys_text(m)}")
+    return None
+
+
+def merge(c1: Merged, c2: Merged, state, *, share_producers: bool = True,
+          budget: int = DEFAULT_SHARING_BUDGET) -> Merged | MergeFailure:
+    """MERGE-CONFIGURATIONS(c1, c2, s): one admissible configuration running both, or why not.
+
+    Both inputs must be admissible in ``state``. Without ``share_producers`` this
+    is Algorithm 6.1 exactly (resources checked before REMOVE-REDUNDANCIES).
+    """
+    if c1.is_nil:
+        return c2
+    if c2.is_nil:
+        return c1
+    conflict = postcondition_conflict(c1.postconditions, c2.postconditions)
+    if conflict:
+        return MergeFailure(conflict)
+    union = _union(c1, c2)
+    if isinstance(union, MergeFailure):
+        return union
+    if not share_producers:
+        short = resource_shortage(union, state)
+        if short:
+            return MergeFailure(short)
+        return remove_redundancies(union)
+    root = remove_redundancies(union)
+    best = share_producers_search(root, state, budget=budget, involving=frozenset(c2.actions))
+    if best is None:
+        return MergeFailure(resource_shortage(root, state) + " (no producer sharing frees enough)")
+    return best
+
+
+def _union(c1: Merged, c2: Merged) -> Merged | MergeFailure:
+    """Lines 8-31 of Algorithm 6.1 without the resource test: c2 added to c1, identical instances shared."""
+    funcs, own = list(c1.functionalities), list(c1.own)
+    by_name = {f.name: i for i, f in enumerate(funcs)}
+    rename = {}
+    n = len(funcs)
+    for f, m in zip(c2.functionalities, c2.own):
+        i = by_name.get(f.name)
+        if i is not None:
+            g = funcs[i]
+            if (g.inputs, g.outputs, g.postconditions, g.resources, g.terminating) != \
+                    (f.inputs, f.outputs, f.postconditions, f.resources, f.terminating):
+                return MergeFailure(f"{term_str(f.name)} is used differently by {_keys_text(own[i])} and "
+                                    f"{_keys_text(m)} (other ports, effects or resources)")
+            rename[f.label] = g.label
+            own[i] = own[i] | m
+        else:
+            n += 1
+            label = f"f{n}"
+            rename[f.label] = label
+            by_name[f.name] = len(funcs)
+            funcs.append(_relabel(f, label))
+            own.append(m)
+    channels = set(c1.channels) | {Channel(rename[c.source], rename[c.target], c.port) for c in c2.channels}
+    pre = _collect(c1.action_preconditions, c2.action_preconditions)
+    post = _collect(c1.action_postconditions, c2.action_postconditions)
+    actions = tuple(c1.actions) + tuple(a for a in c2.actions if a not in c1.actions)
+    return _build(funcs, own, channels, pre, post, actions, c1.robot_cost, c1.channel_cost)
+
+
+def resource_shortage(m: Merged, state) -> str | None:
+    """Why ``m`` is not resource admissible in ``state`` (Equation 3.5), or None."""
+    units_of: dict = {}
+    for f in m.functionalities:
+        for r in f.resources:
+            units_of[r] = units_of.get(r, 0) + 1
+    for r, units in units_of.items():
+        avail = state.resource(r)[0]
+        if units > avail:
+            users = [(f, o) for f, o in zip(m.functionalities, m.own) if r in f.resources]
+            who = "; ".join(f"{term_str(f.name)} for {_keys_text(o)}" for f, o in users)
+            same = {f.name[:3] for f, _ in users}
+            hint = (f"; one {term_str(users[0][0].name[0])} instance {term_str(users[0][0].name[2])} cannot "
+                    "serve two different parameter sets at once" if len(same) == 1 and len(users) > 1 else "")
+            return f"resource {term_str(r)} is exhausted: {avail} available, {units} needed by {who}{hint}"
+    return None
+
+
+def _removable(f: Instance) -> bool:
+    """Step 3 of REMOVE-REDUNDANCIES: neither terminating nor acting on the world."""
+    return not f.terminating and not f.postconditions
+
+
+def _dropped(functionalities, channels, lost_output: set) -> tuple:
+    """Steps 3-4 of REMOVE-REDUNDANCIES on labels: (labels dropped, channels left).
+
+    What lost an output channel, feeds nothing now and is removable goes, with
+    its input channels; that repeats upstream.
+    """
+    by = {f.label: f for f in functionalities}
+    channels = set(channels)
+    outs: dict = {}
+    for c in channels:
+        outs[c.source] = outs.get(c.source, 0) + 1
+    gone: set = set()
+    pending = deque(sorted(lost_output, key=lambda lb: int(lb[1:])))
+    while pending:
+        label = pending.popleft()
+        f = by.get(label)
+        if f is None or label in gone or not _removable(f) or outs.get(label, 0):
+            continue
+        gone.add(label)
+        inputs = [c for c in channels if c.target == label]
+        channels.difference_update(inputs)
+        for c in inputs:
+            outs[c.source] -= 1
+        pending.extend(sorted({c.source for c in inputs}, key=lambda lb: int(lb[1:])))
+    return gone, channels
+
+
+def _drop(functionalities, own, channels, lost_output: set):
+    gone, channels = _dropped(functionalities, channels, lost_output)
+    kept = [(f, o) for f, o in zip(functionalities, own) if f.label not in gone]
+    return [f for f, _ in kept], [o for _, o in kept], channels
+
+
+def remove_redundancies(m: Merged) -> Merged:
+    """REMOVE-REDUNDANCIES: one channel per input (the first producer's), then drop what feeds nothing.
+
+    Step 2 (marking upstream producers with the consumer's actions) is the
+    upstream closure :attr:`Merged.marks` always applies.
+    """
+    by_input: dict = {}
+    for c in m.channels:
+        by_input.setdefault((c.target, c.port), []).append(c)
+    channels, lost = set(m.channels), set()
+    for group in by_input.values():
+        if len(group) > 1:
+            group.sort(key=lambda c: int(c.source[1:]))
+            for c in group[1:]:
+                channels.discard(c)
+                lost.add(c.source)
+    if not lost:
+        return m
+    funcs, own, channels = _drop(m.functionalities, m.own, channels, lost)
+    return _build(funcs, own, channels, m.action_preconditions, m.action_postconditions, m.actions,
+                  m.robot_cost, m.channel_cost)
+
+
+# --------------------------------------------------------------------------- producer sharing
+
+
+def _upstream(channels, label) -> set:
+    feeds: dict = {}
+    for c in channels:
+        feeds.setdefault(c.target, set()).add(c.source)
+    seen, stack = set(), [label]
+    while stack:
+        for s in feeds.get(stack.pop(), ()):
+            if s not in seen:
+                seen.add(s)
+                stack.append(s)
+    return seen
+
+
+def producer_substitutions(m: Merged, involving=None):
+    """Pairs (p, q): every channel out of p carries a port q also produces, so q can serve p's consumers.
+
+    p must be removable (not terminating, no postconditions); q must not depend on
+    p or on any of p's consumers (no data cycle). With ``involving`` (action keys),
+    p or q must belong to one of those actions.
+    """
+    if involving is not None:
+        involved = {f.label for f, o in zip(m.functionalities, m.own) if o & involving}
+    outs: dict = {}
+    for c in m.channels:
+        outs.setdefault(c.source, []).append(c)
+    upstream: dict = {}
+    for p in m.functionalities:
+        out = outs.get(p.label)
+        if not out or not _removable(p):
+            continue
+        ports = {c.port for c in out}
+        consumers = {c.target for c in out} | {p.label}
+        for q in m.functionalities:
+            if q.label in consumers or not ports <= set(q.outputs):
+                continue
+            if involving is not None and p.label not in involved and q.label not in involved:
+                continue
+            if q.label not in upstream:
+                upstream[q.label] = _upstream(m.channels, q.label)
+            if not upstream[q.label] & consumers:
+                yield p.label, q.label
+
+
+def _substituted(m: Merged, p: str, q: str) -> tuple:
+    """(labels dropped, channels left) when q takes over p's consumers."""
+    channels = {Channel(q, c.target, c.port) if c.source == p else c for c in m.channels}
+    return _dropped(m.functionalities, channels, {p})
+
+
+def substitute_producer(m: Merged, p: str, q: str) -> Merged:
+    """q takes over every consumer of p; p and the producers only it needed are dropped."""
+    gone, channels = _substituted(m, p, q)
+    kept = [(f, o) for f, o in zip(m.functionalities, m.own) if f.label not in gone]
+    return _build([f for f, _ in kept], [o for _, o in kept], channels, m.action_preconditions,
+                  m.action_postconditions, m.actions, m.robot_cost, m.channel_cost)
+
+
+def _score(functionalities, channels, state, robot_cost, channel_cost) -> tuple:
+    """(missing resource units, cost): what the search minimises, in that order."""
+    units: dict = {}
+    for f in functionalities:
+        for r in f.resources:
+            units[r] = units.get(r, 0) + 1
+    excess = sum(max(0, n - state.resource(r)[0]) for r, n in units.items())
+    return excess, configuration_cost(functionalities, channels, robot_cost, channel_cost)
+
+
+def share_producers_search(root: Merged, state, *, budget: int = DEFAULT_SHARING_BUDGET,
+                           involving=None) -> Merged | None:
+    """The cheapest resource-admissible configuration found from ``root`` by producer substitutions.
+
+    A greedy descent: every substitution is scored (missing resource units, then
+    cost) without building it, the best is applied, and that repeats while some
+    substitution does not make the score worse (each one drops a functionality,
+    so this ends). At most ``budget`` substitutions are scored. ``root`` counts,
+    and a result replaces the best only if strictly cheaper, so ties keep
+    Algorithm 6.1's answer. ``involving`` restricts the substitutions as in
+    :func:`producer_substitutions` (a merge passes the actions of the
+    configuration it adds: what the other one offered alone was there before).
+    """
+    rc, cc = root.robot_cost, root.channel_cost
+    current = root
+    score = _score(root.functionalities, root.channels, state, rc, cc)
+    best = root if score[0] == 0 else None
+    scored = 0
+    while scored < budget:
+        choice = None
+        for p, q in producer_substitutions(current, involving):
+            if scored >= budget:
+                break
+            scored += 1
+            gone, channels = _substituted(current, p, q)
+            s = _score([f for f in current.functionalities if f.label not in gone], channels, state, rc, cc)
+            if s <= score and (choice is None or s < choice[0]):
+                choice = (s, p, q)
+        if choice is None:
+            break
+        score, p, q = choice
+        current = substitute_producer(current, p, q)
+        if score[0] == 0 and (best is None or current.cost < best.cost):
+            best = current
+    return best
+
+
+# --------------------------------------------------------------------------- reduce (Section 6.3)
+
+
+def reduce(m: Merged, keys) -> Merged:
+    """Remove everything that belongs only to the finished or failed actions ``keys``."""
+    keys = frozenset(keys)
+    if not keys & set(m.actions):
+        return m
+    own = [o - keys for o in m.own]
+    marks = _close_marks(m.functionalities, own, m.channels)
+    kept = {f.label for f, mk in zip(m.functionalities, marks) if mk}
+    funcs = [f for f in m.functionalities if f.label in kept]
+    own = [o for f, o in zip(m.functionalities, own) if f.label in kept]
+    channels = [c for c in m.channels if c.source in kept and c.target in kept]
+    pre = tuple((p, mk - keys) for p, mk in m.action_preconditions if mk - keys)
+    post = tuple((e, mk - keys) for e, mk in m.action_postconditions if mk - keys)
+    actions = tuple(a for a in m.actions if a not in keys)
+    return _build(funcs, own, channels, pre, post, actions, m.robot_cost, m.channel_cost)
+
+
+def dependent_actions(m: Merged, name) -> frozenset:
+    """The actions that must be reconfigured when the functionality ``name`` (a ground Id) fails."""
+    for f, mk in zip(m.functionalities, m.marks):
+        if f.name == name:
+            return mk
+    return frozenset()
+
+
+# --------------------------------------------------------------------------- admissibility
+
+
+@lru_cache(maxsize=4096)
+def precondition_formula(term):
+    """The formula a stored ground precondition term stands for (parsed once)."""
+    return parse_formula(term)
+
+
+def _keys_read(f, acc: set) -> bool:
+    tag = f[0]
+    if tag == "lit":
+        acc.add(f[1])
+    elif tag == "eq":
+        acc.update(x for x in f[1:] if isinstance(x, tuple))
+    elif tag == "not":
+        return _keys_read(f[1], acc)
+    elif tag in ("and", "or"):
+        return all(_keys_read(g, acc) for g in f[1])
+    elif tag in ("exists", "forall"):
+        return False
+    return True
+
+
+@lru_cache(maxsize=4096)
+def keys_read(term) -> frozenset | None:
+    """The state variables a ground precondition term reads; None if it quantifies (reads any)."""
+    acc: set = set()
+    return frozenset(acc) if _keys_read(precondition_formula(term), acc) else None
+
+
+def term_holds(term, state) -> bool:
+    """Whether a ground precondition term (as configurations store them) holds in ``state``."""
+    return holds(precondition_formula(term), {}, state)
+
+
+def admissibility_reason(m: Merged, state) -> str | None:
+    """Why ``m`` is not admissible in ``state`` (LANGUAGE.md Section 10), or None if it is."""
+    by = {f.label: f for f in m.functionalities}
+    fed = set()
+    for c in m.channels:
+        src, dst = by.get(c.source), by.get(c.target)
+        if src is None or dst is None:
+            return f"channel {c.source} -> {c.target} joins a functionality that is not in the configuration"
+        if c.port not in src.outputs or c.port not in dst.inputs:
+            return f"channel {c.source} -> {c.target} carries {term_str(c.port)}, which one end does not have"
+        fed.add((c.target, c.port))
+    for f in m.functionalities:
+        for port in f.inputs:
+            if (f.label, port) not in fed:
+                return f"input {term_str(port)} of {term_str(f.name)} is not connected"
+    for term, keys in m.preconditions:
+        if not term_holds(term, state):
+            return f"precondition {term_str(term)} of {_keys_text(keys)} does not hold"
+    posts = m.postconditions
+    for i, (e1, k1) in enumerate(posts):
+        for e2, k2 in posts[i + 1:]:
+            if e1[0] == e2[0] and _norm(e1[1]) != _norm(e2[1]):
+                return (f"postconditions {effect_str(e1)} ({_keys_text(k1)}) and {effect_str(e2)} "
+                        f"({_keys_text(k2)}) conflict")
+    return resource_shortage(m, state)
+
+
+def kept_parts(m: Merged) -> dict:
+    """Name -> (cost, distinct inputs) of the functionalities no merge or sharing ever drops."""
+    return {f.name: (f.cost, len(set(f.inputs))) for f in m.functionalities if not _removable(f)}
+
+
+def cost_lower_bound(m: Merged):
+    """A bound no merge with further configurations goes below: what merging never removes.
+
+    Terminating and world-changing functionalities are never dropped (nor their
+    robots), and each of their inputs keeps at least one channel.
+    """
+    kept = [f for f in m.functionalities if not _removable(f)]
+    return (m.robot_cost * len({f.robot for f in kept}) + sum(f.cost for f in kept)
+            + m.channel_cost * sum(len(set(f.inputs)) for f in kept))

@@ -1,0 +1,301 @@
+"""The merged schedule: the parallel top-level process of Section 6.5, event by event.
+
+The process is a pure state machine over :class:`Progress`, driven by events:
+:func:`advance` (steps 4-9 of Figure 6.7: next action, find parallel actions,
+combine, select), :func:`complete` (step 11: reduce after actions finished) and
+:func:`fail` (reduce after actions failed). The executor feeds it observed
+states and real events; :func:`merged_schedule` feeds it duration estimates
+(action ``:duration``, default 1 s) and the states the effects predict, so the
+schedule it returns is the one execution follows if the estimates hold.
+
+Linearisation: effects are predicted at finish, but the checks of
+:mod:`peisplan.parallel` keep a second state, that after every *started* action
+in start order. Executing the actions one by one in start order (``order``) is
+therefore a valid sequential plan that reaches the task, and because running
+actions never set a variable differently, it ends in the same state as the
+parallel run.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .formula import holds
+from .merge import NIL, Merged, mark, admissibility_reason, reduce
+from .parallel import (DEFAULT_COMBINATION_BUDGET, DEFAULT_MAX_ALTERNATIVES, associated_configurations,
+                       best_combination, find_parallel_actions, keeps_plan_valid, next_action)
+from .render import configuration_to_json, effect_str
+from .terms import term_str
+
+EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class Options:
+    """Bounds and switches of the combination step."""
+
+    task: tuple | None = None             # formula the plan must reach
+    share_producers: bool = True
+    max_alternatives: int | None = DEFAULT_MAX_ALTERNATIVES
+    budget: int = DEFAULT_COMBINATION_BUDGET
+    configure: object = None              # (action, state) -> [Configuration], when none stored is admissible
+
+
+@dataclass(frozen=True)
+class Progress:
+    """Where the process stands: which actions run, which finished, and the running configuration."""
+
+    seq: tuple                            # PlanAction, plan order
+    running: tuple = ()                   # keys, start order
+    finished: tuple = ()                  # keys, finish order
+    started: tuple = ()                   # keys, start order (running and finished)
+    started_state: object = None          # state after every started action in start order
+    merged: Merged = NIL
+
+
+@dataclass(frozen=True)
+class Step:
+    """What :func:`advance` decided: start ``started`` and run ``merged`` (or the task is done, or stuck)."""
+
+    started: tuple = ()
+    merged: Merged = NIL
+    deferred: tuple = ()                  # (key, reason): parallel actions left for later
+    merges: int = 0
+    exhausted: bool = False
+    done: bool = False
+    stuck: str | None = None
+
+
+def initial(actions, state) -> Progress:
+    return Progress(seq=tuple(actions), started_state=state)
+
+
+def advance(progress: Progress, state, options: Options = Options(), *, failed=None):
+    """Steps 4-9 of Figure 6.7 in ``state``: returns the new progress and the :class:`Step` taken."""
+    seq = progress.seq
+    by_key = {a.key: a for a in seq}
+    running = [by_key[k] for k in progress.running]
+    current = next_action(seq, running, set(progress.finished), failed=by_key.get(failed))
+    if current is None:
+        return progress, Step(done=True)
+    if running:
+        base = [progress.merged]
+    else:
+        base, why = associated_configurations(current[0], state, limit=options.max_alternatives)
+        if not base and options.configure is not None:
+            extra = options.configure(current[0], state) or ()
+            marked = [mark(c, current[0].key, preconditions=current[0].precondition_terms,
+                           results=current[0].results) for c in extra]
+            base = [m for m in marked if admissibility_reason(m, state) is None][:options.max_alternatives]
+        if not base:
+            why = why or "it has no configurations"
+            return progress, Step(stuck=f"no configuration of {current[0].key} is admissible: {why}")
+    started = set(progress.started)
+    running_effects = {a.key: progress.merged.effects(a.key) for a in running}
+    par = find_parallel_actions(current, progress.finished, seq, state, effects=running_effects,
+                                started=started, started_state=progress.started_state, task=options.task)
+    current_keys = {a.key for a in current}
+    others = [(a, associated_configurations(a, state, limit=options.max_alternatives)[0])
+              for a in par if a.key not in current_keys]
+
+    def accept(m):
+        new = [a for a in seq if a.key in m.actions and a.key not in progress.running]
+        if not new:
+            return None
+        return keeps_plan_valid(new, seq, started, progress.started_state,
+                                effects={a.key: m.effects(a.key) for a in new}, task=options.task)
+
+    combo = best_combination(base, others, state, accept=accept, share_producers=options.share_producers,
+                             budget=options.budget)
+    merged = combo.merged
+    if merged is None:                     # only when idle and the plan itself is not valid from here
+        merged = base[0]
+    new = [a for a in seq if a.key in merged.actions and a.key not in progress.running]
+    s_hat = progress.started_state
+    for a in new:
+        s_hat = s_hat.updated(merged.effects(a.key))
+    keys = tuple(a.key for a in new)
+    nxt = Progress(seq=seq, running=progress.running + keys, finished=progress.finished,
+                   started=progress.started + keys, started_state=s_hat, merged=merged)
+    return nxt, Step(started=keys, merged=merged, deferred=combo.deferred, merges=combo.merges,
+                     exhausted=combo.exhausted)
+
+
+def complete(progress: Progress, keys):
+    """Step 11 after ``keys`` finished: (new progress, the effects their finishing predicts, in plan order)."""
+    keys = [a.key for a in progress.seq if a.key in set(keys)]
+    effects = []
+    for k in keys:
+        effects.extend(progress.merged.effects(k))
+    nxt = Progress(seq=progress.seq, running=tuple(k for k in progress.running if k not in keys),
+                   finished=progress.finished + tuple(keys), started=progress.started,
+                   started_state=progress.started_state, merged=reduce(progress.merged, keys))
+    return nxt, tuple(effects)
+
+
+def fail(progress: Progress, keys, state) -> Progress:
+    """Step 11 after ``keys`` failed (use :func:`peisplan.merge.dependent_actions` for a failed
+    functionality): they are removed and count as not started; the others keep running."""
+    keys = set(keys)
+    running = tuple(k for k in progress.running if k not in keys)
+    merged = reduce(progress.merged, keys)
+    s_hat = state
+    for k in running:
+        s_hat = s_hat.updated(merged.effects(k))
+    return Progress(seq=progress.seq, running=running, finished=progress.finished,
+                    started=tuple(k for k in progress.started if k not in keys), started_state=s_hat,
+                    merged=merged)
+
+
+# --------------------------------------------------------------------------- planning-time schedule
+
+
+@dataclass(frozen=True)
+class Phase:
+    """From one event to the next finish: what runs, and the merged configuration running it."""
+
+    start: float
+    end: float
+    running: tuple
+    started: tuple
+    finished: tuple
+    configuration: Merged
+    state: object                         # the predicted state while the phase runs
+    deferred: tuple = ()
+
+
+@dataclass(frozen=True)
+class Schedule:
+    phases: tuple
+    makespan: float
+    sequential_makespan: float
+    order: tuple                          # keys in start order: the sequential linearisation
+    intervals: tuple                      # (key, start, end)
+    complete: bool
+    reason: str | None = None
+    task_reached: bool | None = None
+    final_state: object = None
+    merges: int = 0
+    exhausted: bool = False
+    effects: dict = field(default_factory=dict)   # key -> effects predicted at its finish
+
+
+def merged_schedule(actions, state, *, task=None, share_producers=True,
+                    max_alternatives=DEFAULT_MAX_ALTERNATIVES, budget=DEFAULT_COMBINATION_BUDGET,
+                    configure=None, durations=None) -> Schedule:
+    """Run the process of Section 6.5 on duration estimates (``durations`` overrides by key)."""
+    options = Options(task=task, share_producers=share_producers, max_alternatives=max_alternatives,
+                      budget=budget, configure=configure)
+    durations = dict(durations or {})
+    progress = initial(actions, state)
+    order_of = {a.key: i for i, a in enumerate(progress.seq)}
+    dur = {a.key: float(durations.get(a.key, a.duration)) for a in progress.seq}
+    t, starts, ends, phases, reason = 0.0, {}, {}, [], None
+    merges, exhausted, predicted = 0, False, {}
+    while True:
+        progress, step = advance(progress, state, options)
+        merges += step.merges
+        exhausted = exhausted or step.exhausted
+        if step.done:
+            break
+        if step.stuck:
+            reason = step.stuck
+            break
+        for k in step.started:
+            starts[k], ends[k] = t, t + dur[k]
+        end = min(ends[k] for k in progress.running)
+        done = sorted((k for k in progress.running if ends[k] <= end + EPS), key=order_of.get)
+        phases.append(Phase(start=t, end=end, running=tuple(sorted(progress.running, key=order_of.get)),
+                            started=step.started, finished=tuple(done), configuration=step.merged,
+                            state=state, deferred=step.deferred))
+        for k in done:
+            predicted[k] = progress.merged.effects(k)
+        progress, effects = complete(progress, done)
+        state = state.updated(effects)
+        t = end
+    complete_run = reason is None and len(progress.finished) == len(progress.seq)
+    return Schedule(phases=tuple(phases), makespan=t, sequential_makespan=sum(dur.values()),
+                    order=progress.started, intervals=tuple((k, starts[k], ends[k]) for k in progress.started),
+                    complete=complete_run, reason=reason,
+                    task_reached=None if task is None else holds(task, {}, state), final_state=state,
+                    merges=merges, exhausted=exhausted, effects=predicted)
+
+
+# --------------------------------------------------------------------------- rendering
+
+
+def _num(x):
+    if isinstance(x, float) and x.is_integer():
+        return int(x)
+    return round(x, 6) if isinstance(x, float) else x
+
+
+def merged_to_json(m: Merged) -> dict:
+    """A CONFIG object whose functionalities, resources and conditions also carry their ``actions``."""
+    pos = {k: i for i, k in enumerate(m.actions)}
+
+    def keys(ks):
+        return sorted(ks, key=lambda k: pos.get(k, len(pos)))
+
+    out = configuration_to_json(m.as_configuration())
+    out["actions"] = list(m.actions)
+    for f, marks in zip(out["functionalities"], m.marks):
+        f["actions"] = keys(marks)
+    for r, (_, _, marks) in zip(out["resources"], m.resources):
+        r["actions"] = keys(marks)
+    out["marks"] = {
+        "preconditions": [{"precondition": term_str(p), "actions": keys(ks)} for p, ks in m.preconditions],
+        "postconditions": [{"postcondition": effect_str(e), "actions": keys(ks)} for e, ks in m.postconditions],
+    }
+    return out
+
+
+def schedule_to_json(s: Schedule) -> dict:
+    """The ``"schedule"`` object of ``peisplan plan --task F --parallel``."""
+    out = {
+        "phases": [{
+            "start": _num(p.start), "end": _num(p.end), "running": list(p.running), "started": list(p.started),
+            "finished": list(p.finished), "configuration": merged_to_json(p.configuration),
+            "deferred": [{"action": k, "reason": r} for k, r in p.deferred],
+        } for p in s.phases],
+        "makespan": _num(s.makespan),
+        "sequential_makespan": _num(s.sequential_makespan),
+        "order": list(s.order),
+        "actions": [{"action": k, "start": _num(a), "end": _num(b)} for k, a, b in s.intervals],
+        "complete": s.complete,
+    }
+    if s.task_reached is not None:
+        out["task_reached"] = s.task_reached
+    if s.reason:
+        out["reason"] = s.reason
+    return out
+
+
+def gantt_text(s: Schedule, width: int = 60) -> str:
+    """The schedule as a text Gantt chart: one row per action, then the phases."""
+    ratio = s.makespan / s.sequential_makespan if s.sequential_makespan else 1.0
+    lines = [f"parallel schedule: makespan {_num(s.makespan)} s, sequential {_num(s.sequential_makespan)} s "
+             f"(ratio {ratio:.2f})"]
+    if not s.intervals:
+        lines.append("  (no actions)")
+    else:
+        span = s.makespan or 1.0
+        name_w = max(len(k) for k, _, _ in s.intervals)
+        for k, a, b in s.intervals:
+            lo = int(round(a / span * width))
+            hi = max(lo + 1, int(round(b / span * width)))
+            bar = " " * lo + "#" * (hi - lo)
+            lines.append(f"  {k:<{name_w}} |{bar:<{width}}| {_num(a)}-{_num(b)} s")
+        axis = f"0 s".ljust(width - len(f"{_num(s.makespan)} s")) + f"{_num(s.makespan)} s"
+        lines.append(f"  {'':<{name_w}}  {axis}")
+    for i, p in enumerate(s.phases, 1):
+        lines.append(f"  phase {i}: {_num(p.start)}-{_num(p.end)} s, cost {_num(p.configuration.cost)}, "
+                     f"running {', '.join(p.running)}")
+        if p.started:
+            lines.append(f"    started: {', '.join(p.started)}")
+        if p.finished:
+            lines.append(f"    finished: {', '.join(p.finished)}")
+        for k, r in p.deferred:
+            lines.append(f"    not with them: {k}: {r}")
+    if s.reason:
+        lines.append(f"  stopped: {s.reason}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,232 @@
+"""``peisplan plan --task``: the command-line adapter for configuration plans (Chapter 5).
+
+It reads the task (``--task`` or the scenario's ``task``), calls
+:func:`peisplan.config_plans.plan_task` and prints the plan as JSON (default), text or dot. The
+JSON (keys fixed by the configuration-plan issue; extra keys added)::
+
+    {"task", "mode", "actions": ["(goto pippi kitchen)", …],
+     "steps": [{"action", "configuration": CONFIG | null, "alternatives": [CONFIG…],
+                "state": [facts before the step]}],
+     "cost", "configuration_cost", "failures": [{"action", "position", "plan", "reason"}],
+     "stats": {"action_plans", "configurations_generated", "seconds", …},
+     "reason"}                                   # only when there is no configuration plan
+
+``cost`` is the action plan's cost (the sum of the actions' ``:cost``), ``configuration_cost`` the
+sum of the chosen configurations' costs. ``state`` is the state the step's configuration was
+generated for: after the first step, resources are at their maximum (footnote 3 of Algorithm 5.2).
+Everything except ``stats.seconds`` is byte-for-byte deterministic.
+"""
+from __future__ import annotations
+
+import math
+
+from .action_planner import DEFAULT_MAX_LENGTH, advance
+from .config_plans import DEFAULT_CONFIGS_PER_ACTION, MODES, plan_task
+from .parallel import DEFAULT_MAX_ALTERNATIVES, actions_from_steps
+from .schedule import gantt_text, merged_schedule, schedule_to_json
+from .errors import InputError, UnsolvableError
+from .formula import formula_term
+from .loader import read_task
+from .render import _num, configuration_dot, configuration_to_json, dumps
+from .terms import term_str
+
+DEFAULT_TIMEOUT = 60.0
+
+
+def parse_configs_per_action(value):
+    """``r``: a positive integer, or ``all`` (every configuration, bounded by --max-functionalities)."""
+    if value is None:
+        return DEFAULT_CONFIGS_PER_ACTION
+    text = str(value).strip().lower()
+    if text == "all":
+        return None
+    try:
+        r = int(text)
+    except ValueError:
+        raise InputError(f"--configs-per-action takes a positive integer or 'all', got {value!r}") from None
+    if r < 1:
+        raise InputError(f"--configs-per-action takes a positive integer or 'all', got {value!r}")
+    return r
+
+
+def wants_task(sc, goal, tasks) -> bool:
+    """Is this ``plan`` call about a task? (--task given, or a scenario with a task and no goal.)"""
+    if tasks:
+        return True
+    return not goal and sc is not None and sc.goal is None and bool(sc.tasks)
+
+
+def read_tasks(sc, tasks) -> list:
+    """The task formulas with their texts: from --task, else from the scenario."""
+    if tasks:
+        return [(read_task(t, "--task"), t) for t in tasks]
+    return list(zip(sc.tasks, sc.task_texts))
+
+
+def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, max_length=None,
+             max_functionalities=None, iterative_deepening=False, timeout=None, parallel=False, fmt="json", emit,
+             out=None) -> None:
+    """Plan the task(s) and print the result; raise :class:`UnsolvableError` when there is no plan.
+
+    Several tasks are planned one after the other, each from the state the previous plans reach,
+    and always merged into one parallel schedule (Chapter 6; the thesis's limitation of 8.2.1).
+    """
+    found = read_tasks(sc, tasks)
+    if not found:
+        raise InputError("no task: give --task FORMULA or a scenario with a task")
+    mode = mode or "loose"
+    if mode not in MODES:
+        raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
+    parallel = parallel or len(found) > 1
+    if parallel and mode == "independent":
+        raise InputError("a parallel schedule merges configurations: --mode independent leaves them to "
+                         "execution time (use loose or integrated)")
+    r = parse_configs_per_action(configs_per_action)
+    if r is None and max_functionalities is None and _recursive(domain):
+        raise InputError("the domain's methods recurse: --configs-per-action all needs --max-functionalities N")
+    m = DEFAULT_MAX_LENGTH if max_length is None else max_length
+    limit = DEFAULT_TIMEOUT if timeout is None else timeout
+    if not (isinstance(limit, (int, float)) and limit > 0 and math.isfinite(limit)):
+        raise InputError(f"--timeout must be a positive number of seconds, got {timeout!r}")
+    results, current = [], state
+    for task, _ in found:
+        result = plan_task(domain, current, task, mode=mode, configs_per_action=r, max_length=m,
+                           max_functionalities=max_functionalities, iterative_deepening=iterative_deepening,
+                           timeout=limit)
+        results.append(result)
+        if not result.ok:
+            break
+        for step in result.steps:
+            current = advance(current, step.action.effects)
+    ok = all(res.ok for res in results)
+    output = result_to_json(results[0]) if len(results) == 1 else _several_to_json(results, mode)
+    text = result_text(results[0]) if len(results) == 1 else "".join(result_text(res) for res in results)
+    reason = next((res.reason for res in results if not res.ok), None)
+    if parallel and ok:
+        steps = [step for res in results for step in res.steps]
+        goal = found[0][0] if len(found) == 1 else ("and", tuple(t for t, _ in found))
+        schedule = merged_schedule(actions_from_steps(steps), state, task=goal,
+                                   max_alternatives=r or DEFAULT_MAX_ALTERNATIVES)
+        output["schedule"] = schedule_to_json(schedule)
+        text += gantt_text(schedule) + "\n"
+        if not schedule.complete or schedule.task_reached is False:
+            ok, reason = False, f"the merged schedule does not finish: {schedule.reason}"
+            output["reason"] = reason
+    if fmt == "json":
+        emit(dumps(output), out)
+    elif fmt == "text":
+        emit(text, out)
+    else:
+        emit("".join(result_dot(res) for res in results), out)
+    if not ok:
+        raise UnsolvableError(reason)
+
+
+def _several_to_json(results, mode) -> dict:
+    """Several tasks: the concatenated plan at the top (same keys as one task), each task's own in ``tasks``."""
+    parts = [result_to_json(res) for res in results]
+    stats = {"action_plans": 0, "configurations_generated": 0, "seconds": 0.0}
+    for p in parts:
+        for k in stats:
+            stats[k] += p["stats"][k]
+    stats["seconds"] = round(stats["seconds"], 4)
+    out = {
+        "task": "(and " + " ".join(p["task"] for p in parts) + ")",
+        "mode": mode,
+        "actions": [a for p in parts for a in p["actions"]],
+        "steps": [s for p in parts for s in p["steps"]],
+        "cost": _num(sum(p["cost"] for p in parts)) if all(p["cost"] is not None for p in parts) else None,
+        "stats": stats,
+        "tasks": parts,
+    }
+    failed = [p for p in parts if "reason" in p]
+    if failed:
+        out["steps"] = []
+        out["reason"] = failed[0]["reason"]
+    return out
+
+
+def _recursive(domain) -> bool:
+    from .lint import is_recursive
+    return is_recursive(domain)
+
+
+def task_text(task) -> str:
+    return term_str(formula_term(task))
+
+
+def result_to_json(result) -> dict:
+    """The JSON object of a :class:`peisplan.config_plans.TaskResult`."""
+    steps = [{
+        "action": str(s.action),
+        "configuration": configuration_to_json(s.configuration) if s.configuration is not None else None,
+        "alternatives": [configuration_to_json(c) for c in s.alternatives],
+        "state": [str(f) for f in s.state.facts],
+    } for s in result.steps]
+    st = result.stats
+    stats = {
+        "action_plans": st.action_plans,
+        "configurations_generated": st.configurations_generated,
+        "seconds": round(st.seconds, 4),
+        "configuration_planner_calls": st.configuration_calls,
+        "configuration_reuses": st.configuration_reuses,
+        "states_expanded": st.planner.get("expanded", 0),
+        "states": st.planner.get("states", 0),
+        "removed_edges": st.planner.get("removed_edges", 0),
+    }
+    if st.deepening is not None:
+        stats["iterative_deepening"] = st.deepening
+    out = {
+        "task": task_text(result.task),
+        "mode": result.mode,
+        "actions": [str(a) for a in result.actions],
+        "steps": steps,
+        "cost": _num(result.cost) if result.cost is not None else None,
+        "configuration_cost": _num(result.configuration_cost) if result.configuration_cost is not None else None,
+        "failures": [{"action": str(f.action), "position": f.position, "plan": [str(a) for a in f.plan],
+                      "reason": f.reason} for f in result.failures],
+        "stats": stats,
+    }
+    if not result.ok:
+        out["reason"] = result.reason
+    return out
+
+
+def result_text(result) -> str:
+    st = result.stats
+    head = f"task {task_text(result.task)} ({result.mode}): "
+    summary = (f"{st.action_plans} action plan(s) tried, {st.configurations_generated} configuration(s) generated, "
+               f"{st.seconds:.3f} s")
+    if not result.ok:
+        lines = [head + "no configuration plan", "  " + result.reason]
+        lines += _failure_lines(result.failures, "failed")
+        lines.append("  " + summary)
+        return "\n".join(lines) + "\n"
+    cc = result.configuration_cost
+    lines = [head + f"{len(result.steps)} action(s), cost {_num(result.cost)}"
+             + (f", configuration cost {_num(cc)}" if cc is not None else "")]
+    lines.append("  " + summary)
+    lines += _failure_lines(result.failures, "re-planned after")
+    for i, s in enumerate(result.steps, 1):
+        c = s.configuration
+        if c is None:
+            lines.append(f"{i}. {s.action}  (configuration left to execution time)")
+            continue
+        alts = f", {len(s.alternatives)} alternative(s)" if s.alternatives else ""
+        lines.append(f"{i}. {s.action}  configuration cost {_num(c.cost)}{alts}")
+        for f in c.functionalities:
+            mark = "  [terminating]" if f.terminating else ""
+            lines.append(f"     {f.label:>4}  {term_str(f.name)}{mark}")
+    return "\n".join(lines) + "\n"
+
+
+def _failure_lines(failures, what, limit: int = 5) -> list:
+    lines = [f"  {what}: {f.describe()}" for f in failures[:limit]]
+    if len(failures) > limit:
+        lines.append(f"  … and {len(failures) - limit} more action plan(s) without configurations (see the JSON)")
+    return lines
+
+
+def result_dot(result) -> str:
+    return "".join(configuration_dot(s.configuration, f"step {i}: {s.action}")
+                   for i, s in enumerate(result.steps, 1) if s.configuration is not None)

@@ -1,0 +1,368 @@
+"""Running the properties: hypothesis profiles, worker processes, reports, counterexample files.
+
+``run(...)`` runs every selected property of :data:`~peisplan.verify.properties.PROPERTIES`
+under a profile and returns a report (a JSON-ready dict). Each property is one
+hypothesis test; with ``jobs > 1`` its examples are split over worker
+processes, each with its own seed derived from the run's seed, so a run is
+reproducible from ``--seed`` and ``--jobs``. When a property fails, hypothesis
+shrinks the example and the shrunk one is written as files::
+
+    DIR/<property>/domain.dom   state.state   goal.txt   params.json   failure.txt   replay.sh
+
+``replay.sh`` holds the ``peisplan plan`` command that shows the planner's
+answer, and the ``peisplan verify --replay`` command that re-checks the property.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import multiprocessing
+import os
+import random
+import shlex
+import sys
+import time
+from dataclasses import dataclass
+
+from hypothesis import HealthCheck, Phase, Verbosity, given, reject, seed as hyp_seed, settings
+
+from ..errors import InputError
+from .properties import PROPERTIES, Context, PropertyFailure, Unverifiable
+from .strategies import KNOWN_ISSUES, LARGE, SMALL, Problem, Scale
+
+DEFAULT_PLANNER = "peisplan:plan_configurations"
+
+
+@dataclass(frozen=True)
+class Profile:
+    name: str
+    examples: int            # per property
+    scale: Scale
+    max_depth: int
+    max_nodes: int
+    description: str
+
+
+PROFILES = {
+    "ci": Profile("ci", 250, SMALL, 40, 200_000,
+                  "small ecologies (1-3 robots, 1-3 data kinds, up to 2 instances of a type)"),
+    "thorough": Profile("thorough", 2500, LARGE, 60, 1_000_000,
+                        "larger ecologies (1-4 robots, 1-3 data kinds, up to 3 instances of a type)"),
+}
+
+_HEALTH = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large]
+for _p in PROFILES.values():
+    settings.register_profile(_p.name, max_examples=_p.examples, deadline=None, database=None,
+                              suppress_health_check=_HEALTH, report_multiple_bugs=False, print_blob=False,
+                              verbosity=Verbosity.quiet)
+
+
+# --------------------------------------------------------------------------- planners
+
+def resolve_planner(spec: str):
+    """``MODULE:CALLABLE`` (the current directory is importable, like ``python -m``)."""
+    if ":" not in spec:
+        raise InputError(f"--planner expects MODULE:CALLABLE, got {spec!r}")
+    module_name, _, attr = spec.partition(":")
+    cwd = os.getcwd()
+    if cwd not in sys.path:
+        sys.path.insert(0, cwd)
+    try:
+        module = importlib.import_module(module_name)
+    except Exception as exc:
+        raise InputError(f"--planner: cannot import {module_name}: {type(exc).__name__}: {exc}") from None
+    obj = module
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise InputError(f"--planner: {module_name} has no {attr}")
+        obj = getattr(obj, part)
+    if not callable(obj):
+        raise InputError(f"--planner: {spec} is not callable")
+    return obj
+
+
+# --------------------------------------------------------------------------- one property, one worker
+
+def run_task(task: dict) -> dict:
+    """Run one property on ``task['examples']`` examples with ``task['seed']`` (in any process)."""
+    prop = PROPERTIES[task["property"]]
+    profile = PROFILES[task["profile"]]
+    scale = profile.scale
+    if task.get("known_issues"):
+        scale = Scale(**{**scale.__dict__, "known_issues": True})
+    ctx = Context(planner=resolve_planner(task["planner"]) if prop.uses_planner else None,
+                  planner_name=task["planner"], max_depth=profile.max_depth, max_nodes=profile.max_nodes,
+                  known_issues=bool(task.get("known_issues")))
+    counts = {"examples": 0, "passed": 0, "discarded": 0}
+    failure: dict = {}
+
+    def test(problem):
+        first = not failure
+        try:
+            prop.check(ctx, problem)
+        except Unverifiable:
+            if first:
+                counts["discarded"] += 1
+            reject()
+        except PropertyFailure as exc:
+            if first:
+                counts["examples"] += 1
+            failure.update(problem=problem, message=exc.message, expected=exc.expected, got=exc.got, error=False)
+            raise
+        except Exception as exc:
+            if first:
+                counts["examples"] += 1
+            failure.update(problem=problem, message=f"error while checking: {type(exc).__name__}: {exc}",
+                           expected=None, got=None, error=True)
+            raise
+        else:
+            if first:
+                counts["examples"] += 1
+                counts["passed"] += 1
+
+    extra = {} if task.get("shrink", True) else {"phases": [Phase.explicit, Phase.reuse, Phase.generate]}
+    wrapped = settings(settings.get_profile(task["profile"]), max_examples=task["examples"], **extra)(
+        hyp_seed(task["seed"])(given(prop.strategy(scale))(test)))
+    start = time.perf_counter()
+    try:
+        wrapped()
+    except Exception:
+        if not failure:
+            raise
+    out = {"property": prop.name, "seed": task["seed"], "seconds": time.perf_counter() - start, **counts,
+           "known_issues_met": sorted(ctx.known)}
+    if failure:
+        out["failure"] = {k: (v if k != "problem" else _problem_dict(v)) for k, v in failure.items()}
+    return out
+
+
+def replay_task(task: dict) -> dict:
+    """Check one property on one stored problem (``--replay DIR``)."""
+    prop = PROPERTIES[task["property"]]
+    ctx = Context(planner=resolve_planner(task["planner"]) if prop.uses_planner else None,
+                  planner_name=task["planner"], known_issues=True)
+    problem = Problem(**task["problem"])
+    start = time.perf_counter()
+    out = {"property": prop.name, "seed": None, "examples": 1, "passed": 0, "discarded": 0,
+           "known_issues_met": []}
+    try:
+        prop.check(ctx, problem)
+        out["passed"] = 1
+    except Unverifiable:
+        out.update(examples=0, discarded=1)
+    except PropertyFailure as exc:
+        out["failure"] = {"problem": task["problem"], "message": exc.message, "expected": exc.expected,
+                          "got": exc.got, "error": False}
+    out["seconds"] = time.perf_counter() - start
+    return out
+
+
+def _problem_dict(p: Problem) -> dict:
+    return {"domain_text": p.domain_text, "state_text": p.state_text, "goal_text": p.goal_text,
+            "max_functionalities": p.max_functionalities, "top_k": p.top_k, "features": list(p.features)}
+
+
+# --------------------------------------------------------------------------- the run
+
+def _split(total: int, parts: int) -> list:
+    base, extra = divmod(total, parts)
+    return [base + (1 if i < extra else 0) for i in range(parts)]
+
+
+def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANNER, properties=None,
+        counterexamples="verify-counterexamples", known_issues=False, shrink=True, progress=None) -> dict:
+    """Run the properties and return the report; ``progress(line)`` is called per finished property."""
+    if profile not in PROFILES:
+        raise InputError(f"unknown profile {profile!r} (known: {', '.join(PROFILES)})")
+    names = list(properties or PROPERTIES)
+    for n in names:
+        if n not in PROPERTIES:
+            raise InputError(f"unknown property {n!r} (known: {', '.join(PROPERTIES)})")
+    if any(PROPERTIES[n].uses_planner for n in names):
+        resolve_planner(planner)            # fail early, in this process, on a bad --planner
+    prof = PROFILES[profile]
+    if seed is None:
+        seed = random.SystemRandom().randrange(1, 2**31)
+    n_examples = examples if examples is not None else prof.examples
+    jobs = max(1, int(jobs))
+    tasks = []
+    for i, n in enumerate(names):
+        for j, count in enumerate(_split(n_examples, jobs)):
+            if count:
+                tasks.append({"property": n, "profile": profile, "seed": seed * 1009 + i * 101 + j,
+                              "examples": count, "planner": planner, "known_issues": known_issues, "job": j,
+                              "shrink": shrink})
+    start = time.perf_counter()
+    results: dict = {n: [] for n in names}
+    if jobs == 1:
+        for t in tasks:
+            r = run_task(t)
+            results[t["property"]].append(r)
+            if progress and len(results[t["property"]]) == 1:
+                progress(_line(_merge(t["property"], results[t["property"]], None, planner)))
+    else:
+        ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
+        with (ctx or multiprocessing).Pool(jobs) as pool:
+            pending = {n: sum(1 for t in tasks if t["property"] == n) for n in names}
+            for r in pool.imap_unordered(run_task, tasks):
+                results[r["property"]].append(r)
+                pending[r["property"]] -= 1
+                if progress and pending[r["property"]] == 0:
+                    progress(_line(_merge(r["property"], results[r["property"]], None, planner)))
+    summaries = [_merge(n, results[n], counterexamples, planner) for n in names]
+    report = {
+        "profile": profile, "seed": seed, "jobs": jobs, "planner": planner,
+        "examples_per_property": n_examples, "known_issues": known_issues,
+        "seconds": round(time.perf_counter() - start, 3),
+        "properties": summaries,
+        "failed": [s["name"] for s in summaries if s["status"] == "failed"],
+        "ok": all(s["status"] == "ok" for s in summaries),
+        "known_issues_met": sorted({k for s in summaries for k in s["known_issues_met"]}),
+    }
+    return report
+
+
+def replay(directory: str, *, planner=DEFAULT_PLANNER, properties=None, counterexamples=None,
+           progress=None) -> dict:
+    """Re-check stored counterexamples: ``directory`` holds one (domain.dom …) or several in subfolders."""
+    problems = _read_problem_dirs(directory)
+    start = time.perf_counter()
+    summaries = []
+    for path, name, problem in problems:
+        names = list(properties or ([name] if name in PROPERTIES else PROPERTIES))
+        for n in names:
+            r = replay_task({"property": n, "planner": planner, "problem": _problem_dict(problem)})
+            s = _merge(n, [r], counterexamples, planner)
+            s["replayed"] = path
+            summaries.append(s)
+            if progress:
+                progress(_line(s))
+    return {"profile": "replay", "seed": None, "jobs": 1, "planner": planner, "seconds":
+            round(time.perf_counter() - start, 3), "properties": summaries,
+            "failed": [s["name"] for s in summaries if s["status"] == "failed"],
+            "ok": all(s["status"] != "failed" for s in summaries), "known_issues_met": []}
+
+
+def _read_problem_dirs(directory: str) -> list:
+    def one(path):
+        def read(name, default=None):
+            full = os.path.join(path, name)
+            if not os.path.exists(full):
+                if default is not None:
+                    return default
+                raise InputError("missing file of a stored counterexample", _pos(full))
+            with open(full, encoding="utf-8") as handle:
+                return handle.read()
+        params = json.loads(read("params.json", "{}"))
+        problem = Problem(domain_text=read("domain.dom"), state_text=read("state.state"),
+                          goal_text=read("goal.txt").strip(), max_functionalities=params.get("max_functionalities"),
+                          top_k=params.get("top_k", 1), features=tuple(params.get("features", ())))
+        return (path, params.get("property", os.path.basename(os.path.normpath(path))), problem)
+
+    if not os.path.isdir(directory):
+        raise InputError("--replay needs a directory", _pos(directory))
+    if os.path.exists(os.path.join(directory, "domain.dom")):
+        return [one(directory)]
+    found = [one(os.path.join(directory, d)) for d in sorted(os.listdir(directory))
+             if os.path.exists(os.path.join(directory, d, "domain.dom"))]
+    if not found:
+        raise InputError("no counterexample (domain.dom, state.state, goal.txt) in this directory", _pos(directory))
+    return found
+
+
+def _pos(path):
+    from ..errors import Pos
+    return Pos(path, 1, 1)
+
+
+def _merge(name: str, parts: list, counterexamples, planner=DEFAULT_PLANNER) -> dict:
+    prop = PROPERTIES[name]
+    failure = next((p["failure"] for p in sorted(parts, key=lambda p: p["seed"] or 0) if "failure" in p), None)
+    summary = {
+        "name": name, "theorem": prop.theorem, "summary": prop.summary, "kind": prop.kind,
+        "examples": sum(p["examples"] for p in parts), "passed": sum(p["passed"] for p in parts),
+        "discarded": sum(p["discarded"] for p in parts),
+        "seconds": round(sum(p["seconds"] for p in parts), 3),
+        "status": "failed" if failure else "ok",
+        "known_issues_met": sorted({k for p in parts for k in p.get("known_issues_met", ())}),
+    }
+    if failure:
+        summary["failure"] = {k: v for k, v in failure.items() if k != "problem"}
+        if counterexamples:
+            summary["failure"]["counterexample"] = write_counterexample(counterexamples, name, failure, planner)
+        summary["failure"]["problem"] = failure["problem"]
+    return summary
+
+
+def _line(s: dict) -> str:
+    status = "ok" if s["status"] == "ok" else "FAILED"
+    return (f"{s['name']:<42} {s['examples']:>6} examples {s['passed']:>6} passed {s['discarded']:>4} discarded "
+            f"{s['seconds']:>7.1f} s  {status}")
+
+
+# --------------------------------------------------------------------------- counterexample files
+
+def plan_command(problem: dict, prop_name: str) -> str:
+    """The ``peisplan plan`` command that shows the planner's answer on a stored problem."""
+    args = ["peisplan", "plan", "--domain", "domain.dom", "--state", "state.state", "--goal", problem["goal_text"]]
+    if prop_name == "theorem_4_3_top_k":
+        args += ["--top", str(problem.get("top_k", 1))]
+    elif prop_name != "theorem_4_3_optimality":
+        args += ["--all"]
+    if problem.get("max_functionalities") is not None:
+        args += ["--max-functionalities", str(problem["max_functionalities"])]
+    args += ["--format", "text"]
+    return " ".join(shlex.quote(a) for a in args)
+
+
+def write_counterexample(directory: str, prop_name: str, failure: dict, planner: str = DEFAULT_PLANNER) -> str:
+    """Write one shrunk counterexample as replayable files; returns its folder."""
+    problem = failure["problem"]
+    folder = os.path.join(directory, prop_name)
+    os.makedirs(folder, exist_ok=True)
+    files = {
+        "domain.dom": problem["domain_text"],
+        "state.state": problem["state_text"],
+        "goal.txt": problem["goal_text"] + "\n",
+        "params.json": json.dumps({"property": prop_name, "max_functionalities": problem.get("max_functionalities"),
+                                   "top_k": problem.get("top_k", 1), "features": problem.get("features", [])},
+                                  indent=2) + "\n",
+        "failure.txt": f"{prop_name}: {PROPERTIES[prop_name].theorem}\n\n{failure['message']}\n"
+                       + (f"\nexpected: {failure.get('expected')}\ngot:      {failure.get('got')}\n"
+                          if failure.get("expected") is not None or failure.get("got") is not None else ""),
+        "replay.sh": "#!/bin/sh\n# Replay this counterexample: the planner's answer, then the property on it.\n"
+                     'cd "$(dirname "$0")"\n' + plan_command(problem, prop_name) + "\n"
+                     + f"peisplan verify --replay . --property {prop_name}"
+                     + (f" --planner {shlex.quote(planner)}" if planner != DEFAULT_PLANNER else "") + "\n",
+    }
+    for name, text in files.items():
+        with open(os.path.join(folder, name), "w", encoding="utf-8") as handle:
+            handle.write(text)
+    os.chmod(os.path.join(folder, "replay.sh"), 0o755)
+    return folder
+
+
+def report_text(report: dict) -> str:
+    """The lines ``peisplan verify`` prints at the end (after the per-property lines)."""
+    lines = []
+    for s in report["properties"]:
+        f = s.get("failure")
+        if not f:
+            continue
+        lines.append(f"{s['name']} failed ({s['theorem']}):")
+        message = f["message"].splitlines()
+        lines += ["  " + m for m in message[:14]] + (["  …"] if len(message) > 14 else [])
+        if f.get("counterexample"):
+            lines.append(f"  counterexample: {f['counterexample']}  (replay: sh {f['counterexample']}/replay.sh)")
+    total = sum(s["examples"] for s in report["properties"])
+    failed = len(report["failed"])
+    lines.append(f"{len(report['properties'])} properties, {failed} failed, {total} examples, "
+                 f"{report['seconds']:.1f} s (profile {report['profile']}, seed {report['seed']}, "
+                 f"{report['jobs']} job(s), planner {report['planner']})")
+    if report.get("known_issues_met"):
+        lines.append("known issues met and tolerated (see --known-issues): " + ", ".join(report["known_issues_met"]))
+    return "\n".join(lines)
+
+
+__all__ = ["DEFAULT_PLANNER", "KNOWN_ISSUES", "PROFILES", "Profile", "plan_command", "replay", "report_text",
+           "resolve_planner", "run", "run_task", "write_counterexample"]
