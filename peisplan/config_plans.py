@@ -242,7 +242,8 @@ def generate_configuration_plan(actions, state, task, generate, *, max_functiona
 
 def plan_task(domain, state, task, *, mode: str = "loose", configs_per_action=DEFAULT_CONFIGS_PER_ACTION,
               max_length: int = DEFAULT_MAX_LENGTH, max_functionalities=None, iterative_deepening: bool = False,
-              timeout: float | None = None, heuristic: str = "hmax", removal: str = "configuration") -> TaskResult:
+              timeout: float | None = None, heuristic: str = "hmax", removal: str = "configuration",
+              generator=None, edge_only=None) -> TaskResult:
     """A configuration plan for ``task`` (a formula) from ``state`` (Figure 5.2 and Section 5.3).
 
     ``configs_per_action`` is ``r`` (None: all, bounded by ``max_functionalities``). ``removal`` is
@@ -250,6 +251,11 @@ def plan_task(domain, state, task, *, mode: str = "loose", configs_per_action=DE
     in that state only (Section 5.4.4); ``"configuration"`` (default) — that action in every state
     that agrees with it on everything configuration planning for it reads (see
     :func:`configuration_reads`), which removes only edges that would fail the same way.
+
+    Execution plugs in two hooks: ``generator`` builds the configuration generator (default
+    :class:`ConfigurationGenerator`, called with the same keywords), and ``edge_only(state)`` says
+    that a failure in ``state`` is particular to it (an instance excluded there), so only that edge
+    is removed.
     """
     if mode not in MODES:
         raise ValueError(f"unknown mode {mode!r}")
@@ -262,15 +268,16 @@ def plan_task(domain, state, task, *, mode: str = "loose", configs_per_action=DE
     planner = None
     try:
         planner = ActionPlanner(domain, state, task, max_length=max_length, heuristic=heuristic, deadline=deadline)
-        generate = ConfigurationGenerator(domain, r=configs_per_action, max_functionalities=max_functionalities,
-                                          stats=stats, deadline=deadline)
+        generate = (generator or ConfigurationGenerator)(domain, r=configs_per_action,
+                                                         max_functionalities=max_functionalities, stats=stats,
+                                                         deadline=deadline)
         if mode == "independent":
             _independent(planner, result, max_length)
         elif mode == "integrated":
             _integrated(domain, planner, generate, result, max_length, deadline)
         else:
             reads = ConfigurationReads(domain, state) if removal == "configuration" else None
-            _loose(planner, generate, result, max_length, reads)
+            _loose(planner, generate, result, max_length, reads, edge_only)
             if not result.ok and iterative_deepening:
                 _deepening(planner, generate, result, max_length, max_functionalities)
             elif not result.ok and stats.diverging_configurations and result.failures:
@@ -359,7 +366,7 @@ def _independent(planner, result, max_length) -> None:
     result.cost = plan.cost
 
 
-def _loose(planner, generate, result, max_length, reads=None) -> None:
+def _loose(planner, generate, result, max_length, reads=None, edge_only=None) -> None:
     """The loop of Figure 5.2 (steps 1, 2, A)."""
     while True:
         plan = planner.plan()
@@ -375,7 +382,7 @@ def _loose(planner, generate, result, max_length, reads=None) -> None:
         k = failure.position - 1
         s, a = plan.states[k], plan.actions[k]
         if (reads is not None and failure.state is not None and not failure.reason.startswith(TASK_FAILS)
-                and state_key(failure.state) == state_key(s)):
+                and state_key(failure.state) == state_key(s) and not (edge_only and edge_only(s))):
             planner.remove_where(s, a, reads(a))
         else:
             planner.remove(s, a)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from .errors import InputError, Pos
 from .model import TRUE, ActionOp, BindingGroup, Domain, Fact, FunctionalityOp, Method, State
 from .sexpr import pos_of, read_one, read_text
-from .terms import Str, Var, is_ground, plain, term_str, variables
+from .terms import Var, is_ground, plain, term_str, variables
 
 _RESERVED_HEADS = {"and", "or", "not", "exists", "forall", "="}
 

@@ -285,7 +285,7 @@ def gantt_text(s: Schedule, width: int = 60) -> str:
             hi = max(lo + 1, int(round(b / span * width)))
             bar = " " * lo + "#" * (hi - lo)
             lines.append(f"  {k:<{name_w}} |{bar:<{width}}| {_num(a)}-{_num(b)} s")
-        axis = f"0 s".ljust(width - len(f"{_num(s.makespan)} s")) + f"{_num(s.makespan)} s"
+        axis = "0 s".ljust(width - len(f"{_num(s.makespan)} s")) + f"{_num(s.makespan)} s"
         lines.append(f"  {'':<{name_w}}  {axis}")
     for i, p in enumerate(s.phases, 1):
         lines.append(f"  phase {i}: {_num(p.start)}-{_num(p.end)} s, cost {_num(p.configuration.cost)}, "

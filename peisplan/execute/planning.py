@@ -10,13 +10,13 @@ loop of Figure 5.2 is run here with a configuration generator that applies those
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
+from functools import partial
 
-from ..action_planner import DEFAULT_MAX_LENGTH, ActionPlanner, PlanningTimeout, state_key
+from ..action_planner import state_key
 from ..config_planner import plan_configurations
-from ..config_plans import (DEFAULT_CONFIGS_PER_ACTION, TASK_FAILS, ConfigurationGenerator, ConfigurationReads,
-                            TaskResult, TaskStats, generate_configuration_plan)
+from ..config_plans import DEFAULT_CONFIGS_PER_ACTION, ConfigurationGenerator, TaskResult
+from ..config_plans import plan_task as core_plan_task
 from ..merge import admissibility_reason, mark
 from ..model import TRUE
 
@@ -55,44 +55,12 @@ class ExcludingGenerator(ConfigurationGenerator):
 
 
 def plan_task(domain, state, task, exclusions: Exclusions, *, timeout: float = PLANNING_TIMEOUT) -> TaskResult:
-    """The loop of Figure 5.2 from ``state``: plan actions, turn the plan into a configuration plan,
-    remove the action that had none, and plan again. The removal is the core's
-    (:func:`peisplan.config_plans.plan_task`, ``removal="configuration"``: in every state that
-    agrees on what configuring it reads), except where an exclusion caused the failure: there
-    only that edge goes."""
-    deadline = time.monotonic() + timeout
-    stats = TaskStats()
-    result = TaskResult(task=task, mode="loose", steps=(), cost=None, stats=stats)
-    try:
-        planner = ActionPlanner(domain, state, task, max_length=DEFAULT_MAX_LENGTH, deadline=deadline)
-        generate = ExcludingGenerator(domain, exclusions, r=DEFAULT_CONFIGS_PER_ACTION, stats=stats,
-                                      deadline=deadline)
-        reads = ConfigurationReads(domain, state)
-        while True:
-            plan = planner.plan()
-            if plan is None:
-                result.reason = ("the task is unreachable from the current state" if planner.unreachable else
-                                 "no action plan with configurations for every action")
-                if result.failures:
-                    result.reason += f"; the last failure: {result.failures[-1].describe()}"
-                return result
-            stats.action_plans += 1
-            steps, failure = generate_configuration_plan(plan.actions, plan.states[0], task, generate)
-            if steps is not None:
-                result.steps, result.cost = steps, plan.cost
-                return result
-            result.failures.append(failure)
-            k = failure.position - 1
-            at, action = plan.states[k], plan.actions[k]
-            general = failure.state is not None and not failure.reason.startswith(TASK_FAILS) and \
-                state_key(failure.state) == state_key(at) and exclusions.apply(at) is at
-            if general:      # no configuration anywhere configuration planning reads the same (as the core)
-                planner.remove_where(at, action, reads(action))
-            else:            # an exclusion made it fail here: only this edge
-                planner.remove(at, action)
-    except PlanningTimeout as exc:
-        result.steps, result.reason, result.timed_out = (), f"{exc} ({timeout:g} s)", True
-        return result
+    """The loop of Figure 5.2 from ``state`` (:func:`peisplan.config_plans.plan_task`), with the
+    exclusions applied when configurations are generated; where an exclusion caused a failure,
+    only that edge is removed."""
+    return core_plan_task(domain, state, task, timeout=timeout,
+                          generator=partial(ExcludingGenerator, exclusions=exclusions),
+                          edge_only=lambda s: exclusions.apply(s) is not s)
 
 
 def configurations_for(domain, action, state, exclusions: Exclusions) -> tuple:
