@@ -88,8 +88,12 @@ def _file_list(table, key, path, text) -> list:
         value = [value]
     if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
         raise InputError(f"'{key}' must be a file name or a non-empty list of file names", _key_pos(path, text, key))
-    base = os.path.dirname(os.path.abspath(path))
-    return [os.path.relpath(os.path.join(base, v)) for v in value]
+    return [scenario_relative(path, v) for v in value]
+
+
+def scenario_relative(scenario_path: str, name: str) -> str:
+    """A file named in a scenario, relative to the scenario file (absolute names stay)."""
+    return os.path.normpath(os.path.join(os.path.dirname(scenario_path), name))
 
 
 def load_scenario(path: str) -> Scenario:

@@ -118,14 +118,15 @@ def test_recursion_bounded_by_the_state_and_by_max_functionalities():
     assert result.size_limited and not result.truncated
 
 
-def test_depth_bound_is_reported():
-    """A recursion that only reuses instances never ends by itself: the depth bound cuts it."""
+def test_recursion_through_reused_instances_ends():
+    """A recursion that only reuses instances never ends by itself; the oracle sees that it comes back
+    to a node it has already expanded (the planner stops at its expansion bound)."""
     domain = peisplan.parse_domain(RECURSIVE)
     state = peisplan.parse_state("(state (robot a) (robot b) (funct a relay r1) (funct b relay r1) (funct b go g1) "
                                  "(funct a beacon b1) (link a b) (link b a))")
     goal = peisplan.parse_term("(top b)")
     result = explore(domain, state, goal, max_depth=12)
-    assert result.truncated
+    assert not result.truncated
     assert [c.cost for c in result.configurations] == [25, 28]     # the second one feeds a cycle of relays
     assert set(result.configurations) == {canonical(c) for c in peisplan.plan_configurations(domain, state, goal)}
 
@@ -141,3 +142,14 @@ def test_goal_list_and_unknown_goal():
         assert "fly" in str(exc)
     else:
         raise AssertionError("an unknown goal must be refused")
+
+
+def test_depth_bound_is_reported():
+    domain = peisplan.parse_domain(RECURSIVE)
+    robots = ["a", "b", "c", "d"]
+    facts = [f"(robot {r}) (funct {r} relay r1)" for r in robots]
+    facts += ["(funct d go g1) (funct a beacon b1) (link a b) (link b c) (link c d)"]
+    state = peisplan.parse_state("(state " + " ".join(facts) + ")")
+    result = explore(domain, state, peisplan.parse_term("(top d)"), max_depth=3)
+    assert result.truncated and result.configurations == []
+    assert len(explore(domain, state, peisplan.parse_term("(top d)"), max_depth=5).configurations) == 1

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from ..errors import InputError, Pos
 from ..loader import load_state
 from ..parser import parse_state
-from ..scenario import Scenario, load_scenario, read_scenario_table
+from ..scenario import Scenario, load_scenario, read_scenario_table, scenario_relative
 from ..sim import WorldSpecError, load_world_spec, parse_simulation
 from .events import event_pos, parse_events
 
@@ -114,8 +114,7 @@ def _static_state(simulation: dict, path: str, text: str):
     if not isinstance(facts, list) or not all(isinstance(f, str) for f in facts):
         raise InputError("'simulation.facts' must be a list of facts such as \"(object fridge)\"",
                          key_path_pos(path, text, "simulation.facts"))
-    base = os.path.dirname(os.path.abspath(path))
-    state = load_state([os.path.relpath(os.path.join(base, f)) for f in files]) if files else parse_state("(state)")
+    state = load_state([scenario_relative(path, f) for f in files]) if files else parse_state("(state)")
     if facts:
         where = key_path_pos(path, text, "simulation.facts")
         try:
