@@ -9,7 +9,6 @@ path, e.g. ``world.robots.pippi.pose``). ``[simulation]`` takes, besides the sim
 
 from __future__ import annotations
 
-import os
 import re
 from dataclasses import dataclass
 
