@@ -164,6 +164,7 @@ BENCHMARKS = {
     "table-5.1": ("peisplan.bench_plans", "bench_table_5_1"),
     "parallel": ("peisplan.bench_parallel", "bench_parallel"),
     "execute": ("peisplan.execute.bench", "bench_execute"),
+    "fabric": ("peisplan.fabric_zenoh.bench", "bench_fabric"),
 }
 
 
@@ -187,6 +188,9 @@ def _attach_optional_commands():
     """Commands that live in their own adapter packages."""
     __import__("peisplan.verify.cli", fromlist=["attach"]).attach(cli)   # peisplan verify, peisplan check
     cli.add_command(__import__("peisplan.execute.cli", fromlist=["execute_command"]).execute_command)
+    zenoh_cli = __import__("peisplan.fabric_zenoh.cli", fromlist=["agent_command"])   # zenoh itself is lazy
+    cli.add_command(zenoh_cli.agent_command)
+    cli.add_command(zenoh_cli.world_server_command)
     try:
         from .trace.cli import trace
     except ImportError:

@@ -22,7 +22,7 @@ from verify.broken_planners import CAUGHT_BY  # noqa: E402
 def test_broken_planner_is_caught_by_the_property_it_breaks(broken, tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     prop = CAUGHT_BY[broken]
-    report = runner.run(profile="ci", seed=3, examples=400, planner=f"verify.broken_planners:{broken}",
+    report = runner.run(profile="ci", seed=3, examples=1000, planner=f"verify.broken_planners:{broken}",
                         properties=[prop], counterexamples=str(tmp_path), shrink=False)
     assert report["failed"] == [prop], f"{broken} was not caught by {prop}"
     [summary] = report["properties"]

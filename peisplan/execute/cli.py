@@ -3,7 +3,9 @@
 Progress goes to stderr (a line per action, failure, re-configuration, re-plan and scenario event;
 on a terminal also a status line with the simulated time and the running actions); ``--json``
 prints the outcome on stdout. Exit status 0 when every goal and task was achieved, 1 when one
-failed, 2 on bad input (one ``peisplan: error: FILE:LINE:COL: message`` line).
+failed, 2 on bad input (one ``peisplan: error: FILE:LINE:COL: message`` line). ``--fabric zenoh``
+runs the devices and the world in processes of their own (docs/zenoh.md): started here with
+``--spawn``, or reached through ``--connect``.
 """
 
 from __future__ import annotations
@@ -58,6 +60,29 @@ class Progress:
             self.stream.flush()
 
 
+def _runner(fabric: str, spawn: bool, connect, listen):
+    """The distributed ``execute`` for ``--fabric zenoh`` (None: in-process); options checked first."""
+    if fabric != "zenoh":
+        if spawn or connect or listen:
+            raise click.UsageError("--spawn, --connect and --listen need --fabric zenoh")
+        return None
+    if not spawn and not connect:
+        raise click.UsageError("--fabric zenoh needs --spawn or --connect ENDPOINT (where the world server is)")
+    from ..fabric_zenoh import require_zenoh
+
+    require_zenoh()
+    from ..fabric_zenoh.config import check_endpoint
+    from ..fabric_zenoh.run import execute_zenoh
+
+    try:
+        connect = tuple(check_endpoint(e) for e in connect)
+        listen = None if listen is None else check_endpoint(listen)
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from None
+    return lambda execution, **options: execute_zenoh(execution, spawn=spawn, connect=connect, listen=listen,
+                                                      **options)
+
+
 @click.command("execute")
 @click.argument("scenario", type=click.Path())
 @click.option("--trace", "trace_path", type=click.Path(), metavar="FILE",
@@ -65,17 +90,25 @@ class Progress:
 @click.option("--sequential", is_flag=True, help="One action at a time (Figure 5.8), no merged configurations.")
 @click.option("--seed", type=click.IntRange(min=0), help="Seed of the sensor noise (overrides [simulation] seed).")
 @click.option("--json", "as_json", is_flag=True, help="Print the outcome as JSON on stdout.")
-def execute_command(scenario, trace_path, sequential, seed, as_json):
+@click.option("--fabric", type=click.Choice(["inprocess", "zenoh"]), default="inprocess", show_default=True,
+              help="Channel fabric: everything in this process, or device agents and a world server over Zenoh.")
+@click.option("--spawn", is_flag=True, help="With --fabric zenoh: start the world server and one agent per device "
+                                            "here, on loopback, and stop them afterwards.")
+@click.option("--connect", multiple=True, metavar="ENDPOINT",
+              help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).")
+@click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
+def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen):
     """Execute a scenario in the simulated PEIS-Home: acquire, plan, deploy, monitor, re-configure, re-plan."""
     from ..trace.errors import TraceError
     from .run import default_trace_path, execute
     from .scenario import load_execution
 
+    run = _runner(fabric, spawn, connect, listen)
     execution = load_execution(scenario)
     trace = trace_path or default_trace_path(execution.name)
     progress = Progress()
     try:
-        result = execute(execution, parallel=not sequential, seed=seed, trace=trace, progress=progress)
+        result = (run or execute)(execution, parallel=not sequential, seed=seed, trace=trace, progress=progress)
     except TraceError as exc:
         raise InputError(f"cannot write the trace: {exc}") from None
     except OSError as exc:

@@ -100,7 +100,7 @@ class Deployment:
             cls = known.get(f.type)
             if cls is None:
                 raise DeployError(f"no implementation for functionality type {f.type}")
-            func = cls(f, self.ctx)
+            func = self.create(cls, f)
             period = max(1, round(1.0 / (func.rate * self.ctx.step)))
             self.running[name] = Running(func, f, acts, self.ctx.tick, period)
             self._status_handles[name] = self.ctx.fabric.subscribe(
@@ -114,6 +114,11 @@ class Deployment:
         self._connect(functionalities, channels)
         self._sort()
         return diff
+
+    def create(self, cls, instance):
+        """The running functionality object of a new instance (here: the implementation itself; a
+        distributed deployment returns a proxy of the instance running in its device's agent)."""
+        return cls(instance, self.ctx)
 
     def _allocate(self, new, state) -> None:
         used: dict = {}

@@ -23,10 +23,12 @@ KINDS = {
     "block-door": ("door",),             # put an obstacle in a door
     "unblock-door": ("door",),
     "place-robot": ("robot", "pose"),    # the experimenter carries a robot to a pose [x, y, heading°]
+    "kill-agent": ("device",),           # SIGKILL the device's agent process (--fabric zenoh only)
     "goal": ("goal",),                   # assign a configuration goal (Chapter 4)
     "task": ("task",),                   # assign a task (Chapter 5)
 }
 CONDITIONS = ("started", "done", "failed")
+DISTRIBUTED_ONLY = ("kill-agent",)      # events that need device agents in processes of their own
 KEYS = {"label", "kind", "at", "when", "delay", "reason"} | {k for ks in KINDS.values() for k in ks}
 
 
@@ -80,6 +82,17 @@ def event_pos(path: str, text: str, index: int, key: str | None = None, *, value
     line = text.count("\n", 0, offset) + 1
     col = offset - (text.rfind("\n", 0, offset) + 1) + 1
     return Pos(path, line, col)
+
+
+def check_fabric(execution, fabric: str) -> None:
+    """Refuse, at the event, what the fabric cannot do: there is no agent process to kill in-process."""
+    if fabric == "zenoh":
+        return
+    for event in execution.events:
+        if event.kind in DISTRIBUTED_ONLY:
+            raise InputError(f"event {event.index + 1}: a '{event.kind}' event needs device agents in processes "
+                             f"of their own: run it with --fabric zenoh",
+                             event_pos(execution.scenario.path, execution.text, event.index, "kind"))
 
 
 def parse_events(raw, path: str, text: str, domain) -> list:

@@ -3,8 +3,8 @@
 The thesis ran on the PEIS-kernel's tuple space (Section 7.2.1): functionalities publish their
 outputs and status, the configurator acquires state by querying what the devices announce, and it
 deploys a configuration by creating subscriptions between functionalities. :class:`Fabric` is
-that contract, kept small so that an in-process implementation (here) and a Zenoh one (issue 7)
-can both honour it:
+that contract, kept small so that an in-process implementation (here) and a Zenoh one
+(:mod:`peisplan.fabric_zenoh.fabric`) can both honour it:
 
 * ``publish(key, value)`` / ``subscribe(expr, callback)`` — data on keys;
 * ``declare_queryable(expr, handler)`` / ``query(expr)`` — answers computed on request (PEIS-init

@@ -16,13 +16,16 @@ def _num(value: float) -> str:
 
 
 class PeisInit:
-    """The PEIS-init of every robot and device in the world."""
+    """The PEIS-init of every robot and device in the world (or of ``devices`` only: a device agent
+    announces its own)."""
 
-    def __init__(self, world, fabric) -> None:
+    def __init__(self, world, fabric, devices=None) -> None:
         self.world = world
         self.fabric = fabric
         self._handles: dict[str, list] = {}
-        for device in world.robots() + sorted(world.spec["devices"]):
+        if devices is None:
+            devices = world.robots() + sorted(world.spec["devices"])
+        for device in devices:
             self.announce(device)
 
     def _records(self, device: str) -> list:

@@ -12,6 +12,7 @@ import os
 import time
 
 from ..trace import TraceWriter
+from .events import check_fabric
 from .process import TopLevel
 from .runtime import check_domain_implemented
 from .session import Session
@@ -23,21 +24,25 @@ def default_trace_path(name: str, directory: str = "traces") -> str:
 
 
 def execute(execution, *, parallel: bool = True, seed: int | None = None, trace: str | None = None,
-            progress=None) -> dict:
+            progress=None, fabric: str = "inprocess", open_session=Session) -> dict:
     """Run a loaded scenario (:func:`peisplan.execute.scenario.load_execution`); the ``--json`` result
-    plus ``sim_time``, ``wall_time``, ``messages`` and the run's ``events``."""
+    plus ``sim_time``, ``wall_time``, ``messages`` and the run's ``events``. ``open_session(execution,
+    writer=, progress=)`` makes the session (a distributed one names its ``fabric``)."""
     check_domain_implemented(execution.scenario.domain)
+    check_fabric(execution, fabric)
     if seed is not None:
         execution = dataclasses.replace(execution, seed=seed)
     writer = None
     if trace is not None:
         os.makedirs(os.path.dirname(os.path.abspath(trace)), exist_ok=True)
-        writer = TraceWriter(trace, scenario=execution.name, metadata={
-            "seed": execution.seed, "step": execution.step, "mode": "parallel" if parallel else "sequential",
-            "scenario": execution.name})
+        metadata = {"seed": execution.seed, "step": execution.step, "mode": "parallel" if parallel else "sequential",
+                    "scenario": execution.name}
+        if fabric != "inprocess":
+            metadata["fabric"] = fabric
+        writer = TraceWriter(trace, scenario=execution.name, metadata=metadata)
     started = time.perf_counter()
     try:
-        session = Session(execution, writer=writer, progress=progress)
+        session = open_session(execution, writer=writer, progress=progress)
         try:
             outcome = TopLevel(session, parallel=parallel).run()
             sim_time = session.time

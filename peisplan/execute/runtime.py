@@ -20,6 +20,7 @@ from ..errors import InputError
 from ..sim.errors import WorldError
 from ..terms import term_str
 from . import fabric as keys
+from .worldclient import world_client
 
 REGISTRY: dict[str, type] = {}
 
@@ -66,10 +67,12 @@ def atom(value) -> str:
 
 
 class Context:
-    """What a running functionality may use: the world it senses and acts on, the fabric, the clock."""
+    """What a running functionality may use: the world it senses and acts on (a
+    :class:`~peisplan.execute.worldclient.WorldClient`; a simulator given here is wrapped in a direct
+    one), the fabric, the clock."""
 
     def __init__(self, world, fabric, *, step: float) -> None:
-        self.world = world
+        self.world = world_client(world)
         self.fabric = fabric
         self.step = step
         self.tick = 0

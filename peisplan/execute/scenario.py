@@ -127,7 +127,7 @@ def _static_state(simulation: dict, path: str, text: str):
 def _check_names(event, world: dict, path: str, text: str) -> None:
     """The robots, devices, lamps and doors an event names must exist in the world."""
     f = event.fields
-    where = {"fail": "device", "light-off": "lamp", "light-on": "lamp", "remove-robot": "robot",
+    where = {"fail": "device", "kill-agent": "device", "light-off": "lamp", "light-on": "lamp", "remove-robot": "robot",
              "place-robot": "robot", "block-door": "door", "unblock-door": "door"}.get(event.kind)
     if where is None:
         return

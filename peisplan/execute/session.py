@@ -14,7 +14,7 @@ import math
 
 from ..parser import parse_state
 from ..sim import World
-from ..sim.acquire import PREDICATE_ORDER, fact_key, situation_facts, structure_facts, visibility_facts
+from ..sim.acquire import PREDICATE_ORDER, fact_key
 from .deploy import Deployment
 from .events import EventQueue
 from .fabric import InProcessFabric
@@ -35,17 +35,31 @@ class Session:
 
     def __init__(self, execution, *, writer=None, progress=None) -> None:
         self.execution = execution
-        self.world = World(execution.world, step=execution.step, seed=execution.seed)
-        self.fabric = InProcessFabric()
+        self.fabric = self.open_fabric()
+        self.world = self.open_world()
         self.ctx = Context(self.world, self.fabric, step=execution.step)
         self.recorder = Recorder(writer, progress=progress)
-        self.deployment = Deployment(self.ctx, self.recorder)
-        self.devices = PeisInit(self.world, self.fabric)
+        self.deployment = self.open_deployment()
+        self.devices = self.open_devices()
         self.events = EventQueue(execution.events)
         self.failed: dict[tuple, str] = {}       # (device, id) -> reason: failure tuples that stay set
         self.assignments: list = []              # goals and tasks given by events, not yet started
         self.beliefs: dict = {}                  # results of finished actions the world cannot show
         self.recorder.world(0.0, self.world)
+
+    # The parts of the ecology; a distributed session (peisplan.fabric_zenoh) opens remote ones.
+
+    def open_fabric(self):
+        return InProcessFabric()
+
+    def open_world(self):
+        return World(self.execution.world, step=self.execution.step, seed=self.execution.seed)
+
+    def open_deployment(self):
+        return Deployment(self.ctx, self.recorder)
+
+    def open_devices(self):
+        return PeisInit(self.world, self.fabric)
 
     @property
     def time(self) -> float:
@@ -60,9 +74,8 @@ class Session:
 
     def acquire(self, *, record: bool = True):
         """The current state: world facts, announced instances, failure tuples, over the static facts."""
-        world = self.world
-        facts = structure_facts(world) + functionality_facts(self.fabric) + situation_facts(world) + \
-            visibility_facts(world)
+        world = self.ctx.world
+        facts = world.facts() + functionality_facts(self.fabric)
         alive = set(world.robots()) | set(world.spec["devices"])
         failed = [f"(failed {d} {i})" for (d, i) in sorted(self.failed) if d in alive]
         facts = sorted(set(facts + failed), key=fact_key)
@@ -102,7 +115,7 @@ class Session:
 
     def apply(self, event) -> None:
         """What the experimenter does (see :mod:`peisplan.execute.events`)."""
-        t, world, f = self.time, self.world, event.fields
+        t, world, f = self.time, self.ctx.world, event.fields
         self.recorder.event(t, "scenario_event", **event.record())
         self.recorder.log(t, f"scenario: {event.label}")
         kind = event.kind
@@ -114,6 +127,8 @@ class Session:
         elif kind == "remove-robot":
             self.devices.withdraw(f["robot"])     # its deployed instances fail through the fabric's presence
             world.remove_robot(f["robot"])
+        elif kind == "kill-agent":                # a distributed run only (events.check_fabric)
+            self.devices.kill(f["device"])
         elif kind == "block-door":
             world.block_door(f["door"])
         elif kind == "unblock-door":

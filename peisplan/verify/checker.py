@@ -221,6 +221,8 @@ def check_configuration(domain, state, config, *, require_terminating=False, ext
     Raises :class:`~peisplan.errors.InputError` if the configuration is not well formed."""
     world = state if isinstance(state, World) else World(state)
     members, channels, listed = _read(config)
+    carried = _get(config, "extra_postconditions", default=()) or ()     # an action's results (Chapter 5)
+    extra_postconditions = tuple(extra_postconditions) + tuple(_effect(e, "extra_postconditions") for e in carried)
     out: list = []
 
     # labels and Ids

@@ -146,7 +146,7 @@ def _node_key(node):
     names = {ref: i for i, (ref, _) in enumerate(goals_left)}
 
     def r(x):
-        return ("goal", names[x]) if isinstance(x, int) else x
+        return ("goal", names.get(x, -x - 1)) if isinstance(x, int) else x
 
     return (tuple(t for _, t in goals_left), frozenset(members.values()),
             frozenset((r(a), p, r(b)) for a, p, b in channels))
@@ -250,20 +250,15 @@ def _method_children(domain, world, ref, term, rest, members, channels, used, po
             new_channels = set()
             dead = False
             for s, p, d in channels:
-                if d == ref:
-                    targets = [refs[label] for label, q in ins if q == p]
-                    if not targets:
-                        dead = True      # the channel could never reach a member
-                        break
-                    new_channels.update((s, p, t) for t in targets)
-                elif s == ref:
-                    sources = [refs[label] for label, q in outs if q == p]
-                    if not sources:
-                        dead = True
-                        break
-                    new_channels.update((t, p, d) for t in sources)
-                else:
-                    new_channels.add((s, p, d))
+                # a channel into the goal goes to the body elements its :in names for the port, a
+                # channel out of it comes from those its :out names (both, for a channel from the
+                # goal to itself)
+                sources = [refs[label] for label, q in outs if q == p] if s == ref else [s]
+                targets = [refs[label] for label, q in ins if q == p] if d == ref else [d]
+                if not sources or not targets:
+                    dead = True          # the channel could never join members
+                    break
+                new_channels.update((a, p, b) for a in sources for b in targets)
             if dead:
                 continue
             for a, b, p in internal:

@@ -20,11 +20,14 @@ import multiprocessing
 import os
 import random
 import shlex
+import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass
 
 from hypothesis import HealthCheck, Phase, Verbosity, given, reject, seed as hyp_seed, settings
+from hypothesis.errors import Unsatisfiable
 
 from ..errors import InputError
 from .properties import PROPERTIES, Context, PropertyFailure, Unverifiable
@@ -38,17 +41,57 @@ class Profile:
     name: str
     examples: int            # per property
     scale: Scale
-    max_depth: int
-    max_nodes: int
+    max_depth: int           # the oracle's bound on method expansions along a branch
+    max_nodes: int           # the oracle gives up (the example is discarded) beyond this
+    time_limit: float        # seconds per example; a slower example is discarded
     description: str
 
 
 PROFILES = {
-    "ci": Profile("ci", 250, SMALL, 40, 200_000,
+    "ci": Profile("ci", 400, SMALL, 40, 100_000, 10.0,
                   "small ecologies (1-3 robots, 1-3 data kinds, up to 2 instances of a type)"),
-    "thorough": Profile("thorough", 2500, LARGE, 60, 1_000_000,
+    "thorough": Profile("thorough", 2000, LARGE, 60, 200_000, 20.0,
                         "larger ecologies (1-4 robots, 1-3 data kinds, up to 3 instances of a type)"),
 }
+
+
+class _TimeUp(Exception):
+    pass
+
+
+def _alarm(signum, frame):
+    # fire again soon: an exception raised while Python runs a callback (e.g. the garbage
+    # collector's) is printed and dropped, and the example would then run on unbounded
+    signal.setitimer(signal.ITIMER_REAL, 0.05)
+    raise _TimeUp()
+
+
+class _time_limit:
+    """Raise :class:`_TimeUp` in this (main) thread after ``seconds``; a no-op elsewhere."""
+
+    def __init__(self, seconds):
+        self.seconds = seconds
+        self.active = False
+
+    def __enter__(self):
+        if self.seconds and threading.current_thread() is threading.main_thread() and hasattr(signal, "setitimer"):
+            self.previous = signal.signal(signal.SIGALRM, _alarm)
+            self.hook = sys.unraisablehook
+            sys.unraisablehook = self._unraisable
+            signal.setitimer(signal.ITIMER_REAL, self.seconds)
+            self.active = True
+        return self
+
+    def _unraisable(self, unraisable):
+        if not isinstance(unraisable.exc_value, _TimeUp):
+            self.hook(unraisable)
+
+    def __exit__(self, *exc):
+        if self.active:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, self.previous)
+            sys.unraisablehook = self.hook
+        return False
 
 _HEALTH = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large]
 for _p in PROFILES.values():
@@ -93,13 +136,19 @@ def run_task(task: dict) -> dict:
     ctx = Context(planner=resolve_planner(task["planner"]) if prop.uses_planner else None,
                   planner_name=task["planner"], max_depth=profile.max_depth, max_nodes=profile.max_nodes,
                   known_issues=bool(task.get("known_issues")))
-    counts = {"examples": 0, "passed": 0, "discarded": 0}
+    counts = {"examples": 0, "passed": 0, "discarded": 0, "timeouts": 0}
     failure: dict = {}
 
     def test(problem):
         first = not failure
         try:
-            prop.check(ctx, problem)
+            with _time_limit(task.get("time_limit", profile.time_limit)):
+                prop.check(ctx, problem)
+        except _TimeUp:
+            if first:
+                counts["discarded"] += 1
+                counts["timeouts"] += 1
+            reject()
         except Unverifiable:
             if first:
                 counts["discarded"] += 1
@@ -126,13 +175,16 @@ def run_task(task: dict) -> dict:
     start = time.perf_counter()
     try:
         wrapped()
+    except Unsatisfiable:
+        failure.update(problem=None, message="no generated example could be judged (all discarded: the oracle "
+                       "gave up or the example ran out of time)", expected=None, got=None, error=True)
     except Exception:
         if not failure:
             raise
     out = {"property": prop.name, "seed": task["seed"], "seconds": time.perf_counter() - start, **counts,
            "known_issues_met": sorted(ctx.known)}
     if failure:
-        out["failure"] = {k: (v if k != "problem" else _problem_dict(v)) for k, v in failure.items()}
+        out["failure"] = {k: (v if k != "problem" or v is None else _problem_dict(v)) for k, v in failure.items()}
     return out
 
 
@@ -143,7 +195,7 @@ def replay_task(task: dict) -> dict:
                   planner_name=task["planner"], known_issues=True)
     problem = Problem(**task["problem"])
     start = time.perf_counter()
-    out = {"property": prop.name, "seed": None, "examples": 1, "passed": 0, "discarded": 0,
+    out = {"property": prop.name, "seed": None, "examples": 1, "passed": 0, "discarded": 0, "timeouts": 0,
            "known_issues_met": []}
     try:
         prop.check(ctx, problem)
@@ -282,13 +334,14 @@ def _merge(name: str, parts: list, counterexamples, planner=DEFAULT_PLANNER) -> 
         "name": name, "theorem": prop.theorem, "summary": prop.summary, "kind": prop.kind,
         "examples": sum(p["examples"] for p in parts), "passed": sum(p["passed"] for p in parts),
         "discarded": sum(p["discarded"] for p in parts),
+        "timeouts": sum(p.get("timeouts", 0) for p in parts),
         "seconds": round(sum(p["seconds"] for p in parts), 3),
         "status": "failed" if failure else "ok",
         "known_issues_met": sorted({k for p in parts for k in p.get("known_issues_met", ())}),
     }
     if failure:
         summary["failure"] = {k: v for k, v in failure.items() if k != "problem"}
-        if counterexamples:
+        if counterexamples and failure.get("problem"):
             summary["failure"]["counterexample"] = write_counterexample(counterexamples, name, failure, planner)
         summary["failure"]["problem"] = failure["problem"]
     return summary

@@ -11,16 +11,17 @@ ecologies are small data-flow puzzles in the style of the cross-door example:
   the robot's own sensor; a helper robot's sensor and a ``track-KIND``
   functionality that turns it into data about the robot; a ``convert``
   functionality from the previous kind (so instances are shared between
-  branches); a ``forward-KIND`` from a robot the state ``link``\\ s to it --
-  recursion bounded by the (acyclic) links;
+  branches), possibly wrapped in a method with an ``:in`` port; a
+  ``forward-KIND`` from a robot the state ``link``\\ s to it -- recursion
+  bounded by the (acyclic) links;
 * optional: a second ``task`` alternative that lists one sensor twice
   (identical channels count once), free instance ids bound by the
   functionality's own preconditions, preconditions with ``or``/``not``/
   ``exists``/``forall``/``=``, postconditions ``(mode ?r = a|b)`` that
   conflict, counted (``cpu``) and exclusive resources, failed instances, cost
-  overrides, ``(costs …)`` weights, and deliberately broken methods (a dropped
-  channel, a wrong sender, a wrong variable, a wrong ``:out``) that are not
-  information admissible.
+  overrides, fractional costs, ``(costs …)`` weights, and deliberately broken
+  methods (a dropped channel or ``:in``, a wrong sender, a wrong variable, a
+  wrong ``:out``) that are not information admissible.
 
 Every choice shrinks towards the simplest case (one robot, one kind, the local
 sensor, no extras), so a shrunk counterexample is a short, readable file.
@@ -158,7 +159,7 @@ def kind_specs(draw, index: int, n_robots: int, known_issues: bool = False):
     """The choices for one data kind: its sensor and the alternatives of ``get-KIND``."""
     templates = _templates(known_issues)
     spec = {
-        "cost": draw(st.sampled_from([3, None, 0, 1, 5])),
+        "cost": draw(st.sampled_from([3, None, 0, 1, 5, 2.5])),
         "pre": _pick(draw, [(None, 6)] + [(i, 1) for i in range(1, len(templates))]) or 0,
         "mode": _pick(draw, [(None, 3), ("a", 1), ("b", 1)]),
         "resource": _pick(draw, [(None, 3), ("cpu", 1), ("own", 1)]),
@@ -168,6 +169,7 @@ def kind_specs(draw, index: int, n_robots: int, known_issues: bool = False):
         "convert": index > 0 and draw(st.booleans()),
         "forward": n_robots > 1 and draw(st.booleans()),
         "convert_mode": _pick(draw, [(None, 3), ("a", 1), ("b", 1)]) if index > 0 else None,
+        "convert_method": index > 0 and draw(st.booleans()),
         "track_sees": draw(st.booleans()),
     }
     alts = [a for a in ("local", "helper", "convert", "forward") if spec[a]]
@@ -265,6 +267,17 @@ def problems(draw, scale: Scale = SMALL):
                 m = {"precond": ["((?h) (robot ?h) (not (= ?h ?r)))"],
                      "out": [("?t", out_port)], "channels": [("?s", "?t", _port(kind, "?h"))],
                      "body": [("?t", f"(track-{kind} ?h ?tid ?r)"), ("?s", f"({sensor} ?h ?sid)")]}
+            elif alt == "convert" and s["convert_method"]:
+                # the converter wrapped in a method with an :in port: channels into a method goal
+                prev = kinds[i - 1][0]
+                wrapper = f"run-convert-{prev}-{kind}"
+                methods.append({"name": wrapper, "params": ["?r"],
+                                "precond": [f"((?cid) (funct ?r convert-{prev}-{kind} ?cid))"],
+                                "in": [("?c", _port(prev, "?r"))], "out": [("?c", out_port)], "channels": [],
+                                "body": [("?c", f"(convert-{prev}-{kind} ?r ?cid)")]})
+                features.append("method-input")
+                m = {"precond": [], "out": [("?m", out_port)], "channels": [("?g", "?m", _port(prev, "?r"))],
+                     "body": [("?m", f"({wrapper} ?r)"), ("?g", f"(get-{prev} ?r)")]}
             elif alt == "convert":
                 prev = kinds[i - 1][0]
                 m = {"precond": [], "out": [("?c", out_port)], "channels": [("?g", "?c", _port(prev, "?r"))],
@@ -278,8 +291,8 @@ def problems(draw, scale: Scale = SMALL):
             methods.append(m)
             features.append(alt)
 
-    breakage = _pick(draw, [(None, 12), ("drop-channel", 1), ("wrong-sender", 1), ("wrong-variable", 1),
-                            ("wrong-out", 1)])
+    breakage = _pick(draw, [(None, 14), ("drop-channel", 1), ("wrong-sender", 1), ("wrong-variable", 1),
+                            ("wrong-out", 1), ("drop-in", 1)])
     if breakage is not None:
         target = draw(st.sampled_from(range(len(methods))))
         if _break(methods[target], breakage):
@@ -391,6 +404,9 @@ def _break(m, how) -> bool:
         if swapped == p:
             return False
         m["channels"] = [(a, b, swapped)] + m["channels"][1:]
+        return True
+    if how == "drop-in" and m.get("in"):
+        m["in"] = m["in"][1:]
         return True
     if how == "wrong-out" and m.get("out") and len(labels) > 1:
         a, p = m["out"][0]

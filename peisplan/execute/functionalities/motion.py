@@ -13,7 +13,6 @@ import math
 
 import numpy as np
 
-from ...sim import sensors as sim
 from ...sim.errors import WorldError
 from ...sim.geometry import points_free, rect_center, wrap
 from ...sim.navigation import PathFollower, steer_to
@@ -287,7 +286,7 @@ class LeadRobot(_Driving):
             self.drive(0.0, 0.0)
             self.fail(f"the follower is {distance:.2f} m away: the bar would fall")
             return
-        odom = sim.odometry(self.world, self.device)
+        odom = self.world.sense("odometry", self.device)
         pose = [odom["x"], odom["y"], odom["theta"]]
         if self.follower is None:
             person = self.postcondition_value("at")

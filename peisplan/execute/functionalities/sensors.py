@@ -61,7 +61,8 @@ def camera_image(world, carrier: str) -> dict:
 
 
 class _Sensor(Functionality):
-    """Reads one sensor per step; a device that has left the world makes it fail."""
+    """Reads one sensor per step (through the world client: the world may be in another process);
+    a device that has left the world makes it fail."""
 
     rate = 5.0
 
@@ -87,7 +88,7 @@ class Odometer(_Sensor):
     rate = 10.0
 
     def read(self):
-        return sim.odometry(self.world, self.device)
+        return self.world.sense("odometry", self.device)
 
     def publish(self, r) -> None:
         pose = [r["x"], r["y"], r["theta"]]
@@ -101,7 +102,7 @@ class Laser(_Sensor):
     """A laser range finder's scan (angles, ranges, maximum range)."""
 
     def read(self):
-        return sim.laser(self.world, self.device)
+        return self.world.sense("laser", self.device)
 
     def publish(self, r) -> None:
         self.put_all("laser-ranges", {"angles": r["angles"], "ranges": r["ranges"], "max_range": r["max_range"]})
@@ -112,7 +113,7 @@ class Sonars(_Sensor):
     """The sonar ring: one range per beam all around the robot."""
 
     def read(self):
-        return sim.sonars(self.world, self.device)
+        return self.world.sense("sonars", self.device)
 
     def publish(self, r) -> None:
         self.put_all("sonar-ranges", {"angles": r["angles"], "ranges": r["ranges"], "max_range": r["max_range"]})
@@ -123,7 +124,7 @@ class Camera(_Sensor):
     """A robot's camera, the camera on a door frame (Figure 3.2 b), a ceiling camera (Figure 6.2)."""
 
     def read(self):
-        return camera_image(self.world, self.device)
+        return self.world.sense("vision", self.device)
 
     def publish(self, r) -> None:
         self.put_all("image", r["detections"])
@@ -134,7 +135,7 @@ class CeilingCameras(_Sensor):
     """The Tracker's ceiling cameras: what its tracking system sees, room by room."""
 
     def read(self):
-        return sim.tracker(self.world, self.device)
+        return self.world.sense("tracker", self.device)
 
     def publish(self, r) -> None:
         self.put_all("ceiling-images", r["tracks"])
@@ -145,7 +146,7 @@ class Compass(_Sensor):
     """A flux-gate compass: the absolute heading, with bias and noise."""
 
     def read(self):
-        return sim.compass(self.world, self.device)
+        return self.world.sense("compass", self.device)
 
     def publish(self, r) -> None:
         self.put_all("orient", r["heading"])
@@ -156,7 +157,7 @@ class ENose(_Sensor):
     """The electronic nose: odour readings of what is near the nose while docked."""
 
     def read(self):
-        return sim.nose(self.world, self.device)
+        return self.world.sense("nose", self.device)
 
     def publish(self, r) -> None:
         self.put_all("smell", r["readings"])
@@ -170,7 +171,7 @@ class RfidReader(_Sensor):
     rate = 2.0
 
     def read(self):
-        return sim.rfid(self.world, self.device)
+        return self.world.sense("rfid", self.device)
 
     def publish(self, r) -> None:
         target = self.params[0] if self.params else None

@@ -1,0 +1,167 @@
+"""``peisplan bench fabric``: what the Zenoh fabric costs on loopback.
+
+* **detection**: a peer process holding a liveliness token is killed with SIGKILL; the time until
+  the token's disappearance is dispatched here (what ``kill-agent`` and a crashed agent cost the
+  configurator). Once also for a frozen peer (SIGSTOP), which only the link lease reveals.
+* **round trip**: a call (one JSON request, one JSON reply) to a server in another process — the
+  unit of the lock-step protocol.
+* **throughput**: 64-byte messages published to a subscriber in another process, through
+  :meth:`ZenohFabric.publish` (JSON, sequence numbers, replay history) and through a bare Zenoh
+  publisher, BLOCK congestion control both.
+
+The peer is this module run as ``python -m peisplan.fabric_zenoh.bench --serve ENDPOINT``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import threading
+import time
+
+from .config import DEFAULT_LEASE_MS, free_port, loopback
+from .fabric import NoReply, ZenohFabric
+from .protocol import encode
+
+TOKEN = "bench/holder"
+PAYLOAD = "x" * 62              # 64 bytes as JSON text
+
+
+def _peer(lease_ms: int = DEFAULT_LEASE_MS):
+    endpoint = loopback(free_port())
+    env = dict(os.environ)
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    child = subprocess.Popen([sys.executable, "-m", "peisplan.fabric_zenoh.bench", "--serve", endpoint,
+                              "--lease", str(lease_ms)], stdout=subprocess.PIPE, stdin=subprocess.DEVNULL, env=env)
+    child.stdout.readline()       # "ready"
+    return child, endpoint
+
+
+def _stop(child) -> None:
+    if child.poll() is None:
+        child.kill()
+    child.wait()
+    child.stdout.close()
+
+
+def _connected(fabric, timeout: float = 10.0) -> None:
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            fabric.call("bench/echo", 0, timeout=1.0)
+            return
+        except NoReply:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.02)
+
+
+def _detection(sig: int, lease_ms: int) -> float:
+    child, endpoint = _peer(lease_ms)
+    fabric = ZenohFabric(connect=[endpoint], lease_ms=lease_ms)
+    try:
+        _connected(fabric)
+        fabric.watch_presence(TOKEN, lambda k, a: None)
+        fabric.until(lambda: fabric.mirror(TOKEN), 10.0)
+        started = time.perf_counter()
+        os.kill(child.pid, sig)
+        if not fabric.until(lambda: not fabric.mirror(TOKEN), 10.0 + lease_ms / 1000):
+            raise RuntimeError("the token did not disappear")
+        return time.perf_counter() - started
+    finally:
+        if sig == signal.SIGSTOP:
+            os.kill(child.pid, signal.SIGCONT)
+        _stop(child)
+        fabric.close()
+
+
+def _summary(values: list, scale: float, digits: int = 1) -> dict:
+    ordered = sorted(values)
+    return {"median": round(statistics.median(ordered) * scale, digits), "min": round(ordered[0] * scale, digits),
+            "max": round(ordered[-1] * scale, digits), "n": len(ordered)}
+
+
+def bench_fabric(repeat: int = 5, *, calls: int = 2000, messages: int = 20000,
+                 lease_ms: int = DEFAULT_LEASE_MS) -> dict:
+    """JSON-ready measurements (milliseconds, microseconds, messages per second)."""
+    killed = [_detection(signal.SIGKILL, lease_ms) for _ in range(repeat)]
+    frozen = _detection(signal.SIGSTOP, lease_ms)
+    child, endpoint = _peer(lease_ms)
+    fabric = ZenohFabric(connect=[endpoint], lease_ms=lease_ms)
+    try:
+        _connected(fabric)
+        times = []
+        for _ in range(calls):
+            started = time.perf_counter()
+            fabric.call("bench/echo", PAYLOAD)
+            times.append(time.perf_counter() - started)
+        rates = {"fabric": [], "zenoh": []}
+        raw = fabric.session.declare_publisher("bench/data/raw", congestion_control=fabric._z.CongestionControl.BLOCK)
+        for _ in range(repeat):
+            for kind in rates:
+                fabric.call("bench/reset")
+                started = time.perf_counter()
+                for _i in range(messages):
+                    if kind == "fabric":
+                        fabric.publish("bench/data/fabric", PAYLOAD)
+                    else:
+                        raw.put(encode(PAYLOAD))
+                while fabric.call("bench/count") < messages:
+                    time.sleep(0.001)
+                rates[kind].append(messages / (time.perf_counter() - started))
+        raw.undeclare()
+    finally:
+        _stop(child)
+        fabric.close()
+    return {
+        "repeat": repeat, "lease_ms": lease_ms,
+        "detection_ms": {"sigkill": _summary(killed, 1e3), "sigstop_once": round(frozen * 1e3, 1)},
+        "round_trip_us": {**_summary(times, 1e6, 0), "p99": round(sorted(times)[int(0.99 * len(times))] * 1e6),
+                          "payload_bytes": len(PAYLOAD) + 2},
+        "throughput_msgs_per_s": {kind: {"median": round(statistics.median(r)), "max": round(max(r))}
+                                  for kind, r in rates.items()},
+        "messages": messages,
+    }
+
+
+def _serve(endpoint: str, lease_ms: int) -> None:
+    """The bench's peer: a token, an echo server, and a counter of what arrives on bench/data/**."""
+    fabric = ZenohFabric(listen=endpoint, lease_ms=lease_ms)
+    count = [0]
+    lock = threading.Lock()
+
+    def arrived(_sample):
+        with lock:
+            count[0] += 1
+
+    def reset(_request):
+        with lock:
+            count[0] = 0
+
+    counter = fabric.session.declare_subscriber("bench/data/**", arrived)
+    fabric.declare_token(TOKEN)
+    fabric.serve("bench/echo", lambda request: request)
+    fabric.serve("bench/count", lambda _request: count[0])
+    fabric.serve("bench/reset", reset)
+    print("ready", flush=True)
+    try:
+        while True:
+            fabric.dispatch(0.2)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        counter.undeclare()
+        fabric.close()
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description="The peer process of peisplan's fabric benchmark.")
+    parser.add_argument("--serve", required=True, metavar="ENDPOINT")
+    parser.add_argument("--lease", type=int, default=DEFAULT_LEASE_MS)
+    args = parser.parse_args()
+    _serve(args.serve, args.lease)

@@ -1,0 +1,110 @@
+"""What the configurator, the world server and the device agents say to each other over Zenoh.
+
+Besides the instance keys of :mod:`peisplan.execute.fabric` (``peis/<device>/<type>/<id>/…``,
+liveliness ``peis/<device>/<type>/<id>``), there are:
+
+* ``peis/<device>`` — the liveliness token of a device's agent (the PEIS-kernel being up);
+* ``kernel/<device>/cmd`` — the agent's commands, one JSON request and one JSON reply each
+  (:data:`COMMANDS`);
+* ``world/call`` — the world server: ``{"method", "args", "kwargs"}`` for the World methods of
+  :data:`peisplan.execute.worldclient.METHODS` and ``sense``, ``facts``, ``step``, ``info``,
+  ``reset``; ``world/clock`` — ``{"tick", "t"}`` published on every step;
+* ``replay/<session id>/<key>`` — what a session published on ``<key>`` lately, for a subscriber
+  whose subscription was not yet known to the publisher (Zenoh keeps no history).
+
+Payloads are JSON (UTF-8); a published sample carries ``<session id>/<seq>`` as its attachment,
+``seq`` counting the session's publications on that key. Ground terms travel as JSON with tuples
+as lists (:func:`encode_term`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+from ..configuration import Instance
+from ..terms import Str, Var
+
+WORLD_CALL = "world/call"
+WORLD_CLOCK = "world/clock"
+COMMANDS = ("hello", "reset", "start", "stop", "fail", "connect", "disconnect", "run", "sync", "withdraw", "exit")
+
+
+def device_token(device: str) -> str:
+    return f"peis/{device}"
+
+
+def kernel_key(device: str) -> str:
+    return f"kernel/{device}/cmd"
+
+
+def replay_key(src: str, key: str) -> str:
+    return f"replay/{src}/{key}"
+
+
+def device_of(key: str) -> str:
+    """The device an instance key belongs to: ``peis/<device>/…``."""
+    parts = key.split("/")
+    if len(parts) < 2 or parts[0] != "peis":
+        raise ValueError(f"not an instance key: {key!r}")
+    return parts[1]
+
+
+# --------------------------------------------------------------------------- payloads
+
+def _plain(value):
+    """numpy scalars and arrays as plain JSON data."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"cannot send {type(value).__name__} over the fabric")
+
+
+def encode(value) -> bytes:
+    return json.dumps(value, separators=(",", ":"), default=_plain).encode()
+
+
+def decode(payload) -> object:
+    return json.loads(bytes(payload))
+
+
+def spec_digest(spec: dict) -> str:
+    """A fingerprint of a world spec: the world server, the agents and the configurator must agree."""
+    return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+# --------------------------------------------------------------------------- terms and instances
+
+def encode_term(term):
+    if isinstance(term, tuple):
+        return [encode_term(t) for t in term]
+    if isinstance(term, Str):
+        return {"str": term.text}
+    if isinstance(term, Var):               # bound by a quantifier of a precondition
+        return {"var": term.name}
+    if isinstance(term, bool) or not isinstance(term, (str, int, float)):
+        raise TypeError(f"not a term: {term!r}")
+    return term
+
+
+def decode_term(data):
+    if isinstance(data, list):
+        return tuple(decode_term(t) for t in data)
+    if isinstance(data, dict):
+        return Str(data["str"]) if "str" in data else Var(data["var"])
+    return data
+
+
+_TERM_FIELDS = ("name", "inputs", "outputs", "preconditions", "postconditions", "resources")
+
+
+def encode_instance(instance: Instance) -> dict:
+    """A ground functionality instance as JSON data (what a ``start`` command carries)."""
+    out = {"label": instance.label, "cost": instance.cost, "terminating": instance.terminating}
+    for name in _TERM_FIELDS:
+        out[name] = encode_term(getattr(instance, name))
+    return out
+
+
+def decode_instance(data: dict) -> Instance:
+    return Instance(label=data["label"], cost=data["cost"], terminating=bool(data["terminating"]),
+                    **{name: decode_term(data[name]) for name in _TERM_FIELDS})

@@ -1,0 +1,78 @@
+"""The world server: the pybullet world in a process of its own, owner of simulated time.
+
+It answers ``world/call`` (see :mod:`peisplan.fabric_zenoh.protocol`): the World methods of
+:data:`peisplan.execute.worldclient.METHODS`, ``sense`` (a sensor reading), ``facts`` (state
+acquisition), ``info``, ``reset`` (a fresh world with the configurator's step and seed) and
+``step``: one physics step, after which it publishes ``{"tick", "t"}`` on ``world/clock`` — the
+ticks the agents step on. Calls are handled one at a time in arrival order; in a lock-step run
+only one party calls at a time, so the world sees the same sequence of calls as in-process.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+
+from ..execute.worldclient import METHODS, read_sensor, world_facts
+from ..sim import World, validate_world
+from .protocol import WORLD_CALL, WORLD_CLOCK, spec_digest
+
+
+class WorldServer:
+    """Serves one scenario's world on ``fabric``."""
+
+    def __init__(self, execution, fabric) -> None:
+        self.execution = execution
+        self.fabric = fabric
+        self.digest = spec_digest(validate_world(execution.world))
+        self.world = None
+        self.tick = 0
+        self.running = True
+        self._open(execution.step, execution.seed)
+        fabric.serve(WORLD_CALL, self.handle)
+
+    def _open(self, step: float, seed: int) -> None:
+        if self.world is not None:
+            self.world.close()
+        self.world = World(self.execution.world, step=step, seed=seed)
+        self.tick = 0
+
+    def info(self) -> dict:
+        w = self.world
+        return {"tick": self.tick, "t": w.time, "step": w.step_size, "seed": w.seed, "digest": self.digest,
+                "pid": os.getpid(), "host": socket.gethostname(), "src": self.fabric.src}
+
+    def handle(self, request: dict):
+        method, args, kwargs = request["method"], request.get("args", []), request.get("kwargs", {})
+        if method in METHODS:
+            return getattr(self.world, method)(*args, **kwargs)
+        if method == "sense":
+            return read_sensor(self.world, *args)
+        if method == "facts":
+            return world_facts(self.world)
+        if method == "step":
+            self.world.step()
+            self.tick += 1
+            clock = {"tick": self.tick, "t": self.world.time}
+            self.fabric.publish(WORLD_CLOCK, clock)
+            return clock
+        if method == "info":
+            return self.info()
+        if method == "reset":
+            if kwargs["digest"] != self.digest:
+                raise ValueError("the world server's scenario describes another world than the configurator's "
+                                 "(give both the same scenario file)")
+            self._open(kwargs["step"], kwargs["seed"])
+            return self.info()
+        if method == "exit":
+            self.running = False
+            return None
+        raise ValueError(f"unknown world method {method!r}")
+
+    def serve_forever(self, *, parent: int | None = None) -> None:
+        """Answer calls until ``exit`` (or until the process ``parent`` is gone)."""
+        while self.running and (parent is None or os.getppid() == parent):
+            self.fabric.dispatch(0.2)
+
+    def close(self) -> None:
+        self.world.close()
