@@ -268,18 +268,12 @@ class ConfigurationPlanner:
         outs = [(fresh[lb], subst(p, sigma)) for lb, p in method.outputs]
         channels = set()
         for src, port, dst in node.channels:
-            if dst == label:
-                targets = [lb for lb, p in ins if p == port]
-                if not targets:
-                    return None
-                channels.update((src, port, t) for t in targets)
-            elif src == label:
-                sources = [lb for lb, p in outs if p == port]
-                if not sources:
-                    return None
-                channels.update((s, port, dst) for s in sources)
-            else:
-                channels.add((src, port, dst))
+            # Section 4.4 clause (4): reconnect each end that is the expanded element (both, for a loop)
+            sources = [lb for lb, p in outs if p == port] if src == label else [src]
+            targets = [lb for lb, p in ins if p == port] if dst == label else [dst]
+            if not sources or not targets:
+                return None
+            channels.update((s, port, t) for s in sources for t in targets)
         for src, dst, port in method.channels:
             port = subst(port, sigma)
             if not is_ground(port):

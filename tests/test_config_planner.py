@@ -185,3 +185,13 @@ def test_goal_naming_nothing_is_an_input_error():
         peisplan.plan_configurations(DOOR, DOOR_STATE, parse_term("(fly pippi)"))
     with pytest.raises(InputError, match="takes 2"):
         peisplan.plan_configurations(DOOR, DOOR_STATE, parse_term("(do-cross-door pippi)"))
+
+
+def test_channel_from_a_method_element_to_itself_reconnects_both_ends():
+    """Found by peisplan verify (verify/counterexamples/method-self-loop): Section 4.4 clause (4)."""
+    here = os.path.join(os.path.dirname(DATA), "..", "verify", "counterexamples", "method-self-loop")
+    domain = peisplan.load_domain(os.path.join(here, "domain.dom"))
+    state = peisplan.load_state(os.path.join(here, "state.state"))
+    [c] = peisplan.plan_configurations(domain, state, parse_term("(task pippi)"))
+    assert c.cost == 18
+    assert sorted((ch.source, ch.target) for ch in c.channels) == [("f2", "f1"), ("f2", "f2")]
