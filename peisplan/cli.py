@@ -184,21 +184,22 @@ def bench(name, repeat, out):
     _emit(dumps(result), out)
 
 
-def _attach_optional_commands():
-    """Commands that live in their own adapter packages."""
-    __import__("peisplan.verify.cli", fromlist=["attach"]).attach(cli)   # peisplan verify, peisplan check
-    cli.add_command(__import__("peisplan.execute.cli", fromlist=["execute_command"]).execute_command)
-    zenoh_cli = __import__("peisplan.fabric_zenoh.cli", fromlist=["agent_command"])   # zenoh itself is lazy
-    cli.add_command(zenoh_cli.agent_command)
-    cli.add_command(zenoh_cli.world_server_command)
-    try:
-        from .trace.cli import trace
-    except ImportError:
-        return
-    cli.add_command(trace)
+def _attach_adapter_commands():
+    """The commands of the adapter packages: verify/check, execute, Zenoh agents, traces.
+
+    Importing them imports neither zenoh nor pybullet; those load when a command runs.
+    """
+    from .execute.cli import execute_command
+    from .fabric_zenoh.cli import agent_command, world_server_command
+    from .trace.cli import trace
+    from .verify.cli import attach
+
+    attach(cli)
+    for command in (execute_command, agent_command, world_server_command, trace):
+        cli.add_command(command)
 
 
-_attach_optional_commands()
+_attach_adapter_commands()
 
 
 def main(argv=None) -> None:
