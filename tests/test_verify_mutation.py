@@ -68,3 +68,11 @@ def test_cli_catches_drops_one_and_writes_a_replayable_shrunk_counterexample(tmp
     proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--replay", str(folder)], cwd=ROOT,
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout
+
+
+def test_a_planner_that_hangs_is_reported_not_waited_for(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    r = runner.run_task({"property": "theorem_4_1_soundness", "profile": "ci", "seed": 1, "examples": 2,
+                         "planner": "verify.broken_planners:hangs", "time_limit": 0.05})
+    assert r["timeouts"] >= 1 and r["passed"] == 0
+    assert "examples in a row ran out of time" in r["failure"]["message"]

@@ -8,7 +8,7 @@ import peisplan
 from peisplan.lint import check_domain
 from peisplan.verify import runner
 from peisplan.verify.properties import PROPERTIES, Context, PropertyFailure
-from peisplan.verify.strategies import KNOWN_ISSUE_PRECONDITIONS, KNOWN_ISSUES, Problem, Scale, _templates, problems
+from peisplan.verify.strategies import KNOWN_ISSUES, Problem, Scale, _templates, problems
 
 FAST = settings(max_examples=40, deadline=None, database=None, suppress_health_check=list(HealthCheck))
 
@@ -35,10 +35,13 @@ SIMPLE = Problem(
     goal_text="(task pippi)")
 
 
-def test_known_issue_cases_are_only_generated_when_asked():
-    assert KNOWN_ISSUE_PRECONDITIONS[0] not in _templates(False)
-    assert KNOWN_ISSUE_PRECONDITIONS[0] in _templates(True)
-    assert set(KNOWN_ISSUES) >= {"exists-constant", "lint-unchecked-sender", "lint-unification"}
+def test_known_issue_cases_are_only_generated_when_asked(monkeypatch):
+    from peisplan.verify import strategies
+
+    template = strategies.ISSUE_PRECONDITIONS["exists-constant"]
+    assert KNOWN_ISSUES == {} and template in _templates(False)     # fixed: always generated
+    monkeypatch.setitem(strategies.KNOWN_ISSUES, "exists-constant", "open again")
+    assert template not in _templates(False) and template in _templates(True)
 
 
 @settings(max_examples=15, deadline=None, database=None, suppress_health_check=list(HealthCheck))
@@ -76,3 +79,13 @@ def test_replaying_a_problem_from_files(tmp_path):
     assert report["ok"] and report["properties"][0]["examples"] == 1
     assert "peisplan plan --domain domain.dom --state state.state --goal '(task pippi)' --format text" in \
         open(f"{folder}/replay.sh").read()
+
+
+def test_every_stored_counterexample_replays_clean():
+    """verify/counterexamples/ keeps the cases these properties found; each is fixed and stays fixed."""
+    import pathlib
+
+    folder = pathlib.Path(__file__).resolve().parents[1] / "verify" / "counterexamples"
+    report = runner.replay(str(folder))
+    assert len(report["properties"]) >= 4
+    assert report["ok"], [(p["replayed"], p.get("failure", {}).get("message")) for p in report["properties"]]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import random
+import time
 
 from peisplan import plan_configurations as _real
 from peisplan.model import BindingGroup, State
@@ -134,7 +135,14 @@ def drops_channel(domain, state, goal, *, top=None, max_functionalities=None):
             for c in configs]
 
 
-#: broken planner -> the property that must catch it
+def hangs(domain, state, goal, *, top=None, max_functionalities=None):
+    """Never returns. No property can judge it: every example runs out of the profile's time limit,
+    and after ten in a row ``peisplan verify`` stops the property and reports it failed."""
+    while True:
+        time.sleep(0.01)
+
+
+#: broken planner -> the property that must catch it (``hangs`` is caught by the time limit instead)
 CAUGHT_BY = {
     "drops_one": "theorem_4_2_completeness",
     "duplicates_one": "theorem_4_2_completeness",

@@ -33,8 +33,8 @@ from ..errors import InputError
 from ..parser import parse_formula, parse_term
 from ..model import BindingGroup
 from ..terms import term_str
-from .semantics import FALSE_LIKE, TRUE, NotGround, World, bind, bind_params, element_text, effect_text, has_vars, \
-    instantiate
+from .semantics import FALSE_LIKE, TRUE, NotGround, World, bind, bind_params, element_text, effect_text, \
+    formula_text, has_vars, instantiate
 
 # Every kind of violation the checker reports.
 KINDS = {
@@ -244,8 +244,11 @@ def check_configuration(domain, state, config, *, require_terminating=False, ext
     for m in members:
         out += _derive(domain, world, m)
 
-    # listed preconditions must hold too
+    # listed preconditions must hold too (unless the member's own preconditions already fail)
+    failing = {v.member for v in out if v.kind == "precondition"}
     for m in members:
+        if m.label in failing:
+            continue
         for p in m.listed_pre:
             v = _listed_precondition(world, p)
             if v is not None:
@@ -325,8 +328,7 @@ def _derive(domain, world, m) -> list:
         elif index == 1:
             why = f"the instance has failed: {shown} does not hold"
         else:
-            why = f"precondition {shown} does not hold" if not has_vars_text(element, partial) else \
-                f"no binding satisfies precondition {shown}"
+            why = _explain(world, element, partial or [env0])
         return [Violation("precondition", f"{_who(m)}: {why}", m.label,
                           {"precondition": shown, "index": index})]
     out = []
@@ -390,14 +392,19 @@ def _outcome(op, env):
     return (frozenset(effect_list), inputs, outputs, resources, effect_list)
 
 
-def has_vars_text(element, partial) -> bool:
-    """Whether the failing element still had unbound variables (a generator that matched nothing)."""
-    env = partial[0] if partial else {}
+def _explain(world, element, partial) -> str:
+    """Why a precondition element has no solution, as ground as the bindings so far allow."""
+    env = partial[0]
     if isinstance(element, BindingGroup):
-        return has_vars(instantiate(element.gen[1], env)) or has_vars(instantiate(element.gen[2], env))
-    if element[0] == "lit":
-        return has_vars(instantiate(element[1], env)) or has_vars(instantiate(element[2], env))
-    return False
+        gen = formula_text(element.gen, env)
+        matched = [e for p in partial for e in world.matches(element.gen, p)]
+        if not matched:
+            return f"no fact of the state matches {gen}"
+        return (f"{gen} matches, but {formula_text(element.test, matched[0])} does not hold"
+                + (f" (nor for the {len(matched) - 1} other match(es))" if len(matched) > 1 else ""))
+    if element[0] == "lit" and (has_vars(instantiate(element[1], env)) or has_vars(instantiate(element[2], env))):
+        return f"no fact of the state matches {formula_text(element, env)}"
+    return f"precondition {formula_text(element, env)} does not hold"
 
 
 def _same_number(a, b) -> bool:

@@ -43,7 +43,7 @@ from .canon import canonical
 from .checker import check_configuration
 from .oracle import DEFAULT_MAX_DEPTH, OracleLimit, explore
 from .semantics import has_vars, instantiate
-from .strategies import problems
+from .strategies import KNOWN_ISSUES, problems
 
 
 class PropertyFailure(AssertionError):
@@ -310,13 +310,13 @@ def lemma_4_4_information_admissible_methods(ctx, problem):
                     if not problems_found:
                         continue
                     issue = _known_lint_issue(domain, m)
-                    if issue is not None and not ctx.known_issues:
+                    if issue in KNOWN_ISSUES and not ctx.known_issues:
                         ctx.known.add(issue)
                         continue
                     raise PropertyFailure(
                         f"the lint says {where} is information admissible, but its expansion "
                         f"{term_str(exp[1])} is not (Section 4.8): " + "; ".join(problems_found)
-                        + (f" [known issue {issue}]" if issue else ""),
+                        + (f" [known issue {issue}]" if issue in KNOWN_ISSUES else ""),
                         expected="not information admissible", got="information admissible (lint)")
             else:
                 schema_problems = schema_information_problems(domain, m)
@@ -398,7 +398,8 @@ def ground_information_problems(domain, expansion) -> list:
 
 
 def _known_lint_issue(domain, m):
-    """Which known lint divergence explains a method the lint accepts and the definition rejects."""
+    """Which lint divergence (an id of strategies.KNOWN_ISSUES, if listed) explains a method the lint
+    accepts and the definition rejects: an unchecked sender, or ports unified instead of compared."""
     if not _information_problems(domain, m.body, m.inputs, m.outputs, m.channels, check_sender=False):
         return "lint-unchecked-sender"
     return "lint-unification"

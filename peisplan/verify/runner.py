@@ -48,15 +48,23 @@ class Profile:
 
 
 PROFILES = {
-    "ci": Profile("ci", 400, SMALL, 40, 100_000, 10.0,
+    "ci": Profile("ci", 600, SMALL, 40, 100_000, 10.0,
                   "small ecologies (1-3 robots, 1-3 data kinds, up to 2 instances of a type)"),
     "thorough": Profile("thorough", 2000, LARGE, 60, 200_000, 20.0,
                         "larger ecologies (1-4 robots, 1-3 data kinds, up to 3 instances of a type)"),
 }
 
 
-class _TimeUp(Exception):
-    pass
+MAX_TIMEOUTS_IN_A_ROW = 10
+
+
+class _GiveUp(BaseException):
+    """Stop the property at once (no shrinking): too many examples in a row ran out of time."""
+
+
+class _TimeUp(BaseException):
+    """The example ran out of time (a BaseException, so that no ``except Exception`` in the code
+    under test takes it for a failure of its own)."""
 
 
 def _alarm(signum, frame):
@@ -137,17 +145,25 @@ def run_task(task: dict) -> dict:
                   planner_name=task["planner"], max_depth=profile.max_depth, max_nodes=profile.max_nodes,
                   known_issues=bool(task.get("known_issues")))
     counts = {"examples": 0, "passed": 0, "discarded": 0, "timeouts": 0}
+    streak = [0]
+    limit = task.get("time_limit", profile.time_limit)
     failure: dict = {}
 
     def test(problem):
         first = not failure
         try:
-            with _time_limit(task.get("time_limit", profile.time_limit)):
+            with _time_limit(limit):
                 prop.check(ctx, problem)
         except _TimeUp:
             if first:
                 counts["discarded"] += 1
                 counts["timeouts"] += 1
+                streak[0] += 1
+                if streak[0] >= MAX_TIMEOUTS_IN_A_ROW:
+                    failure.update(problem=problem, message=f"{streak[0]} examples in a row ran out of time "
+                                   f"({limit} s each): the planner under test (or the oracle) does not finish",
+                                   expected=f"an answer within {limit} s", got="no answer", error=True)
+                    raise _GiveUp() from None
             reject()
         except Unverifiable:
             if first:
@@ -168,6 +184,7 @@ def run_task(task: dict) -> dict:
             if first:
                 counts["examples"] += 1
                 counts["passed"] += 1
+                streak[0] = 0
 
     extra = {} if task.get("shrink", True) else {"phases": [Phase.explicit, Phase.reuse, Phase.generate]}
     wrapped = settings(settings.get_profile(task["profile"]), max_examples=task["examples"], **extra)(
@@ -175,6 +192,8 @@ def run_task(task: dict) -> dict:
     start = time.perf_counter()
     try:
         wrapped()
+    except _GiveUp:
+        pass
     except Unsatisfiable:
         failure.update(problem=None, message="no generated example could be judged (all discarded: the oracle "
                        "gave up or the example ran out of time)", expected=None, got=None, error=True)
@@ -205,6 +224,9 @@ def replay_task(task: dict) -> dict:
     except PropertyFailure as exc:
         out["failure"] = {"problem": task["problem"], "message": exc.message, "expected": exc.expected,
                           "got": exc.got, "error": False}
+    except Exception as exc:
+        out["failure"] = {"problem": task["problem"], "message": f"error while checking: {type(exc).__name__}: "
+                          f"{exc}", "expected": None, "got": None, "error": True}
     out["seconds"] = time.perf_counter() - start
     return out
 
@@ -256,11 +278,14 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
         ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
         with (ctx or multiprocessing).Pool(jobs) as pool:
             pending = {n: sum(1 for t in tasks if t["property"] == n) for n in names}
+            shown = 0
             for r in pool.imap_unordered(run_task, tasks):
                 results[r["property"]].append(r)
                 pending[r["property"]] -= 1
-                if progress and pending[r["property"]] == 0:
-                    progress(_line(_merge(r["property"], results[r["property"]], None, planner)))
+                # one line per property as it finishes, in the order of the registry
+                while progress and shown < len(names) and pending[names[shown]] == 0:
+                    progress(_line(_merge(names[shown], results[names[shown]], None, planner)))
+                    shown += 1
     summaries = [_merge(n, results[n], counterexamples, planner) for n in names]
     report = {
         "profile": profile, "seed": seed, "jobs": jobs, "planner": planner,

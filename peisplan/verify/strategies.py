@@ -49,23 +49,19 @@ SENSOR_PRECONDITIONS = (
     "((?rm) (in ?r = ?rm) (and (room ?rm) (not (dark ?rm))))",
 )
 
-# Divergences found by these properties and reported, not yet fixed where they live. The strategies
-# avoid them unless asked (``Scale.known_issues``, ``peisplan verify --known-issues``), so that the
-# regular profiles keep checking everything else; verify/counterexamples/ holds one replayable case each.
-KNOWN_ISSUES = {
-    "exists-constant": "peisplan.formula makes (exists (?x) (= ?x c)) true for a constant c that appears "
-                       "nowhere in the state; LANGUAGE.md Section 3: quantified variables range over the "
-                       "terms that appear in the state",
-    "lint-unchecked-sender": "lint.information_admissible accepts a method whose channel's sender does not "
-                             "output the port (it only warns port-missing); Section 4.8 condition 2 requires "
-                             "o in O_m''",
-    "lint-unification": "lint unifies a channel's port with the ports it joins, so ((image ?r) image) passes "
-                        "for ((image ?h) image) although the method's precondition makes ?h differ from ?r; "
-                        "no finding at all for a method that no expansion makes information admissible",
-}
+# Divergences found by these properties and reported, not yet fixed where they live: issue id ->
+# description. While an issue is listed here the strategies avoid the cases that show it, and the
+# properties tolerate it, unless asked (``Scale.known_issues``, ``peisplan verify --known-issues``),
+# so that the regular profiles keep checking everything else. Remove an entry once it is fixed.
+# verify/counterexamples/ keeps one replayable case per issue ever found (all fixed so far):
+#   exists-constant        (exists (?x) (= ?x c)) true for a c absent from the state (peisplan.formula)
+#   lint-unchecked-sender  lint accepted a channel whose sender does not output the port
+#   lint-unification       lint unified a channel's ((image ?r) image) with an input ((image ?h) image)
+#   method-self-loop       the planner crashed on a channel from a method element to itself
+KNOWN_ISSUES: dict = {}
 
-# Templates that exercise a known issue (added to SENSOR_PRECONDITIONS when asked for).
-KNOWN_ISSUE_PRECONDITIONS = ("(exists (?c) (= ?c dock1))",)
+# Generated cases that exercise an issue of the list above (by issue id).
+ISSUE_PRECONDITIONS = {"exists-constant": "(exists (?c) (= ?c dock1))"}
 
 
 @dataclass(frozen=True)
@@ -102,7 +98,9 @@ class Problem:
 
 
 def _templates(known_issues: bool) -> tuple:
-    return SENSOR_PRECONDITIONS + (KNOWN_ISSUE_PRECONDITIONS if known_issues else ())
+    """The sensor precondition templates; those of an open known issue only when asked for."""
+    return SENSOR_PRECONDITIONS + tuple(t for issue, t in ISSUE_PRECONDITIONS.items()
+                                        if known_issues or issue not in KNOWN_ISSUES)
 
 
 def _pick(draw, weighted):
@@ -211,8 +209,9 @@ def problems(draw, scale: Scale = SMALL):
     for i, (kind, sensor, _) in enumerate(kinds):
         s = specs[i]
         pre = [templates[s["pre"]]] if s["pre"] else []
-        if templates[s["pre"] or 0] in KNOWN_ISSUE_PRECONDITIONS:
-            features.append("known-issue:exists-constant")
+        for issue, template in ISSUE_PRECONDITIONS.items():
+            if s["pre"] and templates[s["pre"]] == template:
+                features.append(f"case:{issue}")
         post = [f"(mode ?r = {s['mode']})"] if s["mode"] else []
         res = {"cpu": ["(re cpu ?r)"], "own": [f"(re {sensor} ?r ?id)"], None: []}[s["resource"]]
         forms.append(_functionality(sensor, ["?r", "?id"], outputs=[_port(kind, "?r")], precond=pre,
@@ -295,7 +294,7 @@ def problems(draw, scale: Scale = SMALL):
                             ("wrong-out", 1), ("drop-in", 1)])
     if breakage is not None:
         target = draw(st.sampled_from(range(len(methods))))
-        if _break(methods[target], breakage):
+        if _break(methods[target], breakage, {m["name"] for m in methods}, scale.known_issues):
             features.append(f"broken:{breakage}:{methods[target]['name']}")
     forms += [_method(m) for m in methods]
 
@@ -387,15 +386,19 @@ def problems(draw, scale: Scale = SMALL):
                    max_functionalities=max_f, top_k=top_k, features=tuple(sorted(set(features))))
 
 
-def _break(m, how) -> bool:
+def _break(m, how, method_names=(), known_issues=False) -> bool:
     """Make a method not information admissible (Section 4.8); False if it has nothing to break."""
     labels = [a for a, _ in m["body"]]
+    terms = dict(m["body"])
     if how == "drop-channel" and m.get("channels"):
         m["channels"] = m["channels"][1:]
         return True
     if how == "wrong-sender" and m.get("channels") and len(labels) > 1:
         a, b, p = m["channels"][0]
         other = next(lb for lb in labels if lb != a)
+        if other == b and terms[b][1:].split(" ")[0] in method_names \
+                and "method-self-loop" in KNOWN_ISSUES and not known_issues:
+            return False          # a channel from a method element to itself
         m["channels"] = [(other, b, p)] + m["channels"][1:]
         return True
     if how == "wrong-variable" and m.get("channels"):
