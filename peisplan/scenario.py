@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 from .errors import InputError, Pos
 from .loader import load_domain, load_state, read_goal, read_task
+from .sexpr import read_bytes
 
 KNOWN_KEYS = {"name", "description", "domain", "state", "goal", "task", "world", "simulation", "events",
               "planner", "expect"}
@@ -57,13 +58,7 @@ def _value_start(path: str, text: str, key: str) -> tuple:
 
 def read_scenario_table(path: str) -> tuple:
     """The parsed TOML table and the raw text of a scenario file."""
-    try:
-        with open(path, "rb") as handle:
-            raw = handle.read()
-    except FileNotFoundError:
-        raise InputError("no such scenario file", Pos(path, 1, 1)) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, not a scenario file", Pos(path, 1, 1)) from None
+    raw = read_bytes(path)
     if b"\x00" in raw:
         raise InputError("binary file, expected a TOML scenario", Pos(path, 1, 1))
     try:

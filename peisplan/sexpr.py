@@ -46,17 +46,22 @@ def pos_of(item, default: Pos | None = None) -> Pos | None:
     return getattr(item, "pos", default)
 
 
-def read_file(path: str) -> list:
-    """Read every s-expression of a file; missing, binary or undecodable files are input errors."""
+def read_bytes(path: str) -> bytes:
+    """A file's bytes; a missing, unreadable or directory path is an input error located at the file."""
     try:
         with open(path, "rb") as handle:
-            data = handle.read()
+            return handle.read()
     except FileNotFoundError:
         raise InputError("no such file", Pos(path, 1, 1)) from None
     except IsADirectoryError:
         raise InputError("is a directory, not a file", Pos(path, 1, 1)) from None
     except OSError as exc:
         raise InputError(f"cannot read file: {exc.strerror}", Pos(path, 1, 1)) from None
+
+
+def read_file(path: str) -> list:
+    """Read every s-expression of a file; missing, binary or undecodable files are input errors."""
+    data = read_bytes(path)
     if b"\x00" in data:
         raise InputError("binary file (contains NUL bytes), expected s-expression text", _byte_pos(path, data, data.index(b"\x00")))
     try:

@@ -11,6 +11,7 @@ import sys
 import click
 
 from ..errors import InputError, Pos
+from ..sexpr import read_bytes
 
 DEFAULT_PLANNER = "peisplan:plan_configurations"
 
@@ -66,15 +67,7 @@ def verify(profile, seed, examples, jobs, planner, report_file, counterexamples,
 
 
 def _read_json(path: str):
-    try:
-        with open(path, "rb") as handle:
-            data = handle.read()
-    except FileNotFoundError:
-        raise InputError("no such file", Pos(path, 1, 1)) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, not a file", Pos(path, 1, 1)) from None
-    except OSError as exc:
-        raise InputError(f"cannot read file: {exc.strerror}", Pos(path, 1, 1)) from None
+    data = read_bytes(path)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
