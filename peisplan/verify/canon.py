@@ -122,6 +122,7 @@ def _num(x):
 
 
 def _get(obj, *names, default=None):
+    """The first of ``names`` a configuration has, whether it is JSON (a dict) or an object."""
     for n in names:
         if isinstance(obj, dict):
             if n in obj:

@@ -33,6 +33,7 @@ from ..errors import InputError
 from ..parser import parse_formula, parse_term
 from ..model import BindingGroup
 from ..terms import term_str
+from .canon import _get
 from .semantics import FALSE_LIKE, TRUE, NotGround, World, bind, bind_params, element_text, effect_text, \
     formula_text, has_vars, instantiate
 
@@ -82,16 +83,6 @@ class Violation:
 
 
 # --------------------------------------------------------------------------- reading the configuration
-
-def _get(obj, *names, default=None):
-    for n in names:
-        if isinstance(obj, dict):
-            if n in obj:
-                return obj[n]
-        elif hasattr(obj, n):
-            return getattr(obj, n)
-    return default
-
 
 def _term(x, what):
     if isinstance(x, str):
