@@ -72,7 +72,7 @@ def solve(f, sigma: dict, state):
             if _lit_holds(key, value, state):
                 yield sigma
             return
-        for fact in state.by_pred.get(key[0], ()):
+        for fact in state.candidates(key):
             s = match(key, fact.key, sigma)
             if s is not None:
                 s = match(value, fact.value, s)

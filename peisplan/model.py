@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .errors import InputError, Pos
-from .terms import atoms, term_str
+from .terms import atoms, is_ground, term_str
 
 TRUE = "t"
 FALSE_VALUES = ("f", "nil")
@@ -145,13 +145,46 @@ class State:
         self.values[fact.key] = fact.value
 
     def _index(self) -> None:
-        self.by_pred: dict = {}
-        for fact in self._facts.values():
-            self.by_pred.setdefault(fact.key[0], []).append(fact)
+        """Reset the derived views; each is built on first use, since many states made by
+        :meth:`updated` (e.g. while merging plans) are never queried."""
+        self._by_pred = None
+        self._by_first: dict = {}   # predicate -> first argument -> facts, filled by candidates()
         self._universe = None
         self._universe_set = None
         self._costs = None
         self._resources = None
+
+    @property
+    def by_pred(self) -> dict:
+        """The facts of each predicate, in fact order."""
+        if self._by_pred is None:
+            self._by_pred = {}
+            for fact in self._facts.values():
+                self._by_pred.setdefault(fact.key[0], []).append(fact)
+        return self._by_pred
+
+    def candidates(self, key: tuple):
+        """The facts a literal pattern ``key`` may match, in fact order.
+
+        A ground first argument (usually the robot, as in ``(funct ?r camera ?id)``
+        with ``?r`` bound) narrows the predicate's facts to those with an equal first
+        argument, so the planners need not scan every robot's facts.  The result is a
+        superset of the matches in fact order, so callers that still ``match`` each
+        fact bind exactly as a full scan would, in the same order.  Each predicate's
+        index is built on its first such query, at the cost of one scan: states made
+        by :meth:`updated` and queried once stay as cheap as before.
+        """
+        pred = key[0]
+        if len(key) < 2 or not is_ground(key[1]):
+            return self.by_pred.get(pred, ())
+        index = self._by_first.get(pred)
+        if index is None:
+            index = {}
+            for fact in self.by_pred.get(pred, ()):
+                if len(fact.key) > 1:
+                    index.setdefault(fact.key[1], []).append(fact)
+            self._by_first[pred] = index
+        return index.get(key[1], ())
 
     @property
     def facts(self) -> list:
@@ -206,9 +239,10 @@ class State:
         """A new state with ``(key, value)`` effects applied (later ones win)."""
         new = State.__new__(State)
         new._facts = dict(self._facts)
+        new.values = dict(self.values)
         for key, value in effects:
             new._facts[key] = Fact(key, value)
-        new.values = {k: f.value for k, f in new._facts.items()}
+            new.values[key] = value
         new._index()
         return new
 
