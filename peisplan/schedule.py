@@ -6,7 +6,10 @@ combine, select), :func:`complete` (step 11: reduce after actions finished) and
 :func:`fail` (reduce after actions failed). The executor feeds it observed
 states and real events; :func:`merged_schedule` feeds it duration estimates
 (action ``:duration``, default 1 s) and the states the effects predict, so the
-schedule it returns is the one execution follows if the estimates hold.
+schedule it returns is the one execution follows if the estimates hold. Like the
+configuration plan it comes from (footnote 3 of Chapter 5, Algorithm 5.2), the
+prediction takes every resource to be back at its maximum once an action has
+finished; only the first phase sees the state's AVAIL.
 
 Linearisation: effects are predicted at finish, but the checks of
 :mod:`peisplan.parallel` keep a second state, that after every *started* action
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .action_planner import resources_at_max
 from .formula import holds
 from .merge import NIL, Merged, mark, admissibility_reason, reduce
 from .parallel import (DEFAULT_COMBINATION_BUDGET, DEFAULT_MAX_ALTERNATIVES, associated_configurations,
@@ -210,7 +214,7 @@ def merged_schedule(actions, state, *, task=None, share_producers=True,
         for k in done:
             predicted[k] = progress.merged.effects(k)
         progress, effects = complete(progress, done)
-        state = state.updated(effects)
+        state = resources_at_max(state.updated(effects))
         t = end
     complete_run = reason is None and len(progress.finished) == len(progress.seq)
     return Schedule(phases=tuple(phases), makespan=t, sequential_makespan=sum(dur.values()),
