@@ -15,18 +15,36 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from peisplan.verify import runner  # noqa: E402
+from verify.broken_mergers import CAUGHT_BY as MERGERS_CAUGHT_BY  # noqa: E402
 from verify.broken_planners import CAUGHT_BY  # noqa: E402
+from verify.broken_task_planners import CAUGHT_BY as TASK_PLANNERS_CAUGHT_BY  # noqa: E402
 
 
-@pytest.mark.parametrize("broken", sorted(CAUGHT_BY))
-def test_broken_planner_is_caught_by_the_property_it_breaks(broken, tmp_path, monkeypatch):
+#: (the run's keyword for the implementation under test, its module, its CAUGHT_BY)
+MUTANTS = {"planner": ("verify.broken_planners", CAUGHT_BY),
+           "task_planner": ("verify.broken_task_planners", TASK_PLANNERS_CAUGHT_BY),
+           "merger": ("verify.broken_mergers", MERGERS_CAUGHT_BY)}
+#: a file each kind of counterexample has besides domain.dom, state.state, goal.txt, params.json
+REPLAY_MARK = {"planner": "--goal", "task_planner": "--task", "merger": "goal2.txt"}
+
+
+@pytest.mark.parametrize("kind,broken", [(kind, name) for kind, (_, caught) in MUTANTS.items() for name in sorted(caught)])
+def test_broken_implementation_is_caught_by_the_property_it_breaks(kind, broken, tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
-    prop = CAUGHT_BY[broken]
-    report = runner.run(profile="ci", seed=3, examples=1000, planner=f"verify.broken_planners:{broken}",
-                        properties=[prop], counterexamples=str(tmp_path), shrink=False)
+    module, caught = MUTANTS[kind]
+    prop = caught[broken]
+    spec = f"{module}:{broken}"
+    report = runner.run(profile="ci", seed=3, examples=1000 if kind == "planner" else 600, properties=[prop],
+                        counterexamples=str(tmp_path), shrink=False, **{kind: spec})
     assert report["failed"] == [prop], f"{broken} was not caught by {prop}"
     [summary] = report["properties"]
-    assert summary["failure"]["counterexample"] == str(tmp_path / prop)
+    folder = Path(summary["failure"]["counterexample"])
+    assert folder == tmp_path / prop
+    for name in ("domain.dom", "state.state", "goal.txt", "params.json", "failure.txt", "replay.sh"):
+        assert (folder / name).is_file(), name
+    script = (folder / "replay.sh").read_text()
+    assert REPLAY_MARK[kind] in script or (folder / REPLAY_MARK[kind]).is_file()
+    assert spec in script                       # the replay re-checks the same implementation
 
 
 def test_the_real_planner_passes_those_properties(tmp_path, monkeypatch):
@@ -35,6 +53,14 @@ def test_the_real_planner_passes_those_properties(tmp_path, monkeypatch):
                         counterexamples=str(tmp_path))
     assert report["ok"], report["failed"]
     assert not any(tmp_path.iterdir())
+
+
+def test_the_real_merger_passes_the_merge_properties(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    props = sorted(set(MERGERS_CAUGHT_BY.values()))
+    report = runner.run(profile="ci", seed=3, examples=60, properties=props, counterexamples=str(tmp_path))
+    assert report["ok"], report["failed"]
+    assert all(s["passed"] == s["examples"] > 0 for s in report["properties"])
 
 
 def test_cli_catches_drops_one_and_writes_a_replayable_shrunk_counterexample(tmp_path):
@@ -76,3 +102,37 @@ def test_a_planner_that_hangs_is_reported_not_waited_for(monkeypatch):
                          "planner": "verify.broken_planners:hangs", "time_limit": 0.05})
     assert r["timeouts"] >= 1 and r["passed"] == 0
     assert "examples in a row ran out of time" in r["failure"]["message"]
+
+
+def test_a_merge_counterexample_replays_from_its_script(tmp_path):
+    out = tmp_path / "cx"
+    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--merger",
+                           "verify.broken_mergers:drops_terminating", "--property", "theorem_6_5_merge_soundness",
+                           "--seed", "3", "--counterexamples", str(out)], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 1, proc.stderr
+    folder = out / "theorem_6_5_merge_soundness"
+    assert json.loads((folder / "params.json").read_text())["kind"] == "merge"
+    assert "is lost (Lemma 6.4)" in (folder / "failure.txt").read_text()
+    env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
+    replay = subprocess.run(["sh", str(folder / "replay.sh")], cwd=ROOT, capture_output=True, text=True, env=env,
+                            timeout=120)
+    goals = [(folder / name).read_text().strip() for name in ("goal.txt", "goal2.txt")]
+    assert all(f"goal {g}: " in replay.stdout for g in goals)          # both plan lines ran
+    assert "theorem_6_5_merge_soundness" in replay.stdout and "FAILED" in replay.stdout
+    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--replay", str(folder)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout
+
+
+def test_the_schedule_property_catches_a_prediction_that_keeps_busy_resources(monkeypatch, tmp_path):
+    """The bug section_6_5_merged_schedule found (verify/counterexamples/schedule-busy-resource): the
+    schedule predicted AVAIL after the first action instead of MAX, as the configuration plan assumes."""
+    import peisplan.schedule
+
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setattr(peisplan.schedule, "resources_at_max", lambda state: state)
+    report = runner.run(profile="ci", seed=1, examples=400, properties=["section_6_5_merged_schedule"],
+                        counterexamples=str(tmp_path), shrink=False)
+    assert report["failed"] == ["section_6_5_merged_schedule"]
+    assert "is exhausted" in report["properties"][0]["failure"]["message"]

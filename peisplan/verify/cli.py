@@ -26,6 +26,12 @@ DEFAULT_PLANNER = "peisplan:plan_configurations"
 @click.option("--planner", default=DEFAULT_PLANNER, show_default=True,
               help="The planner under test, MODULE:CALLABLE with the signature of "
                    "peisplan.plan_configurations(domain, state, goal, *, top=None, max_functionalities=None).")
+@click.option("--task-planner", default="peisplan.verify.planners:configuration_plan", show_default=True,
+              help="The configuration-plan planner under test (Chapter 5 properties), MODULE:CALLABLE "
+                   "(domain, state, task, *, max_length, max_functionalities) -> [(action, configuration)] or None.")
+@click.option("--merger", default="peisplan.merge:merge", show_default=True,
+              help="The merge under test (Chapter 6 properties), MODULE:CALLABLE with the signature of "
+                   "peisplan.merge.merge(c1, c2, state, *, share_producers=True).")
 @click.option("--report", "report_file", type=click.Path(dir_okay=False), help="Write the JSON report to FILE.")
 @click.option("--counterexamples", type=click.Path(file_okay=False), default="verify-counterexamples",
               show_default=True, help="Folder for shrunk counterexamples (DIR/<property>/…).")
@@ -36,8 +42,8 @@ DEFAULT_PLANNER = "peisplan:plan_configurations"
 @click.option("--no-shrink", is_flag=True, help="Report the first failing example as found (faster, larger).")
 @click.option("--replay", type=click.Path(), help="Re-check a stored counterexample folder instead of generating.")
 @click.option("--list", "list_", is_flag=True, help="List the properties and exit.")
-def verify(profile, seed, examples, jobs, planner, report_file, counterexamples, properties, known_issues, no_shrink,
-           replay, list_):
+def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_file, counterexamples, properties,
+           known_issues, no_shrink, replay, list_):
     """Property-based verification of the planner against the thesis's theorems (exit 1 on a failure)."""
     from . import runner
     from .properties import PROPERTIES
@@ -47,11 +53,13 @@ def verify(profile, seed, examples, jobs, planner, report_file, counterexamples,
             click.echo(f"{p.name:<42} {p.theorem}: {p.summary}")
         return
     if replay:
-        report = runner.replay(replay, planner=planner, properties=properties or None, progress=click.echo)
+        report = runner.replay(replay, planner=planner, task_planner=task_planner, merger=merger,
+                               properties=properties or None, progress=click.echo)
     else:
         click.echo(f"peisplan verify: profile {profile}, planner {planner}, {jobs} job(s)"
                    + (f", seed {seed}" if seed is not None else ""))
         report = runner.run(profile=profile, seed=seed, examples=examples, jobs=jobs, planner=planner,
+                            task_planner=task_planner, merger=merger,
                             properties=properties or None, counterexamples=counterexamples,
                             known_issues=known_issues, shrink=not no_shrink, progress=click.echo)
     click.echo(runner.report_text(report))

@@ -64,8 +64,10 @@ class Unverifiable(Exception):
 class Context:
     """What the checks need besides the problem: the planner under test and the oracle's bounds."""
 
-    planner: Callable
+    planner: Callable | None
     planner_name: str = "peisplan:plan_configurations"
+    task_planner: Callable | None = None      # Chapter 5 properties (``--task-planner``)
+    merger: Callable | None = None            # Chapter 6 properties (``--merger``)
     max_depth: int = DEFAULT_MAX_DEPTH
     max_nodes: int = 200_000
     known_issues: bool = False        # fail on the divergences listed in strategies.KNOWN_ISSUES too
@@ -80,18 +82,33 @@ class Property:
     summary: str
     check: Callable
     strategy: Callable = problems          # scale -> hypothesis strategy
-    uses_planner: bool = True
+    uses: str | None = "planner"           # which implementation under test: planner, task_planner, merger
     kind: str = "configuration"
+    replay_flags: tuple = ()               # extra ``peisplan plan`` flags of the replay command
+    share: float = 1.0                     # its examples: this share of the profile's (when not --examples)
+
+    @property
+    def uses_planner(self) -> bool:
+        return self.uses == "planner"
 
 
 PROPERTIES: dict = {}
 
 
+_PLANNER_UNLESS_SAID = object()
+
+
 def register(name: str, theorem: str, summary: str, *, strategy=problems, uses_planner=True,
-             kind="configuration"):
-    """Add a property to :data:`PROPERTIES` (decorator)."""
+             uses=_PLANNER_UNLESS_SAID,
+             kind="configuration", replay_flags=(), share=1.0):
+    """Add a property to :data:`PROPERTIES` (decorator). ``uses`` names the implementation under test
+    the check calls (``"planner"``, ``"task_planner"`` or ``"merger"``; None: only the oracle and the
+    checker); ``uses_planner=False`` is short for ``uses=None``."""
     def deco(fn):
-        PROPERTIES[name] = Property(name, theorem, summary, fn, strategy, uses_planner, kind)
+        PROPERTIES[name] = Property(name, theorem, summary, fn, strategy,
+                                    ("planner" if uses_planner else None) if uses is _PLANNER_UNLESS_SAID else uses,
+                                    kind,
+                                    tuple(replay_flags), share)
         return fn
     return deco
 

@@ -30,10 +30,17 @@ from hypothesis import HealthCheck, Phase, Verbosity, given, reject, seed as hyp
 from hypothesis.errors import Unsatisfiable
 
 from ..errors import InputError
+from . import merge_properties, plan_properties  # noqa: F401  (they register the Chapter 5 and 6 properties)
 from .properties import PROPERTIES, Context, PropertyFailure, Unverifiable
 from .strategies import KNOWN_ISSUES, LARGE, SMALL, Problem, Scale
 
 DEFAULT_PLANNER = "peisplan:plan_configurations"
+DEFAULT_TASK_PLANNER = "peisplan.verify.planners:configuration_plan"
+DEFAULT_MERGER = "peisplan.merge:merge"
+#: what each kind of implementation under test is given by: its option and its default
+IMPLEMENTATIONS = {"planner": ("--planner", DEFAULT_PLANNER),
+                   "task_planner": ("--task-planner", DEFAULT_TASK_PLANNER),
+                   "merger": ("--merger", DEFAULT_MERGER)}
 
 
 @dataclass(frozen=True)
@@ -110,10 +117,10 @@ for _p in PROFILES.values():
 
 # --------------------------------------------------------------------------- planners
 
-def resolve_planner(spec: str):
+def resolve_planner(spec: str, option: str = "--planner"):
     """``MODULE:CALLABLE`` (the current directory is importable, like ``python -m``)."""
     if ":" not in spec:
-        raise InputError(f"--planner expects MODULE:CALLABLE, got {spec!r}")
+        raise InputError(f"{option} expects MODULE:CALLABLE, got {spec!r}")
     module_name, _, attr = spec.partition(":")
     cwd = os.getcwd()
     if cwd not in sys.path:
@@ -121,15 +128,30 @@ def resolve_planner(spec: str):
     try:
         module = importlib.import_module(module_name)
     except Exception as exc:
-        raise InputError(f"--planner: cannot import {module_name}: {type(exc).__name__}: {exc}") from None
+        raise InputError(f"{option}: cannot import {module_name}: {type(exc).__name__}: {exc}") from None
     obj = module
     for part in attr.split("."):
         if not hasattr(obj, part):
-            raise InputError(f"--planner: {module_name} has no {attr}")
+            raise InputError(f"{option}: {module_name} has no {attr}")
         obj = getattr(obj, part)
     if not callable(obj):
-        raise InputError(f"--planner: {spec} is not callable")
+        raise InputError(f"{option}: {spec} is not callable")
     return obj
+
+
+def _specs(task: dict) -> dict:
+    """The ``MODULE:CALLABLE`` of each implementation under test named by a task (defaults filled in)."""
+    return {kind: task.get(kind) or default for kind, (_, default) in IMPLEMENTATIONS.items()}
+
+
+def _context(prop, task: dict, **bounds) -> Context:
+    """The context of one property: the implementation it tests, resolved in this process."""
+    specs = _specs(task)
+    impl = resolve_planner(specs[prop.uses], IMPLEMENTATIONS[prop.uses][0]) if prop.uses else None
+    return Context(planner=impl if prop.uses == "planner" else None,
+                   task_planner=impl if prop.uses == "task_planner" else None,
+                   merger=impl if prop.uses == "merger" else None,
+                   planner_name=specs[prop.uses] if prop.uses else specs["planner"], **bounds)
 
 
 # --------------------------------------------------------------------------- one property, one worker
@@ -141,9 +163,8 @@ def run_task(task: dict) -> dict:
     scale = profile.scale
     if task.get("known_issues"):
         scale = Scale(**{**scale.__dict__, "known_issues": True})
-    ctx = Context(planner=resolve_planner(task["planner"]) if prop.uses_planner else None,
-                  planner_name=task["planner"], max_depth=profile.max_depth, max_nodes=profile.max_nodes,
-                  known_issues=bool(task.get("known_issues")))
+    ctx = _context(prop, task, max_depth=profile.max_depth, max_nodes=profile.max_nodes,
+                   known_issues=bool(task.get("known_issues")))
     counts = {"examples": 0, "passed": 0, "discarded": 0, "timeouts": 0}
     streak = [0]
     limit = task.get("time_limit", profile.time_limit)
@@ -210,8 +231,7 @@ def run_task(task: dict) -> dict:
 def replay_task(task: dict) -> dict:
     """Check one property on one stored problem (``--replay DIR``)."""
     prop = PROPERTIES[task["property"]]
-    ctx = Context(planner=resolve_planner(task["planner"]) if prop.uses_planner else None,
-                  planner_name=task["planner"], known_issues=True)
+    ctx = _context(prop, task, known_issues=True)
     problem = Problem(**task["problem"])
     start = time.perf_counter()
     out = {"property": prop.name, "seed": None, "examples": 1, "passed": 0, "discarded": 0, "timeouts": 0,
@@ -233,7 +253,8 @@ def replay_task(task: dict) -> dict:
 
 def _problem_dict(p: Problem) -> dict:
     return {"domain_text": p.domain_text, "state_text": p.state_text, "goal_text": p.goal_text,
-            "max_functionalities": p.max_functionalities, "top_k": p.top_k, "features": list(p.features)}
+            "max_functionalities": p.max_functionalities, "top_k": p.top_k, "features": list(p.features),
+            "kind": p.kind, "max_length": p.max_length, "other_goal_text": p.other_goal_text}
 
 
 # --------------------------------------------------------------------------- the run
@@ -244,7 +265,8 @@ def _split(total: int, parts: int) -> list:
 
 
 def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANNER, properties=None,
-        counterexamples="verify-counterexamples", known_issues=False, shrink=True, progress=None) -> dict:
+        counterexamples="verify-counterexamples", known_issues=False, shrink=True, progress=None,
+        task_planner=DEFAULT_TASK_PLANNER, merger=DEFAULT_MERGER) -> dict:
     """Run the properties and return the report; ``progress(line)`` is called per finished property."""
     if profile not in PROFILES:
         raise InputError(f"unknown profile {profile!r} (known: {', '.join(PROFILES)})")
@@ -252,8 +274,9 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
     for n in names:
         if n not in PROPERTIES:
             raise InputError(f"unknown property {n!r} (known: {', '.join(PROPERTIES)})")
-    if any(PROPERTIES[n].uses_planner for n in names):
-        resolve_planner(planner)            # fail early, in this process, on a bad --planner
+    specs = {"planner": planner, "task_planner": task_planner, "merger": merger}
+    for kind in sorted({PROPERTIES[n].uses for n in names} - {None}):
+        resolve_planner(specs[kind], IMPLEMENTATIONS[kind][0])     # fail early, in this process, on a bad spec
     prof = PROFILES[profile]
     if seed is None:
         seed = random.SystemRandom().randrange(1, 2**31)
@@ -261,10 +284,11 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
     jobs = max(1, int(jobs))
     tasks = []
     for i, n in enumerate(names):
-        for j, count in enumerate(_split(n_examples, jobs)):
+        wanted = examples if examples is not None else max(1, round(prof.examples * PROPERTIES[n].share))
+        for j, count in enumerate(_split(wanted, jobs)):
             if count:
                 tasks.append({"property": n, "profile": profile, "seed": seed * 1009 + i * 101 + j,
-                              "examples": count, "planner": planner, "known_issues": known_issues, "job": j,
+                              "examples": count, **specs, "known_issues": known_issues, "job": j,
                               "shrink": shrink})
     start = time.perf_counter()
     results: dict = {n: [] for n in names}
@@ -273,7 +297,7 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
             r = run_task(t)
             results[t["property"]].append(r)
             if progress and len(results[t["property"]]) == 1:
-                progress(_line(_merge(t["property"], results[t["property"]], None, planner)))
+                progress(_line(_merge(t["property"], results[t["property"]], None, specs)))
     else:
         ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
         with (ctx or multiprocessing).Pool(jobs) as pool:
@@ -284,11 +308,12 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
                 pending[r["property"]] -= 1
                 # one line per property as it finishes, in the order of the registry
                 while progress and shown < len(names) and pending[names[shown]] == 0:
-                    progress(_line(_merge(names[shown], results[names[shown]], None, planner)))
+                    progress(_line(_merge(names[shown], results[names[shown]], None, specs)))
                     shown += 1
-    summaries = [_merge(n, results[n], counterexamples, planner) for n in names]
+    summaries = [_merge(n, results[n], counterexamples, specs) for n in names]
     report = {
-        "profile": profile, "seed": seed, "jobs": jobs, "planner": planner,
+        "profile": profile, "seed": seed, "jobs": jobs, "planner": planner, "task_planner": task_planner,
+        "merger": merger,
         "examples_per_property": n_examples, "known_issues": known_issues,
         "seconds": round(time.perf_counter() - start, 3),
         "properties": summaries,
@@ -300,21 +325,27 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
 
 
 def replay(directory: str, *, planner=DEFAULT_PLANNER, properties=None, counterexamples=None,
-           progress=None) -> dict:
+           progress=None, task_planner=DEFAULT_TASK_PLANNER, merger=DEFAULT_MERGER) -> dict:
     """Re-check stored counterexamples: ``directory`` holds one (domain.dom …) or several in subfolders."""
     problems = _read_problem_dirs(directory)
+    specs = {"planner": planner, "task_planner": task_planner, "merger": merger}
     start = time.perf_counter()
     summaries = []
     for path, name, problem in problems:
-        names = list(properties or ([name] if name in PROPERTIES else PROPERTIES))
+        names = list(properties or ([name] if name in PROPERTIES else
+                                    [n for n, p in PROPERTIES.items() if p.kind == problem.kind]))
         for n in names:
-            r = replay_task({"property": n, "planner": planner, "problem": _problem_dict(problem)})
-            s = _merge(n, [r], counterexamples, planner)
+            if PROPERTIES[n].kind != problem.kind:
+                raise InputError(f"property {n} checks {PROPERTIES[n].kind} problems; {path} holds a "
+                                 f"{problem.kind} problem", _pos(path))
+            r = replay_task({"property": n, **specs, "problem": _problem_dict(problem)})
+            s = _merge(n, [r], counterexamples, specs)
             s["replayed"] = path
             summaries.append(s)
             if progress:
                 progress(_line(s))
-    return {"profile": "replay", "seed": None, "jobs": 1, "planner": planner, "seconds":
+    return {"profile": "replay", "seed": None, "jobs": 1, "planner": planner, "task_planner": task_planner,
+            "merger": merger, "seconds":
             round(time.perf_counter() - start, 3), "properties": summaries,
             "failed": [s["name"] for s in summaries if s["status"] == "failed"],
             "ok": all(s["status"] != "failed" for s in summaries), "known_issues_met": []}
@@ -331,9 +362,12 @@ def _read_problem_dirs(directory: str) -> list:
             with open(full, encoding="utf-8") as handle:
                 return handle.read()
         params = json.loads(read("params.json", "{}"))
+        kind = params.get("kind", "configuration")
         problem = Problem(domain_text=read("domain.dom"), state_text=read("state.state"),
                           goal_text=read("goal.txt").strip(), max_functionalities=params.get("max_functionalities"),
-                          top_k=params.get("top_k", 1), features=tuple(params.get("features", ())))
+                          top_k=params.get("top_k", 1), features=tuple(params.get("features", ())), kind=kind,
+                          max_length=params.get("max_length"),
+                          other_goal_text=read("goal2.txt").strip() if kind == "merge" else None)
         return (path, params.get("property", os.path.basename(os.path.normpath(path))), problem)
 
     if not os.path.isdir(directory):
@@ -352,11 +386,11 @@ def _pos(path):
     return Pos(path, 1, 1)
 
 
-def _merge(name: str, parts: list, counterexamples, planner=DEFAULT_PLANNER) -> dict:
+def _merge(name: str, parts: list, counterexamples, specs=None) -> dict:
     prop = PROPERTIES[name]
     failure = next((p["failure"] for p in sorted(parts, key=lambda p: p["seed"] or 0) if "failure" in p), None)
     summary = {
-        "name": name, "theorem": prop.theorem, "summary": prop.summary, "kind": prop.kind,
+        "name": name, "theorem": prop.theorem, "summary": prop.summary, "kind": prop.kind, "uses": prop.uses,
         "examples": sum(p["examples"] for p in parts), "passed": sum(p["passed"] for p in parts),
         "discarded": sum(p["discarded"] for p in parts),
         "timeouts": sum(p.get("timeouts", 0) for p in parts),
@@ -367,7 +401,7 @@ def _merge(name: str, parts: list, counterexamples, planner=DEFAULT_PLANNER) -> 
     if failure:
         summary["failure"] = {k: v for k, v in failure.items() if k != "problem"}
         if counterexamples and failure.get("problem"):
-            summary["failure"]["counterexample"] = write_counterexample(counterexamples, name, failure, planner)
+            summary["failure"]["counterexample"] = write_counterexample(counterexamples, name, failure, specs)
         summary["failure"]["problem"] = failure["problem"]
     return summary
 
@@ -381,8 +415,21 @@ def _line(s: dict) -> str:
 # --------------------------------------------------------------------------- counterexample files
 
 def plan_command(problem: dict, prop_name: str) -> str:
-    """The ``peisplan plan`` command that shows the planner's answer on a stored problem."""
-    args = ["peisplan", "plan", "--domain", "domain.dom", "--state", "state.state", "--goal", problem["goal_text"]]
+    """The ``peisplan plan`` command(s) that show the planner's answer on a stored problem."""
+    kind = problem.get("kind", "configuration")
+    files = ["peisplan", "plan", "--domain", "domain.dom", "--state", "state.state"]
+    if kind == "task":
+        args = files + ["--task", problem["goal_text"], "--configs-per-action", "all"]
+        if problem.get("max_length") is not None:
+            args += ["--max-length", str(problem["max_length"])]
+        if problem.get("max_functionalities") is not None:
+            args += ["--max-functionalities", str(problem["max_functionalities"])]
+        args += list(PROPERTIES[prop_name].replay_flags)
+        return " ".join(shlex.quote(a) for a in args + ["--format", "text"])
+    if kind == "merge":
+        return "\n".join(" ".join(shlex.quote(a) for a in files + ["--goal", g, "--all", "--format", "text"])
+                         for g in (problem["goal_text"], problem["other_goal_text"]))
+    args = files + ["--goal", problem["goal_text"]]
     if prop_name == "theorem_4_3_top_k":
         args += ["--top", str(problem.get("top_k", 1))]
     elif prop_name != "theorem_4_3_optimality":
@@ -393,26 +440,39 @@ def plan_command(problem: dict, prop_name: str) -> str:
     return " ".join(shlex.quote(a) for a in args)
 
 
-def write_counterexample(directory: str, prop_name: str, failure: dict, planner: str = DEFAULT_PLANNER) -> str:
-    """Write one shrunk counterexample as replayable files; returns its folder."""
+def write_counterexample(directory: str, prop_name: str, failure: dict, specs=None) -> str:
+    """Write one shrunk counterexample as replayable files; returns its folder.
+
+    ``specs`` maps an implementation kind to the ``MODULE:CALLABLE`` under test (a string: the
+    ``--planner``); the one the property uses goes on the replay line when it is not the default."""
     problem = failure["problem"]
     folder = os.path.join(directory, prop_name)
     os.makedirs(folder, exist_ok=True)
+    specs = _specs({"planner": specs} if isinstance(specs, str) else (specs or {}))
+    uses = PROPERTIES[prop_name].uses
+    option, default = IMPLEMENTATIONS[uses] if uses else (None, None)
+    under_test = f" {option} {shlex.quote(specs[uses])}" if uses and specs[uses] != default else ""
+    params = {"property": prop_name, "kind": problem.get("kind", "configuration"),
+              "max_functionalities": problem.get("max_functionalities"), "top_k": problem.get("top_k", 1),
+              "features": problem.get("features", [])}
+    if problem.get("max_length") is not None:
+        params["max_length"] = problem["max_length"]
     files = {
         "domain.dom": problem["domain_text"],
         "state.state": problem["state_text"],
         "goal.txt": problem["goal_text"] + "\n",
-        "params.json": json.dumps({"property": prop_name, "max_functionalities": problem.get("max_functionalities"),
-                                   "top_k": problem.get("top_k", 1), "features": problem.get("features", [])},
-                                  indent=2) + "\n",
+        "params.json": json.dumps(params, indent=2) + "\n",
         "failure.txt": f"{prop_name}: {PROPERTIES[prop_name].theorem}\n\n{failure['message']}\n"
                        + (f"\nexpected: {failure.get('expected')}\ngot:      {failure.get('got')}\n"
                           if failure.get("expected") is not None or failure.get("got") is not None else ""),
         "replay.sh": "#!/bin/sh\n# Replay this counterexample: the planner's answer, then the property on it.\n"
+                     "# A MODULE:CALLABLE under test is imported from the directory this is run from.\n"
+                     'export PYTHONPATH="$(pwd)${PYTHONPATH:+:$PYTHONPATH}"\n'
                      'cd "$(dirname "$0")"\n' + plan_command(problem, prop_name) + "\n"
-                     + f"peisplan verify --replay . --property {prop_name}"
-                     + (f" --planner {shlex.quote(planner)}" if planner != DEFAULT_PLANNER else "") + "\n",
+                     + f"peisplan verify --replay . --property {prop_name}{under_test}\n",
     }
+    if problem.get("other_goal_text"):
+        files["goal2.txt"] = problem["other_goal_text"] + "\n"
     for name, text in files.items():
         with open(os.path.join(folder, name), "w", encoding="utf-8") as handle:
             handle.write(text)
@@ -434,13 +494,15 @@ def report_text(report: dict) -> str:
             lines.append(f"  counterexample: {f['counterexample']}  (replay: sh {f['counterexample']}/replay.sh)")
     total = sum(s["examples"] for s in report["properties"])
     failed = len(report["failed"])
+    run = [f"profile {report['profile']}", f"seed {report['seed']}", f"{report['jobs']} job(s)"]
+    run += [f"{kind.replace('_', ' ')} {report[kind]}" for kind in IMPLEMENTATIONS
+            if report.get(kind) and any(p.get("uses") == kind for p in report["properties"])]
     lines.append(f"{len(report['properties'])} properties, {failed} failed, {total} examples, "
-                 f"{report['seconds']:.1f} s (profile {report['profile']}, seed {report['seed']}, "
-                 f"{report['jobs']} job(s), planner {report['planner']})")
+                 f"{report['seconds']:.1f} s ({', '.join(run)})")
     if report.get("known_issues_met"):
         lines.append("known issues met and tolerated (see --known-issues): " + ", ".join(report["known_issues_met"]))
     return "\n".join(lines)
 
 
-__all__ = ["DEFAULT_PLANNER", "KNOWN_ISSUES", "PROFILES", "Profile", "plan_command", "replay", "report_text",
+__all__ = ["DEFAULT_MERGER", "DEFAULT_PLANNER", "DEFAULT_TASK_PLANNER", "IMPLEMENTATIONS", "KNOWN_ISSUES", "PROFILES", "Profile", "plan_command", "replay", "report_text",
            "resolve_planner", "run", "run_task", "write_counterexample"]

@@ -81,7 +81,14 @@ LARGE = Scale(robots=4, kinds=3, instances=3, top_k=6)
 
 @dataclass(frozen=True)
 class Problem:
-    """A configuration problem as text, plus the bounds the properties use."""
+    """A problem as text, plus the bounds the properties use.
+
+    ``kind`` says what ``goal_text`` is: ``"configuration"`` -- a configuration goal (Chapter 4);
+    ``"task"`` -- a task formula for a configuration plan of at most ``max_length`` actions, each
+    configuration of at most ``max_functionalities`` members (Chapter 5); ``"merge"`` -- the
+    configuration goal of a first action, ``other_goal_text`` that of a second one, whose
+    configurations are merged (Chapter 6).
+    """
 
     domain_text: str
     state_text: str
@@ -89,10 +96,15 @@ class Problem:
     max_functionalities: int | None = None
     top_k: int = 1
     features: tuple = field(default=(), compare=False)
+    kind: str = "configuration"
+    max_length: int | None = None
+    other_goal_text: str | None = None
 
     def __repr__(self) -> str:
         mf = self.max_functionalities
-        return (f"Problem(goal={self.goal_text!r}, max_functionalities={mf}, top_k={self.top_k}, "
+        extra = "" if self.kind == "configuration" else (
+            f", kind={self.kind!r}, max_length={self.max_length}, other_goal={self.other_goal_text!r}")
+        return (f"Problem(goal={self.goal_text!r}, max_functionalities={mf}, top_k={self.top_k}{extra}, "
                 f"features={list(self.features)})\n--- domain.dom\n{self.domain_text}--- state.state\n"
                 f"{self.state_text}")
 
