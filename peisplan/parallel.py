@@ -263,15 +263,16 @@ def interference(m: Merged, state, cache: dict | None = None, *, new=None) -> st
     return None
 
 
-def combine_actions(base, others, state, *, share_producers=True) -> list:
+def combine_actions(base, others, state, *, share_producers=True, merger=merge) -> list:
     """COMBINE-ACTIONS (Algorithm 6.3): every merged configuration of ``base`` with each other
-    action's configurations or its nil-configuration, in the algorithm's order."""
+    action's configurations or its nil-configuration, in the algorithm's order (``merger``: the
+    MERGE-CONFIGURATIONS to use, :func:`peisplan.merge.merge` unless verifying another one)."""
     combined = list(base)
     for _, alternatives in others:
         nxt = []
         for x in combined:
             for y in list(alternatives) + [NIL]:
-                r = merge(x, y, state, share_producers=share_producers)
+                r = merger(x, y, state, share_producers=share_producers)
                 if not isinstance(r, MergeFailure):
                     nxt.append(r)
         combined = nxt
@@ -295,7 +296,7 @@ class Combination:
 
 
 def best_combination(base, others, state, *, accept=None, share_producers=True, check_interference=True,
-                     budget=DEFAULT_COMBINATION_BUDGET) -> Combination:
+                     budget=DEFAULT_COMBINATION_BUDGET, merger=merge) -> Combination:
     """The configuration :func:`select_merged` would pick from :func:`combine_actions`, found by
     branch and bound.
 
@@ -346,7 +347,7 @@ def best_combination(base, others, state, *, accept=None, share_producers=True, 
                 stats["exhausted"] = True
                 break
             stats["merges"] += 1
-            r = merge(m, c, state, share_producers=share_producers)
+            r = merger(m, c, state, share_producers=share_producers)
             if isinstance(r, MergeFailure):
                 reasons.setdefault(action.key, f"merge failed: {r.reason}")
                 continue

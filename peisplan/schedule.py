@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 from .action_planner import resources_at_max
 from .formula import holds
-from .merge import NIL, Merged, mark, admissibility_reason, reduce
+from .merge import NIL, Merged, admissibility_reason, mark, merge, reduce
 from .parallel import (DEFAULT_COMBINATION_BUDGET, DEFAULT_MAX_ALTERNATIVES, associated_configurations,
                        best_combination, find_parallel_actions, keeps_plan_valid, next_action)
 from .render import configuration_to_json, effect_str
@@ -42,6 +42,7 @@ class Options:
     max_alternatives: int | None = DEFAULT_MAX_ALTERNATIVES
     budget: int = DEFAULT_COMBINATION_BUDGET
     configure: object = None              # (action, state) -> [Configuration], when none stored is admissible
+    merger: object = merge                # MERGE-CONFIGURATIONS (another one only when verifying it)
 
 
 @dataclass(frozen=True)
@@ -109,7 +110,7 @@ def advance(progress: Progress, state, options: Options = Options(), *, failed=N
                                 effects={a.key: m.effects(a.key) for a in new}, task=options.task)
 
     combo = best_combination(base, others, state, accept=accept, share_producers=options.share_producers,
-                             budget=options.budget)
+                             budget=options.budget, merger=options.merger)
     merged = combo.merged
     if merged is None:                     # only when idle and the plan itself is not valid from here
         merged = base[0]
@@ -185,10 +186,10 @@ class Schedule:
 
 def merged_schedule(actions, state, *, task=None, share_producers=True,
                     max_alternatives=DEFAULT_MAX_ALTERNATIVES, budget=DEFAULT_COMBINATION_BUDGET,
-                    configure=None, durations=None) -> Schedule:
+                    configure=None, durations=None, merger=merge) -> Schedule:
     """Run the process of Section 6.5 on duration estimates (``durations`` overrides by key)."""
     options = Options(task=task, share_producers=share_producers, max_alternatives=max_alternatives,
-                      budget=budget, configure=configure)
+                      budget=budget, configure=configure, merger=merger)
     durations = dict(durations or {})
     progress = initial(actions, state)
     order_of = {a.key: i for i, a in enumerate(progress.seq)}

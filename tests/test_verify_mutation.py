@@ -15,6 +15,8 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from peisplan.verify import runner  # noqa: E402
+from peisplan.verify.properties import PROPERTIES  # noqa: E402
+from verify.broken_mergers import ALSO_CAUGHT_BY as MERGERS_ALSO_CAUGHT_BY  # noqa: E402
 from verify.broken_mergers import CAUGHT_BY as MERGERS_CAUGHT_BY  # noqa: E402
 from verify.broken_planners import CAUGHT_BY  # noqa: E402
 from verify.broken_task_planners import CAUGHT_BY as TASK_PLANNERS_CAUGHT_BY  # noqa: E402
@@ -24,15 +26,18 @@ from verify.broken_task_planners import CAUGHT_BY as TASK_PLANNERS_CAUGHT_BY  # 
 MUTANTS = {"planner": ("verify.broken_planners", CAUGHT_BY),
            "task_planner": ("verify.broken_task_planners", TASK_PLANNERS_CAUGHT_BY),
            "merger": ("verify.broken_mergers", MERGERS_CAUGHT_BY)}
-#: a file each kind of counterexample has besides domain.dom, state.state, goal.txt, params.json
-REPLAY_MARK = {"planner": "--goal", "task_planner": "--task", "merger": "goal2.txt"}
+#: what each kind of problem's replay.sh plans: a goal, a task, or the goals of both actions to merge
+REPLAYS = {"configuration": "--goal", "task": "--task", "merge": "--goal"}
 
 
-@pytest.mark.parametrize("kind,broken", [(kind, name) for kind, (_, caught) in MUTANTS.items() for name in sorted(caught)])
-def test_broken_implementation_is_caught_by_the_property_it_breaks(kind, broken, tmp_path, monkeypatch):
+CASES = [(kind, name, prop) for kind, (_, caught) in MUTANTS.items() for name, prop in sorted(caught.items())]
+CASES += [("merger", name, prop) for name, prop in sorted(MERGERS_ALSO_CAUGHT_BY.items())]
+
+
+@pytest.mark.parametrize("kind,broken,prop", CASES)
+def test_broken_implementation_is_caught_by_the_property_it_breaks(kind, broken, prop, tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
-    module, caught = MUTANTS[kind]
-    prop = caught[broken]
+    module, _ = MUTANTS[kind]
     spec = f"{module}:{broken}"
     report = runner.run(profile="ci", seed=3, examples=1000 if kind == "planner" else 600, properties=[prop],
                         counterexamples=str(tmp_path), shrink=False, **{kind: spec})
@@ -43,7 +48,9 @@ def test_broken_implementation_is_caught_by_the_property_it_breaks(kind, broken,
     for name in ("domain.dom", "state.state", "goal.txt", "params.json", "failure.txt", "replay.sh"):
         assert (folder / name).is_file(), name
     script = (folder / "replay.sh").read_text()
-    assert REPLAY_MARK[kind] in script or (folder / REPLAY_MARK[kind]).is_file()
+    problem_kind = PROPERTIES[prop].kind
+    assert REPLAYS[problem_kind] in script
+    assert (folder / "goal2.txt").is_file() == (problem_kind == "merge")
     assert spec in script                       # the replay re-checks the same implementation
 
 

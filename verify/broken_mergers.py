@@ -19,7 +19,8 @@ def drops_terminating(c1, c2, state, *, share_producers=True):
     m = real.merge(c1, c2, state, share_producers=share_producers)
     if isinstance(m, MergeFailure):
         return m
-    keep = [i for i, (f, own) in enumerate(zip(m.functionalities, m.own)) if not (f.terminating and own == {"b"})]
+    second = frozenset(c2.actions) - frozenset(c1.actions)
+    keep = [i for i, (f, own) in enumerate(zip(m.functionalities, m.own)) if not (f.terminating and own <= second)]
     labels = {m.functionalities[i].label for i in keep}
     return replace(m, functionalities=tuple(m.functionalities[i] for i in keep),
                    own=tuple(m.own[i] for i in keep),
@@ -79,7 +80,7 @@ def refuses_exclusive(c1, c2, state, *, share_producers=True):
     return real.merge(c1, c2, state, share_producers=share_producers)
 
 
-#: broken merger -> the property that must catch it
+#: broken merger -> the property that must catch it (see also ALSO_CAUGHT_BY)
 CAUGHT_BY = {
     "drops_terminating": "theorem_6_5_merge_soundness",
     "ignores_conflicts": "theorem_6_5_merge_soundness",
@@ -87,4 +88,10 @@ CAUGHT_BY = {
     "keeps_redundancies": "theorem_6_5_merge_soundness",
     "forgets_shared_marks": "section_6_3_reduce_soundness",
     "refuses_exclusive": "section_6_2_producer_sharing",
+}
+
+#: broken merger -> a second property that must catch it: the merged schedule merges with it too
+ALSO_CAUGHT_BY = {
+    "drops_terminating": "section_6_5_merged_schedule",
+    "ignores_resources": "section_6_5_merged_schedule",
 }

@@ -26,7 +26,8 @@ actions ``a`` and ``b``.
   the phase runs in and holds a terminating functionality of each running
   action, its start order is a sequential plan whose preconditions hold in turn
   (the verifier's own formula semantics) and that reaches the task, and it takes
-  no longer than running the actions one after the other;
+  no longer than running the actions one after the other (the schedule merges
+  with the merger under test);
 * ``section_6_2_producer_sharing`` -- merging with producer sharing (Figure 6.4)
   succeeds whenever Algorithm 6.1 (``share_producers=False``) does and never
   costs more; a configuration merged with itself merges, costs no more, and
@@ -234,7 +235,7 @@ def _task_schedule_problems(scale=SMALL):
 
 @register("section_6_5_merged_schedule", "Section 6.5 (parallel execution of a configuration plan)",
           "the merged schedule runs every action, each phase admissible, and its order reaches the task",
-          strategy=_task_schedule_problems, uses=None, kind="task", replay_flags=("--parallel",), share=0.25)
+          strategy=_task_schedule_problems, uses="merger", kind="task", replay_flags=("--parallel",), share=0.25)
 def section_6_5_merged_schedule(ctx, problem):
     domain, state, task = load_task(problem)
     result = plan_task(domain, state, task, configs_per_action=None, max_length=problem.max_length,
@@ -242,7 +243,11 @@ def section_6_5_merged_schedule(ctx, problem):
     if not result.ok or not result.steps:
         raise Unverifiable("no configuration plan of at least one action to schedule")
     actions = actions_from_steps(result.steps)
-    schedule = merged_schedule(actions, state, task=task)
+    try:
+        schedule = merged_schedule(actions, state, task=task, merger=ctx.merger)
+    except Exception as exc:     # the merger under test crashed inside the schedule
+        raise PropertyFailure(f"the schedule raised {type(exc).__name__}: {exc}", expected="a schedule",
+                              got=f"{type(exc).__name__}: {exc}") from None
     plan = " ".join(a.key for a in actions)
     if not schedule.complete or not schedule.task_reached:
         raise PropertyFailure(f"the merged schedule of [{plan}] does not run to the task: "
