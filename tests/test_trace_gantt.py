@@ -104,3 +104,15 @@ def test_images_are_written_and_byte_stable(synthetic: Path, tmp_path: Path, suf
     assert data == second.read_bytes()
     if suffix == ".svg":
         assert b"<dc:date>" not in data and b"<dc:creator>" not in data, "no time-dependent metadata"
+
+
+def test_a_label_stops_at_the_next_bar_of_its_row(tmp_path: Path) -> None:
+    from peisplan.trace.gantt import GanttModel, Row
+
+    row = Row("actions", "actions 1", bars=[Bar(0.0, 1.0, "done", "a", "(a long action label that does not fit)"),
+                                            Bar(1.0, 5.0, "done", "b", "(b)")])
+    model = GanttModel("clip", 0.0, 5.0, (row,), (), ("a", "b"))
+    render(model, tmp_path / "clip.svg")
+    svg = (tmp_path / "clip.svg").read_text()
+    # the first label is clipped to [0, 1) of its row; the last one runs on into the free space
+    assert svg.count("<clipPath") == 2      # the axes' own clip, and the first label's

@@ -161,6 +161,7 @@ def render(model: GanttModel, out_path: str | os.PathLike[str]) -> None:
     import matplotlib
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
+    from matplotlib.patches import Rectangle
 
     out_path = os.fspath(out_path)
     fmt = _FORMATS.get(os.path.splitext(out_path)[1].lower())
@@ -175,14 +176,19 @@ def render(model: GanttModel, out_path: str | os.PathLike[str]) -> None:
         ax = fig.add_subplot()
         span = max(model.end - model.start, 1.0)
         for y, row in enumerate(model.rows):
+            starts = sorted(b.start for b in row.bars)
             for bar in row.bars:
                 colour = colours.get(bar.action, _IDLE_COLOUR)
                 ax.barh(y, max(bar.end - bar.start, span * 0.002), left=bar.start, height=0.6,
                         color=colour, edgecolor="black" if bar.status == "failed" else colour,
                         linewidth=0.8, hatch="//" if bar.status == "running" else None)
                 if bar.text:
-                    ax.text(bar.start + 0.005 * span, y, bar.text, va="center", ha="left",
-                            fontsize=6.5, clip_on=True)
+                    label = ax.text(bar.start + 0.005 * span, y, bar.text, va="center", ha="left",
+                                    fontsize=6.5, clip_on=True)
+                    later = [t for t in starts if t > bar.start]
+                    if later:       # a label runs on until the next bar of its row, not over it
+                        label.set_clip_path(Rectangle((bar.start, y - 0.5), later[0] - bar.start, 1.0,
+                                                      transform=ax.transData))
             for mark in row.marks:
                 _draw_mark(ax, y, mark)
         _draw_lines(ax, model.lines, span)
