@@ -56,7 +56,10 @@ def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_
         report = runner.replay(replay, planner=planner, task_planner=task_planner, merger=merger,
                                properties=properties or None, progress=click.echo)
     else:
-        click.echo(f"peisplan verify: profile {profile}, planner {planner}, {jobs} job(s)"
+        under_test = [f"planner {planner}"] + [f"{what} {spec}" for what, spec, default in (
+            ("task planner", task_planner, runner.DEFAULT_TASK_PLANNER), ("merger", merger, runner.DEFAULT_MERGER))
+            if spec != default]
+        click.echo(f"peisplan verify: profile {profile}, {', '.join(under_test)}, {jobs} job(s)"
                    + (f", seed {seed}" if seed is not None else ""))
         report = runner.run(profile=profile, seed=seed, examples=examples, jobs=jobs, planner=planner,
                             task_planner=task_planner, merger=merger,

@@ -48,8 +48,7 @@ from ..parser import parse_formula, parse_term
 from ..schedule import merged_schedule
 from ..terms import term_str
 from .checker import check_configuration
-from .plan_properties import load_task
-from .properties import PropertyFailure, Unverifiable, load, register
+from .properties import PropertyFailure, Unverifiable, load, load_task, register
 from .semantics import World
 from .strategies import SMALL, problems
 from .task_strategies import task_problems

@@ -12,23 +12,11 @@
 """
 from __future__ import annotations
 
-from .. import lint
 from ..errors import InputError
-from ..loader import read_task
-from ..parser import parse_domain, parse_state
 from .oracle import OracleLimit
-from .properties import PropertyFailure, Unverifiable, _num, register
+from .properties import PropertyFailure, Unverifiable, _num, load_task, register
 from .task_oracle import cheapest_plan, plan_text, replay_plan
 from .task_strategies import divergent_task_problems, task_problems
-
-
-def load_task(problem):
-    """Domain, state and task formula of a task problem (as ``peisplan plan --task`` reads them)."""
-    domain = parse_domain(problem.domain_text, "domain.dom")
-    for finding in lint.check_domain(domain):
-        if finding.severity == "error":
-            raise Unverifiable(f"the generated domain is refused by the loader: {finding}")
-    return domain, parse_state(problem.state_text, "state.state"), read_task(problem.goal_text, "goal.txt")
 
 
 def _bounds(problem) -> dict:

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from .. import lint
+from ..loader import read_task
 from ..parser import parse_domain, parse_state, parse_term
 from ..terms import Var, term_str
 from .canon import canonical
@@ -115,14 +116,22 @@ def register(name: str, theorem: str, summary: str, *, strategy=problems, uses_p
 
 # --------------------------------------------------------------------------- helpers
 
-def load(problem):
+def _domain(problem):
     domain = parse_domain(problem.domain_text, "domain.dom")
     for finding in lint.check_domain(domain):
         if finding.severity == "error":
             raise Unverifiable(f"the generated domain is refused by the loader: {finding}")
-    state = parse_state(problem.state_text, "state.state")
-    goal = parse_term(problem.goal_text, "goal.txt")
-    return domain, state, goal
+    return domain
+
+
+def load(problem):
+    """Domain, state and configuration goal of a problem (as ``peisplan plan --goal`` reads them)."""
+    return _domain(problem), parse_state(problem.state_text, "state.state"), parse_term(problem.goal_text, "goal.txt")
+
+
+def load_task(problem):
+    """Domain, state and task formula of a task problem (as ``peisplan plan --task`` reads them)."""
+    return _domain(problem), parse_state(problem.state_text, "state.state"), read_task(problem.goal_text, "goal.txt")
 
 
 def oracle(ctx, problem, domain, state, goal, *, record_expansions=False):
@@ -425,3 +434,10 @@ def _known_lint_issue(domain, m):
 def schema_information_problems(domain, m) -> list:
     """The Section 4.8 conditions a method schema violates when its variables are kept distinct."""
     return _information_problems(domain, m.body, m.inputs, m.outputs, m.channels)
+
+
+# The Chapter 5 and 6 properties live in modules of their own; importing them here makes the
+# registry complete whichever module of the package is imported first (the runner's seeds
+# depend on a property's name, not on its place in the registry).
+from . import plan_properties  # noqa: E402,F401
+from . import merge_properties  # noqa: E402,F401

@@ -24,13 +24,13 @@ import signal
 import sys
 import threading
 import time
+import zlib
 from dataclasses import dataclass
 
 from hypothesis import HealthCheck, Phase, Verbosity, given, reject, seed as hyp_seed, settings
 from hypothesis.errors import Unsatisfiable
 
 from ..errors import InputError
-from . import merge_properties, plan_properties  # noqa: F401  (they register the Chapter 5 and 6 properties)
 from .properties import PROPERTIES, Context, PropertyFailure, Unverifiable
 from .strategies import KNOWN_ISSUES, LARGE, SMALL, Problem, Scale
 
@@ -259,6 +259,11 @@ def _problem_dict(p: Problem) -> dict:
 
 # --------------------------------------------------------------------------- the run
 
+def _name_seed(name: str) -> int:
+    """A number of the property's own, so that its examples do not depend on which others run."""
+    return zlib.crc32(name.encode()) % 100_003 * 101
+
+
 def _split(total: int, parts: int) -> list:
     base, extra = divmod(total, parts)
     return [base + (1 if i < extra else 0) for i in range(parts)]
@@ -283,11 +288,11 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
     n_examples = examples if examples is not None else prof.examples
     jobs = max(1, int(jobs))
     tasks = []
-    for i, n in enumerate(names):
+    for n in names:
         wanted = examples if examples is not None else max(1, round(prof.examples * PROPERTIES[n].share))
         for j, count in enumerate(_split(wanted, jobs)):
             if count:
-                tasks.append({"property": n, "profile": profile, "seed": seed * 1009 + i * 101 + j,
+                tasks.append({"property": n, "profile": profile, "seed": seed * 1009 + _name_seed(n) + j,
                               "examples": count, **specs, "known_issues": known_issues, "job": j,
                               "shrink": shrink})
     start = time.perf_counter()
