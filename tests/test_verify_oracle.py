@@ -153,3 +153,25 @@ def test_depth_bound_is_reported():
     result = explore(domain, state, peisplan.parse_term("(top d)"), max_depth=3)
     assert result.truncated and result.configurations == []
     assert len(explore(domain, state, peisplan.parse_term("(top d)"), max_depth=5).configurations) == 1
+
+
+def test_the_judges_import_none_of_the_planners():
+    """The checker, the oracles and the verifier's semantics are written from the definitions: a bug
+    in a planner module must not be copied into the code that judges it."""
+    import ast
+    import pathlib
+
+    planners = {"config_planner", "configuration", "formula", "action_planner", "config_plans", "merge",
+                "parallel", "schedule"}
+    folder = pathlib.Path(__file__).resolve().parents[1] / "peisplan" / "verify"
+    for name in ("semantics", "checker", "oracle", "task_oracle", "canon"):
+        tree = ast.parse((folder / f"{name}.py").read_text())
+        imported = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.level >= 2 and node.module:
+                imported.add(node.module.split(".")[0])
+            elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("peisplan."):
+                imported.add(node.module.split(".")[1])
+            elif isinstance(node, ast.Import):
+                imported |= {a.name.split(".")[1] for a in node.names if a.name.startswith("peisplan.")}
+        assert not imported & planners, f"peisplan/verify/{name}.py imports {sorted(imported & planners)}"
