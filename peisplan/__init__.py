@@ -3,14 +3,14 @@
 The planner core (parser, formulas, configuration planner) is pure; files,
 the command line, simulation and traces are adapters around it.
 """
-from .config_planner import plan_configurations
-from .configuration import Channel, Configuration, Instance
+from .cli.render import configuration_to_json
 from .errors import InputError, PeisplanError, UnsolvableError
-from .loader import load_domain, load_state, read_goal, read_task
-from .model import Domain, Fact, State
-from .parser import parse_domain, parse_fact, parse_formula, parse_state, parse_term
-from .render import configuration_to_json
-from .scenario import load_scenario
+from .lang.files import load_domain, load_state, read_goal, read_task
+from .lang.model import Domain, Fact, State
+from .lang.parser import parse_domain, parse_fact, parse_formula, parse_state, parse_term
+from .lang.scenario import load_scenario
+from .planning.config_planner import plan_configurations
+from .planning.configuration import Channel, Configuration, Instance
 
 __version__ = "0.1.0"
 

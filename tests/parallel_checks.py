@@ -6,16 +6,16 @@ their consumers' actions, that a sequence of actions is executable — is spelle
 """
 import os
 
-from peisplan.config_plans import plan_task
-from peisplan.formula import holds
-from peisplan.parallel import actions_from_steps
-from peisplan.parser import parse_formula
-from peisplan.scenario import load_scenario
-from peisplan.schedule import merged_to_json
+from conftest import ROOT
+
+from peisplan.cli.render import merged_to_json
+from peisplan.lang.formulas import holds
+from peisplan.lang.parser import parse_formula
+from peisplan.lang.scenario import load_scenario
+from peisplan.planning.config_plans import plan_task
+from peisplan.planning.parallel import actions_from_steps
 from peisplan.verify.checker import check_configuration
 from peisplan.verify.semantics import World
-
-from conftest import ROOT
 
 
 def scenario(name):

@@ -13,13 +13,22 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from peisplan.action_planner import (INF, ActionPlanner, HMax, PlanningTimeout, Successors, advance,
-                                     applicable_actions, resources_at_max, state_key)
 from peisplan.errors import InputError
-from peisplan.formula import holds
-from peisplan.model import Domain
-from peisplan.parser import parse_domain, parse_formula, parse_state
-from peisplan.sexpr import read_one
+from peisplan.lang.formulas import holds
+from peisplan.lang.model import Domain
+from peisplan.lang.parser import parse_domain, parse_formula, parse_state
+from peisplan.lang.reader import read_one
+from peisplan.planning.action_planner import (
+    INF,
+    ActionPlanner,
+    HMax,
+    PlanningTimeout,
+    Successors,
+    advance,
+    applicable_actions,
+    resources_at_max,
+    state_key,
+)
 
 # --------------------------------------------------------------------------- random domains
 

@@ -4,9 +4,7 @@ import os
 import re
 
 import pytest
-
-
-from conftest import run_cli, DATA, ROOT
+from conftest import DATA, run_cli
 
 DOOR = os.path.join(DATA, "door.dom")
 DOOR_STATE = os.path.join(DATA, "door.state")

@@ -2,13 +2,12 @@
 import os
 
 import pytest
+from conftest import DATA
 
 import peisplan
-from peisplan.config_planner import ConfigurationPlanner, SearchStats
 from peisplan.errors import InputError
-from peisplan.parser import parse_domain, parse_state, parse_term
-
-from conftest import DATA
+from peisplan.lang.parser import parse_domain, parse_state, parse_term
+from peisplan.planning.config_planner import ConfigurationPlanner, SearchStats
 
 DOOR = peisplan.load_domain(os.path.join(DATA, "door.dom"))
 DOOR_STATE = peisplan.load_state(os.path.join(DATA, "door.state"))
@@ -158,13 +157,13 @@ RECURSIVE_STATE = "(state (robot a) (funct a src s) (funct a relay y) (level 1) 
 def test_front_recursion_is_a_static_error():
     domain = peisplan.parse_domain(RECURSIVE.replace("(?b (relay ?r ?s ?n)) (?a (chain ?r))",
                                                      "(?a (chain ?r)) (?b (relay ?r ?s ?n))"))
-    from peisplan.lint import check_domain
+    from peisplan.lang.lint import check_domain
     assert [f.code for f in check_domain(domain) if f.severity == "error"] == ["front-recursion"]
 
 
 def test_recursion_is_bounded_by_max_functionalities():
     domain = peisplan.parse_domain(RECURSIVE)
-    from peisplan.lint import check_domain, is_recursive
+    from peisplan.lang.lint import check_domain, is_recursive
     assert is_recursive(domain) and not [f for f in check_domain(domain) if f.severity == "error"]
     state = parse_state(RECURSIVE_STATE)
     configs = peisplan.plan_configurations(domain, state, parse_term("(chain a)"), max_functionalities=3)

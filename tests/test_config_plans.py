@@ -15,12 +15,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from peisplan.action_planner import INF, ActionPlanner, advance, applicable_actions, state_key
-from peisplan.config_planner import plan_configurations
-from peisplan.config_plans import (ConfigurationGenerator, TaskStats, generate_configuration_plan, plan_task)
-from peisplan.formula import holds
-from peisplan.parser import parse_domain, parse_formula, parse_state
-from peisplan.sexpr import read_one
+from peisplan.lang.formulas import holds
+from peisplan.lang.parser import parse_domain, parse_formula, parse_state
+from peisplan.lang.reader import read_one
+from peisplan.planning.action_planner import INF, ActionPlanner, advance, applicable_actions, state_key
+from peisplan.planning.config_planner import plan_configurations
+from peisplan.planning.config_plans import ConfigurationGenerator, TaskStats, generate_configuration_plan, plan_task
 
 CONFIG_DOMAIN = """
 (functionality :name (odo ?r ?id) :output (((pose ?r) pose)) :resource ((re odo ?r ?id)) :cost 30
@@ -369,9 +369,11 @@ def test_configuration_generator_counts_and_reuses():
 # --------------------------------------------------------------------------- the loop on a small home
 
 def _news(task_text, **kw):
-    from peisplan import load_domain, load_state
-    from conftest import DATA
     import os
+
+    from conftest import DATA
+
+    from peisplan import load_domain, load_state
     domain = load_domain(os.path.join(DATA, "task-news.dom"))
     state = load_state(os.path.join(DATA, "task-news.state"))
     task = parse_formula(read_one(task_text))
@@ -420,11 +422,13 @@ def test_unknown_mode_is_rejected():
 
 
 def test_configuration_removal_skips_states_that_differ_only_in_what_configurations_ignore():
-    from peisplan import load_state
-    from peisplan.parser import add_domain_forms
-    from peisplan.sexpr import read_text
-    from conftest import DATA
     import os
+
+    from conftest import DATA
+
+    from peisplan import load_state
+    from peisplan.lang.parser import add_domain_forms
+    from peisplan.lang.reader import read_text
     domain = parse_domain(open(os.path.join(DATA, "task-news.dom")).read())
     add_domain_forms(domain, read_text("(action :name (radio ?x) :precond (((?x) (radio-mode ?x) (not (radio = ?x)))) "
                                        ":results ((radio = ?x)) :execute (gripper pippi ?g paper))", "<radio>"),

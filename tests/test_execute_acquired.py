@@ -11,10 +11,10 @@ import os
 import pytest
 
 import peisplan
-from peisplan.config_plans import plan_task
 from peisplan.execute.scenario import load_execution
 from peisplan.execute.session import Session
-from peisplan.terms import term_str
+from peisplan.lang.terms import term_str
+from peisplan.planning.config_plans import plan_task
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

@@ -3,14 +3,13 @@
 import os
 
 import pytest
+from test_execute_cli import copy_scenario
 
 from peisplan.errors import InputError
 from peisplan.execute.events import EventQueue, parse_events
 from peisplan.execute.run import execute
 from peisplan.execute.scenario import load_execution
 from peisplan.execute.session import Session
-
-from test_execute_cli import copy_scenario
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

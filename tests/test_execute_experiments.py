@@ -21,7 +21,7 @@ STEP = 0.2
 TRACES = {}
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def run(name, sequential=False):
     x = dataclasses.replace(load_execution(os.path.join(ROOT, "scenarios", name + ".toml")), step=STEP)
     path = os.path.join(TRACES["dir"], f"{name}-{'seq' if sequential else 'par'}.mcap")

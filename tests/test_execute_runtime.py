@@ -12,8 +12,8 @@ from peisplan.execute.functionalities.poses import compose, inverse, relative
 from peisplan.execute.runtime import missing_types, registry
 from peisplan.execute.scenario import load_execution
 from peisplan.execute.session import Session
+from peisplan.lang.terms import term_str
 from peisplan.sim import sensors
-from peisplan.terms import term_str
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOMAINS = ["peis-home.dom", "cross-door.dom", "carry-bar.dom", "vacuum.dom"]

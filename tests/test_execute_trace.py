@@ -7,11 +7,11 @@ import subprocess
 import sys
 import time
 
+from test_execute_cli import copy_scenario
+
 from peisplan.execute.run import execute
 from peisplan.execute.scenario import load_execution
 from peisplan.trace import read_trace, recover, summarize
-
-from test_execute_cli import copy_scenario
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

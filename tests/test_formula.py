@@ -2,10 +2,10 @@
 import pytest
 
 from peisplan.errors import InputError
-from peisplan.formula import holds, precondition_bindings
-from peisplan.parser import parse_domain, parse_formula, parse_preconditions, parse_state
-from peisplan.sexpr import read_one
-from peisplan.terms import Var
+from peisplan.lang.formulas import holds, precondition_bindings
+from peisplan.lang.parser import parse_domain, parse_formula, parse_preconditions, parse_state
+from peisplan.lang.reader import read_one
+from peisplan.lang.terms import Var
 
 STATE = parse_state("""(state (robot pippi) (robot emil) (room kitchen) (room living)
   (in pippi = kitchen) (in emil = living) (light kitchen) (light living = f)

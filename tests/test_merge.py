@@ -3,17 +3,16 @@ import random
 
 from hypothesis import assume, given
 from hypothesis import strategies as st
-
-from peisplan.bench_parallel import domain_and_state, random_configuration, random_ecology, random_terminating
-from peisplan.config_planner import plan_configurations
-from peisplan.configuration import Channel, Configuration, Instance, configuration_cost
-from peisplan.merge import (NIL, MergeFailure, dependent_actions, mark, merge, reduce, remove_redundancies)
-from peisplan.parallel import associated_configurations
-from peisplan.parser import parse_domain, parse_state
-from peisplan.schedule import merged_to_json
-from peisplan.terms import term_str
-
 from parallel_checks import planned, violations
+
+from peisplan.cli.bench.parallel import domain_and_state, random_configuration, random_ecology, random_terminating
+from peisplan.cli.render import merged_to_json
+from peisplan.lang.parser import parse_domain, parse_state
+from peisplan.lang.terms import term_str
+from peisplan.planning.config_planner import plan_configurations
+from peisplan.planning.configuration import Channel, Configuration, Instance, configuration_cost
+from peisplan.planning.merge import NIL, MergeFailure, dependent_actions, mark, merge, reduce, remove_redundancies
+from peisplan.planning.parallel import associated_configurations
 
 # --------------------------------------------------------------------------- Section 6.2.3
 

@@ -3,17 +3,31 @@ import random
 
 from hypothesis import given
 from hypothesis import strategies as st
-
-from peisplan.bench_parallel import (domain_and_state, independent_actions, random_configuration, random_ecology,
-                                     random_terminating)
-from peisplan.configuration import Configuration, Instance
-from peisplan.merge import MergeFailure, mark, merge
-from peisplan.model import Fact, State
-from peisplan.parallel import (PlanAction, associated_configurations, best_combination, combine_actions,
-                               find_parallel_actions, interference, keeps_plan_valid, next_action,
-                               prev_preconds_hold, select_merged, unique_keys)
-
 from parallel_checks import planned, violations
+
+from peisplan.cli.bench.parallel import (
+    domain_and_state,
+    independent_actions,
+    random_configuration,
+    random_ecology,
+    random_terminating,
+)
+from peisplan.lang.model import Fact, State
+from peisplan.planning.configuration import Configuration, Instance
+from peisplan.planning.merge import MergeFailure, mark, merge
+from peisplan.planning.parallel import (
+    PlanAction,
+    associated_configurations,
+    best_combination,
+    combine_actions,
+    find_parallel_actions,
+    interference,
+    keeps_plan_valid,
+    next_action,
+    prev_preconds_hold,
+    select_merged,
+    unique_keys,
+)
 
 
 def lit(name, value=True):

@@ -2,10 +2,7 @@
 import json
 import os
 
-import pytest
-
-
-from conftest import run_cli, ROOT
+from conftest import ROOT, run_cli
 
 SCENARIOS = os.path.join(ROOT, "scenarios")
 

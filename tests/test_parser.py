@@ -3,8 +3,8 @@ import pytest
 
 import peisplan
 from peisplan.errors import InputError
-from peisplan.model import BindingGroup
-from peisplan.terms import Var
+from peisplan.lang.model import BindingGroup
+from peisplan.lang.terms import Var
 
 APPENDIX_A = """
 (cfg-functionality
@@ -88,7 +88,7 @@ def test_alternatives_must_share_ports():
     text = """(functionality :name (s ?r ?i) :output (((x ?r) d)))
 (method :name (m ?r) :out ((?a ((x ?r) d))) :body ((?a (s ?r ?i))))
 (method :name (m ?q) :out ((?a ((y ?q) d))) :body ((?a (s ?q ?i))))"""
-    from peisplan.lint import check_domain
+    from peisplan.lang.lint import check_domain
     codes = [f.code for f in check_domain(peisplan.parse_domain(text, "m.dom"))]
     assert "alternative-ports" in codes
     same = text.replace("((y ?q) d)", "((x ?q) d)")

@@ -2,8 +2,8 @@
 import pytest
 
 from peisplan.errors import InputError
-from peisplan.sexpr import read_text
-from peisplan.terms import Str, Var, plain, term_str
+from peisplan.lang.reader import read_text
+from peisplan.lang.terms import Str, Var, plain, term_str
 
 
 def test_case_folding_quoting_and_atoms():

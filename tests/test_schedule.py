@@ -5,17 +5,15 @@ from dataclasses import replace
 
 from hypothesis import given
 from hypothesis import strategies as st
-
-from peisplan.bench_parallel import random_plan
-from peisplan.config_plans import plan_task
-from peisplan.loader import read_task
-from peisplan.merge import dependent_actions
-from peisplan.parallel import actions_from_steps, associated_configurations, unique_keys
-from peisplan.render import dumps
-from peisplan.schedule import (Options, advance, complete, fail, gantt_text, initial, merged_schedule,
-                               schedule_to_json)
-
 from parallel_checks import planned, runs_in_order, violations
+
+from peisplan.cli.bench.parallel import random_plan
+from peisplan.cli.render import dumps, gantt_text, schedule_to_json
+from peisplan.lang.files import read_task
+from peisplan.planning.config_plans import plan_task
+from peisplan.planning.merge import dependent_actions
+from peisplan.planning.parallel import actions_from_steps, associated_configurations, unique_keys
+from peisplan.planning.schedule import Options, advance, complete, fail, initial, merged_schedule
 
 GOTO_K, OPEN, DOCK, PICK = ("(goto astrid kitchen)", "(open fridge door)", "(dock-to astrid fridge)",
                             "(pick-up fridge milk)")

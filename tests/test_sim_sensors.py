@@ -4,8 +4,7 @@ import math
 
 import pytest
 
-from peisplan.sim import World, WorldError, load_world_spec
-from peisplan.sim import sensors
+from peisplan.sim import World, WorldError, load_world_spec, sensors
 
 
 @pytest.fixture

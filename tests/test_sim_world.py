@@ -4,8 +4,7 @@ import math
 
 import pytest
 
-from peisplan.sim import PathFollower, World, WorldError, acquire_facts, load_world_spec, undock_path
-from peisplan.sim import sensors
+from peisplan.sim import PathFollower, World, WorldError, acquire_facts, load_world_spec, sensors, undock_path
 
 
 @pytest.fixture

@@ -5,14 +5,14 @@ indexed lookup is checked against a plain scan of every fact of the predicate.
 """
 import pytest
 
-from peisplan.bench import CROSS_DOOR, ecology_state
-from peisplan.config_planner import plan_configurations
-from peisplan.formula import precondition_bindings, solve
-from peisplan.loader import load_domain
-from peisplan.model import State
-from peisplan.parser import parse_formula, parse_preconditions, parse_state, parse_term
-from peisplan.sexpr import read_one
-from peisplan.terms import Var
+from peisplan.cli.bench.configurations import CROSS_DOOR, ecology_state
+from peisplan.lang.files import load_domain
+from peisplan.lang.formulas import precondition_bindings, solve
+from peisplan.lang.model import State
+from peisplan.lang.parser import parse_formula, parse_preconditions, parse_state, parse_term
+from peisplan.lang.reader import read_one
+from peisplan.lang.terms import Var
+from peisplan.planning.config_planner import plan_configurations
 
 # facts of one predicate interleaved across first arguments, compound and numeric first arguments,
 # and a zero-argument fact, so that the index's buckets must keep state-fact order

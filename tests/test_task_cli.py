@@ -4,9 +4,7 @@ import json
 import os
 
 import pytest
-
-
-from conftest import run_cli, DATA, ROOT
+from conftest import DATA, ROOT, run_cli
 
 NEWS = ["--domain", os.path.join(DATA, "task-news.dom"), "--state", os.path.join(DATA, "task-news.state")]
 SCENARIOS = os.path.join(ROOT, "scenarios")

@@ -272,8 +272,8 @@ def test_exp8_durations_give_270_s_sequential_and_230_s_parallel():
 
 # --------------------------------- PEIS-Home action plans and configuration plans (Chapter 5, 7)
 
-from peisplan.config_plans import plan_task  # noqa: E402
-from peisplan.terms import term_str  # noqa: E402
+from peisplan.lang.terms import term_str  # noqa: E402
+from peisplan.planning.config_plans import plan_task  # noqa: E402
 
 EXPECTED_PLANS = {
     "exp3-smell-fridge": ["(goto pippi kitchen)", "(open fridge door)", "(dock-to pippi fridge)",
@@ -355,8 +355,8 @@ def test_exp7_tracker_then_laser_in_the_bedroom():
 
 
 def test_exp8_parallel_schedule_230_s_against_270_s():
-    from peisplan.parallel import actions_from_steps
-    from peisplan.schedule import merged_schedule
+    from peisplan.planning.parallel import actions_from_steps
+    from peisplan.planning.schedule import merged_schedule
 
     sc = peisplan.load_scenario(os.path.join(SCENARIOS, "exp8-get-milk.toml"))
     result = plan_task(sc.domain, sc.state, sc.tasks[0], timeout=60)

@@ -11,9 +11,8 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from peisplan.trace import TraceError, TraceWriter, read_info, read_trace
+from peisplan.trace import TraceError, TraceWriter, read_info, read_trace, scene
 from peisplan.trace import foxglove_schemas as fox
-from peisplan.trace import scene
 from peisplan.trace.synthetic import ACTIONS, END_TIME, write_synthetic_trace
 
 REPO = Path(__file__).resolve().parents[1]

@@ -21,7 +21,6 @@ from verify.broken_mergers import CAUGHT_BY as MERGERS_CAUGHT_BY  # noqa: E402
 from verify.broken_planners import CAUGHT_BY  # noqa: E402
 from verify.broken_task_planners import CAUGHT_BY as TASK_PLANNERS_CAUGHT_BY  # noqa: E402
 
-
 #: (the run's keyword for the implementation under test, its module, its CAUGHT_BY)
 MUTANTS = {"planner": ("verify.broken_planners", CAUGHT_BY),
            "task_planner": ("verify.broken_task_planners", TASK_PLANNERS_CAUGHT_BY),
@@ -135,10 +134,10 @@ def test_a_merge_counterexample_replays_from_its_script(tmp_path):
 def test_the_schedule_property_catches_a_prediction_that_keeps_busy_resources(monkeypatch, tmp_path):
     """The bug section_6_5_merged_schedule found (verify/counterexamples/schedule-busy-resource): the
     schedule predicted AVAIL after the first action instead of MAX, as the configuration plan assumes."""
-    import peisplan.schedule
+    import peisplan.planning.schedule
 
     monkeypatch.chdir(ROOT)
-    monkeypatch.setattr(peisplan.schedule, "resources_at_max", lambda state: state)
+    monkeypatch.setattr(peisplan.planning.schedule, "resources_at_max", lambda state: state)
     report = runner.run(profile="ci", seed=1, examples=400, properties=["section_6_5_merged_schedule"],
                         counterexamples=str(tmp_path), shrink=False)
     assert report["failed"] == ["section_6_5_merged_schedule"]

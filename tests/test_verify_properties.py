@@ -5,7 +5,7 @@ from __future__ import annotations
 from hypothesis import HealthCheck, given, settings
 
 import peisplan
-from peisplan.lint import check_domain
+from peisplan.lang.lint import check_domain
 from peisplan.verify import runner
 from peisplan.verify.properties import PROPERTIES, Context, PropertyFailure
 from peisplan.verify.strategies import KNOWN_ISSUES, Problem, Scale, _templates, problems

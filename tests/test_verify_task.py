@@ -7,16 +7,15 @@ import sys
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
-from hypothesis import HealthCheck
+from hypothesis import HealthCheck, given, settings
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from peisplan import lint  # noqa: E402
-from peisplan.loader import read_task  # noqa: E402
-from peisplan.parser import parse_domain, parse_state  # noqa: E402
+from peisplan.lang import lint  # noqa: E402
+from peisplan.lang.files import read_task  # noqa: E402
+from peisplan.lang.parser import parse_domain, parse_state  # noqa: E402
 from peisplan.verify import runner  # noqa: E402
 from peisplan.verify.oracle import OracleLimit  # noqa: E402
 from peisplan.verify.planners import configuration_plan  # noqa: E402
@@ -156,7 +155,7 @@ def test_the_checker_accepts_the_planners_plan_and_rejects_broken_ones():
 
 
 def test_the_checker_reads_actions_as_text_and_configurations_as_json():
-    from peisplan.render import configuration_to_json
+    from peisplan.cli.render import configuration_to_json
     domain, state, task = _problem(f"{LINE} {ROBOT} (funct r1 odo od1)", "(loc r1 = l2)")
     plan = configuration_plan(domain, state, task, max_length=1)
     as_text = [("(move r1 l2)", configuration_to_json(c)) for _, c in plan]

@@ -1,7 +1,7 @@
 """Deliberately broken mergers, to check the Chapter 6 checks
 (``peisplan verify --merger verify.broken_mergers:NAME``).
 
-Each wraps the real :func:`peisplan.merge.merge` (or its parts) and breaks one
+Each wraps the real :func:`peisplan.planning.merge.merge` (or its parts) and breaks one
 guarantee of Sections 6.2-6.3; :data:`CAUGHT_BY` names the property that must
 catch it (``tests/test_verify_mutation.py`` asserts it does). Run from the
 repository root so that ``verify.broken_mergers`` is importable.
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from peisplan import merge as real
-from peisplan.merge import Merged, MergeFailure
+from peisplan.planning import merge as real
+from peisplan.planning.merge import Merged, MergeFailure
 
 
 def drops_terminating(c1, c2, state, *, share_producers=True):

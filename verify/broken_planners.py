@@ -16,7 +16,7 @@ import random
 import time
 
 from peisplan import plan_configurations as _real
-from peisplan.model import BindingGroup, State
+from peisplan.lang.model import BindingGroup, State
 
 
 def _replace(config, **changes):

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import copy
 
-from peisplan.action_planner import ActionPlanner
-from peisplan.config_planner import plan_configurations
-from peisplan.config_plans import ConfigurationGenerator, generate_configuration_plan, plan_task
-from peisplan.render import configuration_to_json
+from peisplan.cli.render import configuration_to_json
+from peisplan.planning.action_planner import ActionPlanner
+from peisplan.planning.config_planner import plan_configurations
+from peisplan.planning.config_plans import ConfigurationGenerator, generate_configuration_plan, plan_task
 from peisplan.verify.planners import configuration_plan as _real
 
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..errors import PeisplanError
-from ..terms import term_str
+from ..lang.terms import term_str
 from . import fabric as keys
 from .recorder import SAMPLE_PERIOD
 from .runtime import Context, registry

@@ -12,8 +12,8 @@ import re
 from dataclasses import dataclass, field
 
 from ..errors import InputError, Pos
-from ..loader import read_goal, read_task
-from ..terms import term_str
+from ..lang.files import read_goal, read_task
+from ..lang.terms import term_str
 
 KINDS = {
     "fail": ("device", "id"),            # set the failure tuple of a functionality instance

@@ -36,7 +36,7 @@ _RESERVED = re.compile(r"[*$?#\s]")
 
 def port_slug(port) -> str:
     """A port ``(desc, dom)`` as one key chunk: ``pose,world,pippi:planar-pose-a``."""
-    from ..terms import term_str
+    from ..lang.terms import term_str
 
     desc, dom = port
     text = term_str(desc)

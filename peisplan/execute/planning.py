@@ -13,12 +13,12 @@ from __future__ import annotations
 from dataclasses import replace
 from functools import partial
 
-from ..action_planner import state_key
-from ..config_planner import plan_configurations
-from ..config_plans import DEFAULT_CONFIGS_PER_ACTION, ConfigurationGenerator, TaskResult
-from ..config_plans import plan_task as core_plan_task
-from ..merge import admissibility_reason, mark
-from ..model import TRUE
+from ..lang.model import TRUE
+from ..planning.action_planner import state_key
+from ..planning.config_planner import plan_configurations
+from ..planning.config_plans import DEFAULT_CONFIGS_PER_ACTION, ConfigurationGenerator, TaskResult
+from ..planning.config_plans import plan_task as core_plan_task
+from ..planning.merge import admissibility_reason, mark
 
 PLANNING_TIMEOUT = 60.0
 
@@ -55,7 +55,7 @@ class ExcludingGenerator(ConfigurationGenerator):
 
 
 def plan_task(domain, state, task, exclusions: Exclusions, *, timeout: float = PLANNING_TIMEOUT) -> TaskResult:
-    """The loop of Figure 5.2 from ``state`` (:func:`peisplan.config_plans.plan_task`), with the
+    """The loop of Figure 5.2 from ``state`` (:func:`peisplan.planning.config_plans.plan_task`), with the
     exclusions applied when configurations are generated; where an exclusion caused a failure,
     only that edge is removed."""
     return core_plan_task(domain, state, task, timeout=timeout,

@@ -8,7 +8,7 @@
   the rest of the plan is regenerated if its postconditions differ — else the task is re-planned
   from the current state), deploy, monitor; a failure is answered by a re-configuration, or, when
   no configuration is left, by a re-plan.
-* A **task** in parallel (Figure 6.7): :mod:`peisplan.schedule` — the same pure process the
+* A **task** in parallel (Figure 6.7): :mod:`peisplan.planning.schedule` — the same pure process the
   planner uses for its schedule — picks the next actions and the merged configuration; the running
   configuration grows by what is not running yet, and is reduced as actions finish or fail.
 
@@ -20,17 +20,25 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from .. import schedule as sched
-from ..action_planner import advance
-from ..config_plans import Step, generate_configuration_plan
-from ..formula import holds
-from ..merge import MergeFailure, admissibility_reason, dependent_actions, mark, merge
-from ..merge import reduce as reduce_merged
-from ..parallel import actions_from_steps
-from ..terms import term_str
+from ..lang.formulas import holds
+from ..lang.terms import term_str
+from ..planning import schedule as sched
+from ..planning.action_planner import advance
+from ..planning.config_plans import Step, generate_configuration_plan
+from ..planning.merge import MergeFailure, admissibility_reason, dependent_actions, mark, merge
+from ..planning.merge import reduce as reduce_merged
+from ..planning.parallel import actions_from_steps
 from .deploy import instance_label
-from .planning import (ExcludingGenerator, Exclusions, configurations_for, continuing_configurations,
-                       goal_configurations, inadmissible, plan_task, without_start_conditions)
+from .planning import (
+    ExcludingGenerator,
+    Exclusions,
+    configurations_for,
+    continuing_configurations,
+    goal_configurations,
+    inadmissible,
+    plan_task,
+    without_start_conditions,
+)
 from .runtime import atom
 from .session import TimeUp
 

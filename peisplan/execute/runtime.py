@@ -1,6 +1,6 @@
 """The functionality runtime: what a deployed functionality instance is while it runs.
 
-A configuration names ground functionality instances (:class:`peisplan.configuration.Instance`);
+A configuration names ground functionality instances (:class:`peisplan.planning.configuration.Instance`);
 deploying one creates an object of the class registered for its type. The object reads its
 input channels from the fabric, writes its outputs there at its own rate, and signals ``done``
 (a terminating functionality that reached its goal) or ``failed`` on its status key, as the
@@ -17,8 +17,8 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import InputError
+from ..lang.terms import term_str
 from ..sim.errors import WorldError
-from ..terms import term_str
 from . import fabric as keys
 from .worldclient import world_client
 

@@ -1,6 +1,6 @@
 """The parts of a scenario that only execution reads: ``[world]``, ``[simulation]``, ``[[events]]``.
 
-``peisplan.scenario`` keeps them in ``Scenario.extra``; here they are validated, every error an
+``peisplan.lang.scenario`` keeps them in ``Scenario.extra``; here they are validated, every error an
 ``InputError`` at the line of the TOML key it is about (the world's own messages name the key
 path, e.g. ``world.robots.pippi.pose``). ``[simulation]`` takes, besides the simulator's ``step``,
 ``seed`` and ``max_time`` (docs/world.md), the static state merged under the acquired one:
@@ -13,9 +13,9 @@ import re
 from dataclasses import dataclass
 
 from ..errors import InputError, Pos
-from ..loader import load_state
-from ..parser import parse_state
-from ..scenario import Scenario, load_scenario, read_scenario_table, scenario_relative
+from ..lang.files import load_state
+from ..lang.parser import parse_state
+from ..lang.scenario import Scenario, load_scenario, read_scenario_table, scenario_relative
 from ..sim import WorldSpecError, load_world_spec, parse_simulation
 from .events import event_pos, parse_events
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from ..parser import parse_state
+from ..lang.parser import parse_state
 from ..sim import World
 from ..sim.acquire import PREDICATE_ORDER, fact_key
 from .deploy import Deployment
@@ -21,7 +21,6 @@ from .fabric import InProcessFabric
 from .peisinit import PeisInit, functionality_facts
 from .recorder import Recorder
 from .runtime import Context
-
 
 OBSERVED = frozenset(PREDICATE_ORDER) | {"failed"}
 

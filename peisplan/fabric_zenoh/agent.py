@@ -24,8 +24,8 @@ import socket
 from ..errors import InputError
 from ..execute.peisinit import PeisInit
 from ..execute.runtime import Context, registry
+from ..lang.terms import term_str
 from ..sim import validate_world
-from ..terms import term_str
 from .protocol import COMMANDS, WORLD_CLOCK, decode_instance, device_token, kernel_key, spec_digest
 from .worldclient import RemoteWorld
 

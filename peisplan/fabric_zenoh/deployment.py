@@ -15,7 +15,7 @@ import itertools
 from ..execute import fabric as keys
 from ..execute.deploy import Deployment
 from ..execute.runtime import atom
-from ..terms import term_str
+from ..lang.terms import term_str
 from .agents import AgentGone
 from .protocol import encode_instance
 

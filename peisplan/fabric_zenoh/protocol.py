@@ -22,8 +22,8 @@ from __future__ import annotations
 import hashlib
 import json
 
-from ..configuration import Instance
-from ..terms import Str, Var
+from ..lang.terms import Str, Var
+from ..planning.configuration import Instance
 
 WORLD_CALL = "world/call"
 WORLD_CLOCK = "world/clock"

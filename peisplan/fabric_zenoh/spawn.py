@@ -104,7 +104,7 @@ class Spawner:
         shutil.rmtree(self.logdir, ignore_errors=True)
         return [child.record() for child in self.children]
 
-    def __enter__(self) -> "Spawner":
+    def __enter__(self) -> Spawner:
         try:
             self.start()
         except BaseException:

@@ -10,7 +10,7 @@ import contextlib
 import ctypes
 import os
 import sys
-from typing import Iterator
+from collections.abc import Iterator
 
 _libc = ctypes.CDLL(None)
 

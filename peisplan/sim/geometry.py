@@ -7,7 +7,7 @@ that the walls pybullet collides with and the map the planner searches are the s
 from __future__ import annotations
 
 import math
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 

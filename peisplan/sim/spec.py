@@ -11,7 +11,10 @@ from __future__ import annotations
 import copy
 import math
 import re
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
 
 from .errors import WorldSpecError
 from .geometry import (
@@ -25,8 +28,6 @@ from .geometry import (
     room_at,
     wall_boxes,
 )
-
-import numpy as np
 
 NAME_RE = re.compile(r"^[a-z][a-z0-9_.-]*$")
 KINDS = ("rooms", "doors", "places", "furniture", "devices", "objects", "persons", "robots")

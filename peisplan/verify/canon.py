@@ -19,8 +19,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..errors import InputError
-from ..parser import parse_term
-from ..terms import term_str
+from ..lang.parser import parse_term
+from ..lang.terms import term_str
 from .semantics import FALSE_LIKE, TRUE, effect_text
 
 

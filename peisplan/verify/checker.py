@@ -30,12 +30,23 @@ from dataclasses import dataclass, field
 from itertools import product
 
 from ..errors import InputError
-from ..parser import parse_formula, parse_term
-from ..model import BindingGroup
-from ..terms import term_str
+from ..lang.model import BindingGroup
+from ..lang.parser import parse_formula, parse_term
+from ..lang.terms import term_str
 from .canon import _get
-from .semantics import FALSE_LIKE, TRUE, NotGround, World, bind, bind_params, element_text, effect_text, \
-    formula_text, has_vars, instantiate
+from .semantics import (
+    FALSE_LIKE,
+    TRUE,
+    NotGround,
+    World,
+    bind,
+    bind_params,
+    effect_text,
+    element_text,
+    formula_text,
+    has_vars,
+    instantiate,
+)
 
 # Every kind of violation the checker reports.
 KINDS = {
@@ -164,7 +175,7 @@ def _read(config):
             m.listed_outputs = frozenset(_port(p, what) for p in outs)
         res = _get(f, "resources")
         if res is not None:
-            m.listed_resources = tuple(sorted((term_str(_term(r, what)) for r in res)))
+            m.listed_resources = tuple(sorted(term_str(_term(r, what)) for r in res))
         pre = _get(f, "preconditions")
         if pre is not None:
             m.listed_pre = tuple(_term(p, what) for p in pre)

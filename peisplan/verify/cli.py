@@ -11,7 +11,7 @@ import sys
 import click
 
 from ..errors import InputError, Pos
-from ..sexpr import read_bytes
+from ..lang.reader import read_bytes
 
 DEFAULT_PLANNER = "peisplan:plan_configurations"
 
@@ -29,9 +29,9 @@ DEFAULT_PLANNER = "peisplan:plan_configurations"
 @click.option("--task-planner", default="peisplan.verify.planners:configuration_plan", show_default=True,
               help="The configuration-plan planner under test (Chapter 5 properties), MODULE:CALLABLE "
                    "(domain, state, task, *, max_length, max_functionalities) -> [(action, configuration)] or None.")
-@click.option("--merger", default="peisplan.merge:merge", show_default=True,
+@click.option("--merger", default="peisplan.planning.merge:merge", show_default=True,
               help="The merge under test (Chapter 6 properties), MODULE:CALLABLE with the signature of "
-                   "peisplan.merge.merge(c1, c2, state, *, share_producers=True).")
+                   "peisplan.planning.merge.merge(c1, c2, state, *, share_producers=True).")
 @click.option("--report", "report_file", type=click.Path(dir_okay=False), help="Write the JSON report to FILE.")
 @click.option("--counterexamples", type=click.Path(file_okay=False), default="verify-counterexamples",
               show_default=True, help="Folder for shrunk counterexamples (DIR/<property>/…).")
@@ -115,7 +115,7 @@ def _locate(text: str, needle) -> tuple:
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
 def check(config, domain_files, state_files, require_terminating, fmt):
     """Check a configuration (or each one of a plan output) for admissibility: exit 0 admissible, 1 not."""
-    from ..loader import load_domain, load_state
+    from ..lang.files import load_domain, load_state
     from .checker import check_plan_output
 
     domain = load_domain(domain_files)

@@ -8,7 +8,7 @@ The configurations to merge are the (up to) three cheapest admissible ones of
 each goal, from ``peisplan.plan_configurations`` -- which the Chapter 4
 properties verify -- and each is confirmed admissible by the independent
 checker before it is used; every pair is merged by the merger under test
-(``--merger``, default ``peisplan.merge:merge``) as the configurations of two
+(``--merger``, default ``peisplan.planning.merge:merge``) as the configurations of two
 actions ``a`` and ``b``.
 
 * ``theorem_6_5_merge_soundness`` -- a merge of two configurations admissible in
@@ -17,7 +17,7 @@ actions ``a`` and ``b``.
   input by one channel (REMOVE-REDUNDANCIES), and belongs to both actions; a
   refused merge says why;
 * ``section_6_3_reduce_soundness`` -- removing one action from a merge
-  (``peisplan.merge.reduce``) leaves a configuration admissible in ``s`` that
+  (``peisplan.planning.merge.reduce``) leaves a configuration admissible in ``s`` that
   belongs to the other action only and still holds all its terminating
   functionalities; removing both leaves nil;
 * ``section_6_5_merged_schedule`` -- on a configuration plan of a task problem
@@ -40,13 +40,13 @@ from dataclasses import replace
 
 from hypothesis import strategies as st
 
-from ..config_planner import plan_configurations
-from ..config_plans import plan_task
-from ..merge import Merged, MergeFailure, mark, reduce
-from ..parallel import actions_from_steps
-from ..parser import parse_formula, parse_term
-from ..schedule import merged_schedule
-from ..terms import term_str
+from ..lang.parser import parse_formula, parse_term
+from ..lang.terms import term_str
+from ..planning.config_planner import plan_configurations
+from ..planning.config_plans import plan_task
+from ..planning.merge import Merged, MergeFailure, mark, reduce
+from ..planning.parallel import actions_from_steps
+from ..planning.schedule import merged_schedule
 from .checker import check_configuration
 from .properties import PropertyFailure, Unverifiable, load, load_task, register
 from .semantics import World

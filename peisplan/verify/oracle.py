@@ -21,14 +21,14 @@ make the enumeration finite, ``max_functionalities`` (members per
 configuration, exact because members never leave) and ``max_depth`` (method
 expansions along one branch; :attr:`OracleResult.truncated` says whether it
 cut anything). The planner is not used: nothing here imports
-``peisplan.config_planner``, ``peisplan.configuration`` or ``peisplan.formula``.
+``peisplan.planning.config_planner``, ``peisplan.planning.configuration`` or ``peisplan.lang.formulas``.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 from ..errors import InputError
-from ..terms import term_str
+from ..lang.terms import term_str
 from .canon import CanonicalConfiguration, effect_pair
 from .semantics import World, bind, bind_params, has_vars, instantiate
 

@@ -7,12 +7,12 @@
   the ground action as a term (``("move", "o1", "l2")``) or its text, the configuration as an
   object or as the JSON ``peisplan plan`` writes -- or None when there is none within the bounds
   (``[]``: the task holds already). :func:`configuration_plan` is peisplan's.
-* ``--merger`` (Chapter 6): ``peisplan.merge.merge(c1, c2, state, *, share_producers=True)`` on
-  :class:`peisplan.merge.Merged` configurations -> ``Merged`` or ``MergeFailure``.
+* ``--merger`` (Chapter 6): ``peisplan.planning.merge.merge(c1, c2, state, *, share_producers=True)`` on
+  :class:`peisplan.planning.merge.Merged` configurations -> ``Merged`` or ``MergeFailure``.
 """
 from __future__ import annotations
 
-from ..config_plans import plan_task
+from ..planning.config_plans import plan_task
 
 
 def configuration_plan(domain, state, task, *, max_length, max_functionalities=None):

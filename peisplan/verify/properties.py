@@ -33,13 +33,13 @@ The configuration properties (Chapter 4):
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
-from .. import lint
-from ..loader import read_task
-from ..parser import parse_domain, parse_state, parse_term
-from ..terms import Var, term_str
+from ..lang import lint
+from ..lang.files import read_task
+from ..lang.parser import parse_domain, parse_state, parse_term
+from ..lang.terms import Var, term_str
 from .canon import canonical
 from .checker import check_configuration
 from .oracle import DEFAULT_MAX_DEPTH, OracleLimit, explore
@@ -439,5 +439,7 @@ def schema_information_problems(domain, m) -> list:
 # The Chapter 5 and 6 properties live in modules of their own; importing them here makes the
 # registry complete whichever module of the package is imported first (the runner's seeds
 # depend on a property's name, not on its place in the registry).
-from . import plan_properties  # noqa: E402,F401
-from . import merge_properties  # noqa: E402,F401
+from . import (
+    merge_properties,  # noqa: E402,F401
+    plan_properties,  # noqa: E402,F401
+)

@@ -27,7 +27,8 @@ import time
 import zlib
 from dataclasses import dataclass
 
-from hypothesis import HealthCheck, Phase, Verbosity, given, reject, seed as hyp_seed, settings
+from hypothesis import HealthCheck, Phase, Verbosity, given, reject, settings
+from hypothesis import seed as hyp_seed
 from hypothesis.errors import Unsatisfiable
 
 from ..errors import InputError
@@ -36,7 +37,7 @@ from .strategies import KNOWN_ISSUES, LARGE, SMALL, Problem, Scale
 
 DEFAULT_PLANNER = "peisplan:plan_configurations"
 DEFAULT_TASK_PLANNER = "peisplan.verify.planners:configuration_plan"
-DEFAULT_MERGER = "peisplan.merge:merge"
+DEFAULT_MERGER = "peisplan.planning.merge:merge"
 #: what each kind of implementation under test is given by: its option and its default
 IMPLEMENTATIONS = {"planner": ("--planner", DEFAULT_PLANNER),
                    "task_planner": ("--task-planner", DEFAULT_TASK_PLANNER),

@@ -1,7 +1,7 @@
 """The meaning of states and formulas, written from LANGUAGE.md Sections 2-4 and 10.
 
 This is the verifier's own reading of the language. It deliberately shares no
-code with :mod:`peisplan.formula` (the planner's evaluator): a bug there must
+code with :mod:`peisplan.lang.formulas` (the planner's evaluator): a bug there must
 not be copied here. Only the data model (parsed domains and states) is shared.
 
 * :class:`World` -- a state seen as a map from state variables to values, with
@@ -16,8 +16,8 @@ from __future__ import annotations
 
 from itertools import product
 
-from ..model import BindingGroup
-from ..terms import Var, term_str
+from ..lang.model import BindingGroup
+from ..lang.terms import Var, term_str
 
 TRUE = "t"
 FALSE_LIKE = ("f", "nil")

@@ -54,7 +54,7 @@ SENSOR_PRECONDITIONS = (
 # properties tolerate it, unless asked (``Scale.known_issues``, ``peisplan verify --known-issues``),
 # so that the regular profiles keep checking everything else. Remove an entry once it is fixed.
 # verify/counterexamples/ keeps one replayable case per issue ever found (all fixed so far):
-#   exists-constant        (exists (?x) (= ?x c)) true for a c absent from the state (peisplan.formula)
+#   exists-constant        (exists (?x) (= ?x c)) true for a c absent from the state (peisplan.lang.formulas)
 #   lint-unchecked-sender  lint accepted a channel whose sender does not output the port
 #   lint-unification       lint unified a channel's ((image ?r) image) with an input ((image ?h) image)
 #   method-self-loop       the planner crashed on a channel from a method element to itself

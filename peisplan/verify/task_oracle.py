@@ -1,9 +1,9 @@
 """The Chapter 5 oracle: brute force over configuration plans, and a step-by-step plan checker.
 
 Written from Definitions 5.1-5.3, footnote 3 and LANGUAGE.md Section 9, sharing no code with the
-planner (nothing here imports ``peisplan.action_planner``, ``peisplan.config_plans``,
-``peisplan.config_planner``, ``peisplan.configuration``, ``peisplan.formula`` or
-``peisplan.merge``): actions are read with :class:`~peisplan.verify.semantics.World`, the
+planner (nothing here imports ``peisplan.planning.action_planner``, ``peisplan.planning.config_plans``,
+``peisplan.planning.config_planner``, ``peisplan.planning.configuration``, ``peisplan.lang.formulas`` or
+``peisplan.planning.merge``): actions are read with :class:`~peisplan.verify.semantics.World`, the
 configurations of an action with the Chapter 4 oracle :func:`~peisplan.verify.oracle.explore`.
 
 The semantics. A ground action (an operator binding its preconditions in the state) is
@@ -20,9 +20,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..errors import InputError
-from ..model import Fact
-from ..parser import parse_term
-from ..terms import term_str
+from ..lang.model import Fact
+from ..lang.parser import parse_term
+from ..lang.terms import term_str
 from .canon import canonical, effect_pair
 from .checker import check_configuration
 from .oracle import DEFAULT_MAX_DEPTH, OracleLimit, explore

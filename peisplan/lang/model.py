@@ -1,13 +1,13 @@
 """The task model: domains (functionality operators, methods, actions) and states.
 
-Everything here is plain data built by :mod:`peisplan.parser`; formulas are
-tagged tuples (see :mod:`peisplan.formula`). Nothing in this module does I/O.
+Everything here is plain data built by :mod:`peisplan.lang.parser`; formulas are
+tagged tuples (see :mod:`peisplan.lang.formulas`). Nothing in this module does I/O.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .errors import InputError, Pos
+from ..errors import InputError, Pos
 from .terms import atoms, is_ground, term_str
 
 TRUE = "t"
@@ -235,7 +235,7 @@ class State:
                     self._resources.setdefault(k[1:-2], (k[-2], k[-1]))
         return self._resources.get(rkey, (1, 1))
 
-    def updated(self, effects) -> "State":
+    def updated(self, effects) -> State:
         """A new state with ``(key, value)`` effects applied (later ones win)."""
         new = State.__new__(State)
         new._facts = dict(self._facts)
@@ -251,3 +251,13 @@ class State:
 
     def __hash__(self):
         return hash(frozenset(self.values.items()))
+
+
+def effect_str(effect) -> str:
+    """The canonical text of an effect ``(key, value)``: ``(P a)``, ``(not (P a))`` or ``(P a = V)``."""
+    key, value = effect
+    if value == "t":
+        return term_str(key)
+    if value in ("f", "nil"):
+        return "(not " + term_str(key) + ")"
+    return term_str(key)[:-1] + " = " + term_str(value) + ")"

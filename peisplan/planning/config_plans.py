@@ -4,7 +4,7 @@ Pure: no I/O. The entry point is :func:`plan_task`; the three couplings of Secti
 ``mode``:
 
 ``loose`` (the default, Section 5.4 and Figure 5.2)
-    1. the action planner (:mod:`peisplan.action_planner`) gives its cheapest action plan;
+    1. the action planner (:mod:`peisplan.planning.action_planner`) gives its cheapest action plan;
     2. :func:`generate_configuration_plan` (Algorithm 5.2) turns it into a configuration plan or
        reports ``P_max``, the furthest action that had no configuration, and its position;
     A. that action is removed from the planner's transition graph *in the state it was planned
@@ -64,10 +64,10 @@ import heapq
 import time
 from dataclasses import dataclass, field, replace
 
+from ..lang.formulas import holds
+from ..lang.model import FALSE_VALUES
 from .action_planner import DEFAULT_MAX_LENGTH, INF, UNIVERSE, ActionPlanner, PlanningTimeout, advance, state_key
 from .config_planner import SearchStats, plan_configurations
-from .formula import holds
-from .model import FALSE_VALUES
 
 MODES = ("loose", "independent", "integrated")
 DEFAULT_CONFIGS_PER_ACTION = 3
@@ -197,7 +197,7 @@ def _same_value(actual, value) -> bool:
 
 
 def _text(term) -> str:
-    from .terms import term_str
+    from ..lang.terms import term_str
     return term_str(term)
 
 

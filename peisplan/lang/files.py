@@ -1,14 +1,14 @@
 """Files to task model: domains, states and goals, with the whole-domain checks.
 
-This is the file-reading adapter around :mod:`peisplan.parser` (which is pure).
+This is the file-reading adapter around :mod:`peisplan.lang.parser` (which is pure).
 """
 from __future__ import annotations
 
-from .errors import InputError, Pos
+from ..errors import InputError, Pos
 from .lint import check_domain
 from .model import Domain, State
 from .parser import add_domain_forms, check_state_facts, parse_formula, parse_term, state_facts
-from .sexpr import read_file, read_one
+from .reader import read_file, read_one
 from .terms import plain
 
 

@@ -20,9 +20,10 @@ import os
 import statistics
 import time
 
-from .config_plans import plan_task
-from .model import State
-from .parser import parse_state
+from ...lang.model import State
+from ...lang.parser import parse_state
+from ...planning.config_plans import plan_task
+from . import ROOT
 
 THESIS = {
     "3": {"loose": {"seconds": 0.3, "configurations": 6}, "integrated": {"seconds": 1.0, "configurations": 1021}},
@@ -53,11 +54,11 @@ MORE_ALTERNATIVES = """
 
 
 def _scenario_dir() -> str:
-    return os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scenarios")
+    return os.path.join(ROOT, "scenarios")
 
 
 def _problem(case, path):
-    from .scenario import load_scenario
+    from ...lang.scenario import load_scenario
     sc = load_scenario(path)
     state = sc.state
     if case == "7'":

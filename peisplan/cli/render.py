@@ -2,23 +2,22 @@
 from __future__ import annotations
 
 import json
+from typing import TYPE_CHECKING
 
-from .terms import term_str
+from ..lang.model import effect_str
+from ..lang.terms import term_str
+
+if TYPE_CHECKING:
+    from ..planning.merge import Merged
+    from ..planning.schedule import Schedule
 
 
-def _num(x):
+def _num(x, digits: int | None = None):
+    """A number as JSON shows it: integral floats as integers, others rounded to ``digits`` if given."""
     if isinstance(x, float) and x.is_integer():
         return int(x)
-    return x
+    return round(x, digits) if digits is not None and isinstance(x, float) else x
 
-
-def effect_str(effect) -> str:
-    key, value = effect
-    if value == "t":
-        return term_str(key)
-    if value in ("f", "nil"):
-        return "(not " + term_str(key) + ")"
-    return term_str(key)[:-1] + " = " + term_str(value) + ")"
 
 
 def _port(port) -> dict:
@@ -97,4 +96,83 @@ def configuration_dot(c, name: str = "configuration") -> str:
     for ch in c.channels:
         lines.append(f"  {ch.source} -> {ch.target} [label={_dot_id(term_str(ch.desc))}];")
     lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------- merged schedules (Chapter 6)
+
+
+def _sec(x):
+    return _num(x, 6)
+
+
+def merged_to_json(m: Merged) -> dict:
+    """A CONFIG object whose functionalities, resources and conditions also carry their ``actions``."""
+    pos = {k: i for i, k in enumerate(m.actions)}
+
+    def keys(ks):
+        return sorted(ks, key=lambda k: pos.get(k, len(pos)))
+
+    out = configuration_to_json(m.as_configuration())
+    out["actions"] = list(m.actions)
+    for f, marks in zip(out["functionalities"], m.marks):
+        f["actions"] = keys(marks)
+    for r, (_, _, marks) in zip(out["resources"], m.resources):
+        r["actions"] = keys(marks)
+    out["marks"] = {
+        "preconditions": [{"precondition": term_str(p), "actions": keys(ks)} for p, ks in m.preconditions],
+        "postconditions": [{"postcondition": effect_str(e), "actions": keys(ks)} for e, ks in m.postconditions],
+    }
+    return out
+
+
+def schedule_to_json(s: Schedule) -> dict:
+    """The ``"schedule"`` object of ``peisplan plan --task F --parallel``."""
+    out = {
+        "phases": [{
+            "start": _sec(p.start), "end": _sec(p.end), "running": list(p.running), "started": list(p.started),
+            "finished": list(p.finished), "configuration": merged_to_json(p.configuration),
+            "deferred": [{"action": k, "reason": r} for k, r in p.deferred],
+        } for p in s.phases],
+        "makespan": _sec(s.makespan),
+        "sequential_makespan": _sec(s.sequential_makespan),
+        "order": list(s.order),
+        "actions": [{"action": k, "start": _sec(a), "end": _sec(b)} for k, a, b in s.intervals],
+        "complete": s.complete,
+    }
+    if s.task_reached is not None:
+        out["task_reached"] = s.task_reached
+    if s.reason:
+        out["reason"] = s.reason
+    return out
+
+
+def gantt_text(s: Schedule, width: int = 60) -> str:
+    """The schedule as a text Gantt chart: one row per action, then the phases."""
+    ratio = s.makespan / s.sequential_makespan if s.sequential_makespan else 1.0
+    lines = [f"parallel schedule: makespan {_sec(s.makespan)} s, sequential {_sec(s.sequential_makespan)} s "
+             f"(ratio {ratio:.2f})"]
+    if not s.intervals:
+        lines.append("  (no actions)")
+    else:
+        span = s.makespan or 1.0
+        name_w = max(len(k) for k, _, _ in s.intervals)
+        for k, a, b in s.intervals:
+            lo = int(round(a / span * width))
+            hi = max(lo + 1, int(round(b / span * width)))
+            bar = " " * lo + "#" * (hi - lo)
+            lines.append(f"  {k:<{name_w}} |{bar:<{width}}| {_sec(a)}-{_sec(b)} s")
+        axis = "0 s".ljust(width - len(f"{_sec(s.makespan)} s")) + f"{_sec(s.makespan)} s"
+        lines.append(f"  {'':<{name_w}}  {axis}")
+    for i, p in enumerate(s.phases, 1):
+        lines.append(f"  phase {i}: {_sec(p.start)}-{_sec(p.end)} s, cost {_sec(p.configuration.cost)}, "
+                     f"running {', '.join(p.running)}")
+        if p.started:
+            lines.append(f"    started: {', '.join(p.started)}")
+        if p.finished:
+            lines.append(f"    finished: {', '.join(p.finished)}")
+        for k, r in p.deferred:
+            lines.append(f"    not with them: {k}: {r}")
+    if s.reason:
+        lines.append(f"  stopped: {s.reason}")
     return "\n".join(lines) + "\n"

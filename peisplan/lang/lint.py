@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .errors import Pos
+from ..errors import Pos
 from .model import BindingGroup, Domain
 from .terms import Var, subst, term_str, variables
 

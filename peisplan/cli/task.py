@@ -1,7 +1,7 @@
 """``peisplan plan --task``: the command-line adapter for configuration plans (Chapter 5).
 
 It reads the task (``--task`` or the scenario's ``task``), calls
-:func:`peisplan.config_plans.plan_task` and prints the plan as JSON (default), text or dot. The
+:func:`peisplan.planning.config_plans.plan_task` and prints the plan as JSON (default), text or dot. The
 JSON (keys fixed by the configuration-plan issue; extra keys added)::
 
     {"task", "mode", "actions": ["(goto pippi kitchen)", …],
@@ -20,15 +20,15 @@ from __future__ import annotations
 
 import math
 
-from .action_planner import DEFAULT_MAX_LENGTH, advance
-from .config_plans import DEFAULT_CONFIGS_PER_ACTION, MODES, plan_task
-from .parallel import DEFAULT_MAX_ALTERNATIVES, actions_from_steps
-from .schedule import gantt_text, merged_schedule, schedule_to_json
-from .errors import InputError, UnsolvableError
-from .formula import formula_term
-from .loader import read_task
-from .render import _num, configuration_dot, configuration_to_json, dumps
-from .terms import term_str
+from ..errors import InputError, UnsolvableError
+from ..lang.files import read_task
+from ..lang.formulas import formula_term
+from ..lang.terms import term_str
+from ..planning.action_planner import DEFAULT_MAX_LENGTH, advance
+from ..planning.config_plans import DEFAULT_CONFIGS_PER_ACTION, MODES, plan_task
+from ..planning.parallel import DEFAULT_MAX_ALTERNATIVES, actions_from_steps
+from ..planning.schedule import merged_schedule
+from .render import _num, configuration_dot, configuration_to_json, dumps, gantt_text, schedule_to_json
 
 DEFAULT_TIMEOUT = 60.0
 
@@ -147,7 +147,7 @@ def _several_to_json(results, mode) -> dict:
 
 
 def _recursive(domain) -> bool:
-    from .lint import is_recursive
+    from ..lang.lint import is_recursive
     return is_recursive(domain)
 
 
@@ -156,7 +156,7 @@ def task_text(task) -> str:
 
 
 def result_to_json(result) -> dict:
-    """The JSON object of a :class:`peisplan.config_plans.TaskResult`."""
+    """The JSON object of a :class:`peisplan.planning.config_plans.TaskResult`."""
     steps = [{
         "action": str(s.action),
         "configuration": configuration_to_json(s.configuration) if s.configuration is not None else None,

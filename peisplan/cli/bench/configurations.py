@@ -9,12 +9,12 @@ import os
 import statistics
 import time
 
-from .config_planner import SearchStats, plan_configurations
-from .loader import load_domain
-from .parser import parse_state
-from .scenario import load_scenario
+from ...lang.files import load_domain
+from ...lang.parser import parse_state
+from ...lang.scenario import load_scenario
+from ...planning.config_planner import SearchStats, plan_configurations
+from . import ROOT
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SEC47 = os.path.join(ROOT, "scenarios", "sec4.7-cross-door.toml")
 CROSS_DOOR = os.path.join(ROOT, "domains", "cross-door.dom")
 
@@ -62,7 +62,7 @@ def ecology_state(n: int) -> str:
 def bench_configurations(sizes=(2, 4, 8, 16, 32, 64), repeat: int = 21, domain_path: str = CROSS_DOOR,
                          scenario_path: str = SEC47) -> dict:
     """The Section 4.7 example and the synthetic ecologies, with the targets they are measured against."""
-    from .parser import parse_term
+    from ...lang.parser import parse_term
 
     sc = load_scenario(scenario_path)
     out = {"benchmark": "configurations", "cases": []}

@@ -1,7 +1,7 @@
 """The action planner (the role of PTLplan in Section 5.4.2): progression search over states.
 
-Pure: no I/O. States are :class:`peisplan.model.State`; actions are the operators of
-LANGUAGE.md Section 9, grounded with :func:`peisplan.formula.precondition_bindings` in each state
+Pure: no I/O. States are :class:`peisplan.lang.model.State`; actions are the operators of
+LANGUAGE.md Section 9, grounded with :func:`peisplan.lang.formulas.precondition_bindings` in each state
 (so applicability follows the language exactly, bindings in state-fact order).
 
 Search
@@ -64,7 +64,7 @@ which makes them weak exactly on these single-goal tasks.
 
 Where configurations enter
 --------------------------
-The planner knows nothing of configurations; :mod:`peisplan.config_plans` turns plans into
+The planner knows nothing of configurations; :mod:`peisplan.planning.config_plans` turns plans into
 configuration plans and calls :meth:`ActionPlanner.remove` when an action has no configuration.
 """
 from __future__ import annotations
@@ -74,10 +74,10 @@ import time
 from dataclasses import dataclass, field
 from itertools import product
 
-from .errors import InputError, UnsolvableError
-from .formula import formula_term, ground_precondition, holds, precondition_bindings
-from .model import FALSE_VALUES, BindingGroup, Fact, State
-from .terms import Var, is_ground, match, subst, term_str, variables
+from ..errors import InputError, UnsolvableError
+from ..lang.formulas import formula_term, ground_precondition, holds, precondition_bindings
+from ..lang.model import FALSE_VALUES, BindingGroup, Fact, State
+from ..lang.terms import Var, is_ground, match, subst, term_str, variables
 
 INF = float("inf")
 DEFAULT_MAX_LENGTH = 12
@@ -258,7 +258,7 @@ def _reads(precond):
             flags["universe"] = True
             return bound | vx | vy
         if tag == "not":
-            from .formula import free_vars
+            from ..lang.formulas import free_vars
             if free_vars(f[1]) - bound:
                 flags["universe"] = True
             walk(f[1], bound)
@@ -401,7 +401,7 @@ class _RelaxedAtoms:
     @property
     def universe(self) -> list:
         if self._universe is None:
-            from .terms import atoms
+            from ..lang.terms import atoms
             acc, seen = [], set()
             for facts in self.by_pred.values():
                 for key, value in facts:

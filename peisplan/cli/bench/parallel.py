@@ -2,7 +2,7 @@
 combination step grows with the alternatives per action.
 
 Cases: the scenarios (Section 6.2.3 vacuum cleaning and its failing variant, Experiment 8), each
-planned by :func:`peisplan.config_plans.plan_task`, and random valid plans of 5-50 actions. The
+planned by :func:`peisplan.planning.config_plans.plan_task`, and random valid plans of 5-50 actions. The
 random ecologies and plans are built here, from a seeded ``random.Random``, so the numbers are
 reproducible; the tests draw from the same generators. ``combination_growth`` counts the merges of
 the literal Algorithm 6.3 against the bounded search for k actions with m alternatives each.
@@ -15,14 +15,21 @@ import statistics
 import time
 from dataclasses import dataclass
 
-from .configuration import Channel, Configuration, Instance, configuration_cost
-from .merge import admissibility_reason, mark
-from .model import Fact, State
-from .parallel import (DEFAULT_COMBINATION_BUDGET, DEFAULT_MAX_ALTERNATIVES, PlanAction, actions_from_steps,
-                       best_combination, combine_actions, select_merged)
-from .schedule import merged_schedule
+from ...lang.model import Fact, State
+from ...planning.configuration import Channel, Configuration, Instance, configuration_cost
+from ...planning.merge import admissibility_reason, mark
+from ...planning.parallel import (
+    DEFAULT_COMBINATION_BUDGET,
+    DEFAULT_MAX_ALTERNATIVES,
+    PlanAction,
+    actions_from_steps,
+    best_combination,
+    combine_actions,
+    select_merged,
+)
+from ...planning.schedule import merged_schedule
+from . import ROOT
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENARIOS = ("sec6.2.3-vacuum", "sec6.2.3-vacuum-track-robots", "exp8-get-milk")
 
 # --------------------------------------------------------------------------- random ecologies
@@ -77,8 +84,8 @@ def random_terminating(rng: random.Random, eco: Ecology, ident: str, *, modes: f
 def domain_and_state(instances, state):
     """A domain with one functionality operator per instance shape, and ``state`` with the
     ``(funct R TYPE ID)`` facts that declare the instances: what the admissibility checker reads."""
-    from .parser import parse_domain
-    from .terms import term_str
+    from ...lang.parser import parse_domain
+    from ...lang.terms import term_str
 
     forms, facts, seen = ["(costs :robot 10 :channel 1)"], [], set()
     for f in instances:
@@ -111,7 +118,7 @@ def domain_and_state(instances, state):
 
 def _lift(term, robot):
     """``term`` with the robot's name replaced by the operator's ``?r``."""
-    from .terms import Var
+    from ...lang.terms import Var
 
     if isinstance(term, tuple):
         return tuple(_lift(t, robot) for t in term)
@@ -219,10 +226,10 @@ def _schedule_case(name, actions, state, task, repeat) -> dict:
 
 
 def scenario_actions(name):
-    """(actions, state, task) of a scenario, planned by :func:`peisplan.config_plans.plan_task`;
+    """(actions, state, task) of a scenario, planned by :func:`peisplan.planning.config_plans.plan_task`;
     None if the scenario or its plan is not there."""
-    from .config_plans import plan_task
-    from .scenario import load_scenario
+    from ...lang.scenario import load_scenario
+    from ...planning.config_plans import plan_task
 
     path = os.path.join(ROOT, "scenarios", name + ".toml")
     if not os.path.exists(path):

@@ -6,13 +6,13 @@ import sys
 
 import click
 
-from .config_planner import SearchStats, check_goal, plan_configurations
-from .errors import InputError, PeisplanError, Pos, UnsolvableError
-from .lint import check_domain, check_state, is_recursive
-from .loader import load_domain, load_state, read_goal
+from ..errors import InputError, PeisplanError, Pos, UnsolvableError
+from ..lang.files import load_domain, load_state, read_goal
+from ..lang.lint import check_domain, check_state, is_recursive
+from ..lang.scenario import load_scenario
+from ..lang.terms import term_str
+from ..planning.config_planner import SearchStats, check_goal, plan_configurations
 from .render import configuration_dot, configuration_text, configuration_to_json, dumps
-from .scenario import load_scenario
-from .terms import term_str
 
 EXIT_UNSOLVABLE = 1
 EXIT_BAD_INPUT = 2
@@ -83,7 +83,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
          configs_per_action, max_length, iterative_deepening, timeout, parallel):
     """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
     (Chapter 5)."""
-    from . import task_cli
+    from . import task as task_cli
 
     if top is not None and all_:
         raise InputError("--top and --all exclude each other")
@@ -137,7 +137,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
 @click.option("--state", "state_files", multiple=True, type=click.Path())
 def lint(scenario, domain_files, state_files):
     """Static checks of a domain (and state): exit 0 clean, 1 warnings, 2 errors."""
-    from .scenario import _file_list, read_scenario_table
+    from ..lang.scenario import _file_list, read_scenario_table
 
     if scenario:
         table, text = read_scenario_table(scenario)
@@ -160,9 +160,9 @@ def lint(scenario, domain_files, state_files):
 
 
 BENCHMARKS = {
-    "configurations": ("peisplan.bench", "bench_configurations"),
-    "table-5.1": ("peisplan.bench_plans", "bench_table_5_1"),
-    "parallel": ("peisplan.bench_parallel", "bench_parallel"),
+    "configurations": ("peisplan.cli.bench.configurations", "bench_configurations"),
+    "table-5.1": ("peisplan.cli.bench.plans", "bench_table_5_1"),
+    "parallel": ("peisplan.cli.bench.parallel", "bench_parallel"),
     "execute": ("peisplan.execute.bench", "bench_execute"),
     "fabric": ("peisplan.fabric_zenoh.bench", "bench_fabric"),
 }
@@ -189,10 +189,10 @@ def _attach_adapter_commands():
 
     Importing them imports neither zenoh nor pybullet; those load when a command runs.
     """
-    from .execute.cli import execute_command
-    from .fabric_zenoh.cli import agent_command, world_server_command
-    from .trace.cli import trace
-    from .verify.cli import attach
+    from ..execute.cli import execute_command
+    from ..fabric_zenoh.cli import agent_command, world_server_command
+    from ..trace.cli import trace
+    from ..verify.cli import attach
 
     attach(cli)
     for command in (execute_command, agent_command, world_server_command, trace):
@@ -235,6 +235,3 @@ def main(argv=None) -> None:
                    err=True)
         sys.exit(3)
 
-
-if __name__ == "__main__":
-    main()

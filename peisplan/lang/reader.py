@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import re
 
-from .errors import InputError, Pos
+from ..errors import InputError, Pos
 from .terms import Str, Var
 
 

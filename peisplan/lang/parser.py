@@ -1,15 +1,15 @@
 """From s-expressions to the task model (LANGUAGE.md Sections 2-11).
 
-Each ``parse_*`` function takes what :mod:`peisplan.sexpr` read and either
+Each ``parse_*`` function takes what :mod:`peisplan.lang.reader` read and either
 returns model objects or raises :class:`InputError` at the offending place.
 Checks that need the whole domain (unknown names, recursion, ports) live in
-:mod:`peisplan.lint`.
+:mod:`peisplan.lang.lint`.
 """
 from __future__ import annotations
 
-from .errors import InputError, Pos
+from ..errors import InputError, Pos
 from .model import TRUE, ActionOp, BindingGroup, Domain, Fact, FunctionalityOp, Method, State
-from .sexpr import pos_of, read_one, read_text
+from .reader import pos_of, read_one, read_text
 from .terms import Var, is_ground, plain, term_str, variables
 
 _RESERVED_HEADS = {"and", "or", "not", "exists", "forall", "="}
@@ -133,7 +133,7 @@ def _is_formula_head(value) -> bool:
 
 
 def _check_bound(f, bound: set, pos, context: str) -> None:
-    from .formula import free_vars
+    from .formulas import free_vars
 
     unbound = sorted(v.name for v in free_vars(f) if v not in bound)
     if unbound:
@@ -421,7 +421,7 @@ def add_domain_forms(domain: Domain, forms, source: str) -> None:
 
 
 def parse_domain(text: str, source: str = "<domain>") -> Domain:
-    """A domain from text (no whole-domain checks: see :func:`peisplan.loader.load_domain`)."""
+    """A domain from text (no whole-domain checks: see :func:`peisplan.lang.files.load_domain`)."""
     domain = Domain()
     add_domain_forms(domain, read_text(text, source), source)
     return domain

@@ -22,10 +22,10 @@ from __future__ import annotations
 import heapq
 from dataclasses import dataclass, field
 
+from ..errors import InputError
+from ..lang.formulas import formula_term, ground_precondition, precondition_bindings
+from ..lang.terms import Var, is_ground, subst, term_str
 from .configuration import Channel, Configuration, Instance
-from .errors import InputError
-from .formula import formula_term, ground_precondition, precondition_bindings
-from .terms import Var, is_ground, subst, term_str
 
 DEFAULT_MAX_EXPANSIONS = 64
 

@@ -26,12 +26,11 @@ from collections import deque
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
+from ..lang.formulas import holds
+from ..lang.model import FALSE_VALUES, effect_str
+from ..lang.parser import parse_formula
+from ..lang.terms import term_str
 from .configuration import Channel, Configuration, Instance, configuration_cost
-from .formula import holds
-from .model import FALSE_VALUES
-from .parser import parse_formula
-from .render import effect_str
-from .terms import term_str
 
 DEFAULT_SHARING_BUDGET = 256          # producer substitutions scored per merge
 

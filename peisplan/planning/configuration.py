@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .terms import term_str
+from ..lang.terms import term_str
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ prediction takes every resource to be back at its maximum once an action has
 finished; only the first phase sees the state's AVAIL.
 
 Linearisation: effects are predicted at finish, but the checks of
-:mod:`peisplan.parallel` keep a second state, that after every *started* action
+:mod:`peisplan.planning.parallel` keep a second state, that after every *started* action
 in start order. Executing the actions one by one in start order (``order``) is
 therefore a valid sequential plan that reaches the task, and because running
 actions never set a variable differently, it ends in the same state as the
@@ -22,13 +22,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..lang.formulas import holds
 from .action_planner import resources_at_max
-from .formula import holds
 from .merge import NIL, Merged, admissibility_reason, mark, merge, reduce
-from .parallel import (DEFAULT_COMBINATION_BUDGET, DEFAULT_MAX_ALTERNATIVES, associated_configurations,
-                       best_combination, find_parallel_actions, keeps_plan_valid, next_action)
-from .render import configuration_to_json, effect_str
-from .terms import term_str
+from .parallel import (
+    DEFAULT_COMBINATION_BUDGET,
+    DEFAULT_MAX_ALTERNATIVES,
+    associated_configurations,
+    best_combination,
+    find_parallel_actions,
+    keeps_plan_valid,
+    next_action,
+)
 
 EPS = 1e-9
 
@@ -138,7 +143,7 @@ def complete(progress: Progress, keys):
 
 
 def fail(progress: Progress, keys, state) -> Progress:
-    """Step 11 after ``keys`` failed (use :func:`peisplan.merge.dependent_actions` for a failed
+    """Step 11 after ``keys`` failed (use :func:`peisplan.planning.merge.dependent_actions` for a failed
     functionality): they are removed and count as not started; the others keep running."""
     keys = set(keys)
     running = tuple(k for k in progress.running if k not in keys)
@@ -223,84 +228,3 @@ def merged_schedule(actions, state, *, task=None, share_producers=True,
                     complete=complete_run, reason=reason,
                     task_reached=None if task is None else holds(task, {}, state), final_state=state,
                     merges=merges, exhausted=exhausted, effects=predicted)
-
-
-# --------------------------------------------------------------------------- rendering
-
-
-def _num(x):
-    if isinstance(x, float) and x.is_integer():
-        return int(x)
-    return round(x, 6) if isinstance(x, float) else x
-
-
-def merged_to_json(m: Merged) -> dict:
-    """A CONFIG object whose functionalities, resources and conditions also carry their ``actions``."""
-    pos = {k: i for i, k in enumerate(m.actions)}
-
-    def keys(ks):
-        return sorted(ks, key=lambda k: pos.get(k, len(pos)))
-
-    out = configuration_to_json(m.as_configuration())
-    out["actions"] = list(m.actions)
-    for f, marks in zip(out["functionalities"], m.marks):
-        f["actions"] = keys(marks)
-    for r, (_, _, marks) in zip(out["resources"], m.resources):
-        r["actions"] = keys(marks)
-    out["marks"] = {
-        "preconditions": [{"precondition": term_str(p), "actions": keys(ks)} for p, ks in m.preconditions],
-        "postconditions": [{"postcondition": effect_str(e), "actions": keys(ks)} for e, ks in m.postconditions],
-    }
-    return out
-
-
-def schedule_to_json(s: Schedule) -> dict:
-    """The ``"schedule"`` object of ``peisplan plan --task F --parallel``."""
-    out = {
-        "phases": [{
-            "start": _num(p.start), "end": _num(p.end), "running": list(p.running), "started": list(p.started),
-            "finished": list(p.finished), "configuration": merged_to_json(p.configuration),
-            "deferred": [{"action": k, "reason": r} for k, r in p.deferred],
-        } for p in s.phases],
-        "makespan": _num(s.makespan),
-        "sequential_makespan": _num(s.sequential_makespan),
-        "order": list(s.order),
-        "actions": [{"action": k, "start": _num(a), "end": _num(b)} for k, a, b in s.intervals],
-        "complete": s.complete,
-    }
-    if s.task_reached is not None:
-        out["task_reached"] = s.task_reached
-    if s.reason:
-        out["reason"] = s.reason
-    return out
-
-
-def gantt_text(s: Schedule, width: int = 60) -> str:
-    """The schedule as a text Gantt chart: one row per action, then the phases."""
-    ratio = s.makespan / s.sequential_makespan if s.sequential_makespan else 1.0
-    lines = [f"parallel schedule: makespan {_num(s.makespan)} s, sequential {_num(s.sequential_makespan)} s "
-             f"(ratio {ratio:.2f})"]
-    if not s.intervals:
-        lines.append("  (no actions)")
-    else:
-        span = s.makespan or 1.0
-        name_w = max(len(k) for k, _, _ in s.intervals)
-        for k, a, b in s.intervals:
-            lo = int(round(a / span * width))
-            hi = max(lo + 1, int(round(b / span * width)))
-            bar = " " * lo + "#" * (hi - lo)
-            lines.append(f"  {k:<{name_w}} |{bar:<{width}}| {_num(a)}-{_num(b)} s")
-        axis = "0 s".ljust(width - len(f"{_num(s.makespan)} s")) + f"{_num(s.makespan)} s"
-        lines.append(f"  {'':<{name_w}}  {axis}")
-    for i, p in enumerate(s.phases, 1):
-        lines.append(f"  phase {i}: {_num(p.start)}-{_num(p.end)} s, cost {_num(p.configuration.cost)}, "
-                     f"running {', '.join(p.running)}")
-        if p.started:
-            lines.append(f"    started: {', '.join(p.started)}")
-        if p.finished:
-            lines.append(f"    finished: {', '.join(p.finished)}")
-        for k, r in p.deferred:
-            lines.append(f"    not with them: {k}: {r}")
-    if s.reason:
-        lines.append(f"  stopped: {s.reason}")
-    return "\n".join(lines) + "\n"

@@ -21,17 +21,29 @@ Combination is exponential in the alternatives per action (the thesis warns).
 :func:`combine_actions` is the literal algorithm; :func:`best_combination`
 finds the same selection by a depth-first search that tries configurations
 before leaving an action out, prunes by the number of actions still
-reachable and by :func:`peisplan.merge.cost_lower_bound`, caps alternatives
+reachable and by :func:`peisplan.planning.merge.cost_lower_bound`, caps alternatives
 per action and stops after a budget of merges.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .formula import formula_term, ground_precondition, holds
-from .merge import (NIL, Merged, MergeFailure, admissibility_reason, cost_lower_bound, kept_parts, keys_read, mark,
-                    merge, postcondition_conflict, precondition_formula, term_holds)
-from .terms import subst, term_str
+from ..lang.formulas import formula_term, ground_precondition, holds
+from ..lang.terms import subst, term_str
+from .merge import (
+    NIL,
+    Merged,
+    MergeFailure,
+    admissibility_reason,
+    cost_lower_bound,
+    kept_parts,
+    keys_read,
+    mark,
+    merge,
+    postcondition_conflict,
+    precondition_formula,
+    term_holds,
+)
 
 DEFAULT_MAX_ALTERNATIVES = 3     # configurations per action considered when combining
 DEFAULT_COMBINATION_BUDGET = 500   # merges per combination step
@@ -43,7 +55,7 @@ class PlanAction:
 
     key: str                    # unique within the plan (the term text; "#2" on repeats)
     term: tuple                 # ground action term
-    preconditions: tuple = ()   # ground formulas (tagged tuples, see peisplan.formula)
+    preconditions: tuple = ()   # ground formulas (tagged tuples, see peisplan.lang.formulas)
     results: tuple = ()         # ground (key, value) effects
     configurations: tuple = ()  # Configuration alternatives, the plan's choice first
     duration: float = 1.0       # estimate, seconds
@@ -76,7 +88,7 @@ def plan_action(term, op, sigma, configurations, *, key=None) -> PlanAction:
 
 
 def actions_from_steps(steps) -> list:
-    """Adapter: the steps of a :class:`peisplan.config_plans.TaskResult` as PlanActions.
+    """Adapter: the steps of a :class:`peisplan.planning.config_plans.TaskResult` as PlanActions.
 
     Each step's chosen configuration comes first, then its alternatives (cost
     order); an action without ``:duration`` takes 1 s.
@@ -266,7 +278,7 @@ def interference(m: Merged, state, cache: dict | None = None, *, new=None) -> st
 def combine_actions(base, others, state, *, share_producers=True, merger=merge) -> list:
     """COMBINE-ACTIONS (Algorithm 6.3): every merged configuration of ``base`` with each other
     action's configurations or its nil-configuration, in the algorithm's order (``merger``: the
-    MERGE-CONFIGURATIONS to use, :func:`peisplan.merge.merge` unless verifying another one)."""
+    MERGE-CONFIGURATIONS to use, :func:`peisplan.planning.merge.merge` unless verifying another one)."""
     combined = list(base)
     for _, alternatives in others:
         nxt = []

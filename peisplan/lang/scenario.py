@@ -12,9 +12,9 @@ import re
 import tomllib
 from dataclasses import dataclass, field
 
-from .errors import InputError, Pos
-from .loader import load_domain, load_state, read_goal, read_task
-from .sexpr import read_bytes
+from ..errors import InputError, Pos
+from .files import load_domain, load_state, read_goal, read_task
+from .reader import read_bytes
 
 KNOWN_KEYS = {"name", "description", "domain", "state", "goal", "task", "world", "simulation", "events",
               "planner", "expect"}

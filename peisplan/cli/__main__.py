@@ -1,0 +1,4 @@
+"""``python -m peisplan.cli``: the same as the ``peisplan`` command."""
+from .app import main
+
+main()
