@@ -12,6 +12,7 @@ from peisplan.cli.bench.parallel import (
     random_ecology,
     random_terminating,
 )
+from peisplan.lang.formulas import Lit
 from peisplan.lang.model import Fact, State
 from peisplan.planning.configuration import Configuration, Instance
 from peisplan.planning.merge import MergeFailure, mark, merge
@@ -31,7 +32,7 @@ from peisplan.planning.parallel import (
 
 
 def lit(name, value=True):
-    return ("lit", (name,), "t" if value else "f")
+    return Lit((name,), "t" if value else "f")
 
 
 def act(key, pre=(), post=(), configs=()):
@@ -75,7 +76,7 @@ def overwrite_plan():
     a0 = act("a0", post=[("z", True), ("y", True)])
     a1 = act("a1", pre=["z"], post=[("x", True)])
     a2 = act("a2", post=[("x", False)])
-    return [a0, a1, a2], boolean_state(), ("lit", ("x",), "f")
+    return [a0, a1, a2], boolean_state(), Lit(("x",), "f")
 
 
 def test_the_thesis_checks_alone_would_let_a_later_action_be_overwritten():

@@ -10,6 +10,7 @@ from parallel_checks import planned, runs_in_order, violations
 from peisplan.cli.bench.parallel import random_plan
 from peisplan.cli.render import dumps, gantt_text, schedule_to_json
 from peisplan.lang.files import read_task
+from peisplan.lang.formulas import And
 from peisplan.planning.config_plans import plan_task
 from peisplan.planning.merge import dependent_actions
 from peisplan.planning.parallel import actions_from_steps, associated_configurations, unique_keys
@@ -185,7 +186,7 @@ def test_two_tasks_planned_apart_share_one_schedule():
     for text in ("(cleaned bedroom)", "(cleaned kitchen)"):
         result = plan_task(sc.domain, sc.state, read_task(text))
         actions += actions_from_steps(result.steps)
-    both = ("and", tuple(read_task(t) for t in ("(cleaned bedroom)", "(cleaned kitchen)")))
+    both = And(read_task(t) for t in ("(cleaned bedroom)", "(cleaned kitchen)"))
     s = merged_schedule(unique_keys(actions), sc.state, task=both)
     assert [p.running for p in s.phases] == [("(vacuum pippi bedroom)", "(vacuum astrid kitchen)")]
     assert s.phases[0].configuration.cost == 104 and s.task_reached

@@ -22,7 +22,7 @@ import math
 
 from ..errors import InputError, UnsolvableError
 from ..lang.files import read_task
-from ..lang.formulas import formula_term
+from ..lang.formulas import conjunction, formula_term
 from ..lang.terms import term_str
 from ..planning.action_planner import DEFAULT_MAX_LENGTH, advance
 from ..planning.config_plans import DEFAULT_CONFIGS_PER_ACTION, MODES, plan_task
@@ -104,7 +104,7 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     reason = next((res.reason for res in results if not res.ok), None)
     if parallel and ok:
         steps = [step for res in results for step in res.steps]
-        goal = found[0][0] if len(found) == 1 else ("and", tuple(t for t, _ in found))
+        goal = conjunction(t for t, _ in found)
         schedule = merged_schedule(actions_from_steps(steps), state, task=goal,
                                    max_alternatives=r or DEFAULT_MAX_ALTERNATIVES)
         output["schedule"] = schedule_to_json(schedule)

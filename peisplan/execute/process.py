@@ -20,7 +20,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from ..lang.formulas import holds
+from ..lang.formulas import conjunction, holds
 from ..lang.terms import term_str
 from ..planning import schedule as sched
 from ..planning.action_planner import advance
@@ -156,7 +156,7 @@ class TopLevel:
         if sc.goal is not None:
             queue.append(("goal", sc.goal, term_str(sc.goal)))
         if sc.tasks:
-            task = sc.tasks[0] if len(sc.tasks) == 1 else ("and", tuple(sc.tasks))
+            task = conjunction(sc.tasks)
             queue.append(("task", task, " ".join(sc.task_texts)))
         outcome, reason = "success", "every goal and task was achieved"
         try:

@@ -1,41 +1,398 @@
-"""Formulas over a state: evaluation and the generation of bindings.
+"""Formulas (LANGUAGE.md Sections 3-4): one set of node types, one walker, and their meaning in a state.
 
-A formula is a tagged tuple:
-``('true',)``, ``('false',)``, ``('lit', key, value)``, ``('eq', x, y)``,
-``('not', f)``, ``('and', fs)``, ``('or', fs)``, ``('exists', vars, f)``,
-``('forall', vars, f)``. :func:`solve` yields every substitution extending
-``sigma`` under which the formula holds, in state-fact order (LANGUAGE.md 3-4).
+A formula is one of the node types below. Each node is a tuple ``(tag, fields…)`` — formulas are
+immutable data that hash, compare and print as values, and a node equals the tagged tuple it
+stands for (``Lit(k, v) == ("lit", k, v)``).
+
+* :class:`Lit` ``(P args = V)`` — true iff the state variable's value is V (``t`` by default);
+* :class:`Eq` ``(= X Y)`` — equality of terms, a list operand standing for a state variable's value;
+* :class:`Not`, :class:`And`, :class:`Or`, :class:`Exists`, :class:`Forall`, and the constants
+  :data:`TRUE_F` and :data:`FALSE_F`.
+
+Every analysis of formulas goes through one walker: :class:`FormulaVisitor` dispatches on the node
+type (each concern is a subclass with one method per kind), and :func:`walk` enumerates the
+subformulas with the variables their quantifiers bind. Precondition lists (LANGUAGE.md Section 4)
+are read through :func:`precondition_steps`, so every consumer treats binding groups, generators
+and tests alike.
+
+:func:`solve` yields every substitution extending ``sigma`` under which a formula holds, in
+state-fact order; :func:`precondition_bindings` does the same for a precondition list.
 """
 from __future__ import annotations
 
+from collections.abc import Iterator
+from functools import lru_cache
 from itertools import product
+from typing import Any, ClassVar
 
 from .model import FALSE_VALUES, TRUE, BindingGroup
 from .terms import Var, is_ground, match, subst, variables
 
-TRUE_F = ("true",)
+# --------------------------------------------------------------------------- node types
 
 
-def free_vars(f, acc: set | None = None) -> set:
-    """Variables of a formula that no quantifier inside it binds."""
-    if acc is None:
-        acc = set()
+class Formula(tuple):
+    """Base of the node types: the tuple ``(tag, fields…)``."""
+
+    __slots__ = ()
+    tag: ClassVar[str]
+    method: ClassVar[str]          # the FormulaVisitor method for this kind
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}{tuple(self[1:])!r}"
+
+
+class Constant(Formula):
+    """``t`` (:data:`TRUE_F`) or ``nil`` (:data:`FALSE_F`)."""
+
+    __slots__ = ()
+
+    def __new__(cls, tag: str):
+        return tuple.__new__(cls, (tag,))
+
+    def __getnewargs__(self):
+        return (self[0],)
+
+    def __repr__(self) -> str:
+        return "TRUE_F" if self[0] == "true" else "FALSE_F"
+
+
+class Lit(Formula):
+    """``(P a … = V)``: the state variable ``key`` has ``value``."""
+
+    __slots__ = ()
+    tag, method = "lit", "lit"
+
+    def __new__(cls, key: tuple, value: Any = TRUE):
+        return tuple.__new__(cls, ("lit", key, value))
+
+    def __getnewargs__(self):
+        return (self[1], self[2])
+
+    @property
+    def key(self) -> tuple:
+        return self[1]
+
+    @property
+    def value(self) -> Any:
+        return self[2]
+
+
+class Eq(Formula):
+    """``(= X Y)``: equal terms; a list operand stands for that state variable's value."""
+
+    __slots__ = ()
+    tag, method = "eq", "eq"
+
+    def __new__(cls, left: Any, right: Any):
+        return tuple.__new__(cls, ("eq", left, right))
+
+    def __getnewargs__(self):
+        return (self[1], self[2])
+
+    @property
+    def left(self) -> Any:
+        return self[1]
+
+    @property
+    def right(self) -> Any:
+        return self[2]
+
+
+class Not(Formula):
+    __slots__ = ()
+    tag, method = "not", "not_"
+
+    def __new__(cls, body: Formula):
+        return tuple.__new__(cls, ("not", body))
+
+    def __getnewargs__(self):
+        return (self[1],)
+
+    @property
+    def body(self) -> Formula:
+        return self[1]
+
+
+class _Junction(Formula):
+    __slots__ = ()
+
+    def __new__(cls, parts):
+        return tuple.__new__(cls, (cls.tag, tuple(parts)))
+
+    def __getnewargs__(self):
+        return (self[1],)
+
+    @property
+    def parts(self) -> tuple:
+        return self[1]
+
+
+class And(_Junction):
+    __slots__ = ()
+    tag, method = "and", "and_"
+
+
+class Or(_Junction):
+    __slots__ = ()
+    tag, method = "or", "or_"
+
+
+class _Quantifier(Formula):
+    __slots__ = ()
+
+    def __new__(cls, variables_: tuple, body: Formula):
+        return tuple.__new__(cls, (cls.tag, tuple(variables_), body))
+
+    def __getnewargs__(self):
+        return (self[1], self[2])
+
+    @property
+    def vars(self) -> tuple:
+        return self[1]
+
+    @property
+    def body(self) -> Formula:
+        return self[2]
+
+
+class Exists(_Quantifier):
+    __slots__ = ()
+    tag, method = "exists", "exists"
+
+
+class Forall(_Quantifier):
+    __slots__ = ()
+    tag, method = "forall", "forall"
+
+
+class _True(Constant):
+    __slots__ = ()
+    tag, method = "true", "true"
+
+
+class _False(Constant):
+    __slots__ = ()
+    tag, method = "false", "false"
+
+
+TRUE_F = _True("true")
+FALSE_F = _False("false")
+
+NODE_TYPES = (Lit, Eq, Not, And, Or, Exists, Forall, _True, _False)
+_BY_TAG = {cls.tag: cls for cls in NODE_TYPES}
+
+
+def as_formula(f) -> Formula:
+    """A formula from its tagged-tuple spelling (``("lit", key, value)`` …); nodes are returned as they are."""
+    if isinstance(f, Formula):
+        return f
     tag = f[0]
-    if tag == "lit":
-        variables(f[1], acc)
-        variables(f[2], acc)
-    elif tag == "eq":
-        variables(f[1], acc)
-        variables(f[2], acc)
-    elif tag == "not":
-        free_vars(f[1], acc)
-    elif tag in ("and", "or"):
-        for g in f[1]:
-            free_vars(g, acc)
-    elif tag in ("exists", "forall"):
-        inner = free_vars(f[2])
-        acc |= inner - set(f[1])
-    return acc
+    if tag in ("true", "false"):
+        return TRUE_F if tag == "true" else FALSE_F
+    if tag in ("and", "or"):
+        return _BY_TAG[tag](as_formula(g) for g in f[1])
+    if tag == "not":
+        return Not(as_formula(f[1]))
+    if tag in ("exists", "forall"):
+        return _BY_TAG[tag](f[1], as_formula(f[2]))
+    return _BY_TAG[tag](f[1], f[2])
+
+
+def conjunction(parts) -> Formula:
+    """``(and parts…)``, or the single part itself."""
+    parts = tuple(parts)
+    return parts[0] if len(parts) == 1 else And(parts)
+
+
+# --------------------------------------------------------------------------- the walker
+
+
+class FormulaVisitor:
+    """One dispatch on the node type: ``visit(f, *args)`` calls ``self.<kind>(f, *args)``.
+
+    A subclass defines the kinds it cares about — ``lit``, ``eq``, ``not_``, ``and_``, ``or_``,
+    ``exists``, ``forall``, ``true``, ``false``; the others go to :meth:`default`.
+    """
+
+    def __init__(self) -> None:
+        self._table = {cls: getattr(self, cls.method, self.default) for cls in NODE_TYPES}
+
+    def visit(self, f, *args):
+        return self._table[type(f)](f, *args)
+
+    def default(self, f, *args):
+        raise TypeError(f"{type(self).__name__} does not handle {type(f).__name__} formulas")
+
+
+def children(f: Formula) -> tuple:
+    """The direct subformulas of a node."""
+    kind = type(f)
+    if kind is And or kind is Or:
+        return f[1]
+    if kind is Not:
+        return (f[1],)
+    if kind is Exists or kind is Forall:
+        return (f[2],)
+    return ()
+
+
+def walk(f: Formula, bound: frozenset = frozenset()) -> Iterator[tuple]:
+    """Every subformula, pre-order, with the variables that quantifiers around it bind."""
+    yield f, bound
+    kind = type(f)
+    if kind is Exists or kind is Forall:
+        yield from walk(f[2], bound | frozenset(f[1]))
+    else:
+        for g in children(f):
+            yield from walk(g, bound)
+
+
+def terms_of(f: Formula) -> tuple:
+    """The terms a literal or an equality reads (empty for other nodes)."""
+    kind = type(f)
+    return (f[1], f[2]) if kind is Lit or kind is Eq else ()
+
+
+@lru_cache(maxsize=65536)
+def free_vars(f) -> frozenset:
+    """Variables of a formula that no quantifier inside it binds (cached: negations ask on every test)."""
+    acc: set = set()
+    for node, bound in walk(f):
+        for t in terms_of(node):
+            acc |= variables(t) - bound
+    return frozenset(acc)
+
+
+def predicates(f) -> set:
+    """The predicates a formula reads: its literals' and the list operands of its equalities."""
+    out = set()
+    for node, _ in walk(f):
+        kind = type(node)
+        if kind is Lit:
+            out.add(node[1][0])
+        elif kind is Eq:
+            for t in terms_of(node):
+                if isinstance(t, tuple) and t and isinstance(t[0], str):
+                    out.add(t[0])
+    return out
+
+
+class _Substitute(FormulaVisitor):
+    """The formula with ``sigma`` applied to its free variables."""
+
+    def lit(self, f, sigma):
+        return Lit(subst(f[1], sigma), subst(f[2], sigma))
+
+    def eq(self, f, sigma):
+        return Eq(subst(f[1], sigma), subst(f[2], sigma))
+
+    def not_(self, f, sigma):
+        return Not(self.visit(f[1], sigma))
+
+    def and_(self, f, sigma):
+        return type(f)(self.visit(g, sigma) for g in f[1])
+
+    or_ = and_
+
+    def exists(self, f, sigma):
+        inner = {k: v for k, v in sigma.items() if k not in f[1]}
+        return type(f)(f[1], self.visit(f[2], inner))
+
+    forall = exists
+
+    def default(self, f, sigma):
+        return f
+
+
+subst_formula = _Substitute().visit
+
+
+class _ToTerm(FormulaVisitor):
+    """The s-expression term a formula was written as (canonical form)."""
+
+    def true(self, f):
+        return TRUE
+
+    def false(self, f):
+        return "nil"
+
+    def lit(self, f):
+        return f[1] if f[2] == TRUE else f[1] + ("=", f[2])
+
+    def eq(self, f):
+        return ("=", f[1], f[2])
+
+    def not_(self, f):
+        return ("not", self.visit(f[1]))
+
+    def and_(self, f):
+        return (f[0],) + tuple(self.visit(g) for g in f[1])
+
+    or_ = and_
+
+    def exists(self, f):
+        return (f[0], tuple(f[1]), self.visit(f[2]))
+
+    forall = exists
+
+
+formula_term = _ToTerm().visit
+
+
+@lru_cache(maxsize=8192)
+def term_formula(term) -> Formula:
+    """The formula a canonical term stands for: the inverse of :func:`formula_term`.
+
+    Configurations keep their ground preconditions as terms (their data form, as JSON and on the
+    wire show them); the planners read them back with this, without the parser's checks.
+    """
+    if term == TRUE:
+        return TRUE_F
+    if term == "nil":
+        return FALSE_F
+    head = term[0]
+    if head in ("and", "or"):
+        return (And if head == "and" else Or)(term_formula(t) for t in term[1:])
+    if head == "not":
+        return Not(term_formula(term[1]))
+    if head in ("exists", "forall"):
+        return (Exists if head == "exists" else Forall)(term[1], term_formula(term[2]))
+    if head == "=":
+        return Eq(term[1], term[2])
+    if len(term) >= 3 and term[-2] == "=":
+        return Lit(term[:-2], term[-1])
+    return Lit(term, TRUE)
+
+
+# --------------------------------------------------------------------------- precondition lists
+
+
+def precondition_steps(precond) -> Iterator[tuple]:
+    """Each element of a precondition list as ``(generator, test)``, left to right.
+
+    A binding group gives its literal generator and its optional test; a bare literal is a
+    generator (it binds what is unbound and tests what is bound); any other formula is a test.
+    """
+    for element in precond:
+        if isinstance(element, BindingGroup):
+            yield element.gen, element.test
+        elif type(element) is Lit:
+            yield element, None
+        else:
+            yield None, element
+
+
+def precondition_vars(precond, bound=frozenset()) -> set:
+    """The variables bound after a precondition list: ``bound`` plus what its generators bind."""
+    out = set(bound)
+    for gen, _ in precondition_steps(precond):
+        if gen is not None:
+            out |= variables(gen[1]) | variables(gen[2])
+    return out
+
+
+# --------------------------------------------------------------------------- meaning in a state
 
 
 def _value(x, sigma, state):
@@ -62,10 +419,10 @@ def _enumerate(vs, sigma, state):
         yield s
 
 
-def solve(f, sigma: dict, state):
-    """Yield each extension of ``sigma`` that makes ``f`` true in ``state``."""
-    tag = f[0]
-    if tag == "lit":
+class _Solver(FormulaVisitor):
+    """``visit(f, sigma, state)`` yields each extension of ``sigma`` that makes ``f`` true."""
+
+    def lit(self, f, sigma, state):
         key = subst(f[1], sigma)
         value = subst(f[2], sigma)
         if is_ground(key) and is_ground(value):
@@ -78,16 +435,28 @@ def solve(f, sigma: dict, state):
                 s = match(value, fact.value, s)
                 if s is not None:
                     yield s
-    elif tag == "true":
+
+    def true(self, f, sigma, state):
         yield sigma
-    elif tag == "false":
-        return
-    elif tag == "and":
-        yield from _solve_all(f[1], 0, sigma, state)
-    elif tag == "or":
+
+    def false(self, f, sigma, state):
+        return iter(())
+
+    def and_(self, f, sigma, state):
+        return self._all(f[1], 0, sigma, state)
+
+    def _all(self, fs, i, sigma, state):
+        if i == len(fs):
+            yield sigma
+            return
+        for s in self.visit(fs[i], sigma, state):
+            yield from self._all(fs, i + 1, s, state)
+
+    def or_(self, f, sigma, state):
         for g in f[1]:
-            yield from solve(g, sigma, state)
-    elif tag == "not":
+            yield from self.visit(g, sigma, state)
+
+    def not_(self, f, sigma, state):
         unbound = {v for v in free_vars(f[1]) if v not in sigma}
         if not unbound:
             if not holds(f[1], sigma, state):
@@ -96,7 +465,8 @@ def solve(f, sigma: dict, state):
         for s in _enumerate(unbound, sigma, state):
             if not holds(f[1], s, state):
                 yield s
-    elif tag == "eq":
+
+    def eq(self, f, sigma, state):
         x, y = subst(f[1], sigma), subst(f[2], sigma)
         # binding a variable by equality: quantified variables range over the state's terms only
         if isinstance(x, Var) and not isinstance(y, Var) and is_ground(y):
@@ -115,25 +485,25 @@ def solve(f, sigma: dict, state):
             a, b = _value(f[1], s, state), _value(f[2], s, state)
             if a is not None and a == b:
                 yield s
-    elif tag == "exists":
+
+    def exists(self, f, sigma, state):
         inner = {k: v for k, v in sigma.items() if k not in f[1]}
-        for _ in solve(f[2], inner, state):
+        for _ in self.visit(f[2], inner, state):
             yield sigma
             return
-    elif tag == "forall":
+
+    def forall(self, f, sigma, state):
         inner = {k: v for k, v in sigma.items() if k not in f[1]}
-        if not holds(("not", f[2]), inner, state):
+        if not holds(Not(f[2]), inner, state):
             yield sigma
-    else:  # pragma: no cover - the parser builds only the tags above
-        raise ValueError(f"unknown formula tag {tag!r}")
 
 
-def _solve_all(fs, i, sigma, state):
-    if i == len(fs):
-        yield sigma
-        return
-    for s in solve(fs[i], sigma, state):
-        yield from _solve_all(fs, i + 1, s, state)
+_SOLVE = _Solver()._table
+
+
+def solve(f, sigma: dict, state):
+    """Yield each extension of ``sigma`` that makes ``f`` true in ``state``, in state-fact order."""
+    return _SOLVE[type(f)](f, sigma, state)
 
 
 def holds(f, sigma: dict, state) -> bool:
@@ -143,7 +513,10 @@ def holds(f, sigma: dict, state) -> bool:
 
 
 def precondition_bindings(precond, sigma: dict, state):
-    """Yield every substitution satisfying a precondition list, left to right (LANGUAGE.md 4)."""
+    """Yield every substitution satisfying a precondition list, left to right (LANGUAGE.md 4).
+
+    The elements are read as :func:`precondition_steps` reads them (inlined: this is the hot path).
+    """
     return _bind(precond, 0, sigma, state)
 
 
@@ -156,7 +529,7 @@ def _bind(precond, i, sigma, state):
         for s in solve(element.gen, sigma, state):
             if element.test is None or holds(element.test, s, state):
                 yield from _bind(precond, i + 1, s, state)
-    elif element[0] == "lit":
+    elif type(element) is Lit:
         for s in solve(element, sigma, state):
             yield from _bind(precond, i + 1, s, state)
     elif holds(element, sigma, state):
@@ -164,40 +537,19 @@ def _bind(precond, i, sigma, state):
 
 
 def ground_precondition(element, sigma: dict):
-    """The ground formula a precondition element stands for under ``sigma`` (for reporting)."""
+    """The ground formulas a precondition element stands for under ``sigma`` (for reporting)."""
     if isinstance(element, BindingGroup):
         parts = [element.gen] + ([element.test] if element.test is not None else [])
         return tuple(subst_formula(p, sigma) for p in parts)
     return (subst_formula(element, sigma),)
 
 
-def subst_formula(f, sigma: dict):
-    tag = f[0]
-    if tag in ("lit", "eq"):
-        return (tag, subst(f[1], sigma), subst(f[2], sigma))
-    if tag == "not":
-        return ("not", subst_formula(f[1], sigma))
-    if tag in ("and", "or"):
-        return (tag, tuple(subst_formula(g, sigma) for g in f[1]))
-    if tag in ("exists", "forall"):
-        inner = {k: v for k, v in sigma.items() if k not in f[1]}
-        return (tag, f[1], subst_formula(f[2], inner))
-    return f
-
-
-def formula_term(f):
-    """Turn a formula back into the s-expression term it was written as (canonical form)."""
-    tag = f[0]
-    if tag == "true":
-        return TRUE
-    if tag == "false":
-        return "nil"
-    if tag == "lit":
-        return f[1] if f[2] == TRUE else f[1] + ("=", f[2])
-    if tag == "eq":
-        return ("=", f[1], f[2])
-    if tag == "not":
-        return ("not", formula_term(f[1]))
-    if tag in ("and", "or"):
-        return (tag,) + tuple(formula_term(g) for g in f[1])
-    return (tag, tuple(f[1]), formula_term(f[2]))
+def ground_precondition_terms(precond, sigma: dict) -> tuple:
+    """The distinct ground precondition terms of a precondition list under ``sigma``, in order."""
+    out: list = []
+    for element in precond:
+        for f in ground_precondition(element, sigma):
+            t = formula_term(f)
+            if t not in out:
+                out.append(t)
+    return tuple(out)

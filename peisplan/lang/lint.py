@@ -9,7 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import Pos
-from .model import BindingGroup, Domain
+from .formulas import precondition_steps, precondition_vars, predicates
+from .model import Domain
 from .terms import Var, subst, term_str, variables
 
 RESERVED_READ = {"funct", "failed", "cost", "re", "robot", "peis"}
@@ -72,31 +73,11 @@ def is_recursive(domain: Domain) -> bool:
 # --------------------------------------------------------------------------- helpers
 
 def _predicates(precond) -> set:
-    preds = set()
-
-    def walk(f):
-        tag = f[0]
-        if tag == "lit":
-            preds.add(f[1][0])
-        elif tag == "eq":
-            for side in f[1:]:
-                if isinstance(side, tuple) and side and isinstance(side[0], str):
-                    preds.add(side[0])
-        elif tag == "not":
-            walk(f[1])
-        elif tag in ("and", "or"):
-            for g in f[1]:
-                walk(g)
-        elif tag in ("exists", "forall"):
-            walk(f[2])
-
-    for element in precond:
-        if isinstance(element, BindingGroup):
-            walk(element.gen)
-            if element.test is not None:
-                walk(element.test)
-        else:
-            walk(element)
+    preds: set = set()
+    for gen, test in precondition_steps(precond):
+        for f in (gen, test):
+            if f is not None:
+                preds |= predicates(f)
     return preds
 
 
@@ -194,22 +175,12 @@ def _front_recursion(domain):
                     + "; each expands to the next as its first body element and never adds a functionality", m.pos)]
 
 
-def _bound_by(precond, start: set) -> set:
-    bound = set(start)
-    for element in precond:
-        if isinstance(element, BindingGroup):
-            bound |= variables(element.gen[1]) | variables(element.gen[2])
-        elif element[0] == "lit":
-            bound |= variables(element[1]) | variables(element[2])
-    return bound
-
-
 def _method_variables(domain):
     """Variables a method's body uses but neither its name nor its preconditions bind."""
     out = []
     for alts in domain.methods.values():
         for m in alts:
-            bound = _bound_by(m.precond, variables(m.params))
+            bound = precondition_vars(m.precond, variables(m.params))
             port_vars = variables(tuple(p for _, p in m.inputs + m.outputs)) | variables(
                 tuple(p for _, _, p in m.channels))
             loose_ports = sorted(v.name for v in port_vars - bound)

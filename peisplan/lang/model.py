@@ -1,7 +1,8 @@
 """The task model: domains (functionality operators, methods, actions) and states.
 
-Everything here is plain data built by :mod:`peisplan.lang.parser`; formulas are
-tagged tuples (see :mod:`peisplan.lang.formulas`). Nothing in this module does I/O.
+Everything here is plain, immutable data built by :mod:`peisplan.lang.parser`. Operators are
+frozen and compare by identity (one operator per form read), so planners may key caches on them;
+formulas are the nodes of :mod:`peisplan.lang.formulas`. Nothing in this module does I/O.
 """
 from __future__ import annotations
 
@@ -19,12 +20,12 @@ class BindingGroup:
     """``((?v …) GEN [TEST])``: GEN binds the listed variables, TEST filters."""
 
     variables: tuple
-    gen: tuple          # a ('lit', key, value) formula
+    gen: tuple          # a Lit formula
     test: tuple | None  # a formula or None
     pos: Pos | None = None
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class FunctionalityOp:
     """A functionality operator schema (LANGUAGE.md Section 7)."""
 
@@ -45,7 +46,7 @@ class FunctionalityOp:
         return (self.name,) + self.params
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class Method:
     """A method schema (LANGUAGE.md Section 8); alternatives share ``name``."""
 
@@ -65,7 +66,7 @@ class Method:
         return (self.name,) + self.params
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class ActionOp:
     """An action operator (LANGUAGE.md Section 9)."""
 

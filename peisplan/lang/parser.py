@@ -7,7 +7,10 @@ Checks that need the whole domain (unknown names, recursion, ports) live in
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from ..errors import InputError, Pos
+from .formulas import FALSE_F, TRUE_F, And, Eq, Exists, Forall, Lit, Not, Or, free_vars, precondition_vars
 from .model import TRUE, ActionOp, BindingGroup, Domain, Fact, FunctionalityOp, Method, State
 from .reader import pos_of, read_one, read_text
 from .terms import Var, is_ground, plain, term_str, variables
@@ -47,34 +50,34 @@ def _symbol(item, what: str, where=None) -> str:
 # --------------------------------------------------------------------------- formulas
 
 def parse_formula(item, where=None):
-    """A formula (LANGUAGE.md Section 3) as a tagged tuple."""
+    """A formula (LANGUAGE.md Section 3) as a node of :mod:`peisplan.lang.formulas`."""
     pos = pos_of(item, pos_of(where))
     if isinstance(item, str) and not isinstance(item, Var):
         if item == "t":
-            return ("true",)
+            return TRUE_F
         if item in ("nil", "f"):
-            return ("false",)
+            return FALSE_F
         raise InputError(f"expected a formula, got the symbol {item}", pos)
     if not isinstance(item, tuple) or not item:
         raise InputError(f"expected a formula, got {term_str(plain(item))}", pos)
     head = item[0]
     if head == "and" or head == "or":
-        return (plain(head), tuple(parse_formula(x, item) for x in item[1:]))
+        return (And if head == "and" else Or)(parse_formula(x, item) for x in item[1:])
     if head == "not":
         if len(item) != 2:
             raise InputError("(not F) takes exactly one formula", pos)
-        return ("not", parse_formula(item[1], item))
+        return Not(parse_formula(item[1], item))
     if head in ("exists", "forall"):
         if len(item) != 3 or not isinstance(item[1], tuple) or not all(isinstance(v, Var) for v in item[1]):
             raise InputError(f"({head} (?v …) F): expected a list of variables and one formula", pos)
-        return (plain(head), tuple(item[1]), parse_formula(item[2], item))
+        return (Exists if head == "exists" else Forall)(tuple(item[1]), parse_formula(item[2], item))
     if head == "=":
         if len(item) != 3:
             raise InputError("(= X Y) takes exactly two terms", pos)
-        return ("eq", plain(item[1]), plain(item[2]))
+        return Eq(plain(item[1]), plain(item[2]))
     if isinstance(head, Var):
         if len(item) == 3 and item[1] == "=":
-            return ("eq", head, plain(item[2]))
+            return Eq(head, plain(item[2]))
         raise InputError("a formula cannot start with a variable (except (?x = Y))", pos)
     if not isinstance(head, str):
         raise InputError(f"a literal must start with a predicate symbol, got {term_str(plain(head))}", pos)
@@ -82,14 +85,14 @@ def parse_formula(item, where=None):
 
 
 def _literal(item, pos):
-    """``(P a …)`` or ``(P a … = V)`` as ``('lit', key, value)``."""
+    """``(P a …)`` or ``(P a … = V)`` as a :class:`Lit`."""
     if len(item) >= 3 and item[-2] == "=" and not isinstance(item[-2], Var):
         key, value = item[:-2], item[-1]
     else:
         key, value = item, TRUE
     if any(x == "=" for x in key[1:] if isinstance(x, str)):
         raise InputError("'=' may only stand before the value, as in (P a … = V)", pos)
-    return ("lit", plain(tuple(key)), plain(value))
+    return Lit(plain(tuple(key)), plain(value))
 
 
 def parse_preconditions(value, where, bound: set, context: str) -> tuple:
@@ -107,7 +110,7 @@ def parse_preconditions(value, where, bound: set, context: str) -> tuple:
             if len(item) not in (2, 3):
                 raise InputError("a binding group is ((?v …) GENERATOR [TEST])", pos)
             gen = parse_formula(item[1], item)
-            if gen[0] != "lit":
+            if type(gen) is not Lit:
                 raise InputError("the generator of a binding group must be a literal such as (room ?r)", pos_of(item[1], pos))
             bound |= variables(gen[1]) | variables(gen[2])
             missing = [v.name for v in item[0] if v not in bound]
@@ -119,7 +122,7 @@ def parse_preconditions(value, where, bound: set, context: str) -> tuple:
             out.append(BindingGroup(tuple(item[0]), gen, test, pos))
             continue
         f = parse_formula(item, where)
-        if f[0] == "lit" and not (variables(f[1]) | variables(f[2])) <= bound:
+        if type(f) is Lit and not (variables(f[1]) | variables(f[2])) <= bound:
             bound |= variables(f[1]) | variables(f[2])
         else:
             _check_bound(f, bound, pos, context)
@@ -133,8 +136,6 @@ def _is_formula_head(value) -> bool:
 
 
 def _check_bound(f, bound: set, pos, context: str) -> None:
-    from .formulas import free_vars
-
     unbound = sorted(v.name for v in free_vars(f) if v not in bound)
     if unbound:
         raise InputError(f"unbound variable {', '.join(unbound)} in a test of {context} "
@@ -160,12 +161,12 @@ def parse_effects(value, where) -> tuple:
             if len(item) != 2 or not isinstance(item[1], tuple):
                 raise InputError("(not (P args)) takes one literal", pos)
             f = parse_formula(item[1], item)
-            if f[0] != "lit" or f[2] != TRUE:
+            if type(f) is not Lit or f[2] != TRUE:
                 raise InputError("only (not (P args)) may be negated in effects", pos)
             out.append((f[1], "f"))
             continue
         f = parse_formula(item, where)
-        if f[0] != "lit":
+        if type(f) is not Lit:
             raise InputError("an effect is (P args = V), (P args) or (not (P args))", pos)
         out.append((f[1], f[2]))
     return tuple(out)
@@ -256,8 +257,7 @@ def parse_functionality(form) -> FunctionalityOp:
         raise _err("functionality has no :name", form)
     name, params = _head(f["name"], "functionality", form, min_params=2)
     robot, ident = params[0], params[1]
-    implicit = (("lit", ("funct", robot, name, ident), TRUE),
-                ("not", ("lit", ("failed", robot, ident), TRUE)))
+    implicit = (Lit(("funct", robot, name, ident), TRUE), Not(Lit(("failed", robot, ident), TRUE)))
     bound = variables(params)
     precond = implicit + parse_preconditions(f.get("precond", "-"), f.get("precond", form), bound, f"functionality {name}")
     inputs = _ports(f.get("input", "-"), form, ":input")
@@ -282,12 +282,7 @@ def parse_functionality(form) -> FunctionalityOp:
 
 def _check_determined(op: FunctionalityOp, form) -> None:
     """Ports, effects and resources may only use variables the name or the preconditions bind."""
-    bound = variables(op.params)
-    for element in op.precond:
-        if isinstance(element, BindingGroup):
-            bound |= variables(element.gen[1]) | variables(element.gen[2])
-        elif element[0] == "lit":
-            bound |= variables(element[1]) | variables(element[2])
+    bound = precondition_vars(op.precond, variables(op.params))
     for what, terms in ((":input", op.inputs), (":output", op.outputs), (":postcond", op.postcond),
                         (":resource", op.resources)):
         loose = sorted(v.name for v in variables(terms) - bound)
@@ -408,13 +403,11 @@ def add_domain_forms(domain: Domain, forms, source: str) -> None:
                 raise _err(f"{m.name} is already a functionality (at {domain.functionalities[m.name].pos}); "
                            "a name may not be both", form)
             alts = domain.methods.setdefault(m.name, [])
-            m.alternative = len(alts)
-            alts.append(m)
+            alts.append(replace(m, alternative=len(alts)))
         elif kind == "action":
             a = parse_action(form)
             alts = domain.actions.setdefault(a.name, [])
-            a.alternative = len(alts)
-            alts.append(a)
+            alts.append(replace(a, alternative=len(alts)))
         else:
             parse_costs(form, domain)
     domain.sources = domain.sources + (source,)

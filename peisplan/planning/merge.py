@@ -26,9 +26,8 @@ from collections import deque
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
-from ..lang.formulas import holds
+from ..lang.formulas import Eq, Exists, Forall, Lit, holds, term_formula, terms_of, walk
 from ..lang.model import FALSE_VALUES, effect_str
-from ..lang.parser import parse_formula
 from ..lang.terms import term_str
 from .configuration import Channel, Configuration, Instance, configuration_cost
 
@@ -492,36 +491,23 @@ def dependent_actions(m: Merged, name) -> frozenset:
 
 
 @lru_cache(maxsize=4096)
-def precondition_formula(term):
-    """The formula a stored ground precondition term stands for (parsed once)."""
-    return parse_formula(term)
-
-
-def _keys_read(f, acc: set) -> bool:
-    tag = f[0]
-    if tag == "lit":
-        acc.add(f[1])
-    elif tag == "eq":
-        acc.update(x for x in f[1:] if isinstance(x, tuple))
-    elif tag == "not":
-        return _keys_read(f[1], acc)
-    elif tag in ("and", "or"):
-        return all(_keys_read(g, acc) for g in f[1])
-    elif tag in ("exists", "forall"):
-        return False
-    return True
-
-
-@lru_cache(maxsize=4096)
 def keys_read(term) -> frozenset | None:
     """The state variables a ground precondition term reads; None if it quantifies (reads any)."""
     acc: set = set()
-    return frozenset(acc) if _keys_read(precondition_formula(term), acc) else None
+    for node, _ in walk(term_formula(term)):
+        kind = type(node)
+        if kind is Exists or kind is Forall:
+            return None
+        if kind is Lit:
+            acc.add(node.key)
+        elif kind is Eq:
+            acc.update(x for x in terms_of(node) if isinstance(x, tuple))
+    return frozenset(acc)
 
 
 def term_holds(term, state) -> bool:
     """Whether a ground precondition term (as configurations store them) holds in ``state``."""
-    return holds(precondition_formula(term), {}, state)
+    return holds(term_formula(term), {}, state)
 
 
 def admissibility_reason(m: Merged, state) -> str | None:

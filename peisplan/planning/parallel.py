@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..lang.formulas import formula_term, ground_precondition, holds
+from ..lang.formulas import formula_term, ground_precondition, holds, term_formula
 from ..lang.terms import subst, term_str
 from .merge import (
     NIL,
@@ -41,7 +41,6 @@ from .merge import (
     mark,
     merge,
     postcondition_conflict,
-    precondition_formula,
     term_holds,
 )
 
@@ -99,7 +98,7 @@ def actions_from_steps(steps) -> list:
         configs = ((step.configuration,) if step.configuration is not None else ()) + tuple(step.alternatives)
         duration = getattr(a.op, "duration", None)
         out.append(PlanAction(key=term_str(a.head), term=a.head,
-                              preconditions=tuple(precondition_formula(t) for t in a.preconditions),
+                              preconditions=tuple(term_formula(t) for t in a.preconditions),
                               results=tuple(a.effects), configurations=configs,
                               duration=float(duration) if duration is not None else 1.0))
     return unique_keys(out)

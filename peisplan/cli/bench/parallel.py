@@ -15,6 +15,7 @@ import statistics
 import time
 from dataclasses import dataclass
 
+from ...lang.formulas import And, Lit
 from ...lang.model import Fact, State
 from ...planning.configuration import Channel, Configuration, Instance, configuration_cost
 from ...planning.merge import admissibility_reason, mark
@@ -173,7 +174,7 @@ def random_plan(rng: random.Random, n: int, *, alternatives: int = 2, robots: in
     start = state
     actions, written = [], []
     for i in range(n):
-        pre = tuple(("lit", k, state.value(k)) for k in rng.sample(keys, rng.randint(0, 2)))
+        pre = tuple(Lit(k, state.value(k)) for k in rng.sample(keys, rng.randint(0, 2)))
         results = [(k, rng.choice(("t", "f"))) for k in rng.sample(keys, rng.randint(1, 2))]
         if rng.random() < 0.1:
             results.append((("ok", rng.choice(eco.robots)), rng.choice(("t", "f"))))
@@ -193,7 +194,7 @@ def random_plan(rng: random.Random, n: int, *, alternatives: int = 2, robots: in
         state = state.updated(action.effects)
         written.extend(k for k, _ in results if k[0] == "v")
     goal_keys = list(dict.fromkeys(written))[-3:] or keys[:1]
-    task = ("and", tuple(("lit", k, state.value(k) or "f") for k in goal_keys))
+    task = And(Lit(k, state.value(k) or "f") for k in goal_keys)
     instances = [f for a in actions for c in a.configurations for f in c.functionalities]
     domain, start = domain_and_state(instances, start)
     return RandomPlan(actions=tuple(actions), state=start, task=task, domain=domain)
