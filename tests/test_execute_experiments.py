@@ -65,7 +65,6 @@ def test_experiment_succeeds_with_a_complete_trace(name):
     trace = read_trace(r["trace"])
     assert trace.complete and trace.scenario == name
     assert trace.events_of("task_end")[-1].get("outcome") == "success"
-    assert r["sim_time"] / r["wall_time"] > 20          # well above real time even in the test run
 
 
 def test_exp1_emil_guides_pippi_then_pippi_guides_emil_then_bearings_replace_the_compass():

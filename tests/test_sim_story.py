@@ -1,15 +1,14 @@
-"""Experiment 8 driven on the world: it completes, beats real time by far, and is reproducible."""
+"""Experiment 8 driven on the world: it completes and is reproducible (its speed is `peisplan bench execute`)."""
 
 import pytest
 
 from peisplan.sim.story import run_get_milk
 
 
-def test_get_milk_story_runs_much_faster_than_real_time():
+def test_get_milk_story_completes_with_the_milk_delivered():
     result = run_get_milk(step=0.1, seed=0, sensor_hz=5.0)
     assert result["ok"]
     assert 150.0 < result["sim_time"] < 300.0
-    assert result["real_time_factor"] >= 20.0
     assert "(have-object alex milk)" in result["facts"] and "(open fridge)" not in result["facts"]
     assert "(in astrid = living-room)" in result["facts"]
 
