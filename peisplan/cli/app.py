@@ -1,18 +1,20 @@
-"""The ``peisplan`` command line: an adapter that reads files, calls the core and prints."""
+"""The ``peisplan`` command line: an adapter that reads files, calls the core and prints.
+
+Start-up is part of the interface (``peisplan bench startup``): the group imports the adapter
+commands (execute, agent, world-server, trace, verify, check) only when one runs, and each command
+here imports the modules it uses when it runs, so ``peisplan plan`` loads neither the simulator,
+the trace reader nor Zenoh, and ``peisplan --help`` none of the planners.
+"""
 from __future__ import annotations
 
 import os
 import sys
+from typing import NamedTuple
 
 import click
 
 from ..errors import InputError, PeisplanError, Pos, UnsolvableError
-from ..lang.files import load_domain, load_state, read_goal
-from ..lang.lint import check_domain, check_state, is_recursive
-from ..lang.scenario import load_scenario
-from ..lang.terms import term_str
-from ..planning.config_planner import SearchStats, check_goal, plan_configurations
-from .render import configuration_dot, configuration_text, configuration_to_json, dumps
+from .lazy import LazyCommand, LazyGroup
 
 EXIT_UNSOLVABLE = 1
 EXIT_BAD_INPUT = 2
@@ -30,6 +32,8 @@ def _emit(text: str, out: str | None) -> None:
 
 
 def _check_goal_at(goal, domain, pos):
+    from ..planning.config_planner import check_goal
+
     try:
         check_goal(goal, domain)
     except InputError as exc:
@@ -38,6 +42,9 @@ def _check_goal_at(goal, domain, pos):
 
 def _problem(scenario, domain_files, state_files):
     """Domain, state and the scenario (if any) from a scenario file and/or --domain/--state."""
+    from ..lang.files import load_domain, load_state
+    from ..lang.scenario import load_scenario
+
     sc = load_scenario(scenario) if scenario else None
     if domain_files:
         domain = load_domain(domain_files)
@@ -54,7 +61,24 @@ def _problem(scenario, domain_files, state_files):
     return sc, domain, state
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+#: The adapter commands, imported when used; the summary is what ``peisplan --help`` shows for each.
+ADAPTER_COMMANDS = {
+    "agent": LazyCommand("peisplan.fabric_zenoh.cli:agent_command",
+                         "Run one device's functionalities in this process (a PEIS-kernel on Zenoh)."),
+    "check": LazyCommand("peisplan.verify.cli:check", "Check a configuration (or each one of a plan output) for "
+                         "admissibility: exit 0 admissible, 1 not."),
+    "execute": LazyCommand("peisplan.execute.cli:execute_command", "Execute a scenario in the simulated PEIS-Home: "
+                           "acquire, plan, deploy, monitor, re-configure, re-plan."),
+    "trace": LazyCommand("peisplan.trace.cli:trace", "Inspect execution traces (MCAP files written by "
+                         "`peisplan execute`)."),
+    "verify": LazyCommand("peisplan.verify.cli:verify", "Property-based verification of the planner against the "
+                          "thesis's theorems (exit 1 on a failure)."),
+    "world-server": LazyCommand("peisplan.fabric_zenoh.cli:world_server_command",
+                                "Serve the scenario's simulated world (sensors, actuators, the clock) over Zenoh."),
+}
+
+
+@click.group(cls=LazyGroup, lazy_commands=ADAPTER_COMMANDS, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="peisplan")
 def cli():
     """Plan, verify and execute configurations of robots that help each other."""
@@ -83,7 +107,10 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
          configs_per_action, max_length, iterative_deepening, timeout, parallel):
     """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
     (Chapter 5)."""
-    from . import task as task_cli
+    from ..lang.files import read_goal
+    from ..lang.terms import term_str
+    from ..planning.config_planner import SearchStats, plan_configurations
+    from .render import configuration_dot, configuration_text, configuration_to_json, dumps
 
     if top is not None and all_:
         raise InputError("--top and --all exclude each other")
@@ -93,7 +120,9 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     task_options = {"mode": mode, "configs_per_action": configs_per_action, "max_length": max_length,
                     "iterative_deepening": iterative_deepening or None, "timeout": timeout,
                     "parallel": parallel or None}
-    if task_cli.wants_task(sc, goal, tasks):
+    if wants_task(sc, goal, tasks):
+        from . import task as task_cli
+
         if top is not None or all_:
             raise InputError("--top and --all apply to --goal, not to a task")
         task_options["iterative_deepening"] = bool(iterative_deepening)
@@ -108,7 +137,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
         raise InputError("no goal: give --goal TERM or a scenario with a goal")
     _check_goal_at(goal_term, domain, Pos("--goal", 1, 1) if goal else sc.goal_pos)
     limit = None if all_ else (top or 1)
-    if limit is None and max_functionalities is None and is_recursive(domain):
+    if limit is None and max_functionalities is None and _recursive(domain):
         raise InputError("the domain's methods recurse: --all needs --max-functionalities N")
     stats = SearchStats()
     configs = plan_configurations(domain, state, goal_term, top=limit, max_functionalities=max_functionalities,
@@ -131,12 +160,27 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
         raise UnsolvableError(result["reason"])
 
 
+def wants_task(sc, goal, tasks) -> bool:
+    """Is this ``plan`` call about a task? (--task given, or a scenario with a task and no goal.)"""
+    if tasks:
+        return True
+    return not goal and sc is not None and sc.goal is None and bool(sc.tasks)
+
+
+def _recursive(domain) -> bool:
+    from ..lang.lint import is_recursive
+
+    return is_recursive(domain)
+
+
 @cli.command()
 @click.argument("scenario", required=False, type=click.Path())
 @click.option("--domain", "domain_files", multiple=True, type=click.Path())
 @click.option("--state", "state_files", multiple=True, type=click.Path())
 def lint(scenario, domain_files, state_files):
     """Static checks of a domain (and state): exit 0 clean, 1 warnings, 2 errors."""
+    from ..lang.files import load_domain, load_state
+    from ..lang.lint import check_domain, check_state
     from ..lang.scenario import _file_list, read_scenario_table
 
     if scenario:
@@ -159,16 +203,41 @@ def lint(scenario, domain_files, state_files):
         sys.exit(1)
 
 
+class Benchmark(NamedTuple):
+    """A benchmark of ``peisplan bench``: ``function(repeat=N)`` returns its JSON-ready result."""
+
+    module: str
+    function: str
+    summary: str
+
+
+#: ``peisplan bench NAME``: each imported when it runs.
 BENCHMARKS = {
-    "configurations": ("peisplan.cli.bench.configurations", "bench_configurations"),
-    "table-5.1": ("peisplan.cli.bench.plans", "bench_table_5_1"),
-    "parallel": ("peisplan.cli.bench.parallel", "bench_parallel"),
-    "execute": ("peisplan.execute.bench", "bench_execute"),
-    "fabric": ("peisplan.fabric_zenoh.bench", "bench_fabric"),
+    "configurations": Benchmark("peisplan.cli.bench.configurations", "bench_configurations",
+                                "Section 4.7 and synthetic ecologies (the default)."),
+    "table-5.1": Benchmark("peisplan.cli.bench.plans", "bench_table_5_1",
+                           "Loose vs integrated coupling on Table 5.1's experiments."),
+    "parallel": Benchmark("peisplan.cli.bench.parallel", "bench_parallel",
+                          "Merged parallel schedules, the combination step (Ch. 6)."),
+    "execute": Benchmark("peisplan.execute.bench", "bench_execute",
+                         "The experiments in the simulator: real-time factor."),
+    "fabric": Benchmark("peisplan.fabric_zenoh.bench", "bench_fabric",
+                        "Zenoh on loopback: failure detection, round trip, rate."),
+    "startup": Benchmark("peisplan.cli.bench.startup", "bench_startup",
+                         "A whole `peisplan plan` process against `import click`."),
 }
 
 
-@cli.command()
+class _BenchCommand(click.Command):
+    """``peisplan bench --help`` ends with the benchmarks, one line each."""
+
+    def format_epilog(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        with formatter.section("Benchmarks"):
+            formatter.write_dl([(name, b.summary) for name, b in BENCHMARKS.items()])
+        super().format_epilog(ctx, formatter)
+
+
+@cli.command(cls=_BenchCommand)
 @click.argument("name", required=False, default="configurations")
 @click.option("--repeat", type=click.IntRange(min=1), default=21, show_default=True,
               help="Runs per case; the median is reported.")
@@ -177,29 +246,13 @@ def bench(name, repeat, out):
     """Benchmarks, as JSON: configurations (Section 4.7 and synthetic ecologies) and others."""
     import importlib
 
+    from .render import dumps
+
     if name not in BENCHMARKS:
         raise InputError(f"unknown benchmark {name!r} (known: {', '.join(sorted(BENCHMARKS))})")
-    module, function = BENCHMARKS[name]
-    result = getattr(importlib.import_module(module), function)(repeat=repeat)
+    benchmark = BENCHMARKS[name]
+    result = getattr(importlib.import_module(benchmark.module), benchmark.function)(repeat=repeat)
     _emit(dumps(result), out)
-
-
-def _attach_adapter_commands():
-    """The commands of the adapter packages: verify/check, execute, Zenoh agents, traces.
-
-    Importing them imports neither zenoh nor pybullet; those load when a command runs.
-    """
-    from ..execute.cli import execute_command
-    from ..fabric_zenoh.cli import agent_command, world_server_command
-    from ..trace.cli import trace
-    from ..verify.cli import attach
-
-    attach(cli)
-    for command in (execute_command, agent_command, world_server_command, trace):
-        cli.add_command(command)
-
-
-_attach_adapter_commands()
 
 
 def main(argv=None) -> None:

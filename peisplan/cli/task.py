@@ -49,13 +49,6 @@ def parse_configs_per_action(value):
     return r
 
 
-def wants_task(sc, goal, tasks) -> bool:
-    """Is this ``plan`` call about a task? (--task given, or a scenario with a task and no goal.)"""
-    if tasks:
-        return True
-    return not goal and sc is not None and sc.goal is None and bool(sc.tasks)
-
-
 def read_tasks(sc, tasks) -> list:
     """The task formulas with their texts: from --task, else from the scenario."""
     if tasks:
