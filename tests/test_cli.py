@@ -24,7 +24,8 @@ def write(tmp_path, name, text, mode="w"):
 
 
 def test_plan_json_shape(capsys):
-    code, out, err = run(capsys, "plan", "--domain", DOOR, "--state", DOOR_STATE, "--goal", "(do-cross-door pippi door1)")
+    code, out, err = run(capsys, "plan", "--domain", DOOR, "--state", DOOR_STATE,
+                         "--goal", "(do-cross-door pippi door1)")
     assert code == 0 and err == ""
     result = json.loads(out)
     assert set(result) == {"goal", "configurations", "stats"}
@@ -42,7 +43,8 @@ def test_plan_is_byte_for_byte_deterministic(capsys):
 
 
 def test_no_configuration_exits_1_with_reason(capsys):
-    code, out, err = run(capsys, "plan", "--domain", DOOR, "--state", DOOR_STATE, "--goal", "(do-cross-door emil door1)")
+    code, out, err = run(capsys, "plan", "--domain", DOOR, "--state", DOOR_STATE,
+                         "--goal", "(do-cross-door emil door1)")
     assert code == 1
     result = json.loads(out)
     assert result["configurations"] == [] and "do-cross-door emil door1" in result["reason"]
@@ -64,7 +66,8 @@ def test_text_and_dot_formats(capsys, tmp_path):
 BAD_DOMAINS = {
     "syntax": ("(functionality :name (cam ?r ?id)\n  :output (((image ?r) image))", "unclosed"),
     "unknown-name": ("(method :name (m ?r)\n  :body ((?f (nothing ?r))))", "nothing"),
-    "unbound": ("(functionality :name (cam ?r ?id)\n  :precond ((light ?rm)\n   (not (dark ?x))))", "unbound variable ?x"),
+    "unbound": ("(functionality :name (cam ?r ?id)\n  :precond ((light ?rm)\n   (not (dark ?x))))",
+                "unbound variable ?x"),
     "few-params": ("(functionality :name (cam ?r))", "at least 2 parameters"),
     "unknown-field": ("(functionality :name (cam ?r ?id) :colour red)", "unknown field :colour"),
     "negative-cost": ("(functionality :name (cam ?r ?id) :cost -3)", "at least 0"),
@@ -110,7 +113,8 @@ def test_bad_states_get_one_located_line_and_exit_2(capsys, tmp_path, case):
 
 def test_binary_missing_and_directory_files(capsys, tmp_path):
     binary = write(tmp_path, "b.dom", b"\x89PNG\x00\x01", mode="wb")
-    for path, words in ((binary, "binary"), (str(tmp_path / "missing.dom"), "no such file"), (str(tmp_path), "directory")):
+    for path, words in ((binary, "binary"), (str(tmp_path / "missing.dom"), "no such file"),
+                        (str(tmp_path), "directory")):
         code, _, err = run(capsys, "plan", "--domain", path, "--state", DOOR_STATE, "--goal", "(x)")
         assert code == 2 and LOCATED.match(err) and words in err, err
 

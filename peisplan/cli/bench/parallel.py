@@ -94,7 +94,7 @@ def domain_and_state(instances, state):
         seen.add(f.name)
         typ, robot, ident = f.name
 
-        def text(term):
+        def text(term, robot=robot):
             return term_str(_lift(term, robot))
 
         fields = [f":name ({typ} ?r ?id)", f":cost {f.cost}"]
