@@ -61,6 +61,13 @@ def _problem(scenario, domain_files, state_files):
     return sc, domain, state
 
 
+def wants_task(sc, goal, tasks) -> bool:
+    """Is this ``plan`` call about a task? (--task given, or a scenario with a task and no goal.)"""
+    if tasks:
+        return True
+    return not goal and sc is not None and sc.goal is None and bool(sc.tasks)
+
+
 #: The adapter commands, imported when used; the summary is what ``peisplan --help`` shows for each.
 ADAPTER_COMMANDS = {
     "agent": LazyCommand("peisplan.fabric_zenoh.cli:agent_command",
@@ -108,6 +115,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
     (Chapter 5)."""
     from ..lang.files import read_goal
+    from ..lang.lint import is_recursive
     from ..lang.terms import term_str
     from ..planning.config_planner import SearchStats, plan_configurations
     from .render import configuration_dot, configuration_text, configuration_to_json, dumps
@@ -137,7 +145,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
         raise InputError("no goal: give --goal TERM or a scenario with a goal")
     _check_goal_at(goal_term, domain, Pos("--goal", 1, 1) if goal else sc.goal_pos)
     limit = None if all_ else (top or 1)
-    if limit is None and max_functionalities is None and _recursive(domain):
+    if limit is None and max_functionalities is None and is_recursive(domain):
         raise InputError("the domain's methods recurse: --all needs --max-functionalities N")
     stats = SearchStats()
     configs = plan_configurations(domain, state, goal_term, top=limit, max_functionalities=max_functionalities,
@@ -158,19 +166,6 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
         _emit("".join(configuration_dot(c, f"configuration {i + 1}") for i, c in enumerate(configs)), out)
     if not configs:
         raise UnsolvableError(result["reason"])
-
-
-def wants_task(sc, goal, tasks) -> bool:
-    """Is this ``plan`` call about a task? (--task given, or a scenario with a task and no goal.)"""
-    if tasks:
-        return True
-    return not goal and sc is not None and sc.goal is None and bool(sc.tasks)
-
-
-def _recursive(domain) -> bool:
-    from ..lang.lint import is_recursive
-
-    return is_recursive(domain)
 
 
 @cli.command()
