@@ -16,16 +16,14 @@ from peisplan.cli.lazy import LazyCommand, LazyGroup
 WIDTHS = (50, 78, 120)
 
 
-def _paragraph(text: str) -> str:
-    return " ".join(text.split("\n\n")[0].split())
-
-
 @pytest.mark.parametrize("name", sorted(app.ADAPTER_COMMANDS))
 def test_each_lazy_command_loads_and_its_summary_is_its_help(name):
     lazy = app.ADAPTER_COMMANDS[name]
     command = LazyGroup(lazy_commands={name: lazy}).load(name)
-    assert command.name == name and not command.hidden and command.short_help is None
-    assert _paragraph(lazy.summary) == _paragraph(command.help)
+    stand_in = click.Command(name, help=lazy.summary)
+    assert command.name == name and not command.hidden and not command.deprecated
+    for limit in range(20, 200, 7):
+        assert stand_in.get_short_help_str(limit) == command.get_short_help_str(limit)
 
 
 @pytest.mark.parametrize("width", WIDTHS)
