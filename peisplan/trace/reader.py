@@ -15,7 +15,7 @@ from typing import Any
 
 from mcap.records import Channel, Header, Message, Metadata, Schema
 
-from . import schemas
+from . import schemas, values
 from .errors import TraceError
 from .mcapio import METADATA_NAME, measure, scan_records
 from .simtime import from_stamp, to_seconds
@@ -67,7 +67,11 @@ class Activity:
 
 @dataclass(frozen=True)
 class ChannelSample:
-    """A ``/peisplan/channels`` message (``source``/``target`` are the ``from``/``to`` fields)."""
+    """A ``/peisplan/channels`` message (``source``/``target`` are the ``from``/``to`` fields).
+
+    ``value`` is the sampled value itself, whether the trace stores it typed (``values``) or, as
+    traces written before typed values did, as plain JSON.
+    """
 
     t: float
     source: str
@@ -154,12 +158,12 @@ class TraceInfo:
 
 
 def _decode_metadata(path: str, record: Metadata) -> tuple[str, dict[str, Any], str]:
-    values = record.metadata
+    entries = record.metadata
     try:
-        extra = json.loads(values.get("metadata", "{}"))
+        extra = json.loads(entries.get("metadata", "{}"))
     except json.JSONDecodeError:
         raise TraceError(path, "corrupt peisplan metadata record") from None
-    return values.get("scenario", ""), extra, values.get("format", "")
+    return entries.get("scenario", ""), extra, entries.get("format", "")
 
 
 def read_info(path: str | os.PathLike[str]) -> TraceInfo:
@@ -215,7 +219,7 @@ def _activity(m: TraceMessage) -> Activity:
 
 def _sample(m: TraceMessage) -> ChannelSample:
     d = m.data
-    return ChannelSample(m.t, d["from"], d["to"], d["desc"], d["dom"], d.get("value"))
+    return ChannelSample(m.t, d["from"], d["to"], d["desc"], d["dom"], values.decode(d.get("value")))
 
 
 def _xyz(v: Mapping[str, float]) -> tuple[float, float, float]:

@@ -1,11 +1,14 @@
 """Topic names and the JSON Schemas of peisplan's own trace channels.
 
 Every channel in a trace carries JSON with a ``jsonschema`` schema, so Foxglove and ``mcap info``
-can show the fields without peisplan installed.
+can show the fields without peisplan installed. Every field has a single JSON type (Foxglove's
+JSON-Schema reader skips a whole topic over one untyped field); a channel sample's value is typed
+by ``values``.
 """
 
 from __future__ import annotations
 
+from . import values
 from .events import EVENT_TYPES
 
 EVENTS_TOPIC = "/peisplan/events"
@@ -66,7 +69,7 @@ CHANNEL_SCHEMA = {
         "to": {"type": "string", "description": "Consuming port, device/instance"},
         "desc": {"type": "string", "description": "Information description, e.g. (pos pippi door)"},
         "dom": {"type": "string", "description": "Information domain, e.g. real-coordinates"},
-        "value": {"description": "The sampled value (any JSON)"},
+        "value": values.SCHEMA,
     },
     "required": ["t", "from", "to", "desc", "dom", "value"],
     "additionalProperties": False,

@@ -17,7 +17,7 @@ from types import FrameType
 from typing import Any
 
 from . import foxglove_schemas as fox
-from . import schemas
+from . import schemas, values
 from .errors import TraceError
 from .events import validate_event
 from .mcapio import DEFAULT_CHUNK_SIZE, FORMAT, METADATA_NAME, DurableStream, make_writer
@@ -61,6 +61,7 @@ class TraceWriter:
         self._flush_every_ns = to_ns(flush_every)
         self._last_flush_ns = 0
         self._sequence: dict[str, int] = {}
+        self._snapshot_ids: list[str] = []
         self._closed = False
         self._busy = False
         self._pending_signal: tuple[int, FrameType | None] | None = None
@@ -127,9 +128,12 @@ class TraceWriter:
 
     def channel_sample(self, t: float, *, source: str, target: str, desc: str, dom: str,
                        value: Any) -> None:
-        """A sample of the data on a channel (``/peisplan/channels``, fields ``from``/``to``)."""
+        """A sample of the data on a channel (``/peisplan/channels``, fields ``from``/``to``).
+
+        ``value`` is any JSON value; it is written in its typed form (``peisplan.trace.values``).
+        """
         self._write(schemas.CHANNELS_TOPIC, t, {
-            "t": t, "from": source, "to": target, "desc": desc, "dom": dom, "value": value,
+            "t": t, "from": source, "to": target, "desc": desc, "dom": dom, "value": values.encode(value),
         })
 
     def pose(self, t: float, robot: str, position: Sequence[float],
