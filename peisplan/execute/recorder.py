@@ -2,17 +2,19 @@
 
 Everything is stamped with simulated time, so two runs with the same scenario, seed and step
 record the same events. The scene (walls, furniture, devices, persons, objects, robot bodies)
-goes to ``/scene`` in Foxglove's schema, robot poses to ``/tf``, progress lines to ``/log``.
+goes to ``/scene`` in Foxglove's schema, complete in every message so that a viewer that seeks
+shows all of it; robot poses go to ``/tf``, progress lines to ``/log``.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from ..trace import scene as fx
 
 POSE_PERIOD = 0.2        # s between /tf samples
-SCENE_PERIOD = 1.0       # s between checks for changed scene entities
+SCENE_PERIOD = 1.0       # s between complete scene snapshots (one in every period of simulated time)
 SAMPLE_PERIOD = 1.0      # s between samples of one channel
 
 
@@ -37,7 +39,6 @@ class Recorder:
         self.messages = 0
         self._next_pose = 0.0
         self._next_scene = 0.0
-        self._scene: dict[str, dict] = {}
 
     # -- events and activity ----------------------------------------------------------------
 
@@ -71,7 +72,7 @@ class Recorder:
     # -- the world ---------------------------------------------------------------------------
 
     def world(self, t: float, world) -> None:
-        """Robot poses every POSE_PERIOD, changed scene entities every SCENE_PERIOD."""
+        """Robot poses every POSE_PERIOD; the complete scene once in every SCENE_PERIOD of simulated time."""
         if self.writer is None:
             return
         if t + 1e-9 >= self._next_pose:
@@ -82,17 +83,9 @@ class Recorder:
                 self.writer.pose(t, robot, (x, y, z), fx.yaw_quaternion(th))
                 self.messages += 1
         if t + 1e-9 >= self._next_scene:
-            self._next_scene = t + SCENE_PERIOD
-            self._update_scene(t, world)
-
-    def _update_scene(self, t: float, world) -> None:
-        entities = scene_entities(world)
-        changed = [e for key, e in entities.items() if self._scene.get(key) != e]
-        gone = [{"type": 0, "id": key} for key in self._scene if key not in entities]
-        if changed or gone:
-            self.writer.scene(t, changed, gone)
+            self._next_scene = (math.floor(t / SCENE_PERIOD + 1e-9) + 1) * SCENE_PERIOD
+            self.writer.scene_snapshot(t, scene_entities(world).values())
             self.messages += 1
-        self._scene = entities
 
 
 def scene_entities(world) -> dict[str, dict]:

@@ -23,9 +23,11 @@ POSE_PERIOD = 0.5
 
 
 def write_scene(w: TraceWriter, t: float = 0.0) -> None:
-    """Walls, the fridge and the two robots of the synthetic apartment."""
+    """Walls, the fridge and the two robots of the synthetic apartment: the complete scene, which
+    never changes here (the robots follow ``/tf``), so one snapshot serves a viewer seeking anywhere.
+    The executor, whose scene does change, writes a snapshot every simulated second."""
     grey, white = (0.75, 0.75, 0.75, 1.0), (0.95, 0.95, 0.95, 1.0)
-    w.scene(t, [
+    w.scene_snapshot(t, [
         scene.entity("walls", cubes=[
             scene.cube((0.0, 2.5, 1.0), (8.0, 0.1, 2.0), grey),
             scene.cube((0.0, -2.5, 1.0), (8.0, 0.1, 2.0), grey),

@@ -159,6 +159,22 @@ class TraceWriter:
             "entities": [{"timestamp": ts, **e} for e in entities],
         })
 
+    def scene_snapshot(self, t: float, entities: Iterable[Mapping[str, Any]]) -> None:
+        """The complete scene on ``/scene``: every entity that exists at ``t``.
+
+        A viewer that seeks clears its scene and loads only the latest ``/scene`` message, so each
+        snapshot holds every entity; entities of the previous snapshot that are gone are deleted
+        (``MATCHING_ID``) for a viewer that plays through.
+        """
+        entities = list(entities)
+        ids = [e["id"] for e in entities]
+        if len(set(ids)) != len(ids):
+            raise ValueError("scene entity ids must be unique within a snapshot")
+        present = set(ids)
+        gone = [{"type": 0, "id": i} for i in self._snapshot_ids if i not in present]
+        self.scene(t, entities, gone)
+        self._snapshot_ids = ids
+
     def log(self, t: float, message: str, *, level: str = "info", name: str = "peisplan",
             file: str = "", line: int = 0) -> None:
         """A ``foxglove.Log`` line on ``/log``; ``level`` is debug, info, warning, error or fatal."""
