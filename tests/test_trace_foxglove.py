@@ -28,6 +28,7 @@ from peisplan.trace import TraceWriter, iter_messages, read_trace, recover, scen
 from peisplan.trace import foxglove_schemas as fox
 from peisplan.trace.cli import trace as trace_cli
 from peisplan.trace.gantt import gantt
+from peisplan.trace.mcapio import chunk_compression
 from peisplan.trace.rosbag import export_rosbag
 from peisplan.trace.synthetic import write_synthetic_run, write_synthetic_trace
 from peisplan.trace.writer import encode
@@ -253,6 +254,23 @@ def test_snapshots_delete_what_is_gone_and_refuse_duplicate_ids(fresh: dict[str,
     wall = scene.entity("wall")
     with TraceWriter(tmp_path / "dup.mcap", scenario="dup") as w, pytest.raises(ValueError, match="unique"):
         w.scene_snapshot(0.0, [wall, wall])
+
+
+def _compressions(path: Path) -> set[str]:
+    with open(path, "rb") as f:
+        return {c.compression for c in make_reader(f).get_summary().chunk_indexes}
+
+
+def test_executed_traces_have_zstd_chunks_and_recovery_keeps_them(fresh: dict[str, Path], tmp_path: Path) -> None:
+    assert _compressions(fresh["exp8"]) == {"zstd"} and chunk_compression(fresh["exp8"]) == "zstd"
+    assert _compressions(fresh["synthetic"]) == {""} and chunk_compression(fresh["synthetic"]) == "none"
+    out = tmp_path / "recovered.mcap"
+    assert recover(fresh["exp8"], out).messages == read_trace(fresh["exp8"]).message_count
+    assert _compressions(out) == {"zstd"}
+    assert [m.data for m in iter_messages(out)] == [m.data for m in iter_messages(fresh["exp8"])]
+    with pytest.raises(ValueError, match="compression"):
+        TraceWriter(tmp_path / "x.mcap", scenario="x", compression="gzip")
+    assert not (tmp_path / "x.mcap").exists()
 
 
 # ---------------------------------------------------------------- typed channel values

@@ -39,7 +39,8 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
                     "scenario": execution.name}
         if fabric != "inprocess":
             metadata["fabric"] = fabric
-        writer = TraceWriter(trace, scenario=execution.name, metadata=metadata)
+        # zstd: a run writes a complete scene snapshot every simulated second (docs/traces.md)
+        writer = TraceWriter(trace, scenario=execution.name, metadata=metadata, compression="zstd")
     started = time.perf_counter()
     try:
         session = open_session(execution, writer=writer, progress=progress)

@@ -1,8 +1,8 @@
 """MCAP plumbing shared by the writer, the reader and recovery.
 
 Writing: a file stream that hands every write to the OS immediately, and an ``mcap`` writer with
-fixed settings (small uncompressed chunks, fixed header strings) so traces are crash-tolerant and
-byte-identical for identical inputs.
+fixed settings (small chunks, uncompressed or zstd/lz4 at the library's default level, fixed
+header strings) so traces are crash-tolerant and byte-identical for identical inputs.
 
 Reading: the ``mcap`` reader needs a footer and trusts record lengths; a trace cut off by SIGKILL
 has neither guarantee. ``scan_records`` first walks the record framing to find where the last
@@ -32,8 +32,11 @@ LIBRARY = "peisplan.trace/1"
 FORMAT = "peisplan-trace/1"
 METADATA_NAME = "peisplan"
 DEFAULT_CHUNK_SIZE = 4096
+COMPRESSIONS = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}
+"""Chunk compression by name; MCAP records ``""`` for ``none``."""
 
 _FRAME = struct.Struct("<BQ")
+_CHUNK_FIXED = struct.Struct("<QQQI")       # start, end, uncompressed size, uncompressed CRC
 
 
 class DurableStream:
@@ -62,12 +65,14 @@ class DurableStream:
 
 
 def make_writer(stream: DurableStream, chunk_size: int = DEFAULT_CHUNK_SIZE, *,
-                profile: str = PROFILE, library: str = LIBRARY) -> Writer:
+                profile: str = PROFILE, library: str = LIBRARY, compression: str = "none") -> Writer:
     """An mcap ``Writer`` with peisplan's fixed settings, already started."""
+    if compression not in COMPRESSIONS:
+        raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}, got {compression!r}")
     writer = Writer(
         stream,
         chunk_size=chunk_size,
-        compression=CompressionType.NONE,
+        compression=COMPRESSIONS[compression],
         index_types=IndexType.ALL,
         use_chunking=True,
         use_statistics=True,
@@ -118,6 +123,24 @@ def measure(path: str | os.PathLike[str]) -> Extent:
         raise TraceError(path, "is a directory, not a trace file") from None
     except PermissionError:
         raise TraceError(path, "permission denied") from None
+
+
+def chunk_compression(path: str | os.PathLike[str], extent: Extent | None = None) -> str:
+    """The compression of the first chunk of ``path`` by name (``none`` if it has no chunk)."""
+    extent = extent or measure(path)
+    names = {"": "none", "zstd": "zstd", "lz4": "lz4"}
+    with open(path, "rb") as f:
+        pos = len(MAGIC)
+        f.seek(pos)
+        while pos + _FRAME.size <= extent.usable_bytes:
+            opcode, length = _FRAME.unpack(f.read(_FRAME.size))
+            if opcode == Opcode.CHUNK and length >= _CHUNK_FIXED.size + 4:
+                f.read(_CHUNK_FIXED.size)
+                size = struct.unpack("<I", f.read(4))[0]
+                return names.get(f.read(size).decode("utf-8", "replace"), "none")
+            pos += _FRAME.size + length
+            f.seek(pos)
+    return "none"
 
 
 class _Prefix:

@@ -2,7 +2,8 @@
 
 Such a file has its header, metadata and every chunk that was closed before the kill, but no
 summary or footer, so seeking readers (Foxglove, ``mcap info``) refuse it. Recovery copies every
-complete record into a new file written with the same settings and closes it properly.
+complete record into a new file written with the same settings (and the same chunk compression)
+and closes it properly.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 from mcap.records import Attachment, Channel, Header, Message, Metadata, Schema
 
 from .errors import TraceError
-from .mcapio import DurableStream, Extent, make_writer, measure, scan_records
+from .mcapio import DurableStream, Extent, chunk_compression, make_writer, measure, scan_records
 from .simtime import to_seconds
 
 
@@ -57,7 +58,8 @@ def _copy(src: str, extent: Extent, stream: DurableStream) -> tuple[int, int, in
     header = next(records, None)
     if not isinstance(header, Header):
         raise TraceError(src, "no MCAP header record, nothing to recover")
-    writer = make_writer(stream, profile=header.profile, library=header.library)
+    writer = make_writer(stream, profile=header.profile, library=header.library,
+                         compression=chunk_compression(src, extent))
     schema_ids: dict[int, int] = {0: 0}
     channel_ids: dict[int, int] = {}
     messages, last = 0, None

@@ -20,7 +20,7 @@ from . import foxglove_schemas as fox
 from . import schemas, values
 from .errors import TraceError
 from .events import validate_event
-from .mcapio import DEFAULT_CHUNK_SIZE, FORMAT, METADATA_NAME, DurableStream, make_writer
+from .mcapio import COMPRESSIONS, DEFAULT_CHUNK_SIZE, FORMAT, METADATA_NAME, DurableStream, make_writer
 from .scene import IDENTITY, quaternion, vector
 from .simtime import stamp, to_ns
 
@@ -44,7 +44,8 @@ class TraceWriter:
     as before: SIGINT's previous handler runs (normally raising ``KeyboardInterrupt``), a default
     handler becomes ``SystemExit(128 + signum)`` so that ``finally`` blocks still run.
 
-    ``chunk_size`` bounds, in bytes, what a SIGKILL can lose; ``flush_every`` (simulated seconds)
+    ``chunk_size`` bounds, in bytes of messages, what a SIGKILL can lose; ``compression`` (``none``,
+    ``zstd`` or ``lz4``) compresses each chunk, which suits long runs; ``flush_every`` (simulated seconds)
     also closes the chunk in progress once that much simulated time has passed since the last
     flush, which bounds the loss in time for slow message rates without making output depend on
     the wall clock.
@@ -55,7 +56,9 @@ class TraceWriter:
     def __init__(self, path: str | os.PathLike[str], *, scenario: str,
                  metadata: Mapping[str, Any] | None = None,
                  chunk_size: int = DEFAULT_CHUNK_SIZE, flush_every: float = 1.0,
-                 handle_signals: bool = True) -> None:
+                 handle_signals: bool = True, compression: str = "none") -> None:
+        if compression not in COMPRESSIONS:
+            raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}, got {compression!r}")
         self.path = os.fspath(path)
         self.scenario = scenario
         self._flush_every_ns = to_ns(flush_every)
@@ -71,7 +74,7 @@ class TraceWriter:
         except OSError as exc:
             raise TraceError(self.path, exc.strerror or str(exc)) from None
         try:
-            self._mcap = make_writer(self._stream, chunk_size)
+            self._mcap = make_writer(self._stream, chunk_size, compression=compression)
             self._mcap.add_metadata(METADATA_NAME, {
                 "format": FORMAT,
                 "scenario": scenario,
