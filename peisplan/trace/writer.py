@@ -17,10 +17,10 @@ from types import FrameType
 from typing import Any
 
 from . import foxglove_schemas as fox
-from . import schemas
+from . import schemas, values
 from .errors import TraceError
 from .events import validate_event
-from .mcapio import DEFAULT_CHUNK_SIZE, FORMAT, METADATA_NAME, DurableStream, make_writer
+from .mcapio import COMPRESSIONS, DEFAULT_CHUNK_SIZE, FORMAT, METADATA_NAME, DurableStream, make_writer
 from .scene import IDENTITY, quaternion, vector
 from .simtime import stamp, to_ns
 
@@ -44,7 +44,8 @@ class TraceWriter:
     as before: SIGINT's previous handler runs (normally raising ``KeyboardInterrupt``), a default
     handler becomes ``SystemExit(128 + signum)`` so that ``finally`` blocks still run.
 
-    ``chunk_size`` bounds, in bytes, what a SIGKILL can lose; ``flush_every`` (simulated seconds)
+    ``chunk_size`` bounds, in bytes of messages, what a SIGKILL can lose; ``compression`` (``none``,
+    ``zstd`` or ``lz4``) compresses each chunk, which suits long runs; ``flush_every`` (simulated seconds)
     also closes the chunk in progress once that much simulated time has passed since the last
     flush, which bounds the loss in time for slow message rates without making output depend on
     the wall clock.
@@ -55,12 +56,15 @@ class TraceWriter:
     def __init__(self, path: str | os.PathLike[str], *, scenario: str,
                  metadata: Mapping[str, Any] | None = None,
                  chunk_size: int = DEFAULT_CHUNK_SIZE, flush_every: float = 1.0,
-                 handle_signals: bool = True) -> None:
+                 handle_signals: bool = True, compression: str = "none") -> None:
+        if compression not in COMPRESSIONS:
+            raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}, got {compression!r}")
         self.path = os.fspath(path)
         self.scenario = scenario
         self._flush_every_ns = to_ns(flush_every)
         self._last_flush_ns = 0
         self._sequence: dict[str, int] = {}
+        self._snapshot_ids: list[str] = []
         self._closed = False
         self._busy = False
         self._pending_signal: tuple[int, FrameType | None] | None = None
@@ -70,7 +74,7 @@ class TraceWriter:
         except OSError as exc:
             raise TraceError(self.path, exc.strerror or str(exc)) from None
         try:
-            self._mcap = make_writer(self._stream, chunk_size)
+            self._mcap = make_writer(self._stream, chunk_size, compression=compression)
             self._mcap.add_metadata(METADATA_NAME, {
                 "format": FORMAT,
                 "scenario": scenario,
@@ -127,9 +131,12 @@ class TraceWriter:
 
     def channel_sample(self, t: float, *, source: str, target: str, desc: str, dom: str,
                        value: Any) -> None:
-        """A sample of the data on a channel (``/peisplan/channels``, fields ``from``/``to``)."""
+        """A sample of the data on a channel (``/peisplan/channels``, fields ``from``/``to``).
+
+        ``value`` is any JSON value; it is written in its typed form (``peisplan.trace.values``).
+        """
         self._write(schemas.CHANNELS_TOPIC, t, {
-            "t": t, "from": source, "to": target, "desc": desc, "dom": dom, "value": value,
+            "t": t, "from": source, "to": target, "desc": desc, "dom": dom, "value": values.encode(value),
         })
 
     def pose(self, t: float, robot: str, position: Sequence[float],
@@ -154,6 +161,22 @@ class TraceWriter:
             "deletions": [{"timestamp": ts, **d} for d in deletions],
             "entities": [{"timestamp": ts, **e} for e in entities],
         })
+
+    def scene_snapshot(self, t: float, entities: Iterable[Mapping[str, Any]]) -> None:
+        """The complete scene on ``/scene``: every entity that exists at ``t``.
+
+        A viewer that seeks clears its scene and loads only the latest ``/scene`` message, so each
+        snapshot holds every entity; entities of the previous snapshot that are gone are deleted
+        (``MATCHING_ID``) for a viewer that plays through.
+        """
+        entities = list(entities)
+        ids = [e["id"] for e in entities]
+        if len(set(ids)) != len(ids):
+            raise ValueError("scene entity ids must be unique within a snapshot")
+        present = set(ids)
+        gone = [{"type": 0, "id": i} for i in self._snapshot_ids if i not in present]
+        self.scene(t, entities, gone)
+        self._snapshot_ids = ids
 
     def log(self, t: float, message: str, *, level: str = "info", name: str = "peisplan",
             file: str = "", line: int = 0) -> None:
