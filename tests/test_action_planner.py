@@ -18,17 +18,11 @@ from peisplan.lang.formulas import holds
 from peisplan.lang.model import Domain
 from peisplan.lang.parser import parse_domain, parse_formula, parse_state
 from peisplan.lang.reader import read_one
-from peisplan.planning.action_planner import (
-    INF,
-    ActionPlanner,
-    HMax,
-    PlanningTimeout,
-    Successors,
-    advance,
-    applicable_actions,
-    resources_at_max,
-    state_key,
-)
+from peisplan.planning.action_planner import ActionPlanner
+from peisplan.planning.actions import Successors, advance, applicable_actions, resources_at_max, state_key
+from peisplan.planning.heuristics import admissible_heuristics, make_heuristic
+from peisplan.planning.heuristics.hmax import HMax
+from peisplan.planning.search import INF, PlanningTimeout
 
 # --------------------------------------------------------------------------- random domains
 
@@ -182,19 +176,20 @@ def check_plan(domain, state, task, plan):
 
 # --------------------------------------------------------------------------- properties
 
+@pytest.mark.parametrize("heuristic", admissible_heuristics())
 @settings(max_examples=50)
 @given(any_problems(costs=(1,)))
-def test_unit_cost_plans_are_shortest_and_h_is_admissible_and_consistent(problem):
+def test_unit_cost_plans_are_shortest_and_h_is_admissible_and_consistent(heuristic, problem):
     domain, state, task, _ = problem
     states, edges = explore(domain, state)
     dist = cost_to_go(states, edges, task)
-    h = HMax(domain, state, task)
+    h = make_heuristic(heuristic, domain, state, task)
     for k, s in states.items():
         hs = h(s)
         assert hs <= dist.get(k, INF), "h_max overestimates"
         for a, t in edges[k]:
             assert hs <= a.cost + h(states[t]), "h_max is not consistent"
-    planner = ActionPlanner(domain, state, task, max_length=len(states))
+    planner = ActionPlanner(domain, state, task, max_length=len(states), heuristic=heuristic)
     plan = planner.plan()
     root = state_key(state)
     if root not in dist:

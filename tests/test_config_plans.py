@@ -18,9 +18,12 @@ from hypothesis import strategies as st
 from peisplan.lang.formulas import holds
 from peisplan.lang.parser import parse_domain, parse_formula, parse_state
 from peisplan.lang.reader import read_one
-from peisplan.planning.action_planner import INF, ActionPlanner, advance, applicable_actions, state_key
+from peisplan.planning.action_planner import ActionPlanner
+from peisplan.planning.actions import advance, applicable_actions, state_key
 from peisplan.planning.config_planner import plan_configurations
-from peisplan.planning.config_plans import ConfigurationGenerator, TaskStats, generate_configuration_plan, plan_task
+from peisplan.planning.config_plans import ConfigurationGenerator, generate_configuration_plan, plan_task
+from peisplan.planning.results import TaskStats
+from peisplan.planning.search import INF
 
 CONFIG_DOMAIN = """
 (functionality :name (odo ?r ?id) :output (((pose ?r) pose)) :resource ((re odo ?r ?id)) :cost 30

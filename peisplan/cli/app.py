@@ -12,10 +12,23 @@ from ..lang.lint import check_domain, check_state, is_recursive
 from ..lang.scenario import load_scenario
 from ..lang.terms import term_str
 from ..planning.config_planner import SearchStats, check_goal, plan_configurations
+from ..planning.heuristics import heuristic_names
 from .render import configuration_dot, configuration_text, configuration_to_json, dumps
 
 EXIT_UNSOLVABLE = 1
 EXIT_BAD_INPUT = 2
+
+
+class RegisteredChoice(click.Choice):
+    """A choice among the names a registry has when the command runs (not when it was defined)."""
+
+    def __init__(self, names) -> None:
+        self._names = names
+        self.case_sensitive = True
+
+    @property
+    def choices(self):
+        return self._names()
 
 
 def _emit(text: str, out: str | None) -> None:
@@ -79,8 +92,10 @@ def cli():
               "configuration size (Theorem 5.8).")
 @click.option("--timeout", type=click.FloatRange(min=0, min_open=True), help="Seconds (default 60).")
 @click.option("--parallel", is_flag=True, help="Also merge the plan into a parallel schedule (Chapter 6).")
+@click.option("--heuristic", type=RegisteredChoice(heuristic_names),
+              help="Heuristic of the action planner, by registered name (default hmax).")
 def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out, tasks, mode,
-         configs_per_action, max_length, iterative_deepening, timeout, parallel):
+         configs_per_action, max_length, iterative_deepening, timeout, parallel, heuristic):
     """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
     (Chapter 5)."""
     from . import task as task_cli
@@ -92,7 +107,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     sc, domain, state = _problem(scenario, domain_files, state_files)
     task_options = {"mode": mode, "configs_per_action": configs_per_action, "max_length": max_length,
                     "iterative_deepening": iterative_deepening or None, "timeout": timeout,
-                    "parallel": parallel or None}
+                    "parallel": parallel or None, "heuristic": heuristic}
     if task_cli.wants_task(sc, goal, tasks):
         if top is not None or all_:
             raise InputError("--top and --all apply to --goal, not to a task")

@@ -7,9 +7,14 @@ JSON (keys fixed by the configuration-plan issue; extra keys added)::
     {"task", "mode", "actions": ["(goto pippi kitchen)", …],
      "steps": [{"action", "configuration": CONFIG | null, "alternatives": [CONFIG…],
                 "state": [facts before the step]}],
-     "cost", "configuration_cost", "failures": [{"action", "position", "plan", "reason"}],
+     "cost", "configuration_cost", "failures": [{"action", "position", "plan", "reason", "kind"}],
      "stats": {"action_plans", "configurations_generated", "seconds", …},
+     "status",
      "reason"}                                   # only when there is no configuration plan
+
+``status`` is one of :class:`peisplan.planning.results.Status` (``optimal``, ``unsolvable``,
+``bound_exhausted``, ``no_configuration``, ``timeout`` …), a failure's ``kind`` one of
+:class:`peisplan.planning.results.FailureKind`; ``reason`` is the text for people.
 
 ``cost`` is the action plan's cost (the sum of the actions' ``:cost``), ``configuration_cost`` the
 sum of the chosen configurations' costs. ``state`` is the state the step's configuration was
@@ -24,9 +29,12 @@ from ..errors import InputError, UnsolvableError
 from ..lang.files import read_task
 from ..lang.formulas import formula_term
 from ..lang.terms import term_str
-from ..planning.action_planner import DEFAULT_MAX_LENGTH, advance
+from ..planning.action_planner import DEFAULT_MAX_LENGTH
+from ..planning.actions import advance
 from ..planning.config_plans import DEFAULT_CONFIGS_PER_ACTION, MODES, plan_task
+from ..planning.heuristics import DEFAULT_HEURISTIC, heuristic_names
 from ..planning.parallel import DEFAULT_MAX_ALTERNATIVES, actions_from_steps
+from ..planning.results import Status
 from ..planning.schedule import merged_schedule
 from .render import _num, configuration_dot, configuration_to_json, dumps, gantt_text, schedule_to_json
 
@@ -64,8 +72,8 @@ def read_tasks(sc, tasks) -> list:
 
 
 def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, max_length=None,
-             max_functionalities=None, iterative_deepening=False, timeout=None, parallel=False, fmt="json", emit,
-             out=None) -> None:
+             max_functionalities=None, iterative_deepening=False, timeout=None, parallel=False, heuristic=None,
+             fmt="json", emit, out=None) -> None:
     """Plan the task(s) and print the result; raise :class:`UnsolvableError` when there is no plan.
 
     Several tasks are planned one after the other, each from the state the previous plans reach,
@@ -77,6 +85,9 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     mode = mode or "loose"
     if mode not in MODES:
         raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
+    heuristic = heuristic or DEFAULT_HEURISTIC
+    if heuristic not in heuristic_names():
+        raise InputError(f"--heuristic must be one of {', '.join(heuristic_names())}, got {heuristic!r}")
     parallel = parallel or len(found) > 1
     if parallel and mode == "independent":
         raise InputError("a parallel schedule merges configurations: --mode independent leaves them to "
@@ -92,7 +103,7 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     for task, _ in found:
         result = plan_task(domain, current, task, mode=mode, configs_per_action=r, max_length=m,
                            max_functionalities=max_functionalities, iterative_deepening=iterative_deepening,
-                           timeout=limit)
+                           timeout=limit, heuristic=heuristic)
         results.append(result)
         if not result.ok:
             break
@@ -111,7 +122,7 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
         text += gantt_text(schedule) + "\n"
         if not schedule.complete or schedule.task_reached is False:
             ok, reason = False, f"the merged schedule does not finish: {schedule.reason}"
-            output["reason"] = reason
+            output["status"], output["reason"] = Status.SCHEDULE_INCOMPLETE.value, reason
     if fmt == "json":
         emit(dumps(output), out)
     elif fmt == "text":
@@ -137,6 +148,7 @@ def _several_to_json(results, mode) -> dict:
         "steps": [s for p in parts for s in p["steps"]],
         "cost": _num(sum(p["cost"] for p in parts)) if all(p["cost"] is not None for p in parts) else None,
         "stats": stats,
+        "status": _combined_status(Status(p["status"]) for p in parts).value,
         "tasks": parts,
     }
     failed = [p for p in parts if "reason" in p]
@@ -144,6 +156,15 @@ def _several_to_json(results, mode) -> dict:
         out["steps"] = []
         out["reason"] = failed[0]["reason"]
     return out
+
+
+def _combined_status(statuses) -> Status:
+    """The first failure's status; else optimal only if every part is."""
+    statuses = list(statuses)
+    failed = [s for s in statuses if not s.solved]
+    if failed:
+        return failed[0]
+    return Status.OPTIMAL if all(s is Status.OPTIMAL for s in statuses) else Status.SOLVED
 
 
 def _recursive(domain) -> bool:
@@ -178,14 +199,15 @@ def result_to_json(result) -> dict:
         stats["iterative_deepening"] = st.deepening
     out = {
         "task": task_text(result.task),
-        "mode": result.mode,
+        "mode": str(result.mode),
         "actions": [str(a) for a in result.actions],
         "steps": steps,
         "cost": _num(result.cost) if result.cost is not None else None,
         "configuration_cost": _num(result.configuration_cost) if result.configuration_cost is not None else None,
         "failures": [{"action": str(f.action), "position": f.position, "plan": [str(a) for a in f.plan],
-                      "reason": f.reason} for f in result.failures],
+                      "reason": f.reason, "kind": f.kind.value} for f in result.failures],
         "stats": stats,
+        "status": result.status.value,
     }
     if not result.ok:
         out["reason"] = result.reason

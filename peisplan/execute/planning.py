@@ -14,11 +14,12 @@ from dataclasses import replace
 from functools import partial
 
 from ..lang.model import TRUE
-from ..planning.action_planner import state_key
+from ..planning.actions import state_key
 from ..planning.config_planner import plan_configurations
-from ..planning.config_plans import DEFAULT_CONFIGS_PER_ACTION, ConfigurationGenerator, TaskResult
+from ..planning.config_plans import DEFAULT_CONFIGS_PER_ACTION, ConfigurationGenerator
 from ..planning.config_plans import plan_task as core_plan_task
 from ..planning.merge import admissibility_reason, mark
+from ..planning.results import TaskResult
 
 PLANNING_TIMEOUT = 60.0
 

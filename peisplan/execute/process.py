@@ -23,11 +23,12 @@ from dataclasses import dataclass, field
 from ..lang.formulas import holds
 from ..lang.terms import term_str
 from ..planning import schedule as sched
-from ..planning.action_planner import advance
-from ..planning.config_plans import Step, generate_configuration_plan
+from ..planning.actions import advance
+from ..planning.config_plans import generate_configuration_plan
 from ..planning.merge import MergeFailure, admissibility_reason, dependent_actions, mark, merge
 from ..planning.merge import reduce as reduce_merged
 from ..planning.parallel import actions_from_steps
+from ..planning.results import Step
 from .deploy import instance_label
 from .planning import (
     ExcludingGenerator,
@@ -243,7 +244,7 @@ class TopLevel:
             self.event("replan", reason=replanning, actions=actions)
             self.s.recorder.log(self.t, f"re-plan ({replanning}): {' '.join(actions) or 'no plan'}", level="warning")
         self.event("plan", actions=actions, configurations=len(result.steps), cost=result.cost,
-                   configuration_cost=sum(s.configuration.cost for s in result.steps) if result.ok else None)
+                   configuration_cost=result.configuration_cost if result.ok else None)
         if not result.ok:
             raise TaskFailed(f"no configuration plan: {result.reason}")
         return result
@@ -299,12 +300,13 @@ class TopLevel:
                     rest, _failure = generate_configuration_plan([s.action for s in steps[i + 1:]],
                                                                  advance(state, config.postconditions), task, generate)
                     if rest is None:
-                        steps, i, fresh = list(self.replan(task, state, f"{key} must change its plan: {why}").steps), 0, True
+                        replanned = self.replan(task, state, f"{key} must change its plan: {why}")
+                        steps, i, fresh = list(replanned.steps), 0, True
                         continue
                     steps[i + 1:] = list(rest)
                 steps[i] = Step(step.action, config, step.alternatives, state)
                 step = steps[i]
-            self.deploy(config.functionalities, config.channels, lambda f: (key,), [key], state)
+            self.deploy(config.functionalities, config.channels, lambda f, key=key: (key,), [key], state)
             self.action_start(key)
             finished, reason = self.watch(step, config)
             if finished:

@@ -23,9 +23,10 @@ import heapq
 from dataclasses import dataclass, field
 
 from ..errors import InputError
-from ..lang.formulas import formula_term, ground_precondition, precondition_bindings
+from ..lang.formulas import precondition_bindings
 from ..lang.terms import Var, is_ground, subst, term_str
-from .configuration import Channel, Configuration, Instance
+from .actions import ground_preconditions
+from .configuration import Channel, Configuration, Instance, configuration_cost, information_problem, relabel_instance
 
 DEFAULT_MAX_EXPANSIONS = 64
 
@@ -220,14 +221,8 @@ class ConfigurationPlanner:
         cost = self.state.cost_of(robot, ident)
         if cost is None:
             cost = op.cost if op.cost is not None else 0
-        pre = []
-        for element in op.precond:
-            for f in ground_precondition(element, sigma):
-                t = formula_term(f)
-                if t not in pre:
-                    pre.append(t)
         inst = Instance(label=label, name=head, cost=cost, terminating=op.terminating, inputs=inputs,
-                        outputs=outputs, preconditions=tuple(pre), postconditions=effects,
+                        outputs=outputs, preconditions=ground_preconditions(op.precond, sigma), postconditions=effects,
                         resources=resources)
         ids = dict(node.ids)
         ids[head] = label
@@ -312,30 +307,18 @@ class ConfigurationPlanner:
     # ------------------------------------------------------------------ completion
     def _finish(self, node, goals, require_terminating):
         """The configuration of a complete node, or None if it is not information admissible."""
-        members = {f.label: f for f in node.members}
-        for src, port, dst in node.channels:
-            if src not in members or dst not in members:
-                self._fail("a channel is left without a functionality at one end")
-                return None
-            if port not in members[src].outputs or port not in members[dst].inputs:
-                self._fail(f"a channel carries {term_str(port)} between functionalities that do not "
-                           "produce or consume it")
-                return None
-        fed = {(dst, port) for _, port, dst in node.channels}
-        for f in node.members:
-            for port in f.inputs:
-                if (f.label, port) not in fed:
-                    self._fail(f"input {term_str(port)} of {term_str(f.name)} is not connected")
-                    return None
+        problem = information_problem(node.members, node.channels)
+        if problem is not None:
+            self._fail(_information_reason(problem))
+            return None
         if require_terminating and not any(f.terminating for f in node.members):
             self._fail("no terminating functionality")
             return None
         relabel = {f.label: f"f{i + 1}" for i, f in enumerate(node.members)}
-        instances = tuple(_relabel_instance(f, relabel[f.label]) for f in node.members)
+        instances = tuple(relabel_instance(f, relabel[f.label]) for f in node.members)
         channels = tuple(sorted((Channel(relabel[s], relabel[d], p) for s, p, d in node.channels),
                                 key=lambda c: (_label_order(c.source), _label_order(c.target), term_str(c.port))))
-        cost = (self.domain.robot_cost * len({f.robot for f in instances})
-                + self.domain.channel_cost * len(channels) + sum(f.cost for f in instances))
+        cost = configuration_cost(instances, channels, self.domain.robot_cost, self.domain.channel_cost)
         return Configuration(functionalities=instances, channels=channels, cost=cost,
                              robot_cost=self.domain.robot_cost, channel_cost=self.domain.channel_cost,
                              goals=goals, choices=node.path)
@@ -356,14 +339,17 @@ def _canonical(node: _Node):
             frozenset((names[s], p, names[d]) for s, p, d in node.channels))
 
 
+def _information_reason(problem) -> str:
+    if problem[0] == "dangling":
+        return "a channel is left without a functionality at one end"
+    if problem[0] == "port":
+        return f"a channel carries {term_str(problem[1][1])} between functionalities that do not produce or consume it"
+    _, f, port = problem
+    return f"input {term_str(port)} of {term_str(f.name)} is not connected"
+
+
 def _label_order(label: str) -> int:
     return int(label[1:])
-
-
-def _relabel_instance(f: Instance, label: str) -> Instance:
-    return Instance(label=label, name=f.name, cost=f.cost, terminating=f.terminating, inputs=f.inputs,
-                    outputs=f.outputs, preconditions=f.preconditions, postconditions=f.postconditions,
-                    resources=f.resources)
 
 
 def _rename(channel, old, new):

@@ -60,88 +60,48 @@ complete without that assumption.
 """
 from __future__ import annotations
 
-import heapq
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
+from enum import StrEnum
 
 from ..lang.formulas import holds
 from ..lang.model import FALSE_VALUES
-from .action_planner import DEFAULT_MAX_LENGTH, INF, UNIVERSE, ActionPlanner, PlanningTimeout, advance, state_key
+from ..lang.terms import term_str
+from .action_planner import DEFAULT_MAX_LENGTH, ActionPlanner, PlannerStats, check_bounds
+from .actions import (
+    UNIVERSE,
+    Successors,
+    advance,
+    dynamic_predicates,
+    has_compound_terms,
+    precondition_reads,
+    state_key,
+)
 from .config_planner import SearchStats, plan_configurations
+from .heuristics import DEFAULT_HEURISTIC, make_heuristic
+from .heuristics.blind import Blind
+from .results import TASK_FAILS, Failure, FailureKind, Status, Step, TaskResult, TaskStats
+from .search import INF, Deadline, Lexicographic, PlanningTimeout, astar
 
-MODES = ("loose", "independent", "integrated")
+
+class Mode(StrEnum):
+    """The coupling of action and configuration planning (Section 5.3)."""
+
+    LOOSE = "loose"
+    INDEPENDENT = "independent"
+    INTEGRATED = "integrated"
+
+
+class Removal(StrEnum):
+    """What step A of the loop removes when an action has no configuration."""
+
+    EDGE = "edge"                        # that action in that state (Section 5.4.4)
+    CONFIGURATION = "configuration"      # that action in every state configuration planning cannot tell apart
+
+
+MODES = tuple(m.value for m in Mode)
 DEFAULT_CONFIGS_PER_ACTION = 3
 DEFAULT_DEEPENING_FUNCTIONALITIES = 12
-TASK_FAILS = "the task does not hold"
-
-
-@dataclass(frozen=True)
-class Step:
-    """One step of a configuration plan: the action, its configuration and the state before it."""
-
-    action: object                       # GroundAction
-    configuration: object | None         # Configuration (None in independent mode)
-    alternatives: tuple                  # the other configurations generated for it, cost order
-    state: object                        # State the configuration was generated for
-
-
-@dataclass(frozen=True)
-class Failure:
-    """``P_max`` of one action plan: the furthest action without a configuration, 1-based."""
-
-    action: object
-    position: int
-    reason: str
-    plan: tuple                          # the action plan's actions
-    state: object = field(default=None, compare=False)   # the predicted state it failed in
-
-    def describe(self) -> str:
-        plan = " ".join(str(a) for a in self.plan)
-        if self.reason.startswith(TASK_FAILS):
-            return (f"after {self.action} at position {self.position} of the action plan [{plan}], "
-                    f"{self.reason}")
-        return (f"no configuration for {self.action} at position {self.position} of the action plan "
-                f"[{plan}]: {self.reason}")
-
-
-@dataclass
-class TaskStats:
-    action_plans: int = 0
-    configurations_generated: int = 0
-    configuration_calls: int = 0
-    configuration_reuses: int = 0
-    diverging_configurations: int = 0     # set state variables their action does not predict
-    seconds: float = 0.0
-    planner: dict = field(default_factory=dict)
-    deepening: dict | None = None
-
-
-@dataclass
-class TaskResult:
-    """What :func:`plan_task` found: the steps (empty when it failed) and why it failed."""
-
-    task: object
-    mode: str
-    steps: tuple
-    cost: float | int | None
-    stats: TaskStats
-    failures: list = field(default_factory=list)
-    reason: str | None = None
-    timed_out: bool = False
-
-    @property
-    def ok(self) -> bool:
-        return self.reason is None
-
-    @property
-    def actions(self) -> list:
-        return [s.action for s in self.steps]
-
-    @property
-    def configuration_cost(self):
-        if not self.steps or any(s.configuration is None for s in self.steps):
-            return None
-        return sum(s.configuration.cost for s in self.steps)
 
 
 # --------------------------------------------------------------------------- configurations per action
@@ -184,7 +144,7 @@ class ConfigurationGenerator:
                 any(not _same_value(predicted.value(k), v) for k, v in c.postconditions) for c in configs)
             configs = tuple(replace(c, extra_preconditions=action.preconditions,
                                     extra_postconditions=tuple(action.effects)) for c in configs)
-            goal = " ".join(_text(g) for g in action.execute)
+            goal = " ".join(term_str(g) for g in action.execute)
             out = (configs, None if configs else f"no admissible configuration for {goal}: {s.reason}")
         self._cache[ck] = out
         return out
@@ -194,11 +154,6 @@ def _same_value(actual, value) -> bool:
     if value in FALSE_VALUES:
         return actual is None or actual in FALSE_VALUES
     return actual == value
-
-
-def _text(term) -> str:
-    from ..lang.terms import term_str
-    return term_str(term)
 
 
 def _posts(c) -> frozenset:
@@ -219,7 +174,7 @@ def generate_configuration_plan(actions, state, task, generate, *, max_functiona
             return (() if holds(task, {}, s) else None), None
         a = actions[i]
         pmax = Failure(a, i + 1, TASK_FAILS + " in the state the configurations' postconditions predict",
-                       actions, s)
+                       actions, s, FailureKind.TASK_FAILS)
         configs, reason = generate(a, s, max_functionalities=max_functionalities, r=r)
         if not configs:
             return None, Failure(a, i + 1, reason, actions, s)
@@ -240,58 +195,76 @@ def generate_configuration_plan(actions, state, task, generate, *, max_functiona
 
 # --------------------------------------------------------------------------- the couplings
 
-def plan_task(domain, state, task, *, mode: str = "loose", configs_per_action=DEFAULT_CONFIGS_PER_ACTION,
+def plan_task(domain, state, task, *, mode: Mode | str = Mode.LOOSE, configs_per_action=DEFAULT_CONFIGS_PER_ACTION,
               max_length: int = DEFAULT_MAX_LENGTH, max_functionalities=None, iterative_deepening: bool = False,
-              timeout: float | None = None, heuristic: str = "hmax", removal: str = "configuration",
-              generator=None, edge_only=None) -> TaskResult:
+              timeout: float | None = None, heuristic: str = DEFAULT_HEURISTIC,
+              removal: Removal | str = Removal.CONFIGURATION, generator=None, edge_only=None,
+              action_planner=None) -> TaskResult:
     """A configuration plan for ``task`` (a formula) from ``state`` (Figure 5.2 and Section 5.3).
 
     ``configs_per_action`` is ``r`` (None: all, bounded by ``max_functionalities``). ``removal`` is
     what step A of the loop removes when an action has no configuration: ``"edge"`` — that action
     in that state only (Section 5.4.4); ``"configuration"`` (default) — that action in every state
     that agrees with it on everything configuration planning for it reads (see
-    :func:`configuration_reads`), which removes only edges that would fail the same way.
+    :class:`ConfigurationReads`), which removes only edges that would fail the same way.
+    ``heuristic`` names a registered heuristic (:mod:`peisplan.planning.heuristics`).
+
+    ``action_planner`` is the factory of the action planner the loop calls (loose and independent
+    modes; default :class:`peisplan.planning.action_planner.ActionPlanner`), called as
+    ``action_planner(domain, state, task, max_length=…, heuristic=…, deadline=…)``; what it must
+    provide is :class:`peisplan.planning.action_planner.ActionPlannerProtocol`. The integrated
+    coupling searches configuration plans itself and takes none.
 
     Execution plugs in two hooks: ``generator`` builds the configuration generator (default
     :class:`ConfigurationGenerator`, called with the same keywords), and ``edge_only(state)`` says
     that a failure in ``state`` is particular to it (an instance excluded there), so only that edge
     is removed.
     """
-    if mode not in MODES:
-        raise ValueError(f"unknown mode {mode!r}")
-    if removal not in ("edge", "configuration"):
-        raise ValueError(f"unknown removal {removal!r}")
+    mode, removal = _option(Mode, mode, "mode"), _option(Removal, removal, "removal")
+    if action_planner is not None and mode is Mode.INTEGRATED:
+        raise ValueError("the integrated coupling searches configuration plans itself: an action planner plugs "
+                         "into the loose and independent couplings")
     start = time.monotonic()
     deadline = start + timeout if timeout is not None else None
     stats = TaskStats()
     result = TaskResult(task=task, mode=mode, steps=(), cost=None, stats=stats)
-    planner = None
+    planner_stats = None
     try:
-        planner = ActionPlanner(domain, state, task, max_length=max_length, heuristic=heuristic, deadline=deadline)
         generate = (generator or ConfigurationGenerator)(domain, r=configs_per_action,
                                                          max_functionalities=max_functionalities, stats=stats,
                                                          deadline=deadline)
-        if mode == "independent":
-            _independent(planner, result, max_length)
-        elif mode == "integrated":
-            _integrated(domain, planner, generate, result, max_length, deadline)
+        if mode is Mode.INTEGRATED:
+            planner_stats = PlannerStats()
+            _integrated(domain, state, generate, result, max_length, heuristic, deadline, planner_stats)
         else:
-            reads = ConfigurationReads(domain, state) if removal == "configuration" else None
-            _loose(planner, generate, result, max_length, reads, edge_only)
-            if not result.ok and iterative_deepening:
-                _deepening(planner, generate, result, max_length, max_functionalities)
-            elif not result.ok and stats.diverging_configurations and result.failures:
-                result.reason += ("; note: some configurations set state variables their actions do not predict, "
-                                  "so removing an action in the planner's state may have lost a plan "
-                                  "(--iterative-deepening searches without that assumption)")
+            planner = (action_planner or ActionPlanner)(domain, state, task, max_length=max_length,
+                                                        heuristic=heuristic, deadline=deadline)
+            planner_stats = planner.stats
+            if mode is Mode.INDEPENDENT:
+                _independent(planner, result, max_length)
+            else:
+                reads = ConfigurationReads(domain, state) if removal is Removal.CONFIGURATION else None
+                _loose(planner, generate, result, max_length, reads, edge_only)
+                if not result.ok and iterative_deepening:
+                    _deepening(planner, generate, result, max_length, max_functionalities)
+                elif not result.ok and stats.diverging_configurations and result.failures:
+                    result.reason += ("; note: some configurations set state variables their actions do not "
+                                      "predict, so removing an action in the planner's state may have lost a plan "
+                                      "(--iterative-deepening searches without that assumption)")
     except PlanningTimeout as exc:
-        result.steps, result.cost, result.timed_out = (), None, True
         last = f"; the last failure: {result.failures[-1].describe()}" if result.failures else ""
-        result.reason = f"{exc} ({timeout:g} s){last}"
-    if planner is not None:
-        stats.planner = planner.stats.as_dict()
+        result.fail(Status.TIMEOUT, f"{exc} ({timeout:g} s){last}")
+    if planner_stats is not None:
+        stats.planner = planner_stats.as_dict()
     stats.seconds = time.monotonic() - start
     return result
+
+
+def _option(kind, value, what: str):
+    try:
+        return kind(value)
+    except ValueError:
+        raise ValueError(f"unknown {what} {value!r}") from None
 
 
 class ConfigurationReads:
@@ -308,20 +281,18 @@ class ConfigurationReads:
     """
 
     def __init__(self, domain, state):
-        from .action_planner import _has_compound
         self.domain = domain
-        self.written = {k[0] for alts in domain.actions.values() for op in alts for k, _ in op.results} | {"re"}
-        self.compound = _has_compound(domain, state)
+        self.written = dynamic_predicates(domain)
+        self.compound = has_compound_terms(domain, state)
         self._cache: dict = {}
 
     def __call__(self, action):
-        key = (id(action.op), tuple(g[0] for g in action.execute))
+        key = (action.op.precond, tuple(g[0] for g in action.execute))     # all that _compute reads of it
         if key not in self._cache:
             self._cache[key] = self._compute(action)
         return self._cache[key]
 
     def _compute(self, action):
-        from .action_planner import _reads
         preds = {"cost", "re", "funct", "failed"}
         todo, seen = [g[0] for g in action.execute], set()
         preconds = [action.op.precond]
@@ -337,7 +308,7 @@ class ConfigurationReads:
                 todo.extend(t[0] for _, t in m.body)
         universe = False
         for pre in preconds:
-            read, var_operand, whole = _reads(pre)
+            read, var_operand, whole = precondition_reads(pre)
             if var_operand and self.compound:
                 return None
             universe |= whole
@@ -345,25 +316,30 @@ class ConfigurationReads:
         return tuple(sorted(preds & self.written)) + ((UNIVERSE,) if universe else ())
 
 
-def _no_plan_reason(planner, max_length, failures) -> str:
-    if planner.unreachable:
-        return ("the task is unreachable: no sequence of actions can make it true, even ignoring what actions "
-                "undo")
+def _no_plan(unreachable: bool, max_length, failures) -> tuple:
+    """``(status, reason)`` when the action planner has no (more) plans."""
+    if unreachable:
+        return Status.UNSOLVABLE, ("the task is unreachable: no sequence of actions can make it true, even ignoring "
+                                   "what actions undo")
     if not failures:
-        return f"no action plan of at most {max_length} actions achieves the task"
-    return (f"no configuration plan: {len(failures)} action plan(s) had an action without configurations and the "
-            f"action planner has no other plan of at most {max_length} actions; the last failure: "
-            f"{failures[-1].describe()}")
+        return Status.BOUND_EXHAUSTED, f"no action plan of at most {max_length} actions achieves the task"
+    return Status.NO_CONFIGURATION, (
+        f"no configuration plan: {len(failures)} action plan(s) had an action without configurations and the "
+        f"action planner has no other plan of at most {max_length} actions; the last failure: "
+        f"{failures[-1].describe()}")
+
+
+def _found(planner) -> Status:
+    return Status.OPTIMAL if planner.optimal else Status.SOLVED
 
 
 def _independent(planner, result, max_length) -> None:
     plan = planner.plan()
     result.stats.action_plans = int(plan is not None)
     if plan is None:
-        result.reason = _no_plan_reason(planner, max_length, [])
+        result.fail(*_no_plan(planner.unreachable, max_length, []))
         return
-    result.steps = tuple(Step(a, None, (), s) for a, s in zip(plan.actions, plan.states))
-    result.cost = plan.cost
+    result.succeed((Step(a, None, (), s) for a, s in zip(plan.actions, plan.states)), plan.cost, _found(planner))
 
 
 def _loose(planner, generate, result, max_length, reads=None, edge_only=None) -> None:
@@ -371,17 +347,17 @@ def _loose(planner, generate, result, max_length, reads=None, edge_only=None) ->
     while True:
         plan = planner.plan()
         if plan is None:
-            result.reason = _no_plan_reason(planner, max_length, result.failures)
+            result.fail(*_no_plan(planner.unreachable, max_length, result.failures))
             return
         result.stats.action_plans += 1
         steps, failure = generate_configuration_plan(plan.actions, plan.states[0], result.task, generate)
         if steps is not None:
-            result.steps, result.cost, result.reason = steps, plan.cost, None
+            result.succeed(steps, plan.cost, _found(planner))
             return
         result.failures.append(failure)
         k = failure.position - 1
         s, a = plan.states[k], plan.actions[k]
-        if (reads is not None and failure.state is not None and not failure.reason.startswith(TASK_FAILS)
+        if (reads is not None and failure.state is not None and failure.kind is FailureKind.NO_CONFIGURATION
                 and state_key(failure.state) == state_key(s) and not (edge_only and edge_only(s))):
             planner.remove_where(s, a, reads(a))
         else:
@@ -391,6 +367,8 @@ def _loose(planner, generate, result, max_length, reads=None, edge_only=None) ->
 def _deepening(planner, generate, result, max_length, max_functionalities) -> None:
     """Theorem 5.8: every plan of at most m actions with configurations of at most n functionalities,
     for m + n = 1, 2, … (all configurations per action, no edge removal)."""
+    if not hasattr(planner, "iter_plans"):
+        raise ValueError("iterative deepening needs an action planner that enumerates plans (iter_plans)")
     n_max = max_functionalities or DEFAULT_DEEPENING_FUNCTIONALITIES
     tried = 0
     for total in range(1, max_length + n_max + 1):
@@ -402,7 +380,7 @@ def _deepening(planner, generate, result, max_length, max_functionalities) -> No
                 steps, failure = generate_configuration_plan(plan.actions, plan.states[0], result.task, generate,
                                                              max_functionalities=n, r=None)
                 if steps is not None:
-                    result.steps, result.cost, result.reason = steps, plan.cost, None
+                    result.succeed(steps, plan.cost, _found(planner))
                     result.stats.deepening = {"m": m, "n": n, "action_plans": tried}
                     return
     result.stats.deepening = {"m": max_length, "n": n_max, "action_plans": tried}
@@ -410,64 +388,44 @@ def _deepening(planner, generate, result, max_length, max_functionalities) -> No
                      f"actions and {n_max} functionalities per configuration")
 
 
-def _zero(state) -> int:
-    return 0
-
-
 def _configurations_write_what_actions_read(domain, task) -> bool:
     """Do functionality postconditions set predicates that action preconditions or the task read?"""
-    from .action_planner import _reads
     written = {k[0] for op in domain.functionalities.values() for k, _ in op.postcond}
     if not written:
         return False
-    read = set(_reads((task,))[0])
+    read = set(precondition_reads((task,))[0])
     for alts in domain.actions.values():
         for op in alts:
-            read |= _reads(op.precond)[0]
+            read |= precondition_reads(op.precond)[0]
     return bool(written & read)
 
 
-def _integrated(domain, planner, generate, result, max_length, deadline) -> None:
-    """Section 5.3.2: A* directly over configuration plans."""
-    root_state = planner.root.state
-    heuristic = planner.h
-    if _configurations_write_what_actions_read(domain, result.task):
-        heuristic = _zero                         # the action-only relaxation would not be a bound
-    h0 = heuristic(root_state)
+def _integrated(domain, state, generate, result, max_length, heuristic, deadline, stats) -> None:
+    """Section 5.3.2: A* directly over configuration plans, lexicographic in (action cost, configuration
+    cost); ``stats`` are the search's :class:`PlannerStats`."""
+    check_bounds(domain, max_length)
+    task = result.task
+    h_actions = make_heuristic(heuristic, domain, state, task)
+    h = h_actions
+    if _configurations_write_what_actions_read(domain, task):
+        h = Blind(domain, state, task)            # the action-only relaxation would not be a bound
+    successors_of = Successors(domain, state)
+    root = state_key(state)
+    h0 = h(state)
+    nodes = {root: (state, h0, holds(task, {}, state))}
+    stats.states, stats.heuristic_evaluations = 1, 1
     if h0 == INF:
-        result.reason = _no_plan_reason(planner, max_length, [])
+        result.fail(*_no_plan(True, max_length, []))
         return
-    nodes = {planner.root.key: (root_state, h0, planner.root.goal)}
-    heap = [(h0, 0, h0, 0, 0, 0, planner.root.key, None)]
-    done: dict = {}
-    seq = expanded = 0
-    any_edge_without_config = None
-    while heap:
-        f, g2, h, _, g, depth, key, path = heapq.heappop(heap)
-        if done.get(key, INF) <= depth:
-            continue
-        done[key] = depth
-        state, _, goal = nodes[key]
-        planner.stats.expanded += 1
-        planner.stats.states = len(nodes)
-        if goal:
-            steps = []
-            while path is not None:
-                path, k, a, c, alts = path
-                steps.append(Step(a, c, alts, nodes[k][0]))
-            steps.reverse()
-            result.steps, result.cost, result.reason = tuple(steps), g, None
-            result.stats.action_plans = 1
-            return
-        expanded += 1
-        if deadline is not None and expanded % 16 == 0 and time.monotonic() > deadline:
-            raise PlanningTimeout("timed out in the integrated search")
-        if depth >= max_length:
-            continue
-        for a in planner.applicable(state, key):
-            configs, reason = generate(a, state, key=key)
+    first_without = []                            # an action without configurations, and why
+
+    def successors(key):
+        s = nodes[key][0]
+        for a in successors_of(domain, s, key):
+            configs, reason = generate(a, s, key=key)
             if not configs:
-                any_edge_without_config = any_edge_without_config or (a, reason)
+                if not first_without:
+                    first_without.append((a, reason))
                 continue
             seen = set()
             for c in configs:
@@ -475,25 +433,35 @@ def _integrated(domain, planner, generate, result, max_length, deadline) -> None
                 if posts in seen:
                     continue
                 seen.add(posts)
-                succ = advance(state, c.postconditions)
+                succ = advance(s, c.postconditions)
                 skey = state_key(succ)
                 if skey == key:
                     continue
                 if skey not in nodes:
-                    nodes[skey] = (succ, heuristic(succ), holds(result.task, {}, succ))
-                    planner.stats.heuristic_evaluations += 1
+                    nodes[skey] = (succ, h(succ), holds(task, {}, succ))
+                    stats.heuristic_evaluations += 1
                 sh = nodes[skey][1]
-                if sh == INF or done.get(skey, INF) <= depth + 1:
-                    continue
-                seq += 1
-                planner.stats.generated += 1
-                alts = tuple(x for x in configs if x is not c)
-                heapq.heappush(heap, (g + a.cost + sh, g2 + c.cost, sh, seq, g + a.cost, depth + 1, skey,
-                                      (path, key, a, c, alts)))
+                if sh != INF:
+                    yield (a, c, configs), skey, Lexicographic((a.cost, c.cost)), Lexicographic((sh, 0))
+
+    def is_goal(key):
+        stats.states = len(nodes)                 # the states known when the last one was taken
+        return nodes[key][2]
+
+    found = next(astar(root, Lexicographic((h0, 0)), successors, is_goal, max_depth=max_length,
+                       zero=Lexicographic((0, 0)), deadline=Deadline(deadline, "timed out in the integrated search",
+                                                                      every=16), counts=stats), None)
+    if found is not None:
+        stats.expanded += 1                       # the goal state, taken from the queue
+        steps = [Step(a, c, tuple(x for x in configs if x is not c), nodes[k][0])
+                 for k, (a, c, configs) in zip(found.keys, found.labels)]
+        result.succeed(steps, found.cost[0], Status.OPTIMAL if h.admissible else Status.SOLVED)
+        result.stats.action_plans = 1
+        return
     result.stats.action_plans = 0
-    if any_edge_without_config is None:
-        result.reason = _no_plan_reason(planner, max_length, [])
+    if not first_without:
+        result.fail(*_no_plan(h_actions(state) == INF, max_length, []))
     else:
-        a, reason = any_edge_without_config
-        result.reason = (f"no configuration plan of at most {max_length} actions achieves the task (the integrated "
-                         f"search dropped every action without configurations, e.g. {a}: {reason})")
+        a, reason = first_without[0]
+        result.fail(Status.NO_CONFIGURATION, f"no configuration plan of at most {max_length} actions achieves the "
+                    f"task (the integrated search dropped every action without configurations, e.g. {a}: {reason})")

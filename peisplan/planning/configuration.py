@@ -104,11 +104,7 @@ class Configuration:
     @property
     def resources(self) -> list:
         """``(resource, units)`` in first-use order."""
-        units: dict = {}
-        for f in self.functionalities:
-            for r in f.resources:
-                units[r] = units.get(r, 0) + 1
-        return list(units.items())
+        return list(resource_units(self.functionalities).items())
 
     def signature(self) -> tuple:
         """Identity up to labels: which instances, and which channels between them."""
@@ -121,3 +117,45 @@ def configuration_cost(functionalities, channels, robot_cost=10, channel_cost=1)
     """Equation 3.2: robots, channels and the functionalities' own costs."""
     robots = {f.robot for f in functionalities}
     return robot_cost * len(robots) + channel_cost * len(channels) + sum(f.cost for f in functionalities)
+
+
+def relabel_instance(f: Instance, label: str) -> Instance:
+    """``f`` under another label (itself if the label is the same)."""
+    if f.label == label:
+        return f
+    return Instance(label=label, name=f.name, cost=f.cost, terminating=f.terminating, inputs=f.inputs,
+                    outputs=f.outputs, preconditions=f.preconditions, postconditions=f.postconditions,
+                    resources=f.resources)
+
+
+def resource_units(functionalities) -> dict:
+    """Resource -> the units the functionalities take of it (one each), in first-use order."""
+    units: dict = {}
+    for f in functionalities:
+        for r in f.resources:
+            units[r] = units.get(r, 0) + 1
+    return units
+
+
+def information_problem(functionalities, channels):
+    """The first violation of information admissibility (Section 4.3.4), or None.
+
+    ``channels`` are ``(source label, port, target label)`` triples. The answer says what is wrong,
+    for the caller's message: ``("dangling", channel)`` — an end is no member;
+    ``("port", channel)`` — the source does not produce the port or the target does not consume it;
+    ``("unconnected", functionality, port)`` — an input no channel feeds.
+    """
+    members = {f.label: f for f in functionalities}
+    fed = set()
+    for channel in channels:
+        src, port, dst = channel
+        if src not in members or dst not in members:
+            return ("dangling", channel)
+        if port not in members[src].outputs or port not in members[dst].inputs:
+            return ("port", channel)
+        fed.add((dst, port))
+    for f in functionalities:
+        for port in f.inputs:
+            if (f.label, port) not in fed:
+                return ("unconnected", f, port)
+    return None

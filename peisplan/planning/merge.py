@@ -31,6 +31,7 @@ from ..lang.model import FALSE_VALUES, effect_str
 from ..lang.parser import parse_formula
 from ..lang.terms import term_str
 from .configuration import Channel, Configuration, Instance, configuration_cost
+from .configuration import relabel_instance as _relabel
 
 DEFAULT_SHARING_BUDGET = 256          # producer substitutions scored per merge
 
@@ -181,14 +182,6 @@ def _build(functionalities, own, channels, pre, post, actions, robot_cost, chann
 @lru_cache(maxsize=8192)
 def _port_text(port) -> str:
     return term_str(port)
-
-
-def _relabel(f: Instance, label: str) -> Instance:
-    if f.label == label:
-        return f
-    return Instance(label=label, name=f.name, cost=f.cost, terminating=f.terminating, inputs=f.inputs,
-                    outputs=f.outputs, preconditions=f.preconditions, postconditions=f.postconditions,
-                    resources=f.resources)
 
 
 def _keys_text(keys) -> str:

@@ -28,8 +28,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..lang.formulas import formula_term, ground_precondition, holds
-from ..lang.terms import subst, term_str
+from ..lang.formulas import formula_term, holds
+from ..lang.terms import term_str
 from .merge import (
     NIL,
     Merged,
@@ -72,19 +72,6 @@ class PlanAction:
             for f in self.configurations[0].functionalities:
                 out.extend(e for e in f.postconditions if e not in out)
         return tuple(out)
-
-
-def plan_action(term, op, sigma, configurations, *, key=None) -> PlanAction:
-    """A PlanAction from an action operator and the substitution that grounds it."""
-    pre = []
-    for element in op.precond:
-        for f in ground_precondition(element, sigma):
-            if f not in pre:
-                pre.append(f)
-    results = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.results)
-    duration = op.duration if op.duration is not None else 1.0
-    return PlanAction(key=key or term_str(term), term=term, preconditions=tuple(pre), results=results,
-                      configurations=tuple(configurations), duration=duration)
 
 
 def actions_from_steps(steps) -> list:

@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..lang.formulas import holds
-from .action_planner import resources_at_max
+from .actions import resources_at_max
 from .merge import NIL, Merged, admissibility_reason, mark, merge, reduce
 from .parallel import (
     DEFAULT_COMBINATION_BUDGET,

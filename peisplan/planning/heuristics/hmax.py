@@ -1,0 +1,498 @@
+"""h_max over an optimistic relaxation: the default heuristic of the action planner.
+
+The relaxation keeps every value a state variable has ever had (a set of *atoms* ``(key, value)``,
+plus "absent" for a variable the initial state does not mention) and evaluates conditions
+optimistically: a literal holds once its atom is reached; ``(not (P … = V))`` holds once some other
+value of the variable (or its absence) is reached; ``(= X Y)`` once a common value is reached;
+``exists`` once some binding holds; any other negation and ``forall`` count as true. The ground
+actions are found once, by a fixpoint from the initial state with bindings generated over the
+relaxed atoms (a superset of every action applicable in any reachable state). For a state *s*,
+``h(s)`` is computed by a Dijkstra-like sweep: atoms of *s* cost 0; an action fires at the cost
+``c`` of the cheapest level at which its optimistic precondition holds and makes its result atoms
+reachable at ``c + cost(a)``; ``h(s)`` is the level at which the task first holds optimistically.
+With conjunctive preconditions this is exactly h_max [Bonet and Geffner 2001].
+
+Why it is admissible: by induction on a real plan ``a1 … ak`` from *s* with prefix costs ``g_i``:
+every atom of the state ``s_i`` (and every absence, since effects never remove variables) has
+relaxed cost ``<= g_i`` — true for ``s_0 = s``; ``a_{i+1}``'s precondition holds in ``s_i``, and
+the optimistic evaluation is true whenever the real one is on any state whose atoms are all
+reached, so ``a_{i+1}`` fires at ``<= g_i`` and its results cost ``<= g_{i+1}``. The task holds in
+``s_k``, so ``h(s) <= g_k``. Why it is consistent (``h(s) <= cost(a) + h(s')``): every atom of
+``s'`` costs ``<= cost(a)`` from *s*, and the sweep is monotone, so each level ``L`` from ``s'`` is
+contained in level ``cost(a) + L`` from *s*. Consistency is what lets A* close a state at its first
+expansion and keeps the plans shortest. ``tests/test_action_planner.py`` checks both properties
+against exact distances on random domains.
+
+Why h_max: the thesis domains are chains of causal preconditions (a robot must be in the room,
+docked, the door open …) where the critical path is most of the plan, and h_max is exact on such
+chains; it needs no assumption on costs and stays admissible under the full formula language.
+Goal-count variants are admissible only after dividing by the most goals one action can achieve,
+which makes them weak exactly on these single-goal tasks.
+"""
+from __future__ import annotations
+
+import heapq
+from itertools import product
+
+from ...lang.model import FALSE_VALUES, BindingGroup, State
+from ...lang.terms import Var, atoms, is_ground, match, subst, variables
+from ..actions import precondition_reads, resources_at_max
+from ..search import INF
+
+
+class _Absent:
+    __slots__ = ()
+
+    def __repr__(self):
+        return "<absent>"
+
+
+ABSENT = _Absent()
+_T = ("T",)
+_F = ("F",)
+
+
+def _and(a, b):
+    if a is _F or b is _F:
+        return _F
+    if a is _T:
+        return b
+    if b is _T:
+        return a
+    left = a[1] if a[0] == "&" else (a,)
+    right = b[1] if b[0] == "&" else (b,)
+    return ("&", left + right)
+
+
+def _or(conds):
+    out = []
+    for c in conds:
+        if c is _T:
+            return _T
+        if c is _F:
+            continue
+        for x in (c[1] if c[0] == "|" else (c,)):
+            if x not in out:
+                out.append(x)
+    if not out:
+        return _F
+    return out[0] if len(out) == 1 else ("|", tuple(out))
+
+
+class _RelaxedAtoms:
+    """Every value each state variable may take, as far as the relaxation has reached."""
+
+    def __init__(self, state: State):
+        self.s0_keys = set(state.values)
+        self.vals: dict = {}
+        self.by_pred: dict = {}
+        self._universe = None
+        for fact in state.facts:
+            self.add(fact.key, fact.value)
+        for fact in resources_at_max(state).by_pred.get("re", ()):
+            self.add(fact.key, fact.value)
+
+    def add(self, key, value) -> bool:
+        vs = self.vals.setdefault(key, {})
+        if value in vs:
+            return False
+        vs[value] = None
+        self.by_pred.setdefault(key[0], []).append((key, value))
+        self._universe = None
+        return True
+
+    def values_of(self, key):
+        return self.vals.get(key, {})
+
+    @property
+    def universe(self) -> list:
+        if self._universe is None:
+            acc, seen = [], set()
+            for facts in self.by_pred.values():
+                for key, value in facts:
+                    for t in key[1:]:
+                        atoms(t, acc, seen)
+                    atoms(value, acc, seen)
+            self._universe = acc
+        return self._universe
+
+    def lit(self, key, value):
+        if key[0] == "re":
+            return _T
+        vs = self.values_of(key)
+        if value in FALSE_VALUES:
+            opts = [("a", key, v) for v in FALSE_VALUES if v in vs]
+            if key not in self.s0_keys:
+                opts.append(("a", key, ABSENT))
+            return _or(opts)
+        return ("a", key, value) if value in vs else _F
+
+    def not_lit(self, key, value):
+        if key[0] == "re":
+            return _T
+        vs = self.values_of(key)
+        if value in FALSE_VALUES:
+            return _or([("a", key, v) for v in vs if v not in FALSE_VALUES])
+        opts = [("a", key, v) for v in vs if v != value]
+        if key not in self.s0_keys:
+            opts.append(("a", key, ABSENT))
+        return _or(opts)
+
+    def term_values(self, t):
+        """(value, condition) pairs for an ``=`` operand: a state variable's values, or the term itself."""
+        if isinstance(t, tuple):
+            if t and t[0] == "re":
+                return []
+            return [(v, ("a", t, v)) for v in self.values_of(t)]
+        return [(t, _T)]
+
+
+def _csolve(f, sigma, R):
+    """Yield ``(sigma', cond)``: optimistic bindings of ``f`` and the relaxed condition for each."""
+    tag = f[0]
+    if tag == "lit":
+        key, value = subst(f[1], sigma), subst(f[2], sigma)
+        if is_ground(key) and is_ground(value):
+            c = R.lit(key, value)
+            if c is not _F:
+                yield sigma, c
+            return
+        pred_true = key[0] == "re"
+        for k, v in R.by_pred.get(key[0], ()):
+            s = match(key, k, sigma)
+            if s is not None:
+                s = match(value, v, s)
+                if s is not None:
+                    yield s, (_T if pred_true else ("a", k, v))
+    elif tag == "true":
+        yield sigma, _T
+    elif tag == "false":
+        return
+    elif tag == "and":
+        yield from _cand(f[1], 0, sigma, _T, R)
+    elif tag == "or":
+        for g in f[1]:
+            yield from _csolve(g, sigma, R)
+    elif tag == "not":
+        inner = f[1]
+        if inner[0] == "lit":
+            key, value = subst(inner[1], sigma), subst(inner[2], sigma)
+            if is_ground(key) and is_ground(value):
+                c = R.not_lit(key, value)
+                if c is not _F:
+                    yield sigma, c
+                return
+        elif inner[0] == "eq":
+            x, y = subst(inner[1], sigma), subst(inner[2], sigma)
+            if is_ground(x) and is_ground(y) and not isinstance(x, tuple) and not isinstance(y, tuple):
+                if x != y:
+                    yield sigma, _T
+                return
+        yield sigma, _T                                  # optimistic
+    elif tag == "eq":
+        x, y = subst(f[1], sigma), subst(f[2], sigma)
+        if isinstance(x, Var) and not isinstance(y, Var) and is_ground(y):
+            for v, c in R.term_values(y):
+                yield {**sigma, x: v}, c
+            return
+        if isinstance(y, Var) and not isinstance(x, Var) and is_ground(x):
+            for v, c in R.term_values(x):
+                yield {**sigma, y: v}, c
+            return
+        unbound = sorted(variables(x) | variables(y), key=lambda v: v.name)
+        candidates = ([{**sigma, **dict(zip(unbound, combo))} for combo in product(R.universe, repeat=len(unbound))]
+                      if unbound else [sigma])
+        for s in candidates:
+            opts = []
+            for vx, cx in R.term_values(subst(f[1], s)):
+                for vy, cy in R.term_values(subst(f[2], s)):
+                    if vx == vy:
+                        opts.append(_and(cx, cy))
+            c = _or(opts)
+            if c is not _F:
+                yield s, c
+    elif tag == "exists":
+        inner = {k: v for k, v in sigma.items() if k not in f[1]}
+        c = _or([c for _, c in _csolve(f[2], inner, R)])
+        if c is not _F:
+            yield sigma, c
+    elif tag == "forall":
+        yield sigma, _T
+    else:  # pragma: no cover
+        raise ValueError(f"unknown formula tag {tag!r}")
+
+
+def _cand(fs, i, sigma, cond, R):
+    if i == len(fs):
+        yield sigma, cond
+        return
+    for s, c in _csolve(fs[i], sigma, R):
+        nc = _and(cond, c)
+        if nc is not _F:
+            yield from _cand(fs, i + 1, s, nc, R)
+
+
+def _test(f, sigma, R):
+    return _or([c for _, c in _csolve(f, sigma, R)])
+
+
+def _cbind(precond, i, sigma, cond, R):
+    if i == len(precond):
+        yield sigma, cond
+        return
+    element = precond[i]
+    if isinstance(element, BindingGroup):
+        for s, c in _csolve(element.gen, sigma, R):
+            nc = _and(cond, c)
+            if element.test is not None:
+                nc = _and(nc, _test(element.test, s, R))
+            if nc is not _F:
+                yield from _cbind(precond, i + 1, s, nc, R)
+    elif element[0] == "lit":
+        for s, c in _csolve(element, sigma, R):
+            nc = _and(cond, c)
+            if nc is not _F:
+                yield from _cbind(precond, i + 1, s, nc, R)
+    else:
+        nc = _and(cond, _test(element, sigma, R))
+        if nc is not _F:
+            yield from _cbind(precond, i + 1, sigma, nc, R)
+
+
+class HMax:
+    """h_max over the optimistic relaxation (see the module docstring): admissible and consistent."""
+
+    admissible = True
+
+    def __init__(self, domain, state: State, task):
+        R = _RelaxedAtoms(state)
+        ops = [op for alts in domain.actions.values() for op in alts]
+        reads = []
+        for op in ops:
+            preds, var_operand, whole = precondition_reads(op.precond)
+            reads.append(None if (whole or var_operand) else tuple(sorted(preds)))
+        version: dict = {}                          # predicate -> atoms added so far
+        total = [0]
+        done: dict = {}                             # op index -> (snapshot, [(key, cond, cost, effects)])
+        while True:                                 # semi-naive fixpoint: re-bind only what can change
+            changed = False
+            for i, op in enumerate(ops):
+                snap = total[0] if reads[i] is None else tuple(version.get(p, 0) for p in reads[i])
+                if i in done and done[i][0] == snap:
+                    continue
+                changed = True
+                found: dict = {}
+                for sigma, cond in _cbind(op.precond, 0, {}, _T, R):
+                    head = subst(op.head, sigma)
+                    effects = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.results)
+                    if not is_ground(head) or not is_ground(effects):
+                        continue
+                    key = (i, head, effects)
+                    found[key] = _or([found[key], cond]) if key in found else cond
+                done[i] = (snap, found)
+                for (_, _, effects) in found:
+                    for k, v in effects:
+                        if R.add(k, v):
+                            version[k[0]] = version.get(k[0], 0) + 1
+                            total[0] += 1
+            if not changed:
+                break
+        relaxed = {}
+        for i in range(len(ops)):
+            for key, cond in done[i][1].items():
+                relaxed[(key[1], key[2], i)] = (cond, ops[i].cost)
+        self._ids: dict = {}
+        self._absent: list = []                     # (atom id, key)
+        pres, adds, costs = [], [], []
+        for (_head, effects, _), (cond, cost) in relaxed.items():
+            pres.append(self._compile(cond))
+            adds.append(tuple(self._id((k, v)) for k, v in effects))
+            costs.append(cost)
+        self._goal = self._compile(_test(task, {}, R))
+        n = len(self._ids)
+        # Conjunctions of atoms (most preconditions) are counted down; other conditions are
+        # re-evaluated when one of their atoms is reached.
+        self._n = n
+        self._need = []
+        self._conj_watch = [[] for _ in range(n)]
+        self._gen_watch = [[] for _ in range(n)]
+        self._free = []                             # actions whose precondition is always true
+        # An action whose condition is a small disjunction of conjunctions becomes one relaxed
+        # action per disjunct (same results and cost): h_max takes the cheapest anyway.
+        split_pres, split_adds, split_costs = [], [], []
+        for pre, add, cost in zip(pres, adds, costs):
+            for conj in (_dnf(pre) or [pre]):
+                split_pres.append(conj)
+                split_adds.append(add)
+                split_costs.append(cost)
+        pres, adds, costs = split_pres, split_adds, split_costs
+        for j, pre in enumerate(pres):
+            conj = _conjunction(pre)
+            if pre is _T:
+                self._free.append(j)
+                self._need.append(0)
+            elif conj is not None:
+                self._need.append(len(conj))
+                for a in conj:
+                    self._conj_watch[a].append(j)
+            else:
+                self._need.append(-1)
+                atoms = set()
+                _atoms_of(pre, atoms)
+                for a in sorted(atoms):
+                    self._gen_watch[a].append(j)
+        self._goal_conj = _conjunction(self._goal)
+        goal_atoms = set()
+        _atoms_of(self._goal, goal_atoms)
+        self._goal_atoms = goal_atoms
+        self._pres, self._adds, self._costs = pres, adds, costs
+
+    def _id(self, atom) -> int:
+        i = self._ids.get(atom)
+        if i is None:
+            i = self._ids[atom] = len(self._ids)
+            if atom[1] is ABSENT:
+                self._absent.append((i, atom[0]))
+        return i
+
+    def _compile(self, cond):
+        if cond is _T or cond is _F:
+            return cond
+        if cond[0] == "a":
+            return ("a", self._id((cond[1], cond[2])))
+        return (cond[0], tuple(self._compile(c) for c in cond[1]))
+
+    @property
+    def unreachable(self) -> bool:
+        """Even the relaxation cannot make the task true."""
+        return self._goal is _F
+
+    def __call__(self, state: State) -> float:
+        goal = self._goal
+        if goal is _T:
+            return 0
+        if goal is _F:
+            return INF
+        ids = self._ids
+        final = bytearray(self._n)
+        level0 = []
+        for item in state.values.items():
+            i = ids.get(item)
+            if i is not None and not final[i]:
+                final[i] = 1
+                level0.append(i)
+        values = state.values
+        for i, key in self._absent:
+            if key not in values and not final[i]:
+                final[i] = 1
+                level0.append(i)
+        goal_conj = self._goal_conj
+        if goal_conj is not None:
+            goal_need = len(goal_conj)
+            goal_set = set(goal_conj)
+            for i in level0:
+                if i in goal_set:
+                    goal_need -= 1
+            if goal_need == 0:
+                return 0
+        elif _eval(goal, final):
+            return 0
+        goal_atoms = self._goal_atoms
+        need = self._need[:]
+        conj_watch, gen_watch = self._conj_watch, self._gen_watch
+        pres, adds, costs = self._pres, self._adds, self._costs
+        fired = bytearray(len(pres))
+        heap = []
+        best = {}
+
+        def fire(j, c):
+            fired[j] = 1
+            nc = c + costs[j]
+            for b in adds[j]:
+                if not final[b] and nc < best.get(b, INF):
+                    best[b] = nc
+                    heapq.heappush(heap, (nc, b))
+
+        for j in self._free:
+            fire(j, 0)
+
+        def reach(a, c):
+            for j in conj_watch[a]:
+                need[j] -= 1
+                if need[j] == 0 and not fired[j]:
+                    fire(j, c)
+            for j in gen_watch[a]:
+                if not fired[j] and _eval(pres[j], final):
+                    fire(j, c)
+
+        for a in level0:
+            reach(a, 0)
+        while heap:
+            c, a = heapq.heappop(heap)
+            if final[a]:
+                continue
+            final[a] = 1
+            if a in goal_atoms:
+                if goal_conj is not None:
+                    goal_need -= 1
+                    if goal_need == 0:
+                        return c
+                elif _eval(goal, final):
+                    return c
+            reach(a, c)
+        return INF
+
+
+def _dnf(cond, limit: int = 16):
+    """A condition as a list of conjunctions (conditions), or None if that takes more than ``limit``."""
+    if cond is _T or cond is _F or cond[0] == "a":
+        return [cond]
+    if cond[0] == "|":
+        out = []
+        for c in cond[1]:
+            d = _dnf(c, limit)
+            if d is None:
+                return None
+            out.extend(d)
+            if len(out) > limit:
+                return None
+        return out
+    out = [_T]
+    for c in cond[1]:
+        d = _dnf(c, limit)
+        if d is None or len(out) * len(d) > limit:
+            return None
+        out = [_and(x, y) for x in out for y in d]
+    return out
+
+
+def _conjunction(cond):
+    """The atom ids of a condition that is a conjunction of atoms, else None."""
+    if cond is _T:
+        return ()
+    if cond[0] == "a":
+        return (cond[1],)
+    if cond[0] == "&" and all(c[0] == "a" for c in cond[1]):
+        return tuple(sorted({c[1] for c in cond[1]}))
+    return None
+
+
+def _atoms_of(cond, acc: set) -> None:
+    if cond is _T or cond is _F:
+        return
+    if cond[0] == "a":
+        acc.add(cond[1])
+    else:
+        for c in cond[1]:
+            _atoms_of(c, acc)
+
+
+def _eval(cond, final) -> bool:
+    tag = cond[0]
+    if tag == "a":
+        return final[cond[1]]
+    if tag == "&":
+        return all(_eval(c, final) for c in cond[1])
+    if tag == "|":
+        return any(_eval(c, final) for c in cond[1])
+    return tag == "T"

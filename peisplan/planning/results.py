@@ -1,0 +1,121 @@
+"""What planning a task gives (Chapter 5): the steps, or a status and a reason why there are none.
+
+Pure data. Callers branch on :class:`Status` and :class:`FailureKind`, never on the text of a
+reason: the reasons are for people and may be reworded.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+
+class Status(StrEnum):
+    """The outcome of :func:`peisplan.planning.config_plans.plan_task` (JSON ``"status"``).
+
+    ``optimal``: a plan, cheapest by action cost as far as the coupling guarantees (its conditions
+    are in :mod:`peisplan.planning.config_plans`); ``solved``: a plan, found with a heuristic or an
+    action planner that promises no optimum. Every other status is a failure, with a reason.
+    """
+
+    OPTIMAL = "optimal"
+    SOLVED = "solved"
+    UNSOLVABLE = "unsolvable"                 # no sequence of actions can make the task true (relaxation)
+    BOUND_EXHAUSTED = "bound_exhausted"       # no action plan within the bound on plan length
+    NO_CONFIGURATION = "no_configuration"     # action plans exist, none has a configuration plan
+    TIMEOUT = "timeout"
+    SCHEDULE_INCOMPLETE = "schedule_incomplete"   # the plan's merged schedule does not finish (--parallel)
+
+    @property
+    def solved(self) -> bool:
+        return self in (Status.OPTIMAL, Status.SOLVED)
+
+
+class FailureKind(StrEnum):
+    """Why an action plan has no configuration plan (JSON ``"kind"`` of a failure)."""
+
+    NO_CONFIGURATION = "no_configuration"     # the action has no admissible configuration in the predicted state
+    TASK_FAILS = "task_fails"                 # every action has one, but the task does not hold at the end
+
+
+TASK_FAILS = "the task does not hold"
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of a configuration plan: the action, its configuration and the state before it."""
+
+    action: object                       # GroundAction
+    configuration: object | None         # Configuration (None in independent mode)
+    alternatives: tuple                  # the other configurations generated for it, cost order
+    state: object                        # State the configuration was generated for
+
+
+@dataclass(frozen=True)
+class Failure:
+    """``P_max`` of one action plan: the furthest action without a configuration, 1-based."""
+
+    action: object
+    position: int
+    reason: str
+    plan: tuple                          # the action plan's actions
+    state: object = field(default=None, compare=False)   # the predicted state it failed in
+    kind: FailureKind = FailureKind.NO_CONFIGURATION
+
+    def describe(self) -> str:
+        plan = " ".join(str(a) for a in self.plan)
+        if self.kind is FailureKind.TASK_FAILS:
+            return (f"after {self.action} at position {self.position} of the action plan [{plan}], "
+                    f"{self.reason}")
+        return (f"no configuration for {self.action} at position {self.position} of the action plan "
+                f"[{plan}]: {self.reason}")
+
+
+@dataclass
+class TaskStats:
+    action_plans: int = 0
+    configurations_generated: int = 0
+    configuration_calls: int = 0
+    configuration_reuses: int = 0
+    diverging_configurations: int = 0     # set state variables their action does not predict
+    seconds: float = 0.0
+    planner: dict = field(default_factory=dict)
+    deepening: dict | None = None
+
+
+@dataclass
+class TaskResult:
+    """What :func:`peisplan.planning.config_plans.plan_task` found: the steps (empty when it failed),
+    its status, and why it failed."""
+
+    task: object
+    mode: str
+    steps: tuple
+    cost: float | int | None
+    stats: TaskStats
+    failures: list = field(default_factory=list)
+    reason: str | None = None
+    status: Status | None = None         # None only while planning
+
+    @property
+    def ok(self) -> bool:
+        return self.status is not None and self.status.solved
+
+    @property
+    def timed_out(self) -> bool:
+        return self.status is Status.TIMEOUT
+
+    def succeed(self, steps, cost, status: Status = Status.OPTIMAL) -> None:
+        self.steps, self.cost, self.reason, self.status = tuple(steps), cost, None, status
+
+    def fail(self, status: Status, reason: str) -> None:
+        self.steps, self.cost, self.reason, self.status = (), None, reason, status
+
+    @property
+    def actions(self) -> list:
+        return [s.action for s in self.steps]
+
+    @property
+    def configuration_cost(self):
+        if not self.steps or any(s.configuration is None for s in self.steps):
+            return None
+        return sum(s.configuration.cost for s in self.steps)

@@ -1,0 +1,129 @@
+"""One A* for the planners: best-first search on ``f = g + h`` over a graph given by a successor function.
+
+Pure: no I/O. The action planner (:mod:`peisplan.planning.action_planner`: the cheapest plan, and
+every plan in cost order) and the integrated coupling (:mod:`peisplan.planning.config_plans`: A*
+over configuration plans) are this one loop with different graphs.
+
+The rules, shared by all of them:
+
+* the queue is ordered by ``f``, ties by the smaller ``h`` (the deeper node), then by generation
+  order, so that equal inputs give equal plans;
+* a node at ``max_depth`` edges from the root is not expanded (the bound on plan length);
+* with ``closed=True`` a node reached again is expanded again only if it is reached with fewer
+  edges than before: with a consistent heuristic its first expansion has its least cost, and a
+  costlier but shorter path can still be the only one inside the depth bound. ``closed=False``
+  keeps no closed list, so every path within the bound is enumerated (A* over paths);
+* a goal node is reported when it is taken from the queue; a caller that goes on iterating gets
+  the next one (the goal node itself is expanded too, so longer paths through it follow);
+* the deadline is checked every few expansions (reading the clock is not free).
+
+Costs are anything that adds and compares: numbers, or :class:`Lexicographic` pairs for the
+integrated coupling (action cost first, configuration cost second).
+"""
+from __future__ import annotations
+
+import heapq
+import operator
+import time
+from collections.abc import Callable, Hashable, Iterable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import UnsolvableError
+
+INF = float("inf")
+
+
+class PlanningTimeout(UnsolvableError):
+    """The search ran out of time (exit status 1, like any other unsolved problem)."""
+
+
+class Deadline:
+    """A wall-clock limit (``time.monotonic()`` seconds, None: none) checked every ``every`` ticks.
+
+    The count runs on over every search that shares the object, so a planner called many times
+    for short searches still looks at the clock.
+    """
+
+    __slots__ = ("at", "every", "message", "ticks")
+
+    def __init__(self, at: float | None, message: str, every: int = 64) -> None:
+        self.at, self.message, self.every, self.ticks = at, message, every, 0
+
+    def tick(self) -> None:
+        self.ticks += 1
+        if self.at is not None and self.ticks % self.every == 0 and time.monotonic() > self.at:
+            raise PlanningTimeout(self.message)
+
+
+class Lexicographic(tuple):
+    """A cost vector added component-wise and compared lexicographically (tuple order)."""
+
+    __slots__ = ()
+
+    def __add__(self, other):
+        return Lexicographic(map(operator.add, self, other))
+
+
+@dataclass(frozen=True)
+class Found:
+    """A goal node and the path to it: ``keys[i]`` is the node before ``labels[i]``; ``keys[-1]`` the goal."""
+
+    cost: Any
+    keys: tuple
+    labels: tuple
+
+
+# successors(key) -> (edge label, child key, edge cost, child h) for every child that is not a dead end
+Successors = Callable[[Hashable], Iterable[tuple]]
+
+
+def astar(root: Hashable, h_root, successors: Successors, is_goal: Callable[[Hashable], bool], *,
+          max_depth: int, closed: bool = True, zero=0, deadline: Deadline | None = None,
+          counts=None) -> Iterator[Found]:
+    """Yield the goal nodes in the order A* takes them from the queue (see the module docstring).
+
+    ``successors(key)`` gives the edges out of a node that lead to live children (a child whose
+    heuristic value is infinite is a dead end: leave it out). ``is_goal(key)`` is called once for
+    every node taken from the queue. ``zero`` is the cost of the empty path; ``counts``, if given,
+    has its ``expanded`` attribute incremented for every node expanded (a goal node that ends the
+    iteration is not).
+    """
+    heap = [(zero + h_root, h_root, 0, zero, 0, root, None)]
+    seq = 0
+    done: dict | None = {} if closed else None     # key -> fewest edges it was expanded with
+    push, pop = heapq.heappush, heapq.heappop
+    while heap:
+        _, _, _, g, depth, key, path = pop(heap)
+        if done is not None:
+            if done.get(key, INF) <= depth:
+                continue
+            done[key] = depth
+        if is_goal(key):
+            yield _found(root, path, g)
+        if counts is not None:
+            counts.expanded += 1
+        if deadline is not None:
+            deadline.tick()
+        if depth >= max_depth:
+            continue
+        depth += 1
+        for label, child, cost, h in successors(key):
+            if done is not None and done.get(child, INF) <= depth:
+                continue
+            seq += 1
+            ng = g + cost
+            push(heap, (ng + h, h, seq, ng, depth, child, (path, key, label, child)))
+
+
+def _found(root, path, cost) -> Found:
+    labels, keys = [], []
+    final = root if path is None else path[3]
+    while path is not None:
+        path, key, label, _ = path
+        labels.append(label)
+        keys.append(key)
+    labels.reverse()
+    keys.reverse()
+    keys.append(final)
+    return Found(cost, tuple(keys), tuple(labels))
