@@ -448,3 +448,99 @@ def test_configuration_removal_skips_states_that_differ_only_in_what_configurati
     a = plan_task(domain, state, paper, removal="edge")
     b = plan_task(domain, state, paper, removal="configuration")
     assert a.ok and b.ok and a.cost == b.cost and b.stats.action_plans <= a.stats.action_plans
+
+
+# --------------------------------------------------------------------------- statuses, kinds, plug-ins
+
+def test_results_carry_a_status_and_failures_a_kind():
+    from peisplan.planning.results import FailureKind, Status
+    _, _, _, result = _news("(holding johanna paper)")
+    assert result.status is Status.OPTIMAL and result.ok
+    assert {f.kind for f in result.failures} == {FailureKind.NO_CONFIGURATION}
+    _, _, _, result = _news("(at pippi = bed)")
+    assert result.status is Status.NO_CONFIGURATION and not result.ok and not result.timed_out
+    for mode in ("loose", "independent"):
+        assert _news("(holding johanna sofa)", mode=mode)[3].status is Status.UNSOLVABLE
+        assert _news("(holding johanna paper)", mode=mode, max_length=3)[3].status is Status.BOUND_EXHAUSTED
+    # here configurations set what actions read, so the integrated search cannot trust the relaxation
+    integrated = _news("(holding johanna sofa)", mode="integrated", max_length=3)[3]
+    assert integrated.status is Status.NO_CONFIGURATION and "dropped every action" in integrated.reason
+    assert _news("(holding johanna paper)", mode="integrated")[3].status is Status.OPTIMAL
+    assert _news("(holding johanna paper)", mode="independent")[3].status is Status.OPTIMAL
+    result = _news("(holding johanna paper)", timeout=1e-9)[3]
+    assert result.status is Status.TIMEOUT and result.timed_out
+
+
+def test_a_plan_whose_configurations_undo_the_task_fails_with_the_task_fails_kind():
+    from peisplan.planning.results import FailureKind
+    state, task, plan = _plan_of("(and (done2) (not (broken)))")
+
+    def generate(a, s, **_):
+        return (fake(list(a.effects) + [(("broken",), "t")]),), None
+
+    _, failure = generate_configuration_plan(plan.actions, state, task, generate)
+    assert failure.kind is FailureKind.TASK_FAILS and failure.describe().startswith("after (a2) at position 2")
+
+
+def test_an_inadmissible_heuristic_solves_but_does_not_claim_optimal(monkeypatch):
+    from peisplan.planning import heuristics
+    from peisplan.planning.results import Status
+
+    class Pessimist:
+        admissible = False
+
+        def __init__(self, domain, state, task):
+            self.task = task
+
+        def __call__(self, state):
+            return 0 if holds(self.task, {}, state) else 100
+
+    monkeypatch.setattr(heuristics, "HEURISTICS", dict(heuristics.HEURISTICS))
+    heuristics.register("pessimist", Pessimist)
+    for mode in ("loose", "independent"):
+        result = _news("(holding johanna paper)", mode=mode, heuristic="pessimist")[3]
+        assert result.ok and result.status is Status.SOLVED
+
+
+def test_heuristics_are_chosen_by_registered_name():
+    from peisplan.errors import InputError
+    from peisplan.planning import heuristics
+    with pytest.raises(InputError, match="registered: hmax, blind"):
+        _news("(holding johanna paper)", heuristic="psychic")
+    with pytest.raises(TypeError):
+        heuristics.register("undeclared", lambda domain, state, task: (lambda s: 0))
+    with pytest.raises(ValueError):
+        heuristics.register("hmax", heuristics.HEURISTICS["blind"])
+
+
+def test_the_loop_calls_the_action_planner_it_is_given():
+    calls = []
+
+    def factory(domain, state, task, **options):
+        calls.append(sorted(options))
+        return ActionPlanner(domain, state, task, **options)
+
+    _, _, _, mine = _news("(holding johanna paper)", action_planner=factory)
+    _, _, _, default = _news("(holding johanna paper)")
+    assert calls == [["deadline", "heuristic", "max_length"]]
+    assert mine.actions == default.actions and mine.stats.planner == default.stats.planner
+    with pytest.raises(ValueError, match="integrated"):
+        _news("(holding johanna paper)", mode="integrated", action_planner=factory)
+
+
+def test_iterative_deepening_needs_a_planner_that_enumerates():
+    class NoEnumeration:
+        def __init__(self, domain, state, task, **options):
+            self._planner = ActionPlanner(domain, state, task, **options)
+            self.stats, self.optimal = self._planner.stats, True
+            self.plan, self.remove = self._planner.plan, self._planner.remove
+
+        def remove_where(self, state, action, predicates):
+            self.remove(state, action)
+
+        @property
+        def unreachable(self):
+            return self._planner.unreachable
+
+    with pytest.raises(ValueError, match="iter_plans"):
+        _news("(at pippi = bed)", action_planner=NoEnumeration, iterative_deepening=True, max_length=5)

@@ -224,3 +224,29 @@ def test_section_5_4_5_newspaper_replans_to_astrid(capsys):
     assert any(n.startswith("(self-localization astrid") for n in names(dock_bed))
     independent, _ = plan_json(capsys, scenario("sec5.4.5-newspaper.toml"), "--mode", "independent")
     assert independent["actions"] == first["plan"]              # would have sent Pippi
+
+
+# --------------------------------------------------------------------------- status, kind, --heuristic
+
+def test_every_outcome_has_a_status_and_every_failure_a_kind(capsys):
+    d, _ = plan_json(capsys, *NEWS, "--task", "(holding johanna paper)")
+    assert d["status"] == "optimal" and {f["kind"] for f in d["failures"]} == {"no_configuration"}
+    d, _ = plan_json(capsys, *NEWS, "--task", "(at pippi = bed)", code=1)
+    assert d["status"] == "no_configuration" and d["failures"][0]["kind"] == "no_configuration"
+    d, _ = plan_json(capsys, *NEWS, "--task", "(holding johanna sofa)", code=1)
+    assert d["status"] == "unsolvable"
+    d, _ = plan_json(capsys, *NEWS, "--task", "(holding johanna paper)", "--max-length", "3", code=1)
+    assert d["status"] == "bound_exhausted"
+    d, _ = plan_json(capsys, *NEWS, "--task", "(at pippi = bed)", "--iterative-deepening", "--timeout", "0.5", code=1)
+    assert d["status"] == "timeout"
+
+
+def test_heuristic_option_names_a_registered_heuristic(capsys):
+    hmax, _ = plan_json(capsys, *NEWS, "--task", "(holding johanna paper)")
+    blind, _ = plan_json(capsys, *NEWS, "--task", "(holding johanna paper)", "--heuristic", "blind")
+    assert blind["status"] == "optimal" and blind["cost"] == hmax["cost"]
+    assert blind["stats"]["states_expanded"] > hmax["stats"]["states_expanded"]
+    code, _, err = run(capsys, "plan", *NEWS, "--task", "(holding johanna paper)", "--heuristic", "psychic")
+    assert code == 2 and "'hmax', 'blind'" in err
+    code, _, err = run(capsys, "plan", *NEWS, "--goal", "(do-cross-door pippi door1)", "--heuristic", "blind")
+    assert code == 2 and "--heuristic applies to --task" in err
