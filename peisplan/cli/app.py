@@ -12,7 +12,6 @@ from ..lang.lint import check_domain, check_state, is_recursive
 from ..lang.scenario import load_scenario
 from ..lang.terms import term_str
 from ..planning.config_planner import SearchStats, check_goal, plan_configurations
-from ..planning.heuristics import heuristic_names
 from .render import configuration_dot, configuration_text, configuration_to_json, dumps
 
 EXIT_UNSOLVABLE = 1
@@ -20,7 +19,8 @@ EXIT_BAD_INPUT = 2
 
 
 class RegisteredChoice(click.Choice):
-    """A choice among the names a registry has when the command runs (not when it was defined)."""
+    """A choice among the names a registry has when the command runs (not when it was defined; the
+    registry is imported only when a value or the help needs it)."""
 
     def __init__(self, names) -> None:
         self._names = names
@@ -29,6 +29,16 @@ class RegisteredChoice(click.Choice):
     @property
     def choices(self):
         return self._names()
+
+
+def _modes() -> tuple:
+    from ..planning.config_plans import MODES
+    return MODES
+
+
+def _heuristics() -> tuple:
+    from ..planning.heuristics import heuristic_names
+    return heuristic_names()
 
 
 def _emit(text: str, out: str | None) -> None:
@@ -84,7 +94,7 @@ def cli():
 @click.option("--format", "fmt", type=click.Choice(["json", "text", "dot"]), default="json", show_default=True)
 @click.option("--out", type=click.Path(), help="Write the output to FILE instead of stdout.")
 @click.option("--task", "tasks", multiple=True, help="Task formula (Chapter 5), e.g. '(object-smelled fridge)'.")
-@click.option("--mode", type=click.Choice(["loose", "independent", "integrated"]),
+@click.option("--mode", type=RegisteredChoice(_modes),
               help="Coupling of action and configuration planning (Section 5.3; default loose).")
 @click.option("--configs-per-action", metavar="R|all", help="Configurations generated per action (default 3).")
 @click.option("--max-length", type=click.IntRange(min=0), help="Bound on actions per plan (default 12).")
@@ -92,7 +102,7 @@ def cli():
               "configuration size (Theorem 5.8).")
 @click.option("--timeout", type=click.FloatRange(min=0, min_open=True), help="Seconds (default 60).")
 @click.option("--parallel", is_flag=True, help="Also merge the plan into a parallel schedule (Chapter 6).")
-@click.option("--heuristic", type=RegisteredChoice(heuristic_names),
+@click.option("--heuristic", type=RegisteredChoice(_heuristics),
               help="Heuristic of the action planner, by registered name (default hmax).")
 def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out, tasks, mode,
          configs_per_action, max_length, iterative_deepening, timeout, parallel, heuristic):

@@ -31,8 +31,8 @@ from ..lang.formulas import formula_term
 from ..lang.terms import term_str
 from ..planning.action_planner import DEFAULT_MAX_LENGTH
 from ..planning.actions import advance
-from ..planning.config_plans import DEFAULT_CONFIGS_PER_ACTION, MODES, plan_task
-from ..planning.heuristics import DEFAULT_HEURISTIC, heuristic_names
+from ..planning.config_plans import DEFAULT_CONFIGS_PER_ACTION, MODES, Mode, plan_task
+from ..planning.heuristics import DEFAULT_HEURISTIC
 from ..planning.parallel import DEFAULT_MAX_ALTERNATIVES, actions_from_steps
 from ..planning.results import Status
 from ..planning.schedule import merged_schedule
@@ -82,14 +82,12 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     found = read_tasks(sc, tasks)
     if not found:
         raise InputError("no task: give --task FORMULA or a scenario with a task")
-    mode = mode or "loose"
+    mode = mode or Mode.LOOSE
     if mode not in MODES:
         raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
-    heuristic = heuristic or DEFAULT_HEURISTIC
-    if heuristic not in heuristic_names():
-        raise InputError(f"--heuristic must be one of {', '.join(heuristic_names())}, got {heuristic!r}")
+    mode = Mode(mode)
     parallel = parallel or len(found) > 1
-    if parallel and mode == "independent":
+    if parallel and mode is Mode.INDEPENDENT:
         raise InputError("a parallel schedule merges configurations: --mode independent leaves them to "
                          "execution time (use loose or integrated)")
     r = parse_configs_per_action(configs_per_action)
@@ -103,7 +101,7 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     for task, _ in found:
         result = plan_task(domain, current, task, mode=mode, configs_per_action=r, max_length=m,
                            max_functionalities=max_functionalities, iterative_deepening=iterative_deepening,
-                           timeout=limit, heuristic=heuristic)
+                           timeout=limit, heuristic=heuristic or DEFAULT_HEURISTIC)
         results.append(result)
         if not result.ok:
             break
