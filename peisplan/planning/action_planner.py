@@ -34,10 +34,10 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 from ..errors import InputError
-from ..lang.model import State
+from ..lang.model import Domain, State
 from .actions import GroundAction, Successors, TransitionGraph
 from .heuristics import DEFAULT_HEURISTIC, make_heuristic
 from .search import INF, Deadline, Found, astar
@@ -50,14 +50,14 @@ class ActionPlan:
     """A sequence of ground actions with the states they are executed in (``states[i]`` before
     ``actions[i]``; ``states[-1]`` is the final state)."""
 
-    actions: tuple
-    states: tuple
+    actions: tuple[GroundAction, ...]
+    states: tuple[State, ...]
     cost: float | int
 
     def __len__(self) -> int:
         return len(self.actions)
 
-    def texts(self) -> list:
+    def texts(self) -> list[str]:
         return [str(a) for a in self.actions]
 
 
@@ -70,7 +70,7 @@ class PlannerStats:
     removed_edges: int = 0            # one per edge removed, one per state pattern removed
     heuristic_evaluations: int = 0
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, int]:
         return dict(self.__dict__)
 
 
@@ -113,7 +113,7 @@ class ActionPlannerProtocol(Protocol):
     optimal: bool
 
     @property
-    def stats(self): ...
+    def stats(self) -> Any: ...
 
     @property
     def unreachable(self) -> bool: ...
@@ -122,7 +122,7 @@ class ActionPlannerProtocol(Protocol):
 
     def remove(self, state: State, action: GroundAction) -> None: ...
 
-    def remove_where(self, state: State, action: GroundAction, predicates) -> None: ...
+    def remove_where(self, state: State, action: GroundAction, predicates: Any) -> None: ...
 
 
 class EnumeratingActionPlanner(ActionPlannerProtocol, Protocol):
@@ -131,7 +131,7 @@ class EnumeratingActionPlanner(ActionPlannerProtocol, Protocol):
     def iter_plans(self, max_length: int | None = None) -> Iterator[ActionPlan]: ...
 
 
-def check_bounds(domain, max_length: int) -> None:
+def check_bounds(domain: Domain, max_length: int) -> None:
     """The inputs every action planner needs: action operators and a bound that is not negative."""
     if not domain.actions:
         raise InputError("the domain has no action operators: a task needs (action …) forms")
@@ -145,8 +145,8 @@ class ActionPlanner:
     ``heuristic`` names a registered heuristic (:mod:`peisplan.planning.heuristics`).
     """
 
-    def __init__(self, domain, state: State, task, *, max_length: int = DEFAULT_MAX_LENGTH,
-                 heuristic: str = DEFAULT_HEURISTIC, deadline: float | None = None):
+    def __init__(self, domain: Domain, state: State, task: Any, *, max_length: int = DEFAULT_MAX_LENGTH,
+                 heuristic: str = DEFAULT_HEURISTIC, deadline: float | None = None) -> None:
         check_bounds(domain, max_length)
         self.domain = domain
         self.task = task
@@ -160,13 +160,13 @@ class ActionPlanner:
 
     @property
     def unreachable(self) -> bool:
-        return self.root.h == INF
+        return bool(self.root.h == INF)
 
     def remove(self, state: State, action: GroundAction) -> None:
         """Remove action ``action`` in state ``state`` (only that edge) from the transition graph."""
         self.graph.remove(state, action)
 
-    def remove_where(self, state: State, action: GroundAction, predicates) -> None:
+    def remove_where(self, state: State, action: GroundAction, predicates: Any) -> None:
         """Remove ``action`` in every state whose facts of ``predicates`` are those of ``state``.
 
         ``predicates=None`` means the whole state (the same as :meth:`remove`).
@@ -194,7 +194,7 @@ class ActionPlanner:
         graph = self.graph
         nodes = graph.nodes
 
-        def successors(key):
+        def successors(key: Any) -> Iterator[tuple[GroundAction, Any, Any, Any]]:
             node = nodes[key]
             check = avoid_removed and graph.has_removals
             for a, child_key in graph.edges(node):

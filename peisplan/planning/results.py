@@ -5,8 +5,10 @@ reason: the reasons are for people and may be reworded.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Any
 
 
 class Status(StrEnum):
@@ -44,21 +46,21 @@ TASK_FAILS = "the task does not hold"
 class Step:
     """One step of a configuration plan: the action, its configuration and the state before it."""
 
-    action: object                       # GroundAction
-    configuration: object | None         # Configuration (None in independent mode)
-    alternatives: tuple                  # the other configurations generated for it, cost order
-    state: object                        # State the configuration was generated for
+    action: Any                          # GroundAction
+    configuration: Any                   # Configuration (None in independent mode)
+    alternatives: tuple[Any, ...]        # the other configurations generated for it, cost order
+    state: Any                           # State the configuration was generated for
 
 
 @dataclass(frozen=True)
 class Failure:
     """``P_max`` of one action plan: the furthest action without a configuration, 1-based."""
 
-    action: object
+    action: Any
     position: int
     reason: str
-    plan: tuple                          # the action plan's actions
-    state: object = field(default=None, compare=False)   # the predicted state it failed in
+    plan: tuple[Any, ...]                # the action plan's actions
+    state: Any = field(default=None, compare=False)   # the predicted state it failed in
     kind: FailureKind = FailureKind.NO_CONFIGURATION
 
     def describe(self) -> str:
@@ -78,8 +80,8 @@ class TaskStats:
     configuration_reuses: int = 0
     diverging_configurations: int = 0     # set state variables their action does not predict
     seconds: float = 0.0
-    planner: dict = field(default_factory=dict)
-    deepening: dict | None = None
+    planner: dict[str, Any] = field(default_factory=dict)
+    deepening: dict[str, int] | None = None
 
 
 @dataclass
@@ -87,12 +89,12 @@ class TaskResult:
     """What :func:`peisplan.planning.config_plans.plan_task` found: the steps (empty when it failed),
     its status, and why it failed."""
 
-    task: object
+    task: Any
     mode: str
-    steps: tuple
+    steps: tuple[Step, ...]
     cost: float | int | None
     stats: TaskStats
-    failures: list = field(default_factory=list)
+    failures: list[Failure] = field(default_factory=list)
     reason: str | None = None
     status: Status | None = None         # None only while planning
 
@@ -104,18 +106,19 @@ class TaskResult:
     def timed_out(self) -> bool:
         return self.status is Status.TIMEOUT
 
-    def succeed(self, steps, cost, status: Status = Status.OPTIMAL) -> None:
+    def succeed(self, steps: Iterable[Step], cost: float | int, status: Status = Status.OPTIMAL) -> None:
         self.steps, self.cost, self.reason, self.status = tuple(steps), cost, None, status
 
     def fail(self, status: Status, reason: str) -> None:
         self.steps, self.cost, self.reason, self.status = (), None, reason, status
 
     @property
-    def actions(self) -> list:
+    def actions(self) -> list[Any]:
         return [s.action for s in self.steps]
 
     @property
-    def configuration_cost(self):
+    def configuration_cost(self) -> float | int | None:
         if not self.steps or any(s.configuration is None for s in self.steps):
             return None
-        return sum(s.configuration.cost for s in self.steps)
+        total: float | int = sum(s.configuration.cost for s in self.steps)
+        return total

@@ -56,12 +56,12 @@ class Deadline:
             raise PlanningTimeout(self.message)
 
 
-class Lexicographic(tuple):
+class Lexicographic(tuple[Any, ...]):
     """A cost vector added component-wise and compared lexicographically (tuple order)."""
 
     __slots__ = ()
 
-    def __add__(self, other):
+    def __add__(self, other: tuple[Any, ...]) -> Lexicographic:
         return Lexicographic(map(operator.add, self, other))
 
 
@@ -70,17 +70,17 @@ class Found:
     """A goal node and the path to it: ``keys[i]`` is the node before ``labels[i]``; ``keys[-1]`` the goal."""
 
     cost: Any
-    keys: tuple
-    labels: tuple
+    keys: tuple[Hashable, ...]
+    labels: tuple[Any, ...]
 
 
 # successors(key) -> (edge label, child key, edge cost, child h) for every child that is not a dead end
-Successors = Callable[[Hashable], Iterable[tuple]]
+Successors = Callable[[Any], Iterable[tuple[Any, Hashable, Any, Any]]]
 
 
-def astar(root: Hashable, h_root, successors: Successors, is_goal: Callable[[Hashable], bool], *,
-          max_depth: int, closed: bool = True, zero=0, deadline: Deadline | None = None,
-          counts=None) -> Iterator[Found]:
+def astar(root: Hashable, h_root: Any, successors: Successors, is_goal: Callable[[Any], bool], *,
+          max_depth: int, closed: bool = True, zero: Any = 0, deadline: Deadline | None = None,
+          counts: Any = None) -> Iterator[Found]:
     """Yield the goal nodes in the order A* takes them from the queue (see the module docstring).
 
     ``successors(key)`` gives the edges out of a node that lead to live children (a child whose
@@ -89,9 +89,9 @@ def astar(root: Hashable, h_root, successors: Successors, is_goal: Callable[[Has
     has its ``expanded`` attribute incremented for every node expanded (a goal node that ends the
     iteration is not).
     """
-    heap = [(zero + h_root, h_root, 0, zero, 0, root, None)]
+    heap: list[tuple[Any, ...]] = [(zero + h_root, h_root, 0, zero, 0, root, None)]
     seq = 0
-    done: dict | None = {} if closed else None     # key -> fewest edges it was expanded with
+    done: dict[Hashable, int] | None = {} if closed else None     # key -> fewest edges it was expanded with
     push, pop = heapq.heappush, heapq.heappop
     while heap:
         _, _, _, g, depth, key, path = pop(heap)
@@ -116,8 +116,9 @@ def astar(root: Hashable, h_root, successors: Successors, is_goal: Callable[[Has
             push(heap, (ng + h, h, seq, ng, depth, child, (path, key, label, child)))
 
 
-def _found(root, path, cost) -> Found:
-    labels, keys = [], []
+def _found(root: Hashable, path: Any, cost: Any) -> Found:
+    labels: list[Any] = []
+    keys: list[Hashable] = []
     final = root if path is None else path[3]
     while path is not None:
         path, key, label, _ = path

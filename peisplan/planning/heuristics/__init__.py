@@ -17,9 +17,10 @@ see ``docs/extending.md``.
 """
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Any, Protocol
 
 from ...errors import InputError
+from ...lang.model import Domain, State
 from .blind import Blind
 from .hmax import HMax
 
@@ -29,7 +30,7 @@ class Heuristic(Protocol):
 
     admissible: bool
 
-    def __call__(self, state) -> float: ...
+    def __call__(self, state: State) -> float: ...
 
 
 class HeuristicFactory(Protocol):
@@ -37,15 +38,15 @@ class HeuristicFactory(Protocol):
 
     admissible: bool
 
-    def __call__(self, domain, state, task) -> Heuristic: ...
+    def __call__(self, domain: Domain, state: State, task: Any) -> Heuristic: ...
 
 
 HEURISTICS: dict[str, HeuristicFactory] = {}
 DEFAULT_HEURISTIC = "hmax"
 
-
-def register(name: str, factory: HeuristicFactory | None = None):
-    """Register ``factory`` under ``name``; without ``factory``, a class decorator that does so."""
+def register(name: str, factory: Any = None) -> Any:
+    """Register ``factory`` under ``name`` and return it; without ``factory``, a class decorator that
+    does so."""
     if factory is None:
         return lambda f: register(name, f)
     if not isinstance(getattr(factory, "admissible", None), bool):
@@ -56,17 +57,17 @@ def register(name: str, factory: HeuristicFactory | None = None):
     return factory
 
 
-def heuristic_names() -> tuple:
+def heuristic_names() -> tuple[str, ...]:
     """The registered names, in registration order."""
     return tuple(HEURISTICS)
 
 
-def admissible_heuristics() -> tuple:
+def admissible_heuristics() -> tuple[str, ...]:
     """The names of the registered heuristics that declare themselves admissible."""
     return tuple(name for name, factory in HEURISTICS.items() if factory.admissible)
 
 
-def make_heuristic(name: str, domain, state, task) -> Heuristic:
+def make_heuristic(name: str, domain: Domain, state: State, task: Any) -> Heuristic:
     """The heuristic registered as ``name``, built for this problem."""
     factory = HEURISTICS.get(str(name))
     if factory is None:
