@@ -24,8 +24,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..lang.formulas import free_vars, ground_precondition_terms, holds, precondition_bindings
-from ..lang.model import BindingGroup, Fact, State
+from ..lang.formulas import (
+    FormulaVisitor,
+    free_vars,
+    ground_precondition_terms,
+    holds,
+    precondition_bindings,
+    precondition_steps,
+)
+from ..lang.model import Fact, State
 from ..lang.terms import Var, is_ground, subst, term_str, variables
 
 # --------------------------------------------------------------------------- ground actions
@@ -164,68 +171,81 @@ def has_compound_terms(domain, state) -> bool:
     return False
 
 
+class _Reads(FormulaVisitor):
+    """What evaluating a formula reads: ``visit(f, bound)`` returns the variables bound after it and
+    collects the predicates read and whether evaluation enumerates the universe or compares a
+    variable operand (see :func:`precondition_reads`)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.preds: set = set()
+        self.universe = False
+        self.var_operand = False
+
+    def lit(self, f, bound):
+        self.preds.add(f[1][0])
+        return bound | variables(f[1]) | variables(f[2])
+
+    def eq(self, f, bound):
+        x, y = f[1], f[2]
+        for t in (x, y):
+            if isinstance(t, tuple) and t and isinstance(t[0], str):
+                self.preds.add(t[0])
+            elif isinstance(t, Var):
+                self.var_operand = True
+        vx, vy = variables(x) - bound, variables(y) - bound
+        if not vx and not vy:
+            return bound
+        if isinstance(x, Var) and vx == {x} and not vy:
+            return bound | {x}
+        if isinstance(y, Var) and vy == {y} and not vx:
+            return bound | {y}
+        self.universe = True
+        return bound | vx | vy
+
+    def not_(self, f, bound):
+        if free_vars(f[1]) - bound:
+            self.universe = True
+        self.visit(f[1], bound)
+        return bound
+
+    def and_(self, f, bound):
+        for g in f[1]:
+            bound = self.visit(g, bound)
+        return bound
+
+    def or_(self, f, bound):
+        outs = [self.visit(g, bound) for g in f[1]]
+        return set.intersection(*outs) if outs else bound
+
+    def exists(self, f, bound):
+        self.visit(f[2], bound - set(f[1]))
+        return bound
+
+    def forall(self, f, bound):
+        self.universe = True
+        return self.exists(f, bound)
+
+    def default(self, f, bound):
+        return bound
+
+
 def precondition_reads(precond):
     """``(predicates read, an = has a variable operand, needs the whole state)`` for preconditions.
 
     A variable operand of ``=`` reads any state variable if the variable is bound to a compound
     term. The whole state is needed when evaluation enumerates the universe.
     """
-    preds: set = set()
-    flags = {"universe": False, "var_operand": False}
-
-    def walk(f, bound):
-        tag = f[0]
-        if tag == "lit":
-            preds.add(f[1][0])
-            return bound | variables(f[1]) | variables(f[2])
-        if tag == "eq":
-            x, y = f[1], f[2]
-            for t in (x, y):
-                if isinstance(t, tuple) and t and isinstance(t[0], str):
-                    preds.add(t[0])
-                elif isinstance(t, Var):
-                    flags["var_operand"] = True
-            vx, vy = variables(x) - bound, variables(y) - bound
-            if not vx and not vy:
-                return bound
-            if isinstance(x, Var) and vx == {x} and not vy:
-                return bound | {x}
-            if isinstance(y, Var) and vy == {y} and not vx:
-                return bound | {y}
-            flags["universe"] = True
-            return bound | vx | vy
-        if tag == "not":
-            if free_vars(f[1]) - bound:
-                flags["universe"] = True
-            walk(f[1], bound)
-            return bound
-        if tag == "and":
-            for g in f[1]:
-                bound = walk(g, bound)
-            return bound
-        if tag == "or":
-            outs = [walk(g, bound) for g in f[1]]
-            return set.intersection(*outs) if outs else bound
-        if tag == "exists":
-            walk(f[2], bound - set(f[1]))
-            return bound
-        if tag == "forall":
-            flags["universe"] = True
-            walk(f[2], bound - set(f[1]))
-            return bound
-        return bound
-
+    reads = _Reads()
     bound: set = set()
-    for element in precond:
-        if isinstance(element, BindingGroup):
-            bound = walk(element.gen, bound)
-            if element.test is not None:
-                walk(element.test, bound)
-        elif element[0] == "lit":
-            bound = walk(element, bound)
+    for gen, test in precondition_steps(precond):
+        if gen is not None:
+            bound = reads.visit(gen, bound)
+            if test is not None:
+                reads.visit(test, bound)
         else:
-            walk(element, bound)
-    return preds, flags["var_operand"], flags["universe"]
+            reads.visit(test, bound)
+    return reads.preds, reads.var_operand, reads.universe
 
 
 def resources_at_max(state: State) -> State:

@@ -34,7 +34,8 @@ from __future__ import annotations
 import heapq
 from itertools import product
 
-from ...lang.model import FALSE_VALUES, BindingGroup, State
+from ...lang.formulas import Eq, FormulaVisitor, Lit, precondition_steps
+from ...lang.model import FALSE_VALUES, State
 from ...lang.terms import Var, atoms, is_ground, match, subst, variables
 from ..actions import precondition_reads, resources_at_max
 from ..search import INF
@@ -147,12 +148,19 @@ class _RelaxedAtoms:
         return [(t, _T)]
 
 
-def _csolve(f, sigma, R):
-    """Yield ``(sigma', cond)``: optimistic bindings of ``f`` and the relaxed condition for each."""
-    tag = f[0]
-    if tag == "lit":
-        key, value = subst(f[1], sigma), subst(f[2], sigma)
-        if is_ground(key) and is_ground(value):
+def _ground(f, sigma):
+    """A literal's or equality's two operands under ``sigma``, and whether both are ground."""
+    x, y = subst(f[1], sigma), subst(f[2], sigma)
+    return x, y, is_ground(x) and is_ground(y)
+
+
+class _RelaxedSolver(FormulaVisitor):
+    """``visit(f, sigma, R)`` yields ``(sigma', cond)``: optimistic bindings of ``f`` over the relaxed
+    atoms ``R`` and the relaxed condition for each (the relaxation's reading of LANGUAGE.md 3)."""
+
+    def lit(self, f, sigma, R):
+        key, value, ground = _ground(f, sigma)
+        if ground:
             c = R.lit(key, value)
             if c is not _F:
                 yield sigma, c
@@ -164,32 +172,48 @@ def _csolve(f, sigma, R):
                 s = match(value, v, s)
                 if s is not None:
                     yield s, (_T if pred_true else ("a", k, v))
-    elif tag == "true":
+
+    def true(self, f, sigma, R):
         yield sigma, _T
-    elif tag == "false":
-        return
-    elif tag == "and":
-        yield from _cand(f[1], 0, sigma, _T, R)
-    elif tag == "or":
+
+    def false(self, f, sigma, R):
+        return iter(())
+
+    def and_(self, f, sigma, R):
+        return self._all(f[1], 0, sigma, _T, R)
+
+    def _all(self, fs, i, sigma, cond, R):
+        if i == len(fs):
+            yield sigma, cond
+            return
+        for s, c in self.visit(fs[i], sigma, R):
+            nc = _and(cond, c)
+            if nc is not _F:
+                yield from self._all(fs, i + 1, s, nc, R)
+
+    def or_(self, f, sigma, R):
         for g in f[1]:
-            yield from _csolve(g, sigma, R)
-    elif tag == "not":
+            yield from self.visit(g, sigma, R)
+
+    def not_(self, f, sigma, R):
         inner = f[1]
-        if inner[0] == "lit":
-            key, value = subst(inner[1], sigma), subst(inner[2], sigma)
-            if is_ground(key) and is_ground(value):
+        kind = type(inner)
+        if kind is Lit:
+            key, value, ground = _ground(inner, sigma)
+            if ground:
                 c = R.not_lit(key, value)
                 if c is not _F:
                     yield sigma, c
                 return
-        elif inner[0] == "eq":
-            x, y = subst(inner[1], sigma), subst(inner[2], sigma)
-            if is_ground(x) and is_ground(y) and not isinstance(x, tuple) and not isinstance(y, tuple):
+        elif kind is Eq:
+            x, y, ground = _ground(inner, sigma)
+            if ground and not isinstance(x, tuple) and not isinstance(y, tuple):
                 if x != y:
                     yield sigma, _T
                 return
         yield sigma, _T                                  # optimistic
-    elif tag == "eq":
+
+    def eq(self, f, sigma, R):
         x, y = subst(f[1], sigma), subst(f[2], sigma)
         if isinstance(x, Var) and not isinstance(y, Var) and is_ground(y):
             for v, c in R.term_values(y):
@@ -211,52 +235,41 @@ def _csolve(f, sigma, R):
             c = _or(opts)
             if c is not _F:
                 yield s, c
-    elif tag == "exists":
+
+    def exists(self, f, sigma, R):
         inner = {k: v for k, v in sigma.items() if k not in f[1]}
-        c = _or([c for _, c in _csolve(f[2], inner, R)])
+        c = _or([c for _, c in self.visit(f[2], inner, R)])
         if c is not _F:
             yield sigma, c
-    elif tag == "forall":
+
+    def forall(self, f, sigma, R):
         yield sigma, _T
-    else:  # pragma: no cover
-        raise ValueError(f"unknown formula tag {tag!r}")
 
 
-def _cand(fs, i, sigma, cond, R):
-    if i == len(fs):
-        yield sigma, cond
-        return
-    for s, c in _csolve(fs[i], sigma, R):
-        nc = _and(cond, c)
-        if nc is not _F:
-            yield from _cand(fs, i + 1, s, nc, R)
+_csolve = _RelaxedSolver().visit
 
 
 def _test(f, sigma, R):
     return _or([c for _, c in _csolve(f, sigma, R)])
 
 
-def _cbind(precond, i, sigma, cond, R):
-    if i == len(precond):
+def _cbind(steps, i, sigma, cond, R):
+    """Relaxed bindings of a precondition list (as :func:`precondition_steps` reads it) and their conditions."""
+    if i == len(steps):
         yield sigma, cond
         return
-    element = precond[i]
-    if isinstance(element, BindingGroup):
-        for s, c in _csolve(element.gen, sigma, R):
-            nc = _and(cond, c)
-            if element.test is not None:
-                nc = _and(nc, _test(element.test, s, R))
-            if nc is not _F:
-                yield from _cbind(precond, i + 1, s, nc, R)
-    elif element[0] == "lit":
-        for s, c in _csolve(element, sigma, R):
-            nc = _and(cond, c)
-            if nc is not _F:
-                yield from _cbind(precond, i + 1, s, nc, R)
-    else:
-        nc = _and(cond, _test(element, sigma, R))
+    gen, test = steps[i]
+    if gen is None:
+        nc = _and(cond, _test(test, sigma, R))
         if nc is not _F:
-            yield from _cbind(precond, i + 1, sigma, nc, R)
+            yield from _cbind(steps, i + 1, sigma, nc, R)
+        return
+    for s, c in _csolve(gen, sigma, R):
+        nc = _and(cond, c)
+        if test is not None:
+            nc = _and(nc, _test(test, s, R))
+        if nc is not _F:
+            yield from _cbind(steps, i + 1, s, nc, R)
 
 
 class HMax:
@@ -282,7 +295,7 @@ class HMax:
                     continue
                 changed = True
                 found: dict = {}
-                for sigma, cond in _cbind(op.precond, 0, {}, _T, R):
+                for sigma, cond in _cbind(tuple(precondition_steps(op.precond)), 0, {}, _T, R):
                     head = subst(op.head, sigma)
                     effects = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.results)
                     if not is_ground(head) or not is_ground(effects):
