@@ -161,17 +161,17 @@ def test_the_judges_import_none_of_the_planners():
     import ast
     import pathlib
 
-    planners = {"config_planner", "configuration", "formula", "action_planner", "config_plans", "merge",
-                "parallel", "schedule"}
+    planners = {"config_planner", "configuration", "formulas", "action_planner", "config_plans", "merge",
+                "parallel", "schedule", "search", "actions", "heuristics", "planning"}
     folder = pathlib.Path(__file__).resolve().parents[1] / "peisplan" / "verify"
     for name in ("semantics", "checker", "oracle", "task_oracle", "canon"):
         tree = ast.parse((folder / f"{name}.py").read_text())
         imported = set()
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and node.level >= 2 and node.module:
-                imported.add(node.module.split(".")[0])
+                imported |= set(node.module.split("."))
             elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("peisplan."):
-                imported.add(node.module.split(".")[1])
+                imported |= set(node.module.split(".")[1:])
             elif isinstance(node, ast.Import):
-                imported |= {a.name.split(".")[1] for a in node.names if a.name.startswith("peisplan.")}
+                imported |= {part for a in node.names if a.name.startswith("peisplan.") for part in a.name.split(".")[1:]}
         assert not imported & planners, f"peisplan/verify/{name}.py imports {sorted(imported & planners)}"
