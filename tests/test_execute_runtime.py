@@ -9,7 +9,7 @@ import pytest
 import peisplan
 from peisplan.execute.functionalities.localization import LikelihoodField, match, scan_points
 from peisplan.execute.functionalities.poses import compose, inverse, relative
-from peisplan.execute.runtime import missing_types, registry
+from peisplan.execute.implementations import missing_types, registry
 from peisplan.execute.scenario import load_execution
 from peisplan.execute.session import Session
 from peisplan.lang.terms import term_str

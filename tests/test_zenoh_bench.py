@@ -4,7 +4,7 @@ import pytest
 
 pytest.importorskip("zenoh")
 
-from peisplan.fabric_zenoh.bench import bench_fabric  # noqa: E402
+from peisplan.fabrics.zenoh.bench import bench_fabric  # noqa: E402
 
 
 def test_bench_fabric_measures_detection_round_trip_and_throughput():

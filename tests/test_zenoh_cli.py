@@ -31,7 +31,7 @@ def test_without_the_extra_each_command_says_which_extra_to_install(no_zenoh, ca
 
 
 def test_importing_peisplan_does_not_import_zenoh():
-    code = "import sys, peisplan.cli, peisplan.fabric_zenoh.cli; print('zenoh' in sys.modules)"
+    code = "import sys, peisplan.cli, peisplan.distributed.cli; print('zenoh' in sys.modules)"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert proc.stdout.strip() == "False", proc.stderr
 

@@ -9,9 +9,9 @@ import pytest
 
 pytest.importorskip("zenoh")
 
+from peisplan.distributed.run import execute_distributed as execute_zenoh  # noqa: E402
 from peisplan.execute.run import execute  # noqa: E402
 from peisplan.execute.scenario import load_execution  # noqa: E402
-from peisplan.fabric_zenoh.run import execute_zenoh  # noqa: E402
 from peisplan.trace import read_trace  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

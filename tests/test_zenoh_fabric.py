@@ -8,8 +8,9 @@ import pytest
 
 pytest.importorskip("zenoh")
 
-from peisplan.fabric_zenoh.config import free_port, loopback  # noqa: E402
-from peisplan.fabric_zenoh.fabric import NoReply, RemoteError, ZenohFabric  # noqa: E402
+from peisplan.fabrics.base import NoReply, RemoteError  # noqa: E402
+from peisplan.fabrics.zenoh.config import free_port, loopback  # noqa: E402
+from peisplan.fabrics.zenoh.fabric import ZenohFabric  # noqa: E402
 
 
 class Served:

@@ -164,7 +164,7 @@ BENCHMARKS = {
     "table-5.1": ("peisplan.cli.bench.plans", "bench_table_5_1"),
     "parallel": ("peisplan.cli.bench.parallel", "bench_parallel"),
     "execute": ("peisplan.execute.bench", "bench_execute"),
-    "fabric": ("peisplan.fabric_zenoh.bench", "bench_fabric"),
+    "fabric": ("peisplan.fabrics.zenoh.bench", "bench_fabric"),
 }
 
 
@@ -189,8 +189,8 @@ def _attach_adapter_commands():
 
     Importing them imports neither zenoh nor pybullet; those load when a command runs.
     """
+    from ..distributed.cli import agent_command, world_server_command
     from ..execute.cli import execute_command
-    from ..fabric_zenoh.cli import agent_command, world_server_command
     from ..trace.cli import trace
     from ..verify.cli import attach
 

@@ -3,9 +3,9 @@
 Progress goes to stderr (a line per action, failure, re-configuration, re-plan and scenario event;
 on a terminal also a status line with the simulated time and the running actions); ``--json``
 prints the outcome on stdout. Exit status 0 when every goal and task was achieved, 1 when one
-failed, 2 on bad input (one ``peisplan: error: FILE:LINE:COL: message`` line). ``--fabric zenoh``
-runs the devices and the world in processes of their own (docs/zenoh.md): started here with
-``--spawn``, or reached through ``--connect``.
+failed, 2 on bad input (one ``peisplan: error: FILE:LINE:COL: message`` line). ``--fabric`` is one
+of the registered fabrics (:mod:`peisplan.fabrics`); one whose devices run in processes of their own
+(``zenoh``, docs/zenoh.md) has them started here with ``--spawn``, or reached through ``--connect``.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import sys
 
 import click
 
+from .. import fabrics
 from ..errors import InputError, UnsolvableError
 
 LINE_EVENTS = {
@@ -60,27 +61,46 @@ class Progress:
             self.stream.flush()
 
 
-def _runner(fabric: str, spawn: bool, connect, listen):
-    """The distributed ``execute`` for ``--fabric zenoh`` (None: in-process); options checked first."""
-    if fabric != "zenoh":
-        if spawn or connect or listen:
-            raise click.UsageError("--spawn, --connect and --listen need --fabric zenoh")
-        return None
-    if not spawn and not connect:
-        raise click.UsageError("--fabric zenoh needs --spawn or --connect ENDPOINT (where the world server is)")
-    from ..fabric_zenoh import require_zenoh
+class FabricChoice(click.Choice):
+    """The names of the registered fabrics (those of separate processes only, if asked), read from the
+    registry when first shown or checked: building the command line imports no fabric."""
 
-    require_zenoh()
-    from ..fabric_zenoh.config import check_endpoint
-    from ..fabric_zenoh.run import execute_zenoh
+    def __init__(self, *, separate_processes: bool | None = None) -> None:
+        self.separate_processes = separate_processes
+        super().__init__((), case_sensitive=True)
+
+    @property
+    def choices(self):
+        return tuple(fabrics.names(separate_processes=self.separate_processes))
+
+    @choices.setter
+    def choices(self, _ignored) -> None:
+        pass
+
+
+def _runner(fabric: str, spawn: bool, connect, listen):
+    """How to run on ``fabric``: the distributed ``execute`` for a fabric of separate processes, the
+    in-process one otherwise; the options are checked first."""
+    spec = fabrics.get(fabric)
+    if not spec.separate_processes:
+        if spawn or connect or listen:
+            able = fabrics.names(separate_processes=True)
+            raise click.UsageError(f"--spawn, --connect and --listen need --fabric {' or '.join(able)}")
+        from .run import execute
+
+        return lambda execution, **options: execute(execution, fabric=spec, **options)
+    if spec.needs_peers and not spawn and not connect:
+        raise click.UsageError(f"--fabric {spec.name} needs --spawn or --connect ENDPOINT (where the world server is)")
+    spec.require(f"--fabric {spec.name}")
+    from ..distributed.run import execute_distributed
 
     try:
-        connect = tuple(check_endpoint(e) for e in connect)
-        listen = None if listen is None else check_endpoint(listen)
+        connect = tuple(spec.check_endpoint(e) for e in connect)
+        listen = None if listen is None else spec.check_endpoint(listen)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
-    return lambda execution, **options: execute_zenoh(execution, spawn=spawn, connect=connect, listen=listen,
-                                                      **options)
+    return lambda execution, **options: execute_distributed(execution, fabric=spec, spawn=spawn, connect=connect,
+                                                            listen=listen, **options)
 
 
 @click.command("execute")
@@ -90,7 +110,7 @@ def _runner(fabric: str, spawn: bool, connect, listen):
 @click.option("--sequential", is_flag=True, help="One action at a time (Figure 5.8), no merged configurations.")
 @click.option("--seed", type=click.IntRange(min=0), help="Seed of the sensor noise (overrides [simulation] seed).")
 @click.option("--json", "as_json", is_flag=True, help="Print the outcome as JSON on stdout.")
-@click.option("--fabric", type=click.Choice(["inprocess", "zenoh"]), default="inprocess", show_default=True,
+@click.option("--fabric", type=FabricChoice(), default=fabrics.DEFAULT, show_default=True,
               help="Channel fabric: everything in this process, or device agents and a world server over Zenoh.")
 @click.option("--spawn", is_flag=True, help="With --fabric zenoh: start the world server and one agent per device "
                                             "here, on loopback, and stop them afterwards.")
@@ -100,7 +120,7 @@ def _runner(fabric: str, spawn: bool, connect, listen):
 def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen):
     """Execute a scenario in the simulated PEIS-Home: acquire, plan, deploy, monitor, re-configure, re-plan."""
     from ..trace.errors import TraceError
-    from .run import default_trace_path, execute
+    from .run import default_trace_path
     from .scenario import load_execution
 
     run = _runner(fabric, spawn, connect, listen)
@@ -108,7 +128,7 @@ def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spa
     trace = trace_path or default_trace_path(execution.name)
     progress = Progress()
     try:
-        result = (run or execute)(execution, parallel=not sequential, seed=seed, trace=trace, progress=progress)
+        result = run(execution, parallel=not sequential, seed=seed, trace=trace, progress=progress)
     except TraceError as exc:
         raise InputError(f"cannot write the trace: {exc}") from None
     except OSError as exc:

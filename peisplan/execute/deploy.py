@@ -2,9 +2,9 @@
 
 :meth:`Deployment.apply` turns the running configuration into a new one: it allocates the new
 instances' resources, starts them, connects their channels on the fabric, subscribes to their
-done/fail signals, and stops and disconnects what the new configuration no longer has; an instance whose device's liveliness token disappears from the
-fabric counts as failed. Instances
-that are in both (same ground name) keep running, with their channels rewired — that is how a
+done/fail signals, and stops and disconnects what the new configuration no longer has; an instance
+whose device's liveliness token disappears from the fabric counts as failed. Instances that are in
+both (same ground name) keep running, with their channels rewired — that is how a
 re-configuration swaps a failed helper while the navigation goes on, and how a merged
 configuration grows and shrinks around running actions. Each step the instances that are due run
 in data-flow order (producers first).
@@ -15,10 +15,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..errors import PeisplanError
+from ..fabrics import keys
 from ..lang.terms import term_str
-from . import fabric as keys
+from .implementations import registry
 from .recorder import SAMPLE_PERIOD
-from .runtime import Context, registry
+from .runtime import Context
 
 
 class DeployError(PeisplanError):

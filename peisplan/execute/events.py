@@ -11,6 +11,7 @@ import math
 import re
 from dataclasses import dataclass, field
 
+from .. import fabrics
 from ..errors import InputError, Pos
 from ..lang.files import read_goal, read_task
 from ..lang.terms import term_str
@@ -23,12 +24,12 @@ KINDS = {
     "block-door": ("door",),             # put an obstacle in a door
     "unblock-door": ("door",),
     "place-robot": ("robot", "pose"),    # the experimenter carries a robot to a pose [x, y, heading°]
-    "kill-agent": ("device",),           # SIGKILL the device's agent process (--fabric zenoh only)
+    "kill-agent": ("device",),           # SIGKILL the device's agent process (a fabric with kill_agent)
     "goal": ("goal",),                   # assign a configuration goal (Chapter 4)
     "task": ("task",),                   # assign a task (Chapter 5)
 }
 CONDITIONS = ("started", "done", "failed")
-DISTRIBUTED_ONLY = ("kill-agent",)      # events that need device agents in processes of their own
+NEEDS = {"kill-agent": "kill_agent"}    # events only some fabrics can run -> the FabricSpec capability
 KEYS = {"label", "kind", "at", "when", "delay", "reason"} | {k for ks in KINDS.values() for k in ks}
 
 
@@ -84,14 +85,15 @@ def event_pos(path: str, text: str, index: int, key: str | None = None, *, value
     return Pos(path, line, col)
 
 
-def check_fabric(execution, fabric: str) -> None:
-    """Refuse, at the event, what the fabric cannot do: there is no agent process to kill in-process."""
-    if fabric == "zenoh":
-        return
+def check_fabric(execution, fabric) -> None:
+    """Refuse, at the event, what the fabric (a :class:`~peisplan.fabrics.base.FabricSpec`) cannot do:
+    there is no agent process to kill in-process."""
     for event in execution.events:
-        if event.kind in DISTRIBUTED_ONLY:
+        capability = NEEDS.get(event.kind)
+        if capability is not None and not getattr(fabric, capability):
+            able = [spec.name for spec in fabrics.registry().values() if getattr(spec, capability)]
             raise InputError(f"event {event.index + 1}: a '{event.kind}' event needs device agents in processes "
-                             f"of their own: run it with --fabric zenoh",
+                             f"of their own: run it with --fabric {' or '.join(able)}",
                              event_pos(execution.scenario.path, execution.text, event.index, "kind"))
 
 

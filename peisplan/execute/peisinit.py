@@ -8,7 +8,7 @@ is switched off (Experiment 4) or removed simply stops answering.
 
 from __future__ import annotations
 
-from . import fabric as keys
+from ..fabrics import keys
 
 
 def _num(value: float) -> str:

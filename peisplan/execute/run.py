@@ -8,13 +8,16 @@ wall clock — so the same inputs give the same events.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 import time
 
+from .. import fabrics
+from ..fabrics.base import FabricSpec
 from ..trace import TraceWriter
 from .events import check_fabric
+from .implementations import check_domain_implemented
 from .process import TopLevel
-from .runtime import check_domain_implemented
 from .session import Session
 
 
@@ -24,12 +27,16 @@ def default_trace_path(name: str, directory: str = "traces") -> str:
 
 
 def execute(execution, *, parallel: bool = True, seed: int | None = None, trace: str | None = None,
-            progress=None, fabric: str = "inprocess", open_session=Session) -> dict:
+            progress=None, fabric: FabricSpec | str = fabrics.DEFAULT, open_session=None) -> dict:
     """Run a loaded scenario (:func:`peisplan.execute.scenario.load_execution`); the ``--json`` result
-    plus ``sim_time``, ``wall_time``, ``messages`` and the run's ``events``. ``open_session(execution,
-    writer=, progress=)`` makes the session (a distributed one names its ``fabric``)."""
+    plus ``sim_time``, ``wall_time``, ``messages`` and the run's ``events``. ``fabric`` is a registered
+    fabric (its name or spec); ``open_session(execution, writer=, progress=)`` makes the session (a
+    :class:`Session` on that fabric unless given: a distributed run gives its own)."""
+    spec = fabric if isinstance(fabric, FabricSpec) else fabrics.get(fabric)
     check_domain_implemented(execution.scenario.domain)
-    check_fabric(execution, fabric)
+    check_fabric(execution, spec)
+    if open_session is None:
+        open_session = functools.partial(Session, fabric=spec)
     if seed is not None:
         execution = dataclasses.replace(execution, seed=seed)
     writer = None
@@ -37,8 +44,8 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
         os.makedirs(os.path.dirname(os.path.abspath(trace)), exist_ok=True)
         metadata = {"seed": execution.seed, "step": execution.step, "mode": "parallel" if parallel else "sequential",
                     "scenario": execution.name}
-        if fabric != "inprocess":
-            metadata["fabric"] = fabric
+        if spec.name != fabrics.DEFAULT:
+            metadata["fabric"] = spec.name
         writer = TraceWriter(trace, scenario=execution.name, metadata=metadata)
     started = time.perf_counter()
     try:

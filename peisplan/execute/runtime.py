@@ -8,27 +8,29 @@ PEIS functionalities post done and fail tuples (Section 7.2.1). An input that st
 ``timeout`` seconds is a failure of the consumer, so broken producers are noticed even when
 they cannot say so themselves (the first value may take longer: ``first_timeout``).
 
-Implementations live in :mod:`peisplan.execute.functionalities`; ``@implements("laser")``
-registers one. :func:`missing_types` is the check that refuses a domain before execution starts.
+``@implements("laser")`` registers an implementation; :mod:`peisplan.execute.implementations` says
+which types can run (the built-ins of :mod:`peisplan.execute.functionalities` and the plug-ins).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from ..errors import InputError
+from ..fabrics import keys
 from ..lang.terms import term_str
 from ..sim.errors import WorldError
-from . import fabric as keys
 from .worldclient import world_client
 
-REGISTRY: dict[str, type] = {}
+REGISTRY: dict[str, type] = {}     # type name -> implementation, as registered so far (see implementations.registry)
 
 
 def implements(*types: str):
-    """Class decorator: register an implementation for the functionality types given."""
+    """Class decorator: register an implementation (a :class:`Functionality` subclass) for the
+    functionality types given."""
 
     def register(cls):
+        if not (isinstance(cls, type) and issubclass(cls, Functionality)):
+            raise TypeError(f"@implements{types!r} decorates {cls!r}, which is not a Functionality subclass")
         for t in types:
             if t in REGISTRY:
                 raise ValueError(f"functionality type {t!r} is implemented twice")
@@ -36,29 +38,6 @@ def implements(*types: str):
         return cls
 
     return register
-
-
-def registry() -> dict[str, type]:
-    """Every implemented functionality type (importing the implementations registers them)."""
-    from . import functionalities  # noqa: F401
-
-    return REGISTRY
-
-
-def missing_types(domain) -> list:
-    """The domain's functionality types that have no implementation, in name order."""
-    known = registry()
-    return sorted(name for name in domain.functionalities if name not in known)
-
-
-def check_domain_implemented(domain) -> None:
-    """Refuse a domain whose functionality types cannot run (exit status 2, located at the first)."""
-    missing = missing_types(domain)
-    if missing:
-        op = domain.functionalities[missing[0]]
-        raise InputError(f"no implementation for functionality type(s) {', '.join(missing)}: execution needs "
-                         f"one per type (implemented: {len(registry())} types, see peisplan/execute/functionalities)",
-                         op.pos)
 
 
 def atom(value) -> str:

@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import math
 
+from .. import fabrics
+from ..errors import PeisplanError
+from ..fabrics.base import FabricSpec
 from ..lang.parser import parse_state
 from ..sim import World
 from ..sim.acquire import PREDICATE_ORDER, fact_key
 from .deploy import Deployment
 from .events import EventQueue
-from .fabric import InProcessFabric
 from .peisinit import PeisInit, functionality_facts
 from .recorder import Recorder
 from .runtime import Context
@@ -30,10 +32,12 @@ class TimeUp(Exception):
 
 
 class Session:
-    """The simulated ecology of one ``peisplan execute`` run."""
+    """The simulated ecology of one ``peisplan execute`` run, on the fabric ``fabric`` (a
+    :class:`~peisplan.fabrics.base.FabricSpec` or its registered name)."""
 
-    def __init__(self, execution, *, writer=None, progress=None) -> None:
+    def __init__(self, execution, *, writer=None, progress=None, fabric: FabricSpec | str = fabrics.DEFAULT) -> None:
         self.execution = execution
+        self.fabric_spec = fabric if isinstance(fabric, FabricSpec) else fabrics.get(fabric)
         self.fabric = self.open_fabric()
         self.world = self.open_world()
         self.ctx = Context(self.world, self.fabric, step=execution.step)
@@ -46,10 +50,14 @@ class Session:
         self.beliefs: dict = {}                  # results of finished actions the world cannot show
         self.recorder.world(0.0, self.world)
 
-    # The parts of the ecology; a distributed session (peisplan.fabric_zenoh) opens remote ones.
+    # The parts of the ecology; a distributed session (peisplan.distributed) opens remote ones.
 
     def open_fabric(self):
-        return InProcessFabric()
+        spec = self.fabric_spec
+        if spec.separate_processes:
+            raise PeisplanError(f"the {spec.name} fabric runs the devices in processes of their own: "
+                                "run it with peisplan.distributed.run.execute_distributed")
+        return spec.open()
 
     def open_world(self):
         return World(self.execution.world, step=self.execution.step, seed=self.execution.seed)

@@ -5,7 +5,7 @@ own (a device agent, issue 7) while the pybullet world runs in another. :class:`
 what they may ask: the world's public queries and commands in :data:`METHODS`, a sensor reading
 (:meth:`WorldClient.sense`, one of :data:`SENSORS`) and the world's facts for state acquisition
 (:meth:`WorldClient.facts`). :class:`DirectWorld` answers in-process from a :class:`~peisplan.sim.World`
-(the default); ``peisplan.fabric_zenoh.worldclient.RemoteWorld`` asks a world server over the fabric.
+(the default); :class:`peisplan.distributed.worldclient.RemoteWorld` asks a world server over the fabric.
 Both give the same answers, so a run is the same either way.
 """
 
@@ -27,11 +27,11 @@ SENSORS = ("odometry", "laser", "sonars", "vision", "tracker", "compass", "nose"
 
 def read_sensor(world, sensor: str, carrier: str) -> dict:
     """A reading of ``sensor`` on ``carrier`` from the simulator (``vision``: what the camera's vision
-    system extracts, :func:`peisplan.execute.functionalities.sensors.camera_image`)."""
+    system extracts, :func:`peisplan.sim.vision.camera_image`)."""
     from ..sim import sensors as sim
 
     if sensor == "vision":
-        from .functionalities.sensors import camera_image
+        from ..sim.vision import camera_image
 
         return camera_image(world, carrier)
     if sensor not in SENSORS:

@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 
 from ...sim.geometry import wrap
+from ...sim.vision import camera_heading, door_normal
 from ..runtime import Functionality, implements
 from .poses import bearing_to, compose, distance_to, inverse, polar, relative
-from .sensors import camera_heading, door_normal
 
 COLORS = {"red": (0.8, 0.1, 0.1), "green": (0.1, 0.7, 0.2), "blue": (0.1, 0.2, 0.8), "yellow": (0.9, 0.85, 0.1),
           "orange": (0.95, 0.5, 0.1), "white": (0.95, 0.95, 0.95), "black": (0.05, 0.05, 0.05),

@@ -1,7 +1,8 @@
-"""The session of a distributed run: the world, the devices and the deployment behind Zenoh.
+"""The session of a distributed run: the world, the devices and the deployment behind a network fabric.
 
 The top-level process and the simulation loop are the in-process ones
-(:class:`~peisplan.execute.session.Session`); here the world is a :class:`RemoteWorld` of the world
+(:class:`~peisplan.execute.session.Session`); here the fabric is a
+:class:`~peisplan.fabrics.base.NetworkFabric`, the world is a :class:`RemoteWorld` of the world
 server, the devices are the :class:`Agents`, and the deployment runs instances in the agents. On
 opening, the session waits for the world server and every device's agent, then resets them all
 to tick 0 with its step and seed, so that a run starts from the same world as in-process.
@@ -14,12 +15,11 @@ from dataclasses import dataclass, field
 
 from ..errors import PeisplanError
 from ..execute.session import Session
+from ..fabrics.base import DEFAULT_LEASE_MS
 from ..sim import validate_world
 from ..trace.errors import TraceError
 from .agents import READY_TIMEOUT, Agents
-from .config import DEFAULT_LEASE_MS
 from .deployment import RemoteDeployment
-from .fabric import ZenohFabric
 from .protocol import spec_digest
 from .worldclient import RemoteWorld, WorldGone
 
@@ -42,14 +42,15 @@ def devices_of(spec: dict) -> list:
             if spec[kind][name]["functionalities"]]
 
 
-class ZenohSession(Session):
-    """A :class:`Session` whose world, devices and functionalities live in other processes."""
+class DistributedSession(Session):
+    """A :class:`Session` whose world, devices and functionalities live in other processes, reached
+    through the network fabric ``fabric`` (a :class:`~peisplan.fabrics.base.FabricSpec` or its name)."""
 
-    def __init__(self, execution, *, network: Network, writer=None, progress=None) -> None:
+    def __init__(self, execution, *, fabric, network: Network, writer=None, progress=None) -> None:
         self.network = network
         self.spec = validate_world(execution.world)
         try:
-            super().__init__(execution, writer=writer, progress=progress)
+            super().__init__(execution, writer=writer, progress=progress, fabric=fabric)
         except BaseException:
             if "fabric" in self.__dict__:
                 self.fabric.close()
@@ -57,7 +58,7 @@ class ZenohSession(Session):
 
     def open_fabric(self):
         net = self.network
-        fabric = ZenohFabric(listen=net.listen, connect=net.connect, lease_ms=net.lease_ms)
+        fabric = self.fabric_spec.open(listen=net.listen, connect=net.connect, lease_ms=net.lease_ms)
         self.agents = Agents(fabric, devices_of(self.spec), log=self._log)
         return fabric
 

@@ -1,6 +1,6 @@
 """The world server: the pybullet world in a process of its own, owner of simulated time.
 
-It answers ``world/call`` (see :mod:`peisplan.fabric_zenoh.protocol`): the World methods of
+It answers ``world/call`` (see :mod:`peisplan.distributed.protocol`): the World methods of
 :data:`peisplan.execute.worldclient.METHODS`, ``sense`` (a sensor reading), ``facts`` (state
 acquisition), ``info``, ``reset`` (a fresh world with the configurator's step and seed) and
 ``step``: one physics step, after which it publishes ``{"tick", "t"}`` on ``world/clock`` — the
@@ -19,7 +19,7 @@ from .protocol import WORLD_CALL, WORLD_CLOCK, spec_digest
 
 
 class WorldServer:
-    """Serves one scenario's world on ``fabric``."""
+    """Serves one scenario's world on ``fabric`` (a :class:`~peisplan.fabrics.base.NetworkFabric`)."""
 
     def __init__(self, execution, fabric) -> None:
         self.execution = execution

@@ -13,9 +13,16 @@ import json
 import re
 import socket
 
+from ..base import DEFAULT_LEASE_MS, require_module
+
+EXTRA = "pip install 'peisplan[zenoh]'"
 DEFAULT_LISTEN = "tcp/127.0.0.1:0"
-DEFAULT_LEASE_MS = 1000
 _ENDPOINT = re.compile(r"(tcp|udp|tls|quic|ws|unixsock-stream)/\S+\Z")
+
+
+def require_zenoh(what: str = "--fabric zenoh"):
+    """The ``zenoh`` module, or an InputError (exit status 2) naming the extra to install."""
+    return require_module("zenoh", EXTRA, what)
 
 
 def check_endpoint(endpoint: str) -> str:
@@ -45,3 +52,8 @@ def free_port() -> int:
 
 def loopback(port: int) -> str:
     return f"tcp/127.0.0.1:{port}"
+
+
+def free_endpoint() -> str:
+    """An endpoint on loopback that nothing listens on right now (for ``--spawn``)."""
+    return loopback(free_port())

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import itertools
 
-from ..execute import fabric as keys
 from ..execute.deploy import Deployment
 from ..execute.runtime import atom
+from ..fabrics import keys
 from ..lang.terms import term_str
 from .agents import AgentGone
 from .protocol import encode_instance

@@ -1,4 +1,4 @@
-"""The Zenoh fabric: :class:`~peisplan.execute.fabric.Fabric` across processes, over Zenoh peer sessions.
+"""The Zenoh fabric: a :class:`~peisplan.fabrics.base.NetworkFabric` over Zenoh peer sessions.
 
 Within its process it is the in-process fabric (what is published here reaches local subscribers at
 once, in order); across processes it bridges through Zenoh, so that each process still sees exactly
@@ -13,50 +13,60 @@ what it would see in-process:
   publisher's replay queryable (its last :data:`HISTORY` samples per key).
 * **Channels are deployed at their consumer** (as the PEIS meta-tuples are): a channel into a device
   this session hosts is routed here and its source subscribed; one into another device is handed to
-  ``channel_deployer`` (the configurator's :class:`~peisplan.fabric_zenoh.agents.Agents`).
+  ``channel_deployer`` (the configurator's :class:`~peisplan.distributed.agents.Agents`).
 * **Presence** is Zenoh liveliness; one liveliness subscriber keeps a mirror of the tokens, and the
   watchers hear of changes when those are dispatched.
 * :meth:`ZenohFabric.serve` / :meth:`ZenohFabric.call`: one JSON request, one JSON reply (commands,
   the world server). :meth:`ZenohFabric.listen` is plain pub/sub for data whose latest value is all
   that counts (the world clock).
 
-Control traffic uses BLOCK congestion control: nothing of a lock-step run may be dropped.
+Payloads are JSON (UTF-8); a published sample carries ``<session id>/<seq>`` as its attachment,
+``seq`` counting the session's publications on that key. ``replay/<session id>/<key>`` answers what
+a session published on ``<key>`` lately. Control traffic uses BLOCK congestion control: nothing of a
+lock-step run may be dropped.
 """
 
 from __future__ import annotations
 
 import collections
+import json
 import queue
 import sys
 import time
 import traceback
 from typing import Any
 
-from ..errors import PeisplanError
-from ..execute.fabric import InProcessFabric, check_key, key_matches
-from . import require_zenoh
-from .config import DEFAULT_LEASE_MS, session_config
-from .protocol import decode, device_of, encode, replay_key
+from ...errors import PeisplanError
+from ..base import NetworkFabric, NoReply, RemoteError
+from ..inprocess import InProcessFabric
+from ..keys import check_key, device_of, key_matches
+from .config import DEFAULT_LEASE_MS, require_zenoh, session_config
 
 GRACE = 0.02            # s a reported sample may take to arrive before it is fetched from the replay
 HISTORY = 512           # samples per key a publisher keeps for replays
 CALL_TIMEOUT = 30.0     # s a call waits for its reply
 
 
-class NoReply(PeisplanError):
-    """Nobody answered a call: the server or agent is not there (or no longer)."""
+def replay_key(src: str, key: str) -> str:
+    return f"replay/{src}/{key}"
 
 
-class RemoteError(PeisplanError):
-    """The other side answered a call with an error (``kind`` is its exception's class name)."""
-
-    def __init__(self, kind: str, message: str) -> None:
-        super().__init__(f"{kind}: {message}" if kind not in ("InputError", "PeisplanError") else message)
-        self.kind = kind
-        self.message = message
+def _plain(value):
+    """numpy scalars and arrays as plain JSON data."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"cannot send {type(value).__name__} over the fabric")
 
 
-class ZenohFabric(InProcessFabric):
+def encode(value) -> bytes:
+    return json.dumps(value, separators=(",", ":"), default=_plain).encode()
+
+
+def decode(payload) -> object:
+    return json.loads(bytes(payload))
+
+
+class ZenohFabric(InProcessFabric, NetworkFabric):
     """One Zenoh peer session as a fabric. ``hosts``: the devices whose instances run in this process
     (their keys stay local); ``journal``: record what is published, for :meth:`journal`."""
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from ..errors import PeisplanError
 from ..execute.worldclient import WorldClient
+from ..fabrics.base import NoReply, RemoteError
 from ..sim.errors import WorldError
-from .fabric import NoReply, RemoteError
 from .protocol import WORLD_CALL
 
 
@@ -19,7 +19,7 @@ class WorldGone(PeisplanError):
 
 
 class RemoteWorld(WorldClient):
-    """The world of a world server, seen through ``fabric``."""
+    """The world of a world server, seen through ``fabric`` (a :class:`~peisplan.fabrics.base.NetworkFabric`)."""
 
     def __init__(self, fabric, spec: dict) -> None:
         self.fabric = fabric

@@ -21,8 +21,9 @@ import socket
 import time
 
 from ..errors import PeisplanError
-from .fabric import NoReply
-from .protocol import device_of, device_token, kernel_key
+from ..fabrics.base import NoReply
+from ..fabrics.keys import device_of
+from .protocol import device_token, kernel_key
 
 FLUSH = 256          # queued samples after which an agent is given them without waiting for its next run
 READY_TIMEOUT = 60.0

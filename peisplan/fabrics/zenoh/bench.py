@@ -9,7 +9,7 @@
   :meth:`ZenohFabric.publish` (JSON, sequence numbers, replay history) and through a bare Zenoh
   publisher, BLOCK congestion control both.
 
-The peer is this module run as ``python -m peisplan.fabric_zenoh.bench --serve ENDPOINT``.
+The peer is this module run as ``python -m peisplan.fabrics.zenoh.bench --serve ENDPOINT``.
 """
 
 from __future__ import annotations
@@ -23,9 +23,9 @@ import sys
 import threading
 import time
 
+from ..base import NoReply
 from .config import DEFAULT_LEASE_MS, free_port, loopback
-from .fabric import NoReply, ZenohFabric
-from .protocol import encode
+from .fabric import ZenohFabric, encode
 
 TOKEN = "bench/holder"
 PAYLOAD = "x" * 62              # 64 bytes as JSON text
@@ -34,9 +34,9 @@ PAYLOAD = "x" * 62              # 64 bytes as JSON text
 def _peer(lease_ms: int = DEFAULT_LEASE_MS):
     endpoint = loopback(free_port())
     env = dict(os.environ)
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    root = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, os.pardir))
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    child = subprocess.Popen([sys.executable, "-m", "peisplan.fabric_zenoh.bench", "--serve", endpoint,
+    child = subprocess.Popen([sys.executable, "-m", "peisplan.fabrics.zenoh.bench", "--serve", endpoint,
                               "--lease", str(lease_ms)], stdout=subprocess.PIPE, stdin=subprocess.DEVNULL, env=env)
     child.stdout.readline()       # "ready"
     return child, endpoint

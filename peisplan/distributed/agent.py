@@ -2,7 +2,7 @@
 
 It announces its device with a liveliness token at ``peis/<device>`` and every instance as PEIS-init
 does in-process (a token at ``peis/<device>/<type>/<id>``, a queryable answering ``…/info``), and
-obeys the commands on ``kernel/<device>/cmd`` (:data:`~peisplan.fabric_zenoh.protocol.COMMANDS`):
+obeys the commands on ``kernel/<device>/cmd`` (:data:`~peisplan.distributed.protocol.COMMANDS`):
 
 * ``start`` an instance (its ground description travels with the command), ``stop`` or ``fail`` it;
 * ``connect`` / ``disconnect`` a channel: an input key of one of its instances to a source key;
@@ -22,8 +22,9 @@ import os
 import socket
 
 from ..errors import InputError
+from ..execute.implementations import registry
 from ..execute.peisinit import PeisInit
-from ..execute.runtime import Context, registry
+from ..execute.runtime import Context
 from ..lang.terms import term_str
 from ..sim import validate_world
 from .protocol import COMMANDS, WORLD_CLOCK, decode_instance, device_token, kernel_key, spec_digest
@@ -47,7 +48,8 @@ class _Carriers:
 
 
 class Agent:
-    """The kernel of ``device`` on ``fabric`` (which must host it and keep a journal)."""
+    """The kernel of ``device`` on ``fabric`` (a :class:`~peisplan.fabrics.base.NetworkFabric` that hosts
+    it and keeps a journal)."""
 
     def __init__(self, execution, device: str, fabric) -> None:
         self.spec = validate_world(execution.world)

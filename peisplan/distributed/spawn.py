@@ -1,9 +1,10 @@
 """``--spawn``: the world server and one agent per device as local processes, on loopback endpoints.
 
-Each process listens on a free port of 127.0.0.1 and connects to the world server's (Zenoh's gossip
-tells the peers of each other, so every pair gets a direct link); multicast scouting is off. The
-children run the same peisplan as this process, in sessions of their own (a Ctrl-C reaches only
-the configurator, which stops them) and leave by themselves if it dies. :meth:`Spawner.stop`
+Each process listens on a free loopback endpoint of the fabric and connects to the world server's
+(over Zenoh, gossip tells the peers of each other, so every pair gets a direct link; multicast
+scouting is off). The children run the same peisplan and the same fabric as this process, in
+sessions of their own (a Ctrl-C reaches only the configurator, which stops them) and leave by
+themselves if it dies. :meth:`Spawner.stop`
 ends them all — SIGTERM, then SIGKILL after a grace period — and reaps them, also after an
 error or an interrupt. Their stderr goes to log files, quoted when one of them fails to start.
 """
@@ -18,12 +19,11 @@ import sys
 import tempfile
 from dataclasses import dataclass
 
-import peisplan
-
 from ..errors import PeisplanError
-from .config import DEFAULT_LEASE_MS, free_port, loopback
+from ..fabrics.base import DEFAULT_LEASE_MS
 
 STOP_GRACE = 3.0     # s between SIGTERM and SIGKILL
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.pardir))   # holds peisplan/
 
 
 @dataclass
@@ -44,20 +44,21 @@ class Child:
 
 
 class Spawner:
-    """The processes of one ``--spawn`` run: ``with Spawner(path, devices) as s: … s.endpoints …``."""
+    """The processes of one ``--spawn`` run on the network fabric ``fabric`` (a
+    :class:`~peisplan.fabrics.base.FabricSpec`): ``with Spawner(path, devices, fabric=spec) as s: … s.connect …``."""
 
-    def __init__(self, scenario_path: str, devices, *, lease_ms: int = DEFAULT_LEASE_MS) -> None:
+    def __init__(self, scenario_path: str, devices, *, fabric, lease_ms: int = DEFAULT_LEASE_MS) -> None:
         self.scenario_path = os.path.abspath(scenario_path)
         self.devices = list(devices)
+        self.fabric = fabric
         self.lease_ms = lease_ms
         self.children: list[Child] = []
         self.logdir = tempfile.mkdtemp(prefix="peisplan-spawn-")
-        self.world_endpoint = loopback(free_port())
+        self.world_endpoint = fabric.free_endpoint()
 
     def _env(self) -> dict:
         env = dict(os.environ)
-        root = os.path.dirname(os.path.dirname(os.path.abspath(peisplan.__file__)))
-        env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+        env["PYTHONPATH"] = ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         env.pop("PEISPLAN_DEBUG", None)
         return env
 
@@ -66,8 +67,8 @@ class Spawner:
         log = os.path.join(self.logdir, name + ".log")
         with open(log, "wb") as handle:
             process = subprocess.Popen(
-                [sys.executable, "-m", "peisplan.cli", role, "--scenario", self.scenario_path, "--listen", endpoint,
-                 "--lease", str(self.lease_ms), "--exit-with-parent", *args],
+                [sys.executable, "-m", "peisplan.cli", role, "--scenario", self.scenario_path, "--fabric",
+                 self.fabric.name, "--listen", endpoint, "--lease", str(self.lease_ms), "--exit-with-parent", *args],
                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=handle, env=self._env(),
                 start_new_session=True)
         self.children.append(Child(role, device, endpoint, process, log))
@@ -75,7 +76,8 @@ class Spawner:
     def start(self) -> None:
         self._start("world-server", None, self.world_endpoint)
         for device in self.devices:
-            self._start("agent", device, loopback(free_port()), "--device", device, "--connect", self.world_endpoint)
+            self._start("agent", device, self.fabric.free_endpoint(), "--device", device,
+                        "--connect", self.world_endpoint)
 
     @property
     def connect(self) -> tuple:

@@ -1,6 +1,6 @@
-"""What the configurator, the world server and the device agents say to each other over Zenoh.
+"""What the configurator, the world server and the device agents say to each other over the fabric.
 
-Besides the instance keys of :mod:`peisplan.execute.fabric` (``peis/<device>/<type>/<id>/…``,
+Besides the instance keys of :mod:`peisplan.fabrics.keys` (``peis/<device>/<type>/<id>/…``,
 liveliness ``peis/<device>/<type>/<id>``), there are:
 
 * ``peis/<device>`` — the liveliness token of a device's agent (the PEIS-kernel being up);
@@ -8,13 +8,10 @@ liveliness ``peis/<device>/<type>/<id>``), there are:
   (:data:`COMMANDS`);
 * ``world/call`` — the world server: ``{"method", "args", "kwargs"}`` for the World methods of
   :data:`peisplan.execute.worldclient.METHODS` and ``sense``, ``facts``, ``step``, ``info``,
-  ``reset``; ``world/clock`` — ``{"tick", "t"}`` published on every step;
-* ``replay/<session id>/<key>`` — what a session published on ``<key>`` lately, for a subscriber
-  whose subscription was not yet known to the publisher (Zenoh keeps no history).
+  ``reset``; ``world/clock`` — ``{"tick", "t"}`` published on every step.
 
-Payloads are JSON (UTF-8); a published sample carries ``<session id>/<seq>`` as its attachment,
-``seq`` counting the session's publications on that key. Ground terms travel as JSON with tuples
-as lists (:func:`encode_term`).
+Requests and replies are JSON data (how they travel is the fabric's business). Ground terms travel
+as JSON with tuples as lists (:func:`encode_term`).
 """
 
 from __future__ import annotations
@@ -36,35 +33,6 @@ def device_token(device: str) -> str:
 
 def kernel_key(device: str) -> str:
     return f"kernel/{device}/cmd"
-
-
-def replay_key(src: str, key: str) -> str:
-    return f"replay/{src}/{key}"
-
-
-def device_of(key: str) -> str:
-    """The device an instance key belongs to: ``peis/<device>/…``."""
-    parts = key.split("/")
-    if len(parts) < 2 or parts[0] != "peis":
-        raise ValueError(f"not an instance key: {key!r}")
-    return parts[1]
-
-
-# --------------------------------------------------------------------------- payloads
-
-def _plain(value):
-    """numpy scalars and arrays as plain JSON data."""
-    if hasattr(value, "tolist"):
-        return value.tolist()
-    raise TypeError(f"cannot send {type(value).__name__} over the fabric")
-
-
-def encode(value) -> bytes:
-    return json.dumps(value, separators=(",", ":"), default=_plain).encode()
-
-
-def decode(payload) -> object:
-    return json.loads(bytes(payload))
 
 
 def spec_digest(spec: dict) -> str:

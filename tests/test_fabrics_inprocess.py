@@ -2,16 +2,8 @@
 
 import pytest
 
-from peisplan.execute.fabric import (
-    InProcessFabric,
-    check_key,
-    in_key,
-    instance_key,
-    key_matches,
-    out_key,
-    port_slug,
-    status_key,
-)
+from peisplan.fabrics.inprocess import InProcessFabric
+from peisplan.fabrics.keys import check_key, in_key, instance_key, key_matches, out_key, port_slug, status_key
 
 POSE = (("pose", "world", "pippi"), "planar-pose-a")
 
