@@ -8,8 +8,9 @@
 * :mod:`.canon` -- configurations compared up to labels;
 * :mod:`.strategies`, :mod:`.task_strategies` -- hypothesis strategies producing domain, state and
   goal or task text;
-* :mod:`.properties` (Chapter 4), :mod:`.plan_properties` (Chapter 5), :mod:`.merge_properties`
-  (Chapter 6) -- the properties, named after the theorems they check;
+* :mod:`.property` -- what a property is and its registry; :mod:`.properties` (Chapter 4, and the
+  complete registry), :mod:`.plan_properties` (Chapter 5), :mod:`.merge_properties` (Chapter 6) --
+  the properties, named after the theorems they check;
 * :mod:`.planners` -- the implementations verified by default, behind the contracts of
   ``--planner``, ``--task-planner`` and ``--merger``;
 * :mod:`.runner` -- profiles, worker processes, reports and counterexample files;

@@ -48,7 +48,7 @@ from ..planning.merge import Merged, MergeFailure, mark, reduce
 from ..planning.parallel import actions_from_steps
 from ..planning.schedule import merged_schedule
 from .checker import check_configuration
-from .properties import PropertyFailure, Unverifiable, load, load_task, register
+from .property import PropertyFailure, Unverifiable, load, load_task, register
 from .semantics import World
 from .strategies import SMALL, problems
 from .task_strategies import task_problems

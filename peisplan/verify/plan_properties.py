@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from ..errors import InputError
 from .oracle import OracleLimit
-from .properties import PropertyFailure, Unverifiable, _num, load_task, register
+from .property import PropertyFailure, Unverifiable, _num, load_task, register
 from .task_oracle import cheapest_plan, plan_text, replay_plan
 from .task_strategies import divergent_task_problems, task_problems
 

@@ -5,10 +5,11 @@ property holds on the problem and raises :class:`PropertyFailure` (with what was
 expected and what the planner gave) when it does not. :class:`Unverifiable`
 means the example cannot be judged (the oracle gave up) and is discarded.
 
-Properties are registered with :func:`register` in :data:`PROPERTIES`, each with
-the strategy that generates its examples, so the configuration-plan (Chapter 5)
-and merge (Chapter 6) properties can be added beside these without touching the
-runner: they only need a strategy and a check.
+Properties are registered with :func:`~.property.register` in :data:`PROPERTIES`
+(:mod:`.property`), each with the strategy that generates its examples, so the
+configuration-plan (Chapter 5) and merge (Chapter 6) properties live beside these
+without touching the runner: they only need a strategy and a check. This module
+imports them, so its :data:`PROPERTIES` is the complete registry.
 
 The configuration properties (Chapter 4):
 
@@ -33,105 +34,24 @@ The configuration properties (Chapter 4):
 """
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
-
 from ..lang import lint
-from ..lang.files import read_task
-from ..lang.parser import parse_domain, parse_state, parse_term
 from ..lang.terms import Var, term_str
 from .canon import canonical
 from .checker import check_configuration
-from .oracle import DEFAULT_MAX_DEPTH, OracleLimit, explore
+from .oracle import OracleLimit, explore
+from .property import (  # noqa: F401  (PROPERTIES, Context, Property, load_task: read from here)
+    PROPERTIES,
+    Context,
+    Property,
+    PropertyFailure,
+    Unverifiable,
+    _num,
+    load,
+    load_task,
+    register,
+)
 from .semantics import has_vars, instantiate
-from .strategies import KNOWN_ISSUES, problems
-
-
-class PropertyFailure(AssertionError):
-    """The property does not hold; ``expected`` and ``got`` say how."""
-
-    def __init__(self, message: str, expected=None, got=None):
-        super().__init__(message)
-        self.message = message
-        self.expected = expected
-        self.got = got
-
-
-class Unverifiable(Exception):
-    """The example cannot be judged (e.g. too big for the oracle); it is discarded."""
-
-
-@dataclass
-class Context:
-    """What the checks need besides the problem: the planner under test and the oracle's bounds."""
-
-    planner: Callable | None
-    planner_name: str = "peisplan:plan_configurations"
-    task_planner: Callable | None = None      # Chapter 5 properties (``--task-planner``)
-    merger: Callable | None = None            # Chapter 6 properties (``--merger``)
-    max_depth: int = DEFAULT_MAX_DEPTH
-    max_nodes: int = 200_000
-    known_issues: bool = False        # fail on the divergences listed in strategies.KNOWN_ISSUES too
-    known: set = field(default_factory=set)   # known issues met (and tolerated) so far
-    cache: dict = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class Property:
-    name: str
-    theorem: str
-    summary: str
-    check: Callable
-    strategy: Callable = problems          # scale -> hypothesis strategy
-    uses: str | None = "planner"           # which implementation under test: planner, task_planner, merger
-    kind: str = "configuration"
-    replay_flags: tuple = ()               # extra ``peisplan plan`` flags of the replay command
-    share: float = 1.0                     # its examples: this share of the profile's (when not --examples)
-
-    @property
-    def uses_planner(self) -> bool:
-        return self.uses == "planner"
-
-
-PROPERTIES: dict = {}
-
-
-_PLANNER_UNLESS_SAID = object()
-
-
-def register(name: str, theorem: str, summary: str, *, strategy=problems, uses_planner=True,
-             uses=_PLANNER_UNLESS_SAID,
-             kind="configuration", replay_flags=(), share=1.0):
-    """Add a property to :data:`PROPERTIES` (decorator). ``uses`` names the implementation under test
-    the check calls (``"planner"``, ``"task_planner"`` or ``"merger"``; None: only the oracle and the
-    checker); ``uses_planner=False`` is short for ``uses=None``."""
-    def deco(fn):
-        PROPERTIES[name] = Property(name, theorem, summary, fn, strategy,
-                                    ("planner" if uses_planner else None) if uses is _PLANNER_UNLESS_SAID else uses,
-                                    kind,
-                                    tuple(replay_flags), share)
-        return fn
-    return deco
-
-
-# --------------------------------------------------------------------------- helpers
-
-def _domain(problem):
-    domain = parse_domain(problem.domain_text, "domain.dom")
-    for finding in lint.check_domain(domain):
-        if finding.severity == "error":
-            raise Unverifiable(f"the generated domain is refused by the loader: {finding}")
-    return domain
-
-
-def load(problem):
-    """Domain, state and configuration goal of a problem (as ``peisplan plan --goal`` reads them)."""
-    return _domain(problem), parse_state(problem.state_text, "state.state"), parse_term(problem.goal_text, "goal.txt")
-
-
-def load_task(problem):
-    """Domain, state and task formula of a task problem (as ``peisplan plan --task`` reads them)."""
-    return _domain(problem), parse_state(problem.state_text, "state.state"), read_task(problem.goal_text, "goal.txt")
+from .strategies import KNOWN_ISSUES
 
 
 def oracle(ctx, problem, domain, state, goal, *, record_expansions=False):
@@ -174,12 +94,6 @@ def _show(configs, limit=3) -> str:
 
 def _costs(configs) -> list:
     return [_num(c.cost) for c in configs]
-
-
-def _num(x):
-    if isinstance(x, float) and x.is_integer():
-        return int(x)
-    return x
 
 
 def _nondecreasing(costs) -> bool:
@@ -436,10 +350,7 @@ def schema_information_problems(domain, m) -> list:
     return _information_problems(domain, m.body, m.inputs, m.outputs, m.channels)
 
 
-# The Chapter 5 and 6 properties live in modules of their own; importing them here makes the
-# registry complete whichever module of the package is imported first (the runner's seeds
-# depend on a property's name, not on its place in the registry).
-from . import (
-    merge_properties,  # noqa: E402,F401
-    plan_properties,  # noqa: E402,F401
-)
+# The Chapter 5 and 6 properties live in modules of their own (built on .property, not on this
+# module); importing them here makes this module's PROPERTIES the complete registry, in the order
+# Chapter 4, 6, 5 (the runner's seeds depend on a property's name, not on its place in it).
+from . import merge_properties, plan_properties  # noqa: E402,F401
