@@ -193,8 +193,9 @@ def section_6_3_reduce_soundness(ctx, problem):
                                       + f"\n{_pair_text(c1, c2)}\nmerged:\n{_text(m)}\nreduced:\n{_text(left)}",
                                       expected=f"an admissible configuration of {stays}", got=problems_found)
         if not reduce(m, ["a", "b"]).is_nil:
-            raise PropertyFailure("reducing the merge by both actions leaves something:\n" + _text(reduce(m, ["a", "b"])),
-                                  expected="nil", got=_text(reduce(m, ["a", "b"])))
+            rest = _text(reduce(m, ["a", "b"]))
+            raise PropertyFailure("reducing the merge by both actions leaves something:\n" + rest,
+                                  expected="nil", got=rest)
 
 
 @register("section_6_2_producer_sharing", "Section 6.2 and Figure 6.4 (producer sharing)",
