@@ -86,9 +86,9 @@ def get(name: str) -> FabricSpec:
 
 def register(spec: FabricSpec) -> FabricSpec:
     """Add a fabric from code (a script, a test); modules and entry points need no call."""
-    found = {name: origin for name, (_spec, origin) in _discovered().items()}
     if not isinstance(spec, FabricSpec):
         raise TypeError(f"not a FabricSpec: {spec!r}")
+    found = {name: origin for name, (_spec, origin) in _discovered().items()}
     if spec.name in found or spec.name in _added:
         raise PeisplanError(f"fabric {spec.name!r} is registered already ({found.get(spec.name, 'by register()')})")
     _added[spec.name] = spec
