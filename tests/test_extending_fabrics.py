@@ -82,6 +82,14 @@ class Example:
         return quoted
 
 
+@pytest.fixture(autouse=True)
+def command_group_as_found(monkeypatch):
+    """run_cli adds the commands it loads to the group (a lazy group keeps them): leave it as found."""
+    from peisplan.cli import app
+
+    monkeypatch.setattr(app.cli, "commands", dict(app.cli.commands))
+
+
 @pytest.fixture
 def workspace(tmp_path, monkeypatch):
     """A user's folder: the section's files written, its modules installed with its entry points,

@@ -40,6 +40,14 @@ FAR = FabricSpec(name="far", summary="agents far away", open=InProcessFabric, se
 '''
 
 
+@pytest.fixture(autouse=True)
+def command_group_as_found(monkeypatch):
+    """run_cli adds the commands it loads to the group (a lazy group keeps them): leave it as found."""
+    from peisplan.cli import app
+
+    monkeypatch.setattr(app.cli, "commands", dict(app.cli.commands))
+
+
 @pytest.fixture
 def fresh(monkeypatch):
     """A registry that rediscovers (for distributions put on sys.path here), and forgets them after."""
