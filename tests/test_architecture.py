@@ -41,7 +41,8 @@ from conftest import ROOT
 
 PACKAGE = os.path.join(ROOT, "peisplan")
 HEAVY = ("mcap", "pybullet", "numpy", "matplotlib", "zenoh", "rosbags", "hypothesis", "jsonschema")
-ADAPTERS = ("peisplan.execute", "peisplan.sim", "peisplan.trace", "peisplan.verify", "peisplan.fabric_zenoh")
+ADAPTERS = ("peisplan.execute", "peisplan.sim", "peisplan.trace", "peisplan.verify", "peisplan.fabrics",
+            "peisplan.distributed")
 CORE = ("peisplan.lang", "peisplan.planning")
 
 
