@@ -53,6 +53,7 @@ def test_broken_implementation_is_caught_by_the_property_it_breaks(kind, broken,
     assert spec in script                       # the replay re-checks the same implementation
 
 
+@pytest.mark.slow      # the README's test command runs every property on 20x the examples (verify --profile ci)
 def test_the_real_planner_passes_those_properties(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     report = runner.run(profile="ci", seed=3, examples=40, properties=sorted(set(CAUGHT_BY.values())),
@@ -61,6 +62,7 @@ def test_the_real_planner_passes_those_properties(tmp_path, monkeypatch):
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.slow      # the README's test command runs every property on 20x the examples (verify --profile ci)
 def test_the_real_merger_passes_the_merge_properties(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     props = sorted(set(MERGERS_CAUGHT_BY.values()))

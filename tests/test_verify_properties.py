@@ -2,6 +2,7 @@
 real planner satisfies every property on them."""
 from __future__ import annotations
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 
 import peisplan
@@ -51,6 +52,7 @@ def test_known_issue_scale_still_gives_valid_problems(problem):
     assert not [f for f in check_domain(domain) if f.severity == "error"]
 
 
+@pytest.mark.slow      # the README's test command runs every property on 20x the examples (verify --profile ci)
 def test_every_property_holds_for_the_real_planner():
     report = runner.run(profile="ci", seed=11, examples=30, counterexamples=None)
     assert report["ok"], [(p["name"], p.get("failure", {}).get("message")) for p in report["properties"]]

@@ -189,6 +189,7 @@ def test_default_problems_do_not_diverge():
 
 # --------------------------------------------------------------------------- the properties
 
+@pytest.mark.slow      # the README's test command runs every property on 20x the examples (verify --profile ci)
 def test_the_real_planner_passes_the_chapter_5_properties(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     report = runner.run(profile="ci", seed=3, examples=80, properties=PROPERTIES, counterexamples=str(tmp_path))

@@ -224,7 +224,9 @@ def lint(scenario, domain_files, state_files):
 
 
 class Benchmark(NamedTuple):
-    """A benchmark of ``peisplan bench``: ``function(repeat=N)`` returns its JSON-ready result."""
+    """A benchmark of ``peisplan bench``: ``function(repeat=N, progress=CALLBACK)`` returns its JSON-ready
+    result and calls ``progress(done, total, item)`` as it goes (shown on stderr; a function without a
+    ``progress`` parameter runs without)."""
 
     module: str
     function: str
@@ -265,13 +267,18 @@ class _BenchCommand(click.Command):
 def bench(name, repeat, out):
     """Benchmarks, as JSON: configurations (Section 4.7 and synthetic ecologies) and others."""
     import importlib
+    import inspect
 
+    from .progress import Progress
     from .render import dumps
 
     if name not in BENCHMARKS:
         raise InputError(f"unknown benchmark {name!r} (known: {', '.join(sorted(BENCHMARKS))})")
     benchmark = BENCHMARKS[name]
-    result = getattr(importlib.import_module(benchmark.module), benchmark.function)(repeat=repeat)
+    function = getattr(importlib.import_module(benchmark.module), benchmark.function)
+    with Progress(f"peisplan bench {name}") as progress:
+        options = {"progress": progress.update} if "progress" in inspect.signature(function).parameters else {}
+        result = function(repeat=repeat, **options)
     _emit(dumps(result), out)
 
 

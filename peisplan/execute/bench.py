@@ -20,13 +20,16 @@ CASES = [("exp1-cross-door", True), ("exp2-carry-bar", True), ("exp3-smell-fridg
          ("exp7-fetch-book", True), ("exp8-get-milk", True), ("exp8-get-milk", False)]
 
 
-def bench_execute(repeat: int = 3, scenarios_dir: str | None = None) -> dict:
-    """JSON-ready timings: one entry per case, and the Experiment 8 makespans and their ratio."""
+def bench_execute(repeat: int = 3, scenarios_dir: str | None = None, progress=None) -> dict:
+    """JSON-ready timings: one entry per case, and the Experiment 8 makespans and their ratio;
+    ``progress(done, total, case)`` is told before each case."""
     directory = scenarios_dir or os.path.join(ROOT, "scenarios")
+    tell = progress or (lambda done, total, item: None)
     cases = []
     makespans = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, parallel in CASES:
+            tell(len(cases), len(CASES), f"{name}{'' if parallel else ' --sequential'}")
             execution = load_execution(os.path.join(directory, name + ".toml"))
             runs = [execute(execution, parallel=parallel, trace=os.path.join(tmp, f"{name}-{i}.mcap"))
                     for i in range(repeat)]
@@ -39,6 +42,7 @@ def bench_execute(repeat: int = 3, scenarios_dir: str | None = None) -> dict:
                           "messages_per_second": r["messages"] / wall})
             if name == "exp8-get-milk":
                 makespans[mode] = r["makespan"]
+    tell(len(CASES), len(CASES), None)
     return {"repeat": repeat, "cases": cases,
             "exp8": {**makespans, "ratio": makespans["parallel"] / makespans["sequential"],
                      "thesis": {"parallel": 230, "sequential": 270, "ratio": 230 / 270}},

@@ -45,6 +45,7 @@ DEFAULT_PLANNER = "peisplan:plan_configurations"
 def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_file, counterexamples, properties,
            known_issues, no_shrink, replay, list_):
     """Property-based verification of the planner against the thesis's theorems (exit 1 on a failure)."""
+    from ..cli.progress import Progress
     from . import runner
     from .properties import PROPERTIES
 
@@ -61,10 +62,11 @@ def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_
             if spec != default]
         click.echo(f"peisplan verify: profile {profile}, {', '.join(under_test)}, {jobs} job(s)"
                    + (f", seed {seed}" if seed is not None else ""))
-        report = runner.run(profile=profile, seed=seed, examples=examples, jobs=jobs, planner=planner,
-                            task_planner=task_planner, merger=merger,
-                            properties=properties or None, counterexamples=counterexamples,
-                            known_issues=known_issues, shrink=not no_shrink, progress=click.echo)
+        with Progress("peisplan verify: examples") as bar:       # on stderr; the result lines on stdout
+            report = runner.run(profile=profile, seed=seed, examples=examples, jobs=jobs, planner=planner,
+                                task_planner=task_planner, merger=merger,
+                                properties=properties or None, counterexamples=counterexamples,
+                                known_issues=known_issues, shrink=not no_shrink, progress=bar.print, tick=bar.update)
     click.echo(runner.report_text(report))
     if report_file:
         try:

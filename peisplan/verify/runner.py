@@ -155,6 +155,26 @@ def _context(prop, task: dict, **bounds) -> Context:
                    planner_name=specs[prop.uses] if prop.uses else specs["planner"], **bounds)
 
 
+# --------------------------------------------------------------------------- how far a run is
+
+_judged = None          # examples judged so far in this run: a multiprocessing.Value the workers share
+_on_judged = None       # in a one-process run: told the count after each example
+
+
+def _count_example() -> None:
+    if _judged is not None:
+        with _judged.get_lock():
+            _judged.value += 1
+        if _on_judged is not None:
+            _on_judged(_judged.value)
+
+
+def _share_count(counter) -> None:
+    """Pool initializer: the workers add to the run's count."""
+    global _judged, _on_judged
+    _judged, _on_judged = counter, None
+
+
 # --------------------------------------------------------------------------- one property, one worker
 
 def run_task(task: dict) -> dict:
@@ -207,6 +227,7 @@ def run_task(task: dict) -> dict:
                 counts["examples"] += 1
                 counts["passed"] += 1
                 streak[0] = 0
+                _count_example()
 
     extra = {} if task.get("shrink", True) else {"phases": [Phase.explicit, Phase.reuse, Phase.generate]}
     wrapped = settings(settings.get_profile(task["profile"]), max_examples=task["examples"], **extra)(
@@ -272,8 +293,11 @@ def _split(total: int, parts: int) -> list:
 
 def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANNER, properties=None,
         counterexamples="verify-counterexamples", known_issues=False, shrink=True, progress=None,
-        task_planner=DEFAULT_TASK_PLANNER, merger=DEFAULT_MERGER) -> dict:
-    """Run the properties and return the report; ``progress(line)`` is called per finished property."""
+        task_planner=DEFAULT_TASK_PLANNER, merger=DEFAULT_MERGER, tick=None) -> dict:
+    """Run the properties and return the report; ``progress(line)`` is called per finished property,
+    ``tick(done, total, property)`` with the examples passed so far (as they pass, or every half
+    second with worker processes)."""
+    global _judged, _on_judged
     if profile not in PROFILES:
         raise InputError(f"unknown profile {profile!r} (known: {', '.join(PROFILES)})")
     names = list(properties or PROPERTIES)
@@ -298,24 +322,43 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
                               "shrink": shrink})
     start = time.perf_counter()
     results: dict = {n: [] for n in names}
+    total = sum(t["examples"] for t in tasks)
+    mp = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else multiprocessing
+    counter = mp.Value("q", 0)
     if jobs == 1:
-        for t in tasks:
-            r = run_task(t)
-            results[t["property"]].append(r)
-            if progress and len(results[t["property"]]) == 1:
-                progress(_line(_merge(t["property"], results[t["property"]], None, specs)))
+        current = [names[0] if names else None]
+        _judged, _on_judged = counter, (lambda n: tick(n, total, current[0])) if tick else None
+        try:
+            for t in tasks:
+                current[0] = t["property"]
+                r = run_task(t)
+                results[t["property"]].append(r)
+                if progress and len(results[t["property"]]) == 1:
+                    progress(_line(_merge(t["property"], results[t["property"]], None, specs)))
+        finally:
+            _judged = _on_judged = None
     else:
-        ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
-        with (ctx or multiprocessing).Pool(jobs) as pool:
+        with mp.Pool(jobs, initializer=_share_count, initargs=(counter,)) as pool:
             pending = {n: sum(1 for t in tasks if t["property"] == n) for n in names}
             shown = 0
-            for r in pool.imap_unordered(run_task, tasks):
+            arriving = pool.imap_unordered(run_task, tasks)
+            for _ in tasks:
+                while True:
+                    try:
+                        r = arriving.next(timeout=0.5)
+                        break
+                    except multiprocessing.TimeoutError:
+                        if tick:
+                            tick(counter.value, total, names[min(shown, len(names) - 1)])
                 results[r["property"]].append(r)
                 pending[r["property"]] -= 1
                 # one line per property as it finishes, in the order of the registry
-                while progress and shown < len(names) and pending[names[shown]] == 0:
-                    progress(_line(_merge(names[shown], results[names[shown]], None, specs)))
+                while shown < len(names) and pending[names[shown]] == 0:
+                    if progress:
+                        progress(_line(_merge(names[shown], results[names[shown]], None, specs)))
                     shown += 1
+    if tick:
+        tick(total, total, None)
     summaries = [_merge(n, results[n], counterexamples, specs) for n in names]
     report = {
         "profile": profile, "seed": seed, "jobs": jobs, "planner": planner, "task_planner": task_planner,
@@ -510,5 +553,6 @@ def report_text(report: dict) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["DEFAULT_MERGER", "DEFAULT_PLANNER", "DEFAULT_TASK_PLANNER", "IMPLEMENTATIONS", "KNOWN_ISSUES", "PROFILES", "Profile", "plan_command", "replay", "report_text",
+__all__ = ["DEFAULT_MERGER", "DEFAULT_PLANNER", "DEFAULT_TASK_PLANNER", "IMPLEMENTATIONS", "KNOWN_ISSUES", "PROFILES",
+           "Profile", "plan_command", "replay", "report_text",
            "resolve_planner", "run", "run_task", "write_counterexample"]

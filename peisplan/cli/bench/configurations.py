@@ -60,18 +60,22 @@ def ecology_state(n: int) -> str:
 
 
 def bench_configurations(sizes=(2, 4, 8, 16, 32, 64), repeat: int = 21, domain_path: str = CROSS_DOOR,
-                         scenario_path: str = SEC47) -> dict:
-    """The Section 4.7 example and the synthetic ecologies, with the targets they are measured against."""
+                         scenario_path: str = SEC47, progress=None) -> dict:
+    """The Section 4.7 example and the synthetic ecologies, with the targets they are measured against;
+    ``progress(done, total, case)`` is told before each case."""
     from ...lang.parser import parse_term
 
+    tell = progress or (lambda done, total, item: None)
     sc = load_scenario(scenario_path)
     out = {"benchmark": "configurations", "cases": []}
+    tell(0, 1 + len(sizes), "sec4.7-cross-door")
     sec = time_planning(sc.domain, sc.state, sc.goal, repeat=repeat)
     out["cases"].append({"case": "sec4.7-cross-door", "target_seconds": 0.002, **sec,
                          "meets_target": sec["seconds_median"] < 0.002})
     domain = load_domain(domain_path)
     goal = parse_term("(do-cross-door r1 door1)")
-    for n in sizes:
+    for i, n in enumerate(sizes, 1):
+        tell(i, 1 + len(sizes), f"ecology-{n}")
         state = parse_state(ecology_state(n))
         res = time_planning(domain, state, goal, repeat=max(3, repeat // 4) if n > 16 else repeat)
         case = {"case": f"ecology-{n}", "robots": n, **res}
@@ -79,4 +83,5 @@ def bench_configurations(sizes=(2, 4, 8, 16, 32, 64), repeat: int = 21, domain_p
             case["target_seconds"] = 1.0
             case["meets_target"] = res["seconds_median"] < 1.0
         out["cases"].append(case)
+    tell(1 + len(sizes), 1 + len(sizes), None)
     return out

@@ -290,11 +290,15 @@ def combination_growth(ks=(2, 3, 4, 5, 6), ms=(1, 2, 3, 4, 6), *, seed=7, exhaus
     return rows
 
 
-def bench_parallel(repeat: int = 5, sizes=(5, 10, 20, 30, 40, 50), seeds=(1, 2, 3)) -> dict:
-    """The scenarios, random plans of ``sizes`` actions (``seeds`` each) and the combination growth."""
+def bench_parallel(repeat: int = 5, sizes=(5, 10, 20, 30, 40, 50), seeds=(1, 2, 3), progress=None) -> dict:
+    """The scenarios, random plans of ``sizes`` actions (``seeds`` each) and the combination growth;
+    ``progress(done, total, case)`` is told before each case."""
+    steps = [*SCENARIOS, *(f"random-{n}-seed{seed}" for n in sizes for seed in seeds), "combination growth"]
+    tell = progress or (lambda done, total, item: None)
     out = {"benchmark": "parallel", "max_alternatives": DEFAULT_MAX_ALTERNATIVES,
            "combination_budget": DEFAULT_COMBINATION_BUDGET, "cases": [], "random": [], "skipped": []}
     for name in SCENARIOS:
+        tell(steps.index(name), len(steps), name)
         planned = scenario_actions(name)
         if planned is None:
             out["skipped"].append({"case": name, "reason": "scenario or its configuration plan is not available"})
@@ -304,6 +308,7 @@ def bench_parallel(repeat: int = 5, sizes=(5, 10, 20, 30, 40, 50), seeds=(1, 2, 
     for n in sizes:
         rows = []
         for seed in seeds:
+            tell(steps.index(f"random-{n}-seed{seed}"), len(steps), f"random-{n}-seed{seed}")
             plan = random_plan(random.Random(seed * 1000 + n), n)
             rows.append(_schedule_case(f"random-{n}-seed{seed}", plan.actions, plan.state, plan.task,
                                        max(1, repeat // 2) if n > 20 else repeat))
@@ -312,5 +317,7 @@ def bench_parallel(repeat: int = 5, sizes=(5, 10, 20, 30, 40, 50), seeds=(1, 2, 
             "seconds_median": statistics.median(r["seconds_median"] for r in rows),
             "ratio_median": statistics.median(r["ratio"] for r in rows),
         })
+    tell(len(steps) - 1, len(steps), "combination growth")
     out["combination_growth"] = combination_growth()
+    tell(len(steps), len(steps), None)
     return out

@@ -89,15 +89,19 @@ def _ratio(a, b):
 
 
 def bench_table_5_1(repeat: int = 5, *, heuristics=("hmax", "blind"), timeout: float = 600.0,
-                    integrated_repeat: int | None = None) -> dict:
+                    integrated_repeat: int | None = None, progress=None) -> dict:
     """Table 5.1 side by side: loose vs integrated, per heuristic. ``repeat`` runs per loose case
-    (median); the integrated coupling runs ``integrated_repeat`` times (default ``min(repeat, 3)``)."""
+    (median); the integrated coupling runs ``integrated_repeat`` times (default ``min(repeat, 3)``);
+    ``progress(done, total, case)`` is told before each case."""
     integrated_repeat = integrated_repeat or min(repeat, 3)
+    tell = progress or (lambda done, total, item: None)
+    total = len(heuristics) * len(CASES)
     base = _scenario_dir()
     planners = {}
     for heuristic in heuristics:
         rows = []
         for case, name in CASES:
+            tell(sum(len(r) for r in planners.values()) + len(rows), total, f"{case}, {heuristic}")
             path = os.path.join(base, name)
             row = {"experiment": case, "scenario": os.path.join("scenarios", name)}
             if not os.path.exists(path):
@@ -120,5 +124,6 @@ def bench_table_5_1(repeat: int = 5, *, heuristics=("hmax", "blind"), timeout: f
             })
             rows.append(row)
         planners[heuristic] = rows
+    tell(total, total, None)
     return {"benchmark": "table-5.1", "configurations_per_action": "all", "repeat": repeat,
             "integrated_repeat": integrated_repeat, "planners": planners}

@@ -35,7 +35,6 @@ from . import ROOT
 SCENARIO = os.path.join("scenarios", "sec4.7-cross-door.toml")
 TARGET_RATIO = 2.5
 BYTECODE = ("cached", "environment")
-PROGRESS_SECONDS = 2.0
 
 
 def peisplan_command() -> str | None:
@@ -84,23 +83,23 @@ def _optimal_cost(argv: list[str]) -> float:
     return json.loads(proc.stdout)["configurations"][0]["cost"]
 
 
-def bench_startup(repeat: int = 21, bytecode: tuple[str, ...] = BYTECODE) -> dict:
-    """Medians of ``repeat`` interleaved rounds per command and bytecode setting, and the ratios to click."""
+def bench_startup(repeat: int = 21, bytecode: tuple[str, ...] = BYTECODE, progress=None) -> dict:
+    """Medians of ``repeat`` interleaved rounds per command and bytecode setting, and the ratios to click;
+    ``progress(done, total, round)`` is told before each round."""
     cmds = commands()
     times: dict[tuple[str, str], list[float]] = {(b, name): [] for b in bytecode for name in cmds}
-    last_report = time.monotonic()
+    tell = progress or (lambda done, total, item: None)
     with tempfile.TemporaryDirectory(prefix="peisplan-pycache-") as prefix:
         envs = {b: _environment(b, prefix) for b in bytecode}
         for b in bytecode:                      # warm-up: fills the bytecode cache, not timed
             for argv in cmds.values():
                 _run(argv, envs[b])
         for i in range(repeat):
+            tell(i, repeat, f"round {i + 1}")
             for b in bytecode:
                 for name, argv in cmds.items():
                     times[b, name].append(_run(argv, envs[b]))
-            if time.monotonic() - last_report > PROGRESS_SECONDS:
-                print(f"startup: round {i + 1}/{repeat}", file=sys.stderr, flush=True)
-                last_report = time.monotonic()
+        tell(repeat, repeat, None)
     cases = []
     ratio = {}
     for b in bytecode:

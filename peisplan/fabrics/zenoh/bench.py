@@ -24,7 +24,7 @@ import threading
 import time
 
 from ..base import NoReply
-from .config import DEFAULT_LEASE_MS, free_port, loopback
+from .config import DEFAULT_LEASE_MS, free_port, loopback, require_zenoh
 from .fabric import ZenohFabric, encode
 
 TOKEN = "bench/holder"
@@ -38,7 +38,9 @@ def _peer(lease_ms: int = DEFAULT_LEASE_MS):
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     child = subprocess.Popen([sys.executable, "-m", "peisplan.fabrics.zenoh.bench", "--serve", endpoint,
                               "--lease", str(lease_ms)], stdout=subprocess.PIPE, stdin=subprocess.DEVNULL, env=env)
-    child.stdout.readline()       # "ready"
+    if child.stdout.readline().strip() != b"ready":
+        _stop(child)
+        raise RuntimeError(f"the benchmark's peer process exited with status {child.returncode} before it was ready")
     return child, endpoint
 
 
@@ -63,8 +65,9 @@ def _connected(fabric, timeout: float = 10.0) -> None:
 
 def _detection(sig: int, lease_ms: int) -> float:
     child, endpoint = _peer(lease_ms)
-    fabric = ZenohFabric(connect=[endpoint], lease_ms=lease_ms)
+    fabric = None
     try:
+        fabric = ZenohFabric(connect=[endpoint], lease_ms=lease_ms)
         _connected(fabric)
         fabric.watch_presence(TOKEN, lambda k, a: None)
         fabric.until(lambda: fabric.mirror(TOKEN), 10.0)
@@ -77,7 +80,8 @@ def _detection(sig: int, lease_ms: int) -> float:
         if sig == signal.SIGSTOP:
             os.kill(child.pid, signal.SIGCONT)
         _stop(child)
-        fabric.close()
+        if fabric is not None:
+            fabric.close()
 
 
 def _summary(values: list, scale: float, digits: int = 1) -> dict:
@@ -87,13 +91,24 @@ def _summary(values: list, scale: float, digits: int = 1) -> dict:
 
 
 def bench_fabric(repeat: int = 5, *, calls: int = 2000, messages: int = 20000,
-                 lease_ms: int = DEFAULT_LEASE_MS) -> dict:
-    """JSON-ready measurements (milliseconds, microseconds, messages per second)."""
-    killed = [_detection(signal.SIGKILL, lease_ms) for _ in range(repeat)]
+                 lease_ms: int = DEFAULT_LEASE_MS, progress=None) -> dict:
+    """JSON-ready measurements (milliseconds, microseconds, messages per second); ``progress(done,
+    total, step)`` is told before each step. Without the Zenoh extra: the InputError naming it, before
+    any process starts."""
+    require_zenoh("peisplan bench fabric")
+    tell = progress or (lambda done, total, item: None)
+    total = repeat + 2 + 2 * repeat
+    killed = []
+    for i in range(repeat):
+        tell(i, total, f"detection, SIGKILL {i + 1}/{repeat}")
+        killed.append(_detection(signal.SIGKILL, lease_ms))
+    tell(repeat, total, "detection, SIGSTOP")
     frozen = _detection(signal.SIGSTOP, lease_ms)
+    tell(repeat + 1, total, f"round trip, {calls} calls")
     child, endpoint = _peer(lease_ms)
-    fabric = ZenohFabric(connect=[endpoint], lease_ms=lease_ms)
+    fabric = None
     try:
+        fabric = ZenohFabric(connect=[endpoint], lease_ms=lease_ms)
         _connected(fabric)
         times = []
         for _ in range(calls):
@@ -102,8 +117,9 @@ def bench_fabric(repeat: int = 5, *, calls: int = 2000, messages: int = 20000,
             times.append(time.perf_counter() - started)
         rates = {"fabric": [], "zenoh": []}
         raw = fabric.session.declare_publisher("bench/data/raw", congestion_control=fabric._z.CongestionControl.BLOCK)
-        for _ in range(repeat):
+        for i in range(repeat):
             for kind in rates:
+                tell(repeat + 2 + 2 * i + (kind == "zenoh"), total, f"throughput, {kind} {i + 1}/{repeat}")
                 fabric.call("bench/reset")
                 started = time.perf_counter()
                 for _i in range(messages):
@@ -117,7 +133,9 @@ def bench_fabric(repeat: int = 5, *, calls: int = 2000, messages: int = 20000,
         raw.undeclare()
     finally:
         _stop(child)
-        fabric.close()
+        if fabric is not None:
+            fabric.close()
+    tell(total, total, None)
     return {
         "repeat": repeat, "lease_ms": lease_ms,
         "detection_ms": {"sigkill": _summary(killed, 1e3), "sigstop_once": round(frozen * 1e3, 1)},
