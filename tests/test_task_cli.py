@@ -109,12 +109,13 @@ def test_text_format_is_a_numbered_list_with_functionalities(capsys):
     assert any("re-planned after: no configuration for (dock-to pippi bed)" in line for line in lines)
 
 
-def test_dot_format_has_one_graph_per_step(capsys, tmp_path):
+def test_dot_format_has_one_graph_with_a_cluster_per_step(capsys, tmp_path):
     out_file = tmp_path / "plan.dot"
     code, _, _ = run(capsys, "plan", *NEWS, "--task", "(holding johanna paper)", "--format", "dot",
                      "--out", str(out_file))
     assert code == 0
-    assert out_file.read_text().count("digraph") == 6
+    text = out_file.read_text()
+    assert text.count("digraph") == 1 and text.count('label="step ') == 6
 
 
 @pytest.mark.parametrize("args, message", [

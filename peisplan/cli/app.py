@@ -143,7 +143,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     from ..lang.lint import is_recursive
     from ..lang.terms import term_str
     from ..planning.config_planner import SearchStats, plan_configurations
-    from .render import configuration_dot, configuration_text, configuration_to_json, dumps
+    from .render import _num, configuration_dot, configuration_text, configuration_to_json, configurations_dot, dumps
 
     if top is not None and all_:
         raise InputError("--top and --all exclude each other")
@@ -187,8 +187,11 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
         if not configs:
             lines.append(result["reason"])
         _emit("\n".join(lines) + "\n", out)
-    else:
-        _emit("".join(configuration_dot(c, f"configuration {i + 1}") for i, c in enumerate(configs)), out)
+    elif len(configs) == 1:
+        _emit(configuration_dot(configs[0], "configuration 1"), out)
+    elif configs:
+        _emit(configurations_dot([(f"configuration {i + 1}: cost {_num(c.cost)}", c) for i, c in enumerate(configs)],
+                                 f"goal {term_str(goal_term)}"), out)
     if not configs:
         raise UnsolvableError(result["reason"])
 

@@ -77,26 +77,60 @@ def configuration_text(c, index: int | None = None) -> str:
 
 
 def _dot_id(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    """A quoted dot ID; a line break in ``text`` becomes dot's ``\\n``."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
 
 
 def configuration_dot(c, name: str = "configuration") -> str:
     """A Graphviz graph like Figures 3.2 and 4.12: a box per functionality, a cluster per robot."""
-    lines = [f"digraph {_dot_id(name)} {{", "  rankdir=LR;", '  node [shape=box, fontname="Helvetica"];',
-             '  edge [fontname="Helvetica", fontsize=10];']
+    lines = [f"digraph {_dot_id(name)} {{", *_DOT_STYLE, *_configuration_body(c, "", "  ")]
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def configurations_dot(parts, name: str) -> str:
+    """Several configurations as one Graphviz graph (``dot -Tpng`` draws one picture): a labelled
+    cluster per configuration, in it a cluster per robot. ``parts`` holds ``(title, configuration)``
+    pairs; a merged configuration of a parallel schedule (Figure 7.26) names under each functionality
+    the actions it serves."""
+    lines = [f"digraph {_dot_id(name)} {{", *_DOT_STYLE]
+    # dot stacks unconnected clusters of a left-to-right graph bottom up: the last written is on top
+    for k, (title, c) in reversed(list(enumerate(parts, 1))):
+        lines.append(f"  subgraph cluster_c{k} {{")
+        lines.append(f"    label={_dot_id(title)}; labeljust=l; style=solid; color=black; fontsize=12;")
+        lines += _configuration_body(c, f"c{k}_", "    ")
+        lines.append("  }")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+_DOT_STYLE = ("  rankdir=LR;", '  node [shape=box, fontname="Helvetica"];',
+              '  edge [fontname="Helvetica", fontsize=10];')
+
+
+def _configuration_body(c, prefix: str, indent: str) -> list:
+    """The robot clusters, nodes and channels of one configuration, node ids prefixed by ``prefix``."""
+    marks = {}
+    if hasattr(c, "as_configuration"):           # a Merged configuration
+        if len(c.actions) > 1:
+            marks = {f.label: [k for k in c.actions if k in c.marks_of(f.label)] for f in c.functionalities}
+        c = c.as_configuration()
+    lines = []
     for i, robot in enumerate(c.robots):
-        lines.append(f"  subgraph cluster_{i} {{")
-        lines.append(f"    label={_dot_id(term_str(robot))}; style=rounded; color=gray40;")
+        lines.append(f"{indent}subgraph cluster_{prefix}{i} {{")
+        lines.append(f"{indent}  label={_dot_id(term_str(robot))}; style=rounded; color=gray40;")
         for f in c.functionalities:
             if f.robot == robot:
                 shape = ", peripheries=2" if f.terminating else ""
                 sensor = ", shape=ellipse" if not f.inputs else (", shape=diamond" if not f.outputs else "")
-                lines.append(f"    {f.label} [label={_dot_id(term_str(f.name))}{sensor}{shape}];")
-        lines.append("  }")
+                label = term_str(f.name)
+                if f.label in marks:
+                    label += "".join("\n" + k for k in marks[f.label])
+                lines.append(f"{indent}  {prefix}{f.label} [label={_dot_id(label)}{sensor}{shape}];")
+        lines.append(f"{indent}}}")
     for ch in c.channels:
-        lines.append(f"  {ch.source} -> {ch.target} [label={_dot_id(term_str(ch.desc))}];")
-    lines.append("}")
-    return "\n".join(lines) + "\n"
+        lines.append(f"{indent}{prefix}{ch.source} -> {prefix}{ch.target} [label={_dot_id(term_str(ch.desc))}];")
+    return lines
 
 
 # --------------------------------------------------------------------------- merged schedules (Chapter 6)

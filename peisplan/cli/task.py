@@ -36,7 +36,15 @@ from ..planning.heuristics import DEFAULT_HEURISTIC
 from ..planning.parallel import DEFAULT_MAX_ALTERNATIVES, actions_from_steps
 from ..planning.results import Status
 from ..planning.schedule import merged_schedule
-from .render import _num, configuration_dot, configuration_to_json, dumps, gantt_text, schedule_to_json
+from .render import (
+    _num,
+    configuration_dot,
+    configuration_to_json,
+    configurations_dot,
+    dumps,
+    gantt_text,
+    schedule_to_json,
+)
 
 DEFAULT_TIMEOUT = 60.0
 
@@ -104,6 +112,7 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     output = result_to_json(results[0]) if len(results) == 1 else _several_to_json(results, mode)
     text = result_text(results[0]) if len(results) == 1 else "".join(result_text(res) for res in results)
     reason = next((res.reason for res in results if not res.ok), None)
+    schedule = None
     if parallel and ok:
         steps = [step for res in results for step in res.steps]
         goal = conjunction(t for t, _ in found)
@@ -119,7 +128,7 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     elif fmt == "text":
         emit(text, out)
     else:
-        emit("".join(result_dot(res) for res in results), out)
+        emit(plan_dot(results, schedule), out)
     if not ok:
         raise UnsolvableError(reason)
 
@@ -240,6 +249,17 @@ def _failure_lines(failures, what, limit: int = 5) -> list:
     return lines
 
 
-def result_dot(result) -> str:
-    return "".join(configuration_dot(s.configuration, f"step {i}: {s.action}")
-                   for i, s in enumerate(result.steps, 1) if s.configuration is not None)
+def plan_dot(results, schedule=None) -> str:
+    """One Graphviz graph of the plan: a cluster per step's configuration, then (``--parallel``) one per
+    phase's merged configuration (Figure 7.26); a plan of one configuration is that configuration's graph."""
+    parts = [(f"step {i}: {s.action}, cost {_num(s.configuration.cost)}", s.configuration)
+             for i, s in enumerate((s for res in results for s in res.steps), 1) if s.configuration is not None]
+    for i, p in enumerate(schedule.phases if schedule else (), 1):
+        if p.running:
+            parts.append((f"phase {i}, {_num(p.start, 6)}-{_num(p.end, 6)} s: {' '.join(p.running)}, merged cost "
+                          f"{_num(p.configuration.cost)}", p.configuration))
+    if not parts:
+        return ""
+    if len(parts) == 1:
+        return configuration_dot(parts[0][1], parts[0][0])
+    return configurations_dot(parts, f"task {' '.join(task_text(res.task) for res in results)}")
