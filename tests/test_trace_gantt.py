@@ -116,3 +116,44 @@ def test_a_label_stops_at_the_next_bar_of_its_row(tmp_path: Path) -> None:
     svg = (tmp_path / "clip.svg").read_text()
     # the first label is clipped to [0, 1) of its row; the last one runs on into the free space
     assert svg.count("<clipPath") == 2      # the axes' own clip, and the first label's
+
+
+def _chars(text: str, size: float) -> float:
+    """A text's length on the time axis, for the layout tests: one second per character."""
+    return float(len(text))
+
+
+def test_top_level_events_at_one_instant_are_all_visible() -> None:
+    from peisplan.trace.gantt import GanttModel, Mark, Row, plan_drawing
+
+    top = Row("top-level", "top-level process",
+              marks=[Mark(0.0, "state_acquired"), Mark(0.0, "plan"), Mark(0.0, "deploy"), Mark(5.0, "reduce")])
+    drawing = plan_drawing(GanttModel("t", 0.0, 100.0, (top,), (), ()), _chars)
+    lanes = drawing.slots[0].lanes
+    assert list(lanes) == ["state_acquired", "plan", "deploy", "reduce"]      # a lane per kind, none shared
+    assert len(set(lanes.values())) == 4
+
+
+def test_event_labels_that_would_overlap_take_another_level() -> None:
+    from peisplan.trace.gantt import GanttModel, Mark, Row, plan_drawing
+
+    # Experiment 1's protocol: three labels within a few seconds of each other, one well after
+    events = Row("scenario", "scenario events", marks=[
+        Mark(11.1, "scenario_event", "Pippi to observe"), Mark(12.6, "scenario_event", "Emil to the door"),
+        Mark(14.1, "scenario_event", "Emil's task"), Mark(60.0, "scenario_event", "late")])
+    drawing = plan_drawing(GanttModel("t", 0.0, 100.0, (events,), (), ()), _chars)
+    assert drawing.levels == [0, 1, 2, 0]
+    assert len(drawing.slots[0].levels) == 3
+
+
+def test_the_time_axis_runs_on_until_the_last_label_ends() -> None:
+    from peisplan.trace.gantt import GanttModel, Row, plan_drawing
+
+    row = Row("actions", "actions", bars=[Bar(0.0, 90.0, "done", "a", "(a)"),
+                                          Bar(90.0, 100.0, "done", "b", "(goto astrid living-room)")])
+    drawing = plan_drawing(GanttModel("t", 0.0, 100.0, (row,), (), ("a", "b")), _chars)
+    assert drawing.right >= 90.0 + len("(goto astrid living-room)")
+    # a label cut off by the next bar of its row does not stretch the axis
+    short = Row("actions", "actions", bars=[Bar(0.0, 1.0, "done", "a", "(a very long label indeed)"),
+                                            Bar(1.0, 100.0, "done", "b", "(b)")])
+    assert plan_drawing(GanttModel("t", 0.0, 100.0, (short,), (), ("a", "b")), _chars).right == 102.0

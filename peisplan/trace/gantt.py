@@ -154,14 +154,93 @@ _TOP_LEVEL_MARKERS = {"state_acquired": "o", "plan": "^", "deploy": "s", "reduce
                       "task_end": "*"}
 _LINE_COLOURS = {"reconfigure": "tab:orange", "replan": "tab:purple"}
 _IDLE_COLOUR = "0.6"
+_ROW = 1.0                # height of a row in data units (a bar is 0.6 of it)
+_LANE = 0.5               # height of a top-level sub-lane, and of a level of event labels
+_INCH_PER_UNIT = 0.28
+_EVENT_FONT = 7
+_BAR_FONT = 6.5
+
+
+@dataclass(frozen=True)
+class _Slot:
+    """Where a row is drawn: its centre and, for the top-level process, one lane per event kind."""
+
+    centre: float
+    top: float
+    bottom: float
+    lanes: dict                  # event kind -> y of its lane (top-level row only)
+    levels: tuple = ()           # y of each level of event labels (scenario row only)
+
+
+def _label_levels(marks, width_of, gap: float) -> list[int]:
+    """Greedy: each event label on the lowest level where it clears the previous label there."""
+    ends: list[float] = []
+    levels = []
+    for mark in marks:
+        level = next((k for k, end in enumerate(ends) if mark.t >= end + gap), len(ends))
+        if level == len(ends):
+            ends.append(0.0)
+        ends[level] = mark.t + width_of(mark)
+        levels.append(level)
+    return levels
+
+
+def _layout(model: GanttModel, n_levels: int) -> tuple[list[_Slot], float]:
+    """Row slots top to bottom, and the total height."""
+    slots, y = [], 0.0
+    for row in model.rows:
+        if row.group == TOP_LEVEL_GROUP:
+            kinds = [k for k in _TOP_LEVEL_MARKERS if any(m.kind == k for m in row.marks)]
+            kinds += sorted({m.kind for m in row.marks} - set(kinds))
+            height = max(_ROW, _LANE * len(kinds))
+            lanes = {k: y + height * (i + 0.5) / len(kinds) for i, k in enumerate(kinds)}
+            slots.append(_Slot(y + height / 2, y, y + height, lanes))
+        elif row.group == SCENARIO_GROUP and row.marks:
+            height = 0.6 * _ROW + _LANE * n_levels
+            levels = tuple(y + height - 0.55 * _ROW - _LANE * (k + 0.5) for k in range(n_levels))
+            slots.append(_Slot(y + height - 0.3 * _ROW, y, y + height, {}, levels))
+        else:
+            slots.append(_Slot(y + _ROW / 2, y, y + _ROW, {}))
+        y = slots[-1].bottom
+    return slots, y
+
+
+@dataclass(frozen=True)
+class Drawing:
+    """Where everything goes: the rows' slots, the event labels' levels, the right end of the time axis."""
+
+    slots: list
+    height: float
+    events: list                 # the scenario events, in time order
+    levels: list                 # the level of each one's label
+    scenario: int | None         # the index of the scenario row
+    right: float
+
+
+def plan_drawing(model: GanttModel, seconds) -> Drawing:
+    """The layout of ``model``; ``seconds(text, fontsize)`` is how long a text is on the time axis."""
+    span = max(model.end - model.start, 1.0)
+    scenario = next((i for i, r in enumerate(model.rows) if r.group == SCENARIO_GROUP), None)
+    events = sorted(model.rows[scenario].marks, key=lambda m: m.t) if scenario is not None else []
+    levels = _label_levels(events, lambda m: seconds(f" {m.label}", _EVENT_FONT), 0.01 * span)
+    slots, height = _layout(model, max(levels, default=0) + 1)
+    right = max([model.start + span * 1.02]
+                + [m.t + seconds(f" {m.label}", _EVENT_FONT) * 1.05 for m in events]
+                + [b.start + 0.005 * span + seconds(b.text, _BAR_FONT) * 1.05       # a row's last label
+                   for r in model.rows for b in r.bars if b.text and not any(o.start > b.start for o in r.bars)])
+    return Drawing(slots, height, events, levels, scenario, right)
 
 
 def render(model: GanttModel, out_path: str | os.PathLike[str]) -> None:
-    """Draw ``model`` to a PNG or SVG file, chosen by the extension of ``out_path``."""
+    """Draw ``model`` to a PNG or SVG file, chosen by the extension of ``out_path``.
+
+    Nothing is drawn over anything else: the top-level process has a lane per kind of event (plan,
+    deploy … often happen at the same instant), event labels take as many levels as they need not
+    to overlap, and the time axis runs on until the last label ends instead of cutting it off."""
     import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Rectangle
+    from matplotlib.font_manager import FontProperties
 
     out_path = os.fspath(out_path)
     fmt = _FORMATS.get(os.path.splitext(out_path)[1].lower())
@@ -171,44 +250,89 @@ def render(model: GanttModel, out_path: str | os.PathLike[str]) -> None:
     colours = {a: palette[i % len(palette)] for i, a in enumerate(model.actions)}
 
     with matplotlib.rc_context(_RC):
-        n = len(model.rows)
-        fig = Figure(figsize=(11.0, 1.6 + 0.28 * n), dpi=100)
-        ax = fig.add_subplot()
+        fig = Figure(figsize=(11.0, 4.0), dpi=100)
+        renderer = FigureCanvasAgg(fig).get_renderer()
         span = max(model.end - model.start, 1.0)
-        for y, row in enumerate(model.rows):
-            starts = sorted(b.start for b in row.bars)
-            for bar in row.bars:
-                colour = colours.get(bar.action, _IDLE_COLOUR)
-                ax.barh(y, max(bar.end - bar.start, span * 0.002), left=bar.start, height=0.6,
-                        color=colour, edgecolor="black" if bar.status == "failed" else colour,
-                        linewidth=0.8, hatch="//" if bar.status == "running" else None)
-                if bar.text:
-                    label = ax.text(bar.start + 0.005 * span, y, bar.text, va="center", ha="left",
-                                    fontsize=6.5, clip_on=True)
-                    later = [t for t in starts if t > bar.start]
-                    if later:       # a label runs on until the next bar of its row, not over it
-                        label.set_clip_path(Rectangle((bar.start, y - 0.5), later[0] - bar.start, 1.0,
-                                                      transform=ax.transData))
+        # the axes' width in pixels, for text widths in seconds: measured on a first layout
+        ax = _axes(fig, model, span, _layout(model, 1)[0], model.start + span * 1.02)
+        axes_px = ax.get_window_extent(renderer).width
+        fig.clear()
+
+        def seconds(text: str, size: float) -> float:
+            width, _, _ = renderer.get_text_width_height_descent(text, FontProperties(size=size), ismath=False)
+            return width / axes_px * span * 1.03
+
+        drawing = plan_drawing(model, seconds)
+        slots, events, levels = drawing.slots, drawing.events, drawing.levels
+        fig.set_size_inches(11.0, 1.6 + _INCH_PER_UNIT * drawing.height)
+        ax = _axes(fig, model, span, slots, drawing.right)
+        for row, slot in zip(model.rows, slots):
+            _draw_bars(ax, row, slot.centre, colours, span)
             for mark in row.marks:
-                _draw_mark(ax, y, mark)
+                if row.group == TOP_LEVEL_GROUP:
+                    ax.plot([mark.t], [slot.lanes[mark.kind]], marker=_TOP_LEVEL_MARKERS.get(mark.kind, "|"),
+                            color="black", markersize=5, linestyle="")
+                elif mark.kind == "failure":
+                    ax.plot([mark.t], [slot.centre], marker="x", color="red", markersize=8, markeredgewidth=2)
+        for mark, level in zip(events, levels):
+            slot = slots[drawing.scenario]
+            ax.plot([mark.t], [slot.centre], marker="v", color="black", markersize=6)
+            y = slot.levels[level]
+            ax.plot([mark.t, mark.t], [slot.centre, y], color="0.5", linewidth=0.5)
+            ax.text(mark.t, y, f" {mark.label}", fontsize=_EVENT_FONT, va="center", ha="left")
         _draw_lines(ax, model.lines, span)
-        _draw_groups(ax, model.rows)
-        ax.set_yticks(range(n), [row.label for row in model.rows])
-        ax.set_ylim(n - 0.5, -0.8)
-        ax.set_xlim(model.start - span * 0.01, model.start + span * 1.02)
-        ax.set_xlabel("simulated time (s)")
-        ax.set_title(model.title, fontsize=11, pad=30 if model.lines else 6)
-        ax.grid(axis="x", linewidth=0.3, color="0.85")
-        ax.set_axisbelow(True)
-        handles = [Line2D([], [], color="red", marker="x", linestyle="", label="failure")]
-        handles += [Line2D([], [], color=c, linestyle="--", label=VERTICAL_LINE_EVENTS[k])
-                    for k, c in _LINE_COLOURS.items()]
-        handles += [Line2D([], [], color="black", marker=m, linestyle="", label=k.replace("_", " "))
-                    for k, m in _TOP_LEVEL_MARKERS.items()]
-        fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=7,
-                   frameon=False)
+        _draw_groups(ax, model.rows, slots)
         fig.tight_layout(rect=(0, 0.05, 1, 1))
         fig.savefig(out_path, format=fmt, metadata=_SAVE_METADATA[fmt])
+
+
+def _axes(fig, model: GanttModel, span: float, slots: list, right: float):
+    """The axes with the rows' ticks, the limits, the title and the legend (nothing drawn yet)."""
+    from matplotlib.lines import Line2D
+
+    ax = fig.add_subplot()
+    ticks, labels = [], []
+    for row, slot in zip(model.rows, slots):
+        if slot.lanes:
+            for kind, y in slot.lanes.items():
+                ticks.append(y)
+                labels.append(kind.replace("_", " "))
+        else:
+            ticks.append(slot.centre)
+            labels.append(row.label)
+    ax.set_yticks(ticks, labels)
+    ax.set_ylim(slots[-1].bottom if slots else 1.0, -0.3)
+    ax.set_xlim(model.start - span * 0.01, right)
+    ax.set_xlabel("simulated time (s)")
+    ax.set_title(model.title, fontsize=11, pad=30 if model.lines else 6)
+    ax.grid(axis="x", linewidth=0.3, color="0.85")
+    ax.set_axisbelow(True)
+    handles = [Line2D([], [], color="red", marker="x", linestyle="", label="failure")]
+    handles += [Line2D([], [], color=c, linestyle="--", label=VERTICAL_LINE_EVENTS[k])
+                for k, c in _LINE_COLOURS.items()]
+    handles += [Line2D([], [], color="black", marker=m, linestyle="", label=k.replace("_", " "))
+                for k, m in _TOP_LEVEL_MARKERS.items()]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return ax
+
+
+def _draw_bars(ax, row: Row, y: float, colours: dict, span: float) -> None:
+    from matplotlib.patches import Rectangle
+
+    starts = sorted(b.start for b in row.bars)
+    for bar in row.bars:
+        colour = colours.get(bar.action, _IDLE_COLOUR)
+        ax.barh(y, max(bar.end - bar.start, span * 0.002), left=bar.start, height=0.6 * _ROW,
+                color=colour, edgecolor="black" if bar.status == "failed" else colour,
+                linewidth=0.8, hatch="//" if bar.status == "running" else None)
+        if bar.text:
+            label = ax.text(bar.start + 0.005 * span, y, bar.text, va="center", ha="left",
+                            fontsize=_BAR_FONT, clip_on=True)
+            later = [t for t in starts if t > bar.start]
+            if later:       # a label runs on until the next bar of its row, not over it
+                label.set_clip_path(Rectangle((bar.start, y - 0.5 * _ROW), later[0] - bar.start, _ROW,
+                                              transform=ax.transData))
 
 
 def _draw_lines(ax, lines: tuple[Mark, ...], span: float) -> None:
@@ -224,26 +348,17 @@ def _draw_lines(ax, lines: tuple[Mark, ...], span: float) -> None:
         previous = line.t
 
 
-def _draw_mark(ax, y: int, mark: Mark) -> None:
-    if mark.kind == "failure":
-        ax.plot([mark.t], [y], marker="x", color="red", markersize=8, markeredgewidth=2)
-    elif mark.kind == "scenario_event":
-        ax.plot([mark.t], [y], marker="v", color="black", markersize=6)
-        ax.text(mark.t, y - 0.35, f" {mark.label}", fontsize=7, va="bottom", ha="left")
-    else:
-        ax.plot([mark.t], [y], marker=_TOP_LEVEL_MARKERS.get(mark.kind, "|"), color="black",
-                markersize=5, linestyle="")
-
-
-def _draw_groups(ax, rows: tuple[Row, ...]) -> None:
-    """Separate row groups with lines and name each device group just right of the chart."""
+def _draw_groups(ax, rows: tuple[Row, ...], slots: list) -> None:
+    """Separate row groups with lines and name each device group (and the top-level process, whose
+    lanes are its event kinds) just right of the chart."""
     previous = None
-    for y, row in enumerate(rows):
+    for row, slot in zip(rows, slots):
         if row.group != previous:
-            if y:
-                ax.axhline(y - 0.5, color="0.4", linewidth=0.6)
-            if row.group not in (SCENARIO_GROUP, ACTIONS_GROUP, TOP_LEVEL_GROUP):
-                ax.text(1.003, y - 0.5, row.group, transform=ax.get_yaxis_transform(),
+            if previous is not None:
+                ax.axhline(slot.top, color="0.4", linewidth=0.6)
+            if row.group not in (SCENARIO_GROUP, ACTIONS_GROUP):
+                name = row.label if row.group == TOP_LEVEL_GROUP else row.group
+                ax.text(1.003, slot.top, name, transform=ax.get_yaxis_transform(),
                         va="top", ha="left", fontsize=8, fontweight="bold")
             previous = row.group
 
