@@ -74,9 +74,10 @@ def test_the_real_merger_passes_the_merge_properties(tmp_path, monkeypatch):
 def test_cli_catches_drops_one_and_writes_a_replayable_shrunk_counterexample(tmp_path):
     out = tmp_path / "cx"
     report = tmp_path / "report.json"
-    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--planner", "verify.broken_planners:drops_one",
-                           "--property", "theorem_4_2_completeness", "--seed", "3", "--counterexamples", str(out),
-                           "--report", str(report)], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--planner",
+                           "verify.broken_planners:drops_one", "--property", "theorem_4_2_completeness", "--seed", "3",
+                           "--counterexamples", str(out), "--report", str(report)], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300)
     assert proc.returncode == 1, proc.stderr
     lines = proc.stdout.splitlines()
     assert any(line.startswith("theorem_4_2_completeness") and line.endswith("FAILED") for line in lines)
@@ -88,13 +89,15 @@ def test_cli_catches_drops_one_and_writes_a_replayable_shrunk_counterexample(tmp
     assert data["failed"] == ["theorem_4_2_completeness"] and data["planner"] == "verify.broken_planners:drops_one"
     # shrunk: one robot, two functionalities
     assert len((folder / "domain.dom").read_text().splitlines()) < 25
-    # replay.sh: the peisplan plan line works on the files; the verify line fails again with the broken planner
+    # replay.sh: the answer of the broken planner (one configuration dropped), and its verify line fails
+    # again; peisplan's own plan command is there for comparison
     script = (folder / "replay.sh").read_text()
-    assert "peisplan plan --domain domain.dom --state state.state --goal '(task pippi)' --all" in script
+    assert "# peisplan plan --domain domain.dom --state state.state --goal '(task pippi)' --all" in script
     env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
     replay = subprocess.run(["sh", str(folder / "replay.sh")], cwd=ROOT, capture_output=True, text=True, env=env,
                             timeout=120)
-    assert "goal (task pippi): 1 configuration(s)" in replay.stdout
+    assert "# the answer of verify.broken_planners:drops_one\ngoal (task pippi): 0 configuration(s)" in replay.stdout
+    assert replay.returncode == 1 and "FAILED" in replay.stdout
     proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--replay", str(folder),
                            "--planner", "verify.broken_planners:drops_one"], cwd=ROOT, capture_output=True,
                           text=True, timeout=120)
@@ -126,7 +129,9 @@ def test_a_merge_counterexample_replays_from_its_script(tmp_path):
     replay = subprocess.run(["sh", str(folder / "replay.sh")], cwd=ROOT, capture_output=True, text=True, env=env,
                             timeout=120)
     goals = [(folder / name).read_text().strip() for name in ("goal.txt", "goal2.txt")]
-    assert all(f"goal {g}: " in replay.stdout for g in goals)          # both plan lines ran
+    assert all(f"goal {g}: " in replay.stdout for g in goals)          # the configurations to merge
+    assert "# the answer of verify.broken_mergers:drops_terminating" in replay.stdout
+    assert "merge of a #1 and b #1: " in replay.stdout                 # what the broken merger made of them
     assert "theorem_6_5_merge_soundness" in replay.stdout and "FAILED" in replay.stdout
     proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--replay", str(folder)], cwd=ROOT,
                           capture_output=True, text=True, timeout=120)
@@ -144,3 +149,23 @@ def test_the_schedule_property_catches_a_prediction_that_keeps_busy_resources(mo
                         counterexamples=str(tmp_path), shrink=False)
     assert report["failed"] == ["section_6_5_merged_schedule"]
     assert "is exhausted" in report["properties"][0]["failure"]["message"]
+
+
+def test_the_replay_answers_with_the_task_planner_that_failed(tmp_path, monkeypatch):
+    """replay.sh asks the broken task planner, not peisplan's, for the plan it shows."""
+    monkeypatch.chdir(ROOT)
+    spec = "verify.broken_task_planners:drops_last_step"
+    report = runner.run(profile="ci", seed=3, examples=600, properties=["theorem_5_7_soundness"],
+                        counterexamples=str(tmp_path), shrink=False, task_planner=spec)
+    folder = report["properties"][0]["failure"]["counterexample"]
+    assert f"--task-planner {spec} --answer" in (Path(folder) / "replay.sh").read_text()
+    lines = []
+    again = runner.replay(folder, task_planner=spec, answer=True, progress=lines.append)
+    assert not again["ok"]
+    answer = lines[0].splitlines()
+    assert answer[0] == f"# the answer of {spec}" and answer[1].startswith("task ")
+    mine = []
+    runner.replay(folder, answer=True, progress=mine.append)           # peisplan's own: one more step
+    steps = [line for line in lines[0].splitlines() if line[:1].isdigit()]
+    own = [line for line in mine[0].splitlines() if line[:1].isdigit()]
+    assert len(own) == len(steps) + 1

@@ -41,9 +41,11 @@ DEFAULT_PLANNER = "peisplan:plan_configurations"
               help="Also generate, and fail on, the known divergences (see verify/README.md).")
 @click.option("--no-shrink", is_flag=True, help="Report the first failing example as found (faster, larger).")
 @click.option("--replay", type=click.Path(), help="Re-check a stored counterexample folder instead of generating.")
+@click.option("--answer", is_flag=True, help="With --replay: first print the answer of the implementation under "
+              "test on each stored problem (what its replay.sh shows).")
 @click.option("--list", "list_", is_flag=True, help="List the properties and exit.")
 def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_file, counterexamples, properties,
-           known_issues, no_shrink, replay, list_):
+           known_issues, no_shrink, replay, answer, list_):
     """Property-based verification of the planner against the thesis's theorems (exit 1 on a failure)."""
     from ..cli.progress import Progress
     from . import runner
@@ -55,7 +57,7 @@ def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_
         return
     if replay:
         report = runner.replay(replay, planner=planner, task_planner=task_planner, merger=merger,
-                               properties=properties or None, progress=click.echo)
+                               properties=properties or None, progress=click.echo, answer=answer)
     else:
         under_test = [f"planner {planner}"] + [f"{what} {spec}" for what, spec, default in (
             ("task planner", task_planner, runner.DEFAULT_TASK_PLANNER), ("merger", merger, runner.DEFAULT_MERGER))

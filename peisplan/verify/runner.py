@@ -9,8 +9,10 @@ shrinks the example and the shrunk one is written as files::
 
     DIR/<property>/domain.dom   state.state   goal.txt   params.json   failure.txt   replay.sh
 
-``replay.sh`` holds the ``peisplan plan`` command that shows the planner's
-answer, and the ``peisplan verify --replay`` command that re-checks the property.
+``replay.sh`` holds the ``peisplan verify --replay . --answer`` command that shows the answer of
+the implementation that failed (``--planner``, ``--task-planner`` or ``--merger``, as the run had
+it) and re-checks the property on it; the ``peisplan plan`` command of peisplan's own planner on the
+same files follows as a comment, for comparison.
 """
 from __future__ import annotations
 
@@ -32,6 +34,7 @@ from hypothesis import seed as hyp_seed
 from hypothesis.errors import Unsatisfiable
 
 from ..errors import InputError
+from .answers import TOP_K, TOP_ONE
 from .properties import PROPERTIES, Context, PropertyFailure, Unverifiable
 from .strategies import KNOWN_ISSUES, LARGE, SMALL, Problem, Scale
 
@@ -374,8 +377,9 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
 
 
 def replay(directory: str, *, planner=DEFAULT_PLANNER, properties=None, counterexamples=None,
-           progress=None, task_planner=DEFAULT_TASK_PLANNER, merger=DEFAULT_MERGER) -> dict:
-    """Re-check stored counterexamples: ``directory`` holds one (domain.dom …) or several in subfolders."""
+           progress=None, task_planner=DEFAULT_TASK_PLANNER, merger=DEFAULT_MERGER, answer=False) -> dict:
+    """Re-check stored counterexamples: ``directory`` holds one (domain.dom …) or several in subfolders;
+    with ``answer``, ``progress`` is first given the answer of the implementation under test."""
     problems = _read_problem_dirs(directory)
     specs = {"planner": planner, "task_planner": task_planner, "merger": merger}
     start = time.perf_counter()
@@ -387,6 +391,8 @@ def replay(directory: str, *, planner=DEFAULT_PLANNER, properties=None, countere
             if PROPERTIES[n].kind != problem.kind:
                 raise InputError(f"property {n} checks {PROPERTIES[n].kind} problems; {path} holds a "
                                  f"{problem.kind} problem", _pos(path))
+            if answer and progress:
+                progress(_answer(PROPERTIES[n], problem, specs))
             r = replay_task({"property": n, **specs, "problem": _problem_dict(problem)})
             s = _merge(n, [r], counterexamples, specs)
             s["replayed"] = path
@@ -398,6 +404,14 @@ def replay(directory: str, *, planner=DEFAULT_PLANNER, properties=None, countere
             round(time.perf_counter() - start, 3), "properties": summaries,
             "failed": [s["name"] for s in summaries if s["status"] == "failed"],
             "ok": all(s["status"] != "failed" for s in summaries), "known_issues_met": []}
+
+
+def _answer(prop, problem, specs) -> str:
+    from .answers import answer_text
+
+    kind = prop.uses or "planner"
+    spec = specs[kind]
+    return answer_text(prop, problem, resolve_planner(spec, IMPLEMENTATIONS[kind][0]), spec).rstrip("\n")
 
 
 def _read_problem_dirs(directory: str) -> list:
@@ -479,9 +493,9 @@ def plan_command(problem: dict, prop_name: str) -> str:
         return "\n".join(" ".join(shlex.quote(a) for a in files + ["--goal", g, "--all", "--format", "text"])
                          for g in (problem["goal_text"], problem["other_goal_text"]))
     args = files + ["--goal", problem["goal_text"]]
-    if prop_name == "theorem_4_3_top_k":
+    if prop_name == TOP_K:
         args += ["--top", str(problem.get("top_k", 1))]
-    elif prop_name != "theorem_4_3_optimality":
+    elif prop_name != TOP_ONE:
         args += ["--all"]
     if problem.get("max_functionalities") is not None:
         args += ["--max-functionalities", str(problem["max_functionalities"])]
@@ -501,6 +515,7 @@ def write_counterexample(directory: str, prop_name: str, failure: dict, specs=No
     uses = PROPERTIES[prop_name].uses
     option, default = IMPLEMENTATIONS[uses] if uses else (None, None)
     under_test = f" {option} {shlex.quote(specs[uses])}" if uses and specs[uses] != default else ""
+    own = "\n".join("# " + line for line in plan_command(problem, prop_name).splitlines())
     params = {"property": prop_name, "kind": problem.get("kind", "configuration"),
               "max_functionalities": problem.get("max_functionalities"), "top_k": problem.get("top_k", 1),
               "features": problem.get("features", [])}
@@ -514,11 +529,13 @@ def write_counterexample(directory: str, prop_name: str, failure: dict, specs=No
         "failure.txt": f"{prop_name}: {PROPERTIES[prop_name].theorem}\n\n{failure['message']}\n"
                        + (f"\nexpected: {failure.get('expected')}\ngot:      {failure.get('got')}\n"
                           if failure.get("expected") is not None or failure.get("got") is not None else ""),
-        "replay.sh": "#!/bin/sh\n# Replay this counterexample: the planner's answer, then the property on it.\n"
-                     "# A MODULE:CALLABLE under test is imported from the directory this is run from.\n"
+        "replay.sh": "#!/bin/sh\n# Replay this counterexample: the answer of the implementation that failed, then\n"
+                     "# the property on it. A MODULE:CALLABLE under test is imported from the directory\n"
+                     "# this is run from.\n"
                      'export PYTHONPATH="$(pwd)${PYTHONPATH:+:$PYTHONPATH}"\n'
-                     'cd "$(dirname "$0")"\n' + plan_command(problem, prop_name) + "\n"
-                     + f"peisplan verify --replay . --property {prop_name}{under_test}\n",
+                     'cd "$(dirname "$0")"\n'
+                     + f"peisplan verify --replay . --property {prop_name}{under_test} --answer\n"
+                     + "# peisplan's own planner on the same files, for comparison:\n" + own + "\n",
     }
     if problem.get("other_goal_text"):
         files["goal2.txt"] = problem["other_goal_text"] + "\n"
