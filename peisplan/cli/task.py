@@ -119,7 +119,7 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
         schedule = merged_schedule(actions_from_steps(steps), state, task=goal,
                                    max_alternatives=r or DEFAULT_MAX_ALTERNATIVES)
         output["schedule"] = schedule_to_json(schedule)
-        text += gantt_text(schedule) + "\n"
+        text += gantt_text(schedule)
         if not schedule.complete or schedule.task_reached is False:
             ok, reason = False, f"the merged schedule does not finish: {schedule.reason}"
             output["status"], output["reason"] = Status.SCHEDULE_INCOMPLETE.value, reason
