@@ -22,11 +22,9 @@ import os
 import socket
 
 from ..errors import InputError
-from ..execute.implementations import registry
 from ..execute.peisinit import PeisInit
 from ..execute.runtime import Context
 from ..lang.terms import term_str
-from ..sim import validate_world
 from .protocol import COMMANDS, WORLD_CLOCK, decode_instance, device_token, kernel_key, spec_digest
 from .worldclient import RemoteWorld
 
@@ -52,7 +50,8 @@ class Agent:
     it and keeps a journal)."""
 
     def __init__(self, execution, device: str, fabric) -> None:
-        self.spec = validate_world(execution.world)
+        self.spec = execution.world            # validated by its world kind
+        self.kind = execution.kind
         if device not in self.spec["robots"] and device not in self.spec["devices"]:
             raise InputError(f"the scenario's world has no robot or device named {device!r}")
         self.device = device
@@ -139,7 +138,8 @@ class Agent:
         name = term_str(instance.name)
         if name in self.instances:
             self.instances.pop(name).stop()
-        functionality = registry()[instance.type](instance, self.ctx)
+        functionality = self.kind.implementation(self.spec, instance.type)(instance, self.ctx)
+        functionality.settings = request.get("settings", {})
         self.instances[name] = functionality
         functionality.start()
 

@@ -40,6 +40,7 @@ class RemoteInstance:
         self.name = term_str(instance.name)
         self.status = "idle"
         self.reason = ""
+        self.settings: dict = {}      # what the world kind tells the instance: it goes with the start command
 
     def _command(self, op: str, **fields) -> bool:
         try:
@@ -49,7 +50,7 @@ class RemoteInstance:
             return False
 
     def start(self) -> None:
-        if not self._command("start", instance=encode_instance(self.instance)):
+        if not self._command("start", instance=encode_instance(self.instance), settings=self.settings):
             self.status = "running"
             self.lost(lost_reason(self.device))
 
@@ -116,8 +117,7 @@ class RemoteDeployment(Deployment):
         due = []
         for name in self._order:
             run = self.running.get(name)
-            if run is not None and run.functionality.status == "running" and \
-                    (tick - run.start_tick - 1) % run.period == 0:
+            if run is not None and run.functionality.status == "running" and run.due(tick):
                 due.append(name)
         for device, names in itertools.groupby(due, key=lambda n: self.running[n].functionality.device):
             try:

@@ -15,7 +15,6 @@ from .. import fabrics
 from ..errors import PeisplanError
 from ..execute.run import execute
 from ..fabrics.base import DEFAULT_LEASE_MS, FabricSpec
-from ..sim import validate_world
 from .session import DistributedSession, Network, devices_of
 from .spawn import Spawner
 
@@ -43,7 +42,7 @@ def execute_distributed(execution, *, fabric: FabricSpec | str = fabrics.DEFAULT
         return run(Network(listen=listen, connect=tuple(connect), lease_ms=lease_ms))
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _interrupt) if main else None
-    spawner = Spawner(execution.scenario.path, devices_of(validate_world(execution.world)), fabric=spec,
+    spawner = Spawner(execution.scenario.path, devices_of(execution.world), fabric=spec,
                       lease_ms=lease_ms)
     try:
         with spawner:

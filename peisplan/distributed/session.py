@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from ..errors import PeisplanError
 from ..execute.session import Session
 from ..fabrics.base import DEFAULT_LEASE_MS
-from ..sim import validate_world
 from ..trace.errors import TraceError
 from .agents import READY_TIMEOUT, Agents
 from .deployment import RemoteDeployment
@@ -48,7 +47,7 @@ class DistributedSession(Session):
 
     def __init__(self, execution, *, fabric, network: Network, writer=None, progress=None) -> None:
         self.network = network
-        self.spec = validate_world(execution.world)
+        self.spec = execution.world            # validated by its world kind
         try:
             super().__init__(execution, writer=writer, progress=progress, fabric=fabric)
         except BaseException:

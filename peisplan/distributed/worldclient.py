@@ -47,9 +47,9 @@ class RemoteWorld(WorldClient):
     def facts(self) -> list:
         return self.ask("facts")
 
-    def step(self) -> None:
-        """One simulation step on the server (it publishes the new tick on ``world/clock``)."""
-        self.tick = self.ask("step")["tick"]
+    def step(self, n: int = 1) -> None:
+        """``n`` simulation steps on the server (it publishes the new tick on ``world/clock``)."""
+        self.tick = (self.ask("step") if n == 1 else self.ask("step", n))["tick"]
 
     def info(self, *, timeout: float | None = None) -> dict:
         return self.ask("info", timeout=timeout)

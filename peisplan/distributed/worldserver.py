@@ -1,10 +1,11 @@
-"""The world server: the pybullet world in a process of its own, owner of simulated time.
+"""The world server: the scenario's world in a process of its own, owner of simulated time.
 
-It answers ``world/call`` (see :mod:`peisplan.distributed.protocol`): the World methods of
-:data:`peisplan.execute.worldclient.METHODS`, ``sense`` (a sensor reading), ``facts`` (state
+It answers ``world/call`` (see :mod:`peisplan.distributed.protocol`): the methods the running world
+offers (``LiveWorld.methods`` of its kind, :mod:`peisplan.worlds`: for the pybullet world
+:data:`peisplan.execute.worldclient.METHODS`), ``sense`` (a sensor reading), ``facts`` (state
 acquisition), ``info``, ``reset`` (a fresh world with the configurator's step and seed) and
-``step``: one physics step, after which it publishes ``{"tick", "t"}`` on ``world/clock`` — the
-ticks the agents step on. Calls are handled one at a time in arrival order; in a lock-step run
+``step`` (``n`` steps, one by default), after which it publishes ``{"tick", "t"}`` on
+``world/clock`` — the ticks the agents step on. Calls are handled one at a time in arrival order; in a lock-step run
 only one party calls at a time, so the world sees the same sequence of calls as in-process.
 """
 
@@ -13,8 +14,6 @@ from __future__ import annotations
 import os
 import socket
 
-from ..execute.worldclient import METHODS, read_sensor, world_facts
-from ..sim import World, validate_world
 from .protocol import WORLD_CALL, WORLD_CLOCK, spec_digest
 
 
@@ -24,7 +23,7 @@ class WorldServer:
     def __init__(self, execution, fabric) -> None:
         self.execution = execution
         self.fabric = fabric
-        self.digest = spec_digest(validate_world(execution.world))
+        self.digest = spec_digest(execution.world)
         self.world = None
         self.tick = 0
         self.running = True
@@ -34,7 +33,7 @@ class WorldServer:
     def _open(self, step: float, seed: int) -> None:
         if self.world is not None:
             self.world.close()
-        self.world = World(self.execution.world, step=step, seed=seed)
+        self.world = self.execution.kind.open(self.execution.world, step=step, seed=seed)
         self.tick = 0
 
     def info(self) -> dict:
@@ -44,15 +43,16 @@ class WorldServer:
 
     def handle(self, request: dict):
         method, args, kwargs = request["method"], request.get("args", []), request.get("kwargs", {})
-        if method in METHODS:
+        if method in self.world.methods:
             return getattr(self.world, method)(*args, **kwargs)
         if method == "sense":
-            return read_sensor(self.world, *args)
+            return self.world.sense(*args)
         if method == "facts":
-            return world_facts(self.world)
+            return self.world.facts()
         if method == "step":
-            self.world.step()
-            self.tick += 1
+            n = int(args[0]) if args else 1
+            self.world.step(n)
+            self.tick += n
             clock = {"tick": self.tick, "t": self.world.time}
             self.fabric.publish(WORLD_CLOCK, clock)
             return clock

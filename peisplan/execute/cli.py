@@ -18,17 +18,37 @@ import click
 from .. import fabrics
 from ..errors import InputError, UnsolvableError
 
+
+def _instances(labels, details) -> str:
+    """``device:type/id`` for every instance, from the detail lists (``device/id`` without them)."""
+    if details:
+        return ", ".join(f"{d['device']}:{d['type']}/{d['id']}" for d in details)
+    return ", ".join(labels) or "nothing"
+
+
+def _deployed(f: dict) -> str:
+    """Who helps whom in a deployed configuration, or whose functionalities it is when none helps."""
+    helps = f.get("helps")
+    if helps:
+        return "; ".join(f"{h['from']} → {h['to']}" for h in helps)
+    devices = sorted({label.split("/", 1)[0] for label in f.get("instances", [])})
+    n = len(f.get("instances", []))
+    return f"{', '.join(devices) or 'nothing'} on {'its' if len(devices) == 1 else 'their'} own ({n} instances)"
+
+
 LINE_EVENTS = {
     "action_start": lambda f: f"start   {f['action']}",
     "action_done": lambda f: f"done    {f['action']}",
     "action_failed": lambda f: f"FAILED  {f['action']}: {f.get('reason', '')}",
     "functionality_failed": lambda f: f"failure {f['device']}/{f['id']} ({f.get('functionality', '')}): "
                                       f"{f.get('reason', '')}",
-    "reconfigure": lambda f: f"re-configure {f.get('action', '')}: {', '.join(f.get('replaced', []))} -> "
-                             f"{', '.join(f.get('by', []))}",
+    "reconfigure": lambda f: f"re-configure {f.get('action', '')}: "
+                             f"{_instances(f.get('replaced', []), f.get('replaced_detail'))} → "
+                             f"{_instances(f.get('by', []), f.get('by_detail'))}",
+    "deploy": lambda f: f"deploy  {', '.join(f.get('actions', []))}: {_deployed(f)}",
     "replan": lambda f: f"re-plan: {' '.join(f.get('actions', []))}",
     "plan": lambda f: f"plan    {' '.join(f.get('actions', []))}",
-    "scenario_event": lambda f: f"event   {f['label']}",
+    "scenario_event": lambda f: f"event   {f['label']}" + (f": {f['kind']} {f['fact']}" if "fact" in f else ""),
     "task_end": lambda f: f"task    {f['outcome']}: {f.get('reason', '')}",
 }
 

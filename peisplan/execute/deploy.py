@@ -12,6 +12,7 @@ in data-flow order (producers first).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from ..errors import PeisplanError
@@ -19,7 +20,7 @@ from ..fabrics import keys
 from ..lang.terms import term_str
 from .implementations import registry
 from .recorder import SAMPLE_PERIOD
-from .runtime import Context
+from .runtime import Context, atom
 
 
 class DeployError(PeisplanError):
@@ -34,6 +35,37 @@ class Running:
     start_tick: int
     period: int
     depth: int = 0
+    alarms: frozenset = frozenset()     # ticks it steps at besides its period (Functionality.alarms)
+
+    def due(self, tick: int) -> bool:
+        return (tick - self.start_tick - 1) % self.period == 0 or tick in self.alarms
+
+    def next_due(self, tick: int) -> int:
+        """The first tick after ``tick`` at which it steps."""
+        first = self.start_tick + 1
+        periodic = first if tick < first else first + ((tick - first) // self.period + 1) * self.period
+        return min([periodic] + [a for a in self.alarms if a > tick])
+
+
+class Runtime:
+    """Which class runs a functionality type and what a new instance is told: the answers of the
+    run's world kind (:class:`peisplan.worlds.base.WorldKind`), or, without one, the registered
+    implementations and nothing."""
+
+    def __init__(self, kind=None, spec=None, *, seed: int = 0, durations: dict | None = None) -> None:
+        self.kind, self.spec, self.seed = kind, spec, seed
+        self.durations = {} if durations is None else durations     # action key -> :duration (or None)
+
+    def implementation(self, ftype: str):
+        if self.kind is None:
+            return registry().get(ftype)
+        return self.kind.implementation(self.spec, ftype)
+
+    def settings(self, instance, actions: tuple, tick: int) -> dict:
+        if self.kind is None:
+            return {}
+        return self.kind.settings(self.spec, instance, actions=actions, durations=self.durations, seed=self.seed,
+                                  tick=tick)
 
 
 @dataclass(frozen=True)
@@ -62,6 +94,16 @@ def instance_label(device: str, fid: str) -> str:
     return f"{device}/{fid}"
 
 
+def instance_detail(instance) -> dict:
+    """``{device, type, id}`` of a ground instance: who it runs on and what it is."""
+    return {"device": atom(instance.robot), "type": instance.type, "id": atom(instance.ident)}
+
+
+def detail_label(detail: dict) -> str:
+    """``emil:compass/id22``: the device, the functionality type and the instance id."""
+    return f"{detail['device']}:{detail['type']}/{detail['id']}"
+
+
 class Deployment:
     """The configuration currently running on the ecology."""
 
@@ -76,6 +118,7 @@ class Deployment:
         self._status_handles: dict[str, int] = {}
         self._presence_handles: dict[str, int] = {}
         self._order: list[str] = []
+        self.runtime = Runtime()
 
     # -- applying a configuration -----------------------------------------------------------
 
@@ -91,19 +134,22 @@ class Deployment:
                 self._stop(name)
                 diff.stopped.append(name)
         self._allocate([f for n, f in wanted.items() if n not in self.running], state)
-        known = registry()
         for name, f in wanted.items():
             acts = tuple(actions_of(f))
             if name in self.running:
                 self.running[name].actions = tuple(dict.fromkeys(self.running[name].actions + acts))
                 diff.kept.append(name)
                 continue
-            cls = known.get(f.type)
+            cls = self.runtime.implementation(f.type)
             if cls is None:
                 raise DeployError(f"no implementation for functionality type {f.type}")
+            settings = self.runtime.settings(f, acts, self.ctx.tick)
             func = self.create(cls, f)
+            func.settings = settings
             period = max(1, round(1.0 / (func.rate * self.ctx.step)))
-            self.running[name] = Running(func, f, acts, self.ctx.tick, period)
+            alarms = frozenset(self.ctx.tick + max(1, math.ceil(a / self.ctx.step - 1e-6))
+                               for a in cls.alarms(f, settings))
+            self.running[name] = Running(func, f, acts, self.ctx.tick, period, alarms=alarms)
             self._status_handles[name] = self.ctx.fabric.subscribe(
                 keys.status_key(func.device, func.type, func.id), self._status_receiver(name))
             self._presence_handles[name] = self.ctx.fabric.watch_presence(
@@ -235,8 +281,13 @@ class Deployment:
         tick = self.ctx.tick
         for name in list(self._order):
             run = self.running.get(name)
-            if run is not None and (tick - run.start_tick - 1) % run.period == 0:
+            if run is not None and run.due(tick):
                 run.functionality.tick()
+
+    def next_due(self, tick: int) -> int | None:
+        """The first tick after ``tick`` at which a running instance steps (None if none runs)."""
+        due = [run.next_due(tick) for run in self.running.values() if run.functionality.status == "running"]
+        return min(due) if due else None
 
     def take_signals(self) -> list:
         out, self.signals = self.signals, []

@@ -14,7 +14,11 @@ from dataclasses import dataclass, field
 from .. import fabrics
 from ..errors import InputError, Pos
 from ..lang.files import read_goal, read_task
-from ..lang.terms import term_str
+from ..lang.formulas import Eq, Lit, precondition_steps, walk
+from ..lang.model import Fact
+from ..lang.parser import parse_fact
+from ..lang.reader import read_one
+from ..lang.terms import Str, Var, term_str
 
 KINDS = {
     "fail": ("device", "id"),            # set the failure tuple of a functionality instance
@@ -27,6 +31,8 @@ KINDS = {
     "kill-agent": ("device",),           # SIGKILL the device's agent process (a fabric with kill_agent)
     "goal": ("goal",),                   # assign a configuration goal (Chapter 4)
     "task": ("task",),                   # assign a task (Chapter 5)
+    "set": ("fact",),                    # the environment changes: a fact becomes true (or takes a value)
+    "unset": ("fact",),                  # a fact no longer holds
 }
 CONDITIONS = ("started", "done", "failed")
 NEEDS = {"kill-agent": "kill_agent"}    # events only some fabrics can run -> the FabricSpec capability
@@ -46,13 +52,14 @@ class ScenarioEvent:
     fields: dict = field(default_factory=dict)   # kind-specific: device, id, lamp, robot, door, pose, reason
     goal: tuple | None = None
     task: tuple | None = None
-    text: str = ""                        # the goal or task as written
+    text: str = ""                        # the goal or task as written; the fact of set and unset, canonical
+    fact: tuple | None = None             # set, unset: (key, value)
 
     def record(self) -> dict:
         """The fields of its ``scenario_event`` trace record."""
         out = {"label": self.label, "kind": self.kind, **self.fields}
         if self.text:
-            out[self.kind] = self.text
+            out["fact" if self.fact is not None else self.kind] = self.text
         return out
 
 
@@ -144,6 +151,9 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
                     all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
                 bad("'pose' must be [x, y, heading in degrees]", key)
             fields[key] = [float(v) for v in value]
+        elif key == "fact":
+            if not isinstance(value, str):
+                bad("'fact' must be a string such as \"(light kitchen)\"", key)
         elif key not in ("goal", "task"):
             if not isinstance(value, str) or not value:
                 bad(f"'{key}' must be a name", key)
@@ -152,9 +162,13 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
         if not isinstance(e["reason"], str):
             bad("'reason' must be a string", "reason")
         fields["reason"] = e["reason"]
-    goal = task = None
+    goal = task = fact = None
     written = ""
-    if kind == "goal":
+    if kind in ("set", "unset"):
+        parsed = parse_fact(read_one(e["fact"], path, _value_start(path, text, i, "fact")), path)
+        fact = (parsed.key, parsed.value)
+        written = str(Fact(*fact))
+    elif kind == "goal":
         if not isinstance(e["goal"], str):
             bad("'goal' must be a string such as \"(do-cross-door emil door1)\"", "goal")
         goal = read_goal(e["goal"], path, _value_start(path, text, i, "goal"))
@@ -168,7 +182,104 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
         task = read_task(e["task"], path, _value_start(path, text, i, "task"))
         written = e["task"]
     return ScenarioEvent(index=i, label=label, kind=kind, at=None if at is None else float(at), when=cond,
-                         delay=float(delay), fields=fields, goal=goal, task=task, text=written)
+                         delay=float(delay), fields=fields, goal=goal, task=task, text=written, fact=fact)
+
+
+# --------------------------------------------------------------------------- the facts set and unset
+
+DEVICE_FACTS = ("funct", "cost", "re", "failed")      # the devices announce these; failures are 'fail' events
+
+
+def fact_problem(fact: tuple, scenario, spec: dict) -> str | None:
+    """Why a ``set``/``unset`` fact names something unknown (None if it does not): a predicate that
+    no operator of the domain reads or writes, no task reads and the state has no fact of, or
+    with another number of arguments; a name that appears nowhere in the state, the domain, the
+    tasks or the world's robots and devices; or a fact of the devices' own (``funct``, ``cost``,
+    ``re``, ``failed``)."""
+    key, value = fact
+    text = str(Fact(key, value))
+    predicate = key[0]
+    if predicate in DEVICE_FACTS:
+        return (f"{text}: {predicate} facts are the devices' (what they announce, what failed): "
+                "use a 'fail' event for a failure")
+    arities: dict = {}
+    names: set = set()
+    _vocabulary(scenario, arities, names)
+    if predicate not in arities:
+        return (f"{text}: no operator reads or writes {predicate}, no task reads it and the state has no "
+                f"{predicate} fact")
+    if len(key) - 1 not in arities[predicate]:
+        counts = " or ".join(str(n) for n in sorted(arities[predicate]))
+        return f"{text}: {predicate} takes {counts} argument(s) in the domain and the state, not {len(key) - 1}"
+    names |= set(spec.get("robots", ())) | set(spec.get("devices", ()))
+    for kind in ("rooms", "doors", "places", "objects", "persons"):
+        names |= set(spec.get(kind, ()))
+    names |= {"t", "f", "nil"}
+    for term in key[1:] + (value,):
+        for atom in _atoms(term):
+            if atom not in names:
+                return f"{text}: {term_str(atom)} appears nowhere in the state, the domain or the world"
+    return None
+
+
+def _atoms(term):
+    if isinstance(term, tuple):
+        for t in term:
+            yield from _atoms(t)
+    elif isinstance(term, str) and not isinstance(term, Var):
+        yield term
+
+
+def _names(obj, acc: set) -> None:
+    """The symbols a domain structure mentions (variables, numbers and strings left out)."""
+    if isinstance(obj, Var):
+        return
+    if isinstance(obj, str):
+        acc.add(obj)
+    elif isinstance(obj, tuple):
+        for item in obj:
+            _names(item, acc)
+    elif hasattr(obj, "__dataclass_fields__"):
+        for name in obj.__dataclass_fields__:
+            if name != "pos":
+                _names(getattr(obj, name), acc)
+
+
+def _read(formula, arities: dict) -> None:
+    for node, _bound in walk(formula):
+        if type(node) is Lit:
+            arities.setdefault(node[1][0], set()).add(len(node[1]) - 1)
+        elif type(node) is Eq:
+            for t in (node[1], node[2]):
+                if isinstance(t, tuple) and t and isinstance(t[0], str) and not isinstance(t[0], Var):
+                    arities.setdefault(t[0], set()).add(len(t) - 1)
+
+
+def _vocabulary(scenario, arities: dict, names: set) -> None:
+    """Predicate -> the numbers of arguments it is used with, and the names mentioned, in the
+    domain's preconditions and effects, the tasks and the state."""
+    domain = scenario.domain
+    ops = list(domain.functionalities.values())
+    ops += [m for alts in domain.methods.values() for m in alts]
+    ops += [a for alts in domain.actions.values() for a in alts]
+    for op in ops:
+        for gen, test in precondition_steps(op.precond):
+            for f in (gen, test):
+                if f is not None:
+                    _read(f, arities)
+        for key, _value in getattr(op, "postcond", ()) + getattr(op, "results", ()):
+            arities.setdefault(key[0], set()).add(len(key) - 1)
+        _names(op, names)
+    for task in scenario.tasks:
+        _read(task, arities)
+        _names(task, names)
+    if scenario.goal is not None:
+        _names(scenario.goal, names)
+    for f in scenario.state.facts:
+        arities.setdefault(f.key[0], set()).add(len(f.key) - 1)
+    for t in scenario.state.universe:
+        if isinstance(t, str) and not isinstance(t, Str):
+            names.add(t)
 
 
 def _value_start(path: str, text: str, index: int, key: str) -> tuple:

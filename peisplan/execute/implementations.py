@@ -64,15 +64,20 @@ def registry() -> dict[str, type]:
     return REGISTRY
 
 
-def missing_types(domain) -> list:
-    """The domain's functionality types that have no implementation, in name order."""
+def missing_types(domain, execution=None) -> list:
+    """The domain's functionality types that have no implementation, in name order (that runs in
+    the world of ``execution``, when given: :meth:`peisplan.worlds.base.WorldKind.implementation`)."""
+    if execution is not None:
+        kind = execution.kind
+        return sorted(name for name in domain.functionalities if kind.implementation(execution.world, name) is None)
     known = registry()
     return sorted(name for name in domain.functionalities if name not in known)
 
 
-def check_domain_implemented(domain) -> None:
-    """Refuse a domain whose functionality types cannot run (exit status 2, located at the first)."""
-    missing = missing_types(domain)
+def check_domain_implemented(domain, execution=None) -> None:
+    """Refuse a domain whose functionality types cannot run (in the world of ``execution``, when
+    given): exit status 2, located at the first."""
+    missing = missing_types(domain, execution)
     if missing:
         op = domain.functionalities[missing[0]]
         raise InputError(f"no implementation for functionality type(s) {', '.join(missing)}: execution needs "

@@ -29,7 +29,7 @@ from ..planning.merge import MergeFailure, admissibility_reason, dependent_actio
 from ..planning.merge import reduce as reduce_merged
 from ..planning.parallel import actions_from_steps
 from ..planning.results import Step
-from .deploy import instance_label
+from .deploy import detail_label, instance_detail, instance_label
 from .planning import (
     ExcludingGenerator,
     Exclusions,
@@ -69,6 +69,27 @@ class TaskFailed(Exception):
 
 def instances_of(functionalities) -> list:
     return sorted(instance_label(atom(f.robot), atom(f.ident)) for f in functionalities)
+
+
+def details_of(functionalities, labels) -> list:
+    """``{device, type, id}`` of the instances with these ``device/id`` labels, in their order."""
+    by_label = {instance_label(atom(f.robot), atom(f.ident)): instance_detail(f) for f in functionalities}
+    return [by_label[label] for label in labels]
+
+
+def helpers_of(functionalities, channels) -> list:
+    """Who helps whom: the channels between instances of different devices, as ``{from, to, data}``
+    with ``device:type/id`` labels, in channel order (each pair once)."""
+    by_label = {f.label: f for f in functionalities}
+    out = []
+    for ch in channels:
+        src, dst = by_label[ch.source], by_label[ch.target]
+        if atom(src.robot) != atom(dst.robot):
+            entry = {"from": detail_label(instance_detail(src)), "to": detail_label(instance_detail(dst)),
+                     "data": term_str(ch.port[0])}
+            if entry not in out:
+                out.append(entry)
+    return out
 
 
 def _terminating(functionalities) -> set:
@@ -128,13 +149,15 @@ class TopLevel:
 
     def deploy(self, functionalities, channels, actions_of, actions, state) -> None:
         self.s.deployment.apply(functionalities, channels, actions_of, state)
-        self.event("deploy", actions=list(actions), instances=instances_of(functionalities), channels=len(channels))
+        self.event("deploy", actions=list(actions), instances=instances_of(functionalities), channels=len(channels),
+                   helps=helpers_of(functionalities, channels))
 
     def reconfigure(self, action: str, reason: str, old, new) -> None:
         before, after = set(instances_of(old)), set(instances_of(new))
         self._reconfigured[action] = self._reconfigured.get(action, 0) + 1
-        self.event("reconfigure", action=action, reason=reason, replaced=sorted(before - after),
-                   by=sorted(after - before))
+        replaced, by = sorted(before - after), sorted(after - before)
+        self.event("reconfigure", action=action, reason=reason, replaced=replaced, by=by,
+                   replaced_detail=details_of(old, replaced), by_detail=details_of(new, by))
 
     def functionality_failed(self, sig) -> None:
         self.event("functionality_failed", device=sig.device, id=sig.fid, functionality=sig.ftype,
@@ -240,6 +263,8 @@ class TopLevel:
     def plan(self, task, state, *, replanning: str | None = None):
         result = plan_task(self.domain, state, task, self.exclusions)
         actions = [term_str(s.action.head) for s in result.steps]
+        for s in result.steps:
+            self.s.durations[term_str(s.action.head)] = getattr(s.action.op, "duration", None)
         if replanning is not None:
             self.event("replan", reason=replanning, actions=actions)
             self.s.recorder.log(self.t, f"re-plan ({replanning}): {' '.join(actions) or 'no plan'}", level="warning")
@@ -407,6 +432,7 @@ class TopLevel:
     def _progress(self, result, task, state):
         actions = actions_from_steps(result.steps)
         grounds = {a.key: s.action for a, s in zip(actions, result.steps)}
+        self.s.durations.update((a.key, a.duration) for a in actions)
         self._grounds = grounds
 
         def configure(action, s):

@@ -12,7 +12,7 @@ import functools
 import os
 import time
 
-from .. import fabrics
+from .. import fabrics, worlds
 from ..fabrics.base import FabricSpec
 from ..trace import TraceWriter
 from .events import check_fabric
@@ -33,7 +33,7 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
     fabric (its name or spec); ``open_session(execution, writer=, progress=)`` makes the session (a
     :class:`Session` on that fabric unless given: a distributed run gives its own)."""
     spec = fabric if isinstance(fabric, FabricSpec) else fabrics.get(fabric)
-    check_domain_implemented(execution.scenario.domain)
+    check_domain_implemented(execution.scenario.domain, execution)
     check_fabric(execution, spec)
     if open_session is None:
         open_session = functools.partial(Session, fabric=spec)
@@ -46,6 +46,8 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
                     "scenario": execution.name}
         if spec.name != fabrics.DEFAULT:
             metadata["fabric"] = spec.name
+        if execution.world_kind != worlds.DEFAULT:
+            metadata["world"] = execution.world_kind
         # zstd: a run writes a complete scene snapshot every simulated second (docs/traces.md)
         writer = TraceWriter(trace, scenario=execution.name, metadata=metadata, compression="zstd")
     started = time.perf_counter()

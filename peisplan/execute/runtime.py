@@ -70,6 +70,7 @@ class Functionality:
     rate = 5.0          # Hz at which step() runs
     timeout = 2.0       # seconds an input may stay silent before this instance fails
     first_timeout = 10.0  # seconds the first value of an input may take (producers may need to find things)
+    worlds: tuple | None = None   # the world kinds it runs in (peisplan.worlds); None: any
 
     def __init__(self, instance, ctx: Context) -> None:
         self.instance = instance
@@ -84,9 +85,16 @@ class Functionality:
         self.status = "idle"
         self.reason = ""
         self.started_at = 0.0
+        self.settings: dict = {}      # what the world kind tells this instance (WorldKind.settings), JSON data
         self._values: dict = {}
         self._received: dict = {}
         self._handles: list = []
+
+    @classmethod
+    def alarms(cls, instance, settings: dict) -> tuple:
+        """Seconds after its start at which an instance must step besides its ``rate`` (a
+        discrete-event implementation's own events); none by default."""
+        return ()
 
     # -- life cycle (called by the deployment) -------------------------------------------
 

@@ -2,9 +2,11 @@
 
 ``peisplan.lang.scenario`` keeps them in ``Scenario.extra``; here they are validated, every error an
 ``InputError`` at the line of the TOML key it is about (the world's own messages name the key
-path, e.g. ``world.robots.pippi.pose``). ``[simulation]`` takes, besides the simulator's ``step``,
-``seed`` and ``max_time`` (docs/world.md), the static state merged under the acquired one:
-``static`` (state files, relative to the scenario) and ``facts`` (inline facts).
+path, e.g. ``world.robots.pippi.pose``). ``[world] kind`` names the world kind
+(:mod:`peisplan.worlds`, default ``pybullet``), which validates the rest of the table and the names
+the events use. ``[simulation]`` takes, besides ``step``, ``seed`` and ``max_time``
+(docs/world.md), the static state merged under the acquired one: ``static`` (state files, relative
+to the scenario) and ``facts`` (inline facts).
 """
 
 from __future__ import annotations
@@ -12,12 +14,13 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from ..errors import InputError, Pos
+from .. import worlds
+from ..errors import InputError, PeisplanError, Pos
 from ..lang.files import load_state
 from ..lang.parser import parse_state
 from ..lang.scenario import Scenario, load_scenario, read_scenario_table, scenario_relative
-from ..sim import WorldSpecError, load_world_spec, parse_simulation
-from .events import event_pos, parse_events
+from ..sim import WorldSpecError, parse_simulation
+from .events import event_pos, fact_problem, parse_events
 
 STATIC_KEYS = ("static", "facts")
 
@@ -27,17 +30,23 @@ class Execution:
     """A scenario ready to run: the planning problem, the world, the clock, the events."""
 
     scenario: Scenario
-    world: dict                 # validated world spec
+    world: dict                 # validated world spec (of its kind)
     step: float
     seed: int
     max_time: float
     static: object              # State: facts the world does not report (merged under the acquired ones)
     events: list                # ScenarioEvent
     text: str
+    world_kind: str = worlds.DEFAULT
 
     @property
     def name(self) -> str:
         return self.scenario.name
+
+    @property
+    def kind(self):
+        """The world kind (:class:`peisplan.worlds.base.WorldKind`) the scenario runs in."""
+        return worlds.get(self.world_kind)
 
 
 def key_path_pos(path: str, text: str, key_path: str) -> Pos:
@@ -78,10 +87,7 @@ def load_execution(path: str) -> Execution:
     if "world" not in table:
         raise InputError("this scenario has no [world] table; peisplan execute needs one (docs/scenarios.md)",
                          Pos(path, 1, 1))
-    try:
-        world = load_world_spec(table["world"])
-    except WorldSpecError as exc:
-        raise InputError(str(exc), key_path_pos(path, text, exc.key_path)) from None
+    kind, world = _world(table["world"], sc, path, text)
     simulation = table.get("simulation", {})
     if not isinstance(simulation, dict):
         raise InputError("'simulation' must be a table", key_path_pos(path, text, "simulation"))
@@ -93,11 +99,29 @@ def load_execution(path: str) -> Execution:
                          key_path_pos(path, text, exc.key_path)) from None
     events = parse_events(table.get("events"), path, text, sc.domain)
     for event in events:
-        _check_names(event, world, path, text)
+        _check_event(event, kind, world, sc, path, text)
     if sc.goal is None and not sc.tasks and not any(e.kind in ("goal", "task") for e in events):
         raise InputError("nothing to execute: give a goal or a task (or an event that assigns one)", Pos(path, 1, 1))
     return Execution(scenario=sc, world=world, step=sim["step"], seed=sim["seed"], max_time=sim["max_time"],
-                     static=static, events=events, text=text)
+                     static=static, events=events, text=text, world_kind=kind.name)
+
+
+def _world(table, scenario, path: str, text: str) -> tuple:
+    """The world kind of a ``[world]`` table and the spec it validates the rest into."""
+    if not isinstance(table, dict):
+        raise InputError("'world' must be a table", key_path_pos(path, text, "world"))
+    name = table.get("kind", worlds.DEFAULT)
+    if not isinstance(name, str):
+        raise InputError("'world.kind' must be the name of a world kind", key_path_pos(path, text, "world.kind"))
+    try:
+        kind = worlds.get(name)
+    except PeisplanError as exc:
+        raise InputError(str(exc), key_path_pos(path, text, "world.kind")) from None
+    kind.require(f"[world] kind = {name!r}")
+    try:
+        return kind, kind.load({k: v for k, v in table.items() if k != "kind"}, scenario)
+    except (worlds.WorldConfigError, WorldSpecError) as exc:
+        raise InputError(str(exc), key_path_pos(path, text, exc.key_path)) from None
 
 
 def _static_state(simulation: dict, path: str, text: str):
@@ -124,22 +148,22 @@ def _static_state(simulation: dict, path: str, text: str):
     return state
 
 
-def _check_names(event, world: dict, path: str, text: str) -> None:
-    """The robots, devices, lamps and doors an event names must exist in the world."""
-    f = event.fields
-    where = {"fail": "device", "kill-agent": "device", "light-off": "lamp", "light-on": "lamp", "remove-robot": "robot",
-             "place-robot": "robot", "block-door": "door", "unblock-door": "door"}.get(event.kind)
-    if where is None:
-        return
-    name = f[where]
-    ok = {"device": name in world["robots"] or name in world["devices"],
-          "lamp": world["devices"].get(name, {}).get("kind") == "lamp",
-          "robot": name in world["robots"], "door": name in world["doors"]}[where]
-    if not ok:
-        raise InputError(f"event {event.index + 1}: the world has no {where} named {name!r}",
-                         event_pos(path, text, event.index, where))
-    if event.kind == "fail":
-        carrier = world["robots"].get(name) or world["devices"][name]
-        if f["id"] not in carrier["functionalities"]:
-            raise InputError(f"event {event.index + 1}: {name} has no functionality instance {f['id']!r}",
-                             event_pos(path, text, event.index, "id"))
+def _check_event(event, kind, spec: dict, scenario, path: str, text: str) -> None:
+    """An event must be one this kind of world runs, and name only what it has: devices, instance
+    ids, and (``set``, ``unset``) facts of the domain's vocabulary."""
+    runs = worlds.COMMON_EVENTS | kind.events
+    if event.kind not in runs:
+        able = [k.name for k in worlds.registry().values() if event.kind in k.events]
+        raise InputError(f"event {event.index + 1}: a '{event.kind}' event needs the {' or '.join(able)} world; "
+                         f"the {kind.name} world runs {', '.join(sorted(runs))}",
+                         event_pos(path, text, event.index, "kind"))
+    if event.fact is not None:
+        problem = fact_problem(event.fact, scenario, spec)
+        if problem is not None:
+            raise InputError(f"event {event.index + 1}: {problem}", event_pos(path, text, event.index, "fact",
+                                                                               value=True))
+    found = kind.check_event(event, spec, scenario)
+    if found is not None:
+        key, message = found
+        raise InputError(f"event {event.index + 1}: {message}",
+                         event_pos(path, text, event.index, key, value=key == "fact"))

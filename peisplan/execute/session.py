@@ -1,11 +1,13 @@
 """One execution's running parts: the world, the fabric, the devices, the deployment and the clock.
 
-:meth:`Session.run` steps the simulation — the world, the scenario's events, every deployed
-functionality that is due — until a functionality signals done or failed. :meth:`Session.acquire`
-is state acquisition (Sections 4.9.1, 5.5.1): what the world shows, what the devices announce on
-the fabric, the failure tuples set so far, merged over the scenario's static facts, and what
-finished actions achieved that no sensor reports (their results, as the functionalities posted
-them).
+:meth:`Session.run` steps the world — the world, the scenario's events, every deployed
+functionality that is due — until a functionality signals done or failed; in a discrete-event
+world (``WorldKind.discrete_event``) the clock jumps straight to the next tick at which an instance
+or an event is due. :meth:`Session.acquire` is state acquisition (Sections 4.9.1, 5.5.1): what the
+world shows, what the devices announce on the fabric, the failure tuples set so far, merged over
+the scenario's static facts, and what finished actions achieved that no sensor reports (their
+results, as the functionalities posted them) — a world that keeps facts itself
+(``WorldKind.records_facts``) is told those instead.
 """
 
 from __future__ import annotations
@@ -15,16 +17,13 @@ import math
 from .. import fabrics
 from ..errors import PeisplanError
 from ..fabrics.base import FabricSpec
+from ..lang.model import TRUE, Fact, State
 from ..lang.parser import parse_state
-from ..sim import World
-from ..sim.acquire import PREDICATE_ORDER, fact_key
-from .deploy import Deployment
+from .deploy import Deployment, Runtime
 from .events import EventQueue
 from .peisinit import PeisInit, functionality_facts
 from .recorder import Recorder
 from .runtime import Context
-
-OBSERVED = frozenset(PREDICATE_ORDER) | {"failed"}
 
 
 class TimeUp(Exception):
@@ -37,18 +36,24 @@ class Session:
 
     def __init__(self, execution, *, writer=None, progress=None, fabric: FabricSpec | str = fabrics.DEFAULT) -> None:
         self.execution = execution
+        self.kind = execution.kind
         self.fabric_spec = fabric if isinstance(fabric, FabricSpec) else fabrics.get(fabric)
         self.fabric = self.open_fabric()
         self.world = self.open_world()
         self.ctx = Context(self.world, self.fabric, step=execution.step)
         self.recorder = Recorder(writer, progress=progress)
+        self.durations: dict = {}                # action key -> its :duration (None if it gives none), as planned
         self.deployment = self.open_deployment()
+        self.deployment.runtime = Runtime(self.kind, execution.world, seed=execution.seed, durations=self.durations)
         self.devices = self.open_devices()
         self.events = EventQueue(execution.events)
         self.failed: dict[tuple, str] = {}       # (device, id) -> reason: failure tuples that stay set
         self.assignments: list = []              # goals and tasks given by events, not yet started
         self.beliefs: dict = {}                  # results of finished actions the world cannot show
-        self.recorder.world(0.0, self.world)
+        self.retracted: set = set()              # variables unset by events that the world does not report
+        self.fact_key = self.kind.fact_key(execution.world)
+        if self.kind.geometry:
+            self.recorder.world(0.0, self.world)
 
     # The parts of the ecology; a distributed session (peisplan.distributed) opens remote ones.
 
@@ -60,7 +65,7 @@ class Session:
         return spec.open()
 
     def open_world(self):
-        return World(self.execution.world, step=self.execution.step, seed=self.execution.seed)
+        return self.kind.open(self.execution.world, step=self.execution.step, seed=self.execution.seed)
 
     def open_deployment(self):
         return Deployment(self.ctx, self.recorder)
@@ -85,11 +90,13 @@ class Session:
         facts = world.facts() + functionality_facts(self.fabric)
         alive = set(world.robots()) | set(world.spec["devices"])
         failed = [f"(failed {d} {i})" for (d, i) in sorted(self.failed) if d in alive]
-        facts = sorted(set(facts + failed), key=fact_key)
+        facts = sorted(set(facts + failed), key=self.fact_key)
         acquired = parse_state("(state " + " ".join(facts) + ")", "<acquired>")
         state = self.execution.static.updated([(f.key, f.value) for f in acquired.facts])
         if self.beliefs:
             state = state.updated(list(self.beliefs.items()))
+        if self.retracted:
+            state = State([f for f in state.facts if f.key not in self.retracted])
         if record:
             instances = sum(1 for f in facts if f.startswith("(funct "))
             self.recorder.event(self.time, "state_acquired", facts=len(state), instances=instances,
@@ -110,15 +117,34 @@ class Session:
                     return []
             if self.time >= self.execution.max_time - 1e-9:
                 raise TimeUp(f"the simulation reached max_time = {self.execution.max_time:g} s")
-            self.world.step()
-            self.ctx.tick += 1
+            if self.kind.discrete_event:
+                n = self.ticks_ahead()
+                self.world.step(n)
+                self.ctx.tick += n
+            else:
+                self.world.step()
+                self.ctx.tick += 1
             for event in self.events.due(self.time):
                 self.apply(event)
             self.deployment.tick()
-            self.recorder.world(self.time, self.world)
+            if self.kind.geometry:
+                self.recorder.world(self.time, self.world)
             signals = self.deployment.take_signals()
             if signals:
                 return signals
+
+    def ticks_ahead(self) -> int:
+        """How many ticks until something is due: a running instance steps, an event fires, or
+        ``max_time`` is reached (at least one). Nothing changes in a discrete-event world between."""
+        tick = self.ctx.tick
+        ahead = [_tick_at(self.execution.max_time, self.execution.step)]
+        due = self.deployment.next_due(tick)
+        if due is not None:
+            ahead.append(due)
+        t = self.events.next_time()
+        if t is not None:
+            ahead.append(_tick_at(t, self.execution.step))
+        return max(1, min(ahead) - tick)
 
     def apply(self, event) -> None:
         """What the experimenter does (see :mod:`peisplan.execute.events`)."""
@@ -147,14 +173,53 @@ class Session:
                 self.recorder.log(t, f"scenario: {event.label}: {result['reason']}", level="warning")
         elif kind in ("goal", "task"):
             self.assignments.append(event)
+        elif kind in ("set", "unset"):
+            result = self.change(kind, event.fact)
+            if not result["ok"]:
+                self.recorder.log(t, f"scenario: {event.label}: {result['reason']}", level="warning")
+
+    def change(self, kind: str, fact: tuple) -> dict:
+        """A ``set`` or ``unset`` event: the world changes the fact if it keeps facts itself, else
+        the session changes what it believes of a predicate the world does not report."""
+        key, value = fact
+        text = str(Fact(key, value))
+        if self.kind.records_facts:
+            return self.ctx.world.call("set_fact" if kind == "set" else "unset_fact", text)
+        if kind == "set":
+            self.beliefs[key] = value
+            self.retracted.discard(key)
+            return {"ok": True}
+        now = None if key in self.retracted else self.beliefs.get(key, self.execution.static.value(key))
+        if now != value:
+            return {"ok": False, "reason": f"{text} was not unset: " +
+                    ("it does not hold" if value == TRUE else "the variable has another value or none")}
+        self.beliefs.pop(key, None)
+        self.retracted.add(key)
+        return {"ok": True}
 
     def believe(self, effects) -> None:
         """Remember what a finished action achieved where no sensor reports it (``(object-smelled
-        fridge)``: the classifier told the HSM); what the world shows is always taken from the world."""
+        fridge)``: the classifier told the HSM); what the world shows is always taken from the world.
+        A world that keeps facts itself is told every effect."""
+        if self.kind.records_facts:
+            if effects:
+                self.ctx.world.call("achieved", [str(Fact(key, value)) for key, value in effects])
+            return
         for key, value in effects:
-            if key[0] not in OBSERVED:
+            if not self.kind.observes(key[0]):
                 self.beliefs[key] = value
+                self.retracted.discard(key)
 
     def notice(self, condition: str, action: str) -> None:
         """Tell the event queue that an action started, finished or failed."""
         self.events.notice(condition, action, self.time)
+
+
+def _tick_at(t: float, step: float) -> int:
+    """The first tick whose time (rounded as the clock rounds it) reaches ``t``."""
+    k = max(0, math.ceil(t / step - 1e-6))
+    while round(k * step, 9) < t - 1e-9:
+        k += 1
+    while k > 0 and round((k - 1) * step, 9) >= t - 1e-9:
+        k -= 1
+    return k

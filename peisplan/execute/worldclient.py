@@ -79,7 +79,8 @@ for _name in METHODS:
 
 
 class DirectWorld(WorldClient):
-    """The client of a world in this process: every call goes straight to it."""
+    """The client of a world in this process: every call goes straight to it (a running world of
+    :mod:`peisplan.worlds` answers ``sense`` and ``facts`` itself; a bare simulator is read here)."""
 
     def __init__(self, world) -> None:
         self.world = world
@@ -89,9 +90,13 @@ class DirectWorld(WorldClient):
         return getattr(self.world, method)(*args, **kwargs)
 
     def sense(self, sensor: str, carrier: str) -> dict:
+        if hasattr(self.world, "sense"):
+            return self.world.sense(sensor, carrier)
         return read_sensor(self.world, sensor, carrier)
 
     def facts(self) -> list:
+        if hasattr(self.world, "facts"):
+            return self.world.facts()
         return world_facts(self.world)
 
 

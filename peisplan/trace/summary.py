@@ -50,7 +50,14 @@ def summarize(trace: Trace) -> dict[str, Any]:
 
 
 def _detail(record: dict[str, Any]) -> str:
-    """``key=value`` pairs of an event record other than its time."""
+    """``key=value`` pairs of an event record other than its time; a re-configuration that names
+    its instances' devices and types reads ``ACTION: replaced → by (reason)``."""
+    if "replaced_detail" in record and "by_detail" in record:
+        def labels(details: list) -> str:
+            return ", ".join(f"{d['device']}:{d['type']}/{d['id']}" for d in details) or "nothing"
+
+        return (f"{record.get('action', '')}: {labels(record['replaced_detail'])} → {labels(record['by_detail'])}"
+                + (f" ({record['reason']})" if record.get("reason") else ""))
     return ", ".join(f"{k}={v}" for k, v in record.items() if k != "t")
 
 

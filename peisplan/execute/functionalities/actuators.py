@@ -5,14 +5,15 @@ a robot's gripper, speech. Each is terminating: it signals done when the world s
 from __future__ import annotations
 
 from ...sim.errors import WorldError
-from ..runtime import Functionality, implements
+from ..runtime import implements
 from .poses import distance_to
+from .simulated import Simulated
 
 STALL = 20.0    # s a door may stand still before it counts as stuck
 
 
 @implements("door")
-class Door(Functionality):
+class Door(Simulated):
     """A device's motorised door (Figure 7.17 ``door``): ``open`` or ``closed``."""
 
     def on_start(self) -> None:
@@ -40,7 +41,7 @@ class Door(Functionality):
 
 
 @implements("lamp")
-class Lamp(Functionality):
+class Lamp(Simulated):
     """A lamp switched to ``on`` or ``off`` through its T-Mote; done once the switch has had
     ``settle`` seconds (the ZigBee round trip of Section 7.2.2)."""
 
@@ -55,7 +56,7 @@ class Lamp(Functionality):
 
 
 @implements("manipulator")
-class Manipulator(Functionality):
+class Manipulator(Simulated):
     """The Fridge's manipulator (Experiment 8): ``pickup-inside`` grips an object inside the fridge,
     ``leave-outside`` hands the held object to the robot docked at the fridge. The arm's motion
     takes ``seconds[request]``."""
@@ -83,7 +84,7 @@ class Manipulator(Functionality):
 
 
 @implements("gripper")
-class Gripper(Functionality):
+class Gripper(Simulated):
     """A robot's gripper: ``close`` on the tracked object, or ``open`` towards the tracked receiver
     to hand over what it holds, once the target is within reach (``closing`` seconds to act)."""
 
@@ -130,7 +131,7 @@ class Gripper(Functionality):
 
 
 @implements("speech")
-class Speech(Functionality):
+class Speech(Simulated):
     """Speech synthesis (Astrid, Section 7.2.2): says its message to ``?p`` for ``seconds``."""
 
     seconds = 3.0

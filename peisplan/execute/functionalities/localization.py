@@ -3,9 +3,9 @@
 Scan matching (Astrid's and Emil's "self-localization based on scan-matching techniques",
 Section 7.2.2; the sonar localization of Experiment 2) scores a pose by how close the scan's end
 points fall to the map's obstacles — a likelihood field computed once from the walls, furniture
-and devices of the world spec that are tall enough for the scan to hit — the robot's map. The first match searches widely around
-the odometry pose (a global fix), later ones track it from the previous estimate moved by the
-odometry since.
+and devices of the world spec that are tall enough for the scan to hit — the robot's map. The first
+match searches widely around the odometry pose (a global fix), later ones track it from the
+previous estimate moved by the odometry since.
 """
 
 from __future__ import annotations
@@ -15,8 +15,9 @@ import math
 import numpy as np
 
 from ...sim.geometry import box_footprint, circle_footprint, footprint_distance, wall_boxes, wrap
-from ..runtime import Functionality, implements
+from ..runtime import implements
 from .poses import compose, relative
+from .simulated import Simulated
 
 FIELD_RESOLUTION = 0.04   # m per cell
 FIELD_CLIP = 0.3          # m: beyond this an end point counts as an outlier (a robot not on the map)
@@ -174,7 +175,7 @@ def match(field: LikelihoodField, points: np.ndarray, prior, *, span: float, tur
     return [float(best[0]), float(best[1]), wrap(float(best[2]))], score
 
 
-class _ScanMatching(Functionality):
+class _ScanMatching(Simulated):
     """Global pose from a range scan and the odometry."""
 
     rate = 5.0
@@ -222,7 +223,7 @@ class SonarLocalization(_ScanMatching):
 
 
 @implements("odometry-localization")
-class OdometryLocalization(Functionality):
+class OdometryLocalization(Simulated):
     """Dead reckoning: the odometric pose taken as the global one (it drifts with the trip)."""
 
     rate = 10.0

@@ -17,8 +17,9 @@ from ...sim.errors import WorldError
 from ...sim.geometry import points_free, rect_center, wrap
 from ...sim.navigation import PathFollower, steer_to
 from ...sim.spec import static_footprints
-from ..runtime import Functionality, implements
+from ..runtime import implements
 from .poses import compose, inverse, relative
+from .simulated import Simulated
 
 FUSION_GAIN = 0.5          # weight of a new reference against the odometric prediction
 PROGRESS_WINDOW = 25.0     # s without getting closer before navigation gives up
@@ -73,7 +74,7 @@ class PoseFusion:
         self.estimate = [x, y, th]
 
 
-class _Driving(Functionality):
+class _Driving(Simulated):
     """Shared by the functionalities that command a robot's wheels directly."""
 
     def drive(self, v: float, omega: float) -> None:
@@ -89,7 +90,7 @@ class _Driving(Functionality):
 
 
 @implements("tc")
-class ThinkingCap(Functionality):
+class ThinkingCap(Simulated):
     """The ThinkingCap navigation controller (Appendix A tc). Modes: ``goto`` a room, ``goto-position``
     a place, ``dock`` at a place, ``undock`` from one; it terminates when the route is done."""
 
@@ -222,7 +223,8 @@ class CrossDoor(_Driving):
 
     def step(self) -> None:
         door = self.params[0]
-        pos, orient = self.get(self.port_in("pos", self.device, door)), self.get(self.port_in("orient", self.device, door))
+        pos = self.get(self.port_in("pos", self.device, door))
+        orient = self.get(self.port_in("orient", self.device, door))
         if pos is None or orient is None:
             return
         n = (math.cos(orient), math.sin(orient))
@@ -328,7 +330,7 @@ def coverage_lanes(spec: dict, room: str, radius: float, spacing: float = 0.5) -
     return [[float(x), float(y)] for x, y in points]
 
 
-class _Vacuum(Functionality):
+class _Vacuum(Simulated):
     """Section 6.2.3: cleans ``?room`` lane by lane, slowly while the person is near."""
 
     rate = 10.0

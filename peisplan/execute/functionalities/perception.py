@@ -12,8 +12,9 @@ import math
 
 from ...sim.geometry import wrap
 from ...sim.vision import camera_heading, door_normal
-from ..runtime import Functionality, implements
+from ..runtime import implements
 from .poses import bearing_to, compose, distance_to, inverse, polar, relative
+from .simulated import Simulated
 
 COLORS = {"red": (0.8, 0.1, 0.1), "green": (0.1, 0.7, 0.2), "blue": (0.1, 0.2, 0.8), "yellow": (0.9, 0.85, 0.1),
           "orange": (0.95, 0.5, 0.1), "white": (0.95, 0.95, 0.95), "black": (0.05, 0.05, 0.05),
@@ -33,7 +34,7 @@ def detection(image, name: str, *, need_range: bool = True):
     return None
 
 
-class _Watching(Functionality):
+class _Watching(Simulated):
     """Fails when its target is not found within ``grace`` s of starting, or is lost for ``lost`` s."""
 
     grace = 6.0
@@ -141,7 +142,7 @@ class MeasureBearing(_Watching):
 
 
 @implements("measure-robot-orient-compass")
-class MeasureRobotOrientCompass(Functionality):
+class MeasureRobotOrientCompass(Simulated):
     """Orientation of ``?tgt`` relative to the robot: the difference of the two compass headings."""
 
     def step(self) -> None:
@@ -152,7 +153,7 @@ class MeasureRobotOrientCompass(Functionality):
 
 
 @implements("measure-robot-orient-camera")
-class MeasureRobotOrientCamera(Functionality):
+class MeasureRobotOrientCamera(Simulated):
     """Orientation of ``?tgt`` from the mutual bearings of two robots facing each other:
     theta_tgt - theta_r = bearing(r -> tgt) + pi - bearing(tgt -> r)."""
 
@@ -165,7 +166,7 @@ class MeasureRobotOrientCamera(Functionality):
 
 
 @implements("transform-info")
-class TransformInfo(Functionality):
+class TransformInfo(Simulated):
     """The door's pose relative to the helper, and the crossing robot's, give the door's pose
     relative to the crossing robot (Section 3.6, configuration c)."""
 
@@ -201,7 +202,7 @@ class MeasureRobotPose(_Watching):
 
 
 @implements("invert-pose")
-class InvertPose(Functionality):
+class InvertPose(Simulated):
     """Robot relative to the door -> door relative to the robot."""
 
     def step(self) -> None:
@@ -241,7 +242,7 @@ class MeasureRobotLaser(_Watching):
 
 
 @implements("relative-pose")
-class RelativePose(Functionality):
+class RelativePose(Simulated):
     """Distance and angle of ``?l`` in the robot's coordinates, from the two global poses."""
 
     def step(self) -> None:
@@ -255,7 +256,7 @@ class RelativePose(Functionality):
 
 
 @implements("compute-speed")
-class ComputeSpeed(Functionality):
+class ComputeSpeed(Simulated):
     """Relative speed of ``?l``: the distance's rate of change, smoothed ("a memory and a clock")."""
 
     def on_start(self) -> None:
@@ -302,7 +303,7 @@ class ActiveAnchoring(_Watching):
 
 
 @implements("odor-classifier")
-class OdorClassifier(Functionality):
+class OdorClassifier(Simulated):
     """Classifies the smell of ``?o`` in the context of the items its tags name (Figure 7.1):
     sniffs for ``sniff`` seconds, then reports the item that smells off, or that all smell fresh."""
 

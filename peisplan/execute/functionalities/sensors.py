@@ -7,10 +7,11 @@ A camera's "image" is the list of what a simple vision system extracts from it
 from __future__ import annotations
 
 from ...sim.errors import WorldError
-from ..runtime import Functionality, implements
+from ..runtime import implements
+from .simulated import Simulated
 
 
-class _Sensor(Functionality):
+class _Sensor(Simulated):
     """Reads one sensor per step (through the world client: the world may be in another process);
     a device that has left the world makes it fail."""
 
