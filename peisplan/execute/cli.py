@@ -42,9 +42,9 @@ LINE_EVENTS = {
     "action_failed": lambda f: f"FAILED  {f['action']}: {f.get('reason', '')}",
     "functionality_failed": lambda f: f"failure {f['device']}/{f['id']} ({f.get('functionality', '')}): "
                                       f"{f.get('reason', '')}",
-    "reconfigure": lambda f: f"re-configure {f.get('action', '')}: "
-                             f"{_instances(f.get('replaced', []), f.get('replaced_detail'))} → "
-                             f"{_instances(f.get('by', []), f.get('by_detail'))}",
+    "reconfigure": lambda f: f"re-configure {f.get('action', '')}: " + (
+        f"{_instances(f['replaced'], f.get('replaced_detail'))} → {_instances(f['by'], f.get('by_detail'))}"
+        if f.get("replaced") or f.get("by") else "the same instances, started again"),
     "deploy": lambda f: f"deploy  {', '.join(f.get('actions', []))}: {_deployed(f)}",
     "replan": lambda f: f"re-plan: {' '.join(f.get('actions', []))}",
     "plan": lambda f: f"plan    {' '.join(f.get('actions', []))}",
