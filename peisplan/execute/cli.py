@@ -33,7 +33,8 @@ def _deployed(f: dict) -> str:
         return "; ".join(f"{h['from']} → {h['to']}" for h in helps)
     devices = sorted({label.split("/", 1)[0] for label in f.get("instances", [])})
     n = len(f.get("instances", []))
-    return f"{', '.join(devices) or 'nothing'} on {'its' if len(devices) == 1 else 'their'} own ({n} instances)"
+    return (f"{', '.join(devices) or 'nothing'} on {'its' if len(devices) == 1 else 'their'} own "
+            f"({n} instance{'' if n == 1 else 's'})")
 
 
 LINE_EVENTS = {
