@@ -97,8 +97,8 @@ ADAPTER_COMMANDS = {
                          "Run one device's functionalities in this process (a PEIS-kernel on Zenoh)."),
     "check": LazyCommand("peisplan.verify.cli:check", "Check a configuration (or each one of a plan output) for "
                          "admissibility: exit 0 admissible, 1 not."),
-    "execute": LazyCommand("peisplan.execute.cli:execute_command", "Execute a scenario in the simulated PEIS-Home: "
-                           "acquire, plan, deploy, monitor, re-configure, re-plan."),
+    "execute": LazyCommand("peisplan.execute.cli:execute_command", "Execute a scenario in its world (the simulated "
+                           "PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor, re-configure, re-plan."),
     "trace": LazyCommand("peisplan.trace.cli:trace", "Inspect execution traces (MCAP files written by "
                          "`peisplan execute`)."),
     "verify": LazyCommand("peisplan.verify.cli:verify", "Property-based verification of the planner against the "

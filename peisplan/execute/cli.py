@@ -1,4 +1,5 @@
-"""``peisplan execute SCENARIO``: run a scenario's goal or task in the simulated PEIS-Home.
+"""``peisplan execute SCENARIO``: run a scenario's goal or task in its world (``[world] kind``: the
+simulated PEIS-Home by default, or the symbolic world, :mod:`peisplan.worlds`).
 
 Progress goes to stderr (a line per action, failure, re-configuration, re-plan and scenario event;
 on a terminal also a status line with the simulated time and the running actions); ``--json``
@@ -139,7 +140,8 @@ def _runner(fabric: str, spawn: bool, connect, listen):
               help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).")
 @click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
 def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen):
-    """Execute a scenario in the simulated PEIS-Home: acquire, plan, deploy, monitor, re-configure, re-plan."""
+    """Execute a scenario in its world (the simulated PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor,
+    re-configure, re-plan."""
     from ..trace.errors import TraceError
     from .run import default_trace_path
     from .scenario import load_execution
