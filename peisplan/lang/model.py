@@ -232,7 +232,8 @@ class State:
             self._resources = {}
             for fact in self.by_pred.get("re", ()):
                 k = fact.key
-                if fact.value == TRUE and len(k) >= 4 and isinstance(k[-1], (int, float)) and isinstance(k[-2], (int, float)):
+                if (fact.value == TRUE and len(k) >= 4 and isinstance(k[-1], (int, float))
+                        and isinstance(k[-2], (int, float))):
                     self._resources.setdefault(k[1:-2], (k[-2], k[-1]))
         return self._resources.get(rkey, (1, 1))
 

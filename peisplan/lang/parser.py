@@ -111,7 +111,8 @@ def parse_preconditions(value, where, bound: set, context: str) -> tuple:
                 raise InputError("a binding group is ((?v …) GENERATOR [TEST])", pos)
             gen = parse_formula(item[1], item)
             if type(gen) is not Lit:
-                raise InputError("the generator of a binding group must be a literal such as (room ?r)", pos_of(item[1], pos))
+                raise InputError("the generator of a binding group must be a literal such as (room ?r)",
+                                 pos_of(item[1], pos))
             bound |= variables(gen[1]) | variables(gen[2])
             missing = [v.name for v in item[0] if v not in bound]
             if missing:
@@ -132,7 +133,8 @@ def parse_preconditions(value, where, bound: set, context: str) -> tuple:
 
 def _is_formula_head(value) -> bool:
     head = value[0] if value else None
-    return isinstance(head, str) and not isinstance(head, Var) or (isinstance(head, Var) and len(value) == 3 and value[1] == "=")
+    return (isinstance(head, str) and not isinstance(head, Var)
+            or (isinstance(head, Var) and len(value) == 3 and value[1] == "="))
 
 
 def _check_bound(f, bound: set, pos, context: str) -> None:
@@ -259,7 +261,8 @@ def parse_functionality(form) -> FunctionalityOp:
     robot, ident = params[0], params[1]
     implicit = (Lit(("funct", robot, name, ident), TRUE), Not(Lit(("failed", robot, ident), TRUE)))
     bound = variables(params)
-    precond = implicit + parse_preconditions(f.get("precond", "-"), f.get("precond", form), bound, f"functionality {name}")
+    precond = implicit + parse_preconditions(f.get("precond", "-"), f.get("precond", form), bound,
+                                             f"functionality {name}")
     inputs = _ports(f.get("input", "-"), form, ":input")
     outputs = _ports(f.get("output", "-"), form, ":output")
     resources = []
@@ -392,7 +395,8 @@ def add_domain_forms(domain: Domain, forms, source: str) -> None:
         if kind == "functionality":
             op = parse_functionality(form)
             if op.name in domain.functionalities:
-                raise _err(f"functionality {op.name} defined twice (first at {domain.functionalities[op.name].pos})", form)
+                raise _err(f"functionality {op.name} defined twice "
+                           f"(first at {domain.functionalities[op.name].pos})", form)
             if op.name in domain.methods:
                 raise _err(f"{op.name} is already a method (at {domain.methods[op.name][0].pos}); "
                            "a name may not be both", form)

@@ -63,7 +63,8 @@ def read_file(path: str) -> list:
     """Read every s-expression of a file; missing, binary or undecodable files are input errors."""
     data = read_bytes(path)
     if b"\x00" in data:
-        raise InputError("binary file (contains NUL bytes), expected s-expression text", _byte_pos(path, data, data.index(b"\x00")))
+        raise InputError("binary file (contains NUL bytes), expected s-expression text",
+                         _byte_pos(path, data, data.index(b"\x00")))
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -119,5 +119,5 @@ def load_scenario(path: str) -> Scenario:
     name = table.get("name", os.path.splitext(os.path.basename(path))[0])
     extra = {k: v for k, v in table.items() if k in ("world", "simulation", "events", "planner", "expect")}
     return Scenario(path=path, name=str(name), description=str(table.get("description", "")),
-                    domain_files=domain_files, state_files=state_files, domain=domain, state=state, goal=goal, goal_pos=goal_pos,
-                    tasks=tasks, task_texts=list(task_texts), extra=extra)
+                    domain_files=domain_files, state_files=state_files, domain=domain, state=state,
+                    goal=goal, goal_pos=goal_pos, tasks=tasks, task_texts=list(task_texts), extra=extra)
