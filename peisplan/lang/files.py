@@ -4,21 +4,29 @@ This is the file-reading adapter around :mod:`peisplan.lang.parser` (which is pu
 """
 from __future__ import annotations
 
+import os
+from collections.abc import Iterable
+from typing import TypeAlias
+
 from ..errors import InputError, Pos
+from .formulas import Formula
 from .lint import check_domain
-from .model import Domain, State
+from .model import Domain, Fact, State
 from .parser import add_domain_forms, check_state_facts, parse_formula, parse_term, state_facts
 from .reader import read_file, read_one
-from .terms import plain
+from .terms import Goal, is_goal, plain
+
+Paths: TypeAlias = str | os.PathLike[str] | Iterable[str | os.PathLike[str]]
+"""One file name, or several in order."""
 
 
-def _paths(paths) -> list:
-    if isinstance(paths, (str, bytes)) or hasattr(paths, "__fspath__"):
+def _paths(paths: Paths) -> list[str]:
+    if isinstance(paths, (str, bytes, os.PathLike)):
         return [str(paths)]
     return [str(p) for p in paths]
 
 
-def load_domain(paths, *, check: bool = True) -> Domain:
+def load_domain(paths: Paths, *, check: bool = True) -> Domain:
     """Read and merge domain files in order; refuse a domain with an error finding."""
     domain = Domain()
     paths = _paths(paths)
@@ -37,9 +45,9 @@ def load_domain(paths, *, check: bool = True) -> Domain:
     return domain
 
 
-def load_state(paths) -> State:
+def load_state(paths: Paths) -> State:
     """Read and merge state files in order (static facts, then dynamic ones)."""
-    facts = []
+    facts: list[Fact] = []
     for path in _paths(paths):
         forms = read_file(path)
         if not forms:
@@ -50,15 +58,15 @@ def load_state(paths) -> State:
     return State(facts)
 
 
-def read_goal(text: str, source: str = "--goal", start: tuple = (1, 1)):
+def read_goal(text: str, source: str = "--goal", start: tuple[int, int] = (1, 1)) -> Goal:
     """A configuration goal from text; it must be a list naming a method or functionality."""
     term = parse_term(text, source, start)
-    if not isinstance(term, tuple) or not term or not isinstance(term[0], str):
+    if not is_goal(term):
         raise InputError(f"a goal is (NAME args …), got {text!r}", Pos(source, *start))
     return term
 
 
-def read_task(text: str, source: str = "--task", start: tuple = (1, 1)):
+def read_task(text: str, source: str = "--task", start: tuple[int, int] = (1, 1)) -> Formula:
     """A task formula from text (LANGUAGE.md Section 11)."""
     return parse_formula(read_one(text, source, start))
 

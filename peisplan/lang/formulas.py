@@ -20,19 +20,24 @@ state-fact order; :func:`precondition_bindings` does the same for a precondition
 """
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from functools import lru_cache
 from itertools import product
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Generic, Self, TypeAlias, TypeVar, cast
 
-from .model import FALSE_VALUES, TRUE, BindingGroup
-from .terms import Var, is_ground, match, subst, variables
+from .model import FALSE_VALUES, TRUE, BindingGroup, State
+from .terms import Compound, Key, Substitution, Term, Var, is_ground, match, subst, variables
 
 # --------------------------------------------------------------------------- node types
 
 
-class Formula(tuple):
-    """Base of the node types: the tuple ``(tag, fields…)``."""
+class Formula(tuple[object, ...]):
+    """Base of the node types: the tuple ``(tag, fields…)``.
+
+    Each node type also derives from the tuple type of its fields (``Lit`` is a
+    ``tuple[str, Key, Term]``), so ``f[1]`` on a node whose type is known is typed as precisely as
+    the property that names it; the hot paths index, since a property costs a call.
+    """
 
     __slots__ = ()
     tag: ClassVar[str]
@@ -42,71 +47,71 @@ class Formula(tuple):
         return f"{type(self).__name__}{tuple(self[1:])!r}"
 
 
-class Constant(Formula):
+class Constant(Formula, tuple[str]):
     """``t`` (:data:`TRUE_F`) or ``nil`` (:data:`FALSE_F`)."""
 
     __slots__ = ()
 
-    def __new__(cls, tag: str):
+    def __new__(cls, tag: str) -> Self:
         return tuple.__new__(cls, (tag,))
 
-    def __getnewargs__(self):
+    def __getnewargs__(self) -> tuple[str]:
         return (self[0],)
 
     def __repr__(self) -> str:
         return "TRUE_F" if self[0] == "true" else "FALSE_F"
 
 
-class Lit(Formula):
+class Lit(Formula, tuple[str, Key, Term]):
     """``(P a … = V)``: the state variable ``key`` has ``value``."""
 
     __slots__ = ()
     tag, method = "lit", "lit"
 
-    def __new__(cls, key: tuple, value: Any = TRUE):
+    def __new__(cls, key: Key, value: Term = TRUE) -> Self:
         return tuple.__new__(cls, ("lit", key, value))
 
-    def __getnewargs__(self):
+    def __getnewargs__(self) -> tuple[Key, Term]:
         return (self[1], self[2])
 
     @property
-    def key(self) -> tuple:
+    def key(self) -> Key:
         return self[1]
 
     @property
-    def value(self) -> Any:
+    def value(self) -> Term:
         return self[2]
 
 
-class Eq(Formula):
+class Eq(Formula, tuple[str, Term, Term]):
     """``(= X Y)``: equal terms; a list operand stands for that state variable's value."""
 
     __slots__ = ()
     tag, method = "eq", "eq"
 
-    def __new__(cls, left: Any, right: Any):
+    def __new__(cls, left: Term, right: Term) -> Self:
         return tuple.__new__(cls, ("eq", left, right))
 
-    def __getnewargs__(self):
+    def __getnewargs__(self) -> tuple[Term, Term]:
         return (self[1], self[2])
 
     @property
-    def left(self) -> Any:
+    def left(self) -> Term:
         return self[1]
 
     @property
-    def right(self) -> Any:
+    def right(self) -> Term:
         return self[2]
 
 
-class Not(Formula):
+class Not(Formula, tuple[str, Formula]):
     __slots__ = ()
     tag, method = "not", "not_"
 
-    def __new__(cls, body: Formula):
+    def __new__(cls, body: Formula) -> Self:
         return tuple.__new__(cls, ("not", body))
 
-    def __getnewargs__(self):
+    def __getnewargs__(self) -> tuple[Formula]:
         return (self[1],)
 
     @property
@@ -114,17 +119,17 @@ class Not(Formula):
         return self[1]
 
 
-class _Junction(Formula):
+class _Junction(Formula, tuple[str, tuple[Formula, ...]]):
     __slots__ = ()
 
-    def __new__(cls, parts):
+    def __new__(cls, parts: Iterable[Formula]) -> Self:
         return tuple.__new__(cls, (cls.tag, tuple(parts)))
 
-    def __getnewargs__(self):
+    def __getnewargs__(self) -> tuple[tuple[Formula, ...]]:
         return (self[1],)
 
     @property
-    def parts(self) -> tuple:
+    def parts(self) -> tuple[Formula, ...]:
         return self[1]
 
 
@@ -138,17 +143,17 @@ class Or(_Junction):
     tag, method = "or", "or_"
 
 
-class _Quantifier(Formula):
+class _Quantifier(Formula, tuple[str, tuple[Var, ...], Formula]):
     __slots__ = ()
 
-    def __new__(cls, variables_: tuple, body: Formula):
+    def __new__(cls, variables_: Iterable[Var], body: Formula) -> Self:
         return tuple.__new__(cls, (cls.tag, tuple(variables_), body))
 
-    def __getnewargs__(self):
+    def __getnewargs__(self) -> tuple[tuple[Var, ...], Formula]:
         return (self[1], self[2])
 
     @property
-    def vars(self) -> tuple:
+    def vars(self) -> tuple[Var, ...]:
         return self[1]
 
     @property
@@ -179,11 +184,17 @@ class _False(Constant):
 TRUE_F = _True("true")
 FALSE_F = _False("false")
 
-NODE_TYPES = (Lit, Eq, Not, And, Or, Exists, Forall, _True, _False)
-_BY_TAG = {cls.tag: cls for cls in NODE_TYPES}
+NODE_TYPES: tuple[type[Formula], ...] = (Lit, Eq, Not, And, Or, Exists, Forall, _True, _False)
+_BY_TAG: dict[str, Callable[..., Formula]] = {cls.tag: cls for cls in NODE_TYPES}
+
+PreconditionElement: TypeAlias = BindingGroup | Formula
+"""An element of a precondition list: a binding group, or a formula (a bare literal generates)."""
+
+Precondition: TypeAlias = tuple[PreconditionElement, ...]
+"""A precondition list (LANGUAGE.md Section 4), read left to right."""
 
 
-def as_formula(f) -> Formula:
+def as_formula(f: tuple[Any, ...]) -> Formula:
     """A formula from its tagged-tuple spelling (``("lit", key, value)`` …); nodes are returned as they are."""
     if isinstance(f, Formula):
         return f
@@ -199,7 +210,7 @@ def as_formula(f) -> Formula:
     return _BY_TAG[tag](f[1], f[2])
 
 
-def conjunction(parts) -> Formula:
+def conjunction(parts: Iterable[Formula]) -> Formula:
     """``(and parts…)``, or the single part itself."""
     parts = tuple(parts)
     return parts[0] if len(parts) == 1 else And(parts)
@@ -208,7 +219,10 @@ def conjunction(parts) -> Formula:
 # --------------------------------------------------------------------------- the walker
 
 
-class FormulaVisitor:
+R = TypeVar("R")
+
+
+class FormulaVisitor(Generic[R]):
     """One dispatch on the node type: ``visit(f, *args)`` calls ``self.<kind>(f, *args)``.
 
     A subclass defines the kinds it cares about — ``lit``, ``eq``, ``not_``, ``and_``, ``or_``,
@@ -216,132 +230,129 @@ class FormulaVisitor:
     """
 
     def __init__(self) -> None:
-        self._table = {cls: getattr(self, cls.method, self.default) for cls in NODE_TYPES}
+        self._table: dict[type[Formula], Callable[..., R]] = {
+            cls: getattr(self, cls.method, self.default) for cls in NODE_TYPES}
 
-    def visit(self, f, *args):
+    def visit(self, f: Formula, *args: Any) -> R:
         return self._table[type(f)](f, *args)
 
-    def default(self, f, *args):
+    def default(self, f: Formula, *args: Any) -> R:
         raise TypeError(f"{type(self).__name__} does not handle {type(f).__name__} formulas")
 
 
-def children(f: Formula) -> tuple:
+def children(f: Formula) -> tuple[Formula, ...]:
     """The direct subformulas of a node."""
-    kind = type(f)
-    if kind is And or kind is Or:
+    if isinstance(f, _Junction):
         return f[1]
-    if kind is Not:
+    if type(f) is Not:
         return (f[1],)
-    if kind is Exists or kind is Forall:
+    if isinstance(f, _Quantifier):
         return (f[2],)
     return ()
 
 
-def walk(f: Formula, bound: frozenset = frozenset()) -> Iterator[tuple]:
+def walk(f: Formula, bound: frozenset[Var] = frozenset()) -> Iterator[tuple[Formula, frozenset[Var]]]:
     """Every subformula, pre-order, with the variables that quantifiers around it bind."""
     yield f, bound
-    kind = type(f)
-    if kind is Exists or kind is Forall:
+    if isinstance(f, _Quantifier):
         yield from walk(f[2], bound | frozenset(f[1]))
     else:
         for g in children(f):
             yield from walk(g, bound)
 
 
-def terms_of(f: Formula) -> tuple:
+def terms_of(f: Formula) -> tuple[Term, ...]:
     """The terms a literal or an equality reads (empty for other nodes)."""
-    kind = type(f)
-    return (f[1], f[2]) if kind is Lit or kind is Eq else ()
+    return (f[1], f[2]) if isinstance(f, (Lit, Eq)) else ()
 
 
 @lru_cache(maxsize=65536)
-def free_vars(f) -> frozenset:
+def free_vars(f: Formula) -> frozenset[Var]:
     """Variables of a formula that no quantifier inside it binds (cached: negations ask on every test)."""
-    acc: set = set()
+    acc: set[Var] = set()
     for node, bound in walk(f):
         for t in terms_of(node):
             acc |= variables(t) - bound
     return frozenset(acc)
 
 
-def predicates(f) -> set:
+def predicates(f: Formula) -> set[Term]:
     """The predicates a formula reads: its literals' and the list operands of its equalities."""
-    out = set()
+    out: set[Term] = set()
     for node, _ in walk(f):
-        kind = type(node)
-        if kind is Lit:
+        if type(node) is Lit:
             out.add(node[1][0])
-        elif kind is Eq:
+        elif type(node) is Eq:
             for t in terms_of(node):
                 if isinstance(t, tuple) and t and isinstance(t[0], str):
                     out.add(t[0])
     return out
 
 
-class _Substitute(FormulaVisitor):
+class _Substitute(FormulaVisitor[Formula]):
     """The formula with ``sigma`` applied to its free variables."""
 
-    def lit(self, f, sigma):
+    def lit(self, f: Lit, sigma: Mapping[Var, Term]) -> Formula:
         return Lit(subst(f[1], sigma), subst(f[2], sigma))
 
-    def eq(self, f, sigma):
+    def eq(self, f: Eq, sigma: Mapping[Var, Term]) -> Formula:
         return Eq(subst(f[1], sigma), subst(f[2], sigma))
 
-    def not_(self, f, sigma):
+    def not_(self, f: Not, sigma: Mapping[Var, Term]) -> Formula:
         return Not(self.visit(f[1], sigma))
 
-    def and_(self, f, sigma):
+    def and_(self, f: _Junction, sigma: Mapping[Var, Term]) -> Formula:
         return type(f)(self.visit(g, sigma) for g in f[1])
 
     or_ = and_
 
-    def exists(self, f, sigma):
+    def exists(self, f: _Quantifier, sigma: Mapping[Var, Term]) -> Formula:
         inner = {k: v for k, v in sigma.items() if k not in f[1]}
         return type(f)(f[1], self.visit(f[2], inner))
 
     forall = exists
 
-    def default(self, f, sigma):
+    def default(self, f: Formula, *args: Any) -> Formula:
         return f
 
 
-subst_formula = _Substitute().visit
+subst_formula: Callable[[Formula, Mapping[Var, Term]], Formula] = _Substitute().visit
 
 
-class _ToTerm(FormulaVisitor):
+class _ToTerm(FormulaVisitor[Term]):
     """The s-expression term a formula was written as (canonical form)."""
 
-    def true(self, f):
+    def true(self, f: Constant) -> Term:
         return TRUE
 
-    def false(self, f):
+    def false(self, f: Constant) -> Term:
         return "nil"
 
-    def lit(self, f):
+    def lit(self, f: Lit) -> Term:
         return f[1] if f[2] == TRUE else f[1] + ("=", f[2])
 
-    def eq(self, f):
+    def eq(self, f: Eq) -> Term:
         return ("=", f[1], f[2])
 
-    def not_(self, f):
+    def not_(self, f: Not) -> Term:
         return ("not", self.visit(f[1]))
 
-    def and_(self, f):
+    def and_(self, f: _Junction) -> Term:
         return (f[0],) + tuple(self.visit(g) for g in f[1])
 
     or_ = and_
 
-    def exists(self, f):
+    def exists(self, f: _Quantifier) -> Term:
         return (f[0], tuple(f[1]), self.visit(f[2]))
 
     forall = exists
 
 
-formula_term = _ToTerm().visit
+formula_term: Callable[[Formula], Term] = _ToTerm().visit
 
 
 @lru_cache(maxsize=8192)
-def term_formula(term) -> Formula:
+def term_formula(term: Term) -> Formula:
     """The formula a canonical term stands for: the inverse of :func:`formula_term`.
 
     Configurations keep their ground preconditions as terms (their data form, as JSON and on the
@@ -351,13 +362,14 @@ def term_formula(term) -> Formula:
         return TRUE_F
     if term == "nil":
         return FALSE_F
+    term = cast(Compound, term)   # trusted: what formula_term made, so every other term is a list
     head = term[0]
     if head in ("and", "or"):
         return (And if head == "and" else Or)(term_formula(t) for t in term[1:])
     if head == "not":
         return Not(term_formula(term[1]))
     if head in ("exists", "forall"):
-        return (Exists if head == "exists" else Forall)(term[1], term_formula(term[2]))
+        return (Exists if head == "exists" else Forall)(cast("tuple[Var, ...]", term[1]), term_formula(term[2]))
     if head == "=":
         return Eq(term[1], term[2])
     if len(term) >= 3 and term[-2] == "=":
@@ -368,7 +380,7 @@ def term_formula(term) -> Formula:
 # --------------------------------------------------------------------------- precondition lists
 
 
-def precondition_steps(precond) -> Iterator[tuple]:
+def precondition_steps(precond: Precondition) -> Iterator[tuple[Lit | None, Formula | None]]:
     """Each element of a precondition list as ``(generator, test)``, left to right.
 
     A binding group gives its literal generator and its optional test; a bare literal is a
@@ -383,7 +395,7 @@ def precondition_steps(precond) -> Iterator[tuple]:
             yield None, element
 
 
-def precondition_vars(precond, bound=frozenset()) -> set:
+def precondition_vars(precond: Precondition, bound: Iterable[Var] = frozenset()) -> set[Var]:
     """The variables bound after a precondition list: ``bound`` plus what its generators bind."""
     out = set(bound)
     for gen, _ in precondition_steps(precond):
@@ -395,7 +407,7 @@ def precondition_vars(precond, bound=frozenset()) -> set:
 # --------------------------------------------------------------------------- meaning in a state
 
 
-def _value(x, sigma, state):
+def _value(x: Term, sigma: Substitution, state: State) -> Term | None:
     """The value an ``=`` operand stands for: a variable's binding, a state variable's value, or itself."""
     x = subst(x, sigma)
     if isinstance(x, tuple):
@@ -403,14 +415,14 @@ def _value(x, sigma, state):
     return x
 
 
-def _lit_holds(key, value, state) -> bool:
+def _lit_holds(key: Key, value: Term, state: State) -> bool:
     actual = state.value(key)
     if value in FALSE_VALUES:
         return actual is None or actual in FALSE_VALUES
     return actual == value
 
 
-def _enumerate(vs, sigma, state):
+def _enumerate(vs: Iterable[Var], sigma: Substitution, state: State) -> Iterator[Substitution]:
     """Every assignment of ``vs`` over the state's universe (for negation and equality)."""
     vs = sorted(vs, key=lambda v: v.name)
     for combo in product(state.universe, repeat=len(vs)):
@@ -419,10 +431,10 @@ def _enumerate(vs, sigma, state):
         yield s
 
 
-class _Solver(FormulaVisitor):
+class _Solver(FormulaVisitor[Iterator[Substitution]]):
     """``visit(f, sigma, state)`` yields each extension of ``sigma`` that makes ``f`` true."""
 
-    def lit(self, f, sigma, state):
+    def lit(self, f: Lit, sigma: Substitution, state: State) -> Iterator[Substitution]:
         key = subst(f[1], sigma)
         value = subst(f[2], sigma)
         if is_ground(key) and is_ground(value):
@@ -436,27 +448,27 @@ class _Solver(FormulaVisitor):
                 if s is not None:
                     yield s
 
-    def true(self, f, sigma, state):
+    def true(self, f: Constant, sigma: Substitution, state: State) -> Iterator[Substitution]:
         yield sigma
 
-    def false(self, f, sigma, state):
+    def false(self, f: Constant, sigma: Substitution, state: State) -> Iterator[Substitution]:
         return iter(())
 
-    def and_(self, f, sigma, state):
+    def and_(self, f: And, sigma: Substitution, state: State) -> Iterator[Substitution]:
         return self._all(f[1], 0, sigma, state)
 
-    def _all(self, fs, i, sigma, state):
+    def _all(self, fs: tuple[Formula, ...], i: int, sigma: Substitution, state: State) -> Iterator[Substitution]:
         if i == len(fs):
             yield sigma
             return
         for s in self.visit(fs[i], sigma, state):
             yield from self._all(fs, i + 1, s, state)
 
-    def or_(self, f, sigma, state):
+    def or_(self, f: Or, sigma: Substitution, state: State) -> Iterator[Substitution]:
         for g in f[1]:
             yield from self.visit(g, sigma, state)
 
-    def not_(self, f, sigma, state):
+    def not_(self, f: Not, sigma: Substitution, state: State) -> Iterator[Substitution]:
         unbound = {v for v in free_vars(f[1]) if v not in sigma}
         if not unbound:
             if not holds(f[1], sigma, state):
@@ -466,7 +478,7 @@ class _Solver(FormulaVisitor):
             if not holds(f[1], s, state):
                 yield s
 
-    def eq(self, f, sigma, state):
+    def eq(self, f: Eq, sigma: Substitution, state: State) -> Iterator[Substitution]:
         x, y = subst(f[1], sigma), subst(f[2], sigma)
         # binding a variable by equality: quantified variables range over the state's terms only
         if isinstance(x, Var) and not isinstance(y, Var) and is_ground(y):
@@ -486,13 +498,13 @@ class _Solver(FormulaVisitor):
             if a is not None and a == b:
                 yield s
 
-    def exists(self, f, sigma, state):
+    def exists(self, f: Exists, sigma: Substitution, state: State) -> Iterator[Substitution]:
         inner = {k: v for k, v in sigma.items() if k not in f[1]}
         for _ in self.visit(f[2], inner, state):
             yield sigma
             return
 
-    def forall(self, f, sigma, state):
+    def forall(self, f: Forall, sigma: Substitution, state: State) -> Iterator[Substitution]:
         inner = {k: v for k, v in sigma.items() if k not in f[1]}
         if not holds(Not(f[2]), inner, state):
             yield sigma
@@ -501,18 +513,18 @@ class _Solver(FormulaVisitor):
 _SOLVE = _Solver()._table
 
 
-def solve(f, sigma: dict, state):
+def solve(f: Formula, sigma: Substitution, state: State) -> Iterator[Substitution]:
     """Yield each extension of ``sigma`` that makes ``f`` true in ``state``, in state-fact order."""
     return _SOLVE[type(f)](f, sigma, state)
 
 
-def holds(f, sigma: dict, state) -> bool:
+def holds(f: Formula, sigma: Substitution, state: State) -> bool:
     for _ in solve(f, sigma, state):
         return True
     return False
 
 
-def precondition_bindings(precond, sigma: dict, state):
+def precondition_bindings(precond: Precondition, sigma: Substitution, state: State) -> Iterator[Substitution]:
     """Yield every substitution satisfying a precondition list, left to right (LANGUAGE.md 4).
 
     The elements are read as :func:`precondition_steps` reads them (inlined: this is the hot path).
@@ -520,7 +532,7 @@ def precondition_bindings(precond, sigma: dict, state):
     return _bind(precond, 0, sigma, state)
 
 
-def _bind(precond, i, sigma, state):
+def _bind(precond: Precondition, i: int, sigma: Substitution, state: State) -> Iterator[Substitution]:
     if i == len(precond):
         yield sigma
         return
@@ -536,7 +548,7 @@ def _bind(precond, i, sigma, state):
         yield from _bind(precond, i + 1, sigma, state)
 
 
-def ground_precondition(element, sigma: dict):
+def ground_precondition(element: PreconditionElement, sigma: Mapping[Var, Term]) -> tuple[Formula, ...]:
     """The ground formulas a precondition element stands for under ``sigma`` (for reporting)."""
     if isinstance(element, BindingGroup):
         parts = [element.gen] + ([element.test] if element.test is not None else [])
@@ -544,9 +556,9 @@ def ground_precondition(element, sigma: dict):
     return (subst_formula(element, sigma),)
 
 
-def ground_precondition_terms(precond, sigma: dict) -> tuple:
+def ground_precondition_terms(precond: Precondition, sigma: Mapping[Var, Term]) -> tuple[Term, ...]:
     """The distinct ground precondition terms of a precondition list under ``sigma``, in order."""
-    out: list = []
+    out: list[Term] = []
     for element in precond:
         for f in ground_precondition(element, sigma):
             t = formula_term(f)

@@ -6,12 +6,14 @@ findings point at something that is probably a mistake.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import TypeGuard, overload
 
 from ..errors import Pos
-from .formulas import precondition_steps, precondition_vars, predicates
-from .model import Domain
-from .terms import Var, subst, term_str, variables
+from .formulas import Precondition, precondition_steps, precondition_vars, predicates
+from .model import Domain, Label, Method, State
+from .terms import Goal, Substitution, Term, Var, subst, term_str, variables
 
 RESERVED_READ = {"funct", "failed", "cost", "re", "robot", "peis"}
 
@@ -28,9 +30,9 @@ class Finding:
         return f"{where}{self.severity}: {self.message} [{self.code}]"
 
 
-def check_domain(domain: Domain) -> list:
+def check_domain(domain: Domain) -> list[Finding]:
     """Every finding about a domain, errors first within each check, in file order."""
-    out = []
+    out: list[Finding] = []
     out += _unknown_names(domain)
     if any(f.severity == "error" for f in out):
         return out
@@ -41,19 +43,20 @@ def check_domain(domain: Domain) -> list:
     return out
 
 
-def check_state(domain: Domain, state) -> list:
+def check_state(domain: Domain, state: State) -> list[Finding]:
     """Facts no operator ever reads (warnings)."""
-    read = set(RESERVED_READ)
+    read: set[Term] = set(RESERVED_READ)
     for op in domain.functionalities.values():
         read |= _predicates(op.precond)
     for alts in domain.methods.values():
         for m in alts:
             read |= _predicates(m.precond)
-    for alts in domain.actions.values():
-        for a in alts:
+    for actions in domain.actions.values():
+        for a in actions:
             read |= _predicates(a.precond)
             read |= {k[0] for k, _ in a.results}
-    out, reported = [], set()
+    out: list[Finding] = []
+    reported: set[Term] = set()
     for fact in state.facts:
         pred = fact.key[0]
         if pred not in read and pred not in reported:
@@ -72,8 +75,8 @@ def is_recursive(domain: Domain) -> bool:
 
 # --------------------------------------------------------------------------- helpers
 
-def _predicates(precond) -> set:
-    preds: set = set()
+def _predicates(precond: Precondition) -> set[Term]:
+    preds: set[Term] = set()
     for gen, test in precondition_steps(precond):
         for f in (gen, test):
             if f is not None:
@@ -81,14 +84,14 @@ def _predicates(precond) -> set:
     return preds
 
 
-def _arity(domain, name):
+def _arity(domain: Domain, name: str) -> int:
     if name in domain.functionalities:
         return len(domain.functionalities[name].params)
     return len(domain.methods[name][0].params)
 
 
-def _unknown_names(domain):
-    out = []
+def _unknown_names(domain: Domain) -> list[Finding]:
+    out: list[Finding] = []
     for alts in domain.methods.values():
         for m in alts:
             for label, t in m.body:
@@ -101,8 +104,8 @@ def _unknown_names(domain):
                     out.append(Finding("error", "arity",
                                        f"method {m.name}: {term_str(t)} has {len(t) - 1} arguments; "
                                        f"{t[0]} takes {_arity(domain, t[0])}", where))
-    for alts in domain.actions.values():
-        for a in alts:
+    for actions in domain.actions.values():
+        for a in actions:
             for goal in a.execute:
                 if goal[0] not in domain.functionalities and goal[0] not in domain.methods:
                     out.append(Finding("error", "unknown-name",
@@ -114,15 +117,15 @@ def _unknown_names(domain):
     return out
 
 
-def _positional(m):
+def _positional(m: Method) -> tuple[list[str], list[str]]:
     """A method's ports with its parameters replaced by their positions, to compare alternatives."""
     sigma = {p: f"#{i}" for i, p in enumerate(m.params) if isinstance(p, Var)}
     return (sorted({term_str(subst(p, sigma)) for _, p in m.inputs}),
             sorted({term_str(subst(p, sigma)) for _, p in m.outputs}))
 
 
-def _alternatives(domain):
-    out = []
+def _alternatives(domain: Domain) -> list[Finding]:
+    out: list[Finding] = []
     for name, alts in domain.methods.items():
         first = alts[0]
         for m in alts[1:]:
@@ -137,11 +140,12 @@ def _alternatives(domain):
     return out
 
 
-def _cycle(graph):
+def _cycle(graph: Mapping[str, Iterable[str]]) -> list[str] | None:
     """A cycle in a name graph as a list of names, or None."""
-    state, stack = {}, []
+    state: dict[str, int] = {}
+    stack: list[str] = []
 
-    def visit(n):
+    def visit(n: str) -> list[str] | None:
         state[n] = 1
         stack.append(n)
         for nxt in sorted(graph.get(n, ())):
@@ -163,7 +167,7 @@ def _cycle(graph):
     return None
 
 
-def _front_recursion(domain):
+def _front_recursion(domain: Domain) -> list[Finding]:
     graph = {name: {m.body[0][1][0] for m in alts if m.body[0][1][0] in domain.methods}
              for name, alts in domain.methods.items()}
     cycle = _cycle(graph)
@@ -175,9 +179,9 @@ def _front_recursion(domain):
                     + "; each expands to the next as its first body element and never adds a functionality", m.pos)]
 
 
-def _method_variables(domain):
+def _method_variables(domain: Domain) -> list[Finding]:
     """Variables a method's body uses but neither its name nor its preconditions bind."""
-    out = []
+    out: list[Finding] = []
     for alts in domain.methods.values():
         for m in alts:
             bound = precondition_vars(m.precond, variables(m.params))
@@ -188,7 +192,7 @@ def _method_variables(domain):
                 out.append(Finding("error", "unbound-variable",
                                    f"method {m.name}: ports use {', '.join(loose_ports)}, which neither the :name "
                                    "nor the :precond binds", m.pos))
-            owners = {}
+            owners: dict[Var, list[Label]] = {}
             for label, t in m.body:
                 for v in variables(t) - bound:
                     owners.setdefault(v, []).append(label)
@@ -205,12 +209,12 @@ def _method_variables(domain):
     return out
 
 
-def _flexible(t) -> bool:
+def _flexible(t: Term) -> TypeGuard[Var]:
     """Only an operator's own variables (renamed apart with '#') may be bound; the method's are fixed."""
     return isinstance(t, Var) and "#" in t.name
 
 
-def _unify(a, b, sigma):
+def _unify(a: Term, b: Term, sigma: Substitution) -> Substitution | None:
     """Unification in which the calling method's variables are constants (they are distinct parameters)."""
     a, b = _walk(a, sigma), _walk(b, sigma)
     if a == b:
@@ -221,14 +225,15 @@ def _unify(a, b, sigma):
         return {**sigma, b: a}
     if isinstance(a, tuple) and isinstance(b, tuple) and len(a) == len(b):
         for x, y in zip(a, b):
-            sigma = _unify(x, y, sigma)
-            if sigma is None:
+            unified = _unify(x, y, sigma)
+            if unified is None:
                 return None
+            sigma = unified
         return sigma
     return None
 
 
-def _walk(t, sigma):
+def _walk(t: Term, sigma: Substitution) -> Term:
     while isinstance(t, Var) and t in sigma:
         t = sigma[t]
     if isinstance(t, tuple):
@@ -236,7 +241,13 @@ def _walk(t, sigma):
     return t
 
 
-def _apart(t, tag):
+@overload
+def _apart(t: tuple[Term, ...], tag: str) -> tuple[Term, ...]: ...
+@overload
+def _apart(t: Term, tag: str) -> Term: ...
+
+
+def _apart(t: Term, tag: str) -> Term:
     if isinstance(t, Var):
         return Var(f"{t.name}#{tag}")
     if isinstance(t, tuple):
@@ -244,34 +255,37 @@ def _apart(t, tag):
     return t
 
 
-def element_ports(domain, term):
+def element_ports(domain: Domain, term: Goal) -> tuple[tuple[Term, ...], tuple[Term, ...]]:
     """``(inputs, outputs)`` of a body element, in the calling method's variables."""
     name = term[0]
+    params: tuple[Term, ...]
+    ins: tuple[Term, ...]
+    outs: tuple[Term, ...]
     if name in domain.functionalities:
         op = domain.functionalities[name]
         params, ins, outs = op.params, op.inputs, op.outputs
     else:
         m = domain.methods[name][0]
         params, ins, outs = m.params, tuple(p for _, p in m.inputs), tuple(p for _, p in m.outputs)
-    params, ins, outs = _apart((params, ins, outs), name)
-    sigma = {}
+    params, ins, outs = _apart(params, name), _apart(ins, name), _apart(outs, name)
+    sigma: Substitution = {}
     for p, a in zip(params, term[1:]):
         bound = _unify(p, a, sigma)
         sigma = sigma if bound is None else bound
     return tuple(_walk(p, sigma) for p in ins), tuple(_walk(p, sigma) for p in outs)
 
 
-def _has(ports, port) -> bool:
+def _has(ports: Iterable[Term], port: Term) -> bool:
     return any(_unify(p, port, {}) is not None for p in ports)
 
 
-def _ports(domain):
+def _ports(domain: Domain) -> list[Finding]:
     """Ports in :channels/:in/:out that the body element lacks, and Section 4.8 information admissibility."""
     return [f for alts in domain.methods.values() for m in alts for f in method_port_findings(domain, m)]
 
 
-def method_port_findings(domain, m) -> list:
-    out = []
+def method_port_findings(domain: Domain, m: Method) -> list[Finding]:
+    out: list[Finding] = []
     io = {label: element_ports(domain, t) for label, t in m.body}
     for src, dst, port in m.channels:
         if not _has(io[src][1], port):
@@ -293,18 +307,18 @@ def method_port_findings(domain, m) -> list:
                                f"method {m.name}: :out takes {term_str(port)} from {term_str(label)}, "
                                "which does not produce it (Section 4.8, condition 1)", m.pos))
     for label, _ in m.body:
-        for port in io[label][0]:
-            fed = any(dst == label and _unify(p, port, {}) is not None and _has(io[src][1], p)
+        for needed in io[label][0]:
+            fed = any(dst == label and _unify(p, needed, {}) is not None and _has(io[src][1], p)
                       for src, dst, p in m.channels) or any(
-                lb == label and _unify(p, port, {}) is not None for lb, p in m.inputs)
+                lb == label and _unify(p, needed, {}) is not None for lb, p in m.inputs)
             if not fed:
                 out.append(Finding("warning", "not-information-admissible",
-                                   f"method {m.name}: input {term_str(port)} of {term_str(label)} comes "
+                                   f"method {m.name}: input {term_str(needed)} of {term_str(label)} comes "
                                    "from no channel and no :in entry (Section 4.8, condition 2)",
                                    m.label_pos.get(label, m.pos)))
     return out
 
 
-def information_admissible(domain, method) -> bool:
+def information_admissible(domain: Domain, method: Method) -> bool:
     """Section 4.8: every output and every body input of ``method`` is bound."""
     return not any(f.code == "not-information-admissible" for f in method_port_findings(domain, method))

@@ -6,22 +6,39 @@ formulas are the nodes of :mod:`peisplan.lang.formulas`. Nothing in this module 
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, TypeAlias
 
 from ..errors import InputError, Pos
-from .terms import atoms, is_ground, term_str
+from .terms import Compound, Goal, Key, Term, Var, atoms, is_ground, term_str
+
+if TYPE_CHECKING:
+    from .formulas import Formula, Lit, Precondition
 
 TRUE = "t"
 FALSE_VALUES = ("f", "nil")
+
+Effect: TypeAlias = tuple[Key, Term]
+"""An effect: the state variable and the value it gets (``"f"`` for a negated one)."""
+
+Port: TypeAlias = tuple[Term, str]
+"""A port ``(desc, dom)``: what information flows, and its domain symbol."""
+
+Label: TypeAlias = Var | str
+"""A method's body label (``?f1`` or a symbol)."""
+
+Number: TypeAlias = int | float
+"""A cost, a duration or a resource count."""
 
 
 @dataclass(frozen=True)
 class BindingGroup:
     """``((?v …) GEN [TEST])``: GEN binds the listed variables, TEST filters."""
 
-    variables: tuple
-    gen: tuple          # a Lit formula
-    test: tuple | None  # a formula or None
+    variables: tuple[Var, ...]
+    gen: Lit
+    test: Formula | None
     pos: Pos | None = None
 
 
@@ -30,20 +47,20 @@ class FunctionalityOp:
     """A functionality operator schema (LANGUAGE.md Section 7)."""
 
     name: str
-    params: tuple                   # (robot, id, p …) terms, usually variables
-    inputs: tuple                   # ports (desc, dom)
-    outputs: tuple
-    precond: tuple                  # BindingGroup | formula, implicit ones first
-    postcond: tuple                 # effects (key, value)
-    resources: tuple                # resource terms, one unit each
-    cost: float | int | None
+    params: Compound                # (robot, id, p …) terms, usually variables
+    inputs: tuple[Port, ...]
+    outputs: tuple[Port, ...]
+    precond: Precondition           # implicit ones first
+    postcond: tuple[Effect, ...]
+    resources: tuple[Compound, ...]  # resource terms (RTYPE a …), one unit each
+    cost: Number | None
     terminating: bool
-    duration: float | None
+    duration: Number | None
     pos: Pos | None = None
 
     @property
-    def head(self) -> tuple:
-        return (self.name,) + self.params
+    def head(self) -> Goal:
+        return (self.name, *self.params)
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,19 +68,19 @@ class Method:
     """A method schema (LANGUAGE.md Section 8); alternatives share ``name``."""
 
     name: str
-    params: tuple
-    precond: tuple
-    inputs: tuple                   # (label, port)
-    outputs: tuple                  # (label, port)
-    channels: tuple                 # (from_label, to_label, port)
-    body: tuple                     # (label, term)
+    params: Compound
+    precond: Precondition
+    inputs: tuple[tuple[Label, Port], ...]
+    outputs: tuple[tuple[Label, Port], ...]
+    channels: tuple[tuple[Label, Label, Port], ...]  # (from_label, to_label, port)
+    body: tuple[tuple[Label, Goal], ...]
     alternative: int = 0            # index among the methods of this name, file order
     pos: Pos | None = None
-    label_pos: dict = field(default_factory=dict)
+    label_pos: dict[Label, Pos | None] = field(default_factory=dict)
 
     @property
-    def head(self) -> tuple:
-        return (self.name,) + self.params
+    def head(self) -> Goal:
+        return (self.name, *self.params)
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,30 +88,30 @@ class ActionOp:
     """An action operator (LANGUAGE.md Section 9)."""
 
     name: str
-    params: tuple
-    precond: tuple
-    results: tuple
-    execute: tuple                  # configuration goal terms
-    cost: float | int = 1
-    duration: float | None = None
+    params: Compound
+    precond: Precondition
+    results: tuple[Effect, ...]
+    execute: tuple[Goal, ...]       # configuration goals
+    cost: Number = 1
+    duration: Number | None = None
     alternative: int = 0
     pos: Pos | None = None
 
     @property
-    def head(self) -> tuple:
-        return (self.name,) + self.params
+    def head(self) -> Goal:
+        return (self.name, *self.params)
 
 
 @dataclass
 class Domain:
     """Functionalities, methods and actions by name, plus the cost weights of Equation 3.2."""
 
-    functionalities: dict = field(default_factory=dict)   # name -> FunctionalityOp
-    methods: dict = field(default_factory=dict)           # name -> [Method]
-    actions: dict = field(default_factory=dict)           # name -> [ActionOp]
-    robot_cost: float | int = 10
-    channel_cost: float | int = 1
-    sources: tuple = ()
+    functionalities: dict[str, FunctionalityOp] = field(default_factory=dict)
+    methods: dict[str, list[Method]] = field(default_factory=dict)    # alternatives in file order
+    actions: dict[str, list[ActionOp]] = field(default_factory=dict)
+    robot_cost: Number = 10
+    channel_cost: Number = 1
+    sources: tuple[str, ...] = ()
 
     def kind_of(self, name: str) -> str | None:
         if name in self.functionalities:
@@ -110,8 +127,8 @@ class Domain:
 class Fact:
     """One state variable and its value; ``str`` gives the canonical fact text."""
 
-    key: tuple
-    value: object
+    key: Key
+    value: Term
     pos: Pos | None = None
 
     def __str__(self) -> str:
@@ -127,9 +144,19 @@ class State:
     derive new ones (:meth:`updated`).
     """
 
-    def __init__(self, facts=()):
-        self.values: dict = {}
-        self._facts: dict = {}
+    values: dict[Key, Term]
+    _facts: dict[Key, Fact]
+    # derived views, built on first use (see _index)
+    _by_pred: dict[Term, list[Fact]] | None
+    _by_first: dict[Term, dict[Term, list[Fact]]]
+    _universe: list[Term] | None
+    _universe_set: set[Term] | None
+    _costs: dict[tuple[Term, Term], Number] | None
+    _resources: dict[Key, tuple[Number, Number]] | None
+
+    def __init__(self, facts: Iterable[Fact] = ()):
+        self.values = {}
+        self._facts = {}
         for fact in facts:
             self._add(fact)
         self._index()
@@ -149,14 +176,14 @@ class State:
         """Reset the derived views; each is built on first use, since many states made by
         :meth:`updated` (e.g. while merging plans) are never queried."""
         self._by_pred = None
-        self._by_first: dict = {}   # predicate -> first argument -> facts, filled by candidates()
+        self._by_first = {}   # predicate -> first argument -> facts, filled by candidates()
         self._universe = None
         self._universe_set = None
         self._costs = None
         self._resources = None
 
     @property
-    def by_pred(self) -> dict:
+    def by_pred(self) -> dict[Term, list[Fact]]:
         """The facts of each predicate, in fact order."""
         if self._by_pred is None:
             self._by_pred = {}
@@ -164,7 +191,7 @@ class State:
                 self._by_pred.setdefault(fact.key[0], []).append(fact)
         return self._by_pred
 
-    def candidates(self, key: tuple):
+    def candidates(self, key: Key) -> Sequence[Fact]:
         """The facts a literal pattern ``key`` may match, in fact order.
 
         A ground first argument (usually the robot, as in ``(funct ?r camera ?id)``
@@ -188,23 +215,24 @@ class State:
         return index.get(key[1], ())
 
     @property
-    def facts(self) -> list:
+    def facts(self) -> list[Fact]:
         return list(self._facts.values())
 
     def __len__(self) -> int:
         return len(self._facts)
 
-    def value(self, key: tuple):
+    def value(self, key: Key) -> Term | None:
         return self.values.get(key)
 
-    def holds(self, key: tuple) -> bool:
+    def holds(self, key: Key) -> bool:
         return self.values.get(key) == TRUE
 
     @property
-    def universe(self) -> list:
+    def universe(self) -> list[Term]:
         """Terms that appear in the state: the range of quantified variables."""
         if self._universe is None:
-            acc, seen = [], set()
+            acc: list[Term] = []
+            seen: set[Term] = set()
             for fact in self._facts.values():
                 for t in fact.key[1:]:
                     atoms(t, acc, seen)
@@ -212,12 +240,12 @@ class State:
             self._universe = acc
         return self._universe
 
-    def in_universe(self, term) -> bool:
+    def in_universe(self, term: Term) -> bool:
         if self._universe_set is None:
             self._universe_set = set(self.universe)
         return term in self._universe_set
 
-    def cost_of(self, robot, ident):
+    def cost_of(self, robot: Term, ident: Term) -> Number | None:
         """The state's ``(cost R ID VALUE [on|off])`` for an instance, or ``None``."""
         if self._costs is None:
             self._costs = {}
@@ -226,7 +254,7 @@ class State:
                     self._costs.setdefault((fact.key[1], fact.key[2]), fact.key[3])
         return self._costs.get((robot, ident))
 
-    def resource(self, rkey: tuple) -> tuple:
+    def resource(self, rkey: Key) -> tuple[Number, Number]:
         """``(avail, max)`` for a resource term; absent means exclusive, 1 of 1."""
         if self._resources is None:
             self._resources = {}
@@ -237,7 +265,7 @@ class State:
                     self._resources.setdefault(k[1:-2], (k[-2], k[-1]))
         return self._resources.get(rkey, (1, 1))
 
-    def updated(self, effects) -> State:
+    def updated(self, effects: Iterable[Effect]) -> State:
         """A new state with ``(key, value)`` effects applied (later ones win)."""
         new = State.__new__(State)
         new._facts = dict(self._facts)
@@ -248,14 +276,14 @@ class State:
         new._index()
         return new
 
-    def __eq__(self, other):
+    def __eq__(self, other: object) -> bool:
         return isinstance(other, State) and self.values == other.values
 
-    def __hash__(self):
+    def __hash__(self) -> int:
         return hash(frozenset(self.values.items()))
 
 
-def effect_str(effect) -> str:
+def effect_str(effect: Effect) -> str:
     """The canonical text of an effect ``(key, value)``: ``(P a)``, ``(not (P a))`` or ``(P a = V)``."""
     key, value = effect
     if value == "t":

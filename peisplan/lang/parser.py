@@ -7,26 +7,66 @@ Checks that need the whole domain (unknown names, recursion, ports) live in
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import replace
+from typing import TypeGuard
 
 from ..errors import InputError, Pos
-from .formulas import FALSE_F, TRUE_F, And, Eq, Exists, Forall, Lit, Not, Or, free_vars, precondition_vars
-from .model import TRUE, ActionOp, BindingGroup, Domain, Fact, FunctionalityOp, Method, State
+from .formulas import (
+    FALSE_F,
+    TRUE_F,
+    And,
+    Eq,
+    Exists,
+    Forall,
+    Formula,
+    Lit,
+    Not,
+    Or,
+    Precondition,
+    PreconditionElement,
+    free_vars,
+    precondition_vars,
+)
+from .model import (
+    TRUE,
+    ActionOp,
+    BindingGroup,
+    Domain,
+    Effect,
+    Fact,
+    FunctionalityOp,
+    Label,
+    Method,
+    Number,
+    Port,
+    State,
+)
 from .reader import pos_of, read_one, read_text
-from .terms import Var, is_ground, plain, term_str, variables
+from .terms import Compound, Goal, Key, Term, Var, is_goal, is_ground, plain, term_str, variables
 
 _RESERVED_HEADS = {"and", "or", "not", "exists", "forall", "="}
 
 
-def _err(message: str, item, fallback: Pos | None = None) -> InputError:
+def _err(message: str, item: object, fallback: Pos | None = None) -> InputError:
     return InputError(message, pos_of(item, fallback))
 
 
-def _is_empty(value) -> bool:
+def _is_empty(value: Term) -> bool:
     return value == "-" or (isinstance(value, tuple) and len(value) == 0) or value == "nil"
 
 
-def _as_list(value, what: str, where) -> tuple:
+def _is_number(value: Term) -> TypeGuard[Number]:
+    """A number, and not ``t``/``nil`` read as a ``bool``."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _is_var_list(items: tuple[Term, ...]) -> TypeGuard[tuple[Var, ...]]:
+    """Every item is a variable (a quantifier's or a binding group's variable list)."""
+    return all(isinstance(v, Var) for v in items)
+
+
+def _as_list(value: Term, what: str, where: object) -> tuple[Term, ...]:
     if _is_empty(value):
         return ()
     if not isinstance(value, tuple):
@@ -36,12 +76,12 @@ def _as_list(value, what: str, where) -> tuple:
 
 # --------------------------------------------------------------------------- terms
 
-def parse_term(text: str, source: str = "<term>", start: tuple = (1, 1)):
+def parse_term(text: str, source: str = "<term>", start: tuple[int, int] = (1, 1)) -> Term:
     """Read one term from text (a goal such as ``(do-cross-door pippi door1)``)."""
     return plain(read_one(text, source, start))
 
 
-def _symbol(item, what: str, where=None) -> str:
+def _symbol(item: Term, what: str, where: object = None) -> str:
     if not isinstance(item, str) or isinstance(item, Var):
         raise _err(f"{what} must be a symbol, got {term_str(plain(item))}", item, pos_of(where))
     return plain(item)
@@ -49,7 +89,7 @@ def _symbol(item, what: str, where=None) -> str:
 
 # --------------------------------------------------------------------------- formulas
 
-def parse_formula(item, where=None):
+def parse_formula(item: Term, where: object = None) -> Formula:
     """A formula (LANGUAGE.md Section 3) as a node of :mod:`peisplan.lang.formulas`."""
     pos = pos_of(item, pos_of(where))
     if isinstance(item, str) and not isinstance(item, Var):
@@ -68,7 +108,7 @@ def parse_formula(item, where=None):
             raise InputError("(not F) takes exactly one formula", pos)
         return Not(parse_formula(item[1], item))
     if head in ("exists", "forall"):
-        if len(item) != 3 or not isinstance(item[1], tuple) or not all(isinstance(v, Var) for v in item[1]):
+        if len(item) != 3 or not isinstance(item[1], tuple) or not _is_var_list(item[1]):
             raise InputError(f"({head} (?v …) F): expected a list of variables and one formula", pos)
         return (Exists if head == "exists" else Forall)(tuple(item[1]), parse_formula(item[2], item))
     if head == "=":
@@ -84,7 +124,7 @@ def parse_formula(item, where=None):
     return _literal(item, pos)
 
 
-def _literal(item, pos):
+def _literal(item: tuple[Term, ...], pos: Pos | None) -> Lit:
     """``(P a …)`` or ``(P a … = V)`` as a :class:`Lit`."""
     if len(item) >= 3 and item[-2] == "=" and not isinstance(item[-2], Var):
         key, value = item[:-2], item[-1]
@@ -95,18 +135,18 @@ def _literal(item, pos):
     return Lit(plain(tuple(key)), plain(value))
 
 
-def parse_preconditions(value, where, bound: set, context: str) -> tuple:
+def parse_preconditions(value: Term, where: object, bound: set[Var], context: str) -> Precondition:
     """A precondition list (LANGUAGE.md Section 4); checks that tests use bound variables only."""
     if _is_empty(value):
         return ()
     if not isinstance(value, tuple):
         raise _err(f":precond must be a list, got {term_str(plain(value))}", value, pos_of(where))
     items = (value,) if _is_formula_head(value) else value
-    out = []
+    out: list[PreconditionElement] = []
     bound = set(bound)
     for item in items:
         pos = pos_of(item, pos_of(where))
-        if isinstance(item, tuple) and item and isinstance(item[0], tuple) and all(isinstance(v, Var) for v in item[0]):
+        if isinstance(item, tuple) and item and isinstance(item[0], tuple) and _is_var_list(item[0]):
             if len(item) not in (2, 3):
                 raise InputError("a binding group is ((?v …) GENERATOR [TEST])", pos)
             gen = parse_formula(item[1], item)
@@ -131,20 +171,20 @@ def parse_preconditions(value, where, bound: set, context: str) -> tuple:
     return tuple(out)
 
 
-def _is_formula_head(value) -> bool:
+def _is_formula_head(value: tuple[Term, ...]) -> bool:
     head = value[0] if value else None
     return (isinstance(head, str) and not isinstance(head, Var)
             or (isinstance(head, Var) and len(value) == 3 and value[1] == "="))
 
 
-def _check_bound(f, bound: set, pos, context: str) -> None:
+def _check_bound(f: Formula, bound: set[Var], pos: Pos | None, context: str) -> None:
     unbound = sorted(v.name for v in free_vars(f) if v not in bound)
     if unbound:
         raise InputError(f"unbound variable {', '.join(unbound)} in a test of {context} "
                          "(bind it first with a generator or a binding group)", pos)
 
 
-def parse_effects(value, where) -> tuple:
+def parse_effects(value: Term, where: object) -> tuple[Effect, ...]:
     """Effects (LANGUAGE.md Section 5) as ``(key, value)`` pairs with variables."""
     if _is_empty(value):
         return ()
@@ -156,7 +196,7 @@ def parse_effects(value, where) -> tuple:
         items = (value,)
     else:
         items = value
-    out = []
+    out: list[Effect] = []
     for item in items:
         pos = pos_of(item, pos_of(where))
         if isinstance(item, tuple) and item and item[0] == "not":
@@ -176,7 +216,7 @@ def parse_effects(value, where) -> tuple:
 
 # --------------------------------------------------------------------------- ports
 
-def parse_port(item, where):
+def parse_port(item: Term, where: object) -> Port:
     """``(DESC DOM)`` or the flat ``(DOM DESCNAME a …)`` of Appendix A, as ``(desc, dom)``."""
     pos = pos_of(item, pos_of(where))
     if not isinstance(item, tuple) or len(item) < 2:
@@ -194,21 +234,22 @@ def parse_port(item, where):
     return (plain(desc), plain(dom))
 
 
-def _ports(value, where, what):
+def _ports(value: Term, where: object, what: str) -> tuple[Port, ...]:
     return tuple(parse_port(p, where) for p in _as_list(value, what, where))
 
 
 # --------------------------------------------------------------------------- forms
 
-def _fields(form, allowed: dict, kind: str) -> dict:
+def _fields(form: tuple[Term, ...], allowed: dict[str, str], kind: str) -> dict[str, Term]:
     """The ``:keyword value`` pairs of a form, with aliases resolved."""
-    out, where = {}, {}
+    out: dict[str, Term] = {}
+    where: dict[str, Pos | None] = {}
     items = form[1:]
     i = 0
     while i < len(items):
         key = items[i]
         if not (isinstance(key, str) and key.startswith(":")):
-            raise _err(f"expected a :keyword in {kind}, got {term_str(plain(key))}", key, form.pos)
+            raise _err(f"expected a :keyword in {kind}, got {term_str(plain(key))}", key, pos_of(form))
         name = allowed.get(str(key))
         if name is None:
             known = ", ".join(sorted(set(allowed)))
@@ -223,24 +264,24 @@ def _fields(form, allowed: dict, kind: str) -> dict:
     return out
 
 
-def _head(value, kind: str, form, min_params: int = 0) -> tuple:
+def _head(value: Term, kind: str, form: tuple[Term, ...], min_params: int = 0) -> tuple[str, Compound]:
     if not isinstance(value, tuple) or not value or not isinstance(value[0], str) or isinstance(value[0], Var):
-        raise _err(f"the :name of a {kind} must be a list (NAME args …)", value, form.pos)
+        raise _err(f"the :name of a {kind} must be a list (NAME args …)", value, pos_of(form))
     if len(value) - 1 < min_params:
         raise _err(f"{kind} {value[0]} needs at least {min_params} parameters "
                    "(the device it runs on and the instance id)", value)
     return plain(value[0]), plain(tuple(value[1:]))
 
 
-def _number(value, what: str, where, *, minimum=None):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+def _number(value: Term, what: str, where: object, *, minimum: Number | None = None) -> Number:
+    if not _is_number(value):
         raise _err(f"{what} must be a number, got {term_str(plain(value))}", value, pos_of(where))
     if minimum is not None and value < minimum:
         raise _err(f"{what} must be at least {minimum}, got {value}", value, pos_of(where))
     return value
 
 
-def _flag(value, what: str, where) -> bool:
+def _flag(value: Term, what: str, where: object) -> bool:
     if value == "t":
         return True
     if _is_empty(value) or value == "f":
@@ -253,7 +294,7 @@ _FUNCT_FIELDS = {":name": "name", ":input": "input", ":in": "input", ":output": 
                  ":resources": "resource", ":cost": "cost", ":term": "term", ":duration": "duration"}
 
 
-def parse_functionality(form) -> FunctionalityOp:
+def parse_functionality(form: tuple[Term, ...]) -> FunctionalityOp:
     f = _fields(form, _FUNCT_FIELDS, "functionality")
     if "name" not in f:
         raise _err("functionality has no :name", form)
@@ -265,10 +306,10 @@ def parse_functionality(form) -> FunctionalityOp:
                                              f"functionality {name}")
     inputs = _ports(f.get("input", "-"), form, ":input")
     outputs = _ports(f.get("output", "-"), form, ":output")
-    resources = []
+    resources: list[Compound] = []
     for entry in _as_list(f.get("resource", "-"), ":resource", form):
         if not isinstance(entry, tuple) or not entry:
-            raise _err(f"a resource is (re RTYPE a …), got {term_str(plain(entry))}", entry, form.pos)
+            raise _err(f"a resource is (re RTYPE a …), got {term_str(plain(entry))}", entry, pos_of(form))
         body = entry[1:] if entry[0] == "re" else entry
         if not body:
             raise _err("a resource needs a type: (re RTYPE a …)", entry)
@@ -278,12 +319,12 @@ def parse_functionality(form) -> FunctionalityOp:
     op = FunctionalityOp(
         name=name, params=params, inputs=inputs, outputs=outputs, precond=precond,
         postcond=parse_effects(f.get("postcond", "-"), form), resources=tuple(resources), cost=cost,
-        terminating=_flag(f.get("term", "-"), ":term", form), duration=duration, pos=form.pos)
+        terminating=_flag(f.get("term", "-"), ":term", form), duration=duration, pos=pos_of(form))
     _check_determined(op, form)
     return op
 
 
-def _check_determined(op: FunctionalityOp, form) -> None:
+def _check_determined(op: FunctionalityOp, form: tuple[Term, ...]) -> None:
     """Ports, effects and resources may only use variables the name or the preconditions bind."""
     bound = precondition_vars(op.precond, variables(op.params))
     for what, terms in ((":input", op.inputs), (":output", op.outputs), (":postcond", op.postcond),
@@ -298,60 +339,62 @@ _METHOD_FIELDS = {":name": "name", ":precond": "precond", ":in": "in", ":input":
                   ":output": "out", ":channels": "channels", ":body": "body"}
 
 
-def _label(item, what, form):
+def _label(item: Term, what: str, form: tuple[Term, ...]) -> Label:
     if isinstance(item, Var):
         return item
     if isinstance(item, str):
         return plain(item)
-    raise _err(f"{what} must be a label such as ?f1, got {term_str(plain(item))}", item, form.pos)
+    raise _err(f"{what} must be a label such as ?f1, got {term_str(plain(item))}", item, pos_of(form))
 
 
-def parse_method(form) -> Method:
+def parse_method(form: tuple[Term, ...]) -> Method:
     f = _fields(form, _METHOD_FIELDS, "method")
     if "name" not in f:
         raise _err("method has no :name", form)
     name, params = _head(f["name"], "method", form)
     precond = parse_preconditions(f.get("precond", "-"), f.get("precond", form), variables(params), f"method {name}")
-    body, label_pos = [], {}
+    body: list[tuple[Label, Goal]] = []
+    label_pos: dict[Label, Pos | None] = {}
     for entry in _as_list(f.get("body", "-"), ":body", form):
         if not isinstance(entry, tuple) or len(entry) != 2 or not isinstance(entry[1], tuple) or not entry[1]:
-            raise _err("a body element is (?label (NAME args …))", entry, form.pos)
+            raise _err("a body element is (?label (NAME args …))", entry, pos_of(form))
         label = _label(entry[0], "a body label", form)
         if label in label_pos:
             raise _err(f"body label {term_str(label)} used twice (first at {label_pos[label]})", entry[0])
-        if not isinstance(entry[1][0], str) or isinstance(entry[1][0], Var):
+        if not is_goal(entry[1]):
             raise _err("a body element must name a functionality or a method", entry[1])
         label_pos[label] = pos_of(entry[0], pos_of(entry))
         body.append((label, plain(entry[1])))
     if not body:
         raise _err(f"method {name} has an empty :body", form)
 
-    def known(label, item):
+    def known(label: Label, item: Term) -> Label:
         if label not in label_pos:
             raise _err(f"label {term_str(label)} is not in the :body of method {name}", item)
         return label
 
-    inputs, outputs = [], []
+    inputs: list[tuple[Label, Port]] = []
+    outputs: list[tuple[Label, Port]] = []
     for key, acc in (("in", inputs), ("out", outputs)):
         for entry in _as_list(f.get(key, "-"), f":{key}", form):
             if not isinstance(entry, tuple) or len(entry) != 2:
-                raise _err(f"a :{key} entry is (?label PORT)", entry, form.pos)
+                raise _err(f"a :{key} entry is (?label PORT)", entry, pos_of(form))
             acc.append((known(_label(entry[0], "a label", form), entry), parse_port(entry[1], entry)))
-    channels = []
+    channels: list[tuple[Label, Label, Port]] = []
     for entry in _as_list(f.get("channels", "-"), ":channels", form):
         if not isinstance(entry, tuple) or len(entry) != 3:
-            raise _err("a channel is (?from ?to PORT)", entry, form.pos)
+            raise _err("a channel is (?from ?to PORT)", entry, pos_of(form))
         channels.append((known(_label(entry[0], "a label", form), entry),
                          known(_label(entry[1], "a label", form), entry), parse_port(entry[2], entry)))
     return Method(name=name, params=params, precond=precond, inputs=tuple(inputs), outputs=tuple(outputs),
-                  channels=tuple(channels), body=tuple(body), pos=form.pos, label_pos=label_pos)
+                  channels=tuple(channels), body=tuple(body), pos=pos_of(form), label_pos=label_pos)
 
 
 _ACTION_FIELDS = {":name": "name", ":precond": "precond", ":results": "results", ":effects": "results",
                   ":execute": "execute", ":cost": "cost", ":duration": "duration"}
 
 
-def parse_action(form) -> ActionOp:
+def parse_action(form: tuple[Term, ...]) -> ActionOp:
     f = _fields(form, _ACTION_FIELDS, "action")
     if "name" not in f:
         raise _err("action has no :name", form)
@@ -360,16 +403,18 @@ def parse_action(form) -> ActionOp:
     execute = _as_list(f.get("execute", "-"), ":execute", form)
     if execute and isinstance(execute[0], str) and not isinstance(execute[0], Var):
         execute = (execute,)
+    goals: list[Goal] = []
     for goal in execute:
-        if not isinstance(goal, tuple) or not goal or not isinstance(goal[0], str) or isinstance(goal[0], Var):
-            raise _err("an :execute goal is (METHOD args …)", goal, form.pos)
+        if not is_goal(goal):
+            raise _err("an :execute goal is (METHOD args …)", goal, pos_of(form))
+        goals.append(plain(goal))
     cost = _number(f["cost"], ":cost", form, minimum=0) if "cost" in f else 1
     duration = _number(f["duration"], ":duration", form, minimum=0) if "duration" in f else None
     return ActionOp(name=name, params=params, precond=precond, results=parse_effects(f.get("results", "-"), form),
-                    execute=plain(tuple(execute)), cost=cost, duration=duration, pos=form.pos)
+                    execute=tuple(goals), cost=cost, duration=duration, pos=pos_of(form))
 
 
-def parse_costs(form, domain: Domain) -> None:
+def parse_costs(form: tuple[Term, ...], domain: Domain) -> None:
     f = _fields(form, {":robot": "robot", ":channel": "channel"}, "costs")
     if "robot" in f:
         domain.robot_cost = _number(f["robot"], ":robot", form, minimum=0)
@@ -384,7 +429,7 @@ _DOMAIN_FORMS = {
 }
 
 
-def add_domain_forms(domain: Domain, forms, source: str) -> None:
+def add_domain_forms(domain: Domain, forms: Iterable[Term], source: str) -> None:
     """Add the forms of one domain file to ``domain`` (files merge in order)."""
     for form in forms:
         if not isinstance(form, tuple) or not form or not isinstance(form[0], str):
@@ -406,12 +451,12 @@ def add_domain_forms(domain: Domain, forms, source: str) -> None:
             if m.name in domain.functionalities:
                 raise _err(f"{m.name} is already a functionality (at {domain.functionalities[m.name].pos}); "
                            "a name may not be both", form)
-            alts = domain.methods.setdefault(m.name, [])
-            alts.append(replace(m, alternative=len(alts)))
+            methods = domain.methods.setdefault(m.name, [])
+            methods.append(replace(m, alternative=len(methods)))
         elif kind == "action":
             a = parse_action(form)
-            alts = domain.actions.setdefault(a.name, [])
-            alts.append(replace(a, alternative=len(alts)))
+            actions = domain.actions.setdefault(a.name, [])
+            actions.append(replace(a, alternative=len(actions)))
         else:
             parse_costs(form, domain)
     domain.sources = domain.sources + (source,)
@@ -426,13 +471,14 @@ def parse_domain(text: str, source: str = "<domain>") -> Domain:
 
 # --------------------------------------------------------------------------- states
 
-def state_facts(forms, source: str) -> list:
+def state_facts(forms: Sequence[Term], source: str) -> list[Fact]:
     """The facts of one state file: ``(state FACT …)`` or a plain sequence of facts."""
+    items: Sequence[Term]
     if len(forms) == 1 and isinstance(forms[0], tuple) and forms[0] and forms[0][0] == "state":
         items = forms[0][1:]
     else:
         items = forms
-    facts = []
+    facts: list[Fact] = []
     for item in items:
         if isinstance(item, tuple) and item and item[0] == "state":
             raise _err("(state …) must be the only form of a state file", item)
@@ -440,7 +486,7 @@ def state_facts(forms, source: str) -> list:
     return facts
 
 
-def parse_fact(item, source: str = "<state>") -> Fact:
+def parse_fact(item: Term, source: str = "<state>") -> Fact:
     """One fact, from text such as ``"(light kitchen)"`` or from an item the reader returned."""
     if type(item) is str:
         item = read_one(item, source)
@@ -457,7 +503,7 @@ def parse_fact(item, source: str = "<state>") -> Fact:
     return Fact(key, value, pos)
 
 
-def _check_reserved(key: tuple, pos) -> None:
+def _check_reserved(key: Key, pos: Pos | None) -> None:
     """Shape checks for the reserved predicates of LANGUAGE.md Section 2."""
     pred, args = key[0], key[1:]
     if pred in ("robot", "peis") and len(args) != 1:
@@ -467,23 +513,24 @@ def _check_reserved(key: tuple, pos) -> None:
     if pred == "failed" and len(args) != 2:
         raise InputError("(failed R ID) takes two arguments", pos)
     if pred == "cost":
-        if len(args) not in (3, 4) or isinstance(args[2], bool) or not isinstance(args[2], (int, float)):
+        if len(args) not in (3, 4) or not _is_number(args[2]):
             raise InputError("(cost R ID VALUE [on|off]) needs a numeric VALUE", pos)
         if args[2] < 0:
             raise InputError(f"cost must not be negative, got {args[2]}", pos)
         if len(args) == 4 and args[3] not in ("on", "off"):
             raise InputError("the last argument of (cost R ID VALUE [on|off]) must be on or off", pos)
     if pred == "re":
-        if len(args) < 3 or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args[-2:]):
+        if len(args) < 3 or not (_is_number(args[-2]) and _is_number(args[-1])):
             raise InputError("(re TYPE a … AVAIL MAX) needs a type and two numbers", pos)
         avail, maximum = args[-2], args[-1]
         if avail < 0 or maximum < 0 or avail > maximum:
             raise InputError(f"resource needs 0 <= AVAIL <= MAX, got {avail} of {maximum}", pos)
 
 
-def check_state_facts(facts) -> None:
+def check_state_facts(facts: Iterable[Fact]) -> None:
     """Cross-fact checks: one cost per instance and one availability per resource."""
-    costs, resources = {}, {}
+    costs: dict[Key, Fact] = {}
+    resources: dict[Key, Fact] = {}
     for fact in facts:
         key = fact.key
         if key[0] == "cost" and fact.value == TRUE:

@@ -9,17 +9,19 @@ Lists come back as :class:`SList` (a tuple with a ``pos``) and symbols as
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
+from typing import Self
 
 from ..errors import InputError, Pos
-from .terms import Str, Var
+from .terms import Str, Term, Var
 
 
-class SList(tuple):
+class SList(tuple[Term, ...]):
     """A list read from text; compares like the tuple of its items."""
 
     pos: Pos
 
-    def __new__(cls, items, pos: Pos):
+    def __new__(cls, items: Iterable[Term], pos: Pos) -> Self:
         obj = super().__new__(cls, items)
         obj.pos = pos
         return obj
@@ -30,7 +32,7 @@ class Sym(str):
 
     pos: Pos
 
-    def __new__(cls, name: str, pos: Pos):
+    def __new__(cls, name: str, pos: Pos) -> Self:
         obj = super().__new__(cls, name)
         obj.pos = pos
         return obj
@@ -41,9 +43,10 @@ _DELIMS = set("()\";|") | set(" \t\r\n\f\v")
 _PACKAGE_PREFIX = "cl-user::"
 
 
-def pos_of(item, default: Pos | None = None) -> Pos | None:
+def pos_of(item: object, default: Pos | None = None) -> Pos | None:
     """The position an item was read at, if it remembers one."""
-    return getattr(item, "pos", default)
+    pos: Pos | None = getattr(item, "pos", default)
+    return pos
 
 
 def read_bytes(path: str) -> bytes:
@@ -59,7 +62,7 @@ def read_bytes(path: str) -> bytes:
         raise InputError(f"cannot read file: {exc.strerror}", Pos(path, 1, 1)) from None
 
 
-def read_file(path: str) -> list:
+def read_file(path: str) -> list[Term]:
     """Read every s-expression of a file; missing, binary or undecodable files are input errors."""
     data = read_bytes(path)
     if b"\x00" in data:
@@ -79,7 +82,7 @@ def _byte_pos(path: str, data: bytes, offset: int) -> Pos:
     return Pos(path, line, col)
 
 
-def read_text(text: str, source: str = "<string>", start: tuple = (1, 1)) -> list:
+def read_text(text: str, source: str = "<string>", start: tuple[int, int] = (1, 1)) -> list[Term]:
     """Read every s-expression of ``text``; ``source`` and ``start`` (line, column) place it in messages."""
     reader = _Reader(text, source, start)
     try:
@@ -88,7 +91,7 @@ def read_text(text: str, source: str = "<string>", start: tuple = (1, 1)) -> lis
         raise InputError("lists nested too deeply", reader.pos()) from None
 
 
-def read_one(text: str, source: str = "<string>", start: tuple = (1, 1)):
+def read_one(text: str, source: str = "<string>", start: tuple[int, int] = (1, 1)) -> Term:
     """Read exactly one s-expression (a goal or a task given on the command line or in a scenario)."""
     items = read_text(text, source, start)
     if len(items) != 1:
@@ -98,7 +101,7 @@ def read_one(text: str, source: str = "<string>", start: tuple = (1, 1)):
 
 
 class _Reader:
-    def __init__(self, text: str, source: str, start: tuple = (1, 1)):
+    def __init__(self, text: str, source: str, start: tuple[int, int] = (1, 1)):
         self.text = text
         self.source = source
         self.i = 0
@@ -128,8 +131,8 @@ class _Reader:
             else:
                 return
 
-    def read_all(self) -> list:
-        items = []
+    def read_all(self) -> list[Term]:
+        items: list[Term] = []
         while True:
             self.skip_space()
             if self.i >= len(self.text):
@@ -138,13 +141,13 @@ class _Reader:
                 raise InputError("unexpected ')'", self.pos())
             items.append(self.read())
 
-    def read(self):
+    def read(self) -> Term:
         self.skip_space()
         start = self.pos()
         ch = self.text[self.i]
         if ch == "(":
             self.advance()
-            items = []
+            items: list[Term] = []
             while True:
                 self.skip_space()
                 if self.i >= len(self.text):
@@ -161,7 +164,7 @@ class _Reader:
 
     def read_string(self, start: Pos) -> Str:
         self.advance()
-        chars = []
+        chars: list[str] = []
         while True:
             if self.i >= len(self.text):
                 raise InputError("unterminated string", start)
@@ -186,7 +189,7 @@ class _Reader:
             raise InputError("empty |quoted symbol|", start)
         return Sym(name, start)
 
-    def read_atom(self, start: Pos):
+    def read_atom(self, start: Pos) -> Term:
         j = self.i
         text = self.text
         while j < len(text) and text[j] not in _DELIMS:

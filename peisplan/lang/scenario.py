@@ -11,10 +11,14 @@ import os
 import re
 import tomllib
 from dataclasses import dataclass, field
+from typing import Any
 
 from ..errors import InputError, Pos
 from .files import load_domain, load_state, read_goal, read_task
+from .formulas import Formula
+from .model import Domain, State
 from .reader import read_bytes
+from .terms import Goal
 
 KNOWN_KEYS = {"name", "description", "domain", "state", "goal", "task", "world", "simulation", "events",
               "planner", "expect"}
@@ -25,15 +29,15 @@ class Scenario:
     path: str
     name: str
     description: str
-    domain_files: list
-    state_files: list
-    domain: object
-    state: object
-    goal: tuple | None
+    domain_files: list[str]
+    state_files: list[str]
+    domain: Domain
+    state: State
+    goal: Goal | None
     goal_pos: Pos | None = None
-    tasks: list = field(default_factory=list)       # formulas
-    task_texts: list = field(default_factory=list)
-    extra: dict = field(default_factory=dict)
+    tasks: list[Formula] = field(default_factory=list)
+    task_texts: list[str] = field(default_factory=list)
+    extra: dict[str, Any] = field(default_factory=dict)   # the other tables, as TOML values
 
 
 def _key_pos(path: str, text: str, key: str) -> Pos:
@@ -45,7 +49,7 @@ def _key_pos(path: str, text: str, key: str) -> Pos:
     return Pos(path, line, m.start() - (text.rfind("\n", 0, m.start()) + 1) + 1)
 
 
-def _value_start(path: str, text: str, key: str) -> tuple:
+def _value_start(path: str, text: str, key: str) -> tuple[int, int]:
     """Line and column of the first character inside a ``key = "…"`` string value."""
     m = re.search(rf"^[ \t]*{re.escape(key)}[ \t]*=[ \t]*(\"\"\"|'''|\"|')", text, re.M)
     if not m:
@@ -56,7 +60,7 @@ def _value_start(path: str, text: str, key: str) -> tuple:
     return (line, off - (text.rfind("\n", 0, off) + 1) + 1)
 
 
-def read_scenario_table(path: str) -> tuple:
+def read_scenario_table(path: str) -> tuple[dict[str, Any], str]:
     """The parsed TOML table and the raw text of a scenario file."""
     raw = read_bytes(path)
     if b"\x00" in raw:
@@ -75,7 +79,7 @@ def read_scenario_table(path: str) -> tuple:
     return table, text
 
 
-def _file_list(table, key, path, text) -> list:
+def _file_list(table: dict[str, Any], key: str, path: str, text: str) -> list[str]:
     value = table.get(key)
     if value is None:
         raise InputError(f"scenario has no '{key}' (a file or a list of files)", Pos(path, 1, 1))
@@ -91,7 +95,7 @@ def scenario_relative(scenario_path: str, name: str) -> str:
     return os.path.normpath(os.path.join(os.path.dirname(scenario_path), name))
 
 
-def load_scenario(path: str) -> Scenario:
+def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     """Read a scenario and the domain and state files it names."""
     path = str(path)
     table, text = read_scenario_table(path)
