@@ -98,3 +98,19 @@ def test_alternatives_must_share_ports():
 def test_label_must_be_in_body():
     with pytest.raises(InputError, match="not in the :body"):
         peisplan.parse_domain("(method :name (m ?r) :out ((?z ((x ?r) d))) :body ((?a (s ?r ?i))))")
+
+
+def test_files_named_as_str_path_or_bytes(tmp_path):
+    """load_domain/load_state take a name as str, os.PathLike or bytes, alone or in a list."""
+    import os
+    import pathlib
+
+    dom = os.path.join(os.path.dirname(__file__), "data", "door.dom")
+    state = os.path.join(os.path.dirname(__file__), "data", "door.state")
+    expected = sorted(peisplan.load_domain(dom).functionalities)
+    for name in (pathlib.Path(dom), os.fsencode(dom), [os.fsencode(dom)], (pathlib.Path(dom),)):
+        assert sorted(peisplan.load_domain(name).functionalities) == expected
+    facts = [str(f) for f in peisplan.load_state(state).facts]
+    assert [str(f) for f in peisplan.load_state(os.fsencode(state)).facts] == facts
+    with pytest.raises(InputError, match=r"missing\.dom:1:1: no such file"):
+        peisplan.load_domain(os.fsencode(str(tmp_path / "missing.dom")))

@@ -16,14 +16,15 @@ from .parser import add_domain_forms, check_state_facts, parse_formula, parse_te
 from .reader import read_file, read_one
 from .terms import Goal, is_goal, plain
 
-Paths: TypeAlias = str | os.PathLike[str] | Iterable[str | os.PathLike[str]]
+PathName: TypeAlias = str | bytes | os.PathLike[str] | os.PathLike[bytes]
+Paths: TypeAlias = PathName | Iterable[PathName]
 """One file name, or several in order."""
 
 
 def _paths(paths: Paths) -> list[str]:
     if isinstance(paths, (str, bytes, os.PathLike)):
-        return [str(paths)]
-    return [str(p) for p in paths]
+        return [os.fsdecode(paths)]
+    return [os.fsdecode(p) for p in paths]
 
 
 def load_domain(paths: Paths, *, check: bool = True) -> Domain:
