@@ -1,7 +1,7 @@
 """``peisplan verify`` and ``peisplan check``: adapters around the runner and the checker.
 
-Only click is imported at module level, so attaching these commands costs the
-other commands nothing; hypothesis is loaded when ``verify`` runs.
+Only click is imported at module level; hypothesis is loaded when ``verify`` runs. The main
+group loads this module only when one of the two commands runs (``peisplan.cli.app``).
 """
 from __future__ import annotations
 
@@ -148,12 +148,3 @@ def check(config, domain_files, state_files, require_terminating, fmt):
                     click.echo(f"  {v}")
     if bad:
         sys.exit(1)
-
-
-COMMANDS = (verify, check)
-
-
-def attach(group) -> None:
-    """Add ``verify`` and ``check`` to a click group (the main ``peisplan`` command)."""
-    for command in COMMANDS:
-        group.add_command(command)
