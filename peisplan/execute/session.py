@@ -1,6 +1,6 @@
 """One execution's running parts: the world, the fabric, the devices, the deployment and the clock.
 
-:meth:`Session.run` steps the world — the world, the scenario's events, every deployed
+:meth:`Session.run` steps everything — the world, the scenario's events, every deployed
 functionality that is due — until a functionality signals done or failed; in a discrete-event
 world (``WorldKind.discrete_event``) the clock jumps straight to the next tick at which an instance
 or an event is due. :meth:`Session.acquire` is state acquisition (Sections 4.9.1, 5.5.1): what the
