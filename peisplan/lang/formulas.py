@@ -20,13 +20,14 @@ state-fact order; :func:`precondition_bindings` does the same for a precondition
 """
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from functools import lru_cache
 from itertools import product
-from typing import Any, ClassVar, Generic, Self, TypeAlias, TypeVar, cast
+from typing import Any, ClassVar, Generic, Protocol, Self, TypeAlias, TypeVar, cast
 
-from .model import FALSE_VALUES, TRUE, BindingGroup, State
-from .terms import Compound, Key, Substitution, Term, Var, is_ground, match, subst, variables
+from ..errors import Pos
+from .terms import FALSE_VALUES, TRUE, Compound, Key, Substitution, Term, Var, is_ground, match, subst, variables
 
 # --------------------------------------------------------------------------- node types
 
@@ -186,6 +187,17 @@ FALSE_F = _False("false")
 
 NODE_TYPES: tuple[type[Formula], ...] = (Lit, Eq, Not, And, Or, Exists, Forall, _True, _False)
 _BY_TAG: dict[str, Callable[..., Formula]] = {cls.tag: cls for cls in NODE_TYPES}
+
+
+@dataclass(frozen=True)
+class BindingGroup:
+    """``((?v …) GEN [TEST])``: GEN binds the listed variables, TEST filters (LANGUAGE.md 4)."""
+
+    variables: tuple[Var, ...]
+    gen: Lit
+    test: Formula | None
+    pos: Pos | None = None
+
 
 PreconditionElement: TypeAlias = BindingGroup | Formula
 """An element of a precondition list: a binding group, or a formula (a bare literal generates)."""
@@ -377,6 +389,29 @@ def term_formula(term: Term) -> Formula:
     return Lit(term, TRUE)
 
 
+class StateView(Protocol):
+    """What evaluation reads of a state (:class:`peisplan.lang.model.State` is one)."""
+
+    def value(self, key: Key) -> Term | None: ...
+
+    def candidates(self, key: Key) -> Sequence[Fact]: ...
+
+    @property
+    def universe(self) -> list[Term]: ...
+
+    def in_universe(self, term: Term) -> bool: ...
+
+
+class Fact(Protocol):
+    """A state fact as evaluation reads it: the state variable and its value."""
+
+    @property
+    def key(self) -> Key: ...
+
+    @property
+    def value(self) -> Term: ...
+
+
 # --------------------------------------------------------------------------- precondition lists
 
 
@@ -407,7 +442,7 @@ def precondition_vars(precond: Precondition, bound: Iterable[Var] = frozenset())
 # --------------------------------------------------------------------------- meaning in a state
 
 
-def _value(x: Term, sigma: Substitution, state: State) -> Term | None:
+def _value(x: Term, sigma: Substitution, state: StateView) -> Term | None:
     """The value an ``=`` operand stands for: a variable's binding, a state variable's value, or itself."""
     x = subst(x, sigma)
     if isinstance(x, tuple):
@@ -415,14 +450,14 @@ def _value(x: Term, sigma: Substitution, state: State) -> Term | None:
     return x
 
 
-def _lit_holds(key: Key, value: Term, state: State) -> bool:
+def _lit_holds(key: Key, value: Term, state: StateView) -> bool:
     actual = state.value(key)
     if value in FALSE_VALUES:
         return actual is None or actual in FALSE_VALUES
     return actual == value
 
 
-def _enumerate(vs: Iterable[Var], sigma: Substitution, state: State) -> Iterator[Substitution]:
+def _enumerate(vs: Iterable[Var], sigma: Substitution, state: StateView) -> Iterator[Substitution]:
     """Every assignment of ``vs`` over the state's universe (for negation and equality)."""
     vs = sorted(vs, key=lambda v: v.name)
     for combo in product(state.universe, repeat=len(vs)):
@@ -434,7 +469,7 @@ def _enumerate(vs: Iterable[Var], sigma: Substitution, state: State) -> Iterator
 class _Solver(FormulaVisitor[Iterator[Substitution]]):
     """``visit(f, sigma, state)`` yields each extension of ``sigma`` that makes ``f`` true."""
 
-    def lit(self, f: Lit, sigma: Substitution, state: State) -> Iterator[Substitution]:
+    def lit(self, f: Lit, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
         key = subst(f[1], sigma)
         value = subst(f[2], sigma)
         if is_ground(key) and is_ground(value):
@@ -448,27 +483,27 @@ class _Solver(FormulaVisitor[Iterator[Substitution]]):
                 if s is not None:
                     yield s
 
-    def true(self, f: Constant, sigma: Substitution, state: State) -> Iterator[Substitution]:
+    def true(self, f: Constant, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
         yield sigma
 
-    def false(self, f: Constant, sigma: Substitution, state: State) -> Iterator[Substitution]:
+    def false(self, f: Constant, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
         return iter(())
 
-    def and_(self, f: And, sigma: Substitution, state: State) -> Iterator[Substitution]:
+    def and_(self, f: And, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
         return self._all(f[1], 0, sigma, state)
 
-    def _all(self, fs: tuple[Formula, ...], i: int, sigma: Substitution, state: State) -> Iterator[Substitution]:
+    def _all(self, fs: tuple[Formula, ...], i: int, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
         if i == len(fs):
             yield sigma
             return
         for s in self.visit(fs[i], sigma, state):
             yield from self._all(fs, i + 1, s, state)
 
-    def or_(self, f: Or, sigma: Substitution, state: State) -> Iterator[Substitution]:
+    def or_(self, f: Or, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
         for g in f[1]:
             yield from self.visit(g, sigma, state)
 
-    def not_(self, f: Not, sigma: Substitution, state: State) -> Iterator[Substitution]:
+    def not_(self, f: Not, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
         unbound = {v for v in free_vars(f[1]) if v not in sigma}
         if not unbound:
             if not holds(f[1], sigma, state):
@@ -478,7 +513,7 @@ class _Solver(FormulaVisitor[Iterator[Substitution]]):
             if not holds(f[1], s, state):
                 yield s
 
-    def eq(self, f: Eq, sigma: Substitution, state: State) -> Iterator[Substitution]:
+    def eq(self, f: Eq, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
         x, y = subst(f[1], sigma), subst(f[2], sigma)
         # binding a variable by equality: quantified variables range over the state's terms only
         if isinstance(x, Var) and not isinstance(y, Var) and is_ground(y):
@@ -498,13 +533,13 @@ class _Solver(FormulaVisitor[Iterator[Substitution]]):
             if a is not None and a == b:
                 yield s
 
-    def exists(self, f: Exists, sigma: Substitution, state: State) -> Iterator[Substitution]:
+    def exists(self, f: Exists, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
         inner = {k: v for k, v in sigma.items() if k not in f[1]}
         for _ in self.visit(f[2], inner, state):
             yield sigma
             return
 
-    def forall(self, f: Forall, sigma: Substitution, state: State) -> Iterator[Substitution]:
+    def forall(self, f: Forall, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
         inner = {k: v for k, v in sigma.items() if k not in f[1]}
         if not holds(Not(f[2]), inner, state):
             yield sigma
@@ -513,18 +548,18 @@ class _Solver(FormulaVisitor[Iterator[Substitution]]):
 _SOLVE = _Solver()._table
 
 
-def solve(f: Formula, sigma: Substitution, state: State) -> Iterator[Substitution]:
+def solve(f: Formula, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
     """Yield each extension of ``sigma`` that makes ``f`` true in ``state``, in state-fact order."""
     return _SOLVE[type(f)](f, sigma, state)
 
 
-def holds(f: Formula, sigma: Substitution, state: State) -> bool:
+def holds(f: Formula, sigma: Substitution, state: StateView) -> bool:
     for _ in solve(f, sigma, state):
         return True
     return False
 
 
-def precondition_bindings(precond: Precondition, sigma: Substitution, state: State) -> Iterator[Substitution]:
+def precondition_bindings(precond: Precondition, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
     """Yield every substitution satisfying a precondition list, left to right (LANGUAGE.md 4).
 
     The elements are read as :func:`precondition_steps` reads them (inlined: this is the hot path).
@@ -532,7 +567,7 @@ def precondition_bindings(precond: Precondition, sigma: Substitution, state: Sta
     return _bind(precond, 0, sigma, state)
 
 
-def _bind(precond: Precondition, i: int, sigma: Substitution, state: State) -> Iterator[Substitution]:
+def _bind(precond: Precondition, i: int, sigma: Substitution, state: StateView) -> Iterator[Substitution]:
     if i == len(precond):
         yield sigma
         return

@@ -8,16 +8,14 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, TypeAlias
+from typing import TypeAlias
 
 from ..errors import InputError, Pos
+from .formulas import BindingGroup as BindingGroup  # re-exported: operators hold them
+from .formulas import Precondition
+from .terms import FALSE_VALUES as FALSE_VALUES
+from .terms import TRUE as TRUE
 from .terms import Compound, Goal, Key, Term, Var, atoms, is_ground, term_str
-
-if TYPE_CHECKING:
-    from .formulas import Formula, Lit, Precondition
-
-TRUE = "t"
-FALSE_VALUES = ("f", "nil")
 
 Effect: TypeAlias = tuple[Key, Term]
 """An effect: the state variable and the value it gets (``"f"`` for a negated one)."""
@@ -30,16 +28,6 @@ Label: TypeAlias = Var | str
 
 Number: TypeAlias = int | float
 """A cost, a duration or a resource count."""
-
-
-@dataclass(frozen=True)
-class BindingGroup:
-    """``((?v …) GEN [TEST])``: GEN binds the listed variables, TEST filters."""
-
-    variables: tuple[Var, ...]
-    gen: Lit
-    test: Formula | None
-    pos: Pos | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -14,6 +14,13 @@ if TYPE_CHECKING:
     from ..errors import Pos
 
 
+TRUE = "t"
+"""The value of a boolean state variable that holds (``(P a)`` is ``(P a = t)``)."""
+
+FALSE_VALUES = ("f", "nil")
+"""Values that make a boolean state variable false (absent is false too)."""
+
+
 class Var:
     """A ``?variable``; equal to another variable of the same name."""
 
