@@ -121,27 +121,34 @@ def cli():
 @click.option("--goal", help="Configuration goal, e.g. '(do-cross-door pippi door1)'.")
 @click.option("--top", type=click.IntRange(min=1), help="The K cheapest configurations, in cost order.")
 @click.option("--all", "all_", is_flag=True, help="Every admissible configuration, in cost order.")
-@click.option("--max-functionalities", type=click.IntRange(min=1), help="Bound on functionalities per configuration.")
+@click.option("--max-functionalities", type=click.IntRange(min=1),
+              help="Bound on functionalities per configuration (default: none).")
 @click.option("--format", "fmt", type=click.Choice(["json", "text", "dot"]), default="json", show_default=True)
 @click.option("--out", type=click.Path(), help="Write the output to FILE instead of stdout.")
 @click.option("--task", "tasks", multiple=True, help="Task formula (Chapter 5), e.g. '(object-smelled fridge)'.")
 @click.option("--mode", type=RegisteredChoice(_modes),
               help="Coupling of action and configuration planning (Section 5.3; default loose).")
-@click.option("--configs-per-action", metavar="R|all", help="Configurations generated per action (default 3).")
-@click.option("--max-length", type=click.IntRange(min=0), help="Bound on actions per plan (default 12).")
+@click.option("--configs-per-action", metavar="R|all", help="Configurations generated per action (default: three at "
+              "first, as in the thesis's experiments, more when the plan needs them).")
+@click.option("--max-length", type=click.IntRange(min=0), help="Bound on actions per plan (default: none; the search "
+              "is bounded by --timeout and --max-nodes).")
 @click.option("--iterative-deepening", is_flag=True, help="When the loop gives up, deepen over plan length and "
               "configuration size (Theorem 5.8).")
-@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), help="Seconds (default 60).")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True),
+              help="Seconds planning may take, all its searches together (default 60).")
+@click.option("--max-nodes", type=click.IntRange(min=1), help="Search nodes planning may generate, all its searches "
+              "together (default 1000000; bounds memory).")
 @click.option("--parallel", is_flag=True, help="Also merge the plan into a parallel schedule (Chapter 6).")
 @click.option("--heuristic", type=RegisteredChoice(_heuristics),
               help="Heuristic of the action planner, by registered name (default hmax).")
 def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out, tasks, mode,
-         configs_per_action, max_length, iterative_deepening, timeout, parallel, heuristic):
+         configs_per_action, max_length, iterative_deepening, timeout, max_nodes, parallel, heuristic):
     """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
     (Chapter 5)."""
     from ..lang.files import read_goal
     from ..lang.lint import is_recursive
     from ..lang.terms import term_str
+    from ..planning.budget import DEFAULT_MAX_NODES, DEFAULT_TIMEOUT, Budget, BudgetExceeded, PlanningTimeout
     from ..planning.config_planner import SearchStats, plan_configurations
     from .render import configuration_dot, configuration_text, configuration_to_json, dumps
 
@@ -151,8 +158,8 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
         raise InputError("--goal and --task exclude each other")
     sc, domain, state = _problem(scenario, domain_files, state_files)
     task_options = {"mode": mode, "configs_per_action": configs_per_action, "max_length": max_length,
-                    "iterative_deepening": iterative_deepening or None, "timeout": timeout,
-                    "parallel": parallel or None, "heuristic": heuristic}
+                    "iterative_deepening": iterative_deepening or None, "parallel": parallel or None,
+                    "heuristic": heuristic}
     if wants_task(sc, goal, tasks):
         from . import task as task_cli
 
@@ -161,7 +168,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
         task_options["iterative_deepening"] = bool(iterative_deepening)
         task_options["parallel"] = parallel
         return task_cli.run_task(sc, domain, state, tasks, max_functionalities=max_functionalities, fmt=fmt,
-                                 emit=_emit, out=out, **task_options)
+                                 emit=_emit, out=out, timeout=timeout, max_nodes=max_nodes, **task_options)
     given = [k for k, v in task_options.items() if v is not None]
     if given:
         raise InputError(f"--{given[0].replace('_', '-')} applies to --task, not to a configuration goal")
@@ -173,23 +180,40 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     if limit is None and max_functionalities is None and is_recursive(domain):
         raise InputError("the domain's methods recurse: --all needs --max-functionalities N")
     stats = SearchStats()
-    configs = plan_configurations(domain, state, goal_term, top=limit, max_functionalities=max_functionalities,
-                                  stats=stats)
+    budget = Budget(timeout or DEFAULT_TIMEOUT, max_nodes or DEFAULT_MAX_NODES)
+    budget.doing = f"searching configurations for {term_str(goal_term)}"
+    stopped = None
+    try:
+        configs = plan_configurations(domain, state, goal_term, top=limit, max_functionalities=max_functionalities,
+                                      stats=stats, budget=budget)
+    except BudgetExceeded as exc:
+        configs, stopped = list(exc.found), exc
     result = {"goal": term_str(goal_term), "configurations": [configuration_to_json(c) for c in configs],
               "stats": {k: v for k, v in stats.as_dict().items() if k != "reason"}}
-    if not configs:
+    result["stats"]["nodes"] = budget.nodes
+    cut = [{"name": "max_functionalities", "value": max_functionalities}] if (
+        stats.pruned_functionalities and max_functionalities is not None) else []
+    if stopped is not None:
+        found = f"; the {len(configs)} cheapest found so far are listed" if configs else ""
+        result["status"] = "timeout" if isinstance(stopped, PlanningTimeout) else "bound_exhausted"
+        result["reason"] = f"{stopped} ({stats.expanded} partial configurations expanded){found}"
+        result["limits"] = [{"name": stopped.limit, "value": stopped.value}] + cut
+    elif not configs:
+        result["status"] = "bound_exhausted" if cut else "no_configuration"
         result["reason"] = f"no admissible configuration for {term_str(goal_term)}: {stats.reason}"
+        if cut:
+            result["limits"] = cut
     if fmt == "json":
         _emit(dumps(result), out)
     elif fmt == "text":
         lines = [f"goal {term_str(goal_term)}: {len(configs)} configuration(s)"]
         lines += [configuration_text(c, i + 1) for i, c in enumerate(configs)]
-        if not configs:
+        if "reason" in result:
             lines.append(result["reason"])
         _emit("\n".join(lines) + "\n", out)
     else:
         _emit("".join(configuration_dot(c, f"configuration {i + 1}") for i, c in enumerate(configs)), out)
-    if not configs:
+    if "reason" in result:
         raise UnsolvableError(result["reason"])
 
 

@@ -8,13 +8,22 @@ JSON (keys fixed by the configuration-plan issue; extra keys added)::
      "steps": [{"action", "configuration": CONFIG | null, "alternatives": [CONFIG…],
                 "state": [facts before the step]}],
      "cost", "configuration_cost", "failures": [{"action", "position", "plan", "reason", "kind"}],
-     "stats": {"action_plans", "configurations_generated", "seconds", …},
+     "stats": {"action_plans", "configurations_generated", "seconds", "nodes", "deepest_length", …},
      "status",
-     "reason"}                                   # only when there is no configuration plan
+     "reason",                                   # only when there is no configuration plan
+     "limits": [{"name", "value"}]}              # only then: the bounds that cut the search
 
 ``status`` is one of :class:`peisplan.planning.results.Status` (``optimal``, ``unsolvable``,
 ``bound_exhausted``, ``no_configuration``, ``timeout`` …), a failure's ``kind`` one of
-:class:`peisplan.planning.results.FailureKind`; ``reason`` is the text for people.
+:class:`peisplan.planning.results.FailureKind`; ``reason`` is the text for people. ``limits``
+names the bounds that cut a failed search, the one that stopped it first: ``timeout`` and
+``max_nodes`` (the budget: status ``timeout`` or ``bound_exhausted``), ``max_length``,
+``configs_per_action``, ``max_functionalities`` (each the flag of that name). ``stats.nodes`` is
+what ``--max-nodes`` counts, ``stats.deepest_length`` the most actions of a state the action
+planner searched.
+
+One budget (``--timeout`` seconds, ``--max-nodes`` nodes; :mod:`peisplan.planning.budget`) bounds
+the whole command: every task of several, and the merge into a parallel schedule.
 
 ``cost`` is the action plan's cost (the sum of the actions' ``:cost``), ``configuration_cost`` the
 sum of the chosen configurations' costs. ``state`` is the state the step's configuration was
@@ -31,20 +40,23 @@ from ..lang.formulas import conjunction, formula_term
 from ..lang.terms import term_str
 from ..planning.action_planner import DEFAULT_MAX_LENGTH
 from ..planning.actions import advance
-from ..planning.config_plans import DEFAULT_CONFIGS_PER_ACTION, MODES, Mode, plan_task
+from ..planning.budget import DEFAULT_MAX_NODES, Budget, BudgetExceeded, PlanningTimeout
+from ..planning.budget import DEFAULT_TIMEOUT as _DEFAULT_TIMEOUT
+from ..planning.config_plans import AS_NEEDED, MODES, Mode, plan_task
 from ..planning.heuristics import DEFAULT_HEURISTIC
 from ..planning.parallel import DEFAULT_MAX_ALTERNATIVES, actions_from_steps
 from ..planning.results import Status
 from ..planning.schedule import merged_schedule
 from .render import _num, configuration_dot, configuration_to_json, dumps, gantt_text, schedule_to_json
 
-DEFAULT_TIMEOUT = 60.0
+DEFAULT_TIMEOUT = _DEFAULT_TIMEOUT
 
 
 def parse_configs_per_action(value):
-    """``r``: a positive integer, or ``all`` (every configuration, bounded by --max-functionalities)."""
+    """``r``: a positive integer, or ``all`` (every configuration, bounded by --max-functionalities);
+    not given: as many as the plan needs (:data:`peisplan.planning.config_plans.AS_NEEDED`)."""
     if value is None:
-        return DEFAULT_CONFIGS_PER_ACTION
+        return AS_NEEDED
     text = str(value).strip().lower()
     if text == "all":
         return None
@@ -66,7 +78,7 @@ def read_tasks(sc, tasks) -> list:
 
 def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, max_length=None,
              max_functionalities=None, iterative_deepening=False, timeout=None, parallel=False, heuristic=None,
-             fmt="json", emit, out=None) -> None:
+             fmt="json", emit, out=None, max_nodes=None) -> None:
     """Plan the task(s) and print the result; raise :class:`UnsolvableError` when there is no plan.
 
     Several tasks are planned one after the other, each from the state the previous plans reach,
@@ -90,11 +102,15 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     limit = DEFAULT_TIMEOUT if timeout is None else timeout
     if not (isinstance(limit, (int, float)) and limit > 0 and math.isfinite(limit)):
         raise InputError(f"--timeout must be a positive number of seconds, got {timeout!r}")
+    nodes = DEFAULT_MAX_NODES if max_nodes is None else max_nodes
+    if not (isinstance(nodes, int) and nodes >= 1):
+        raise InputError(f"--max-nodes must be a positive integer, got {max_nodes!r}")
+    budget = Budget(limit, nodes)
     results, current = [], state
     for task, _ in found:
         result = plan_task(domain, current, task, mode=mode, configs_per_action=r, max_length=m,
                            max_functionalities=max_functionalities, iterative_deepening=iterative_deepening,
-                           timeout=limit, heuristic=heuristic or DEFAULT_HEURISTIC)
+                           heuristic=heuristic or DEFAULT_HEURISTIC, budget=budget)
         results.append(result)
         if not result.ok:
             break
@@ -107,11 +123,21 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     if parallel and ok:
         steps = [step for res in results for step in res.steps]
         goal = conjunction(t for t, _ in found)
-        schedule = merged_schedule(actions_from_steps(steps), state, task=goal,
-                                   max_alternatives=r or DEFAULT_MAX_ALTERNATIVES)
-        output["schedule"] = schedule_to_json(schedule)
-        text += gantt_text(schedule) + "\n"
-        if not schedule.complete or schedule.task_reached is False:
+        budget.doing = "merging the plan into a parallel schedule"
+        try:
+            schedule = merged_schedule(actions_from_steps(steps), state, task=goal,
+                                       max_alternatives=r if isinstance(r, int) else DEFAULT_MAX_ALTERNATIVES,
+                                       limits=budget)
+        except BudgetExceeded as exc:
+            schedule, ok, reason = None, False, str(exc)
+            status = Status.TIMEOUT if isinstance(exc, PlanningTimeout) else Status.BOUND_EXHAUSTED
+            output["status"], output["reason"] = status.value, reason
+            output["limits"] = [{"name": exc.limit, "value": exc.value}]
+            text += reason + "\n"
+        if schedule is not None:
+            output["schedule"] = schedule_to_json(schedule)
+            text += gantt_text(schedule) + "\n"
+        if schedule is not None and (not schedule.complete or schedule.task_reached is False):
             ok, reason = False, f"the merged schedule does not finish: {schedule.reason}"
             output["status"], output["reason"] = Status.SCHEDULE_INCOMPLETE.value, reason
     if fmt == "json":
@@ -127,7 +153,7 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
 def _several_to_json(results, mode) -> dict:
     """Several tasks: the concatenated plan at the top (same keys as one task), each task's own in ``tasks``."""
     parts = [result_to_json(res) for res in results]
-    stats = {"action_plans": 0, "configurations_generated": 0, "seconds": 0.0}
+    stats = {"action_plans": 0, "configurations_generated": 0, "seconds": 0.0, "nodes": 0}
     for p in parts:
         for k in stats:
             stats[k] += p["stats"][k]
@@ -146,6 +172,7 @@ def _several_to_json(results, mode) -> dict:
     if failed:
         out["steps"] = []
         out["reason"] = failed[0]["reason"]
+        out["limits"] = failed[0]["limits"]
     return out
 
 
@@ -185,6 +212,8 @@ def result_to_json(result) -> dict:
         "states_expanded": st.planner.get("expanded", 0),
         "states": st.planner.get("states", 0),
         "removed_edges": st.planner.get("removed_edges", 0),
+        "nodes": st.nodes,
+        "deepest_length": st.planner.get("deepest", 0),
     }
     if st.deepening is not None:
         stats["iterative_deepening"] = st.deepening
@@ -202,6 +231,7 @@ def result_to_json(result) -> dict:
     }
     if not result.ok:
         out["reason"] = result.reason
+        out["limits"] = [limit.as_dict() for limit in result.limits]
     return out
 
 

@@ -97,14 +97,26 @@ def _runner(fabric: str, spawn: bool, connect, listen):
 @click.option("--connect", multiple=True, metavar="ENDPOINT",
               help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).")
 @click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
-def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen):
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True),
+              help="Seconds each planning call (plan, re-plan, re-configuration) may take (default 60).")
+@click.option("--max-nodes", type=click.IntRange(min=1),
+              help="Search nodes each planning call may generate (default 1000000).")
+def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen, timeout,
+                    max_nodes):
     """Execute a scenario in the simulated PEIS-Home: acquire, plan, deploy, monitor, re-configure, re-plan."""
+    import dataclasses
+
     from ..trace.errors import TraceError
+    from .planning import PlanningLimits
     from .run import default_trace_path, execute
     from .scenario import load_execution
 
     run = _runner(fabric, spawn, connect, listen)
     execution = load_execution(scenario)
+    defaults = PlanningLimits()
+    execution = dataclasses.replace(execution, planning=PlanningLimits(
+        timeout=defaults.timeout if timeout is None else timeout,
+        max_nodes=defaults.max_nodes if max_nodes is None else max_nodes))
     trace = trace_path or default_trace_path(execution.name)
     progress = Progress()
     try:

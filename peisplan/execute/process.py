@@ -24,6 +24,7 @@ from ..lang.formulas import conjunction, holds
 from ..lang.terms import term_str
 from ..planning import schedule as sched
 from ..planning.actions import advance
+from ..planning.budget import BudgetExceeded
 from ..planning.config_plans import generate_configuration_plan
 from ..planning.merge import MergeFailure, admissibility_reason, dependent_actions, mark, merge
 from ..planning.merge import reduce as reduce_merged
@@ -33,6 +34,7 @@ from .deploy import instance_label
 from .planning import (
     ExcludingGenerator,
     Exclusions,
+    PlanningLimits,
     configurations_for,
     continuing_configurations,
     goal_configurations,
@@ -82,6 +84,7 @@ class TopLevel:
         self.s = session
         self.parallel = parallel
         self.domain = session.execution.scenario.domain
+        self.limits = getattr(session.execution, "planning", None) or PlanningLimits()
         self.exclusions = Exclusions()
         self.intervals: list = []
         self._open: dict[str, dict] = {}
@@ -173,7 +176,7 @@ class TopLevel:
                     done = self.goal(obj) if kind == "goal" else (self.task_parallel(obj) if self.parallel
                                                                    else self.task_sequential(obj))
                     self.task_end("success", done, **{kind: text})
-                except TaskFailed as exc:
+                except (TaskFailed, BudgetExceeded) as exc:     # a planning call over its limits fails the task
                     outcome, reason = "failure", str(exc)
                     self._abandon(reason)
                     self.task_end("failure", reason, **{kind: text})
@@ -204,7 +207,7 @@ class TopLevel:
     def goal(self, goal) -> str:
         text = term_str(goal)
         state = self.acquire()
-        configs = goal_configurations(self.domain, goal, state, self.exclusions)
+        configs = goal_configurations(self.domain, goal, state, self.exclusions, self.limits)
         self.event("plan", goal=text, actions=[text], configurations=len(configs),
                    cost=configs[0].cost if configs else None)
         if not configs:
@@ -225,7 +228,7 @@ class TopLevel:
                 return f"{text} done"
             if failures:
                 state = self.failure_state(failures)
-                configs = goal_configurations(self.domain, goal, state, self.exclusions)
+                configs = goal_configurations(self.domain, goal, state, self.exclusions, self.limits)
                 why = "; ".join(f"{s.device}/{s.fid} failed: {s.reason}" for s in failures)
                 if not configs or self._reconfigured.get(text, 0) >= MAX_RECONFIGURATIONS:
                     self.action_end(text, "failed", why)
@@ -238,7 +241,7 @@ class TopLevel:
     # -- Chapter 5: a configuration plan, one action at a time ----------------------------
 
     def plan(self, task, state, *, replanning: str | None = None):
-        result = plan_task(self.domain, state, task, self.exclusions)
+        result = plan_task(self.domain, state, task, self.exclusions, limits=self.limits)
         actions = [term_str(s.action.head) for s in result.steps]
         if replanning is not None:
             self.event("replan", reason=replanning, actions=actions)
@@ -269,7 +272,7 @@ class TopLevel:
         for alt in step.alternatives:
             if inadmissible(alt, key, excluded) is None:
                 return alt, why
-        configs, reason = configurations_for(self.domain, step.action, state, self.exclusions)
+        configs, reason = configurations_for(self.domain, step.action, state, self.exclusions, self.limits)
         if configs:
             return configs[0], why
         return None, f"no configuration for {key}: {why}" + (f" ({reason})" if reason else "")
@@ -296,7 +299,7 @@ class TopLevel:
             if config is not step.configuration:
                 self.reconfigure(key, why, step.configuration.functionalities, config.functionalities)
                 if frozenset(config.postconditions) != frozenset(step.configuration.postconditions):
-                    generate = ExcludingGenerator(self.domain, self.exclusions)
+                    generate = ExcludingGenerator(self.domain, self.exclusions, budget=self.limits.budget())
                     rest, _failure = generate_configuration_plan([s.action for s in steps[i + 1:]],
                                                                  advance(state, config.postconditions), task, generate)
                     if rest is None:
@@ -352,7 +355,7 @@ class TopLevel:
             c = without_start_conditions(c)
             if inadmissible(c, key, excluded) is None:
                 return c
-        configs = continuing_configurations(self.domain, action, state, self.exclusions)
+        configs = continuing_configurations(self.domain, action, state, self.exclusions, self.limits)
         return configs[0] if configs else None
 
     # -- Chapter 6: merged configurations --------------------------------------------------
@@ -410,7 +413,7 @@ class TopLevel:
         self._grounds = grounds
 
         def configure(action, s):
-            return configurations_for(self.domain, grounds[action.key], s, self.exclusions)[0]
+            return configurations_for(self.domain, grounds[action.key], s, self.exclusions, self.limits)[0]
 
         options = sched.Options(task=task, configure=configure)
         return sched.initial(actions, state), options
@@ -480,7 +483,7 @@ class TopLevel:
                 lost.append(k)
                 continue
             candidates = [without_start_conditions(c) for c in a.configurations] + \
-                continuing_configurations(self.domain, self._grounds[k], state, self.exclusions)
+                continuing_configurations(self.domain, self._grounds[k], state, self.exclusions, self.limits)
             for c in candidates:
                 m = mark(c, k, results=a.results)
                 if admissibility_reason(m, excluded) is not None:

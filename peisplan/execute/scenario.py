@@ -10,7 +10,7 @@ path, e.g. ``world.robots.pippi.pose``). ``[simulation]`` takes, besides the sim
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..errors import InputError, Pos
 from ..lang.files import load_state
@@ -18,6 +18,7 @@ from ..lang.parser import parse_state
 from ..lang.scenario import Scenario, load_scenario, read_scenario_table, scenario_relative
 from ..sim import WorldSpecError, load_world_spec, parse_simulation
 from .events import event_pos, parse_events
+from .planning import PlanningLimits
 
 STATIC_KEYS = ("static", "facts")
 
@@ -34,6 +35,7 @@ class Execution:
     static: object              # State: facts the world does not report (merged under the acquired ones)
     events: list                # ScenarioEvent
     text: str
+    planning: PlanningLimits = field(default_factory=PlanningLimits)   # each planning call's limits (--timeout …)
 
     @property
     def name(self) -> str:

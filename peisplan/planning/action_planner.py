@@ -11,8 +11,10 @@ Search
 A* from the initial state with an admissible, consistent heuristic (h_max by default), so the first
 plan returned is a cheapest one by the actions' ``:cost`` (default 1). Ties between nodes of equal
 ``f = g + h`` go to the smaller ``h`` (the deeper node), then to generation order; successors are
-generated in domain-file order of the action operators, then binding order. The search is
-complete up to a bound on plan length (``max_length``): a state reached again is expanded again
+generated in domain-file order of the action operators, then binding order. By default there
+is no bound on plan length: the search is complete over the (finite) reachable states and ends
+when a plan is found, when no state is left, or when the run's :class:`~peisplan.planning.budget.Budget`
+(time, nodes) is spent. With a bound (``max_length``), a state reached again is expanded again
 only if it is reached with fewer actions than before (with non-unit costs a costlier but shorter
 path can be the only one inside the bound), so every plan within the bound is found.
 
@@ -39,10 +41,12 @@ from typing import Any, Protocol
 from ..errors import InputError
 from ..lang.model import Domain, State
 from .actions import GroundAction, Successors, TransitionGraph
+from .budget import Budget
 from .heuristics import DEFAULT_HEURISTIC, make_heuristic
-from .search import INF, Deadline, Found, astar
+from .search import INF, Found, astar
 
-DEFAULT_MAX_LENGTH = 12
+#: No bound on plan length unless one is given: the run's budget bounds the search (issue 20).
+DEFAULT_MAX_LENGTH = None
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,7 @@ class PlannerStats:
     states: int = 0                   # states in the transition graph
     removed_edges: int = 0            # one per edge removed, one per state pattern removed
     heuristic_evaluations: int = 0
+    deepest: int = 0                  # the most actions of a state taken from the queue, over all searches
 
     def as_dict(self) -> dict[str, int]:
         return dict(self.__dict__)
@@ -81,9 +86,13 @@ class ActionPlannerProtocol(Protocol):
     A planner is built by a factory called as
     ``factory(domain, state, task, *, max_length, heuristic, deadline)`` (:class:`ActionPlanner`
     itself is one): ``state`` is the initial state, ``task`` a formula, ``max_length`` the bound on
-    plan length, ``heuristic`` a registered heuristic name (a planner may ignore it), ``deadline`` a
-    ``time.monotonic()`` time or None, after which :meth:`plan` should raise
-    :class:`peisplan.planning.search.PlanningTimeout`. Then, any number of times:
+    plan length (None: no bound), ``heuristic`` a registered heuristic name (a planner may ignore
+    it), ``deadline`` the run's :class:`peisplan.planning.budget.Budget` (time and nodes, shared with
+    configuration planning; its ``at`` is the ``time.monotonic()`` deadline or None): a planner
+    charges it with ``deadline.spend(n)`` for the ``n`` nodes it generates, which raises
+    :class:`peisplan.planning.budget.PlanningTimeout` or
+    :class:`peisplan.planning.budget.NodeLimitReached` when a limit is passed. Then, any number of
+    times:
 
     * :meth:`plan` returns an :class:`ActionPlan` of at most ``max_length`` actions — its
       ``actions`` are :class:`peisplan.planning.actions.GroundAction` (build them with
@@ -102,8 +111,9 @@ class ActionPlannerProtocol(Protocol):
       the planner does not know.
     * ``optimal`` is True when every plan returned is a cheapest one by action cost among those
       avoiding the removed edges (the result's status is then ``optimal``, else ``solved``).
-    * ``stats.as_dict()`` gives counters for the JSON: ``expanded``, ``states`` and
-      ``removed_edges`` are read (missing ones count 0).
+    * ``stats.as_dict()`` gives counters for the JSON: ``expanded``, ``states``,
+      ``removed_edges`` and ``deepest`` (the most actions of a state searched, reported when a
+      limit stops the run) are read (missing ones count 0).
 
     :meth:`iter_plans` is needed only for ``iterative_deepening`` (Theorem 5.8): every plan of at
     most ``max_length`` actions, removed edges included, cheapest first (see
@@ -131,27 +141,28 @@ class EnumeratingActionPlanner(ActionPlannerProtocol, Protocol):
     def iter_plans(self, max_length: int | None = None) -> Iterator[ActionPlan]: ...
 
 
-def check_bounds(domain: Domain, max_length: int) -> None:
-    """The inputs every action planner needs: action operators and a bound that is not negative."""
+def check_bounds(domain: Domain, max_length: int | None) -> None:
+    """The inputs every action planner needs: action operators and a bound (if any) that is not negative."""
     if not domain.actions:
         raise InputError("the domain has no action operators: a task needs (action …) forms")
-    if max_length < 0:
+    if max_length is not None and max_length < 0:
         raise InputError("the bound on plan length must not be negative")
 
 
 class ActionPlanner:
     """Cheapest-first progression planning with a kept transition graph (see the module docstring).
 
-    ``heuristic`` names a registered heuristic (:mod:`peisplan.planning.heuristics`).
+    ``heuristic`` names a registered heuristic (:mod:`peisplan.planning.heuristics`); ``deadline``
+    is a :class:`~peisplan.planning.budget.Budget`, or a ``time.monotonic()`` time, or None.
     """
 
-    def __init__(self, domain: Domain, state: State, task: Any, *, max_length: int = DEFAULT_MAX_LENGTH,
-                 heuristic: str = DEFAULT_HEURISTIC, deadline: float | None = None) -> None:
+    def __init__(self, domain: Domain, state: State, task: Any, *, max_length: int | None = DEFAULT_MAX_LENGTH,
+                 heuristic: str = DEFAULT_HEURISTIC, deadline: Budget | float | None = None) -> None:
         check_bounds(domain, max_length)
         self.domain = domain
         self.task = task
         self.max_length = max_length
-        self.deadline = Deadline(deadline, "timed out while searching for an action plan", every=64)
+        self.budget = Budget.of(deadline)
         self.stats = PlannerStats()
         self.h = make_heuristic(heuristic, domain, state, task)
         self.optimal = bool(self.h.admissible)
@@ -178,19 +189,21 @@ class ActionPlanner:
         """The cheapest plan within the bound that uses no removed edge, or None."""
         if self.root.h == INF:
             return None
+        self.budget.doing = "searching for an action plan"
         found = next(self._search(self.max_length, avoid_removed=True, closed=True), None)
         return None if found is None else self._plan_of(found)
 
     def iter_plans(self, max_length: int | None = None) -> Iterator[ActionPlan]:
-        """Every plan of at most ``max_length`` actions, cheapest first (paths may revisit states;
-        removed edges are not excluded)."""
+        """Every plan of at most ``max_length`` actions (default: the planner's bound), cheapest
+        first (paths may revisit states; removed edges are not excluded). Without any bound the
+        enumeration goes on until the budget is spent (paths may cycle)."""
         if self.root.h == INF:
             return
         bound = self.max_length if max_length is None else max_length
         for found in self._search(bound, avoid_removed=False, closed=False):
             yield self._plan_of(found)
 
-    def _search(self, bound: int, *, avoid_removed: bool, closed: bool) -> Iterator[Found]:
+    def _search(self, bound: int | None, *, avoid_removed: bool, closed: bool) -> Iterator[Found]:
         graph = self.graph
         nodes = graph.nodes
 
@@ -205,7 +218,7 @@ class ActionPlanner:
                     yield a, child_key, a.cost, h
 
         return astar(self.root.key, self.root.h, successors, lambda key: nodes[key].goal, max_depth=bound,
-                     closed=closed, deadline=self.deadline, counts=self.stats)
+                     closed=closed, budget=self.budget, counts=self.stats)
 
     def _plan_of(self, found: Found) -> ActionPlan:
         nodes = self.graph.nodes

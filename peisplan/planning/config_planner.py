@@ -16,6 +16,15 @@ already members are certain, but a channel never disappears and never changes
 its port, so each port present keeps at least one channel. Every term grows
 along a path, so the bound is also monotone. ``tests/test_config_planner.py``
 checks the bound against exhaustive enumeration.
+
+Bounds. A run's :class:`~peisplan.planning.budget.Budget` (time, nodes) is charged with the
+partial configurations each expansion generates; when it is spent the search raises and the
+configurations found so far ride on the exception (``found``). ``max_functionalities`` (None: no
+bound) prunes larger partial configurations, ``max_expansions`` (default 64) ends derivations
+with more method expansions (methods may recurse); the statistics count what each pruned
+(``pruned_functionalities``, ``pruned_expansions``; ``pruned_size`` is their sum) and say whether
+the search stopped at ``top`` with nodes left (``stopped_at_top``: more configurations may
+exist), so a caller can name the bound that cut its search.
 """
 from __future__ import annotations
 
@@ -25,6 +34,7 @@ from dataclasses import dataclass, field
 from ..errors import InputError
 from ..lang.formulas import ground_precondition_terms, precondition_bindings
 from ..lang.terms import Var, is_ground, subst, term_str
+from .budget import Budget, BudgetExceeded
 from .configuration import Channel, Configuration, Instance, configuration_cost, information_problem, relabel_instance
 
 DEFAULT_MAX_EXPANSIONS = 64
@@ -41,6 +51,9 @@ class SearchStats:
     duplicates: int = 0
     configurations: int = 0
     reason: str | None = None
+    pruned_functionalities: int = 0   # partial configurations over max_functionalities
+    pruned_expansions: int = 0        # derivations over max_expansions method expansions
+    stopped_at_top: bool = False      # ``top`` configurations found with the queue not empty
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)
@@ -69,26 +82,40 @@ class ConfigurationPlanner:
     """Plans configurations for goals in one domain and state (pure: no I/O)."""
 
     def __init__(self, domain, state, *, fixed_post: dict | None = None,
-                 max_expansions: int = DEFAULT_MAX_EXPANSIONS):
+                 max_expansions: int = DEFAULT_MAX_EXPANSIONS, budget: Budget | None = None):
         self.domain = domain
         self.state = state
         self.fixed_post = dict(fixed_post or {})
         self.max_expansions = max_expansions
+        self.budget = budget
         self.stats = SearchStats()
         self.failures: dict = {}
         self._seq = 0
 
     # ------------------------------------------------------------------ API
     def plan(self, goals, *, top=None, max_functionalities=None, require_terminating=False):
-        """Configurations for ``goals`` in cost order (all of them when ``top`` is None)."""
+        """Configurations for ``goals`` in cost order (all of them when ``top`` is None).
+
+        Raises :class:`~peisplan.planning.budget.BudgetExceeded` when the budget is spent, with the
+        configurations found so far (cost order) in its ``found``.
+        """
+        results: list = []
+        try:
+            return self._plan(goals, results, top, max_functionalities, require_terminating)
+        except BudgetExceeded as exc:
+            exc.found = tuple(results)
+            raise
+
+    def _plan(self, goals, results, top, max_functionalities, require_terminating):
         goals = tuple(check_goal(g, self.domain) for g in goals)
+        budget = self.budget
         stack = tuple((f"g{i}", g) for i, g in enumerate(goals))
         root = _Node(stack=stack, members=(), ids={}, channels=frozenset(), post=dict(self.fixed_post),
                      used={}, next_label=0, path=(), expansions=0)
         root.bound = self._bound(root)
         heap = [(root.key(), root)]
         incumbents: list = []          # max-heap (negated) of the best complete costs seen
-        results, seen, incumbent_sigs = [], set(), set()
+        seen, incumbent_sigs = set(), set()
         expanded = set()
         while heap:
             _, node = heapq.heappop(heap)
@@ -115,11 +142,14 @@ class ConfigurationPlanner:
                 continue
             self.stats.expanded += 1
             children = list(self._expand(node))
+            if budget is not None:
+                budget.spend(len(children))
             if not children:
                 self.stats.dead_ends += 1
             for child in children:
                 if max_functionalities is not None and len(child.members) > max_functionalities:
                     self.stats.pruned_size += 1
+                    self.stats.pruned_functionalities += 1
                     continue
                 child.bound = self._bound(child)
                 if top is not None and len(incumbents) >= top and child.bound > -incumbents[0]:
@@ -141,17 +171,23 @@ class ConfigurationPlanner:
                 child.seq = self._seq
                 self.stats.generated += 1
                 heapq.heappush(heap, (child.key(), child))
+        # nodes left in the queue, or pruned as costlier than the top ones, may hold more configurations
+        self.stats.stopped_at_top = (top is not None and len(results) >= top
+                                     and (bool(heap) or self.stats.pruned_bound > 0))
         return results
 
     def _fail(self, reason: str) -> None:
         self.failures[reason] = self.failures.get(reason, 0) + 1
 
-    def failure_reason(self, limit: int = 3) -> str:
-        """The most frequent reasons the search hit dead ends, for the user."""
+    def failure_reason(self, limit: int = 3, *, max_functionalities=None, max_expansions=None) -> str:
+        """The most frequent reasons the search hit dead ends, for the user, and the bounds that
+        pruned it (given their values)."""
         if not self.failures:
-            return "the search found no way to expand the goal"
-        ranked = sorted(self.failures.items(), key=lambda kv: -kv[1])[:limit]
-        return "; ".join(reason for reason, _ in ranked)
+            text = "the search found no way to expand the goal"
+        else:
+            ranked = sorted(self.failures.items(), key=lambda kv: -kv[1])[:limit]
+            text = "; ".join(reason for reason, _ in ranked)
+        return text + "".join(bounds_note(self.stats, max_functionalities, max_expansions))
 
     # ------------------------------------------------------------------ expansion
     def _expand(self, node: _Node):
@@ -232,6 +268,7 @@ class ConfigurationPlanner:
     def _expand_method(self, node, label, term, rest):
         if node.expansions >= self.max_expansions:
             self.stats.pruned_size += 1
+            self.stats.pruned_expansions += 1
             return
         applicable = False
         for method in self.domain.methods[term[0]]:
@@ -373,6 +410,19 @@ def _unify_params(params, args):
     return sigma
 
 
+def bounds_note(stats: SearchStats, max_functionalities=None, max_expansions=None) -> list[str]:
+    """What the functionality and derivation bounds pruned, as clauses for a reason (empty: nothing)."""
+    notes = []
+    if stats.pruned_functionalities and max_functionalities is not None:
+        notes.append(f"; the bound of {max_functionalities} functionalities per configuration "
+                     f"(--max-functionalities {max_functionalities}) pruned {stats.pruned_functionalities} "
+                     "partial configuration(s)")
+    if stats.pruned_expansions and max_expansions is not None:
+        notes.append(f"; the bound of {max_expansions} method expansions per derivation pruned "
+                     f"{stats.pruned_expansions} partial configuration(s) (recursive methods)")
+    return notes
+
+
 def check_goal(goal, domain):
     if not isinstance(goal, tuple) or not goal or not isinstance(goal[0], str):
         raise InputError(f"a configuration goal is (NAME args …), got {term_str(goal)}")
@@ -389,17 +439,24 @@ def check_goal(goal, domain):
 
 
 def plan_configurations(domain, state, goal, *, top=None, max_functionalities=None, require_terminating=False,
-                        fixed_post=None, stats: SearchStats | None = None, max_depth=DEFAULT_MAX_EXPANSIONS):
+                        fixed_post=None, stats: SearchStats | None = None, max_depth=DEFAULT_MAX_EXPANSIONS,
+                        budget: Budget | None = None):
     """The admissible configurations for ``goal`` (a term or list of terms) in cost order.
 
     ``top=None`` returns all of them (bounded by ``max_functionalities`` when methods recurse);
-    a derivation expands at most ``max_depth`` methods.
+    a derivation expands at most ``max_depth`` methods. ``budget`` bounds the search (see the
+    module docstring: on :class:`~peisplan.planning.budget.BudgetExceeded` ``stats`` are still
+    filled in, and the exception's ``found`` has the configurations so far).
     """
     goals = [goal] if goal and isinstance(goal[0], str) else list(goal)
-    planner = ConfigurationPlanner(domain, state, fixed_post=fixed_post, max_expansions=max_depth)
-    result = planner.plan(goals, top=top, max_functionalities=max_functionalities,
-                          require_terminating=require_terminating)
-    if stats is not None:
-        stats.__dict__.update(planner.stats.__dict__)
-        stats.reason = planner.failure_reason() if not result else None
+    planner = ConfigurationPlanner(domain, state, fixed_post=fixed_post, max_expansions=max_depth, budget=budget)
+    result: list = []
+    try:
+        result = planner.plan(goals, top=top, max_functionalities=max_functionalities,
+                              require_terminating=require_terminating)
+    finally:
+        if stats is not None:
+            stats.__dict__.update(planner.stats.__dict__)
+            stats.reason = planner.failure_reason(max_functionalities=max_functionalities,
+                                                  max_expansions=max_depth) if not result else None
     return result

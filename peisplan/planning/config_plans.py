@@ -30,10 +30,10 @@ Pure: no I/O. The entry point is :func:`plan_task`; the three couplings of Secti
 
 Algorithm 5.2 as implemented: for each action, in the predicted state ``s``, up to ``r``
 configurations are generated in cost order (``r = None``: all of them, bounded by ``n`` =
-``max_functionalities``). A configuration for an action carries the action's ground
-preconditions and results (LANGUAGE.md 9): its members may not contradict the results
-(``fixed_post``), it must hold a terminating functionality, and the action's own preconditions must
-hold in ``s`` (they do in the action planner's states; they are re-checked because configurations
+``max_functionalities``; by default as many as needed, see Bounds below). A configuration for an
+action carries the action's ground preconditions and results (LANGUAGE.md 9): its members may not
+contradict the results (``fixed_post``), it must hold a terminating functionality, and the action's
+own preconditions must hold in ``s`` (they do in the action planner's states; they are re-checked because configurations
 may set more than the action predicts). The successor state applies the configuration's
 postconditions — the action's results plus its members' — and then returns every resource to its
 maximum (footnote 3: for every step after the first, ``AVAIL = MAX``). When the rest of the plan
@@ -46,7 +46,8 @@ Guarantees. Every returned plan is admissible step by step (Definition 5.2: each
 information, causal and resource admissible in the state it will run in, resources at MAX after
 the first step) and achieves the task in its final state (Theorem 5.7). Completeness up to the
 bounds ``m`` (plan length) and ``n`` (functionalities per configuration) is Theorem 5.8: the
-default loop is complete when ``r`` is unbounded and configurations set no state variable beyond
+default loop is complete when ``r`` is unbounded (all, or as needed: the default) and
+configurations set no state variable beyond
 their action's results — then the state the action planner predicts is the state the
 configurations run in, so removing an edge removes only plans without configurations. (The
 thesis's algorithm has this limitation: when a configuration sets more than its action predicts,
@@ -57,9 +58,30 @@ admissible configuration plans of at most ``m`` actions. With ``iterative_deepen
 stop there: when the loop gives up, every action plan of at most ``m`` actions is tried with every
 configuration of at most ``n`` functionalities, for ``m + n = 1, 2, …`` up to the bounds, which is
 complete without that assumption.
+
+Bounds. ``m`` (``max_length``) and ``n`` (``max_functionalities``) are None by default: no bound on
+plan length or configuration size. What bounds a run is its :class:`~peisplan.planning.budget.Budget`
+(``timeout`` seconds, ``max_nodes`` search nodes, or a ``budget`` shared by several runs), charged
+inside every search: the action planner's A*, each configuration-planner call, the configurations
+Algorithm 5.2 tries, the integrated A*. ``r`` (``configs_per_action``) is by default
+:data:`AS_NEEDED`: the first :data:`DEFAULT_CONFIGS_PER_ACTION` (3) configurations of an action are
+generated, as in the thesis's experiments (Section 5.4.3), and when Algorithm 5.2 has tried them
+all without a plan, the next ones (twice as many each time) — so the configurations tried, in their
+order, are those of ``r`` = all (Theorem 5.8's condition), while a plan whose first configurations
+work generates no more than the thesis's three (the alternatives a step carries, which execution
+falls back on, are the configurations generated for it). The integrated coupling, which needs every
+edge up front, generates every configuration of each action it considers. When a run fails, the
+reason names every bound that cut its search, and ``TaskResult.limits`` lists them (the first one
+stopped it): a spent budget
+(status ``timeout`` or ``bound_exhausted``, with the deepest plan length searched and the furthest
+action reached), ``max_length`` (``bound_exhausted`` when no action plan fits), ``r`` when a
+generation stopped at ``r`` configurations with more possible, ``n`` when it pruned larger ones.
+Without a length bound, an action planner that finds no plan has searched every reachable state,
+so the status is ``unsolvable``.
 """
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import replace
 from enum import StrEnum
@@ -77,11 +99,12 @@ from .actions import (
     precondition_reads,
     state_key,
 )
+from .budget import Budget, BudgetExceeded, PlanningTimeout
 from .config_planner import SearchStats, plan_configurations
 from .heuristics import DEFAULT_HEURISTIC, make_heuristic
 from .heuristics.blind import Blind
-from .results import TASK_FAILS, Failure, FailureKind, Status, Step, TaskResult, TaskStats
-from .search import INF, Deadline, Lexicographic, PlanningTimeout, astar
+from .results import TASK_FAILS, Failure, FailureKind, Limit, Status, Step, TaskResult, TaskStats
+from .search import INF, Lexicographic, astar
 
 
 class Mode(StrEnum):
@@ -100,35 +123,62 @@ class Removal(StrEnum):
 
 
 MODES = tuple(m.value for m in Mode)
+#: ``r`` of Algorithm 5.2 by default: as many configurations as the plan needs (see the module docstring).
+AS_NEEDED = "as-needed"
+#: The configurations generated for an action at first (the thesis's experiments generate a few), and
+#: the alternatives execution falls back on.
 DEFAULT_CONFIGS_PER_ACTION = 3
+#: Kept for importers; iterative deepening no longer stops at a default n (it stops where configurations
+#: stop growing, or when the budget is spent).
 DEFAULT_DEEPENING_FUNCTIONALITIES = 12
 
 
 # --------------------------------------------------------------------------- configurations per action
 
 class ConfigurationGenerator:
-    """GENERATE-CONFIGURATIONS(a, s, D, r): cached, counted calls of the configuration planner."""
+    """GENERATE-CONFIGURATIONS(a, s, D, r): cached, counted calls of the configuration planner.
 
-    def __init__(self, domain, *, r=DEFAULT_CONFIGS_PER_ACTION, max_functionalities=None,
-                 stats: TaskStats | None = None, deadline: float | None = None):
+    ``r`` is a number, None (every configuration) or :data:`AS_NEEDED` (the default): the first
+    :data:`DEFAULT_CONFIGS_PER_ACTION` configurations, and :meth:`more` when Algorithm 5.2 has
+    tried them all. ``budget`` (a :class:`~peisplan.planning.budget.Budget`) bounds every call;
+    ``deadline`` (a ``time.monotonic()`` time) is the older way to give a time limit. ``pruned`` is
+    set when a call (or the cached call it re-uses) had partial configurations pruned by the
+    functionality bound.
+    """
+
+    def __init__(self, domain, *, r=AS_NEEDED, max_functionalities=None,
+                 stats: TaskStats | None = None, deadline: float | None = None, budget: Budget | None = None):
         self.domain = domain
         self.r = r
         self.max_functionalities = max_functionalities
         self.stats = stats if stats is not None else TaskStats()
-        self.deadline = deadline
+        self.budget = budget if budget is not None else Budget.of(deadline)
+        self.pruned = False
         self._cache: dict = {}
+        self._pruned: set = set()             # cache keys of the calls the functionality bound pruned
+        self._every: dict = {}                # (state key, action, n) -> every configuration there is
 
     def __call__(self, action, state, *, key=None, max_functionalities=None, r="default") -> tuple:
         """``(configurations, reason)``; reason says why there are none."""
         n = self.max_functionalities if max_functionalities is None else max_functionalities
         r = self.r if r == "default" else r
-        ck = (key if key is not None else state_key(state), action, n, r)
+        fixed = r is not None and r != AS_NEEDED          # a bound the user gave
+        if r == AS_NEEDED:
+            r = DEFAULT_CONFIGS_PER_ACTION
+        sk = key if key is not None else state_key(state)
+        ck = (sk, action, n, r)
         hit = self._cache.get(ck)
+        if hit is None:
+            every = self._every.get((sk, action, n))
+            if every is not None and (r is None or len(every[0]) < r):
+                hit = every                                   # fewer than asked exist: all of them
         if hit is not None:
             self.stats.configuration_reuses += 1
+            if ck in self._pruned:
+                self.pruned = True
             return hit
-        if self.deadline is not None and time.monotonic() > self.deadline:
-            raise PlanningTimeout("timed out while generating configurations")
+        self.budget.check()
+        pruned, complete = False, True
         if not action.execute:
             out = ((), "the action has no :execute goal, so no configuration can perform it")
         elif not action.holds_in(state):
@@ -137,8 +187,14 @@ class ConfigurationGenerator:
             self.stats.configuration_calls += 1
             s = SearchStats()
             configs = plan_configurations(self.domain, state, list(action.execute), top=r, max_functionalities=n,
-                                          require_terminating=True, fixed_post=dict(action.effects), stats=s)
+                                          require_terminating=True, fixed_post=dict(action.effects), stats=s,
+                                          budget=self.budget)
             self.stats.configurations_generated += len(configs)
+            complete = not s.stopped_at_top
+            self.stats.configurations_cut += fixed and not complete
+            pruned = bool(s.pruned_functionalities)
+            self.stats.functionalities_pruned += pruned
+            self.stats.expansions_pruned += bool(s.pruned_expansions)
             predicted = state.updated(action.effects)
             self.stats.diverging_configurations += sum(
                 any(not _same_value(predicted.value(k), v) for k, v in c.postconditions) for c in configs)
@@ -146,8 +202,27 @@ class ConfigurationGenerator:
                                     extra_postconditions=tuple(action.effects)) for c in configs)
             goal = " ".join(term_str(g) for g in action.execute)
             out = (configs, None if configs else f"no admissible configuration for {goal}: {s.reason}")
+        if pruned:
+            self.pruned = True
+            self._pruned.add(ck)
+        if complete:
+            self._every[(sk, action, n)] = out
         self._cache[ck] = out
         return out
+
+    def more(self, action, state, have: int, *, key=None, max_functionalities=None) -> tuple:
+        """With ``r`` as needed: the configurations after the first ``have`` (cost order), generating
+        twice as many (the configuration planner's order does not depend on how many it is asked
+        for); () when there are no more, or when ``r`` is fixed."""
+        if self.r != AS_NEEDED:
+            return ()
+        n = self.max_functionalities if max_functionalities is None else max_functionalities
+        every = self._every.get((key if key is not None else state_key(state), action, n))
+        if every is not None:
+            return every[0][have:]
+        configs, _ = self(action, state, key=key, max_functionalities=max_functionalities,
+                          r=max(2 * have, DEFAULT_CONFIGS_PER_ACTION))
+        return configs[have:]
 
 
 def _same_value(actual, value) -> bool:
@@ -162,12 +237,18 @@ def _posts(c) -> frozenset:
 
 # --------------------------------------------------------------------------- Algorithm 5.2
 
-def generate_configuration_plan(actions, state, task, generate, *, max_functionalities=None, r="default"):
+def generate_configuration_plan(actions, state, task, generate, *, max_functionalities=None, r="default",
+                                budget: Budget | None = None):
     """Algorithm 5.2 on an action plan: ``(steps, None)`` on success, ``(None, Failure)`` otherwise.
 
     ``generate`` is a :class:`ConfigurationGenerator`; ``state`` is the initial state ``s_0``.
+    ``budget`` is charged one node per configuration tried (the backtracking of lines 15-25 can
+    try many configurations without generating new ones). When the generator has ``more`` (``r``
+    as needed), an action whose configurations all failed asks it for the next ones: the
+    configurations tried, and their order, are those of ``r`` = all.
     """
     actions = tuple(actions)
+    more = getattr(generate, "more", None) if r == "default" else None
 
     def gcp(i, s):
         if i == len(actions):
@@ -175,19 +256,29 @@ def generate_configuration_plan(actions, state, task, generate, *, max_functiona
         a = actions[i]
         pmax = Failure(a, i + 1, TASK_FAILS + " in the state the configurations' postconditions predict",
                        actions, s, FailureKind.TASK_FAILS)
+        if budget is not None:
+            budget.doing = ("generating configurations for", a, "at position", i + 1, "of a plan of",
+                            len(actions), "actions")
         configs, reason = generate(a, s, max_functionalities=max_functionalities, r=r)
         if not configs:
             return None, Failure(a, i + 1, reason, actions, s)
-        pending = list(configs)
+        generated, pending, failed = list(configs), list(configs), set()
         while pending:
+            if budget is not None:
+                budget.spend(1)
             c = pending.pop(0)
             rest, failure = gcp(i + 1, advance(s, c.postconditions))
             if rest is not None:
-                alternatives = tuple(x for x in configs if x is not c)
+                alternatives = tuple(x for x in generated if x is not c)
                 return (Step(a, c, alternatives, s),) + rest, None
+            failed.add(_posts(c))
             pending = [x for x in pending if _posts(x) != _posts(c)]
             if failure is not None and failure.position > pmax.position:
                 pmax = failure
+            if not pending and more is not None:        # r as needed: the next configurations, if any
+                extra = more(a, s, len(generated), max_functionalities=max_functionalities)
+                generated += extra
+                pending = [x for x in extra if _posts(x) not in failed]
         return None, pmax
 
     return gcp(0, state)
@@ -195,25 +286,32 @@ def generate_configuration_plan(actions, state, task, generate, *, max_functiona
 
 # --------------------------------------------------------------------------- the couplings
 
-def plan_task(domain, state, task, *, mode: Mode | str = Mode.LOOSE, configs_per_action=DEFAULT_CONFIGS_PER_ACTION,
-              max_length: int = DEFAULT_MAX_LENGTH, max_functionalities=None, iterative_deepening: bool = False,
+def plan_task(domain, state, task, *, mode: Mode | str = Mode.LOOSE, configs_per_action=AS_NEEDED,
+              max_length: int | None = DEFAULT_MAX_LENGTH, max_functionalities=None, iterative_deepening: bool = False,
               timeout: float | None = None, heuristic: str = DEFAULT_HEURISTIC,
               removal: Removal | str = Removal.CONFIGURATION, generator=None, edge_only=None,
-              action_planner=None) -> TaskResult:
+              action_planner=None, max_nodes: int | None = None, budget: Budget | None = None) -> TaskResult:
     """A configuration plan for ``task`` (a formula) from ``state`` (Figure 5.2 and Section 5.3).
 
-    ``configs_per_action`` is ``r`` (None: all, bounded by ``max_functionalities``). ``removal`` is
+    ``configs_per_action`` is ``r``: a number, None (all, bounded by ``max_functionalities``) or
+    :data:`AS_NEEDED` (the default: a few at first, more when Algorithm 5.2 needs them; every one
+    in the integrated coupling), bounded by the budget. ``removal`` is
     what step A of the loop removes when an action has no configuration: ``"edge"`` — that action
     in that state only (Section 5.4.4); ``"configuration"`` (default) — that action in every state
     that agrees with it on everything configuration planning for it reads (see
     :class:`ConfigurationReads`), which removes only edges that would fail the same way.
     ``heuristic`` names a registered heuristic (:mod:`peisplan.planning.heuristics`).
 
+    The run is bounded by ``timeout`` seconds and ``max_nodes`` search nodes (None: no limit), or
+    by ``budget``, a :class:`~peisplan.planning.budget.Budget` shared with other runs (then
+    ``timeout`` and ``max_nodes`` are ignored); ``max_length`` (None: none) bounds plan length.
+
     ``action_planner`` is the factory of the action planner the loop calls (loose and independent
     modes; default :class:`peisplan.planning.action_planner.ActionPlanner`), called as
-    ``action_planner(domain, state, task, max_length=…, heuristic=…, deadline=…)``; what it must
-    provide is :class:`peisplan.planning.action_planner.ActionPlannerProtocol`. The integrated
-    coupling searches configuration plans itself and takes none.
+    ``action_planner(domain, state, task, max_length=…, heuristic=…, deadline=…)`` (``deadline`` is
+    the run's budget); what it must provide is
+    :class:`peisplan.planning.action_planner.ActionPlannerProtocol`. The integrated coupling
+    searches configuration plans itself and takes none.
 
     Execution plugs in two hooks: ``generator`` builds the configuration generator (default
     :class:`ConfigurationGenerator`, called with the same keywords), and ``edge_only(state)`` says
@@ -225,39 +323,97 @@ def plan_task(domain, state, task, *, mode: Mode | str = Mode.LOOSE, configs_per
         raise ValueError("the integrated coupling searches configuration plans itself: an action planner plugs "
                          "into the loose and independent couplings")
     start = time.monotonic()
-    deadline = start + timeout if timeout is not None else None
+    if budget is None:
+        budget = Budget(timeout, max_nodes, start=start)
+    spent_before = budget.nodes
     stats = TaskStats()
     result = TaskResult(task=task, mode=mode, steps=(), cost=None, stats=stats)
     planner_stats = None
+    bounds = _Bounds(configs_per_action, max_length, max_functionalities)
     try:
         generate = (generator or ConfigurationGenerator)(domain, r=configs_per_action,
                                                          max_functionalities=max_functionalities, stats=stats,
-                                                         deadline=deadline)
+                                                         budget=budget)
         if mode is Mode.INTEGRATED:
             planner_stats = PlannerStats()
-            _integrated(domain, state, generate, result, max_length, heuristic, deadline, planner_stats)
+            _integrated(domain, state, generate, result, max_length, heuristic, budget, planner_stats)
         else:
             planner = (action_planner or ActionPlanner)(domain, state, task, max_length=max_length,
-                                                        heuristic=heuristic, deadline=deadline)
+                                                        heuristic=heuristic, deadline=budget)
             planner_stats = planner.stats
             if mode is Mode.INDEPENDENT:
                 _independent(planner, result, max_length)
             else:
                 reads = ConfigurationReads(domain, state) if removal is Removal.CONFIGURATION else None
-                _loose(planner, generate, result, max_length, reads, edge_only)
+                _loose(planner, generate, result, max_length, reads, edge_only, budget)
                 if not result.ok and iterative_deepening:
-                    _deepening(planner, generate, result, max_length, max_functionalities)
+                    _deepening(planner, generate, result, max_length, max_functionalities, budget)
                 elif not result.ok and stats.diverging_configurations and result.failures:
                     result.reason += ("; note: some configurations set state variables their actions do not "
                                       "predict, so removing an action in the planner's state may have lost a plan "
                                       "(--iterative-deepening searches without that assumption)")
-    except PlanningTimeout as exc:
-        last = f"; the last failure: {result.failures[-1].describe()}" if result.failures else ""
-        result.fail(Status.TIMEOUT, f"{exc} ({timeout:g} s){last}")
+        if not result.ok:
+            bounds.name_cuts(result)
+    except BudgetExceeded as exc:
+        bounds.stopped(result, exc, planner_stats)
     if planner_stats is not None:
         stats.planner = planner_stats.as_dict()
+    stats.nodes = budget.nodes - spent_before
     stats.seconds = time.monotonic() - start
     return result
+
+
+class _Bounds:
+    """The bounds of one run, and the words a failed run's reason uses for the ones that cut it."""
+
+    def __init__(self, r, max_length, max_functionalities) -> None:
+        self.r, self.max_length, self.n = r, max_length, max_functionalities
+
+    def cuts(self, result) -> tuple[list[Limit], list[str]]:
+        """The bounds (other than the budget) that cut the search, and a clause for each."""
+        st, limits, notes = result.stats, [], []
+        if self.max_length is not None and result.status in (Status.BOUND_EXHAUSTED, Status.NO_CONFIGURATION):
+            limits.append(Limit("max_length", self.max_length))
+        if st.configurations_cut and self.r is not None:
+            limits.append(Limit("configs_per_action", self.r))
+            notes.append(f"the bound of {self.r} configuration(s) per action (--configs-per-action {self.r}) "
+                         f"stopped {st.configurations_cut} generation(s) with more configurations possible "
+                         "(--configs-per-action all generates every one)")
+        if st.functionalities_pruned and self.n is not None:
+            limits.append(Limit("max_functionalities", self.n))
+            notes.append(f"the bound of {self.n} functionalities per configuration (--max-functionalities {self.n}) "
+                         f"pruned partial configurations in {st.functionalities_pruned} generation(s)")
+        return limits, notes
+
+    def name_cuts(self, result) -> None:
+        """A failed run: name the bounds that cut its search in its reason and its ``limits``."""
+        if result.status not in (Status.BOUND_EXHAUSTED, Status.NO_CONFIGURATION):
+            return
+        limits, notes = self.cuts(result)
+        result.limits = tuple(limits)
+        if notes:
+            result.reason += "; " + "; ".join(notes)
+
+    def stopped(self, result, exc: BudgetExceeded, planner_stats) -> None:
+        """The budget stopped the run: say which limit, what the run was doing and how far it got."""
+        parts = [str(exc)]
+        deepest = getattr(planner_stats, "deepest", None) if planner_stats is not None else None
+        if deepest is not None:
+            expanded = getattr(planner_stats, "expanded", 0)
+            parts.append(f"the action planner had searched plans of up to {deepest} action(s) "
+                         f"({expanded} state(s) expanded)")
+        if result.stats.deepening is not None:
+            d = result.stats.deepening
+            parts.append(f"iterative deepening had reached m = {d['m']} action(s), n = {d['n']} functionalities "
+                         f"({d['action_plans']} action plan(s) tried)")
+        if result.failures:
+            furthest = max(result.failures, key=lambda f: f.position)
+            parts.append(f"the furthest action reached without a configuration: {furthest.action} at position "
+                         f"{furthest.position} of {len(furthest.plan)}")
+            parts.append(f"the last failure: {result.failures[-1].describe()}")
+        limits, notes = self.cuts(result)
+        status = Status.TIMEOUT if isinstance(exc, PlanningTimeout) else Status.BOUND_EXHAUSTED
+        result.fail(status, "; ".join(parts + notes), [Limit(exc.limit, exc.value)] + limits)
 
 
 def _option(kind, value, what: str):
@@ -316,17 +472,25 @@ class ConfigurationReads:
         return tuple(sorted(preds & self.written)) + ((UNIVERSE,) if universe else ())
 
 
-def _no_plan(unreachable: bool, max_length, failures) -> tuple:
+def _no_plan(unreachable: bool, max_length, failures, states=None) -> tuple:
     """``(status, reason)`` when the action planner has no (more) plans."""
     if unreachable:
         return Status.UNSOLVABLE, ("the task is unreachable: no sequence of actions can make it true, even ignoring "
                                    "what actions undo")
+    within = "" if max_length is None else f" of at most {max_length} actions"
     if not failures:
-        return Status.BOUND_EXHAUSTED, f"no action plan of at most {max_length} actions achieves the task"
+        if max_length is None:
+            searched = f" (the action planner searched all {states} reachable states)" if states else ""
+            return Status.UNSOLVABLE, f"no sequence of actions achieves the task{searched}"
+        return Status.BOUND_EXHAUSTED, (f"no action plan{within} achieves the task (--max-length {max_length}; "
+                                        f"without it the search is bounded by time and nodes only)")
     return Status.NO_CONFIGURATION, (
         f"no configuration plan: {len(failures)} action plan(s) had an action without configurations and the "
-        f"action planner has no other plan of at most {max_length} actions; the last failure: "
-        f"{failures[-1].describe()}")
+        f"action planner has no other plan{within}; the last failure: {failures[-1].describe()}")
+
+
+def _states(planner):
+    return getattr(getattr(planner, "stats", None), "states", None)
 
 
 def _found(planner) -> Status:
@@ -337,20 +501,21 @@ def _independent(planner, result, max_length) -> None:
     plan = planner.plan()
     result.stats.action_plans = int(plan is not None)
     if plan is None:
-        result.fail(*_no_plan(planner.unreachable, max_length, []))
+        result.fail(*_no_plan(planner.unreachable, max_length, [], _states(planner)))
         return
     result.succeed((Step(a, None, (), s) for a, s in zip(plan.actions, plan.states)), plan.cost, _found(planner))
 
 
-def _loose(planner, generate, result, max_length, reads=None, edge_only=None) -> None:
+def _loose(planner, generate, result, max_length, reads=None, edge_only=None, budget=None) -> None:
     """The loop of Figure 5.2 (steps 1, 2, A)."""
     while True:
         plan = planner.plan()
         if plan is None:
-            result.fail(*_no_plan(planner.unreachable, max_length, result.failures))
+            result.fail(*_no_plan(planner.unreachable, max_length, result.failures, _states(planner)))
             return
         result.stats.action_plans += 1
-        steps, failure = generate_configuration_plan(plan.actions, plan.states[0], result.task, generate)
+        steps, failure = generate_configuration_plan(plan.actions, plan.states[0], result.task, generate,
+                                                     budget=budget)
         if steps is not None:
             result.succeed(steps, plan.cost, _found(planner))
             return
@@ -364,28 +529,54 @@ def _loose(planner, generate, result, max_length, reads=None, edge_only=None) ->
             planner.remove(s, a)
 
 
-def _deepening(planner, generate, result, max_length, max_functionalities) -> None:
+def _deepening(planner, generate, result, max_length, max_functionalities, budget=None) -> None:
     """Theorem 5.8: every plan of at most m actions with configurations of at most n functionalities,
-    for m + n = 1, 2, … (all configurations per action, no edge removal)."""
+    for m + n = 1, 2, … (all configurations per action, no edge removal).
+
+    Without a bound on n, a plan length m is not tried with more functionalities once a round with
+    m actions saw no configuration pruned by size (larger bounds give the same configurations);
+    without a bound on m the deepening ends with a plan or when the budget is spent.
+    """
     if not hasattr(planner, "iter_plans"):
         raise ValueError("iterative deepening needs an action planner that enumerates plans (iter_plans)")
-    n_max = max_functionalities or DEFAULT_DEEPENING_FUNCTIONALITIES
-    tried = 0
-    for total in range(1, max_length + n_max + 1):
-        for m in range(max(0, total - n_max), min(max_length, total - 1) + 1):
+    m_max = INF if max_length is None else max_length
+    n_max = INF if max_functionalities is None else max_functionalities
+    saturated: dict = {}                  # m -> the n beyond which configurations do not grow
+    tracks = max_functionalities is None and hasattr(generate, "pruned")
+    tried, m_hi, n_hi = 0, 0, 0
+    for total in itertools.count(1):
+        if total > m_max + n_max:
+            break
+        rounds = 0
+        for m in range(int(max(0, total - n_max)), int(min(m_max, total - 1)) + 1):
             n = total - m
+            if n > saturated.get(m, INF):
+                continue
+            rounds += 1
+            m_hi, n_hi = max(m_hi, m), max(n_hi, n)
+            result.stats.deepening = {"m": m, "n": n, "action_plans": tried}
+            if tracks:
+                generate.pruned = False
             for plan in planner.iter_plans(m):
                 tried += 1
                 result.stats.action_plans += 1
+                result.stats.deepening["action_plans"] = tried
                 steps, failure = generate_configuration_plan(plan.actions, plan.states[0], result.task, generate,
-                                                             max_functionalities=n, r=None)
+                                                             max_functionalities=n, r=None, budget=budget)
                 if steps is not None:
                     result.succeed(steps, plan.cost, _found(planner))
-                    result.stats.deepening = {"m": m, "n": n, "action_plans": tried}
                     return
-    result.stats.deepening = {"m": max_length, "n": n_max, "action_plans": tried}
-    result.reason = (f"{result.reason}; iterative deepening found no configuration plan with at most {max_length} "
-                     f"actions and {n_max} functionalities per configuration")
+            if tracks and not generate.pruned:
+                saturated[m] = n
+        if rounds == 0:
+            break                         # every m up to the bound is saturated: nothing more to try
+    m_text = "any number of" if max_length is None else f"at most {max_length}"
+    n_text = (f"{max_functionalities} functionalities per configuration" if max_functionalities is not None
+              else f"configurations of any size (none has more than {max(saturated.values(), default=0)} "
+                   "functionalities)")
+    result.stats.deepening = {"m": m_hi, "n": n_hi, "action_plans": tried}
+    result.reason = (f"{result.reason}; iterative deepening found no configuration plan with {m_text} actions "
+                     f"and {n_text}")
 
 
 def _configurations_write_what_actions_read(domain, task) -> bool:
@@ -400,7 +591,7 @@ def _configurations_write_what_actions_read(domain, task) -> bool:
     return bool(written & read)
 
 
-def _integrated(domain, state, generate, result, max_length, heuristic, deadline, stats) -> None:
+def _integrated(domain, state, generate, result, max_length, heuristic, budget, stats) -> None:
     """Section 5.3.2: A* directly over configuration plans, lexicographic in (action cost, configuration
     cost); ``stats`` are the search's :class:`PlannerStats`."""
     check_bounds(domain, max_length)
@@ -419,10 +610,13 @@ def _integrated(domain, state, generate, result, max_length, heuristic, deadline
         return
     first_without = []                            # an action without configurations, and why
 
+    r = None if getattr(generate, "r", None) == AS_NEEDED else "default"     # as needed: every one
+
     def successors(key):
         s = nodes[key][0]
         for a in successors_of(domain, s, key):
-            configs, reason = generate(a, s, key=key)
+            budget.doing = ("searching configuration plans (integrated), generating configurations for", a)
+            configs, reason = generate(a, s, key=key, r=r)
             if not configs:
                 if not first_without:
                     first_without.append((a, reason))
@@ -449,8 +643,7 @@ def _integrated(domain, state, generate, result, max_length, heuristic, deadline
         return nodes[key][2]
 
     found = next(astar(root, Lexicographic((h0, 0)), successors, is_goal, max_depth=max_length,
-                       zero=Lexicographic((0, 0)), deadline=Deadline(deadline, "timed out in the integrated search",
-                                                                      every=16), counts=stats), None)
+                       zero=Lexicographic((0, 0)), budget=budget, counts=stats), None)
     if found is not None:
         stats.expanded += 1                       # the goal state, taken from the queue
         steps = [Step(a, c, tuple(x for x in configs if x is not c), nodes[k][0])
@@ -460,8 +653,9 @@ def _integrated(domain, state, generate, result, max_length, heuristic, deadline
         return
     result.stats.action_plans = 0
     if not first_without:
-        result.fail(*_no_plan(h_actions(state) == INF, max_length, []))
+        result.fail(*_no_plan(h_actions(state) == INF, max_length, [], len(nodes)))
     else:
         a, reason = first_without[0]
-        result.fail(Status.NO_CONFIGURATION, f"no configuration plan of at most {max_length} actions achieves the "
-                    f"task (the integrated search dropped every action without configurations, e.g. {a}: {reason})")
+        within = "" if max_length is None else f" of at most {max_length} actions"
+        result.fail(Status.NO_CONFIGURATION, f"no configuration plan{within} achieves the task (the integrated "
+                    f"search dropped every action without configurations, e.g. {a}: {reason})")

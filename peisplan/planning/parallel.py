@@ -294,14 +294,16 @@ class Combination:
 
 
 def best_combination(base, others, state, *, accept=None, share_producers=True, check_interference=True,
-                     budget=DEFAULT_COMBINATION_BUDGET, merger=merge) -> Combination:
+                     budget=DEFAULT_COMBINATION_BUDGET, merger=merge, limits=None) -> Combination:
     """The configuration :func:`select_merged` would pick from :func:`combine_actions`, found by
     branch and bound.
 
     ``base`` are the alternatives of the current actions (the running merged
     configuration, or the next action's configurations); ``others`` pairs each
     parallel action with its alternatives. ``accept(merged)`` may veto a
-    complete combination with a reason.
+    complete combination with a reason. ``budget`` is the number of merges
+    tried; ``limits``, a planning :class:`~peisplan.planning.budget.Budget`, is
+    charged one node per merge (it raises when the run's time or nodes are spent).
     """
     reasons: dict = {}
     best = {"m": None, "key": None}
@@ -345,6 +347,8 @@ def best_combination(base, others, state, *, accept=None, share_producers=True, 
                 stats["exhausted"] = True
                 break
             stats["merges"] += 1
+            if limits is not None:
+                limits.spend(1)
             r = merger(m, c, state, share_producers=share_producers)
             if isinstance(r, MergeFailure):
                 reasons.setdefault(action.key, f"merge failed: {r.reason}")

@@ -21,10 +21,10 @@ class Status(StrEnum):
 
     OPTIMAL = "optimal"
     SOLVED = "solved"
-    UNSOLVABLE = "unsolvable"                 # no sequence of actions can make the task true (relaxation)
-    BOUND_EXHAUSTED = "bound_exhausted"       # no action plan within the bound on plan length
+    UNSOLVABLE = "unsolvable"                 # no sequence of actions can make the task true
+    BOUND_EXHAUSTED = "bound_exhausted"       # a bound stopped the search: plan length (no plan within it) or nodes
     NO_CONFIGURATION = "no_configuration"     # action plans exist, none has a configuration plan
-    TIMEOUT = "timeout"
+    TIMEOUT = "timeout"                       # the time limit stopped the search
     SCHEDULE_INCOMPLETE = "schedule_incomplete"   # the plan's merged schedule does not finish (--parallel)
 
     @property
@@ -72,6 +72,20 @@ class Failure:
                 f"[{plan}]: {self.reason}")
 
 
+@dataclass(frozen=True)
+class Limit:
+    """A bound that cut the search of a failed run: its name (a keyword of
+    :func:`~peisplan.planning.config_plans.plan_task`, and with dashes a flag of ``peisplan plan``:
+    ``timeout``, ``max_nodes``, ``max_length``, ``configs_per_action``, ``max_functionalities``)
+    and its value (JSON ``"limits"``)."""
+
+    name: str
+    value: Any
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "value": self.value}
+
+
 @dataclass
 class TaskStats:
     action_plans: int = 0
@@ -82,6 +96,10 @@ class TaskStats:
     seconds: float = 0.0
     planner: dict[str, Any] = field(default_factory=dict)
     deepening: dict[str, int] | None = None
+    nodes: int = 0                        # search nodes generated, all searches (what --max-nodes bounds)
+    configurations_cut: int = 0           # generations stopped at r configurations with more possible
+    functionalities_pruned: int = 0       # generations where max_functionalities pruned partial configurations
+    expansions_pruned: int = 0            # generations where the method-expansion bound pruned derivations
 
 
 @dataclass
@@ -97,6 +115,7 @@ class TaskResult:
     failures: list[Failure] = field(default_factory=list)
     reason: str | None = None
     status: Status | None = None         # None only while planning
+    limits: tuple[Limit, ...] = ()       # the bounds that cut a failed search; the first one stopped it
 
     @property
     def ok(self) -> bool:
@@ -108,9 +127,11 @@ class TaskResult:
 
     def succeed(self, steps: Iterable[Step], cost: float | int, status: Status = Status.OPTIMAL) -> None:
         self.steps, self.cost, self.reason, self.status = tuple(steps), cost, None, status
+        self.limits = ()
 
-    def fail(self, status: Status, reason: str) -> None:
+    def fail(self, status: Status, reason: str, limits: Iterable[Limit] = ()) -> None:
         self.steps, self.cost, self.reason, self.status = (), None, reason, status
+        self.limits = tuple(limits)
 
     @property
     def actions(self) -> list[Any]:

@@ -48,6 +48,7 @@ class Options:
     budget: int = DEFAULT_COMBINATION_BUDGET
     configure: object = None              # (action, state) -> [Configuration], when none stored is admissible
     merger: object = merge                # MERGE-CONFIGURATIONS (another one only when verifying it)
+    limits: object = None                 # a planning Budget charged one node per merge (None: none)
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,7 @@ def advance(progress: Progress, state, options: Options = Options(), *, failed=N
                                 effects={a.key: m.effects(a.key) for a in new}, task=options.task)
 
     combo = best_combination(base, others, state, accept=accept, share_producers=options.share_producers,
-                             budget=options.budget, merger=options.merger)
+                             budget=options.budget, merger=options.merger, limits=options.limits)
     merged = combo.merged
     if merged is None:                     # only when idle and the plan itself is not valid from here
         merged = base[0]
@@ -191,10 +192,15 @@ class Schedule:
 
 def merged_schedule(actions, state, *, task=None, share_producers=True,
                     max_alternatives=DEFAULT_MAX_ALTERNATIVES, budget=DEFAULT_COMBINATION_BUDGET,
-                    configure=None, durations=None, merger=merge) -> Schedule:
-    """Run the process of Section 6.5 on duration estimates (``durations`` overrides by key)."""
+                    configure=None, durations=None, merger=merge, limits=None) -> Schedule:
+    """Run the process of Section 6.5 on duration estimates (``durations`` overrides by key).
+
+    ``budget`` is the merges per combination step; ``limits`` a planning
+    :class:`~peisplan.planning.budget.Budget` (time, nodes) that bounds the whole schedule and raises
+    :class:`~peisplan.planning.budget.BudgetExceeded` when spent.
+    """
     options = Options(task=task, share_producers=share_producers, max_alternatives=max_alternatives,
-                      budget=budget, configure=configure, merger=merger)
+                      budget=budget, configure=configure, merger=merger, limits=limits)
     durations = dict(durations or {})
     progress = initial(actions, state)
     order_of = {a.key: i for i, a in enumerate(progress.seq)}

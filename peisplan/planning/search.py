@@ -8,14 +8,17 @@ The rules, shared by all of them:
 
 * the queue is ordered by ``f``, ties by the smaller ``h`` (the deeper node), then by generation
   order, so that equal inputs give equal plans;
-* a node at ``max_depth`` edges from the root is not expanded (the bound on plan length);
+* a node at ``max_depth`` edges from the root is not expanded (the bound on plan length; None:
+  no bound — the search then ends when the queue is empty or its budget is spent);
 * with ``closed=True`` a node reached again is expanded again only if it is reached with fewer
   edges than before: with a consistent heuristic its first expansion has its least cost, and a
   costlier but shorter path can still be the only one inside the depth bound. ``closed=False``
   keeps no closed list, so every path within the bound is enumerated (A* over paths);
 * a goal node is reported when it is taken from the queue; a caller that goes on iterating gets
   the next one (the goal node itself is expanded too, so longer paths through it follow);
-* the deadline is checked every few expansions (reading the clock is not free).
+* a :class:`~peisplan.planning.budget.Budget` is charged with the nodes each expansion puts in the
+  queue (so its node limit bounds the queue's memory; it reads the clock every few dozen
+  nodes), a :class:`~peisplan.planning.budget.Deadline` is ticked once per expansion.
 
 Costs are anything that adds and compares: numbers, or :class:`Lexicographic` pairs for the
 integrated coupling (action cost first, configuration cost second).
@@ -24,36 +27,15 @@ from __future__ import annotations
 
 import heapq
 import operator
-import time
 from collections.abc import Callable, Hashable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import UnsolvableError
+from .budget import Budget, Deadline, PlanningTimeout
 
 INF = float("inf")
 
-
-class PlanningTimeout(UnsolvableError):
-    """The search ran out of time (exit status 1, like any other unsolved problem)."""
-
-
-class Deadline:
-    """A wall-clock limit (``time.monotonic()`` seconds, None: none) checked every ``every`` ticks.
-
-    The count runs on over every search that shares the object, so a planner called many times
-    for short searches still looks at the clock.
-    """
-
-    __slots__ = ("at", "every", "message", "ticks")
-
-    def __init__(self, at: float | None, message: str, every: int = 64) -> None:
-        self.at, self.message, self.every, self.ticks = at, message, every, 0
-
-    def tick(self) -> None:
-        self.ticks += 1
-        if self.at is not None and self.ticks % self.every == 0 and time.monotonic() > self.at:
-            raise PlanningTimeout(self.message)
+__all__ = ["INF", "Budget", "Deadline", "Found", "Lexicographic", "PlanningTimeout", "Successors", "astar"]
 
 
 class Lexicographic(tuple[Any, ...]):
@@ -79,18 +61,22 @@ Successors = Callable[[Any], Iterable[tuple[Any, Hashable, Any, Any]]]
 
 
 def astar(root: Hashable, h_root: Any, successors: Successors, is_goal: Callable[[Any], bool], *,
-          max_depth: int, closed: bool = True, zero: Any = 0, deadline: Deadline | None = None,
-          counts: Any = None) -> Iterator[Found]:
+          max_depth: int | None, closed: bool = True, zero: Any = 0, deadline: Deadline | None = None,
+          budget: Budget | None = None, counts: Any = None) -> Iterator[Found]:
     """Yield the goal nodes in the order A* takes them from the queue (see the module docstring).
 
     ``successors(key)`` gives the edges out of a node that lead to live children (a child whose
     heuristic value is infinite is a dead end: leave it out). ``is_goal(key)`` is called once for
     every node taken from the queue. ``zero`` is the cost of the empty path; ``counts``, if given,
     has its ``expanded`` attribute incremented for every node expanded (a goal node that ends the
-    iteration is not).
+    iteration is not) and its ``deepest`` attribute raised to the most edges of a node taken from
+    the queue (how far the search got, for the message when a limit stops it).
     """
+    if max_depth is None:
+        max_depth = INF
     heap: list[tuple[Any, ...]] = [(zero + h_root, h_root, 0, zero, 0, root, None)]
     seq = 0
+    deepest = -1
     done: dict[Hashable, int] | None = {} if closed else None     # key -> fewest edges it was expanded with
     push, pop = heapq.heappush, heapq.heappop
     while heap:
@@ -99,6 +85,10 @@ def astar(root: Hashable, h_root: Any, successors: Successors, is_goal: Callable
             if done.get(key, INF) <= depth:
                 continue
             done[key] = depth
+        if depth > deepest:
+            deepest = depth
+            if counts is not None and depth > getattr(counts, "deepest", -1):
+                counts.deepest = depth
         if is_goal(key):
             yield _found(root, path, g)
         if counts is not None:
@@ -108,12 +98,15 @@ def astar(root: Hashable, h_root: Any, successors: Successors, is_goal: Callable
         if depth >= max_depth:
             continue
         depth += 1
+        before = seq
         for label, child, cost, h in successors(key):
             if done is not None and done.get(child, INF) <= depth:
                 continue
             seq += 1
             ng = g + cost
             push(heap, (ng + h, h, seq, ng, depth, child, (path, key, label, child)))
+        if budget is not None:
+            budget.spend(seq - before)
 
 
 def _found(root: Hashable, path: Any, cost: Any) -> Found:
