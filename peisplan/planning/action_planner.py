@@ -200,6 +200,7 @@ class ActionPlanner:
         if self.root.h == INF:
             return
         bound = self.max_length if max_length is None else max_length
+        self.budget.doing = ("enumerating action plans of at most", bound, "actions")
         for found in self._search(bound, avoid_removed=False, closed=False):
             yield self._plan_of(found)
 

@@ -408,7 +408,7 @@ class _Bounds:
                          f"({d['action_plans']} action plan(s) tried)")
         if result.failures:
             furthest = max(result.failures, key=lambda f: f.position)
-            parts.append(f"the furthest action reached without a configuration: {furthest.action} at position "
+            parts.append(f"the furthest action the configuration plans reached: {furthest.action} at position "
                          f"{furthest.position} of {len(furthest.plan)}")
             parts.append(f"the last failure: {result.failures[-1].describe()}")
         limits, notes = self.cuts(result)
