@@ -38,7 +38,7 @@ class BudgetExceeded(UnsolvableError):
     def __init__(self, message: str, value: Any = None) -> None:
         super().__init__(message)
         self.value = value
-        self.found: tuple = ()
+        self.found: tuple[Any, ...] = ()
 
 
 class PlanningTimeout(BudgetExceeded):
@@ -81,6 +81,8 @@ class Budget:
     """
 
     __slots__ = ("timeout", "max_nodes", "at", "every", "nodes", "doing", "_next")
+
+    doing: str | tuple[object, ...]
 
     def __init__(self, timeout: float | None = None, max_nodes: int | None = None, *, start: float | None = None,
                  at: float | None = None, every: int = 64) -> None:

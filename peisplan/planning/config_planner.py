@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import heapq
 from dataclasses import dataclass, field
+from typing import Any
 
 from ..errors import InputError
 from ..lang.formulas import ground_precondition_terms, precondition_bindings
@@ -93,20 +94,22 @@ class ConfigurationPlanner:
         self._seq = 0
 
     # ------------------------------------------------------------------ API
-    def plan(self, goals, *, top=None, max_functionalities=None, require_terminating=False):
+    def plan(self, goals: Any, *, top: int | None = None, max_functionalities: int | None = None,
+             require_terminating: bool = False) -> list[Configuration]:
         """Configurations for ``goals`` in cost order (all of them when ``top`` is None).
 
         Raises :class:`~peisplan.planning.budget.BudgetExceeded` when the budget is spent, with the
         configurations found so far (cost order) in its ``found``.
         """
-        results: list = []
+        results: list[Configuration] = []
         try:
             return self._plan(goals, results, top, max_functionalities, require_terminating)
         except BudgetExceeded as exc:
             exc.found = tuple(results)
             raise
 
-    def _plan(self, goals, results, top, max_functionalities, require_terminating):
+    def _plan(self, goals: Any, results: list[Configuration], top: int | None, max_functionalities: int | None,
+              require_terminating: bool) -> list[Configuration]:
         goals = tuple(check_goal(g, self.domain) for g in goals)
         budget = self.budget
         stack = tuple((f"g{i}", g) for i, g in enumerate(goals))
@@ -179,7 +182,8 @@ class ConfigurationPlanner:
     def _fail(self, reason: str) -> None:
         self.failures[reason] = self.failures.get(reason, 0) + 1
 
-    def failure_reason(self, limit: int = 3, *, max_functionalities=None, max_expansions=None) -> str:
+    def failure_reason(self, limit: int = 3, *, max_functionalities: int | None = None,
+                       max_expansions: int | None = None) -> str:
         """The most frequent reasons the search hit dead ends, for the user, and the bounds that
         pruned it (given their values)."""
         if not self.failures:
@@ -410,7 +414,8 @@ def _unify_params(params, args):
     return sigma
 
 
-def bounds_note(stats: SearchStats, max_functionalities=None, max_expansions=None) -> list[str]:
+def bounds_note(stats: SearchStats, max_functionalities: int | None = None,
+                max_expansions: int | None = None) -> list[str]:
     """What the functionality and derivation bounds pruned, as clauses for a reason (empty: nothing)."""
     notes = []
     if stats.pruned_functionalities and max_functionalities is not None:

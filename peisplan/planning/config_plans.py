@@ -85,6 +85,7 @@ import itertools
 import time
 from dataclasses import replace
 from enum import StrEnum
+from typing import Any
 
 from ..lang.formulas import holds
 from ..lang.model import FALSE_VALUES
@@ -154,9 +155,9 @@ class ConfigurationGenerator:
         self.stats = stats if stats is not None else TaskStats()
         self.budget = budget if budget is not None else Budget.of(deadline)
         self.pruned = False
-        self._cache: dict = {}
-        self._pruned: set = set()             # cache keys of the calls the functionality bound pruned
-        self._every: dict = {}                # (state key, action, n) -> every configuration there is
+        self._cache: dict[Any, tuple[Any, ...]] = {}
+        self._pruned: set[Any] = set()        # cache keys of the calls the functionality bound pruned
+        self._every: dict[Any, tuple[Any, ...]] = {}   # (state key, action, n) -> every configuration there is
 
     def __call__(self, action, state, *, key=None, max_functionalities=None, r="default") -> tuple:
         """``(configurations, reason)``; reason says why there are none."""
@@ -210,7 +211,8 @@ class ConfigurationGenerator:
         self._cache[ck] = out
         return out
 
-    def more(self, action, state, have: int, *, key=None, max_functionalities=None) -> tuple:
+    def more(self, action: Any, state: Any, have: int, *, key: Any = None,
+             max_functionalities: int | None = None) -> tuple[Any, ...]:
         """With ``r`` as needed: the configurations after the first ``have`` (cost order), generating
         twice as many (the configuration planner's order does not depend on how many it is asked
         for); () when there are no more, or when ``r`` is fixed."""
@@ -366,12 +368,14 @@ def plan_task(domain, state, task, *, mode: Mode | str = Mode.LOOSE, configs_per
 class _Bounds:
     """The bounds of one run, and the words a failed run's reason uses for the ones that cut it."""
 
-    def __init__(self, r, max_length, max_functionalities) -> None:
+    def __init__(self, r: Any, max_length: int | None, max_functionalities: int | None) -> None:
         self.r, self.max_length, self.n = r, max_length, max_functionalities
 
-    def cuts(self, result) -> tuple[list[Limit], list[str]]:
+    def cuts(self, result: TaskResult) -> tuple[list[Limit], list[str]]:
         """The bounds (other than the budget) that cut the search, and a clause for each."""
-        st, limits, notes = result.stats, [], []
+        st = result.stats
+        limits: list[Limit] = []
+        notes: list[str] = []
         if self.max_length is not None and result.status in (Status.BOUND_EXHAUSTED, Status.NO_CONFIGURATION):
             limits.append(Limit("max_length", self.max_length))
         if st.configurations_cut and self.r is not None:
@@ -385,16 +389,16 @@ class _Bounds:
                          f"pruned partial configurations in {st.functionalities_pruned} generation(s)")
         return limits, notes
 
-    def name_cuts(self, result) -> None:
+    def name_cuts(self, result: TaskResult) -> None:
         """A failed run: name the bounds that cut its search in its reason and its ``limits``."""
         if result.status not in (Status.BOUND_EXHAUSTED, Status.NO_CONFIGURATION):
             return
         limits, notes = self.cuts(result)
         result.limits = tuple(limits)
         if notes:
-            result.reason += "; " + "; ".join(notes)
+            result.reason = f"{result.reason}; " + "; ".join(notes)
 
-    def stopped(self, result, exc: BudgetExceeded, planner_stats) -> None:
+    def stopped(self, result: TaskResult, exc: BudgetExceeded, planner_stats: Any) -> None:
         """The budget stopped the run: say which limit, what the run was doing and how far it got."""
         parts = [str(exc)]
         deepest = getattr(planner_stats, "deepest", None) if planner_stats is not None else None
@@ -472,7 +476,7 @@ class ConfigurationReads:
         return tuple(sorted(preds & self.written)) + ((UNIVERSE,) if universe else ())
 
 
-def _no_plan(unreachable: bool, max_length, failures, states=None) -> tuple:
+def _no_plan(unreachable: bool, max_length: int | None, failures: Any, states: int | None = None) -> tuple[Status, str]:
     """``(status, reason)`` when the action planner has no (more) plans."""
     if unreachable:
         return Status.UNSOLVABLE, ("the task is unreachable: no sequence of actions can make it true, even ignoring "
@@ -489,8 +493,9 @@ def _no_plan(unreachable: bool, max_length, failures, states=None) -> tuple:
         f"action planner has no other plan{within}; the last failure: {failures[-1].describe()}")
 
 
-def _states(planner):
-    return getattr(getattr(planner, "stats", None), "states", None)
+def _states(planner: Any) -> int | None:
+    states = getattr(getattr(planner, "stats", None), "states", None)
+    return states if isinstance(states, int) else None
 
 
 def _found(planner) -> Status:

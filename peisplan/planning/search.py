@@ -72,8 +72,7 @@ def astar(root: Hashable, h_root: Any, successors: Successors, is_goal: Callable
     iteration is not) and its ``deepest`` attribute raised to the most edges of a node taken from
     the queue (how far the search got, for the message when a limit stops it).
     """
-    if max_depth is None:
-        max_depth = INF
+    limit: float = INF if max_depth is None else max_depth
     heap: list[tuple[Any, ...]] = [(zero + h_root, h_root, 0, zero, 0, root, None)]
     seq = 0
     deepest = -1
@@ -95,7 +94,7 @@ def astar(root: Hashable, h_root: Any, successors: Successors, is_goal: Callable
             counts.expanded += 1
         if deadline is not None:
             deadline.tick()
-        if depth >= max_depth:
+        if depth >= limit:
             continue
         depth += 1
         before = seq
