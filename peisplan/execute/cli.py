@@ -1,4 +1,5 @@
-"""``peisplan execute SCENARIO``: run a scenario's goal or task in the simulated PEIS-Home.
+"""``peisplan execute SCENARIO``: run a scenario's goal or task in its world (``[world] kind``: the
+simulated PEIS-Home by default, or the symbolic world, :mod:`peisplan.worlds`).
 
 Progress goes to stderr (a line per action, failure, re-configuration, re-plan and scenario event;
 on a terminal also a status line with the simulated time and the running actions); ``--json``
@@ -18,17 +19,38 @@ import click
 from .. import fabrics
 from ..errors import InputError, UnsolvableError
 
+
+def _instances(labels, details) -> str:
+    """``device:type/id`` for every instance, from the detail lists (``device/id`` without them)."""
+    if details:
+        return ", ".join(f"{d['device']}:{d['type']}/{d['id']}" for d in details)
+    return ", ".join(labels) or "nothing"
+
+
+def _deployed(f: dict) -> str:
+    """Who helps whom in a deployed configuration, or whose functionalities it is when none helps."""
+    helps = f.get("helps")
+    if helps:
+        return "; ".join(f"{h['from']} → {h['to']}" for h in helps)
+    devices = sorted({label.split("/", 1)[0] for label in f.get("instances", [])})
+    n = len(f.get("instances", []))
+    return (f"{', '.join(devices) or 'nothing'} on {'its' if len(devices) == 1 else 'their'} own "
+            f"({n} instance{'' if n == 1 else 's'})")
+
+
 LINE_EVENTS = {
     "action_start": lambda f: f"start   {f['action']}",
     "action_done": lambda f: f"done    {f['action']}",
     "action_failed": lambda f: f"FAILED  {f['action']}: {f.get('reason', '')}",
     "functionality_failed": lambda f: f"failure {f['device']}/{f['id']} ({f.get('functionality', '')}): "
                                       f"{f.get('reason', '')}",
-    "reconfigure": lambda f: f"re-configure {f.get('action', '')}: {', '.join(f.get('replaced', []))} -> "
-                             f"{', '.join(f.get('by', []))}",
+    "reconfigure": lambda f: f"re-configure {f.get('action', '')}: " + (
+        f"{_instances(f['replaced'], f.get('replaced_detail'))} → {_instances(f['by'], f.get('by_detail'))}"
+        if f.get("replaced") or f.get("by") else "the same instances, started again"),
+    "deploy": lambda f: f"deploy  {', '.join(f.get('actions', []))}: {_deployed(f)}",
     "replan": lambda f: f"re-plan: {' '.join(f.get('actions', []))}",
     "plan": lambda f: f"plan    {' '.join(f.get('actions', []))}",
-    "scenario_event": lambda f: f"event   {f['label']}",
+    "scenario_event": lambda f: f"event   {f['label']}" + (f": {f['kind']} {f['fact']}" if "fact" in f else ""),
     "task_end": lambda f: f"task    {f['outcome']}: {f.get('reason', '')}",
 }
 
@@ -117,14 +139,27 @@ def _runner(fabric: str, spawn: bool, connect, listen):
 @click.option("--connect", multiple=True, metavar="ENDPOINT",
               help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).")
 @click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
-def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen):
-    """Execute a scenario in the simulated PEIS-Home: acquire, plan, deploy, monitor, re-configure, re-plan."""
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True),
+              help="Seconds each planning call (plan, re-plan, re-configuration) may take (default 60).")
+@click.option("--max-nodes", type=click.IntRange(min=1),
+              help="Search nodes each planning call may generate (default 1000000).")
+def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen, timeout,
+                    max_nodes):
+    """Execute a scenario in its world (the simulated PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor,
+    re-configure, re-plan."""
+    import dataclasses
+
     from ..trace.errors import TraceError
+    from .planning import PlanningLimits
     from .run import default_trace_path
     from .scenario import load_execution
 
     run = _runner(fabric, spawn, connect, listen)
     execution = load_execution(scenario)
+    defaults = PlanningLimits()
+    execution = dataclasses.replace(execution, planning=PlanningLimits(
+        timeout=defaults.timeout if timeout is None else timeout,
+        max_nodes=defaults.max_nodes if max_nodes is None else max_nodes))
     trace = trace_path or default_trace_path(execution.name)
     progress = Progress()
     try:
