@@ -8,6 +8,7 @@ import sys
 import click
 import pytest
 from conftest import ROOT, run_cli
+from schemas import assert_matches
 
 import peisplan
 from peisplan.cli import app
@@ -110,3 +111,4 @@ def test_bench_startup_times_whole_processes():
     ratio = cases["peisplan"]["seconds_median"] / cases["click"]["seconds_median"]
     assert result["ratio"] == pytest.approx(ratio, rel=0.01) and result["target_ratio"] == 2.5
     assert result["meets_target"] == (result["ratio"] <= 2.5)
+    assert_matches(result, "bench-startup.json")

@@ -4,6 +4,8 @@ import pytest
 
 pytest.importorskip("zenoh")
 
+from schemas import assert_matches  # noqa: E402
+
 from peisplan.fabrics.zenoh.bench import bench_fabric  # noqa: E402
 
 
@@ -17,3 +19,4 @@ def test_bench_fabric_measures_detection_round_trip_and_throughput():
     assert trip["payload_bytes"] == 64
     for kind in ("fabric", "zenoh"):
         assert r["throughput_msgs_per_s"][kind]["median"] > 1000
+    assert_matches(r, "bench-fabric.json")

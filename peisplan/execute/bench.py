@@ -43,7 +43,9 @@ def bench_execute(repeat: int = 3, scenarios_dir: str | None = None, progress=No
             if name == "exp8-get-milk":
                 makespans[mode] = r["makespan"]
     tell(len(CASES), len(CASES), None)
-    return {"repeat": repeat, "cases": cases,
-            "exp8": {**makespans, "ratio": makespans["parallel"] / makespans["sequential"],
-                     "thesis": {"parallel": 230, "sequential": 270, "ratio": 230 / 270}},
-            "min_real_time_factor": min(c["real_time_factor"] for c in cases)}
+    out = {"benchmark": "execute", "repeat": repeat, "cases": cases}
+    if len(makespans) == 2:                  # both runs of Experiment 8 (every case by default)
+        out["exp8"] = {**makespans, "ratio": makespans["parallel"] / makespans["sequential"],
+                       "thesis": {"parallel": 230, "sequential": 270, "ratio": 230 / 270}}
+    out["min_real_time_factor"] = min(c["real_time_factor"] for c in cases)
+    return out

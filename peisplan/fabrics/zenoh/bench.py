@@ -137,7 +137,7 @@ def bench_fabric(repeat: int = 5, *, calls: int = 2000, messages: int = 20000,
             fabric.close()
     tell(total, total, None)
     return {
-        "repeat": repeat, "lease_ms": lease_ms,
+        "benchmark": "fabric", "repeat": repeat, "lease_ms": lease_ms,
         "detection_ms": {"sigkill": _summary(killed, 1e3), "sigstop_once": round(frozen * 1e3, 1)},
         "round_trip_us": {**_summary(times, 1e6, 0), "p99": round(sorted(times)[int(0.99 * len(times))] * 1e6),
                           "payload_bytes": len(PAYLOAD) + 2},
