@@ -3,8 +3,9 @@ from __future__ import annotations
 
 import io
 import json
+import os
 
-from conftest import run_cli
+from conftest import DATA, run_cli
 
 from peisplan.cli.progress import Progress
 
@@ -70,3 +71,34 @@ def test_verify_counts_examples_on_stderr_and_keeps_stdout_for_results(capsys, t
     assert code == 0
     assert err.splitlines()[-1].startswith("peisplan verify: examples: 12/12 done")
     assert "examples:" not in out and out.splitlines()[1].startswith("theorem_4_1_soundness")
+
+
+def test_a_search_is_silent_for_two_seconds_then_says_what_it_has_done():
+    from peisplan.cli.progress import Watch
+
+    counts = iter(range(0, 10_000, 100))
+    quick, slow = io.StringIO(), io.StringIO()
+    with Watch("peisplan plan: search nodes", lambda: (next(counts), "searching"), after=0.5, stream=quick,
+               terminal=False):
+        pass
+    with Watch("peisplan plan: search nodes", lambda: (next(counts), "searching"), after=0.05, interval=0.05,
+               stream=slow, terminal=False):
+        import time
+        time.sleep(0.3)
+    assert quick.getvalue() == ""                                     # answered before `after`: nothing
+    lines = slow.getvalue().splitlines()
+    assert len(lines) >= 3 and lines[0].startswith("peisplan plan: search nodes: ")
+    assert "(searching)" in lines[0] and " done, " in lines[-1]
+    first, last = (int(line.split(": ")[2].split()[0]) for line in (lines[0], lines[-1]))
+    assert last > first                                               # the final count, not the last shown
+
+
+def test_a_long_plan_reports_its_search_on_stderr_only(capsys):
+    """``peisplan plan`` that runs past two seconds (here a search stopped by --timeout 2.5)."""
+    code, out, err = run_cli(capsys, "plan", "--domain", os.path.join(DATA, "boom.dom"), "--state",
+                             os.path.join(DATA, "boom.state"), "--goal", "(boom r)", "--timeout", "2.5")
+    assert code == 1 and json.loads(out)["status"] == "timeout"
+    lines = err.splitlines()
+    assert lines[0].startswith("peisplan plan: search nodes: ") and "searching configurations for (boom r)" in lines[0]
+    assert lines[-2].startswith("peisplan plan: search nodes: ") and " done, " in lines[-2]
+    assert lines[-1].startswith("peisplan: timed out after 2.5 s")

@@ -150,6 +150,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     from ..lang.terms import term_str
     from ..planning.budget import DEFAULT_MAX_NODES, DEFAULT_TIMEOUT, Budget, BudgetExceeded, PlanningTimeout
     from ..planning.config_planner import SearchStats, plan_configurations
+    from .progress import Watch
     from .render import _num, configuration_dot, configuration_text, configuration_to_json, configurations_dot, dumps
 
     if top is not None and all_:
@@ -184,8 +185,9 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     budget.doing = f"searching configurations for {term_str(goal_term)}"
     stopped = None
     try:
-        configs = plan_configurations(domain, state, goal_term, top=limit, max_functionalities=max_functionalities,
-                                      stats=stats, budget=budget)
+        with Watch("peisplan plan: search nodes", lambda: (budget.nodes, budget.activity)):
+            configs = plan_configurations(domain, state, goal_term, top=limit,
+                                          max_functionalities=max_functionalities, stats=stats, budget=budget)
     except BudgetExceeded as exc:
         configs, stopped = list(exc.found), exc
     result = {"goal": term_str(goal_term), "configurations": [configuration_to_json(c) for c in configs],

@@ -10,11 +10,14 @@ every ``interval`` seconds, and one when it ends::
     peisplan bench table-5.1: 3/8 (exp3-smell-fridge), 21.4 s
 
 ``update(done, total, item)`` sets the position absolutely, so a benchmark or the verification
-runner only says how far it is.
+runner only says how far it is. A search cannot say how far it is: :class:`Watch` shows what it
+has done so far (the nodes it generated, what it is searching), from a thread of its own, once it
+has run ``after`` seconds — ``peisplan plan`` is silent when it answers within two seconds.
 """
 from __future__ import annotations
 
 import sys
+import threading
 import time
 
 
@@ -93,3 +96,42 @@ class Progress:
         else:
             self.bar.n = self.done
             self.bar.refresh()
+
+
+class Watch:
+    """Progress of work that reports no end: after ``after`` seconds, ``status()`` — a ``(count,
+    what)`` pair — shown through a :class:`Progress` every ``interval`` seconds (a terminal's bar a
+    few times a second) until the ``with`` block ends::
+
+        peisplan plan: search nodes: 30512 (searching configurations for (boom r)), 2.0 s
+    """
+
+    def __init__(self, label: str, status, *, after: float = 2.0, interval: float = 5.0, stream=None,
+                 terminal: bool | None = None) -> None:
+        self.status, self.after = status, after
+        self.progress = Progress(label, stream=stream, interval=interval, terminal=terminal)
+        self.every = 0.2 if self.progress.terminal else interval
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._run, name="peisplan-progress", daemon=True)
+
+    def _run(self) -> None:
+        if self.stop.wait(self.after):
+            return
+        while True:
+            done, item = self.status()
+            self.progress.update(done, None, item)
+            if self.stop.wait(self.every):
+                return
+
+    def __enter__(self) -> Watch:
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop.set()
+        self.thread.join()
+        if self.progress.last_line is not None or self.progress.bar is not None:
+            self.progress.done = self.status()[0]          # the last line has the final count
+            if self.progress.bar is not None:
+                self.progress.update(self.progress.done)
+        self.progress.close()

@@ -47,6 +47,7 @@ from ..planning.heuristics import DEFAULT_HEURISTIC
 from ..planning.parallel import DEFAULT_MAX_ALTERNATIVES, actions_from_steps
 from ..planning.results import Status
 from ..planning.schedule import merged_schedule
+from .progress import Watch
 from .render import (
     _num,
     configuration_dot,
@@ -114,41 +115,42 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     if not (isinstance(nodes, int) and nodes >= 1):
         raise InputError(f"--max-nodes must be a positive integer, got {max_nodes!r}")
     budget = Budget(limit, nodes)
-    results, current = [], state
-    for task, _ in found:
-        result = plan_task(domain, current, task, mode=mode, configs_per_action=r, max_length=m,
-                           max_functionalities=max_functionalities, iterative_deepening=iterative_deepening,
-                           heuristic=heuristic or DEFAULT_HEURISTIC, budget=budget)
-        results.append(result)
-        if not result.ok:
-            break
-        for step in result.steps:
-            current = advance(current, step.action.effects)
-    ok = all(res.ok for res in results)
-    output = result_to_json(results[0]) if len(results) == 1 else _several_to_json(results, mode)
-    text = result_text(results[0]) if len(results) == 1 else "".join(result_text(res) for res in results)
-    reason = next((res.reason for res in results if not res.ok), None)
-    schedule = None
-    if parallel and ok:
-        steps = [step for res in results for step in res.steps]
-        goal = conjunction(t for t, _ in found)
-        budget.doing = "merging the plan into a parallel schedule"
-        try:
-            schedule = merged_schedule(actions_from_steps(steps), state, task=goal,
-                                       max_alternatives=r if isinstance(r, int) else DEFAULT_MAX_ALTERNATIVES,
-                                       limits=budget)
-        except BudgetExceeded as exc:
-            schedule, ok, reason = None, False, str(exc)
-            status = Status.TIMEOUT if isinstance(exc, PlanningTimeout) else Status.BOUND_EXHAUSTED
-            output["status"], output["reason"] = status.value, reason
-            output["limits"] = [{"name": exc.limit, "value": exc.value}]
-            text += reason + "\n"
-        if schedule is not None:
-            output["schedule"] = schedule_to_json(schedule)
-            text += gantt_text(schedule)
-        if schedule is not None and (not schedule.complete or schedule.task_reached is False):
-            ok, reason = False, f"the merged schedule does not finish: {schedule.reason}"
-            output["status"], output["reason"] = Status.SCHEDULE_INCOMPLETE.value, reason
+    with Watch("peisplan plan: search nodes", lambda: (budget.nodes, budget.activity)):
+        results, current = [], state
+        for task, _ in found:
+            result = plan_task(domain, current, task, mode=mode, configs_per_action=r, max_length=m,
+                               max_functionalities=max_functionalities, iterative_deepening=iterative_deepening,
+                               heuristic=heuristic or DEFAULT_HEURISTIC, budget=budget)
+            results.append(result)
+            if not result.ok:
+                break
+            for step in result.steps:
+                current = advance(current, step.action.effects)
+        ok = all(res.ok for res in results)
+        output = result_to_json(results[0]) if len(results) == 1 else _several_to_json(results, mode)
+        text = result_text(results[0]) if len(results) == 1 else "".join(result_text(res) for res in results)
+        reason = next((res.reason for res in results if not res.ok), None)
+        schedule = None
+        if parallel and ok:
+            steps = [step for res in results for step in res.steps]
+            goal = conjunction(t for t, _ in found)
+            budget.doing = "merging the plan into a parallel schedule"
+            try:
+                schedule = merged_schedule(actions_from_steps(steps), state, task=goal,
+                                           max_alternatives=r if isinstance(r, int) else DEFAULT_MAX_ALTERNATIVES,
+                                           limits=budget)
+            except BudgetExceeded as exc:
+                schedule, ok, reason = None, False, str(exc)
+                status = Status.TIMEOUT if isinstance(exc, PlanningTimeout) else Status.BOUND_EXHAUSTED
+                output["status"], output["reason"] = status.value, reason
+                output["limits"] = [{"name": exc.limit, "value": exc.value}]
+                text += reason + "\n"
+            if schedule is not None:
+                output["schedule"] = schedule_to_json(schedule)
+                text += gantt_text(schedule)
+            if schedule is not None and (not schedule.complete or schedule.task_reached is False):
+                ok, reason = False, f"the merged schedule does not finish: {schedule.reason}"
+                output["status"], output["reason"] = Status.SCHEDULE_INCOMPLETE.value, reason
     if fmt == "json":
         emit(dumps(output), out)
     elif fmt == "text":

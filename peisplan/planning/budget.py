@@ -135,6 +135,11 @@ class Budget:
     def _doing(self) -> str:
         return self.doing if isinstance(self.doing, str) else " ".join(map(str, self.doing))
 
+    @property
+    def activity(self) -> str:
+        """What the run is doing now, as text (for progress shown while it runs)."""
+        return self._doing()
+
     def _next_check(self) -> float:
         nxt: float = self.nodes + self.every if self.at is not None else math.inf
         if self.max_nodes is not None:
