@@ -6,6 +6,10 @@ settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True
 settings.register_profile("dev", max_examples=30, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
+# A search that runs past this many seconds shows progress on stderr (peisplan.cli.progress.Watch); the
+# tests compare stderr, so a loaded machine must not add lines (tests/test_progress.py sets it back).
+os.environ["PEISPLAN_PROGRESS_AFTER"] = "3600"
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "tests", "data")
 

@@ -93,8 +93,9 @@ def test_a_search_is_silent_for_two_seconds_then_says_what_it_has_done():
     assert last > first                                               # the final count, not the last shown
 
 
-def test_a_long_plan_reports_its_search_on_stderr_only(capsys):
+def test_a_long_plan_reports_its_search_on_stderr_only(capsys, monkeypatch):
     """``peisplan plan`` that runs past two seconds (here a search stopped by --timeout 2.5)."""
+    monkeypatch.delenv("PEISPLAN_PROGRESS_AFTER")                    # the default: two seconds
     code, out, err = run_cli(capsys, "plan", "--domain", os.path.join(DATA, "boom.dom"), "--state",
                              os.path.join(DATA, "boom.state"), "--goal", "(boom r)", "--timeout", "2.5")
     assert code == 1 and json.loads(out)["status"] == "timeout"

@@ -12,10 +12,13 @@ every ``interval`` seconds, and one when it ends::
 ``update(done, total, item)`` sets the position absolutely, so a benchmark or the verification
 runner only says how far it is. A search cannot say how far it is: :class:`Watch` shows what it
 has done so far (the nodes it generated, what it is searching), from a thread of its own, once it
-has run ``after`` seconds — ``peisplan plan`` is silent when it answers within two seconds.
+has run ``after`` seconds — ``peisplan plan`` is silent when it answers within two seconds
+(``PEISPLAN_PROGRESS_AFTER=S`` sets another threshold; the test suite raises it, so that what a
+command prints on stderr does not depend on how loaded the machine is).
 """
 from __future__ import annotations
 
+import os
 import sys
 import threading
 import time
@@ -98,6 +101,11 @@ class Progress:
             self.bar.refresh()
 
 
+#: seconds a search runs before :class:`Watch` shows it; the environment variable overrides it
+DEFAULT_AFTER = 2.0
+AFTER_VARIABLE = "PEISPLAN_PROGRESS_AFTER"
+
+
 class Watch:
     """Progress of work that reports no end: after ``after`` seconds, ``status()`` — a ``(count,
     what)`` pair — shown through a :class:`Progress` every ``interval`` seconds (a terminal's bar a
@@ -106,9 +114,10 @@ class Watch:
         peisplan plan: search nodes: 30512 (searching configurations for (boom r)), 2.0 s
     """
 
-    def __init__(self, label: str, status, *, after: float = 2.0, interval: float = 5.0, stream=None,
+    def __init__(self, label: str, status, *, after: float | None = None, interval: float = 5.0, stream=None,
                  terminal: bool | None = None) -> None:
-        self.status, self.after = status, after
+        self.status = status
+        self.after = after if after is not None else float(os.environ.get(AFTER_VARIABLE) or DEFAULT_AFTER)
         self.progress = Progress(label, stream=stream, interval=interval, terminal=terminal)
         self.every = 0.2 if self.progress.terminal else interval
         self.stop = threading.Event()
