@@ -6,7 +6,10 @@ input channels from the fabric, writes its outputs there at its own rate, and si
 (a terminating functionality that reached its goal) or ``failed`` on its status key, as the
 PEIS functionalities post done and fail tuples (Section 7.2.1). An input that stops arriving for
 ``timeout`` seconds is a failure of the consumer, so broken producers are noticed even when
-they cannot say so themselves (the first value may take longer: ``first_timeout``).
+they cannot say so themselves (the first value may take longer: ``first_timeout``). An instance
+whose world gives it a ``fail_rate`` (:func:`peisplan.worlds.base.random_failure`) fails by itself
+``fail_after`` seconds after its start, whatever its implementation, with a reason that says
+``random failure``.
 
 ``@implements("laser")`` registers an implementation; :mod:`peisplan.execute.implementations` says
 which types can run (the built-ins of :mod:`peisplan.execute.functionalities` and the plug-ins).
@@ -22,6 +25,8 @@ from ..sim.errors import WorldError
 from .worldclient import world_client
 
 REGISTRY: dict[str, type] = {}     # type name -> implementation, as registered so far (see implementations.registry)
+RANDOM_FAILURE = "random failure"  # in the reason of every failure drawn from a fail_rate
+EPS = 1e-9
 
 
 def implements(*types: str):
@@ -93,8 +98,9 @@ class Functionality:
     @classmethod
     def alarms(cls, instance, settings: dict) -> tuple:
         """Seconds after its start at which an instance must step besides its ``rate`` (a
-        discrete-event implementation's own events); none by default."""
-        return ()
+        discrete-event implementation's own events): by default when it fails at random, if it does."""
+        fail_after = settings.get("fail_after")
+        return () if fail_after is None else (fail_after,)
 
     # -- life cycle (called by the deployment) -------------------------------------------
 
@@ -126,6 +132,11 @@ class Functionality:
         if self.status != "running":
             return
         now = self.ctx.time
+        fail_after = self.settings.get("fail_after")
+        if fail_after is not None and now - self.started_at >= fail_after - EPS:
+            self.fail(f"failed by itself after {fail_after:.2f} s: {RANDOM_FAILURE} "
+                      f"(fail_rate {self.settings.get('fail_rate', 0):g}/s)")
+            return
         for port in self.inputs:
             if port in self._received:
                 silent, limit, what = now - self._received[port], self.timeout, "stopped arriving"

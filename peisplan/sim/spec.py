@@ -350,7 +350,7 @@ def _sensors(value: Any, path: str) -> dict:
         defaults = SENSOR_DEFAULTS[name]
         _known(params, defaults, where)
         merged = dict(defaults)
-        for key, default in defaults.items():
+        for key in defaults:
             if key not in params:
                 continue
             p = f"{where}.{key}"
@@ -394,7 +394,7 @@ def _functionalities(value: Any, path: str) -> dict:
         if isinstance(entry, str):
             entry = {"type": entry}
         entry = _table(entry, where)
-        _known(entry, {"type", "cost", "active", "units", "free"}, where)
+        _known(entry, {"type", "cost", "active", "units", "free", "fail_rate"}, where)
         if "type" not in entry:
             _fail("missing key 'type'", f"{where}.type")
         units = _integer(entry.get("units", 1), f"{where}.units", minimum=1)
@@ -404,7 +404,8 @@ def _functionalities(value: Any, path: str) -> dict:
         out[fid] = {"type": _name(entry["type"], f"{where}.type"),
                     "cost": None if "cost" not in entry else _number(entry["cost"], f"{where}.cost", minimum=0.0),
                     "active": _bool(entry.get("active", True), f"{where}.active"),
-                    "units": units, "free": free}
+                    "units": units, "free": free,
+                    "fail_rate": _number(entry.get("fail_rate", 0.0), f"{where}.fail_rate", minimum=0.0)}
     return out
 
 

@@ -20,13 +20,13 @@ import importlib
 import pkgutil
 
 from ..errors import PeisplanError
-from .base import COMMON_EVENTS, LiveWorld, WorldConfigError, WorldKind, runs_in
+from .base import COMMON_EVENTS, LiveWorld, WorldConfigError, WorldKind, random_failure, runs_in
 
 GROUP = "peisplan.worlds"
 DEFAULT = "pybullet"
 
 __all__ = ["COMMON_EVENTS", "DEFAULT", "GROUP", "LiveWorld", "WorldConfigError", "WorldKind", "get", "names",
-           "register", "registry", "runs_in"]
+           "random_failure", "register", "registry", "runs_in"]
 
 _added: dict[str, WorldKind] = {}
 

@@ -29,9 +29,11 @@ from __future__ import annotations
 
 import abc
 import importlib
+import random
 from typing import Any
 
 from ..errors import InputError, PeisplanError
+from ..lang.terms import term_str
 
 COMMON_EVENTS = frozenset({"fail", "goal", "task", "kill-agent"})   # the executor's: every world runs them
 
@@ -143,6 +145,17 @@ class WorldKind(abc.ABC):
 
     def __repr__(self) -> str:
         return f"<world kind {self.name}>"
+
+
+def random_failure(seed: int, instance, tick: int, rate: float) -> dict:
+    """The settings of an instance that fails at random at ``rate`` failures per second of running:
+    ``fail_rate`` and, for a positive rate, ``fail_after``, the seconds after its start at which it
+    fails (exponential). The draw depends on the run's seed, the ground instance and the tick it
+    starts at only, so every process of a run and every run with that seed draw the same."""
+    out: dict = {"fail_rate": float(rate)}
+    if rate > 0:
+        out["fail_after"] = random.Random(f"{seed}:{term_str(instance.name)}:{tick}").expovariate(rate)
+    return out
 
 
 def runs_in(cls: Any, kind: str) -> bool:

@@ -4,15 +4,17 @@ The spec is :func:`peisplan.sim.load_world_spec`'s; the running world is :class:
 with what the executor asks of every world (facts, sensors); the built-in implementations of
 :mod:`peisplan.execute.functionalities` run here. Its sensors report the structure and situation
 facts of docs/world.md (*Acquired facts*), so results of finished actions are believed only for the
-other predicates, and ``set``/``unset`` events may change only those.
+other predicates, and ``set``/``unset`` events may change only those. A functionality with a
+``fail_rate`` (``…functionalities.ID.fail_rate``) fails by itself at random, drawn from the run's seed.
 """
 
 from __future__ import annotations
 
 from ..execute.worldclient import METHODS, read_sensor, world_facts
+from ..lang.terms import term_str
 from ..sim import World, WorldSpecError, load_world_spec
 from ..sim.acquire import PREDICATE_ORDER, fact_key
-from .base import LiveWorld, WorldConfigError, WorldKind
+from .base import LiveWorld, WorldConfigError, WorldKind, random_failure
 
 SENSED = frozenset(PREDICATE_ORDER) | {"failed"}        # what acquisition takes from the world and the devices
 
@@ -74,6 +76,13 @@ class Pybullet(WorldKind):
             if f["id"] not in carrier["functionalities"]:
                 return "id", f"{name} has no functionality instance {f['id']!r}"
         return None
+
+    def settings(self, spec: dict, instance, *, actions: tuple, durations: dict, seed: int, tick: int) -> dict:
+        """When the instance fails at random, if its ``fail_rate`` says it does (nothing otherwise)."""
+        device, fid = term_str(instance.robot), term_str(instance.ident)
+        carrier = spec["robots"].get(device) or spec["devices"].get(device) or {}
+        rate = carrier.get("functionalities", {}).get(fid, {}).get("fail_rate", 0.0)
+        return random_failure(seed, instance, tick, rate) if rate > 0 else {}
 
     def fact_key(self, spec: dict):
         return fact_key

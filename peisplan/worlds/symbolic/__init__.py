@@ -11,10 +11,8 @@ fabric of separate processes), ``remove-robot``, ``set`` and ``unset``. See docs
 
 from __future__ import annotations
 
-import random
-
 from ...lang.terms import term_str
-from ..base import WorldConfigError, WorldKind, runs_in
+from ..base import WorldConfigError, WorldKind, random_failure, runs_in
 from .generic import generic_class
 from .spec import DEFAULT_DURATION, load_symbolic_spec, parameters, variable_of
 from .world import SymbolicWorld
@@ -38,6 +36,15 @@ class Symbolic(WorldKind):
                                        f"({own.__module__}.{own.__qualname__}); rate, duration and fail_rate are "
                                        "those of the generic one",
                                        f"world.functionalities.{ftype}")
+        carriers = {**spec["devices"], **spec["robots"]}
+        for device, ids in spec["instances"].items():
+            for fid, params in ids.items():
+                ftype = carriers[device]["functionalities"][fid]["type"]
+                own = self._own(ftype)
+                if own is not None and "duration" in params:
+                    raise WorldConfigError(f"{device}/{fid} is a {ftype}, which runs its own implementation here "
+                                           f"({own.__module__}.{own.__qualname__}); a duration is the generic one's",
+                                           f"world.instances.{device}.{fid}.duration")
         return spec
 
     def open(self, spec: dict, *, step: float, seed: int) -> SymbolicWorld:
@@ -74,21 +81,18 @@ class Symbolic(WorldKind):
         return generic_class(ftype, spec["functionalities"].get(ftype, {}).get("rate", 10.0), timeout)
 
     def settings(self, spec: dict, instance, *, actions: tuple, durations: dict, seed: int, tick: int) -> dict:
-        """The duration of a terminating instance — its type's ``duration``, else the functionality's
-        ``:duration``, else the longest ``:duration`` of the actions it serves, else 1 s — and, with
-        a ``fail_rate``, when it fails by itself."""
+        """The duration of a terminating instance — its own or its type's ``duration``, else the
+        functionality's ``:duration``, else the longest ``:duration`` of the actions it serves, else
+        1 s — and, with a ``fail_rate`` (its own or its type's), when it fails by itself."""
         device, fid = term_str(instance.robot), term_str(instance.ident)
         params = parameters(spec, device, instance.type, fid)
-        out: dict = {"fail_rate": params["fail_rate"]}
+        out: dict = random_failure(seed, instance, tick, params["fail_rate"])
         if instance.terminating:
             duration = params["duration"]
             if duration is None:
                 given = [durations[a] for a in actions if durations.get(a) is not None]
                 duration = max(given) if given else DEFAULT_DURATION
             out["duration"] = float(duration)
-        if params["fail_rate"] > 0:
-            rng = random.Random(f"{seed}:{term_str(instance.name)}:{tick}")
-            out["fail_after"] = rng.expovariate(params["fail_rate"])
         return out
 
     def fact_key(self, spec: dict):

@@ -6,17 +6,15 @@ it consumes its inputs (an input that stops arriving fails it, as any instance),
 on each output ``rate`` times per second, and a terminating one reports done ``duration`` seconds
 after it started. With a ``fail_rate`` it fails by itself after an exponentially distributed time,
 drawn from the run's seed, the instance and the tick it started at (so a run is the same in every
-process and every time). Its settings (:meth:`peisplan.worlds.symbolic.Symbolic.settings`) give it the
-duration and the failure time.
+process and every time; the runtime's base class fails it, :mod:`peisplan.execute.runtime`). Its
+settings (:meth:`peisplan.worlds.symbolic.Symbolic.settings`) give it the duration and the failure time.
 """
 
 from __future__ import annotations
 
 import functools
 
-from ...execute.runtime import Functionality
-
-EPS = 1e-9
+from ...execute.runtime import EPS, Functionality
 
 
 class Generic(Functionality):
@@ -28,11 +26,9 @@ class Generic(Functionality):
     @classmethod
     def alarms(cls, instance, settings: dict) -> tuple:
         """It steps when it is done or fails, whatever its rate."""
-        out = []
+        out = list(super().alarms(instance, settings))
         if instance.terminating and settings.get("duration") is not None:
             out.append(settings["duration"])
-        if settings.get("fail_after") is not None:
-            out.append(settings["fail_after"])
         return tuple(out)
 
     def on_start(self) -> None:
@@ -41,10 +37,6 @@ class Generic(Functionality):
 
     def step(self) -> None:
         elapsed = self.now - self.started_at
-        fail_after = self.settings.get("fail_after")
-        if fail_after is not None and elapsed >= fail_after - EPS:
-            self.fail(f"failed by itself after {fail_after:.2f} s (fail_rate {self.settings['fail_rate']:g}/s)")
-            return
         if self.now >= self._next_sample - EPS:
             self.samples += 1
             self._next_sample += 1.0 / self.rate

@@ -9,13 +9,17 @@ name = "warehouse"                      # label for traces (default: the scenari
 rate = 5                                # samples per second on each output (10)
 duration = 4                            # seconds until a terminating instance is done
 fail_rate = 0.01                        # failures per second, exponentially distributed (0)
+
+[world.instances.ceiling.c2]            # per instance: DEVICE.ID of a (funct DEVICE TYPE ID) fact
+fail_rate = 0.3                         # overrides its type's fail_rate
+duration = 2                            # and its duration
 ```
 
 The spec is JSON data computed from the scenario alone, so that the configurator, the world server
 and every device agent of a distributed run compute the same one: the initial facts of the state
 files (without the ``funct``, ``cost`` and ``re`` facts of instances, which the devices announce),
-the order of the state's facts, the robots and devices with their instances, and every type's
-parameters with the defaults explicit.
+the order of the state's facts, the robots and devices with their instances, every type's
+parameters with the defaults explicit, and the parameters given per instance.
 """
 
 from __future__ import annotations
@@ -25,8 +29,9 @@ import math
 from ...lang.terms import term_str
 from ..base import WorldConfigError
 
-TOP_KEYS = ("name", "functionalities")
+TOP_KEYS = ("name", "functionalities", "instances")
 PARAMETERS = {"rate": 10.0, "duration": None, "fail_rate": 0.0}
+INSTANCE_PARAMETERS = ("duration", "fail_rate")   # the rate is the type's: its implementation class has it
 DEFAULT_DURATION = 1.0      # s: a terminating instance whose type, functionality and action give none
 ANNOUNCED = ("funct", "cost", "re")       # instance facts: the devices' PEIS-init announces them
 
@@ -44,7 +49,39 @@ def load_symbolic_spec(table: dict, scenario) -> dict:
     return {"kind": "symbolic", "name": name, "facts": world_facts,
             "order": [variable_of(str(f)) for f in scenario.state.facts],
             "robots": robots, "devices": devices,
-            "functionalities": _functionalities(table.get("functionalities", {}), scenario.domain)}
+            "functionalities": _functionalities(table.get("functionalities", {}), scenario.domain),
+            "instances": _instances(table.get("instances", {}), {**devices, **robots})}
+
+
+def _instances(table, carriers: dict) -> dict:
+    """``[world.instances.DEVICE.ID]``: parameters of single instances, by device and id."""
+    path = "world.instances"
+    if not isinstance(table, dict):
+        raise WorldConfigError("must be a table of instances: [world.instances.DEVICE.ID]", path)
+    out: dict = {}
+    for device, ids in sorted(table.items()):
+        if device not in carriers:
+            first = f".{next(iter(ids))}" if isinstance(ids, dict) and ids else ""   # its first [header] line
+            raise WorldConfigError(f"the state has no device named {device!r} "
+                                   f"(devices: {', '.join(sorted(carriers)) or 'none'})", f"{path}.{device}{first}")
+        if not isinstance(ids, dict):
+            raise WorldConfigError("must be a table of instance ids: [world.instances.DEVICE.ID]", f"{path}.{device}")
+        known = carriers[device]["functionalities"]
+        for fid, params in sorted(ids.items()):
+            where = f"{path}.{device}.{fid}"
+            if fid not in known:
+                raise WorldConfigError(f"{device} has no functionality instance {fid!r} "
+                                       f"(its instances: {', '.join(known) or 'none'})", where)
+            if not isinstance(params, dict):
+                raise WorldConfigError(f"must be a table with {', '.join(INSTANCE_PARAMETERS)}", where)
+            for key, value in params.items():
+                if key not in INSTANCE_PARAMETERS:
+                    hint = " (the rate is per type: [world.functionalities.TYPE] rate)" if key == "rate" else ""
+                    raise WorldConfigError(f"unknown key {key!r} (known: {', '.join(INSTANCE_PARAMETERS)}){hint}",
+                                           f"{where}.{key}")
+                _number(key, value, f"{where}.{key}")
+            out.setdefault(device, {})[fid] = {key: float(value) for key, value in sorted(params.items())}
+    return out
 
 
 def _functionalities(table, domain) -> dict:
@@ -130,6 +167,8 @@ def variable_of(fact: str) -> str:
 
 
 def parameters(spec: dict, device: str, ftype: str, fid: str) -> dict:
-    """``rate``, ``duration`` and ``fail_rate`` of one instance: its type's (per-instance values
-    would be looked up here first, keyed by device and id)."""
-    return dict(spec["functionalities"].get(ftype, PARAMETERS))
+    """``rate``, ``duration`` and ``fail_rate`` of one instance: its type's, with what
+    ``[world.instances.DEVICE.ID]`` gives for this instance instead."""
+    out = dict(spec["functionalities"].get(ftype, PARAMETERS))
+    out.update(spec.get("instances", {}).get(device, {}).get(fid, {}))
+    return out
