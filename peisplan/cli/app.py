@@ -84,6 +84,23 @@ def _problem(scenario, domain_files, state_files):
     return sc, domain, state
 
 
+def warn(message) -> None:
+    """One warning line on stderr, as errors are written: ``peisplan: warning: FILE:LINE:COL: message``."""
+    click.echo(f"peisplan: warning: {message}", err=True)
+
+
+def with_costs(domain, state, costs_file):
+    """``state`` with the costs of a costs file (``--costs FILE``) over its own; a fact naming an
+    instance the state lacks is a warning."""
+    from ..lang.costs import instance_costs, override_costs, unknown_instances
+    from ..lang.files import load_costs
+
+    facts, warnings = load_costs(costs_file)
+    for w in warnings + unknown_instances(facts, instance_costs(domain, state)):
+        warn(w)
+    return override_costs(state, facts)
+
+
 def wants_task(sc, goal, tasks) -> bool:
     """Is this ``plan`` call about a task? (--task given, or a scenario with a task and no goal.)"""
     if tasks:
@@ -95,6 +112,8 @@ def wants_task(sc, goal, tasks) -> bool:
 ADAPTER_COMMANDS = {
     "agent": LazyCommand("peisplan.distributed.cli:agent_command",
                          "Run one device's functionalities in this process (a PEIS-kernel on Zenoh)."),
+    "costs": LazyCommand("peisplan.learn.cli:costs", "Learn instance costs from execution traces, and show them "
+                         "(docs/learning.md)."),
     "check": LazyCommand("peisplan.verify.cli:check", "Check a configuration (or each one of a plan output) for "
                          "admissibility: exit 0 admissible, 1 not."),
     "execute": LazyCommand("peisplan.execute.cli:execute_command", "Execute a scenario in its world (the simulated "
@@ -135,8 +154,10 @@ def cli():
 @click.option("--parallel", is_flag=True, help="Also merge the plan into a parallel schedule (Chapter 6).")
 @click.option("--heuristic", type=RegisteredChoice(_heuristics),
               help="Heuristic of the action planner, by registered name (default hmax).")
+@click.option("--costs", "costs_file", type=click.Path(), metavar="FILE",
+              help="Costs file (`peisplan costs learn`): its (cost DEVICE ID V) facts override the state's.")
 def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out, tasks, mode,
-         configs_per_action, max_length, iterative_deepening, timeout, parallel, heuristic):
+         configs_per_action, max_length, iterative_deepening, timeout, parallel, heuristic, costs_file):
     """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
     (Chapter 5)."""
     from ..lang.files import read_goal
@@ -150,6 +171,8 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     if goal and tasks:
         raise InputError("--goal and --task exclude each other")
     sc, domain, state = _problem(scenario, domain_files, state_files)
+    if costs_file:
+        state = with_costs(domain, state, costs_file)
     task_options = {"mode": mode, "configs_per_action": configs_per_action, "max_length": max_length,
                     "iterative_deepening": iterative_deepening or None, "timeout": timeout,
                     "parallel": parallel or None, "heuristic": heuristic}
@@ -224,11 +247,13 @@ def lint(scenario, domain_files, state_files):
 
 
 class Benchmark(NamedTuple):
-    """A benchmark of ``peisplan bench``: ``function(repeat=N)`` returns its JSON-ready result."""
+    """A benchmark of ``peisplan bench``: ``function(**options)`` returns its JSON-ready result; ``options``
+    are the ``bench`` options it takes (most take ``repeat`` only)."""
 
     module: str
     function: str
     summary: str
+    options: tuple = ("repeat",)
 
 
 #: ``peisplan bench NAME``: each imported when it runs.
@@ -245,6 +270,9 @@ BENCHMARKS = {
                         "Zenoh on loopback: failure detection, round trip, rate."),
     "startup": Benchmark("peisplan.cli.bench.startup", "bench_startup",
                          "A whole `peisplan plan` process against `import click`."),
+    "learning": Benchmark("peisplan.learn.bench", "bench_learning",
+                          "Fixed vs learned costs when an instance is flaky.",
+                          ("episodes", "out_png")),
 }
 
 
@@ -262,16 +290,32 @@ class _BenchCommand(click.Command):
 @click.option("--repeat", type=click.IntRange(min=1), default=21, show_default=True,
               help="Runs per case; the median is reported.")
 @click.option("--out", type=click.Path(), help="Write the JSON to FILE instead of stdout.")
-def bench(name, repeat, out):
+@click.option("--episodes", type=click.IntRange(min=1), metavar="K",
+              help="bench learning: episodes per phase, before and after learning (default 20).")
+@click.option("--out-png", type=click.Path(), metavar="FILE",
+              help="bench learning: the bar chart to write (default: next to --out, as .png).")
+@click.pass_context
+def bench(ctx, name, repeat, out, episodes, out_png):
     """Benchmarks, as JSON: configurations (Section 4.7 and synthetic ecologies) and others."""
     import importlib
+
+    from click.core import ParameterSource
 
     from .render import dumps
 
     if name not in BENCHMARKS:
         raise InputError(f"unknown benchmark {name!r} (known: {', '.join(sorted(BENCHMARKS))})")
     benchmark = BENCHMARKS[name]
-    result = getattr(importlib.import_module(benchmark.module), benchmark.function)(repeat=repeat)
+    given = {"repeat": ctx.get_parameter_source("repeat") is not ParameterSource.DEFAULT,
+             "episodes": episodes is not None, "out_png": out_png is not None}
+    for option, was_given in given.items():
+        if was_given and option not in benchmark.options:
+            raise InputError(f"--{option.replace('_', '-')} does not apply to bench {name}")
+    if out_png is None and out:
+        out_png = os.path.splitext(out)[0] + ".png"
+    values = {"repeat": repeat, "episodes": episodes, "out_png": out_png}
+    options = {k: values[k] for k in benchmark.options if values[k] is not None}
+    result = getattr(importlib.import_module(benchmark.module), benchmark.function)(**options)
     _emit(dumps(result), out)
 
 

@@ -9,6 +9,7 @@ from collections.abc import Iterable
 from typing import TypeAlias
 
 from ..errors import InputError, Pos
+from .costs import CostWarning, cost_facts
 from .formulas import Formula
 from .lint import check_domain
 from .model import Domain, Fact, State
@@ -59,6 +60,12 @@ def load_state(paths: Paths) -> State:
     return State(facts)
 
 
+def load_costs(path: PathName) -> tuple[list[Fact], list[CostWarning]]:
+    """The cost facts of a costs file (a state file, as ``peisplan costs learn`` writes them) and a
+    warning for every other fact in it."""
+    return cost_facts(load_state(path))
+
+
 def read_goal(text: str, source: str = "--goal", start: tuple[int, int] = (1, 1)) -> Goal:
     """A configuration goal from text; it must be a list naming a method or functionality."""
     term = parse_term(text, source, start)
@@ -72,4 +79,4 @@ def read_task(text: str, source: str = "--task", start: tuple[int, int] = (1, 1)
     return parse_formula(read_one(text, source, start))
 
 
-__all__ = ["load_domain", "load_state", "read_goal", "read_task", "plain"]
+__all__ = ["load_costs", "load_domain", "load_state", "read_goal", "read_task", "plain"]

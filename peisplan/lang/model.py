@@ -90,15 +90,22 @@ class ActionOp:
         return (self.name, *self.params)
 
 
+DEFAULT_FAILURE_COST: Number = 10
+"""The cost of one failure of an instance (a re-configuration) unless ``(costs :failure W)`` says
+otherwise: as much as one more device in a configuration (Equation 3.2's default robot weight)."""
+
+
 @dataclass
 class Domain:
-    """Functionalities, methods and actions by name, plus the cost weights of Equation 3.2."""
+    """Functionalities, methods and actions by name, plus the cost weights of Equation 3.2 and the
+    weight of a failure in learned costs (``failure_cost``, read by ``peisplan costs learn``)."""
 
     functionalities: dict[str, FunctionalityOp] = field(default_factory=dict)
     methods: dict[str, list[Method]] = field(default_factory=dict)    # alternatives in file order
     actions: dict[str, list[ActionOp]] = field(default_factory=dict)
     robot_cost: Number = 10
     channel_cost: Number = 1
+    failure_cost: Number = DEFAULT_FAILURE_COST
     sources: tuple[str, ...] = ()
 
     def kind_of(self, name: str) -> str | None:

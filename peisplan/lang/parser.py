@@ -7,6 +7,7 @@ Checks that need the whole domain (unknown names, recursion, ports) live in
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import replace
 from typing import TypeGuard
@@ -414,12 +415,21 @@ def parse_action(form: tuple[Term, ...]) -> ActionOp:
                     execute=tuple(goals), cost=cost, duration=duration, pos=pos_of(form))
 
 
+def _weight(value: Term, what: str, form: tuple[Term, ...]) -> Number:
+    number = _number(value, what, form, minimum=0)
+    if not math.isfinite(number):
+        raise _err(f"{what} must be a finite number, got {number}", value, pos_of(form))
+    return number
+
+
 def parse_costs(form: tuple[Term, ...], domain: Domain) -> None:
-    f = _fields(form, {":robot": "robot", ":channel": "channel"}, "costs")
+    f = _fields(form, {":robot": "robot", ":channel": "channel", ":failure": "failure"}, "costs")
     if "robot" in f:
-        domain.robot_cost = _number(f["robot"], ":robot", form, minimum=0)
+        domain.robot_cost = _weight(f["robot"], ":robot", form)
     if "channel" in f:
-        domain.channel_cost = _number(f["channel"], ":channel", form, minimum=0)
+        domain.channel_cost = _weight(f["channel"], ":channel", form)
+    if "failure" in f:
+        domain.failure_cost = _weight(f["failure"], ":failure", form)
 
 
 _DOMAIN_FORMS = {
