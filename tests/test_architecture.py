@@ -42,7 +42,7 @@ from conftest import ROOT
 PACKAGE = os.path.join(ROOT, "peisplan")
 HEAVY = ("mcap", "pybullet", "numpy", "matplotlib", "zenoh", "rosbags", "hypothesis", "jsonschema")
 ADAPTERS = ("peisplan.execute", "peisplan.sim", "peisplan.trace", "peisplan.verify", "peisplan.fabrics",
-            "peisplan.distributed")
+            "peisplan.distributed", "peisplan.learn")
 CORE = ("peisplan.lang", "peisplan.planning")
 
 

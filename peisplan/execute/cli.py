@@ -100,6 +100,20 @@ class FabricChoice(click.Choice):
         pass
 
 
+def with_costs(execution, costs_file: str):
+    """The execution with the cost facts of a costs file over the announced costs; a fact naming an
+    instance no device announces is a warning."""
+    import dataclasses
+
+    from ..lang.costs import unknown_instances
+    from ..lang.files import load_costs
+
+    facts, warnings = load_costs(costs_file)
+    for w in warnings + unknown_instances(facts, execution.instances()):
+        click.echo(f"peisplan: warning: {w}", err=True)
+    return dataclasses.replace(execution, costs=tuple(facts))
+
+
 def _runner(fabric: str, spawn: bool, connect, listen):
     """How to run on ``fabric``: the distributed ``execute`` for a fabric of separate processes, the
     in-process one otherwise; the options are checked first."""
@@ -139,7 +153,12 @@ def _runner(fabric: str, spawn: bool, connect, listen):
 @click.option("--connect", multiple=True, metavar="ENDPOINT",
               help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).")
 @click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
-def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen):
+@click.option("--costs", "costs_file", type=click.Path(), metavar="FILE",
+              help="Costs file (`peisplan costs learn`): its (cost DEVICE ID V) facts override the announced costs.")
+@click.option("--learn", "learn_file", type=click.Path(), metavar="FILE",
+              help="After the run, add its statistics to the costs file FILE (created if missing).")
+def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen, costs_file,
+                    learn_file):
     """Execute a scenario in its world (the simulated PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor,
     re-configure, re-plan."""
     from ..trace.errors import TraceError
@@ -148,6 +167,8 @@ def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spa
 
     run = _runner(fabric, spawn, connect, listen)
     execution = load_execution(scenario)
+    if costs_file:
+        execution = with_costs(execution, costs_file)
     trace = trace_path or default_trace_path(execution.name)
     progress = Progress()
     try:
@@ -163,5 +184,11 @@ def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spa
     if as_json:
         keys = ("outcome", "reason", "makespan", "actions", "reconfigurations", "replans", "trace")
         click.echo(json.dumps({k: result[k] for k in keys}, indent=2))
+    if learn_file:
+        from ..learn.cli import learn_file as learn_into
+
+        learning = learn_into([trace], learn_file, update=True)
+        click.echo(f"peisplan: learned costs of {len(learning.learned)} instance(s) from {learning.traces} "
+                   f"trace(s); updated {learn_file}", err=True)
     if result["outcome"] != "success":
         raise UnsolvableError(f"execution failed: {result['reason']}")

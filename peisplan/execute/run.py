@@ -14,6 +14,7 @@ import time
 
 from .. import fabrics, worlds
 from ..fabrics.base import FabricSpec
+from ..lang.model import DEFAULT_FAILURE_COST
 from ..trace import TraceWriter
 from .events import check_fabric
 from .implementations import check_domain_implemented
@@ -48,6 +49,8 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
             metadata["fabric"] = spec.name
         if execution.world_kind != worlds.DEFAULT:
             metadata["world"] = execution.world_kind
+        if execution.scenario.domain.failure_cost != DEFAULT_FAILURE_COST:   # (costs :failure W), for costs learn
+            metadata["failure_weight"] = execution.scenario.domain.failure_cost
         # zstd: a run writes a complete scene snapshot every simulated second (docs/traces.md)
         writer = TraceWriter(trace, scenario=execution.name, metadata=metadata, compression="zstd")
     started = time.perf_counter()

@@ -19,6 +19,7 @@ from ..errors import InputError, PeisplanError, Pos
 from ..lang.files import load_state
 from ..lang.parser import parse_state
 from ..lang.scenario import Scenario, load_scenario, read_scenario_table, scenario_relative
+from ..lang.terms import term_str
 from ..sim import WorldSpecError, parse_simulation
 from .events import event_pos, fact_problem, parse_events
 
@@ -38,6 +39,7 @@ class Execution:
     events: list                # ScenarioEvent
     text: str
     world_kind: str = worlds.DEFAULT
+    costs: tuple = ()           # Fact: (cost DEVICE ID V) of a costs file, over the announced costs
 
     @property
     def name(self) -> str:
@@ -47,6 +49,14 @@ class Execution:
     def kind(self):
         """The world kind (:class:`peisplan.worlds.base.WorldKind`) the scenario runs in."""
         return worlds.get(self.world_kind)
+
+    def instances(self) -> list:
+        """``(device, id)`` of every functionality instance the devices announce or the static state has."""
+        out = [(device, fid) for carriers in (self.world["robots"], self.world["devices"])
+               for device, carrier in carriers.items() for fid in carrier["functionalities"]]
+        out += [(term_str(f.key[1]), term_str(f.key[3])) for f in self.static.facts
+                if f.key[0] == "funct" and len(f.key) == 4]
+        return list(dict.fromkeys(out))
 
 
 def key_path_pos(path: str, text: str, key_path: str) -> Pos:

@@ -7,7 +7,10 @@ or an event is due. :meth:`Session.acquire` is state acquisition (Sections 4.9.1
 world shows, what the devices announce on the fabric, the failure tuples set so far, merged over
 the scenario's static facts, and what finished actions achieved that no sensor reports (their
 results, as the functionalities posted them) — a world that keeps facts itself
-(``WorldKind.records_facts``) is told those instead.
+(``WorldKind.records_facts``) is told those instead. A costs file given to the run
+(``Execution.costs``, ``peisplan execute --costs``) overrides the instances' announced costs in
+every state acquired; the ``state_acquired`` event records the costs before it (``costs``, what
+``peisplan costs learn`` takes as the base) and the ones it set (``learned``).
 """
 
 from __future__ import annotations
@@ -17,8 +20,10 @@ import math
 from .. import fabrics
 from ..errors import PeisplanError
 from ..fabrics.base import FabricSpec
+from ..lang.costs import instance_costs, override_costs
 from ..lang.model import TRUE, Fact, State
 from ..lang.parser import parse_state
+from ..lang.terms import term_str
 from .deploy import Deployment, Runtime
 from .events import EventQueue
 from .peisinit import PeisInit, functionality_facts
@@ -97,10 +102,19 @@ class Session:
             state = state.updated(list(self.beliefs.items()))
         if self.retracted:
             state = State([f for f in state.facts if f.key not in self.retracted])
+        costs = {f"{term_str(d)}/{term_str(i)}": cost
+                 for (d, i), (_type, cost) in instance_costs(self.execution.scenario.domain, state).items()}
+        learned = {}
+        if self.execution.costs:
+            state = override_costs(state, self.execution.costs)
+            learned = {label: cost for label, cost in
+                       ((f"{term_str(f.key[1])}/{term_str(f.key[2])}", f.key[3]) for f in self.execution.costs)
+                       if label in costs}
         if record:
             instances = sum(1 for f in facts if f.startswith("(funct "))
+            extra = {"learned": learned} if learned else {}
             self.recorder.event(self.time, "state_acquired", facts=len(state), instances=instances,
-                                failed=[f[8:-1].replace(" ", "/") for f in failed])
+                                failed=[f[8:-1].replace(" ", "/") for f in failed], costs=costs, **extra)
         return state
 
     # -- running ---------------------------------------------------------------------------
