@@ -7,6 +7,8 @@ prints the outcome on stdout. Exit status 0 when every goal and task was achieve
 failed, 2 on bad input (one ``peisplan: error: FILE:LINE:COL: message`` line). ``--fabric`` is one
 of the registered fabrics (:mod:`peisplan.fabrics`); one whose devices run in processes of their own
 (``zenoh``, docs/zenoh.md) has them started here with ``--spawn``, or reached through ``--connect``.
+``--costs FILE`` runs with learned costs over the announced ones, ``--learn FILE`` adds the run's
+trace to a learned costs file afterwards (docs/learning.md).
 """
 
 from __future__ import annotations

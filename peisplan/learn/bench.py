@@ -69,11 +69,15 @@ def run_scenario(name: str, path: str, *, episodes: int = EPISODES, progress=Non
                                    range(BEFORE_SEED, BEFORE_SEED + episodes), tmp, progress)
         parts, _warnings = read_traces(traces)
         learned_file = os.path.join(tmp, f"{name}-learned.state")
+        learning = learn_costs(parts)
         with open(learned_file, "w", encoding="utf-8") as handle:
-            handle.write(learn_costs(parts).text())
+            handle.write(learning.text())
         facts, _ignored = load_costs(learned_file)
         if progress:
-            progress(f"[learning] {name}: learned {len(facts)} cost(s) from {len(traces)} trace(s)")
+            top = sorted(learning.learned, key=lambda item: (-item.penalty, item.stats.key))[:3]
+            progress(f"[learning] {name}: learned {len(facts)} cost(s) from {len(traces)} trace(s); the largest "
+                     "penalties: " + ", ".join(f"{i.stats.device} {i.stats.id} {i.stats.failures}/{i.stats.runs} "
+                                               f"failed, p {i.p_fail:.2f}, +{i.penalty:.1f}" for i in top))
         after, _ = _episodes(dataclasses.replace(execution, costs=tuple(facts)), name, "after",
                              range(AFTER_SEED, AFTER_SEED + episodes), tmp, progress)
     return {"name": name, "runs": episodes, "before": _phase(before), "after": _phase(after)}
