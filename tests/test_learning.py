@@ -304,3 +304,13 @@ def test_the_learning_bench_writes_its_json_and_chart(tmp_path, capsys):
     assert code == 0 and [s["name"] for s in result["scenarios"]] == ["exp5-flaky-tracker", "warehouse-flaky-ceiling"]
     assert (tmp_path / "bench.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert f"wrote {tmp_path / 'bench.png'}" in err
+
+
+def test_plan_with_a_costs_file_imports_neither_the_learner_nor_the_trace_reader(tmp_path):
+    from test_architecture import _heavy, loaded_by
+
+    costs = tmp_path / "c.state"
+    costs.write_text("(state (cost ceiling t1 30))\n")
+    code, modules = loaded_by("plan", os.path.join(WAREHOUSE, "warehouse.toml"), "--costs", str(costs))
+    assert code == 0 and "peisplan.lang.costs" in modules
+    assert _heavy(modules) == []                  # no adapter (peisplan.learn among them), no mcap
