@@ -1,0 +1,276 @@
+"""Any unified-planning one-shot engine as the action planner of the loop of Figure 5.2.
+
+:class:`UPActionPlanner` implements :class:`peisplan.planning.action_planner.ActionPlannerProtocol`:
+it exports the action layer once (:func:`peisplan.interop.pddl_export.export_task`, engine form),
+and for each :meth:`~UPActionPlanner.plan` compiles the removed edges into the problem
+(:mod:`peisplan.interop.up_problem`), builds a unified-planning ``Problem`` and asks the engine.
+The engine's plan is read back and replayed in peisplan's semantics
+(:func:`peisplan.interop.plans.replay`): a plan the language does not accept is an error, never
+a silent result.
+
+Bounds. An optimal engine's plan longer than ``max_length`` means no plan within the bound when
+all actions cost the same; otherwise (or with a satisficing engine) the problem is solved again
+with a step counter (:meth:`Compiler.compile` ``max_length``), which is exact.
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import re
+import time
+from typing import Any
+
+from ..errors import InputError, PeisplanError
+from ..planning.action_planner import ActionPlan, PlannerStats, check_bounds
+from ..planning.actions import Successors
+from ..planning.search import PlanningTimeout
+from .pddl_export import export_task
+from .pddl_task import FALSE, TRUE
+from .plans import replay, steps_of
+from .up_problem import Compiler
+
+PREFIX = "up:"
+
+
+def _up():
+    try:
+        import unified_planning.shortcuts as shortcuts
+        from unified_planning.environment import get_environment
+    except ImportError:
+        raise InputError("unified-planning engines need the interop extra: pip install 'peisplan[interop]'") from None
+    env = get_environment()
+    env.credits_stream = None
+    env.error_used_name = False
+    return shortcuts, env
+
+
+def engine_names() -> list:
+    """The installed unified-planning one-shot planners, as ``up:NAME``."""
+    try:
+        _, env = _up()
+    except InputError:
+        return []
+    out = []
+    for name in env.factory.engines:
+        if "[" in name:
+            continue
+        try:
+            cls = env.factory.engine(name)
+        except Exception:  # an engine whose package is broken is not available
+            continue
+        if cls.is_oneshot_planner():
+            out.append(PREFIX + name)
+    return sorted(out)
+
+
+def optimal_engine(name: str) -> bool:
+    from unified_planning.engines import OptimalityGuarantee
+    _, env = _up()
+    return bool(env.factory.engine(name).satisfies(OptimalityGuarantee.SOLVED_OPTIMALLY))
+
+
+class UPPlannerStats(PlannerStats):
+    """:class:`PlannerStats` plus the engine calls and the seconds spent in them."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.engine_calls = 0
+        self.engine_seconds = 0.0
+
+    def as_dict(self) -> dict:
+        out = {k: v for k, v in self.__dict__.items()}
+        out["engine_seconds"] = round(out["engine_seconds"], 4)
+        return out
+
+
+class UPActionPlanner:
+    """The action planner protocol over a unified-planning one-shot engine (see the module docstring)."""
+
+    def __init__(self, domain, state, task, *, engine: str, max_length: int, heuristic: str | None = None,
+                 deadline: float | None = None) -> None:
+        check_bounds(domain, max_length)
+        self.shortcuts, self.env = _up()
+        if engine not in self.env.factory.engines:
+            raise InputError(f"unknown unified-planning engine {engine!r}")
+        self.engine = engine
+        self.domain, self.root, self.task = domain, state, task
+        self.max_length = max_length
+        self.deadline = deadline
+        self.stats = UPPlannerStats()
+        self.optimal = optimal_engine(engine)
+        self.exported = export_task(domain, state, task, engine=True)
+        self.compiler = Compiler(self.exported, domain, state)
+        self.unit = len({a.cost for a in self.exported.actions}) <= 1
+        self.removals: list = []
+        self._unreachable = False
+        self._last_proven = False
+        self.successors = Successors(domain, state)
+
+    @property
+    def unreachable(self) -> bool:
+        return self._unreachable
+
+    def remove(self, state, action) -> None:
+        self.removals.append((action, state, None))
+        self.stats.removed_edges = len(self.removals)
+
+    def remove_where(self, state, action, predicates) -> None:
+        self.removals.append((action, state, None if predicates is None else tuple(predicates)))
+        self.stats.removed_edges = len(self.removals)
+
+    def plan(self) -> ActionPlan | None:
+        found = self._solve(None)
+        if found is None:
+            if not self.removals:
+                self._unreachable = self._last_proven
+            return None
+        if len(found.actions) <= self.max_length:
+            return found
+        if self.optimal and self.unit:
+            return None                   # the shortest plan is too long: none within the bound
+        return self._solve(self.max_length)
+
+    # ------------------------------------------------------------------ one engine call
+    def _solve(self, bound) -> ActionPlan | None:
+        from unified_planning.engines import PlanGenerationResultStatus as S
+
+        task = self.compiler.compile(self.removals, max_length=bound)
+        problem, actions = build_problem(task, self.shortcuts, self.env)
+        timeout = None
+        if self.deadline is not None:
+            timeout = self.deadline - time.monotonic()
+            if timeout <= 0:
+                raise PlanningTimeout("timed out while searching for an action plan")
+        log = io.StringIO()
+        start = time.monotonic()
+        with self.shortcuts.OneshotPlanner(name=self.engine) as planner, _closed_world():
+            result = planner.solve(problem, timeout=timeout, output_stream=log)
+        self.stats.engine_calls += 1
+        self.stats.engine_seconds += time.monotonic() - start
+        expanded = re.findall(r"Expanded (\d+) state", log.getvalue())
+        if expanded:
+            self.stats.expanded += int(expanded[-1])
+        self._last_proven = result.status == S.UNSOLVABLE_PROVEN
+        if result.status in (S.UNSOLVABLE_PROVEN, S.UNSOLVABLE_INCOMPLETELY):
+            return None
+        if result.status == S.TIMEOUT:
+            raise PlanningTimeout(f"timed out in the engine {self.engine}")
+        if result.status not in (S.SOLVED_OPTIMALLY, S.SOLVED_SATISFICING) or result.plan is None:
+            raise PeisplanError(f"the engine {self.engine} gave no plan: {result.status.name.lower()}"
+                                + _log_tail(result, log))
+        pddl_steps = []
+        for inst in result.plan.actions:
+            action = actions[inst.action.name]
+            args = [p.object().name for p in inst.actual_parameters]
+            pddl_steps.append((action, {v: a for (v, _), a in zip(action.params, args)}))
+        check = replay(self.domain, self.root, self.task, steps_of(task, pddl_steps), successors=self.successors)
+        if not check.valid:
+            raise PeisplanError(f"the engine {self.engine} returned a plan that is not valid in peisplan's semantics: "
+                                f"{check.reason}")
+        self.stats.states = max(self.stats.states, len(check.plan.states))
+        return check.plan
+
+
+def _log_tail(result, log) -> str:
+    lines = [m.message for m in getattr(result, "log_messages", None) or []] + log.getvalue().splitlines()
+    lines = [x.strip() for x in lines if x.strip()]
+    return f" ({lines[-1][:200]})" if lines else ""
+
+
+def build_problem(task, shortcuts, env) -> tuple:
+    """A unified-planning ``Problem`` of a compiled task (untyped: one user type), and actions by name."""
+    sc = shortcuts
+    thing = sc.UserType("peisplan_object")
+    problem = sc.Problem(task.problem_name)
+    fluents = {}
+    for name, params in sorted(task.predicates.items()):
+        f = sc.Fluent("f_" + name, sc.BoolType(), **{f"a{i}": thing for i in range(1, len(params) + 1)})
+        problem.add_fluent(f, default_initial_value=False)
+        fluents[name] = f
+    objects = {}
+    for name in task.objects:
+        objects[name] = sc.Object(name, thing)
+        problem.add_object(objects[name])
+    for atom in task.init:
+        problem.set_initial_value(fluents[atom[1]](*[objects[x] for x in atom[2]]), True)
+    by_name = {}
+    costs = {}
+    for a in task.actions:
+        params = {v.lstrip("?"): thing for v, _ in a.params}
+        act = sc.InstantaneousAction(a.name, **params)
+        scope = {v: act.parameter(v.lstrip("?")) for v, _ in a.params}
+        if a.pre != TRUE:
+            act.add_precondition(_expr(a.pre, scope, fluents, objects, sc, thing))
+        for e in a.effects:
+            kind, atom = e
+            act.add_effect(fluents[atom[1]](*[_arg(x, scope, objects) for x in atom[2]]), kind == "add")
+        problem.add_action(act)
+        by_name[a.name] = a
+        costs[act] = sc.Int(int(a.cost))
+    problem.add_goal(_expr(task.goal, {}, fluents, objects, sc, thing) if task.goal != TRUE else sc.TRUE())
+    if task.costs:
+        from unified_planning.model.metrics import MinimizeActionCosts
+        problem.add_quality_metric(MinimizeActionCosts(costs))
+    return problem, by_name
+
+
+@contextlib.contextmanager
+def _closed_world():
+    """While an engine runs on our problems: their initial values are the atoms set true.
+
+    Every fluent of the problems built here is boolean and defaults to false, so that is what
+    unified-planning's ``initial_values`` would return — after grounding every fluent over every
+    object (hundreds of thousands of expressions for a PEIS-Home state, tens of seconds in its PDDL
+    writer). Engines copy the problem (Fast Downward adds a goal action), so the property is
+    replaced on the mixin for the duration of the call only.
+    """
+    from unified_planning.model.mixins.initial_state import InitialStateMixin
+
+    original = InitialStateMixin.__dict__["initial_values"]
+    InitialStateMixin.initial_values = property(lambda self: self.explicit_initial_values)
+    try:
+        yield
+    finally:
+        InitialStateMixin.initial_values = original
+
+
+def _arg(x, scope, objects):
+    return scope[x] if x.startswith("?") else objects[x]
+
+
+def _expr(f, scope, fluents, objects, sc, thing) -> Any:
+    tag = f[0]
+    if f == TRUE:
+        return sc.TRUE()
+    if f == FALSE:
+        return sc.FALSE()
+    if tag == "atom":
+        return fluents[f[1]](*[_arg(x, scope, objects) for x in f[2]])
+    if tag == "=":
+        return sc.Equals(_arg(f[1], scope, objects), _arg(f[2], scope, objects))
+    if tag == "not":
+        return sc.Not(_expr(f[1], scope, fluents, objects, sc, thing))
+    if tag in ("and", "or"):
+        parts = [_expr(g, scope, fluents, objects, sc, thing) for g in f[1]]
+        return sc.And(*parts) if tag == "and" else sc.Or(*parts)
+    if tag in ("exists", "forall"):
+        inner = dict(scope)
+        vs = []
+        for v, _ in f[1]:
+            var = sc.Variable(v.lstrip("?").replace("-", "_") + f"_{len(inner)}", thing)
+            inner[v] = var
+            vs.append(var)
+        body = _expr(f[2], inner, fluents, objects, sc, thing)
+        return sc.Exists(body, *vs) if tag == "exists" else sc.Forall(body, *vs)
+    raise PeisplanError(f"cannot build a unified-planning condition from {tag}")
+
+
+def factory(engine: str):
+    """The action-planner factory of ``plan_task`` for one unified-planning engine."""
+
+    def make(domain, state, task, *, max_length, heuristic=None, deadline=None):
+        return UPActionPlanner(domain, state, task, engine=engine, max_length=max_length, heuristic=heuristic,
+                               deadline=deadline)
+
+    make.engine = engine
+    return make
