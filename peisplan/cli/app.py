@@ -99,6 +99,7 @@ ADAPTER_COMMANDS = {
                          "admissibility: exit 0 admissible, 1 not."),
     "execute": LazyCommand("peisplan.execute.cli:execute_command", "Execute a scenario in the simulated PEIS-Home: "
                            "acquire, plan, deploy, monitor, re-configure, re-plan."),
+    "export": LazyCommand("peisplan.interop.cli:export", "Export a scenario to other planners' formats (pddl)."),
     "trace": LazyCommand("peisplan.trace.cli:trace", "Inspect execution traces (MCAP files written by "
                          "`peisplan execute`)."),
     "verify": LazyCommand("peisplan.verify.cli:verify", "Property-based verification of the planner against the "
@@ -135,8 +136,10 @@ def cli():
 @click.option("--parallel", is_flag=True, help="Also merge the plan into a parallel schedule (Chapter 6).")
 @click.option("--heuristic", type=RegisteredChoice(_heuristics),
               help="Heuristic of the action planner, by registered name (default hmax).")
+@click.option("--action-planner", metavar="NAME", help="builtin (default) or up:ENGINE, an installed "
+              "unified-planning one-shot planner such as up:fast-downward-opt (docs/interop.md).")
 def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out, tasks, mode,
-         configs_per_action, max_length, iterative_deepening, timeout, parallel, heuristic):
+         configs_per_action, max_length, iterative_deepening, timeout, parallel, heuristic, action_planner):
     """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
     (Chapter 5)."""
     from ..lang.files import read_goal
@@ -152,7 +155,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     sc, domain, state = _problem(scenario, domain_files, state_files)
     task_options = {"mode": mode, "configs_per_action": configs_per_action, "max_length": max_length,
                     "iterative_deepening": iterative_deepening or None, "timeout": timeout,
-                    "parallel": parallel or None, "heuristic": heuristic}
+                    "parallel": parallel or None, "heuristic": heuristic, "action_planner": action_planner}
     if wants_task(sc, goal, tasks):
         from . import task as task_cli
 

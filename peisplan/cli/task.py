@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-from ..errors import InputError, UnsolvableError
+from ..errors import InputError, Pos, UnsolvableError
 from ..lang.files import read_task
 from ..lang.formulas import conjunction, formula_term
 from ..lang.terms import term_str
@@ -66,7 +66,7 @@ def read_tasks(sc, tasks) -> list:
 
 def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, max_length=None,
              max_functionalities=None, iterative_deepening=False, timeout=None, parallel=False, heuristic=None,
-             fmt="json", emit, out=None) -> None:
+             action_planner=None, fmt="json", emit, out=None) -> None:
     """Plan the task(s) and print the result; raise :class:`UnsolvableError` when there is no plan.
 
     Several tasks are planned one after the other, each from the state the previous plans reach,
@@ -90,11 +90,12 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     limit = DEFAULT_TIMEOUT if timeout is None else timeout
     if not (isinstance(limit, (int, float)) and limit > 0 and math.isfinite(limit)):
         raise InputError(f"--timeout must be a positive number of seconds, got {timeout!r}")
+    factory = _action_planner(action_planner, mode, iterative_deepening)
     results, current = [], state
     for task, _ in found:
         result = plan_task(domain, current, task, mode=mode, configs_per_action=r, max_length=m,
                            max_functionalities=max_functionalities, iterative_deepening=iterative_deepening,
-                           timeout=limit, heuristic=heuristic or DEFAULT_HEURISTIC)
+                           timeout=limit, heuristic=heuristic or DEFAULT_HEURISTIC, action_planner=factory)
         results.append(result)
         if not result.ok:
             break
@@ -122,6 +123,21 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
         emit("".join(result_dot(res) for res in results), out)
     if not ok:
         raise UnsolvableError(reason)
+
+
+def _action_planner(name, mode, iterative_deepening):
+    """The factory for ``--action-planner NAME`` (None: the built-in planner)."""
+    if name is None or name == "builtin":
+        return None
+    where = Pos("--action-planner", 1, 1)
+    if mode is Mode.INTEGRATED:
+        raise InputError("--mode integrated searches configuration plans itself: --action-planner applies to the "
+                         "loose and independent couplings", where)
+    if iterative_deepening:
+        raise InputError("--iterative-deepening enumerates plans with the built-in planner: it does not combine "
+                         "with --action-planner", where)
+    from ..interop.engines import action_planner_factory
+    return action_planner_factory(name, where)
 
 
 def _several_to_json(results, mode) -> dict:
