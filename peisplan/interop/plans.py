@@ -84,3 +84,34 @@ def replay(domain, state, task_formula, steps, *, successors: Successors | None 
         return Validation(False, "the task does not hold after the last step", None)
     plan = ActionPlan(tuple(actions), tuple(states), sum(a.cost for a in actions))
     return Validation(True, None, plan)
+
+
+def normalise(domain, plan: ActionPlan, successors: Successors, removed=None) -> ActionPlan:
+    """The plan with adjacent commuting actions in peisplan's generation order.
+
+    Two adjacent actions commute in state ``s`` when either order is applicable and both reach the
+    same state; then the one :class:`Successors` lists first in ``s`` goes first — the order the
+    built-in planner's tie-break prefers. Cost, validity and the final state are unchanged, so
+    equal-cost plans of different planners that differ only in the order of independent actions
+    come out the same. ``removed(state, action)`` says which edges the plan may not use: no swap
+    makes one.
+    """
+    actions, states = list(plan.actions), list(plan.states)
+    for _ in range(len(actions) ** 2 + 1):
+        swapped = False
+        for i in range(len(actions) - 1):
+            s, a, b = states[i], actions[i], actions[i + 1]
+            listed = successors(domain, s, state_key(s))
+            if b not in listed or listed.index(b) > listed.index(a):
+                continue
+            mid = advance(s, b.effects)
+            if a not in successors(domain, mid, state_key(mid)) or advance(mid, a.effects) != states[i + 2]:
+                continue
+            if removed is not None and (removed(s, b) or removed(mid, a)):
+                continue
+            actions[i], actions[i + 1] = b, a
+            states[i + 1] = mid
+            swapped = True
+        if not swapped:
+            break
+    return ActionPlan(tuple(actions), tuple(states), plan.cost)

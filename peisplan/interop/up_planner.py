@@ -26,7 +26,7 @@ from ..planning.actions import Successors
 from ..planning.search import PlanningTimeout
 from .pddl_export import export_task
 from .pddl_task import FALSE, TRUE
-from .plans import replay, steps_of
+from .plans import normalise, replay, steps_of
 from .up_problem import Compiler
 
 PREFIX = "up:"
@@ -87,12 +87,13 @@ class UPActionPlanner:
     """The action planner protocol over a unified-planning one-shot engine (see the module docstring)."""
 
     def __init__(self, domain, state, task, *, engine: str, max_length: int, heuristic: str | None = None,
-                 deadline: float | None = None) -> None:
+                 deadline: float | None = None, normalise: bool = True) -> None:
         check_bounds(domain, max_length)
         self.shortcuts, self.env = _up()
         if engine not in self.env.factory.engines:
             raise InputError(f"unknown unified-planning engine {engine!r}")
         self.engine = engine
+        self.normalise = normalise
         self.domain, self.root, self.task = domain, state, task
         self.max_length = max_length
         self.deadline = deadline
@@ -168,7 +169,13 @@ class UPActionPlanner:
             raise PeisplanError(f"the engine {self.engine} returned a plan that is not valid in peisplan's semantics: "
                                 f"{check.reason}")
         self.stats.states = max(self.stats.states, len(check.plan.states))
-        return check.plan
+        if not self.normalise:
+            return check.plan
+        return normalise(self.domain, check.plan, self.successors, self._removed)
+
+    def _removed(self, state, action) -> bool:
+        return any(action == a and self.compiler.agree(state, s, None if p is None else set(p))
+                   for a, s, p in self.removals)
 
 
 def _log_tail(result, log) -> str:

@@ -82,37 +82,77 @@ class Compiler:
                 continue               # a term the problem does not have: no action reads it
         return out
 
-    def not_in_state(self, state, predicates, statics: dict, init: list) -> tuple:
-        """¬C_s: false exactly in the states with ``state``'s facts of ``predicates`` (None: all dynamic ones)."""
-        parts = []
+    def exclusion_cases(self, states, predicates, statics: dict, init: list) -> list:
+        """Conjunctions whose disjunction is "the current state is none of ``states``" (on the dynamic
+        facts of ``predicates``; None: all of them).
+
+        Let ``U`` be the atoms true in some of the states. The current state is none of them iff an
+        atom outside ``U`` is true (one case per predicate: ``(exists (x̄) (and (P x̄) (not (L x̄))))``,
+        ``L`` a static predicate listing ``U``'s atoms of ``P``) or its truth values on ``U`` are none
+        of the states' — the leaves of a decision tree over ``U`` that no state reaches. No
+        disjunction is left for the engine to multiply out: removing an action in ``k`` states that
+        differ in a few atoms costs about ``|U| + k`` copies of it.
+        """
+        names = []
         for name in sorted(self.task.predicates):
             sig = self.sigs.get(name)
-            if sig is None or sig[0] not in self.written or (predicates is not None and sig[0] not in predicates):
-                continue
-            atoms = self._true_atoms(state, name)
-            parts += [("not", ("atom", name, args)) for args in atoms]
+            if sig is not None and sig[0] in self.written and (predicates is None or sig[0] in predicates):
+                names.append(name)
+        truths = [{(name, args) for name in names for args in self._true_atoms(s, name)} for s in states]
+        union = sorted(set().union(*truths))
+        variables = [("atom", name, args) for name, args in union]
+        patterns = {tuple(atom in t for atom in union) for t in truths}
+        if self.marker and (predicates is None or "re" in predicates):
+            variables.append(("atom", MARKER, ()))
+            patterns = {p + (self._initial(s),) for p, s in zip([tuple(a in t for a in union) for t in truths], states)}
+        cases = []
+        for name in names:
             arity = len(self.task.predicates[name])
             xs = tuple((f"?peisplan-x{i}", ROOT_TYPE) for i in range(1, arity + 1))
             some = ("atom", name, tuple(v for v, _ in xs))
-            if atoms:
-                listed = f"peisplan-state-{len(statics) + 1}"
-                statics[listed] = xs
-                init += [("atom", listed, args) for args in atoms]
-                parts.append(("exists", xs, conj([some, ("not", ("atom", listed, some[2]))])))
+            listed = [args for n, args in union if n == name]
+            if listed:
+                table = f"peisplan-state-{len(statics) + 1}"
+                statics[table] = xs
+                init += [("atom", table, args) for args in listed]
+                cases.append([("exists", xs, conj([some, ("not", ("atom", table, some[2]))]))])
             else:
-                parts.append(("exists", xs, some))
+                cases.append([("exists", xs, some)])
+
+        def tree(remaining, i, path):
+            if not remaining:
+                cases.append(path)
+                return
+            if i == len(variables):
+                return
+            u = variables[i]
+            tree({p for p in remaining if p[i]}, i + 1, path + [u])
+            tree({p for p in remaining if not p[i]}, i + 1, path + [("not", u)])
+
+        tree(patterns, 0, [])
+        return cases
+
+    def agree(self, x, s, predicates) -> bool:
+        """Does state ``x`` have ``s``'s dynamic facts of ``predicates`` (what a removal compares)?"""
+        for name in self.task.predicates:
+            sig = self.sigs.get(name)
+            if sig is not None and sig[0] in self.written and (predicates is None or sig[0] in predicates):
+                if set(self._true_atoms(x, name)) != set(self._true_atoms(s, name)):
+                    return False
         if self.marker and (predicates is None or "re" in predicates):
-            here = frozenset(state.values.items()) == self.root_key or any(
-                _re_short(f) for f in state.by_pred.get("re", ()))
-            parts.append(("not", ("atom", MARKER, ())) if here else ("atom", MARKER, ()))
-        return disj(parts)
+            return self._initial(x) == self._initial(s)
+        return True
+
+    def _initial(self, state) -> bool:
+        return frozenset(state.values.items()) == self.root_key or any(
+            _re_short(f) for f in state.by_pred.get("re", ()))
 
     # ------------------------------------------------------------------ the task for one call
     def compile(self, removals, *, max_length: int | None = None) -> Task:
         t = self.task
         statics: dict = {}
         init = list(t.init)
-        groups: dict = {}                          # (action name, identity values) -> [¬C]
+        groups: dict = {}             # (action name, identity values) -> {predicates: [states]}
         by_op: dict = {}
         for a in t.actions:
             by_op.setdefault(id(a.op), []).append(a)
@@ -123,11 +163,11 @@ class Compiler:
                     values = tuple(t.names.to_pddl[("obj", binding[var])] for var in a.identity.values())
                 except KeyError:
                     continue
-                groups.setdefault((a.name, values), []).append(
-                    self.not_in_state(state, None if predicates is None else set(predicates), statics, init))
+                key = None if predicates is None else tuple(sorted(predicates))
+                groups.setdefault((a.name, values), {}).setdefault(key, []).append(state)
         actions = []
         for a in t.actions:
-            mine = [(values, clauses) for (name, values), clauses in groups.items() if name == a.name]
+            mine = sorted((values, by_preds) for (name, values), by_preds in groups.items() if name == a.name)
             if not mine:
                 actions.append(a)
                 continue
@@ -136,15 +176,21 @@ class Compiler:
             statics[removed] = tuple((v, ROOT_TYPE) for v in ids)
             init += [("atom", removed, values) for values, _ in mine]
             actions.append(replace(a, pre=conj([a.pre, ("not", ("atom", removed, ids))])))
-            for k, (values, clauses) in enumerate(sorted(mine), 1):
+            for k, (values, by_preds) in enumerate(mine, 1):
                 sigma = dict(zip(ids, values))
-                pre = conj([substitute(a.pre, sigma)] + clauses)
-                if pre == FALSE:
+                base = substitute(a.pre, sigma)
+                if base == FALSE:
                     continue
                 fixed = {var: t.names.term("obj", sigma[pv]) for pv, var in a.identity.items()}
-                actions.append(replace(a, name=f"{a.name}-removed-{k}",
-                                       params=tuple(p for p in a.params if p[0] not in sigma), pre=pre,
-                                       effects=substitute_effects(a.effects, sigma), identity={}, fixed=fixed))
+                combos = [[]]
+                for preds, states in sorted(by_preds.items(), key=lambda kv: (kv[0] is not None, kv[0] or ())):
+                    cases = self.exclusion_cases(states, None if preds is None else set(preds), statics, init)
+                    combos = [c + case for c in combos for case in cases]
+                for j, case in enumerate(combos, 1):
+                    actions.append(replace(a, name=f"{a.name}-removed-{k}-{j}",
+                                           params=tuple(p for p in a.params if p[0] not in sigma),
+                                           pre=conj([base] + case), effects=substitute_effects(a.effects, sigma),
+                                           identity={}, fixed=fixed))
         predicates = dict(t.predicates)
         predicates.update(statics)
         static = self.static | set(statics)
