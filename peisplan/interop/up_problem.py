@@ -11,7 +11,9 @@ with ``engine=True``) and returns a new :class:`peisplan.interop.pddl_task.Task`
   and of ``(exists (x̄) (and (P x̄) (not (L x̄))))``, where the static predicate ``L`` lists the
   atoms. ``A`` keeps its instances other than the removed ``ā`` (``(not (removed-A ?params))``,
   a static predicate), and each removed ``ā`` gets a copy of ``A`` with its parameters fixed and
-  the precondition ``pre(ā) ∧ ¬C_s1 ∧ … ∧ ¬C_sk`` — false exactly in the states removed for it.
+  the precondition ``pre(ā) ∧ ¬(C_s1 ∨ … ∨ C_sk)`` — false exactly in the states removed for it —
+  written as a disjunction of short conjunctions (:meth:`Compiler.exclusion_cases`), so that an
+  engine splitting disjunctions makes about as many operators as there are atoms in the states.
   When the initial state has resources below their maximum (footnote 3: no later state has), a
   marker ``(peisplan-initial)`` that every action deletes tells the initial state apart.
 * **quantifiers under negation** are expanded over the objects, and static atoms evaluated against
@@ -88,10 +90,11 @@ class Compiler:
 
         Let ``U`` be the atoms true in some of the states. The current state is none of them iff an
         atom outside ``U`` is true (one case per predicate: ``(exists (x̄) (and (P x̄) (not (L x̄))))``,
-        ``L`` a static predicate listing ``U``'s atoms of ``P``) or its truth values on ``U`` are none
-        of the states' — the leaves of a decision tree over ``U`` that no state reaches. No
-        disjunction is left for the engine to multiply out: removing an action in ``k`` states that
-        differ in a few atoms costs about ``|U| + k`` copies of it.
+        ``L`` a static predicate listing ``U``'s atoms of ``P``), or an atom all of them have is false
+        (one case each), or its truth values on the other atoms of ``U`` are none of the states' —
+        the leaves of a decision tree over those atoms that no state reaches. No disjunction is left
+        for the engine to multiply out: removing an action in ``k`` states that differ in a few atoms
+        costs about ``|U| + k`` copies of it, each with a short precondition.
         """
         names = []
         for name in sorted(self.task.predicates):
@@ -100,12 +103,16 @@ class Compiler:
                 names.append(name)
         truths = [{(name, args) for name in names for args in self._true_atoms(s, name)} for s in states]
         union = sorted(set().union(*truths))
-        variables = [("atom", name, args) for name, args in union]
-        patterns = {tuple(atom in t for atom in union) for t in truths}
+        shared = [a for a in union if all(a in t for t in truths)]
+        differ = [a for a in union if a not in shared]
+        # an atom every state has: false now is enough (the cases may overlap: they are a disjunction)
+        cases = [[("not", ("atom", name, args))] for name, args in shared]
+        variables = [("atom", name, args) for name, args in differ]
+        rows = [tuple(atom in t for atom in differ) for t in truths]
         if self.marker and (predicates is None or "re" in predicates):
             variables.append(("atom", MARKER, ()))
-            patterns = {p + (self._initial(s),) for p, s in zip([tuple(a in t for a in union) for t in truths], states)}
-        cases = []
+            rows = [r + (self._initial(s),) for r, s in zip(rows, states)]
+        patterns = set(rows)
         for name in names:
             arity = len(self.task.predicates[name])
             xs = tuple((f"?peisplan-x{i}", ROOT_TYPE) for i in range(1, arity + 1))
@@ -186,11 +193,10 @@ class Compiler:
                 for preds, states in sorted(by_preds.items(), key=lambda kv: (kv[0] is not None, kv[0] or ())):
                     cases = self.exclusion_cases(states, None if preds is None else set(preds), statics, init)
                     combos = [c + case for c in combos for case in cases]
-                for j, case in enumerate(combos, 1):
-                    actions.append(replace(a, name=f"{a.name}-removed-{k}-{j}",
-                                           params=tuple(p for p in a.params if p[0] not in sigma),
-                                           pre=conj([base] + case), effects=substitute_effects(a.effects, sigma),
-                                           identity={}, fixed=fixed))
+                actions.append(replace(a, name=f"{a.name}-removed-{k}",
+                                       params=tuple(p for p in a.params if p[0] not in sigma),
+                                       pre=conj([base, disj(conj(case) for case in combos)]),
+                                       effects=substitute_effects(a.effects, sigma), identity={}, fixed=fixed))
         predicates = dict(t.predicates)
         predicates.update(statics)
         static = self.static | set(statics)
