@@ -113,6 +113,18 @@ ADAPTER_COMMANDS = {
 @click.version_option(package_name="peisplan")
 def cli():
     """Plan, verify and execute configurations of robots that help each other."""
+    register_formats()
+
+
+def register_formats() -> None:
+    """Domain and state files in other formats: ``.pddl`` (read by peisplan.interop, imported when one is read)."""
+    from ..lang.formats import register
+
+    def pddl_reader():
+        from ..interop.pddl_import import PddlReader
+        return PddlReader()
+
+    register(".pddl", pddl_reader)
 
 
 @cli.command()

@@ -95,6 +95,7 @@ class Domain:
     robot_cost: float | int = 10
     channel_cost: float | int = 1
     sources: tuple = ()
+    ties: dict = field(default_factory=dict)              # action name -> (execute goals, Pos): (execute …) forms
 
     def kind_of(self, name: str) -> str | None:
         if name in self.functionalities:

@@ -377,7 +377,7 @@ def parse_costs(form, domain: Domain) -> None:
 _DOMAIN_FORMS = {
     "functionality": "functionality", "cfg-functionality": "functionality",
     "method": "method", "config-method": "method", "cfg-method": "method",
-    "action": "action", "ptl-action": "action", "costs": "costs",
+    "action": "action", "ptl-action": "action", "costs": "costs", "execute": "execute",
 }
 
 
@@ -385,10 +385,11 @@ def add_domain_forms(domain: Domain, forms, source: str) -> None:
     """Add the forms of one domain file to ``domain`` (files merge in order)."""
     for form in forms:
         if not isinstance(form, tuple) or not form or not isinstance(form[0], str):
-            raise _err("expected (functionality …), (method …), (action …) or (costs …)", form, Pos(source, 1, 1))
+            raise _err("expected (functionality …), (method …), (action …), (execute …) or (costs …)", form,
+                       Pos(source, 1, 1))
         kind = _DOMAIN_FORMS.get(str(form[0]))
         if kind is None:
-            raise _err(f"unknown form ({form[0]} …); expected functionality, method, action or costs", form)
+            raise _err(f"unknown form ({form[0]} …); expected functionality, method, action, execute or costs", form)
         if kind == "functionality":
             op = parse_functionality(form)
             if op.name in domain.functionalities:
@@ -408,9 +409,27 @@ def add_domain_forms(domain: Domain, forms, source: str) -> None:
             a = parse_action(form)
             alts = domain.actions.setdefault(a.name, [])
             alts.append(replace(a, alternative=len(alts)))
+        elif kind == "execute":
+            parse_execute_tie(form, domain)
         else:
             parse_costs(form, domain)
     domain.sources = domain.sources + (source,)
+
+
+def parse_execute_tie(form, domain: Domain) -> None:
+    """``(execute ACTION (GOAL args…) …)``: the configuration goals of an action defined elsewhere (a PDDL
+    domain); the variables are the action's parameters."""
+    if len(form) < 3:
+        raise _err("(execute ACTION (GOAL args …) …) names an action and at least one configuration goal", form)
+    name = _symbol(form[1], "the action of (execute …)", form)
+    goals = []
+    for goal in form[2:]:
+        if not isinstance(goal, tuple) or not goal or not isinstance(goal[0], str) or isinstance(goal[0], Var):
+            raise _err("an execute goal is (METHOD args …)", goal, form.pos)
+        goals.append(plain(goal))
+    if name in domain.ties:
+        raise _err(f"(execute {name} …) given twice (first at {domain.ties[name][1]})", form)
+    domain.ties[name] = (tuple(goals), form.pos)
 
 
 def parse_domain(text: str, source: str = "<domain>") -> Domain:

@@ -13,7 +13,9 @@ import tomllib
 from dataclasses import dataclass, field
 
 from ..errors import InputError, Pos
-from .files import load_domain, load_state, read_goal, read_task
+from .files import load_domain, load_state_and_tasks, read_goal, read_task
+from .formulas import formula_term
+from .terms import term_str
 from .reader import read_bytes
 
 KNOWN_KEYS = {"name", "description", "domain", "state", "goal", "task", "world", "simulation", "events",
@@ -102,7 +104,7 @@ def load_scenario(path: str) -> Scenario:
     domain_files = _file_list(table, "domain", path, text)
     state_files = _file_list(table, "state", path, text)
     domain = load_domain(domain_files)
-    state = load_state(state_files)
+    state, stated_tasks = load_state_and_tasks(state_files)
     goal, goal_pos = None, None
     if "goal" in table:
         goal_pos = Pos(path, *_value_start(path, text, "goal"))
@@ -116,6 +118,9 @@ def load_scenario(path: str) -> Scenario:
     if not isinstance(task_texts, list) or not all(isinstance(t, str) for t in task_texts):
         raise InputError("'task' must be a formula string or a list of them", _key_pos(path, text, "task"))
     tasks = [read_task(t, path, _value_start(path, text, "task")) for t in task_texts]
+    if not tasks and "goal" not in table and stated_tasks:      # a PDDL problem's goal
+        tasks = list(stated_tasks)
+        task_texts = [term_str(formula_term(t)) for t in tasks]
     name = table.get("name", os.path.splitext(os.path.basename(path))[0])
     extra = {k: v for k, v in table.items() if k in ("world", "simulation", "events", "planner", "expect")}
     return Scenario(path=path, name=str(name), description=str(table.get("description", "")),
