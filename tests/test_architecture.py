@@ -40,8 +40,10 @@ from dataclasses import dataclass
 from conftest import ROOT
 
 PACKAGE = os.path.join(ROOT, "peisplan")
-HEAVY = ("mcap", "pybullet", "numpy", "matplotlib", "zenoh", "rosbags", "hypothesis", "jsonschema")
-ADAPTERS = ("peisplan.execute", "peisplan.sim", "peisplan.trace", "peisplan.verify", "peisplan.fabric_zenoh")
+HEAVY = ("mcap", "pybullet", "numpy", "matplotlib", "zenoh", "rosbags", "hypothesis", "jsonschema", "unified_planning",
+         "up_fast_downward", "pyperplan")
+ADAPTERS = ("peisplan.execute", "peisplan.sim", "peisplan.trace", "peisplan.verify", "peisplan.fabric_zenoh",
+            "peisplan.interop")
 CORE = ("peisplan.lang", "peisplan.planning")
 
 

@@ -86,7 +86,7 @@ def check_requirements(path: str, text: str) -> None:
                                  f"{', '.join(SUPPORTED)})", _pos_at(path, text, m.start(1) + req.start()))
 
 
-def _parse_error(exc: Exception, path: str, text: str, other: tuple | None = None) -> InputError:
+def _parse_error(exc: Exception, path: str, text: str) -> InputError:
     """A located error from what unified-planning's reader raised."""
     message = str(exc).strip().splitlines()
     located = re.search(r"line:?\s*(\d+),?\s*col(?:umn)?:?\s*(\d+)", str(exc), re.I)
@@ -95,8 +95,6 @@ def _parse_error(exc: Exception, path: str, text: str, other: tuple | None = Non
     lineno = getattr(exc, "lineno", None)
     col = getattr(exc, "col", None) or getattr(exc, "column", None)
     file = path
-    if other is not None and "problem" in str(exc).lower() and other[0]:
-        file = other[0]
     if located:
         return InputError(f"PDDL: {first}", Pos(file, int(located.group(1)), int(located.group(2))))
     if lineno:
@@ -132,9 +130,9 @@ class PddlReader:
         except InputError:
             raise
         except Exception as exc:  # the reader raises several kinds, each with a position in its text
-            in_problem = problem_path is not None and "problem" in type(exc).__name__.lower()
-            raise _parse_error(exc, problem_path if in_problem else domain_path,
-                               problem_text if in_problem else domain_text) from None
+            # a problem is parsed only with a domain that parsed alone, so its errors are the problem's
+            where = (problem_path, problem_text) if problem_path is not None else (domain_path, domain_text)
+            raise _parse_error(exc, *where) from None
 
     def _check_kind(self, problem, path: str, text: str) -> None:
         features = set(problem.kind.features)
