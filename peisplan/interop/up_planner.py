@@ -144,7 +144,7 @@ class UPActionPlanner:
                 raise PlanningTimeout("timed out while searching for an action plan")
         log = io.StringIO()
         start = time.monotonic()
-        with self.shortcuts.OneshotPlanner(name=self.engine) as planner, _closed_world():
+        with self.shortcuts.OneshotPlanner(name=self.engine) as planner, _closed_world(), _private_directory():
             result = planner.solve(problem, timeout=timeout, output_stream=log)
         self.stats.engine_calls += 1
         self.stats.engine_seconds += time.monotonic() - start
@@ -152,7 +152,10 @@ class UPActionPlanner:
         if expanded:
             self.stats.expanded += int(expanded[-1])
         self._last_proven = result.status == S.UNSOLVABLE_PROVEN
+        self.last_status, self.last_log = result.status.name.lower(), log.getvalue()
         if result.status in (S.UNSOLVABLE_PROVEN, S.UNSOLVABLE_INCOMPLETELY):
+            if "Traceback (most recent call last)" in log.getvalue():      # a crash the wrapper took for "no plan"
+                raise PeisplanError(f"the engine {self.engine} failed" + _log_tail(result, log))
             return None
         if result.status == S.TIMEOUT:
             raise PlanningTimeout(f"timed out in the engine {self.engine}")
@@ -219,6 +222,22 @@ def build_problem(task, shortcuts, env) -> tuple:
         from unified_planning.model.metrics import MinimizeActionCosts
         problem.add_quality_metric(MinimizeActionCosts(costs))
     return problem, by_name
+
+
+@contextlib.contextmanager
+def _private_directory():
+    """Run the engine in a directory of its own: Fast Downward's driver writes ``output.sas`` into the
+    working directory, so two planners running side by side would remove each other's."""
+    import os
+    import tempfile
+
+    here = os.getcwd()
+    with tempfile.TemporaryDirectory(prefix="peisplan-engine-") as private:
+        os.chdir(private)
+        try:
+            yield
+        finally:
+            os.chdir(here)
 
 
 @contextlib.contextmanager
