@@ -57,7 +57,8 @@ def test_requirements_are_only_those_used():
 def test_the_value_a_precondition_binds_is_deleted_directly():
     sc = peisplan.load_scenario(os.path.join(os.path.dirname(__file__), "..", "scenarios", "exp3-smell-fridge.toml"))
     goto = next(a for a in export_task(sc.domain, sc.state, sc.tasks[0]).actions if a.name == "goto")
-    assert ("del", ("atom", "in", ("?r", "?y"))) in goto.effects and ("add", ("atom", "in", ("?r", "?x"))) in goto.effects
+    assert ("del", ("atom", "in", ("?r", "?y"))) in goto.effects
+    assert ("add", ("atom", "in", ("?r", "?x"))) in goto.effects
     engine = [a for a in export_task(sc.domain, sc.state, sc.tasks[0], engine=True).actions if a.op is goto.op]
     assert [a.name for a in engine] == ["goto-case1", "goto-case2"]   # (at ?r) with an old value, and without
     assert all(e[0] != "forall" for a in engine for e in a.effects)

@@ -35,7 +35,8 @@ def test_a_logistics_domain_plans_configuration_plans_end_to_end():
     sc = _logistics()
     assert sorted(sc.domain.actions) == ["drive-truck", "fly-airplane", "load-airplane", "load-truck",
                                          "unload-airplane", "unload-truck"]
-    assert sc.domain.actions["drive-truck"][0].execute == (("m-drive", *sc.domain.actions["drive-truck"][0].params[::2]),)
+    drive = sc.domain.actions["drive-truck"][0]
+    assert drive.execute == (("m-drive", drive.params[0], drive.params[2]),)
     assert [str(t) for t in sc.task_texts] == ["(at p1 c2-depot)"]          # the problem's goal is the task
     result = plan_task(sc.domain, sc.state, sc.tasks[0])
     assert result.status == "optimal" and [str(a) for a in result.actions] == PLAN
@@ -82,12 +83,14 @@ TIES = """(functionality :name (switch ?l ?id) :term t :cost 1)
 """
 
 
-def _write(tmp_path, domain=CONDITIONAL, problem=CONDITIONAL_PROBLEM, ties=TIES, devices="(state (funct l1 switch s1))"):
+def _write(tmp_path, domain=CONDITIONAL, problem=CONDITIONAL_PROBLEM, ties=TIES,
+           devices="(state (funct l1 switch s1))"):
     (tmp_path / "domain.pddl").write_text(domain)
     (tmp_path / "problem.pddl").write_text(problem)
     (tmp_path / "ties.dom").write_text(ties)
     (tmp_path / "devices.state").write_text(devices)
-    (tmp_path / "s.toml").write_text('domain = ["domain.pddl", "ties.dom"]\nstate = ["problem.pddl", "devices.state"]\n')
+    (tmp_path / "s.toml").write_text('domain = ["domain.pddl", "ties.dom"]\n'
+                                     'state = ["problem.pddl", "devices.state"]\n')
     return str(tmp_path / "s.toml")
 
 
@@ -110,7 +113,8 @@ def _refused(argv, capsys) -> str:
 
 
 def test_an_unsupported_requirement_is_located_and_named(tmp_path, capsys):
-    path = _write(tmp_path, domain=CONDITIONAL.replace(":conditional-effects", ":conditional-effects :durative-actions"))
+    domain = CONDITIONAL.replace(":conditional-effects", ":conditional-effects :durative-actions")
+    path = _write(tmp_path, domain=domain)
     err = _refused(["plan", path], capsys)
     assert err.startswith(f"peisplan: error: {tmp_path / 'domain.pddl'}:2:71: unsupported PDDL requirement "
                           ":durative-actions")

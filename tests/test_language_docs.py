@@ -38,6 +38,7 @@ import pytest
 from conftest import run_cli
 
 import peisplan
+from peisplan.cli.app import register_formats
 from peisplan.errors import InputError
 from peisplan.lang.formulas import holds
 from peisplan.lang.lint import check_domain
@@ -45,10 +46,12 @@ from peisplan.lang.reader import read_text
 from peisplan.lang.terms import plain, term_str
 from peisplan.planning.config_plans import plan_task
 
+register_formats()                 # PDDL files (§16) are read as the command line reads them
+
 DOC_PATH = Path(__file__).resolve().parents[1] / "docs" / "language.md"
 DOC = DOC_PATH.read_text(encoding="utf-8")
 
-CHECKED_KINDS = {"domain", "domain+", "state", "formula", "goal", "task", "error", "scenario", "sh", "python"}
+CHECKED_KINDS = {"domain", "domain+", "state", "formula", "goal", "task", "error", "scenario", "sh", "python", "file"}
 ERROR_KINDS = {"domain", "state", "goal", "task", "scenario"}
 
 
@@ -68,6 +71,8 @@ class Block:
 
     @property
     def kind(self) -> str:
+        if self.words[:1] == ["file"]:
+            return "file"
         if self.lang == "lisp":
             return self.words[0] if self.words else ""
         if self.lang == "toml":
@@ -158,6 +163,8 @@ def _contexts(blocks: list) -> list:
             b.state = states.get(sta[0]) if sta else (current_state[1] if current_state else None)
         b.files = dict(files)
         if b.lang == "toml" and b.kind == "scenario":
+            files[b.words[1]] = b.text
+        if b.kind == "file":
             files[b.words[1]] = b.text
     return blocks
 
@@ -311,6 +318,16 @@ def _check_error(block, tmp_path):
     assert fragment in str(refused.value), f"{block}: refused with {str(refused.value)!r}, page says {fragment!r}"
 
 
+def _check_file(block, tmp_path):
+    """A file (``LANG file NAME``, e.g. a PDDL domain) is checked by the scenario or command that reads it."""
+    assert block.note is None, f"{block}: a file block takes no result line"
+    name = block.words[1]
+    readers = [b for b in CHECKED if b.line > block.line and b.kind in ("scenario", "sh", "error")
+               and b.files.get(name) == block.text and name in (b.text + "".join(
+                   t for n, t in b.files.items() if n.endswith(".toml")))]
+    assert readers, f"{block}: no scenario or command below reads {name}"
+
+
 def _check_scenario(block, tmp_path):
     _write(tmp_path, block.files)
     name = block.words[1]
@@ -352,7 +369,7 @@ def _check_python(block, tmp_path):
 
 CHECKS = {"domain": _check_domain, "domain+": _check_domain, "state": _check_state, "formula": _check_formula,
           "goal": _check_goal, "task": _check_task, "error": _check_error, "scenario": _check_scenario,
-          "python": _check_python}
+          "python": _check_python, "file": _check_file}
 
 
 @pytest.mark.parametrize("block", CHECKED, ids=str)

@@ -260,6 +260,8 @@ BENCHMARKS = {
                         "Zenoh on loopback: failure detection, round trip, rate."),
     "startup": Benchmark("peisplan.cli.bench.startup", "bench_startup",
                          "A whole `peisplan plan` process against `import click`."),
+    "planners": Benchmark("peisplan.cli.bench.planners", "bench_planners",
+                          "Every task with builtin and each installed unified-planning engine."),
 }
 
 

@@ -148,7 +148,7 @@ def effect_text(e, types=None) -> str:
     if e[0] == "del":
         return f"(not {atom_text(e[1])})"
     inner = " ".join(effect_text(x, types) for x in e[2])
-    return f"(forall (" + " ".join(_typed(e[1], types)) + f") (and {inner}))"
+    return "(forall (" + " ".join(_typed(e[1], types)) + f") (and {inner}))"
 
 
 def _formula_features(f, used: set) -> None:

@@ -144,8 +144,15 @@ class UPActionPlanner:
                 raise PlanningTimeout("timed out while searching for an action plan")
         log = io.StringIO()
         start = time.monotonic()
+        problem, back = _compiled_for(self.env, self.engine, problem)
         with self.shortcuts.OneshotPlanner(name=self.engine) as planner, _closed_world(), _private_directory():
-            result = planner.solve(problem, timeout=timeout, output_stream=log)
+            try:
+                result = planner.solve(problem, timeout=timeout, output_stream=log)
+            finally:
+                _end_process(planner)
+        if result.plan is not None:
+            for map_back in reversed(back):
+                result = _with_plan(result, result.plan.replace_action_instances(map_back))
         self.stats.engine_calls += 1
         self.stats.engine_seconds += time.monotonic() - start
         expanded = re.findall(r"Expanded (\d+) state", log.getvalue())
@@ -222,6 +229,55 @@ def build_problem(task, shortcuts, env) -> tuple:
         from unified_planning.model.metrics import MinimizeActionCosts
         problem.add_quality_metric(MinimizeActionCosts(costs))
     return problem, by_name
+
+
+def _end_process(planner) -> None:
+    """If the call was interrupted (a time limit, Ctrl-C), end the engine's process group, not leave it running."""
+    import os
+    import signal
+
+    process = getattr(planner, "_process", None)
+    if process is not None and getattr(process, "returncode", 0) is None:
+        try:
+            os.killpg(process.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError, AttributeError):
+            pass
+
+
+#: unified-planning compilers that remove what an engine cannot read, tried in this order
+_COMPILATIONS = (("EQUALITIES", "GROUNDING"), ("EXISTENTIAL_CONDITIONS", "QUANTIFIERS_REMOVING"),
+                 ("UNIVERSAL_CONDITIONS", "QUANTIFIERS_REMOVING"),
+                 ("DISJUNCTIVE_CONDITIONS", "DISJUNCTIVE_CONDITIONS_REMOVING"),
+                 ("NEGATIVE_CONDITIONS", "NEGATIVE_CONDITIONS_REMOVING"))
+
+
+def _compiled_for(env, engine: str, problem) -> tuple:
+    """The problem with unified-planning's compilers applied until ``engine`` supports it, and the
+    functions that map the compiled problem's actions back (in the order applied)."""
+    from unified_planning.engines import CompilationKind
+    from unified_planning.shortcuts import Compiler
+
+    cls = env.factory.engine(engine)
+    back = []
+    for feature, kind in _COMPILATIONS:
+        if cls.supports(problem.kind):
+            break
+        if feature not in problem.kind.features:
+            continue
+        with Compiler(problem_kind=problem.kind, compilation_kind=CompilationKind[kind]) as compiler:
+            compiled = compiler.compile(problem, CompilationKind[kind])
+        problem = compiled.problem
+        back.append(compiled.map_back_action_instance)
+    if not cls.supports(problem.kind):
+        missing = sorted(set(problem.kind.features) - set(cls.supported_kind().features))
+        raise PeisplanError(f"the engine {engine} does not read this problem: it has "
+                            f"{', '.join(m.lower() for m in missing)}")
+    return problem, back
+
+
+def _with_plan(result, plan):
+    from dataclasses import replace as dc_replace
+    return dc_replace(result, plan=plan)
 
 
 @contextlib.contextmanager

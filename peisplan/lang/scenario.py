@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 from ..errors import InputError, Pos
 from .files import load_domain, load_state_and_tasks, read_goal, read_task
 from .formulas import formula_term
-from .terms import term_str
 from .reader import read_bytes
+from .terms import term_str
 
 KNOWN_KEYS = {"name", "description", "domain", "state", "goal", "task", "world", "simulation", "events",
               "planner", "expect"}

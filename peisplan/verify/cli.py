@@ -42,8 +42,11 @@ DEFAULT_PLANNER = "peisplan:plan_configurations"
 @click.option("--no-shrink", is_flag=True, help="Report the first failing example as found (faster, larger).")
 @click.option("--replay", type=click.Path(), help="Re-check a stored counterexample folder instead of generating.")
 @click.option("--list", "list_", is_flag=True, help="List the properties and exit.")
+@click.option("--time-limit", type=click.FloatRange(min=0, min_open=True), metavar="SECONDS",
+              help="Seconds per example before it is discarded (default: the profile's; more for an implementation "
+              "that starts a process per call, such as a unified-planning engine).")
 def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_file, counterexamples, properties,
-           known_issues, no_shrink, replay, list_):
+           known_issues, no_shrink, replay, list_, time_limit):
     """Property-based verification of the planner against the thesis's theorems (exit 1 on a failure)."""
     from . import runner
     from .properties import PROPERTIES
@@ -64,7 +67,8 @@ def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_
         report = runner.run(profile=profile, seed=seed, examples=examples, jobs=jobs, planner=planner,
                             task_planner=task_planner, merger=merger,
                             properties=properties or None, counterexamples=counterexamples,
-                            known_issues=known_issues, shrink=not no_shrink, progress=click.echo)
+                            known_issues=known_issues, shrink=not no_shrink, progress=click.echo,
+                            time_limit=time_limit)
     click.echo(runner.report_text(report))
     if report_file:
         try:

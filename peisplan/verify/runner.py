@@ -272,8 +272,9 @@ def _split(total: int, parts: int) -> list:
 
 def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANNER, properties=None,
         counterexamples="verify-counterexamples", known_issues=False, shrink=True, progress=None,
-        task_planner=DEFAULT_TASK_PLANNER, merger=DEFAULT_MERGER) -> dict:
-    """Run the properties and return the report; ``progress(line)`` is called per finished property."""
+        task_planner=DEFAULT_TASK_PLANNER, merger=DEFAULT_MERGER, time_limit=None) -> dict:
+    """Run the properties and return the report; ``progress(line)`` is called per finished property.
+    ``time_limit`` replaces the profile's seconds per example."""
     if profile not in PROFILES:
         raise InputError(f"unknown profile {profile!r} (known: {', '.join(PROFILES)})")
     names = list(properties or PROPERTIES)
@@ -295,7 +296,7 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
             if count:
                 tasks.append({"property": n, "profile": profile, "seed": seed * 1009 + _name_seed(n) + j,
                               "examples": count, **specs, "known_issues": known_issues, "job": j,
-                              "shrink": shrink})
+                              "shrink": shrink, **({"time_limit": time_limit} if time_limit else {})})
     start = time.perf_counter()
     results: dict = {n: [] for n in names}
     if jobs == 1:
