@@ -116,7 +116,7 @@ def _agree_after_removals(domain, state, task, max_length, removals):
 
 
 def test_removing_edges_keeps_the_engine_exact_on_the_logistics_task():
-    from peisplan.cli.app import register_formats
+    from peisplan.cli.formats import register_formats
 
     register_formats()
     sc = peisplan.load_scenario(os.path.join(os.path.dirname(__file__), "data", "logistics", "logistics.toml"))

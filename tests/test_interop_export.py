@@ -18,6 +18,14 @@ from peisplan.planning.config_plans import plan_task
 STRIPS = {":strips", ":typing"}
 
 
+@pytest.fixture(autouse=True)
+def _command_group_as_found(monkeypatch):
+    """``peisplan export`` is a lazy command: leave the group without it, as the other tests expect."""
+    from peisplan.cli import app
+
+    monkeypatch.setattr(app.cli, "commands", dict(app.cli.commands))
+
+
 def _solve(exported: Task, tmp_path) -> list:
     domain, problem = tmp_path / "domain.pddl", tmp_path / "problem.pddl"
     domain.write_text(exported.domain_text())

@@ -10,7 +10,7 @@ from interop_helpers import needs_fd, needs_up
 
 import peisplan
 from peisplan.cli import main
-from peisplan.cli.app import register_formats
+from peisplan.cli.formats import register_formats
 from peisplan.errors import InputError
 from peisplan.planning.config_plans import plan_task
 

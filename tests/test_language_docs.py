@@ -38,7 +38,7 @@ import pytest
 from conftest import run_cli
 
 import peisplan
-from peisplan.cli.app import register_formats
+from peisplan.cli.formats import register_formats
 from peisplan.errors import InputError
 from peisplan.lang.formulas import holds
 from peisplan.lang.lint import check_domain

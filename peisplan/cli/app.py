@@ -93,7 +93,7 @@ def wants_task(sc, goal, tasks) -> bool:
 
 #: The adapter commands, imported when used; the summary is what ``peisplan --help`` shows for each.
 ADAPTER_COMMANDS = {
-    "agent": LazyCommand("peisplan.fabric_zenoh.cli:agent_command",
+    "agent": LazyCommand("peisplan.distributed.cli:agent_command",
                          "Run one device's functionalities in this process (a PEIS-kernel on Zenoh)."),
     "check": LazyCommand("peisplan.verify.cli:check", "Check a configuration (or each one of a plan output) for "
                          "admissibility: exit 0 admissible, 1 not."),
@@ -104,7 +104,7 @@ ADAPTER_COMMANDS = {
                          "`peisplan execute`)."),
     "verify": LazyCommand("peisplan.verify.cli:verify", "Property-based verification of the planner against the "
                           "thesis's theorems (exit 1 on a failure)."),
-    "world-server": LazyCommand("peisplan.fabric_zenoh.cli:world_server_command",
+    "world-server": LazyCommand("peisplan.distributed.cli:world_server_command",
                                 "Serve the scenario's simulated world (sensors, actuators, the clock) over Zenoh."),
 }
 
@@ -113,18 +113,9 @@ ADAPTER_COMMANDS = {
 @click.version_option(package_name="peisplan")
 def cli():
     """Plan, verify and execute configurations of robots that help each other."""
+    from .formats import register_formats
+
     register_formats()
-
-
-def register_formats() -> None:
-    """Domain and state files in other formats: ``.pddl`` (read by peisplan.interop, imported when one is read)."""
-    from ..lang.formats import register
-
-    def pddl_reader():
-        from ..interop.pddl_import import PddlReader
-        return PddlReader()
-
-    register(".pddl", pddl_reader)
 
 
 @cli.command()
@@ -256,12 +247,12 @@ BENCHMARKS = {
                           "Merged parallel schedules, the combination step (Ch. 6)."),
     "execute": Benchmark("peisplan.execute.bench", "bench_execute",
                          "The experiments in the simulator: real-time factor."),
-    "fabric": Benchmark("peisplan.fabric_zenoh.bench", "bench_fabric",
+    "fabric": Benchmark("peisplan.fabrics.zenoh.bench", "bench_fabric",
                         "Zenoh on loopback: failure detection, round trip, rate."),
     "startup": Benchmark("peisplan.cli.bench.startup", "bench_startup",
                          "A whole `peisplan plan` process against `import click`."),
     "planners": Benchmark("peisplan.cli.bench.planners", "bench_planners",
-                          "Every task with builtin and each installed unified-planning engine."),
+                          "Every task with builtin and each unified-planning engine."),
 }
 
 

@@ -4,35 +4,43 @@ This is the file-reading adapter around :mod:`peisplan.lang.parser` (which is pu
 """
 from __future__ import annotations
 
+import os
+from collections.abc import Iterable
 from dataclasses import replace
+from typing import TypeAlias
 
 from ..errors import InputError, Pos
 from .formats import reader_for
+from .formulas import Formula
 from .lint import check_domain
-from .model import Domain, State
+from .model import Domain, Fact, State
 from .parser import add_domain_forms, check_state_facts, parse_formula, parse_term, state_facts
 from .reader import read_file, read_one
-from .terms import plain, variables
+from .terms import Goal, Var, is_goal, plain, variables
+
+PathName: TypeAlias = str | bytes | os.PathLike[str] | os.PathLike[bytes]
+Paths: TypeAlias = PathName | Iterable[PathName]
+"""One file name, or several in order."""
 
 
-def _paths(paths) -> list:
-    if isinstance(paths, (str, bytes)) or hasattr(paths, "__fspath__"):
-        return [str(paths)]
-    return [str(p) for p in paths]
+def _paths(paths: Paths) -> list[str]:
+    if isinstance(paths, (str, bytes, os.PathLike)):
+        return [os.fsdecode(paths)]
+    return [os.fsdecode(p) for p in paths]
 
 
-def load_domain(paths, *, check: bool = True) -> Domain:
+def load_domain(paths: Paths, *, check: bool = True) -> Domain:
     """Read and merge domain files in order; refuse a domain with an error finding.
 
     A file in a registered format (:mod:`peisplan.lang.formats`, e.g. a PDDL domain) gives action
     operators whose configuration goals come from ``(execute ACTION (GOAL args…))`` forms.
     """
     domain = Domain()
-    paths = _paths(paths)
-    if not paths:
+    names = _paths(paths)
+    if not names:
         raise InputError("no domain file given")
-    foreign: list = []
-    for path in paths:
+    foreign: list[str] = []
+    for path in names:
         reader = reader_for(path)
         if reader is not None:
             foreign += reader.add_domain(domain, path)
@@ -51,15 +59,16 @@ def load_domain(paths, *, check: bool = True) -> Domain:
     return domain
 
 
-def load_state(paths) -> State:
+def load_state(paths: Paths) -> State:
     """Read and merge state files in order (static facts, then dynamic ones)."""
     return load_state_and_tasks(paths)[0]
 
 
-def load_state_and_tasks(paths) -> tuple:
+def load_state_and_tasks(paths: Paths) -> tuple[State, list[Formula]]:
     """``(state, tasks)``: the merged state, and the tasks that files in other formats state (a PDDL
     problem's goal)."""
-    facts, tasks = [], []
+    facts: list[Fact] = []
+    tasks: list[Formula] = []
     for path in _paths(paths):
         reader = reader_for(path)
         if reader is not None:
@@ -76,7 +85,7 @@ def load_state_and_tasks(paths) -> tuple:
     return State(facts), tasks
 
 
-def apply_execute_ties(domain: Domain, foreign) -> None:
+def apply_execute_ties(domain: Domain, foreign: Iterable[str]) -> None:
     """Give actions their ``:execute`` goals from the ``(execute ACTION …)`` forms; every action read from
     another format (``foreign``: names) needs one."""
     for name, (goals, pos) in domain.ties.items():
@@ -84,31 +93,34 @@ def apply_execute_ties(domain: Domain, foreign) -> None:
         if not alternatives:
             raise InputError(f"(execute {name} …) names no action (actions: {', '.join(sorted(domain.actions))})",
                              pos)
+        params = {v.name for v in alternatives[0].params if isinstance(v, Var)}
         for op in alternatives:
             if op.execute:
                 raise InputError(f"action {name} already has :execute (at {op.pos}); (execute {name} …) would "
                                  "replace it", pos)
-            unbound = sorted({v.name for g in goals for v in variables(g)} - {v.name for v in op.params})
-            if unbound:
-                raise InputError(f"(execute {name} …) uses {', '.join(unbound)}, which is no parameter of {name} "
-                                 f"({' '.join(v.name for v in op.params) or 'none'})", pos)
+        unbound = sorted({v.name for g in goals for v in variables(g)} - params)
+        if unbound:
+            listed = " ".join(str(v) for v in alternatives[0].params) or "none"
+            raise InputError(f"(execute {name} …) uses {', '.join(unbound)}, which is no parameter of {name} "
+                             f"({listed})", pos)
         domain.actions[name] = [replace(op, execute=goals) for op in alternatives]
     for name in foreign:
         if name not in domain.ties:
             op = domain.actions[name][0]
+            listed = " ".join(str(v) for v in op.params)
             raise InputError(f"the PDDL action {name} has no configuration goal: tie it with (execute {name} "
-                             f"(GOAL {' '.join(v.name for v in op.params)}…)) in a peisplan file", op.pos)
+                             f"(GOAL {listed}…)) in a peisplan file", op.pos)
 
 
-def read_goal(text: str, source: str = "--goal", start: tuple = (1, 1)):
+def read_goal(text: str, source: str = "--goal", start: tuple[int, int] = (1, 1)) -> Goal:
     """A configuration goal from text; it must be a list naming a method or functionality."""
     term = parse_term(text, source, start)
-    if not isinstance(term, tuple) or not term or not isinstance(term[0], str):
+    if not is_goal(term):
         raise InputError(f"a goal is (NAME args …), got {text!r}", Pos(source, *start))
     return term
 
 
-def read_task(text: str, source: str = "--task", start: tuple = (1, 1)):
+def read_task(text: str, source: str = "--task", start: tuple[int, int] = (1, 1)) -> Formula:
     """A task formula from text (LANGUAGE.md Section 11)."""
     return parse_formula(read_one(text, source, start))
 

@@ -511,5 +511,6 @@ def report_text(report: dict) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["DEFAULT_MERGER", "DEFAULT_PLANNER", "DEFAULT_TASK_PLANNER", "IMPLEMENTATIONS", "KNOWN_ISSUES", "PROFILES", "Profile", "plan_command", "replay", "report_text",
-           "resolve_planner", "run", "run_task", "write_counterexample"]
+__all__ = ["DEFAULT_MERGER", "DEFAULT_PLANNER", "DEFAULT_TASK_PLANNER", "IMPLEMENTATIONS", "KNOWN_ISSUES", "PROFILES",
+           "Profile", "plan_command", "replay", "report_text", "resolve_planner", "run", "run_task",
+           "write_counterexample"]

@@ -61,7 +61,7 @@ def _ratio(a, b):
 def bench_planners(repeat: int = 21) -> dict:
     from ...interop.engines import action_planner_factory, action_planner_names
     from ...lang.scenario import load_scenario
-    from ..app import register_formats
+    from ..formats import register_formats
 
     register_formats()
     planners = action_planner_names()
