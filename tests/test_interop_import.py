@@ -156,3 +156,13 @@ def test_a_problem_whose_domain_was_not_read_is_refused(tmp_path):
     (tmp_path / "problem.pddl").write_text(CONDITIONAL_PROBLEM.replace("(:domain lamp)", "(:domain nowhere)"))
     with pytest.raises(InputError, match=r"problem.pddl:1:30: the problem's domain nowhere was not read"):
         peisplan.load_state([str(tmp_path / "problem.pddl")])
+
+
+def test_plan_with_pddl_files_on_the_command_line_takes_the_problems_goal(capsys, monkeypatch):
+    import json
+
+    monkeypatch.chdir(LOGISTICS)
+    main(["plan", "--domain", "domain.pddl", "--domain", "logistics.dom", "--state", "problem.pddl",
+          "--state", "devices.state"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["task"] == "(at p1 c2-depot)" and out["actions"] == PLAN and out["status"] == "optimal"

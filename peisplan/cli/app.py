@@ -84,6 +84,15 @@ def _problem(scenario, domain_files, state_files):
     return sc, domain, state
 
 
+def _stated_tasks(state_files) -> tuple:
+    """The tasks the state files state (a PDDL problem's goal), as texts."""
+    from ..lang.files import load_state_and_tasks
+    from ..lang.formulas import formula_term
+    from ..lang.terms import term_str
+
+    return tuple(term_str(formula_term(t)) for t in load_state_and_tasks(state_files)[1])
+
+
 def wants_task(sc, goal, tasks) -> bool:
     """Is this ``plan`` call about a task? (--task given, or a scenario with a task and no goal.)"""
     if tasks:
@@ -156,6 +165,8 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     if goal and tasks:
         raise InputError("--goal and --task exclude each other")
     sc, domain, state = _problem(scenario, domain_files, state_files)
+    if state_files and not tasks and not goal and (sc is None or (sc.goal is None and not sc.tasks)):
+        tasks = _stated_tasks(state_files)          # a PDDL problem given with --state: its goal
     task_options = {"mode": mode, "configs_per_action": configs_per_action, "max_length": max_length,
                     "iterative_deepening": iterative_deepening or None, "timeout": timeout,
                     "parallel": parallel or None, "heuristic": heuristic, "action_planner": action_planner}
