@@ -163,3 +163,21 @@ def test_plan_with_an_engine_reports_its_calls(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["status"] == "optimal" and out["actions"] == ["(vacuum pippi bedroom)", "(vacuum astrid kitchen)"]
     assert out["stats"]["action_plans"] == 1
+
+
+def test_bench_planners_reports_every_planner_with_ratios(monkeypatch):
+    from peisplan.cli.bench import planners as bench
+
+    vacuum = os.path.join(bench.ROOT, "scenarios", "sec6.2.3-vacuum.toml")
+    monkeypatch.setattr(bench, "_tasks", lambda: [vacuum])
+    from peisplan.interop import engines
+
+    monkeypatch.setattr(engines, "action_planner_names", lambda: ["builtin", "up:fast-downward-opt", "up:pyperplan"])
+    report = bench.bench_planners(repeat=1)
+    [row] = report["tasks"]
+    assert row["task"] == os.path.join("scenarios", "sec6.2.3-vacuum.toml")
+    assert set(row["planners"]) == {"builtin", "up:fast-downward-opt", "up:pyperplan"}
+    for name, got in row["planners"].items():
+        assert got["valid"] and got["cost"] == 2 and got["status"] in ("optimal", "solved"), (name, got)
+    fd = row["planners"]["up:fast-downward-opt"]
+    assert fd["same_actions_as_builtin"] and fd["ratio_to_builtin"]["seconds"] > 0 and fd["engine_calls"] == 1
