@@ -105,6 +105,7 @@ class UPActionPlanner:
         self.removals: list = []
         self._unreachable = False
         self._last_proven = False
+        self.last_status, self.last_log = None, ""          # of the last engine call (for diagnosis)
         self.successors = Successors(domain, state)
 
     @property
