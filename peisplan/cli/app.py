@@ -101,6 +101,15 @@ def with_costs(domain, state, costs_file):
     return override_costs(state, facts)
 
 
+def _stated_tasks(state_files) -> tuple:
+    """The tasks the state files state (a PDDL problem's goal), as texts."""
+    from ..lang.files import load_state_and_tasks
+    from ..lang.formulas import formula_term
+    from ..lang.terms import term_str
+
+    return tuple(term_str(formula_term(t)) for t in load_state_and_tasks(state_files)[1])
+
+
 def wants_task(sc, goal, tasks) -> bool:
     """Is this ``plan`` call about a task? (--task given, or a scenario with a task and no goal.)"""
     if tasks:
@@ -118,6 +127,7 @@ ADAPTER_COMMANDS = {
                          "admissibility: exit 0 admissible, 1 not."),
     "execute": LazyCommand("peisplan.execute.cli:execute_command", "Execute a scenario in its world (the simulated "
                            "PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor, re-configure, re-plan."),
+    "export": LazyCommand("peisplan.interop.cli:export", "Export a scenario to other planners' formats (pddl)."),
     "trace": LazyCommand("peisplan.trace.cli:trace", "Inspect execution traces (MCAP files written by "
                          "`peisplan execute`)."),
     "verify": LazyCommand("peisplan.verify.cli:verify", "Property-based verification of the planner against the "
@@ -131,6 +141,9 @@ ADAPTER_COMMANDS = {
 @click.version_option(package_name="peisplan")
 def cli():
     """Plan, verify and execute configurations of robots that help each other."""
+    from .formats import register_formats
+
+    register_formats()
 
 
 @cli.command()
@@ -162,8 +175,11 @@ def cli():
               help="Heuristic of the action planner, by registered name (default hmax).")
 @click.option("--costs", "costs_file", type=click.Path(), metavar="FILE",
               help="Costs file (`peisplan costs learn`): its (cost DEVICE ID V) facts override the state's.")
+@click.option("--action-planner", metavar="NAME", help="builtin (default) or up:ENGINE, an installed "
+              "unified-planning one-shot planner such as up:fast-downward-opt (docs/interop.md).")
 def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out, tasks, mode,
-         configs_per_action, max_length, iterative_deepening, timeout, max_nodes, parallel, heuristic, costs_file):
+         configs_per_action, max_length, iterative_deepening, timeout, max_nodes, parallel, heuristic, costs_file,
+         action_planner):
     """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
     (Chapter 5)."""
     from ..lang.files import read_goal
@@ -178,11 +194,13 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     if goal and tasks:
         raise InputError("--goal and --task exclude each other")
     sc, domain, state = _problem(scenario, domain_files, state_files)
+    if state_files and not tasks and not goal and (sc is None or (sc.goal is None and not sc.tasks)):
+        tasks = _stated_tasks(state_files)          # a PDDL problem given with --state: its goal
     if costs_file:
         state = with_costs(domain, state, costs_file)
     task_options = {"mode": mode, "configs_per_action": configs_per_action, "max_length": max_length,
                     "iterative_deepening": iterative_deepening or None, "parallel": parallel or None,
-                    "heuristic": heuristic}
+                    "heuristic": heuristic, "action_planner": action_planner}
     if wants_task(sc, goal, tasks):
         from . import task as task_cli
 
@@ -297,6 +315,8 @@ BENCHMARKS = {
     "learning": Benchmark("peisplan.learn.bench", "bench_learning",
                           "Fixed vs learned costs when an instance is flaky.",
                           ("episodes", "out_png")),
+    "planners": Benchmark("peisplan.cli.bench.planners", "bench_planners",
+                          "Every task with builtin and each unified-planning engine."),
 }
 
 

@@ -107,6 +107,8 @@ class Domain:
     channel_cost: Number = 1
     failure_cost: Number = DEFAULT_FAILURE_COST
     sources: tuple[str, ...] = ()
+    #: action name -> (execute goals, where): the ``(execute ACTION (GOAL args…))`` forms (LANGUAGE.md §16)
+    ties: dict[str, tuple[tuple[Goal, ...], Pos | None]] = field(default_factory=dict)
 
     def kind_of(self, name: str) -> str | None:
         if name in self.functionalities:

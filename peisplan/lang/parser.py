@@ -435,7 +435,7 @@ def parse_costs(form: tuple[Term, ...], domain: Domain) -> None:
 _DOMAIN_FORMS = {
     "functionality": "functionality", "cfg-functionality": "functionality",
     "method": "method", "config-method": "method", "cfg-method": "method",
-    "action": "action", "ptl-action": "action", "costs": "costs",
+    "action": "action", "ptl-action": "action", "costs": "costs", "execute": "execute",
 }
 
 
@@ -443,10 +443,11 @@ def add_domain_forms(domain: Domain, forms: Iterable[Term], source: str) -> None
     """Add the forms of one domain file to ``domain`` (files merge in order)."""
     for form in forms:
         if not isinstance(form, tuple) or not form or not isinstance(form[0], str):
-            raise _err("expected (functionality …), (method …), (action …) or (costs …)", form, Pos(source, 1, 1))
+            raise _err("expected (functionality …), (method …), (action …), (execute …) or (costs …)", form,
+                       Pos(source, 1, 1))
         kind = _DOMAIN_FORMS.get(str(form[0]))
         if kind is None:
-            raise _err(f"unknown form ({form[0]} …); expected functionality, method, action or costs", form)
+            raise _err(f"unknown form ({form[0]} …); expected functionality, method, action, execute or costs", form)
         if kind == "functionality":
             op = parse_functionality(form)
             if op.name in domain.functionalities:
@@ -467,9 +468,27 @@ def add_domain_forms(domain: Domain, forms: Iterable[Term], source: str) -> None
             a = parse_action(form)
             actions = domain.actions.setdefault(a.name, [])
             actions.append(replace(a, alternative=len(actions)))
+        elif kind == "execute":
+            parse_execute_tie(form, domain)
         else:
             parse_costs(form, domain)
     domain.sources = domain.sources + (source,)
+
+
+def parse_execute_tie(form: tuple[Term, ...], domain: Domain) -> None:
+    """``(execute ACTION (GOAL args…) …)``: the configuration goals of an action defined elsewhere (a PDDL
+    domain, LANGUAGE.md §16); the variables are the action's parameters."""
+    if len(form) < 3:
+        raise _err("(execute ACTION (GOAL args …) …) names an action and at least one configuration goal", form)
+    name = _symbol(form[1], "the action of (execute …)", form)
+    goals: list[Goal] = []
+    for goal in form[2:]:
+        if not is_goal(goal):
+            raise _err("an execute goal is (METHOD args …)", goal, pos_of(form))
+        goals.append(plain(goal))
+    if name in domain.ties:
+        raise _err(f"(execute {name} …) given twice (first at {domain.ties[name][1]})", form)
+    domain.ties[name] = (tuple(goals), pos_of(form))
 
 
 def parse_domain(text: str, source: str = "<domain>") -> Domain:
