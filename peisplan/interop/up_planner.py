@@ -167,7 +167,8 @@ class UPActionPlanner:
                 raise PeisplanError(f"the engine {self.engine} failed" + _log_tail(result, log))
             return None
         if result.status == S.TIMEOUT:
-            limit = f" after {self.budget.timeout:g} s (--timeout {self.budget.timeout:g})" if self.budget.timeout else ""
+            t = self.budget.timeout
+            limit = f" after {t:g} s (--timeout {t:g})" if t else ""
             raise PlanningTimeout(f"timed out{limit} in the engine {self.engine}", self.budget.timeout)
         if result.status not in (S.SOLVED_OPTIMALLY, S.SOLVED_SATISFICING) or result.plan is None:
             raise PeisplanError(f"the engine {self.engine} gave no plan: {result.status.name.lower()}"
