@@ -44,8 +44,11 @@ DEFAULT_PLANNER = "peisplan:plan_configurations"
 @click.option("--answer", is_flag=True, help="With --replay: first print the answer of the implementation under "
               "test on each stored problem (what its replay.sh shows).")
 @click.option("--list", "list_", is_flag=True, help="List the properties and exit.")
+@click.option("--time-limit", type=click.FloatRange(min=0, min_open=True), metavar="SECONDS",
+              help="Seconds per example before it is discarded (default: the profile's; more for an implementation "
+              "that starts a process per call, such as a unified-planning engine).")
 def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_file, counterexamples, properties,
-           known_issues, no_shrink, replay, answer, list_):
+           known_issues, no_shrink, replay, answer, list_, time_limit):
     """Property-based verification of the planner against the thesis's theorems (exit 1 on a failure)."""
     from ..cli.progress import Progress
     from . import runner
@@ -68,7 +71,8 @@ def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_
             report = runner.run(profile=profile, seed=seed, examples=examples, jobs=jobs, planner=planner,
                                 task_planner=task_planner, merger=merger,
                                 properties=properties or None, counterexamples=counterexamples,
-                                known_issues=known_issues, shrink=not no_shrink, progress=bar.print, tick=bar.update)
+                                known_issues=known_issues, shrink=not no_shrink, progress=bar.print, tick=bar.update,
+                                time_limit=time_limit)
     click.echo(runner.report_text(report))
     if report_file:
         try:
