@@ -1,5 +1,6 @@
 import os
 
+import pytest
 from hypothesis import settings
 
 settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True)
@@ -12,6 +13,18 @@ os.environ["PEISPLAN_PROGRESS_AFTER"] = "3600"
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "tests", "data")
+
+
+@pytest.fixture(autouse=True)
+def _commands_stay_lazy():
+    """A command run in-process (check, execute, trace, verify …) is loaded into the command group; put
+    the group back as it was, for the tests that check what a fresh group has imported (test_startup.py)."""
+    from peisplan.cli.app import cli
+
+    loaded = dict(cli.commands)
+    yield
+    cli.commands.clear()
+    cli.commands.update(loaded)
 
 
 def run_cli(capsys, *args):

@@ -48,7 +48,7 @@ OWNED = {
 }
 #: the data a block may read, mirrored (directories copied, files linked) into the scratch folder
 DATA_DIRS = ("scenarios", "domains", "examples", "docs", "verify", os.path.join("tests", "data"))
-SLOW_COMMANDS = ("execute", "agent", "world-server", "verify")
+SLOW_COMMANDS = ("execute", "agent", "world-server", "verify", "bench")
 FENCE = re.compile(r"^```([^\n`]*)\n(.*?)^```[ \t]*$", re.M | re.S)
 
 
@@ -204,7 +204,12 @@ def test_python_blocks_of_a_page(blocks, scratch, capsys):
 
 def run_sh(block, scratch, capsys):
     cmds = commands(block.text)
-    assert cmds and all(c[0] == "peisplan" for c in cmds), f"{block}: only peisplan commands run here"
+    for c in [c for c in cmds if c[:4] == ["python3", "-m", "pip", "install"]]:
+        check_install(block, c)
+        cmds.remove(c)
+    assert all(c[0] == "peisplan" for c in cmds), f"{block}: only peisplan commands run here"
+    if not cmds:
+        return
     if any(c[1] in ("agent", "world-server") for c in cmds):
         return run_processes(block, cmds, scratch)
     want = int(block.words.get("exit", 0))
@@ -252,6 +257,15 @@ def run_processes(block, cmds, scratch):
                 p.wait()
 
 
+def check_install(block, words):
+    """``pip install -e '.[EXTRA,…]'`` is what the README's test command has done already: the extras
+    must be the project's (their packages are then installed where the tests run)."""
+    declared = tomllib.loads(open(os.path.join(ROOT, "pyproject.toml"), encoding="utf-8").read())["project"][
+        "optional-dependencies"]
+    extras = [e for w in words for m in [re.fullmatch(r"\.\[([a-z0-9,_-]+)\]", w)] if m for e in m.group(1).split(",")]
+    assert extras and set(extras) <= set(declared), f"{block}: {shlex.join(words)} names extras the project lacks"
+
+
 def check_toml(block, scratch, capsys):
     from peisplan.execute.scenario import load_execution
     from peisplan.lang.scenario import load_scenario
@@ -296,6 +310,13 @@ def check_usage(block, scratch, capsys):
             for sub in words[2].split("|"):
                 assert re.search(rf"^\s+{re.escape(sub)}\s", out, re.M), f"{block}: peisplan {words[1]} {sub}"
             continue
-        _, helptext, _ = run_cli(capsys, words[1], "--help")
+        command = words[1:3] if len(words) > 2 and words[2] in _subcommands(capsys, words[1]) else words[1:2]
+        _, helptext, _ = run_cli(capsys, *command, "--help")
         for flag in sorted(set(re.findall(r"(?<![\w-])(--[a-z][a-z-]*)", entry))):
             assert re.search(rf"(?<![\w-]){re.escape(flag)}\b", helptext), f"{block}: peisplan {words[1]} has no {flag}"
+
+
+def _subcommands(capsys, name: str) -> set:
+    _, out, _ = run_cli(capsys, name, "--help")
+    listing = out.split("\nCommands:\n", 1)
+    return set(re.findall(r"^  (\S+)", listing[1], re.M)) if len(listing) == 2 else set()

@@ -94,7 +94,8 @@ def test_exp2_laser_fails_and_global_localization_keeps_emil_following_pippi():
     assert {"emil/id23", "pippi/id12", "emil/id24", "emil/id20", "pippi/id10"} <= set(rec["by"])
     assert "emil/id26" not in rec["replaced"]                   # the follower kept running: Emil follows Pippi
     trace = read_trace(r["trace"])
-    measured = [s.value for s in trace.samples if s.desc == "(distance emil pippi)" and s.target.startswith("emil/id26")]
+    measured = [s.value for s in trace.samples
+                if s.desc == "(distance emil pippi)" and s.target.startswith("emil/id26")]
     assert measured and all(0.7 < d < 1.4 for d in measured)
     at = {}
     for p in trace.poses:

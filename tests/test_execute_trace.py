@@ -24,7 +24,7 @@ def test_same_seed_same_event_stream_and_same_file(tmp_path):
     x = scenario("exp5-reconfigure")
     a = execute(x, seed=7, trace=str(tmp_path / "a.mcap"))
     b = execute(x, seed=7, trace=str(tmp_path / "b.mcap"))
-    c = execute(x, seed=8, trace=str(tmp_path / "c.mcap"))
+    execute(x, seed=8, trace=str(tmp_path / "c.mcap"))
     assert a["events"] == b["events"]
     assert (tmp_path / "a.mcap").read_bytes() == (tmp_path / "b.mcap").read_bytes()
     ta, tc = read_trace(str(tmp_path / "a.mcap")), read_trace(str(tmp_path / "c.mcap"))

@@ -20,18 +20,6 @@ CROSS_DOOR = os.path.join(SCENARIOS, "sec4.7-cross-door.toml")
 EXP8 = os.path.join(SCENARIOS, "exp8-get-milk.toml")
 
 
-@pytest.fixture(autouse=True)
-def _commands_stay_lazy():
-    """Running check, execute, trace and verify in-process loads them into the command group; put it
-    back as it was, for the tests that check what a fresh group has imported (test_startup.py)."""
-    from peisplan.cli.app import cli
-
-    loaded = dict(cli.commands)
-    yield
-    cli.commands.clear()
-    cli.commands.update(loaded)
-
-
 def plan_json(capsys, *args, code=0):
     status, out, err = run_cli(capsys, "plan", *args)
     assert status == code, err

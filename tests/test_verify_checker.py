@@ -160,7 +160,8 @@ def test_unknown_functionality_and_a_method_as_member(door):
     assert "unknown-functionality" in kinds(v) and any("teleport" in x.message for x in v)
     c = copy.deepcopy(js)
     member(c, "(camera emil ca1)")["name"] = "(get-door-info emil door1)"
-    assert any(x.kind == "unknown-functionality" and "method" in x.message for x in check_configuration(domain, state, c))
+    assert any(x.kind == "unknown-functionality" and "method" in x.message
+               for x in check_configuration(domain, state, c))
 
 
 def test_duplicate_label_and_duplicate_functionality(door):
@@ -199,7 +200,8 @@ CONFLICT_DOMAIN = """
 (functionality :name (dimmer ?r ?id) :output (((dark ?r) lux)) :postcond ((mode ?r = dim)) :resource ((re cpu ?r)))
 (functionality :name (sink ?r ?id) :input (((light ?r) lux) ((dark ?r) lux)) :term t :cost 1)
 """
-CONFLICT_STATE = "(state (robot pippi) (funct pippi lamp l1) (funct pippi dimmer d1) (funct pippi sink s1) (re cpu pippi 1 2))"
+CONFLICT_STATE = ("(state (robot pippi) (funct pippi lamp l1) (funct pippi dimmer d1) (funct pippi sink s1) "
+                  "(re cpu pippi 1 2))")
 CONFLICT_CONFIG = {
     "cost": 13, "robots": ["pippi"],
     "functionalities": [{"label": "f1", "name": "(sink pippi s1)"}, {"label": "f2", "name": "(lamp pippi l1)"},

@@ -173,5 +173,6 @@ def test_the_judges_import_none_of_the_planners():
             elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("peisplan."):
                 imported |= set(node.module.split(".")[1:])
             elif isinstance(node, ast.Import):
-                imported |= {part for a in node.names if a.name.startswith("peisplan.") for part in a.name.split(".")[1:]}
+                imported |= {part for a in node.names if a.name.startswith("peisplan.")
+                             for part in a.name.split(".")[1:]}
         assert not imported & planners, f"peisplan/verify/{name}.py imports {sorted(imported & planners)}"

@@ -296,12 +296,14 @@ def lint(scenario, domain_files, state_files):
 class Benchmark(NamedTuple):
     """A benchmark of ``peisplan bench``: ``function(**options)`` returns its JSON-ready result; ``options``
     are the ``bench`` options it takes (most take ``repeat`` only). A function with a ``progress``
-    parameter is given ``progress(done, total, item)`` to call as it goes (shown on stderr)."""
+    parameter is given ``progress(done, total, item)`` to call as it goes (shown on stderr), unless its
+    ``progress`` is ``"lines"``: it then writes its own progress lines on stderr."""
 
     module: str
     function: str
     summary: str
     options: tuple = ("repeat",)
+    progress: str = "counts"
 
 
 #: ``peisplan bench NAME``: each imported when it runs.
@@ -320,7 +322,7 @@ BENCHMARKS = {
                          "A whole `peisplan plan` process against `import click`."),
     "learning": Benchmark("peisplan.learn.bench", "bench_learning",
                           "Fixed vs learned costs when an instance is flaky.",
-                          ("episodes", "out_png")),
+                          ("episodes", "out_png"), progress="lines"),
     "planners": Benchmark("peisplan.cli.bench.planners", "bench_planners",
                           "Every task with builtin and each unified-planning engine."),
 }
@@ -369,7 +371,7 @@ def bench(ctx, name, repeat, out, episodes, out_png):
     options = {k: values[k] for k in benchmark.options if values[k] is not None}
     function = getattr(importlib.import_module(benchmark.module), benchmark.function)
     with Progress(f"peisplan bench {name}") as progress:
-        if "progress" in inspect.signature(function).parameters:
+        if benchmark.progress == "counts" and "progress" in inspect.signature(function).parameters:
             options["progress"] = progress.update
         result = function(**options)
     _emit(dumps(result), out)

@@ -57,7 +57,8 @@ def _room_grid(spec: dict, room: str, radius: float, clearance: float, cell: flo
     return xs, ys, free
 
 
-def _free_point_near(spec: dict, room: str, point: Sequence[float], radius: float, clearance: float) -> tuple[float, float]:
+def _free_point_near(spec: dict, room: str, point: Sequence[float], radius: float,
+                     clearance: float) -> tuple[float, float]:
     xs, ys, free = _room_grid(spec, room, radius, clearance)
     if not free.any():
         raise WorldError(f"no free space for a robot of radius {radius} in {room!r}")
@@ -113,7 +114,8 @@ def _door_route(spec: dict, start: Sequence[float], start_room: str, goal: Seque
     return out
 
 
-def _astar(spec: dict, room: str, a: Sequence[float], b: Sequence[float], radius: float, clearance: float) -> list[list[float]]:
+def _astar(spec: dict, room: str, a: Sequence[float], b: Sequence[float], radius: float,
+           clearance: float) -> list[list[float]]:
     """Grid A* inside one room around furniture, then shortcut to the fewest straight segments."""
     xs, ys, free = _room_grid(spec, room, radius, clearance)
     fps = static_footprints(spec)

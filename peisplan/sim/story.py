@@ -101,7 +101,8 @@ def run_get_milk(*, step: float = 0.1, seed: int = 0, sensor_hz: float = 5.0, sp
     return {"ok": bool(ok), "step": step, "seed": seed, "sensor_hz": sensor_hz, "sim_time": phases["deliver"],
             "wall_time": wall, "real_time_factor": phases["deliver"] / wall, "sensor_reads": reads["n"],
             "phases": phases, "facts": facts,
-            "trajectory_digest": hashlib.sha256(repr(trajectory).encode()).hexdigest()[:16], "final_pose": list(trajectory[-1])}
+            "trajectory_digest": hashlib.sha256(repr(trajectory).encode()).hexdigest()[:16],
+            "final_pose": list(trajectory[-1])}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -760,7 +760,8 @@ class World:
 
     # ------------------------------------------------------------------ rays and line of sight
 
-    def cast_rays(self, starts: Sequence[Sequence[float]], ends: Sequence[Sequence[float]]) -> list[tuple[str | None, str | None, float]]:
+    def cast_rays(self, starts: Sequence[Sequence[float]],
+                  ends: Sequence[Sequence[float]]) -> list[tuple[str | None, str | None, float]]:
         """Batched ray test: for each ray (kind, name, fraction) of the first body hit, or (None, None, 1.0)."""
         out: list[tuple[str | None, str | None, float]] = []
         if not starts:
@@ -842,7 +843,8 @@ class World:
 
     # ------------------------------------------------------------------ navigation
 
-    def plan_path(self, robot: str, target: str | Sequence[float], *, start: Sequence[float] | None = None) -> list[list[float | None]]:
+    def plan_path(self, robot: str, target: str | Sequence[float], *,
+                  start: Sequence[float] | None = None) -> list[list[float | None]]:
         """Waypoints from the robot (or ``start``) to a place, room or [x, y]; see navigation.plan_path."""
         from .navigation import plan_path
 

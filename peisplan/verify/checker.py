@@ -362,9 +362,10 @@ def _derive(domain, world, m) -> list:
     if m.listed_resources is not None:
         keep = [o for o in outcomes if tuple(sorted(term_str(r) for r in o[3])) == m.listed_resources]
         if not keep:
-            out.append(Violation("resource-mismatch", f"{_who(m)} lists resources {' '.join(m.listed_resources) or 'none'}"
-                                 f", but its operator requires {' '.join(term_str(r) for r in outcomes[0][3]) or 'none'}",
-                                 m.label))
+            listed = " ".join(m.listed_resources) or "none"
+            required = " ".join(term_str(r) for r in outcomes[0][3]) or "none"
+            out.append(Violation("resource-mismatch",
+                                 f"{_who(m)} lists resources {listed}, but its operator requires {required}", m.label))
         else:
             outcomes = keep
     m.outcomes = outcomes

@@ -58,7 +58,9 @@ def _ratio(a, b):
     return round(a / b, 2) if a is not None and b else None
 
 
-def bench_planners(repeat: int = 21) -> dict:
+def bench_planners(repeat: int = 21, progress=None) -> dict:
+    """Every task with every action planner; ``progress(done, total, item)`` is told before each run
+    (without it, a line on stderr after each run once two seconds have passed)."""
     from ...interop.engines import action_planner_factory, action_planner_names
     from ...lang.scenario import load_scenario
     from ..formats import register_formats
@@ -67,18 +69,21 @@ def bench_planners(repeat: int = 21) -> dict:
     planners = action_planner_names()
     start = time.monotonic()
     rows = []
-    for path in _tasks():
+    tasks = _tasks()
+    for k, path in enumerate(tasks):
         sc = load_scenario(path)
         if not sc.tasks:
             continue
         row = {"task": os.path.relpath(path, ROOT), "planners": {}}
-        for name in planners:
+        for j, name in enumerate(planners):
+            if progress:
+                progress(k * len(planners) + j, len(tasks) * len(planners), f"{row['task']} {name}")
             try:
                 factory = action_planner_factory(name)
                 row["planners"][name] = _run(sc, factory, repeat if factory is None else min(repeat, 3))
             except PeisplanError as exc:
                 row["planners"][name] = {"error": str(exc)}
-            if time.monotonic() - start > 2:
+            if progress is None and time.monotonic() - start > 2:
                 got = row["planners"][name]
                 print(f"bench planners: {row['task']} {name}: "
                       + (f"{got['seconds']} s, {got['status']}" if "seconds" in got else got["error"][:100]),
@@ -92,5 +97,7 @@ def bench_planners(repeat: int = 21) -> dict:
             got["same_actions_as_builtin"] = got["actions"] == base.get("actions")
             got["same_cost_as_builtin"] = got["cost"] == base.get("cost")
         rows.append(row)
+    if progress:
+        progress(len(tasks) * len(planners), len(tasks) * len(planners), None)
     return {"benchmark": "planners", "repeat": repeat, "engine_repeat": min(repeat, 3), "planners": planners,
             "timeout": TIMEOUT, "tasks": rows}
