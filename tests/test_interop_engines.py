@@ -12,6 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from interop_helpers import needs_fd, task_scenarios
+from schemas import assert_matches
 
 import peisplan
 from peisplan.cli import main
@@ -181,3 +182,4 @@ def test_bench_planners_reports_every_planner_with_ratios(monkeypatch):
         assert got["valid"] and got["cost"] == 2 and got["status"] in ("optimal", "solved"), (name, got)
     fd = row["planners"]["up:fast-downward-opt"]
     assert fd["same_actions_as_builtin"] and fd["ratio_to_builtin"]["seconds"] > 0 and fd["engine_calls"] == 1
+    assert_matches(report, "bench-planners.json")

@@ -9,6 +9,7 @@ import random
 
 import pytest
 from conftest import ROOT, run_cli
+from schemas import assert_matches
 
 from peisplan.learn.costfile import read_cost_file
 from peisplan.learn.estimate import failure_probability, failure_rate, learn, pooled_prior
@@ -287,6 +288,7 @@ def test_the_learning_bench_is_reproducible_with_its_seeds():
         assert list(entry[phase]) == ["reconfigurations_per_run", "failures_per_run", "makespan", "success_rate"]
     assert entry["before"]["reconfigurations_per_run"] > 0
     assert len(lines) == 3 + 1 + 3 and "seed 1001" in lines[4]
+    assert_matches(a, "bench-learning.json")
 
 
 def test_bench_learning_refuses_options_of_other_benchmarks(capsys):
