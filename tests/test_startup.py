@@ -28,12 +28,13 @@ def test_each_lazy_command_loads_and_its_summary_is_its_help(name):
 
 @pytest.mark.parametrize("width", WIDTHS)
 def test_group_help_lists_the_commands_as_click_would_without_importing_them(width):
-    lazy = LazyGroup("peisplan", commands=dict(app.cli.commands), lazy_commands=app.ADAPTER_COMMANDS)
+    eager_commands = {n: c for n, c in app.cli.commands.items() if n not in app.ADAPTER_COMMANDS}   # as defined
+    lazy = LazyGroup("peisplan", commands=eager_commands, lazy_commands=app.ADAPTER_COMMANDS)
     ctx = click.Context(lazy, info_name="peisplan", terminal_width=width)
     listing = click.HelpFormatter(width=width)
     lazy.format_commands(ctx, listing)
     assert not set(lazy.commands) & set(app.ADAPTER_COMMANDS)       # nothing was imported
-    loaded = {n: lazy.load(n) for n in app.ADAPTER_COMMANDS} | dict(app.cli.commands)
+    loaded = {n: lazy.load(n) for n in app.ADAPTER_COMMANDS} | eager_commands
     eager = click.HelpFormatter(width=width)
     click.Group("peisplan", commands=loaded).format_commands(ctx, eager)
     assert listing.getvalue() == eager.getvalue()
