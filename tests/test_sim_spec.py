@@ -87,7 +87,7 @@ def test_simulation_table_defaults_and_errors():
 
 def test_full_example_in_docs_is_a_valid_scenario():
     text = DOC.read_text()
-    blocks = re.findall(r"```toml\n(.*?)```", text, re.S)
+    blocks = re.findall(r"```toml[^\n]*\n(.*?)```", text, re.S)
     assert blocks, "docs/world.md has no TOML example"
     scenario = tomllib.loads(blocks[-1])
     spec = load_world_spec(scenario["world"])
