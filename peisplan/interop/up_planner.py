@@ -259,6 +259,7 @@ def _compiled_for(env, engine: str, problem) -> tuple:
     """The problem with unified-planning's compilers applied until ``engine`` supports it, and the
     functions that map the compiled problem's actions back (in the order applied)."""
     from unified_planning.engines import CompilationKind
+    from unified_planning.exceptions import UPException
     from unified_planning.shortcuts import Compiler
 
     cls = env.factory.engine(engine)
@@ -268,8 +269,12 @@ def _compiled_for(env, engine: str, problem) -> tuple:
             break
         if feature not in problem.kind.features:
             continue
-        with Compiler(problem_kind=problem.kind, compilation_kind=CompilationKind[kind]) as compiler:
-            compiled = compiler.compile(problem, CompilationKind[kind])
+        try:
+            with Compiler(problem_kind=problem.kind, compilation_kind=CompilationKind[kind]) as compiler:
+                compiled = compiler.compile(problem, CompilationKind[kind])
+        except (UPException, ValueError, AssertionError) as exc:     # a compiler's own failure, not peisplan's
+            raise PeisplanError(f"the engine {engine} cannot take this problem: unified-planning's "
+                                f"{kind.lower().replace('_', ' ')} failed ({type(exc).__name__}: {exc})") from None
         problem = compiled.problem
         back.append(compiled.map_back_action_instance)
     if not cls.supports(problem.kind):
