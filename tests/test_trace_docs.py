@@ -11,7 +11,7 @@ DOC = (Path(__file__).resolve().parents[1] / "docs" / "traces.md").read_text()
 
 
 def test_every_event_type_is_documented_with_its_required_fields() -> None:
-    rows = {m.group(1): m.group(2) for m in re.finditer(r"^\| `(\w+)` \| ([^|]*) \|", DOC, re.M)}
+    rows = {m.group(1): m.group(2) for m in re.finditer(r"^\| `([\w-]+)` \| ([^|]*) \|", DOC, re.M)}
     for name, spec in EVENT_TYPES.items():
         assert name in rows, f"event type {name} missing from docs/traces.md"
         for field in spec.required:

@@ -65,3 +65,18 @@ def test_a_spawned_kill_run_on_the_command_line(tmp_path):
     assert out["outcome"] == "success" and out["reconfigurations"][0]["by"] == ["astrid/id41", "astrid/id45"]
     assert "event   Tracker's agent killed" in proc.stderr
     assert "failure tracker/id32 (tracking-system): tracker left the ecology" in proc.stderr
+
+
+def test_run_options_are_checked_before_anything_starts(capsys, tmp_path):
+    code, _out, err = run_cli(capsys, "execute", EXP3, "--allow-external")
+    assert code == 2 and "--allow-external and --zenoh-config need --fabric zenoh" in err
+    pytest.importorskip("zenoh")
+    missing = tmp_path / "missing.json5"
+    code, _out, err = run_cli(capsys, "execute", EXP3, "--fabric", "zenoh", "--spawn", "--zenoh-config", str(missing))
+    assert code == 2 and err.count("\n") == 1 and f"{missing}: no such Zenoh configuration file" in err
+    bad = tmp_path / "bad.json5"
+    bad.write_text("{ transport: { link: { tls: { root_ca_certificate: 7 } } }")
+    for command in (["execute", EXP3, "--fabric", "zenoh", "--spawn"], ["world-server", "--scenario", EXP3],
+                    ["agent", "--device", "pippi", "--scenario", EXP3]):
+        code, _out, err = run_cli(capsys, *command, "--zenoh-config", str(bad))
+        assert code == 2 and err.count("\n") == 1 and f"{bad}: not a Zenoh configuration" in err, command

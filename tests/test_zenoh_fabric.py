@@ -9,7 +9,6 @@ import pytest
 pytest.importorskip("zenoh")
 
 from peisplan.fabrics.base import NoReply, RemoteError  # noqa: E402
-from peisplan.fabrics.zenoh.config import free_port, loopback  # noqa: E402
 from peisplan.fabrics.zenoh.fabric import ZenohFabric  # noqa: E402
 
 
@@ -36,9 +35,8 @@ class Served:
 
 @pytest.fixture
 def pair():
-    port = free_port()
-    a = ZenohFabric(listen=loopback(port), hosts=("a",), journal=True, timeout=5.0)
-    b = ZenohFabric(listen=loopback(free_port()), connect=[loopback(port)], hosts=("b",), timeout=5.0)
+    a = ZenohFabric(listen="tcp/127.0.0.1:0", hosts=("a",), journal=True, timeout=5.0)
+    b = ZenohFabric(listen="tcp/127.0.0.1:0", connect=a.endpoints(), hosts=("b",), timeout=5.0)
     a.serve("ping/a", lambda request: request)
     deadline = time.monotonic() + 10
     while True:                                     # until the two sessions see each other

@@ -4,16 +4,21 @@ It announces its device with a liveliness token at ``peis/<device>`` and every i
 does in-process (a token at ``peis/<device>/<type>/<id>``, a queryable answering ``…/info``), and
 obeys the commands on ``kernel/<device>/cmd`` (:data:`~peisplan.distributed.protocol.COMMANDS`):
 
+* ``claim``: a run takes the agent (back to no instances and no channels, at tick 0), ``release``;
 * ``start`` an instance (its ground description travels with the command), ``stop`` or ``fail`` it;
 * ``connect`` / ``disconnect`` a channel: an input key of one of its instances to a source key;
 * ``run`` the instances named, in that order, at a tick of the world's clock;
-* ``withdraw`` from the ecology (its tokens and queryable go), ``reset``, ``hello``, ``sync``, ``exit``.
+* ``withdraw`` from the ecology (its tokens and queryable go), ``hello``, ``sync``, ``exit``.
+
+Only ``hello`` and ``claim`` are taken from anyone; every other command must carry the id of the
+run that claimed the agent (:class:`~peisplan.distributed.ownership.Ownership`). A command from
+outside the run is refused, and the run's configurator hears of it with its next reply (``refused``).
 
 Every command first takes the samples of other sessions it carries under ``deliver`` (the
 lock-step: the agent sees what it would see in-process), and waits for the world's clock to reach
 the command's tick; the reply reports what the agent published meanwhile (its journal) and the
 status of each instance. Outputs stream on ``peis/<device>/<type>/<id>/out/<port>``, done and fail
-tuples on ``…/status``; sensors and actuators are calls to the world server.
+tuples on ``…/status``; sensors and actuators are calls to the world server, with the run's id.
 """
 
 from __future__ import annotations
@@ -21,13 +26,14 @@ from __future__ import annotations
 import os
 import socket
 
-from ..errors import InputError
+from ..errors import InputError, PeisplanError
 from ..execute.implementations import registry
 from ..execute.peisinit import PeisInit
 from ..execute.runtime import Context
 from ..lang.terms import term_str
 from ..sim import validate_world
-from .protocol import COMMANDS, WORLD_CLOCK, decode_instance, device_token, kernel_key, spec_digest
+from .ownership import Ownership
+from .protocol import COMMANDS, OPEN, WORLD_CLOCK, decode_instance, device_token, kernel_key, spec_digest
 from .worldclient import RemoteWorld
 
 CLOCK_WAIT = 0.05    # s a command waits for the world's clock to show its tick before asking the world
@@ -63,6 +69,8 @@ class Agent:
         self.clock = 0
         self.instances: dict = {}
         self.running = True
+        self.ownership = Ownership(fabric, f"{device}'s agent")
+        self.refused: list = []        # commands from outside the run, for the run's configurator
         self._announced = None
         self._clock = None
         self.announce()
@@ -86,7 +94,8 @@ class Agent:
     # -- commands ---------------------------------------------------------------------------
 
     def _on_clock(self, _key, value) -> None:
-        self.clock = value["tick"]
+        if isinstance(value, dict) and value.get("run") == self.ownership.run:
+            self.clock = value["tick"]
 
     def _listen_to_clock(self) -> None:
         """Hear the world's ticks while instances run here (an idle agent is not woken every step)."""
@@ -106,9 +115,12 @@ class Agent:
         self.ctx.tick = tick
 
     def command(self, request: dict) -> dict:
-        op = request.get("op")
+        op = request.get("op") if isinstance(request, dict) else None
         if op not in COMMANDS:
             raise ValueError(f"unknown command {op!r} (known: {', '.join(COMMANDS)})")
+        if op not in OPEN and not self.ownership.admits(request):
+            self.refused.append(op)
+            raise PeisplanError(f"refused: {op} is not a command of the run {self.device}'s agent serves")
         self.fabric.deliver(request.get("deliver", ()))
         if "tick" in request:
             self._at(request["tick"])
@@ -116,23 +128,36 @@ class Agent:
         self._listen_to_clock()
         result["published"] = self.fabric.journal()
         result["statuses"] = {name: [f.status, f.reason] for name, f in self.instances.items()}
+        if self.refused and self.ownership.admits(request):
+            result["refused"], self.refused = self.refused, []
         return result
 
     def _hello(self, _request) -> dict:
         return {"device": self.device, "pid": os.getpid(), "host": socket.gethostname(), "src": self.fabric.src,
-                "digest": self.digest}
+                "digest": self.digest, "busy": self.ownership.run is not None}
 
-    def _reset(self, request) -> None:
+    def _claim(self, request) -> None:
+        """A run takes this agent: nothing running, no channels, tick 0 with the run's step."""
         if request["digest"] != self.digest:
             raise InputError(f"{self.device}'s agent runs another world than the configurator's "
                              "(give both the same scenario file)")
+        self.ownership.claim(request)
+        self.refused = []
+        self._clear()
+        self.world.run = self.ownership.run
+        self.ctx = Context(self.world, self.fabric, step=request["step"])
+        self.clock = 0
+        self.announce()
+
+    def _release(self, request) -> None:
+        self._clear()
+        self.ownership.release(request)
+
+    def _clear(self) -> None:
         for name in list(self.instances):
             self.instances.pop(name).stop()
         for source, target in self.fabric.channels():
             self.fabric.undeploy_channel(source, target)
-        self.ctx = Context(self.world, self.fabric, step=request["step"])
-        self.clock = 0
-        self.announce()
 
     def _start(self, request) -> None:
         instance = decode_instance(request["instance"])

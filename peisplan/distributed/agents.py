@@ -1,6 +1,7 @@
 """The configurator's side of the device agents: commands, the lock-step relay, withdrawals and kills.
 
-Every command is a call on ``kernel/<device>/cmd``. It carries, under ``deliver``, the samples of
+Every command is a call on ``kernel/<device>/cmd`` with the run's id (``run``): the agents take
+the commands of the run that claimed them only. It carries, under ``deliver``, the samples of
 other sessions the agent consumes and has not been given yet, in publication order; its reply
 reports what the agent published meanwhile (``published``, its journal) and its instances'
 statuses. The configurator hands the reply's samples to its own subscribers (done and fail
@@ -20,8 +21,8 @@ import signal
 import socket
 import time
 
-from ..errors import PeisplanError
-from ..fabrics.base import NoReply
+from ..errors import InputError, PeisplanError
+from ..fabrics.base import NoReply, RemoteError
 from ..fabrics.keys import device_of
 from .protocol import device_token, kernel_key
 
@@ -35,18 +36,20 @@ class AgentGone(PeisplanError):
 
 
 class Agents:
-    """The agents of ``devices`` as seen by the configurator; the ``channel_deployer`` of its fabric
-    and the session's ``devices`` (``withdraw`` / ``kill``)."""
+    """The agents of ``devices`` as the configurator of the run ``run`` sees them; the
+    ``channel_deployer`` of its fabric and the session's ``devices`` (``withdraw`` / ``kill``)."""
 
-    def __init__(self, fabric, devices, *, log=None) -> None:
+    def __init__(self, fabric, devices, *, run: str | None = None, log=None) -> None:
         self.fabric = fabric
         self.devices = list(devices)
+        self.run = run
         self.log = log or (lambda message, level="info": None)
         self.hello: dict[str, dict] = {}
         self.pending: dict[str, list] = {d: [] for d in self.devices}
         self.consumers: dict[str, collections.Counter] = {}
         self.gone: set = set()
         self.withdrawn: set = set()
+        self.claimed: list = []
         self.on_status = None          # callback(statuses) of the deployment
         self.on_lost = None            # callback(device) of the deployment
         self._lost: list = []
@@ -63,7 +66,8 @@ class Agents:
         while missing:
             for device in sorted(missing):
                 try:
-                    self.hello[device] = self.fabric.call(kernel_key(device), {"op": "hello"}, timeout=2.0)
+                    self.hello[device] = self.fabric.call(kernel_key(device), {"op": "hello", "run": self.run},
+                                                          timeout=2.0)
                     missing.discard(device)
                 except NoReply:
                     pass
@@ -80,10 +84,27 @@ class Agents:
                                  max(1.0, deadline - time.monotonic())):
             raise PeisplanError("the agents answer but their liveliness tokens are not seen")
 
-    def reset(self, *, step: float, digest: str) -> None:
-        """Every agent back to no instances and no channels, at tick 0 with this step."""
+    def claim(self, *, step: float, digest: str, owner: dict) -> None:
+        """Take every agent for this run: back to no instances and no channels, at tick 0 with this
+        step (an InputError if another run still uses one)."""
         for device in self.devices:
-            self.call(device, "reset", step=step, digest=digest)
+            try:
+                self.call(device, "claim", step=step, digest=digest, owner=owner)
+            except RemoteError as exc:
+                if exc.kind in ("RunConflict", "InputError"):
+                    raise InputError(exc.message) from None
+                raise
+            self.claimed.append(device)
+
+    def release(self) -> None:
+        """The run is over: every agent it claimed may serve another (as far as they answer)."""
+        for device in self.claimed:
+            if device not in self.gone:
+                try:
+                    self.call(device, "release")
+                except (AgentGone, RemoteError):
+                    pass
+        self.claimed = []
 
     # -- commands -----------------------------------------------------------------------------
 
@@ -94,7 +115,7 @@ class Agents:
         """Send a command (with the samples the agent is owed); AgentGone if it does not answer."""
         if device in self.gone:
             raise AgentGone(f"{device}'s agent is gone")
-        request = {"op": op, **fields, "deliver": self.pending[device]}
+        request = {"op": op, **fields, "run": self.run, "deliver": self.pending[device]}
         self.pending[device] = []
         try:
             reply = self.fabric.call(kernel_key(device), request)
@@ -105,6 +126,9 @@ class Agents:
         return reply
 
     def _absorb(self, device: str, reply: dict) -> None:
+        if reply.get("refused"):
+            self.log(f"{device}'s agent refused {len(reply['refused'])} command(s) from outside the run: "
+                     f"{', '.join(map(str, reply['refused']))}", level="warning")
         if self.on_status is not None and reply.get("statuses"):
             self.on_status(reply["statuses"])
         src = self.hello[device]["src"]

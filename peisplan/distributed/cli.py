@@ -1,15 +1,20 @@
 """``peisplan agent`` and ``peisplan world-server``: the processes of a distributed run, by hand.
 
 Both load the scenario (the same file as the configurator's), open a session of the network
-fabric (``--fabric``, Zenoh unless told) on the endpoints given and serve until interrupted (Ctrl-C,
-SIGTERM) or told to exit. Importing this module imports no fabric; running either command without
-what the fabric needs is the one-line error naming the optional extra (exit status 2).
+fabric (``--fabric``, Zenoh unless told) on the endpoints given and serve runs, one at a time, until
+interrupted (Ctrl-C, SIGTERM) or told to exit. They say on stderr where they listen (with the port
+the system gave, for ``…:0``) — and with ``--report-endpoint`` (what ``--spawn`` uses) also on stdout,
+as one JSON line ``{"endpoints": [...], "src": ...}``. Importing this module imports no fabric;
+running either command without what the fabric needs is the one-line error naming the optional
+extra (exit status 2).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import signal
+import sys
 
 import click
 
@@ -38,20 +43,39 @@ def _interrupt(_signum, _frame):
     raise KeyboardInterrupt
 
 
-def _serve(label: str, make, scenario: str, *, fabric, listen, connect, lease, exit_with_parent, hosts=(),
-           journal=False):
+def _config(ctx, spec, config):
+    """``--zenoh-config`` as the fabric checks it (a bad file is a usage error naming it)."""
+    if config is None:
+        return None
+    try:
+        return spec.check_config(config)
+    except ValueError as exc:
+        params = {p.name: p for p in ctx.command.params}
+        raise click.BadParameter(str(exc), ctx=ctx, param=params["zenoh_config"]) from None
+
+
+def _serve(label: str, make, scenario: str, *, fabric, listen, connect, lease, exit_with_parent, report_endpoint,
+           zenoh_config, hosts=(), journal=False):
     from ..execute.scenario import load_execution
 
     spec = fabrics.get(fabric)
-    listen, connect = _endpoints(click.get_current_context(), spec, listen, connect)
+    ctx = click.get_current_context()
+    listen, connect = _endpoints(ctx, spec, listen, connect)
     spec.require(f"peisplan {label.split()[0]}")
+    config = _config(ctx, spec, zenoh_config)
     execution = load_execution(scenario)
     parent = os.getppid() if exit_with_parent else None
     signal.signal(signal.SIGTERM, _interrupt)
-    network = spec.open(listen=listen, connect=connect, hosts=hosts, journal=journal, lease_ms=lease)
+    network = spec.open(listen=listen, connect=connect, hosts=hosts, journal=journal, lease_ms=lease,
+                        **({"config": config} if config else {}))
     try:
+        endpoints = network.endpoints()
+        if report_endpoint:             # before the server is built: --spawn starts the agents meanwhile
+            sys.stdout.write(json.dumps({"endpoints": endpoints, "src": network.src}) + "\n")
+            sys.stdout.flush()
         server = make(execution, network)
-        click.echo(f"peisplan {label}: serving {execution.name} on {listen} (session {network.src})", err=True)
+        click.echo(f"peisplan {label}: serving {execution.name} on {', '.join(endpoints)} (session {network.src})",
+                   err=True)
         server.serve_forever(parent=parent)
     except KeyboardInterrupt:
         pass
@@ -63,6 +87,10 @@ def _network_options(default_listen: str):
     def decorate(f):
         f = click.option("--exit-with-parent", is_flag=True, hidden=True,
                          help="Leave when the process that started this one is gone (--spawn).")(f)
+        f = click.option("--report-endpoint", is_flag=True, hidden=True,
+                         help="Print where this process listens on stdout, as one JSON line (--spawn).")(f)
+        f = click.option("--zenoh-config", type=click.Path(dir_okay=False), metavar="FILE",
+                         help="A Zenoh configuration file (JSON5): TLS, access control… (docs/zenoh.md).")(f)
         f = click.option("--fabric", type=FabricChoice(separate_processes=True), default=fabrics.DEFAULT_DISTRIBUTED,
                          show_default=True, help="The network fabric (the configurator's --fabric).")(f)
         f = click.option("--lease", type=click.IntRange(min=100), default=DEFAULT_LEASE_MS, show_default=True,
@@ -79,20 +107,26 @@ def _network_options(default_listen: str):
 @click.command("agent")
 @click.option("--device", required=True, metavar="NAME", help="The robot or device whose functionalities run here.")
 @_network_options(AGENT_LISTEN)
-def agent_command(device, scenario, listen, connect, lease, fabric, exit_with_parent):
+def agent_command(device, scenario, listen, connect, lease, fabric, exit_with_parent, report_endpoint, zenoh_config):
     """Run one device's functionalities in this process (a PEIS-kernel on Zenoh)."""
     from .agent import Agent
 
     device = device.lower()
     _serve(f"agent {device}", lambda ex, network: Agent(ex, device, network), scenario, fabric=fabric, listen=listen,
-           connect=connect, lease=lease, exit_with_parent=exit_with_parent, hosts=(device,), journal=True)
+           connect=connect, lease=lease, exit_with_parent=exit_with_parent, report_endpoint=report_endpoint,
+           zenoh_config=zenoh_config, hosts=(device,), journal=True)
 
 
 @click.command("world-server")
+@click.option("--allow-external", is_flag=True,
+              help="Apply world changes from outside a run that allows them too (execute --allow-external); "
+                   "they are recorded in the trace either way.")
 @_network_options(WORLD_LISTEN)
-def world_server_command(scenario, listen, connect, lease, fabric, exit_with_parent):
+def world_server_command(scenario, listen, connect, lease, fabric, exit_with_parent, report_endpoint, zenoh_config,
+                         allow_external):
     """Serve the scenario's simulated world (sensors, actuators, the clock) over Zenoh."""
     from .worldserver import WorldServer
 
-    _serve("world-server", WorldServer, scenario, fabric=fabric, listen=listen, connect=connect, lease=lease,
-           exit_with_parent=exit_with_parent)
+    _serve("world-server", lambda ex, network: WorldServer(ex, network, allow_external=allow_external), scenario,
+           fabric=fabric, listen=listen, connect=connect, lease=lease, exit_with_parent=exit_with_parent,
+           report_endpoint=report_endpoint, zenoh_config=zenoh_config)

@@ -6,9 +6,17 @@ liveliness ``peis/<device>/<type>/<id>``), there are:
 * ``peis/<device>`` — the liveliness token of a device's agent (the PEIS-kernel being up);
 * ``kernel/<device>/cmd`` — the agent's commands, one JSON request and one JSON reply each
   (:data:`COMMANDS`);
-* ``world/call`` — the world server: ``{"method", "args", "kwargs"}`` for the World methods of
+* ``world/call`` — the world server: ``{"method", "args", "kwargs", "run"}`` for the World methods of
   :data:`peisplan.execute.worldclient.METHODS` and ``sense``, ``facts``, ``step``, ``info``,
-  ``reset``; ``world/clock`` — ``{"tick", "t"}`` published on every step.
+  ``claim``, ``release``; ``world/clock`` — ``{"tick", "t", "run"}`` published on every step;
+* ``run/<run id>/configurator`` — the liveliness token of a run's configurator.
+
+**Runs.** Every distributed run has an id (:func:`new_run_id`, random). The configurator *claims*
+the world server and the agents for its run (``claim``, which also resets them to tick 0); from then
+on they take requests only with that id under ``"run"`` (:data:`OPEN` excepted) until the run
+releases them or its configurator's token is gone. A second configurator's claim is refused. A
+world call without the run's id is an *external change*: recorded, and refused unless both the run
+and the world server allow external changes (:mod:`peisplan.distributed.worldserver`).
 
 Requests and replies are JSON data (how they travel is the fabric's business). Ground terms travel
 as JSON with tuples as lists (:func:`encode_term`).
@@ -18,13 +26,27 @@ from __future__ import annotations
 
 import hashlib
 import json
+import secrets
 
 from ..lang.terms import Str, Var
 from ..planning.configuration import Instance
 
 WORLD_CALL = "world/call"
 WORLD_CLOCK = "world/clock"
-COMMANDS = ("hello", "reset", "start", "stop", "fail", "connect", "disconnect", "run", "sync", "withdraw", "exit")
+COMMANDS = ("hello", "claim", "release", "start", "stop", "fail", "connect", "disconnect", "run", "sync", "withdraw",
+            "exit")
+OPEN = ("hello", "info", "claim")      # what an agent or the world server answers without the run's id
+RUN_ID_BYTES = 8                        # 64 random bits: 16 hex digits, one key chunk
+
+
+def new_run_id() -> str:
+    """A fresh run id (:mod:`secrets`: not guessable, never the same twice in practice)."""
+    return secrets.token_hex(RUN_ID_BYTES)
+
+
+def configurator_token(run: str) -> str:
+    """The liveliness token a run's configurator holds while it runs."""
+    return f"run/{run}/configurator"
 
 
 def device_token(device: str) -> str:

@@ -30,6 +30,8 @@ LINE_EVENTS = {
     "plan": lambda f: f"plan    {' '.join(f.get('actions', []))}",
     "scenario_event": lambda f: f"event   {f['label']}",
     "task_end": lambda f: f"task    {f['outcome']}: {f.get('reason', '')}",
+    "external-change": lambda f: f"EXTERNAL {f['method']} {'applied' if f['applied'] else 'refused'}"
+                                 f"{': ' + f['reason'] if f.get('reason') else ''}",
 }
 
 
@@ -78,29 +80,39 @@ class FabricChoice(click.Choice):
         pass
 
 
-def _runner(fabric: str, spawn: bool, connect, listen):
+def _runner(fabric: str, spawn: bool, connect, listen, allow_external: bool = False, zenoh_config=None):
     """How to run on ``fabric``: the distributed ``execute`` for a fabric of separate processes, the
     in-process one otherwise; the options are checked first."""
     spec = fabrics.get(fabric)
     if not spec.separate_processes:
+        able = " or ".join(fabrics.names(separate_processes=True))
         if spawn or connect or listen:
-            able = fabrics.names(separate_processes=True)
-            raise click.UsageError(f"--spawn, --connect and --listen need --fabric {' or '.join(able)}")
+            raise click.UsageError(f"--spawn, --connect and --listen need --fabric {able}")
+        if allow_external or zenoh_config:
+            raise click.UsageError(f"--allow-external and --zenoh-config need --fabric {able}")
         from .run import execute
 
         return lambda execution, **options: execute(execution, fabric=spec, **options)
     if spec.needs_peers and not spawn and not connect:
         raise click.UsageError(f"--fabric {spec.name} needs --spawn or --connect ENDPOINT (where the world server is)")
     spec.require(f"--fabric {spec.name}")
+    from ..distributed.protocol import new_run_id
     from ..distributed.run import execute_distributed
 
     try:
         connect = tuple(spec.check_endpoint(e) for e in connect)
         listen = None if listen is None else spec.check_endpoint(listen)
+        config = None if zenoh_config is None else spec.check_config(zenoh_config)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
-    return lambda execution, **options: execute_distributed(execution, fabric=spec, spawn=spawn, connect=connect,
-                                                            listen=listen, **options)
+
+    def run(execution, **options):
+        run_id = new_run_id()
+        click.echo(f"peisplan: run {run_id} on --fabric {spec.name}"
+                   f"{' (external changes allowed)' if allow_external else ''}", err=True)
+        return execute_distributed(execution, fabric=spec, spawn=spawn, connect=connect, listen=listen, run_id=run_id,
+                                   allow_external=allow_external, fabric_config=config, **options)
+    return run
 
 
 @click.command("execute")
@@ -117,13 +129,19 @@ def _runner(fabric: str, spawn: bool, connect, listen):
 @click.option("--connect", multiple=True, metavar="ENDPOINT",
               help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).")
 @click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
-def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen):
+@click.option("--allow-external", is_flag=True, help="With --fabric zenoh: apply world changes from outside the run "
+                                                     "(refused otherwise); the trace records them either way.")
+@click.option("--zenoh-config", type=click.Path(dir_okay=False), metavar="FILE",
+              help="With --fabric zenoh: a Zenoh configuration file (JSON5) for every process of the run: TLS, "
+                   "access control (docs/zenoh.md).")
+def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen, allow_external,
+                    zenoh_config):
     """Execute a scenario in the simulated PEIS-Home: acquire, plan, deploy, monitor, re-configure, re-plan."""
     from ..trace.errors import TraceError
     from .run import default_trace_path
     from .scenario import load_execution
 
-    run = _runner(fabric, spawn, connect, listen)
+    run = _runner(fabric, spawn, connect, listen, allow_external, zenoh_config)
     execution = load_execution(scenario)
     trace = trace_path or default_trace_path(execution.name)
     progress = Progress()

@@ -27,11 +27,13 @@ def default_trace_path(name: str, directory: str = "traces") -> str:
 
 
 def execute(execution, *, parallel: bool = True, seed: int | None = None, trace: str | None = None,
-            progress=None, fabric: FabricSpec | str = fabrics.DEFAULT, open_session=None) -> dict:
+            progress=None, fabric: FabricSpec | str = fabrics.DEFAULT, open_session=None,
+            trace_metadata: dict | None = None) -> dict:
     """Run a loaded scenario (:func:`peisplan.execute.scenario.load_execution`); the ``--json`` result
     plus ``sim_time``, ``wall_time``, ``messages`` and the run's ``events``. ``fabric`` is a registered
     fabric (its name or spec); ``open_session(execution, writer=, progress=)`` makes the session (a
-    :class:`Session` on that fabric unless given: a distributed run gives its own)."""
+    :class:`Session` on that fabric unless given: a distributed run gives its own); ``trace_metadata``:
+    more entries of the trace's metadata (a distributed run's id)."""
     spec = fabric if isinstance(fabric, FabricSpec) else fabrics.get(fabric)
     check_domain_implemented(execution.scenario.domain)
     check_fabric(execution, spec)
@@ -46,6 +48,7 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
                     "scenario": execution.name}
         if spec.name != fabrics.DEFAULT:
             metadata["fabric"] = spec.name
+        metadata.update(trace_metadata or {})
         # zstd: a run writes a complete scene snapshot every simulated second (docs/traces.md)
         writer = TraceWriter(trace, scenario=execution.name, metadata=metadata, compression="zstd")
     started = time.perf_counter()

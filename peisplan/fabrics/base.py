@@ -168,11 +168,20 @@ class NetworkFabric(Fabric):
     def mirror(self, expr: str) -> list:
         """The tokens matching ``expr`` as the liveliness changes dispatched so far tell (once watched)."""
 
+    @abc.abstractmethod
+    def endpoints(self) -> list:
+        """Where this session listens — for an endpoint that left the port to the system, the port it
+        got (what a ``--spawn`` child reports to its parent)."""
+
 
 # --------------------------------------------------------------------------- what the registry knows
 
 def any_endpoint(endpoint: str) -> str:
     return endpoint
+
+
+def no_config(path: str) -> str:
+    raise ValueError("this fabric takes no configuration file")
 
 
 def require_module(module: str, extra: str, what: str):
@@ -188,7 +197,8 @@ class FabricSpec:
     """A fabric as the registry knows it: its ``--fabric`` name, what it can do, and how to open one.
 
     ``open()`` makes an in-process fabric; a fabric with ``separate_processes`` is a
-    :class:`NetworkFabric` and is opened as ``open(listen=, connect=, hosts=, journal=, lease_ms=)``.
+    :class:`NetworkFabric` and is opened as ``open(listen=, connect=, hosts=, journal=, lease_ms=)``,
+    and with ``config=FILE`` when the run names a configuration file of the fabric (``--zenoh-config``).
     """
 
     name: str                                  # the value of --fabric
@@ -199,7 +209,8 @@ class FabricSpec:
     requires: tuple = ()                       # modules it imports when used (an optional dependency)
     extra: str = ""                            # how to install them: "pip install 'peisplan[zenoh]'"
     check_endpoint: Callable[[str], str] = any_endpoint   # a ValueError names a bad --connect/--listen
-    free_endpoint: Callable[[], str] | None = None        # one on loopback nothing listens on (--spawn)
+    free_endpoint: Callable[[], str] | None = None        # where a --spawn child listens: loopback, any port
+    check_config: Callable[[str], str] = no_config        # a ValueError says what is wrong with a config file
 
     def __post_init__(self) -> None:
         if not self.name or any(c.isspace() or c in "/,|" for c in self.name):

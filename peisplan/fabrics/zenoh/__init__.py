@@ -12,11 +12,11 @@ when it is missing.
 from __future__ import annotations
 
 from ..base import FabricSpec
-from .config import EXTRA, check_endpoint, free_endpoint, require_zenoh
+from .config import EXTRA, check_config, check_endpoint, free_endpoint, require_zenoh
 from .fabric import ZenohFabric
 
 __all__ = ["EXTRA", "FABRIC", "ZenohFabric", "require_zenoh"]
 
 FABRIC = FabricSpec(name="zenoh", summary="device agents and a world server over Zenoh", open=ZenohFabric,
                     separate_processes=True, kill_agent=True, requires=("zenoh",), extra=EXTRA,
-                    check_endpoint=check_endpoint, free_endpoint=free_endpoint)
+                    check_endpoint=check_endpoint, free_endpoint=free_endpoint, check_config=check_config)

@@ -9,7 +9,8 @@
   :meth:`ZenohFabric.publish` (JSON, sequence numbers, replay history) and through a bare Zenoh
   publisher, BLOCK congestion control both.
 
-The peer is this module run as ``python -m peisplan.fabrics.zenoh.bench --serve ENDPOINT``.
+The peer is this module run as ``python -m peisplan.fabrics.zenoh.bench --serve ENDPOINT``; it listens
+on a port the system gives it and says which on its first line (``ready ENDPOINT``).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import threading
 import time
 
 from ..base import NoReply
-from .config import DEFAULT_LEASE_MS, free_port, loopback
+from .config import DEFAULT_LEASE_MS, DEFAULT_LISTEN
 from .fabric import ZenohFabric, encode
 
 TOKEN = "bench/holder"
@@ -32,14 +33,16 @@ PAYLOAD = "x" * 62              # 64 bytes as JSON text
 
 
 def _peer(lease_ms: int = DEFAULT_LEASE_MS):
-    endpoint = loopback(free_port())
     env = dict(os.environ)
     root = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, os.pardir))
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    child = subprocess.Popen([sys.executable, "-m", "peisplan.fabrics.zenoh.bench", "--serve", endpoint,
+    child = subprocess.Popen([sys.executable, "-m", "peisplan.fabrics.zenoh.bench", "--serve", DEFAULT_LISTEN,
                               "--lease", str(lease_ms)], stdout=subprocess.PIPE, stdin=subprocess.DEVNULL, env=env)
-    child.stdout.readline()       # "ready"
-    return child, endpoint
+    ready = child.stdout.readline().split()       # "ready ENDPOINT"
+    if len(ready) != 2:
+        _stop(child)
+        raise RuntimeError("the bench's peer did not start")
+    return child, ready[1].decode()
 
 
 def _stop(child) -> None:
@@ -148,7 +151,7 @@ def _serve(endpoint: str, lease_ms: int) -> None:
     fabric.serve("bench/echo", lambda request: request)
     fabric.serve("bench/count", lambda _request: count[0])
     fabric.serve("bench/reset", reset)
-    print("ready", flush=True)
+    print("ready", fabric.endpoints()[0], flush=True)
     try:
         while True:
             fabric.dispatch(0.2)

@@ -31,16 +31,17 @@ from __future__ import annotations
 import collections
 import json
 import queue
+import re
 import sys
 import time
 import traceback
 from typing import Any
 
-from ...errors import PeisplanError
+from ...errors import InputError, PeisplanError
 from ..base import NetworkFabric, NoReply, RemoteError
 from ..inprocess import InProcessFabric
 from ..keys import check_key, device_of, key_matches
-from .config import DEFAULT_LEASE_MS, require_zenoh, session_config
+from .config import DEFAULT_LEASE_MS, DEFAULT_LISTEN, any_port, listening, require_zenoh, session_config
 
 GRACE = 0.02            # s a reported sample may take to arrive before it is fetched from the replay
 HISTORY = 512           # samples per key a publisher keeps for replays
@@ -58,6 +59,11 @@ def _plain(value):
     raise TypeError(f"cannot send {type(value).__name__} over the fabric")
 
 
+def _reason(message: str) -> str:
+    """A Zenoh error message without its source locations (`` at /…/file.rs:61.``)."""
+    return re.sub(r" at /\S+\.rs:\d+\.?", "", message).strip().rstrip(".")[:300]
+
+
 def encode(value) -> bytes:
     return json.dumps(value, separators=(",", ":"), default=_plain).encode()
 
@@ -68,15 +74,26 @@ def decode(payload) -> object:
 
 class ZenohFabric(InProcessFabric, NetworkFabric):
     """One Zenoh peer session as a fabric. ``hosts``: the devices whose instances run in this process
-    (their keys stay local); ``journal``: record what is published, for :meth:`journal`."""
+    (their keys stay local); ``journal``: record what is published, for :meth:`journal`; ``config``: a
+    Zenoh configuration file under peisplan's settings (:func:`~peisplan.fabrics.zenoh.config.session_config`)."""
 
     def __init__(self, *, listen: str | None = None, connect=(), hosts=(), lease_ms: int = DEFAULT_LEASE_MS,
-                 journal: bool = False, timeout: float = CALL_TIMEOUT) -> None:
+                 journal: bool = False, timeout: float = CALL_TIMEOUT, config: str | None = None) -> None:
         zenoh = require_zenoh()
         super().__init__()
         self._z = zenoh
-        self.session = zenoh.open(session_config(zenoh, listen=listen, connect=connect, lease_ms=lease_ms))
+        try:
+            settings = session_config(zenoh, listen=listen, connect=connect, lease_ms=lease_ms, config=config)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+        try:
+            self.session = zenoh.open(settings)
+        except zenoh.ZError as exc:              # a busy port, an unknown host, a certificate file missing
+            raise InputError(f"cannot open a Zenoh session listening on {listen or DEFAULT_LISTEN}: "
+                             f"{_reason(str(exc))}") from None
         self.src = str(self.session.zid())
+        self._listen = listen or DEFAULT_LISTEN
+        self._endpoints: list | None = None
         self.hosts = frozenset(hosts)
         self.timeout = timeout
         self.channel_deployer = None
@@ -100,6 +117,16 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
         self._replay = self.session.declare_queryable(
             replay_key(self.src, "**"), lambda q: self._inbox.put(("replay", None, q)),
             allowed_origin=zenoh.Locality.REMOTE)
+
+    def endpoints(self) -> list:
+        """Where this session listens, with the port the system gave for a ``…:0`` endpoint."""
+        if self._endpoints is None:
+            found = listening(self.session) if any_port(self._listen) else [self._listen]
+            if not found:
+                raise PeisplanError(f"cannot read back the port of {self._listen} (a namespace in the Zenoh "
+                                    "configuration hides the admin space): listen on a port of your choice")
+            self._endpoints = found
+        return list(self._endpoints)
 
     # -- publish / subscribe -------------------------------------------------------------------
 
