@@ -9,6 +9,8 @@ import sys
 import pytest
 from conftest import run_cli
 
+from peisplan.trace import read_trace
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENARIOS = os.path.join(ROOT, "scenarios")
 EXP3 = os.path.join(SCENARIOS, "exp3-smell-fridge.toml")
@@ -65,6 +67,8 @@ def test_a_spawned_kill_run_on_the_command_line(tmp_path):
     assert out["outcome"] == "success" and out["reconfigurations"][0]["by"] == ["astrid/id41", "astrid/id45"]
     assert "event   Tracker's agent killed" in proc.stderr
     assert "failure tracker/id32 (tracking-system): tracker left the ecology" in proc.stderr
+    assert proc.stderr.startswith(f"peisplan: run {out['run_id']} on --fabric zenoh\n")
+    assert read_trace(str(tmp_path / "kill.mcap")).metadata["run_id"] == out["run_id"]
 
 
 def test_run_options_are_checked_before_anything_starts(capsys, tmp_path):

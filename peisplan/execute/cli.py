@@ -156,7 +156,7 @@ def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spa
     click.echo(f"peisplan: {result['outcome']} in {result['makespan']:.1f} s simulated "
                f"({result['sim_time'] / max(result['wall_time'], 1e-9):.0f}x real time); trace {trace}", err=True)
     if as_json:
-        keys = ("outcome", "reason", "makespan", "actions", "reconfigurations", "replans", "trace")
-        click.echo(json.dumps({k: result[k] for k in keys}, indent=2))
+        keys = ("outcome", "reason", "makespan", "actions", "reconfigurations", "replans", "trace", "run_id")
+        click.echo(json.dumps({k: result[k] for k in keys if k in result}, indent=2))
     if result["outcome"] != "success":
         raise UnsolvableError(f"execution failed: {result['reason']}")
