@@ -52,6 +52,20 @@ def pair():
     a.close()
 
 
+def seen(fabric, *exprs, timeout=10.0):
+    """Wait until ``fabric``'s session knows a queryable for each expression: a declaration travels
+    on its own, so a query right after a declaration in another session may not reach it yet."""
+    for expr in exprs:
+        querier = fabric.session.declare_querier(expr)
+        try:
+            deadline = time.monotonic() + timeout
+            while not querier.matching_status.matching:
+                assert time.monotonic() < deadline, f"no queryable for {expr} reached this session"
+                time.sleep(0.01)
+        finally:
+            querier.undeclare()
+
+
 OUT = "peis/a/laser/id1/out/laser-ranges,a:laser-data"
 IN = "peis/b/localization/id2/in/laser-ranges,a:laser-data"
 
@@ -102,6 +116,7 @@ def test_queries_calls_and_liveliness_cross_sessions(pair):
     a.serve("kernel/a/cmd", lambda request: 1 / request["n"])
     changes = []
     b.watch_presence("peis/**", lambda key, alive: changes.append((key, alive)))
+    seen(b, "peis/a/laser/id1/info", "kernel/a/cmd")      # declared after the token: it has arrived too
     with Served(a):
         assert b.query("peis/*/*/*/info") == [("peis/a/laser/id1/info", {"id": "id1"})]
         assert b.call("kernel/a/cmd", {"n": 4}) == 0.25

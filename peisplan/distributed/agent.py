@@ -23,6 +23,7 @@ tuples on ``…/status``; sensors and actuators are calls to the world server, w
 
 from __future__ import annotations
 
+import collections
 import os
 import socket
 
@@ -70,7 +71,7 @@ class Agent:
         self.instances: dict = {}
         self.running = True
         self.ownership = Ownership(fabric, f"{device}'s agent")
-        self.refused: list = []        # commands from outside the run, for the run's configurator
+        self.refused = collections.Counter()     # op -> commands from outside the run, for its configurator
         self._announced = None
         self._clock = None
         self.announce()
@@ -119,7 +120,7 @@ class Agent:
         if op not in COMMANDS:
             raise ValueError(f"unknown command {op!r} (known: {', '.join(COMMANDS)})")
         if op not in OPEN and not self.ownership.admits(request):
-            self.refused.append(op)
+            self.refused[op] += 1
             raise PeisplanError(f"refused: {op} is not a command of the run {self.device}'s agent serves")
         self.fabric.deliver(request.get("deliver", ()))
         if "tick" in request:
@@ -129,7 +130,7 @@ class Agent:
         result["published"] = self.fabric.journal()
         result["statuses"] = {name: [f.status, f.reason] for name, f in self.instances.items()}
         if self.refused and self.ownership.admits(request):
-            result["refused"], self.refused = self.refused, []
+            result["refused"], self.refused = dict(sorted(self.refused.items())), collections.Counter()
         return result
 
     def _hello(self, _request) -> dict:
@@ -142,7 +143,7 @@ class Agent:
             raise InputError(f"{self.device}'s agent runs another world than the configurator's "
                              "(give both the same scenario file)")
         self.ownership.claim(request)
-        self.refused = []
+        self.refused.clear()
         self._clear()
         self.world.run = self.ownership.run
         self.ctx = Context(self.world, self.fabric, step=request["step"])

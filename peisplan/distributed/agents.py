@@ -126,9 +126,10 @@ class Agents:
         return reply
 
     def _absorb(self, device: str, reply: dict) -> None:
-        if reply.get("refused"):
-            self.log(f"{device}'s agent refused {len(reply['refused'])} command(s) from outside the run: "
-                     f"{', '.join(map(str, reply['refused']))}", level="warning")
+        if reply.get("refused"):                 # {op: count} since its last reply to the run
+            refused = reply["refused"]
+            self.log(f"{device}'s agent refused {sum(refused.values())} command(s) from outside the run: "
+                     + ", ".join(op if n == 1 else f"{op} x{n}" for op, n in refused.items()), level="warning")
         if self.on_status is not None and reply.get("statuses"):
             self.on_status(reply["statuses"])
         src = self.hello[device]["src"]

@@ -3,10 +3,11 @@
 Both load the scenario (the same file as the configurator's), open a session of the network
 fabric (``--fabric``, Zenoh unless told) on the endpoints given and serve runs, one at a time, until
 interrupted (Ctrl-C, SIGTERM) or told to exit. They say on stderr where they listen (with the port
-the system gave, for ``…:0``) — and with ``--report-endpoint`` (what ``--spawn`` uses) also on stdout,
-as one JSON line ``{"endpoints": [...], "src": ...}``. Importing this module imports no fabric;
-running either command without what the fabric needs is the one-line error naming the optional
-extra (exit status 2).
+the system gave, for ``…:0``) — and with ``--report-endpoint`` also on stdout, as one JSON line
+``{"endpoints": [...], "src": ...}``; ``--connect-stdin`` reads more endpoints to connect to from a
+line on stdin, once the scenario is loaded. ``--spawn`` uses both (hidden options). Importing this
+module imports no fabric; running either command without what the fabric needs is the one-line
+error naming the optional extra (exit status 2).
 """
 
 from __future__ import annotations
@@ -54,8 +55,19 @@ def _config(ctx, spec, config):
         raise click.BadParameter(str(exc), ctx=ctx, param=params["zenoh_config"]) from None
 
 
+def _endpoints_from_stdin(ctx, spec) -> tuple:
+    """``--connect-stdin``: the endpoints of one JSON line ``{"connect": [...]}`` on stdin (--spawn)."""
+    line = sys.stdin.readline()
+    try:
+        endpoints = json.loads(line)["connect"]
+        return tuple(spec.check_endpoint(e) for e in endpoints)
+    except (ValueError, KeyError, TypeError):
+        raise click.UsageError(f"--connect-stdin: expected a line {{\"connect\": [ENDPOINT, ...]}}, got {line[:80]!r}",
+                               ctx=ctx) from None
+
+
 def _serve(label: str, make, scenario: str, *, fabric, listen, connect, lease, exit_with_parent, report_endpoint,
-           zenoh_config, hosts=(), journal=False):
+           connect_stdin, zenoh_config, hosts=(), journal=False):
     from ..execute.scenario import load_execution
 
     spec = fabrics.get(fabric)
@@ -63,16 +75,23 @@ def _serve(label: str, make, scenario: str, *, fabric, listen, connect, lease, e
     listen, connect = _endpoints(ctx, spec, listen, connect)
     spec.require(f"peisplan {label.split()[0]}")
     config = _config(ctx, spec, zenoh_config)
-    execution = load_execution(scenario)
     parent = os.getppid() if exit_with_parent else None
     signal.signal(signal.SIGTERM, _interrupt)
-    network = spec.open(listen=listen, connect=connect, hosts=hosts, journal=journal, lease_ms=lease,
-                        **({"config": config} if config else {}))
+    try:
+        execution = None
+        if connect_stdin:                # load the scenario while the world server starts, then hear where it is
+            execution = load_execution(scenario)
+            connect += _endpoints_from_stdin(ctx, spec)
+        network = spec.open(listen=listen, connect=connect, hosts=hosts, journal=journal, lease_ms=lease,
+                            **({"config": config} if config else {}))
+    except KeyboardInterrupt:
+        return
     try:
         endpoints = network.endpoints()
-        if report_endpoint:             # before the server is built: --spawn starts the agents meanwhile
+        if report_endpoint:              # the world server, before it loads the scenario (~1 s)
             sys.stdout.write(json.dumps({"endpoints": endpoints, "src": network.src}) + "\n")
             sys.stdout.flush()
+        execution = execution or load_execution(scenario)
         server = make(execution, network)
         click.echo(f"peisplan {label}: serving {execution.name} on {', '.join(endpoints)} (session {network.src})",
                    err=True)
@@ -89,6 +108,8 @@ def _network_options(default_listen: str):
                          help="Leave when the process that started this one is gone (--spawn).")(f)
         f = click.option("--report-endpoint", is_flag=True, hidden=True,
                          help="Print where this process listens on stdout, as one JSON line (--spawn).")(f)
+        f = click.option("--connect-stdin", is_flag=True, hidden=True,
+                         help="Also connect to the endpoints of a JSON line read from stdin (--spawn).")(f)
         f = click.option("--zenoh-config", type=click.Path(dir_okay=False), metavar="FILE",
                          help="A Zenoh configuration file (JSON5): TLS, access control… (docs/zenoh.md).")(f)
         f = click.option("--fabric", type=FabricChoice(separate_processes=True), default=fabrics.DEFAULT_DISTRIBUTED,
@@ -107,14 +128,15 @@ def _network_options(default_listen: str):
 @click.command("agent")
 @click.option("--device", required=True, metavar="NAME", help="The robot or device whose functionalities run here.")
 @_network_options(AGENT_LISTEN)
-def agent_command(device, scenario, listen, connect, lease, fabric, exit_with_parent, report_endpoint, zenoh_config):
+def agent_command(device, scenario, listen, connect, lease, fabric, exit_with_parent, report_endpoint, connect_stdin,
+                  zenoh_config):
     """Run one device's functionalities in this process (a PEIS-kernel on Zenoh)."""
     from .agent import Agent
 
     device = device.lower()
     _serve(f"agent {device}", lambda ex, network: Agent(ex, device, network), scenario, fabric=fabric, listen=listen,
            connect=connect, lease=lease, exit_with_parent=exit_with_parent, report_endpoint=report_endpoint,
-           zenoh_config=zenoh_config, hosts=(device,), journal=True)
+           connect_stdin=connect_stdin, zenoh_config=zenoh_config, hosts=(device,), journal=True)
 
 
 @click.command("world-server")
@@ -122,11 +144,11 @@ def agent_command(device, scenario, listen, connect, lease, fabric, exit_with_pa
               help="Apply world changes from outside a run that allows them too (execute --allow-external); "
                    "they are recorded in the trace either way.")
 @_network_options(WORLD_LISTEN)
-def world_server_command(scenario, listen, connect, lease, fabric, exit_with_parent, report_endpoint, zenoh_config,
-                         allow_external):
+def world_server_command(scenario, listen, connect, lease, fabric, exit_with_parent, report_endpoint, connect_stdin,
+                         zenoh_config, allow_external):
     """Serve the scenario's simulated world (sensors, actuators, the clock) over Zenoh."""
     from .worldserver import WorldServer
 
     _serve("world-server", lambda ex, network: WorldServer(ex, network, allow_external=allow_external), scenario,
            fabric=fabric, listen=listen, connect=connect, lease=lease, exit_with_parent=exit_with_parent,
-           report_endpoint=report_endpoint, zenoh_config=zenoh_config)
+           report_endpoint=report_endpoint, connect_stdin=connect_stdin, zenoh_config=zenoh_config)

@@ -2,9 +2,10 @@
 
 Each process listens on loopback on a port the system gives it when it binds (``tcp/127.0.0.1:0``:
 nothing probes for a free port first, so no other process can take it in between) and reports on
-its stdout where it listens, one JSON line (``--report-endpoint``). The world server starts first;
-once it has reported, the agents start, connecting to it (over Zenoh, gossip tells the peers of
-each other, so every pair gets a direct link; multicast scouting is off). The children run the
+its stdout where it listens, one JSON line (``--report-endpoint``). All start at once; the agents
+load the scenario and then wait for a line on stdin naming the world server's endpoint, which they
+connect to (``--connect-stdin``) — over Zenoh, gossip tells the peers of each other, so every pair
+gets a direct link; multicast scouting is off. The children run the
 same peisplan and the same fabric as this process, in sessions of their own (a Ctrl-C reaches only
 the configurator, which stops them) and leave by themselves if it dies. :meth:`Spawner.stop` ends
 them all — SIGTERM, then SIGKILL after a grace period — and reaps them, also after an error or an
@@ -79,7 +80,7 @@ class Spawner:
         env.pop("PEISPLAN_DEBUG", None)
         return env
 
-    def _start(self, role: str, device: str | None, *args: str) -> Child:
+    def _start(self, role: str, device: str | None, *args: str, stdin=subprocess.DEVNULL) -> Child:
         name = role if device is None else f"{role}-{device}"
         log = os.path.join(self.logdir, name + ".log")
         options = ["--zenoh-config", self.config] if self.config else []
@@ -88,7 +89,7 @@ class Spawner:
                 [sys.executable, "-m", "peisplan.cli", role, "--scenario", self.scenario_path, "--fabric",
                  self.fabric.name, "--listen", self.listen, "--lease", str(self.lease_ms), "--exit-with-parent",
                  "--report-endpoint", *options, *args],
-                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=handle, env=self._env(),
+                stdin=stdin, stdout=subprocess.PIPE, stderr=handle, env=self._env(),
                 start_new_session=True)
         child = Child(role, device, self.listen, process, log)
         self.children.append(child)
@@ -122,9 +123,16 @@ class Spawner:
     def start(self) -> None:
         deadline = time.monotonic() + REPORT_TIMEOUT
         world = self._start("world-server", None, *(["--allow-external"] if self.allow_external else []))
-        self.world_endpoint = self._reported(world, deadline)
-        agents = [self._start("agent", device, "--device", device, "--connect", self.world_endpoint)
+        agents = [self._start("agent", device, "--device", device, "--connect-stdin", stdin=subprocess.PIPE)
                   for device in self.devices]
+        self.world_endpoint = self._reported(world, deadline)
+        line = (json.dumps({"connect": [self.world_endpoint]}) + "\n").encode()
+        for child in agents:
+            try:
+                child.process.stdin.write(line)
+                child.process.stdin.close()
+            except OSError:                   # it exited already: _reported says how
+                pass
         for child in agents:
             self._reported(child, deadline)
 
@@ -152,7 +160,9 @@ class Spawner:
             except subprocess.TimeoutExpired:
                 child.process.kill()
                 child.process.wait()
-            child.process.stdout.close()
+            for stream in (child.process.stdin, child.process.stdout):
+                if stream is not None:
+                    stream.close()
         shutil.rmtree(self.logdir, ignore_errors=True)
         return [child.record() for child in self.children]
 
