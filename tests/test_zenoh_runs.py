@@ -26,7 +26,6 @@ from peisplan.execute.run import execute  # noqa: E402
 from peisplan.execute.scenario import load_execution  # noqa: E402
 from peisplan.fabrics.base import NoReply, RemoteError  # noqa: E402
 from peisplan.fabrics.zenoh.fabric import ZenohFabric  # noqa: E402
-from peisplan.sim import validate_world  # noqa: E402
 from peisplan.trace import read_trace  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -38,7 +37,7 @@ def scenario(name):
 
 
 def spawner(x, **options):
-    return Spawner(x.scenario.path, devices_of(validate_world(x.world)), fabric=ZENOH, **options)
+    return Spawner(x.scenario.path, devices_of(x.world), fabric=ZENOH, **options)
 
 
 def messages(path):
@@ -131,7 +130,7 @@ def test_the_world_of_a_configurator_that_is_gone_is_taken_over():
         run = new_run_id()
         ghost.declare_token(configurator_token(run))
         claim = {"method": "claim", "run": run, "kwargs": {"step": x.step, "seed": x.seed, "owner": {"pid": 1},
-                                                           "digest": spec_digest(validate_world(x.world))}}
+                                                           "digest": spec_digest(x.world)}}
         assert ask(ghost, "world/call", claim)[0] == "ok"
         with pytest.raises(InputError, match="in use by another run .*pid 1 on"):
             execute_distributed(x, connect=sp.connect)
@@ -205,3 +204,26 @@ def test_a_run_that_allows_external_changes_needs_a_world_server_that_does(tmp_p
     with spawner(x) as sp:
         with pytest.raises(InputError, match=r"the world server does not \(start it with --allow-external\)"):
             execute_distributed(x, connect=sp.connect, allow_external=True)
+
+
+def test_in_a_symbolic_world_an_outsider_may_call_that_world_s_methods_only(tmp_path):
+    x = load_execution(os.path.join(ROOT, "examples", "warehouse", "warehouse.toml"))
+
+    def intrude():
+        foreign = outsider(sp.world_endpoint)
+        try:
+            return [ask(foreign, "world/call", {"method": "robots"}),           # a method of the symbolic world
+                    ask(foreign, "world/call", {"method": "pose", "args": ["rover"]})]   # one of the pybullet world
+        finally:
+            foreign.close()
+
+    with spawner(x, allow_external=True) as sp:
+        at = At("action_start", intrude)
+        remote = execute_distributed(x, connect=sp.connect, progress=at, allow_external=True,
+                                     trace=str(tmp_path / "symbolic.mcap"))
+    robots, pose = at.result
+    assert robots == ("ok", ["rover"])
+    assert pose == ("ExternalRefused", "refused: 'pose' is not a world query or command an external call may make")
+    external = [(e["method"], e["applied"]) for e in remote["events"] if e["type"] == "external-change"]
+    assert external == [("robots", True), ("pose", False)]
+    assert remote["outcome"] == "success" and without_external(remote["events"]) == execute(x)["events"]

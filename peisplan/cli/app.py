@@ -84,6 +84,32 @@ def _problem(scenario, domain_files, state_files):
     return sc, domain, state
 
 
+def warn(message) -> None:
+    """One warning line on stderr, as errors are written: ``peisplan: warning: FILE:LINE:COL: message``."""
+    click.echo(f"peisplan: warning: {message}", err=True)
+
+
+def with_costs(domain, state, costs_file):
+    """``state`` with the costs of a costs file (``--costs FILE``) over its own; a fact naming an
+    instance the state lacks is a warning."""
+    from ..lang.costs import instance_costs, override_costs, unknown_instances
+    from ..lang.files import load_costs
+
+    facts, warnings = load_costs(costs_file)
+    for w in warnings + unknown_instances(facts, instance_costs(domain, state)):
+        warn(w)
+    return override_costs(state, facts)
+
+
+def _stated_tasks(state_files) -> tuple:
+    """The tasks the state files state (a PDDL problem's goal), as texts."""
+    from ..lang.files import load_state_and_tasks
+    from ..lang.formulas import formula_term
+    from ..lang.terms import term_str
+
+    return tuple(term_str(formula_term(t)) for t in load_state_and_tasks(state_files)[1])
+
+
 def wants_task(sc, goal, tasks) -> bool:
     """Is this ``plan`` call about a task? (--task given, or a scenario with a task and no goal.)"""
     if tasks:
@@ -95,10 +121,13 @@ def wants_task(sc, goal, tasks) -> bool:
 ADAPTER_COMMANDS = {
     "agent": LazyCommand("peisplan.distributed.cli:agent_command",
                          "Run one device's functionalities in this process (a PEIS-kernel on Zenoh)."),
+    "costs": LazyCommand("peisplan.learn.cli:costs", "Learn instance costs from execution traces, and show them "
+                         "(docs/learning.md)."),
     "check": LazyCommand("peisplan.verify.cli:check", "Check a configuration (or each one of a plan output) for "
                          "admissibility: exit 0 admissible, 1 not."),
-    "execute": LazyCommand("peisplan.execute.cli:execute_command", "Execute a scenario in the simulated PEIS-Home: "
-                           "acquire, plan, deploy, monitor, re-configure, re-plan."),
+    "execute": LazyCommand("peisplan.execute.cli:execute_command", "Execute a scenario in its world (the simulated "
+                           "PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor, re-configure, re-plan."),
+    "export": LazyCommand("peisplan.interop.cli:export", "Export a scenario to other planners' formats (pddl)."),
     "trace": LazyCommand("peisplan.trace.cli:trace", "Inspect execution traces (MCAP files written by "
                          "`peisplan execute`)."),
     "verify": LazyCommand("peisplan.verify.cli:verify", "Property-based verification of the planner against the "
@@ -112,6 +141,9 @@ ADAPTER_COMMANDS = {
 @click.version_option(package_name="peisplan")
 def cli():
     """Plan, verify and execute configurations of robots that help each other."""
+    from .formats import register_formats
+
+    register_formats()
 
 
 @cli.command()
@@ -121,27 +153,39 @@ def cli():
 @click.option("--goal", help="Configuration goal, e.g. '(do-cross-door pippi door1)'.")
 @click.option("--top", type=click.IntRange(min=1), help="The K cheapest configurations, in cost order.")
 @click.option("--all", "all_", is_flag=True, help="Every admissible configuration, in cost order.")
-@click.option("--max-functionalities", type=click.IntRange(min=1), help="Bound on functionalities per configuration.")
+@click.option("--max-functionalities", type=click.IntRange(min=1),
+              help="Bound on functionalities per configuration (default: none).")
 @click.option("--format", "fmt", type=click.Choice(["json", "text", "dot"]), default="json", show_default=True)
 @click.option("--out", type=click.Path(), help="Write the output to FILE instead of stdout.")
 @click.option("--task", "tasks", multiple=True, help="Task formula (Chapter 5), e.g. '(object-smelled fridge)'.")
 @click.option("--mode", type=RegisteredChoice(_modes),
               help="Coupling of action and configuration planning (Section 5.3; default loose).")
-@click.option("--configs-per-action", metavar="R|all", help="Configurations generated per action (default 3).")
-@click.option("--max-length", type=click.IntRange(min=0), help="Bound on actions per plan (default 12).")
+@click.option("--configs-per-action", metavar="R|all", help="Configurations generated per action (default: three at "
+              "first, as in the thesis's experiments, more when the plan needs them).")
+@click.option("--max-length", type=click.IntRange(min=0), help="Bound on actions per plan (default: none; the search "
+              "is bounded by --timeout and --max-nodes).")
 @click.option("--iterative-deepening", is_flag=True, help="When the loop gives up, deepen over plan length and "
               "configuration size (Theorem 5.8).")
-@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), help="Seconds (default 60).")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True),
+              help="Seconds planning may take, all its searches together (default 60).")
+@click.option("--max-nodes", type=click.IntRange(min=1), help="Search nodes planning may generate, all its searches "
+              "together (default 1000000; bounds memory).")
 @click.option("--parallel", is_flag=True, help="Also merge the plan into a parallel schedule (Chapter 6).")
 @click.option("--heuristic", type=RegisteredChoice(_heuristics),
               help="Heuristic of the action planner, by registered name (default hmax).")
+@click.option("--costs", "costs_file", type=click.Path(), metavar="FILE",
+              help="Costs file (`peisplan costs learn`): its (cost DEVICE ID V) facts override the state's.")
+@click.option("--action-planner", metavar="NAME", help="builtin (default) or up:ENGINE, an installed "
+              "unified-planning one-shot planner such as up:fast-downward-opt (docs/interop.md).")
 def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out, tasks, mode,
-         configs_per_action, max_length, iterative_deepening, timeout, parallel, heuristic):
+         configs_per_action, max_length, iterative_deepening, timeout, max_nodes, parallel, heuristic, costs_file,
+         action_planner):
     """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
     (Chapter 5)."""
     from ..lang.files import read_goal
     from ..lang.lint import is_recursive
     from ..lang.terms import term_str
+    from ..planning.budget import DEFAULT_MAX_NODES, DEFAULT_TIMEOUT, Budget, BudgetExceeded, PlanningTimeout
     from ..planning.config_planner import SearchStats, plan_configurations
     from .render import configuration_dot, configuration_text, configuration_to_json, dumps
 
@@ -150,9 +194,13 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     if goal and tasks:
         raise InputError("--goal and --task exclude each other")
     sc, domain, state = _problem(scenario, domain_files, state_files)
+    if state_files and not tasks and not goal and (sc is None or (sc.goal is None and not sc.tasks)):
+        tasks = _stated_tasks(state_files)          # a PDDL problem given with --state: its goal
+    if costs_file:
+        state = with_costs(domain, state, costs_file)
     task_options = {"mode": mode, "configs_per_action": configs_per_action, "max_length": max_length,
-                    "iterative_deepening": iterative_deepening or None, "timeout": timeout,
-                    "parallel": parallel or None, "heuristic": heuristic}
+                    "iterative_deepening": iterative_deepening or None, "parallel": parallel or None,
+                    "heuristic": heuristic, "action_planner": action_planner}
     if wants_task(sc, goal, tasks):
         from . import task as task_cli
 
@@ -161,7 +209,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
         task_options["iterative_deepening"] = bool(iterative_deepening)
         task_options["parallel"] = parallel
         return task_cli.run_task(sc, domain, state, tasks, max_functionalities=max_functionalities, fmt=fmt,
-                                 emit=_emit, out=out, **task_options)
+                                 emit=_emit, out=out, timeout=timeout, max_nodes=max_nodes, **task_options)
     given = [k for k, v in task_options.items() if v is not None]
     if given:
         raise InputError(f"--{given[0].replace('_', '-')} applies to --task, not to a configuration goal")
@@ -173,23 +221,40 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     if limit is None and max_functionalities is None and is_recursive(domain):
         raise InputError("the domain's methods recurse: --all needs --max-functionalities N")
     stats = SearchStats()
-    configs = plan_configurations(domain, state, goal_term, top=limit, max_functionalities=max_functionalities,
-                                  stats=stats)
+    budget = Budget(timeout or DEFAULT_TIMEOUT, max_nodes or DEFAULT_MAX_NODES)
+    budget.doing = f"searching configurations for {term_str(goal_term)}"
+    stopped = None
+    try:
+        configs = plan_configurations(domain, state, goal_term, top=limit, max_functionalities=max_functionalities,
+                                      stats=stats, budget=budget)
+    except BudgetExceeded as exc:
+        configs, stopped = list(exc.found), exc
     result = {"goal": term_str(goal_term), "configurations": [configuration_to_json(c) for c in configs],
               "stats": {k: v for k, v in stats.as_dict().items() if k != "reason"}}
-    if not configs:
+    result["stats"]["nodes"] = budget.nodes
+    cut = [{"name": "max_functionalities", "value": max_functionalities}] if (
+        stats.pruned_functionalities and max_functionalities is not None) else []
+    if stopped is not None:
+        found = f"; the {len(configs)} cheapest found so far are listed" if configs else ""
+        result["status"] = "timeout" if isinstance(stopped, PlanningTimeout) else "bound_exhausted"
+        result["reason"] = f"{stopped} ({stats.expanded} partial configurations expanded){found}"
+        result["limits"] = [{"name": stopped.limit, "value": stopped.value}] + cut
+    elif not configs:
+        result["status"] = "bound_exhausted" if cut else "no_configuration"
         result["reason"] = f"no admissible configuration for {term_str(goal_term)}: {stats.reason}"
+        if cut:
+            result["limits"] = cut
     if fmt == "json":
         _emit(dumps(result), out)
     elif fmt == "text":
         lines = [f"goal {term_str(goal_term)}: {len(configs)} configuration(s)"]
         lines += [configuration_text(c, i + 1) for i, c in enumerate(configs)]
-        if not configs:
+        if "reason" in result:
             lines.append(result["reason"])
         _emit("\n".join(lines) + "\n", out)
     else:
         _emit("".join(configuration_dot(c, f"configuration {i + 1}") for i, c in enumerate(configs)), out)
-    if not configs:
+    if "reason" in result:
         raise UnsolvableError(result["reason"])
 
 
@@ -224,11 +289,13 @@ def lint(scenario, domain_files, state_files):
 
 
 class Benchmark(NamedTuple):
-    """A benchmark of ``peisplan bench``: ``function(repeat=N)`` returns its JSON-ready result."""
+    """A benchmark of ``peisplan bench``: ``function(**options)`` returns its JSON-ready result; ``options``
+    are the ``bench`` options it takes (most take ``repeat`` only)."""
 
     module: str
     function: str
     summary: str
+    options: tuple = ("repeat",)
 
 
 #: ``peisplan bench NAME``: each imported when it runs.
@@ -245,6 +312,11 @@ BENCHMARKS = {
                         "Zenoh on loopback: failure detection, round trip, rate."),
     "startup": Benchmark("peisplan.cli.bench.startup", "bench_startup",
                          "A whole `peisplan plan` process against `import click`."),
+    "learning": Benchmark("peisplan.learn.bench", "bench_learning",
+                          "Fixed vs learned costs when an instance is flaky.",
+                          ("episodes", "out_png")),
+    "planners": Benchmark("peisplan.cli.bench.planners", "bench_planners",
+                          "Every task with builtin and each unified-planning engine."),
 }
 
 
@@ -262,16 +334,32 @@ class _BenchCommand(click.Command):
 @click.option("--repeat", type=click.IntRange(min=1), default=21, show_default=True,
               help="Runs per case; the median is reported.")
 @click.option("--out", type=click.Path(), help="Write the JSON to FILE instead of stdout.")
-def bench(name, repeat, out):
+@click.option("--episodes", type=click.IntRange(min=1), metavar="K",
+              help="bench learning: episodes per phase, before and after learning (default 20).")
+@click.option("--out-png", type=click.Path(), metavar="FILE",
+              help="bench learning: the bar chart to write (default: next to --out, as .png).")
+@click.pass_context
+def bench(ctx, name, repeat, out, episodes, out_png):
     """Benchmarks, as JSON: configurations (Section 4.7 and synthetic ecologies) and others."""
     import importlib
+
+    from click.core import ParameterSource
 
     from .render import dumps
 
     if name not in BENCHMARKS:
         raise InputError(f"unknown benchmark {name!r} (known: {', '.join(sorted(BENCHMARKS))})")
     benchmark = BENCHMARKS[name]
-    result = getattr(importlib.import_module(benchmark.module), benchmark.function)(repeat=repeat)
+    given = {"repeat": ctx.get_parameter_source("repeat") is not ParameterSource.DEFAULT,
+             "episodes": episodes is not None, "out_png": out_png is not None}
+    for option, was_given in given.items():
+        if was_given and option not in benchmark.options:
+            raise InputError(f"--{option.replace('_', '-')} does not apply to bench {name}")
+    if out_png is None and out:
+        out_png = os.path.splitext(out)[0] + ".png"
+    values = {"repeat": repeat, "episodes": episodes, "out_png": out_png}
+    options = {k: values[k] for k in benchmark.options if values[k] is not None}
+    result = getattr(importlib.import_module(benchmark.module), benchmark.function)(**options)
     _emit(dumps(result), out)
 
 

@@ -6,9 +6,10 @@ liveliness ``peis/<device>/<type>/<id>``), there are:
 * ``peis/<device>`` — the liveliness token of a device's agent (the PEIS-kernel being up);
 * ``kernel/<device>/cmd`` — the agent's commands, one JSON request and one JSON reply each
   (:data:`COMMANDS`);
-* ``world/call`` — the world server: ``{"method", "args", "kwargs", "run"}`` for the World methods of
-  :data:`peisplan.execute.worldclient.METHODS` and ``sense``, ``facts``, ``step``, ``info``,
-  ``claim``, ``release``; ``world/clock`` — ``{"tick", "t", "run"}`` published on every step;
+* ``world/call`` — the world server: ``{"method", "args", "kwargs", "run"}`` for the methods of the
+  running world (``LiveWorld.methods`` of its kind; for the pybullet world
+  :data:`peisplan.execute.worldclient.METHODS`) and ``sense``, ``facts``, ``step`` (``n`` steps),
+  ``info``, ``claim``, ``release``; ``world/clock`` — ``{"tick", "t", "run"}`` published on every step;
 * ``run/<run id>/configurator`` — the liveliness token of a run's configurator.
 
 **Runs.** Every distributed run has an id (:func:`new_run_id`, random). The configurator *claims*

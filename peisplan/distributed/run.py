@@ -17,7 +17,6 @@ from .. import fabrics
 from ..errors import PeisplanError
 from ..execute.run import execute
 from ..fabrics.base import DEFAULT_LEASE_MS, FabricSpec
-from ..sim import validate_world
 from .protocol import new_run_id
 from .session import DistributedSession, Network, devices_of
 from .spawn import Spawner
@@ -60,7 +59,7 @@ def execute_distributed(execution, *, fabric: FabricSpec | str = fabrics.DEFAULT
     previous = signal.signal(signal.SIGTERM, _interrupt) if main else None
     # a --listen on any port (tls/127.0.0.1:0) is where every spawned process listens too
     like = listen if listen is not None and listen.endswith(":0") else None
-    spawner = Spawner(execution.scenario.path, devices_of(validate_world(execution.world)), fabric=spec,
+    spawner = Spawner(execution.scenario.path, devices_of(execution.world), fabric=spec,
                       lease_ms=lease_ms, listen=like, config=fabric_config, allow_external=allow_external)
     try:
         with spawner:

@@ -20,7 +20,6 @@ from dataclasses import dataclass, field
 from ..errors import PeisplanError
 from ..execute.session import Session
 from ..fabrics.base import DEFAULT_LEASE_MS, NoReply, RemoteError
-from ..sim import validate_world
 from ..trace.errors import TraceError
 from .agents import READY_TIMEOUT, Agents
 from .deployment import RemoteDeployment
@@ -58,7 +57,7 @@ class DistributedSession(Session):
         self.network = network
         self.run_id = run_id or new_run_id()
         self.allow_external = allow_external
-        self.spec = validate_world(execution.world)
+        self.spec = execution.world            # validated by its world kind
         try:
             super().__init__(execution, writer=writer, progress=progress, fabric=fabric)
         except BaseException:

@@ -53,9 +53,9 @@ class RemoteWorld(WorldClient):
     def facts(self) -> list:
         return self.ask("facts")
 
-    def step(self) -> None:
-        """One simulation step on the server (it publishes the new tick on ``world/clock``)."""
-        reply = self.ask("step")
+    def step(self, n: int = 1) -> None:
+        """``n`` simulation steps on the server (it publishes the new tick on ``world/clock``)."""
+        reply = self.ask("step") if n == 1 else self.ask("step", n)
         self.tick = reply["tick"]
         self._external(reply)
 

@@ -1,12 +1,13 @@
-"""The world server: the pybullet world in a process of its own, owner of simulated time.
+"""The world server: the scenario's world in a process of its own, owner of simulated time.
 
-It answers ``world/call`` (see :mod:`peisplan.distributed.protocol`): the World methods of
-:data:`peisplan.execute.worldclient.METHODS`, ``sense`` (a sensor reading), ``facts`` (state
+It answers ``world/call`` (see :mod:`peisplan.distributed.protocol`): the methods the running world
+offers (``LiveWorld.methods`` of its kind, :mod:`peisplan.worlds`: for the pybullet world
+:data:`peisplan.execute.worldclient.METHODS`), ``sense`` (a sensor reading), ``facts`` (state
 acquisition), ``info``, ``claim`` (a run takes the world: a fresh one with its step and seed) and
-``release``, and ``step``: one physics step, after which it publishes ``{"tick", "t", "run"}`` on
-``world/clock`` — the ticks the agents step on. Calls are handled one at a time in arrival order;
-in a lock-step run only one party calls at a time, so the world sees the same sequence of calls as
-in-process.
+``release``, and ``step`` (``n`` steps, one by default), after which it publishes
+``{"tick", "t", "run"}`` on ``world/clock`` — the ticks the agents step on. Calls are handled one at
+a time in arrival order; in a lock-step run only one party calls at a time, so the world sees the
+same sequence of calls as in-process.
 
 Only the run that claimed the world (:class:`~peisplan.distributed.ownership.Ownership`) uses it.
 Any other world call — a process that is not a party of the run, or of another run — is an
@@ -24,12 +25,10 @@ import socket
 import sys
 
 from ..errors import PeisplanError
-from ..execute.worldclient import METHODS, read_sensor, world_facts
-from ..sim import World, validate_world
 from .ownership import Ownership
 from .protocol import WORLD_CALL, WORLD_CLOCK, spec_digest
 
-EXTERNAL = frozenset(METHODS) | {"sense", "facts"}     # what an external call may do, when allowed
+ALWAYS_EXTERNAL = frozenset({"sense", "facts"})   # with the world's methods: what an external call may do
 
 
 class ExternalRefused(PeisplanError):
@@ -45,7 +44,7 @@ class WorldServer:
         self.fabric = fabric
         self.allow_external = allow_external
         self.log = log or (lambda line: print(f"peisplan world-server: {line}", file=sys.stderr, flush=True))
-        self.digest = spec_digest(validate_world(execution.world))
+        self.digest = spec_digest(execution.world)
         self.ownership = Ownership(fabric, "the world server")
         self.run_allows_external = False
         self.external: list = []            # records for the run's configurator, not handed over yet
@@ -58,7 +57,7 @@ class WorldServer:
     def _open(self, step: float, seed: int) -> None:
         if self.world is not None:
             self.world.close()
-        self.world = World(self.execution.world, step=step, seed=seed)
+        self.world = self.execution.kind.open(self.execution.world, step=step, seed=seed)
         self.tick = 0
 
     def info(self) -> dict:
@@ -78,11 +77,12 @@ class WorldServer:
         if not self.ownership.admits(request):
             return self._external(request)
         args, kwargs = request.get("args", []), request.get("kwargs", {})
-        if method in METHODS or method in ("sense", "facts"):
+        if method in self.external_methods:
             return self._apply(method, args, kwargs)
         if method == "step":
-            self.world.step()
-            self.tick += 1
+            n = int(args[0]) if args else 1
+            self.world.step(n)
+            self.tick += n
             clock = {"tick": self.tick, "t": self.world.time}
             self.fabric.publish(WORLD_CLOCK, {**clock, "run": self.ownership.run})
             return {**clock, "external": self._hand_over()}
@@ -96,12 +96,18 @@ class WorldServer:
             return None
         raise ValueError(f"unknown world method {method!r}")
 
+    @property
+    def external_methods(self) -> frozenset:
+        """The queries and commands a call may make on the world (an external one too, when allowed):
+        the running world's methods, ``sense`` and ``facts``."""
+        return frozenset(self.world.methods) | ALWAYS_EXTERNAL
+
     def _apply(self, method: str, args, kwargs):
-        if method in METHODS:
+        if method in self.world.methods:
             return getattr(self.world, method)(*args, **kwargs)
         if method == "sense":
-            return read_sensor(self.world, *args)
-        return world_facts(self.world)
+            return self.world.sense(*args)
+        return self.world.facts()
 
     def _claim(self, request: dict) -> dict:
         """``{run, step, seed, digest, owner, allow_external}``: the run takes the world, fresh at tick 0."""
@@ -134,7 +140,7 @@ class WorldServer:
             reason = "no run is using the world server"
         elif not (self.allow_external and self.run_allows_external):
             reason = "the run takes no external changes (peisplan execute --allow-external)"
-        elif method not in EXTERNAL or not isinstance(args, list) or not isinstance(kwargs, dict):
+        elif method not in self.external_methods or not isinstance(args, list) or not isinstance(kwargs, dict):
             reason = f"{method!r} is not a world query or command an external call may make"
         else:
             try:

@@ -1,4 +1,5 @@
-"""``peisplan execute SCENARIO``: run a scenario's goal or task in the simulated PEIS-Home.
+"""``peisplan execute SCENARIO``: run a scenario's goal or task in its world (``[world] kind``: the
+simulated PEIS-Home by default, or the symbolic world, :mod:`peisplan.worlds`).
 
 Progress goes to stderr (a line per action, failure, re-configuration, re-plan and scenario event;
 on a terminal also a status line with the simulated time and the running actions); ``--json``
@@ -6,6 +7,8 @@ prints the outcome on stdout. Exit status 0 when every goal and task was achieve
 failed, 2 on bad input (one ``peisplan: error: FILE:LINE:COL: message`` line). ``--fabric`` is one
 of the registered fabrics (:mod:`peisplan.fabrics`); one whose devices run in processes of their own
 (``zenoh``, docs/zenoh.md) has them started here with ``--spawn``, or reached through ``--connect``.
+``--costs FILE`` runs with learned costs over the announced ones, ``--learn FILE`` adds the run's
+trace to a learned costs file afterwards (docs/learning.md).
 """
 
 from __future__ import annotations
@@ -18,17 +21,38 @@ import click
 from .. import fabrics
 from ..errors import InputError, UnsolvableError
 
+
+def _instances(labels, details) -> str:
+    """``device:type/id`` for every instance, from the detail lists (``device/id`` without them)."""
+    if details:
+        return ", ".join(f"{d['device']}:{d['type']}/{d['id']}" for d in details)
+    return ", ".join(labels) or "nothing"
+
+
+def _deployed(f: dict) -> str:
+    """Who helps whom in a deployed configuration, or whose functionalities it is when none helps."""
+    helps = f.get("helps")
+    if helps:
+        return "; ".join(f"{h['from']} → {h['to']}" for h in helps)
+    devices = sorted({label.split("/", 1)[0] for label in f.get("instances", [])})
+    n = len(f.get("instances", []))
+    return (f"{', '.join(devices) or 'nothing'} on {'its' if len(devices) == 1 else 'their'} own "
+            f"({n} instance{'' if n == 1 else 's'})")
+
+
 LINE_EVENTS = {
     "action_start": lambda f: f"start   {f['action']}",
     "action_done": lambda f: f"done    {f['action']}",
     "action_failed": lambda f: f"FAILED  {f['action']}: {f.get('reason', '')}",
     "functionality_failed": lambda f: f"failure {f['device']}/{f['id']} ({f.get('functionality', '')}): "
                                       f"{f.get('reason', '')}",
-    "reconfigure": lambda f: f"re-configure {f.get('action', '')}: {', '.join(f.get('replaced', []))} -> "
-                             f"{', '.join(f.get('by', []))}",
+    "reconfigure": lambda f: f"re-configure {f.get('action', '')}: " + (
+        f"{_instances(f['replaced'], f.get('replaced_detail'))} → {_instances(f['by'], f.get('by_detail'))}"
+        if f.get("replaced") or f.get("by") else "the same instances, started again"),
+    "deploy": lambda f: f"deploy  {', '.join(f.get('actions', []))}: {_deployed(f)}",
     "replan": lambda f: f"re-plan: {' '.join(f.get('actions', []))}",
     "plan": lambda f: f"plan    {' '.join(f.get('actions', []))}",
-    "scenario_event": lambda f: f"event   {f['label']}",
+    "scenario_event": lambda f: f"event   {f['label']}" + (f": {f['kind']} {f['fact']}" if "fact" in f else ""),
     "task_end": lambda f: f"task    {f['outcome']}: {f.get('reason', '')}",
     "external-change": lambda f: f"EXTERNAL {f['method']} {'applied' if f['applied'] else 'refused'}"
                                  f"{': ' + f['reason'] if f.get('reason') else ''}",
@@ -78,6 +102,20 @@ class FabricChoice(click.Choice):
     @choices.setter
     def choices(self, _ignored) -> None:
         pass
+
+
+def with_costs(execution, costs_file: str):
+    """The execution with the cost facts of a costs file over the announced costs; a fact naming an
+    instance no device announces is a warning."""
+    import dataclasses
+
+    from ..lang.costs import unknown_instances
+    from ..lang.files import load_costs
+
+    facts, warnings = load_costs(costs_file)
+    for w in warnings + unknown_instances(facts, execution.instances()):
+        click.echo(f"peisplan: warning: {w}", err=True)
+    return dataclasses.replace(execution, costs=tuple(facts))
 
 
 def _runner(fabric: str, spawn: bool, connect, listen, allow_external: bool = False, zenoh_config=None):
@@ -134,15 +172,33 @@ def _runner(fabric: str, spawn: bool, connect, listen, allow_external: bool = Fa
 @click.option("--zenoh-config", type=click.Path(dir_okay=False), metavar="FILE",
               help="With --fabric zenoh: a Zenoh configuration file (JSON5) for every process of the run: TLS, "
                    "access control (docs/zenoh.md).")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True),
+              help="Seconds each planning call (plan, re-plan, re-configuration) may take (default 60).")
+@click.option("--max-nodes", type=click.IntRange(min=1),
+              help="Search nodes each planning call may generate (default 1000000).")
+@click.option("--costs", "costs_file", type=click.Path(), metavar="FILE",
+              help="Costs file (`peisplan costs learn`): its (cost DEVICE ID V) facts override the announced costs.")
+@click.option("--learn", "learn_file", type=click.Path(), metavar="FILE",
+              help="After the run, add its statistics to the costs file FILE (created if missing).")
 def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen, allow_external,
-                    zenoh_config):
-    """Execute a scenario in the simulated PEIS-Home: acquire, plan, deploy, monitor, re-configure, re-plan."""
+                    zenoh_config, timeout, max_nodes, costs_file, learn_file):
+    """Execute a scenario in its world (the simulated PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor,
+    re-configure, re-plan."""
+    import dataclasses
+
     from ..trace.errors import TraceError
+    from .planning import PlanningLimits
     from .run import default_trace_path
     from .scenario import load_execution
 
     run = _runner(fabric, spawn, connect, listen, allow_external, zenoh_config)
     execution = load_execution(scenario)
+    defaults = PlanningLimits()
+    execution = dataclasses.replace(execution, planning=PlanningLimits(
+        timeout=defaults.timeout if timeout is None else timeout,
+        max_nodes=defaults.max_nodes if max_nodes is None else max_nodes))
+    if costs_file:
+        execution = with_costs(execution, costs_file)
     trace = trace_path or default_trace_path(execution.name)
     progress = Progress()
     try:
@@ -158,5 +214,11 @@ def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spa
     if as_json:
         keys = ("outcome", "reason", "makespan", "actions", "reconfigurations", "replans", "trace", "run_id")
         click.echo(json.dumps({k: result[k] for k in keys if k in result}, indent=2))
+    if learn_file:
+        from ..learn.cli import learn_file as learn_into
+
+        learning = learn_into([trace], learn_file, update=True)
+        click.echo(f"peisplan: learned costs of {len(learning.learned)} instance(s) from {learning.traces} "
+                   f"trace(s); updated {learn_file}", err=True)
     if result["outcome"] != "success":
         raise UnsolvableError(f"execution failed: {result['reason']}")

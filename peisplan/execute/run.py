@@ -12,8 +12,9 @@ import functools
 import os
 import time
 
-from .. import fabrics
+from .. import fabrics, worlds
 from ..fabrics.base import FabricSpec
+from ..lang.model import DEFAULT_FAILURE_COST
 from ..trace import TraceWriter
 from .events import check_fabric
 from .implementations import check_domain_implemented
@@ -35,7 +36,7 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
     :class:`Session` on that fabric unless given: a distributed run gives its own); ``trace_metadata``:
     more entries of the trace's metadata (a distributed run's id)."""
     spec = fabric if isinstance(fabric, FabricSpec) else fabrics.get(fabric)
-    check_domain_implemented(execution.scenario.domain)
+    check_domain_implemented(execution.scenario.domain, execution)
     check_fabric(execution, spec)
     if open_session is None:
         open_session = functools.partial(Session, fabric=spec)
@@ -48,6 +49,10 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
                     "scenario": execution.name}
         if spec.name != fabrics.DEFAULT:
             metadata["fabric"] = spec.name
+        if execution.world_kind != worlds.DEFAULT:
+            metadata["world"] = execution.world_kind
+        if execution.scenario.domain.failure_cost != DEFAULT_FAILURE_COST:   # (costs :failure W), for costs learn
+            metadata["failure_weight"] = execution.scenario.domain.failure_cost
         metadata.update(trace_metadata or {})
         # zstd: a run writes a complete scene snapshot every simulated second (docs/traces.md)
         writer = TraceWriter(trace, scenario=execution.name, metadata=metadata, compression="zstd")

@@ -8,16 +8,14 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, TypeAlias
+from typing import TypeAlias
 
 from ..errors import InputError, Pos
+from .formulas import BindingGroup as BindingGroup  # re-exported: operators hold them
+from .formulas import Precondition
+from .terms import FALSE_VALUES as FALSE_VALUES
+from .terms import TRUE as TRUE
 from .terms import Compound, Goal, Key, Term, Var, atoms, is_ground, term_str
-
-if TYPE_CHECKING:
-    from .formulas import Formula, Lit, Precondition
-
-TRUE = "t"
-FALSE_VALUES = ("f", "nil")
 
 Effect: TypeAlias = tuple[Key, Term]
 """An effect: the state variable and the value it gets (``"f"`` for a negated one)."""
@@ -30,16 +28,6 @@ Label: TypeAlias = Var | str
 
 Number: TypeAlias = int | float
 """A cost, a duration or a resource count."""
-
-
-@dataclass(frozen=True)
-class BindingGroup:
-    """``((?v …) GEN [TEST])``: GEN binds the listed variables, TEST filters."""
-
-    variables: tuple[Var, ...]
-    gen: Lit
-    test: Formula | None
-    pos: Pos | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,16 +90,25 @@ class ActionOp:
         return (self.name, *self.params)
 
 
+DEFAULT_FAILURE_COST: Number = 10
+"""The cost of one failure of an instance (a re-configuration) unless ``(costs :failure W)`` says
+otherwise: as much as one more device in a configuration (Equation 3.2's default robot weight)."""
+
+
 @dataclass
 class Domain:
-    """Functionalities, methods and actions by name, plus the cost weights of Equation 3.2."""
+    """Functionalities, methods and actions by name, plus the cost weights of Equation 3.2 and the
+    weight of a failure in learned costs (``failure_cost``, read by ``peisplan costs learn``)."""
 
     functionalities: dict[str, FunctionalityOp] = field(default_factory=dict)
     methods: dict[str, list[Method]] = field(default_factory=dict)    # alternatives in file order
     actions: dict[str, list[ActionOp]] = field(default_factory=dict)
     robot_cost: Number = 10
     channel_cost: Number = 1
+    failure_cost: Number = DEFAULT_FAILURE_COST
     sources: tuple[str, ...] = ()
+    #: action name -> (execute goals, where): the ``(execute ACTION (GOAL args…))`` forms (LANGUAGE.md §16)
+    ties: dict[str, tuple[tuple[Goal, ...], Pos | None]] = field(default_factory=dict)
 
     def kind_of(self, name: str) -> str | None:
         if name in self.functionalities:
