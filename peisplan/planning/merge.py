@@ -23,16 +23,29 @@ starts from Algorithm 6.1's result and only drops parts, so it never costs more.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Collection, Hashable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
+from typing import Protocol, TypeAlias, TypeVar
 
-from ..lang.formulas import Eq, Exists, Forall, Lit, holds, term_formula, terms_of, walk
-from ..lang.model import FALSE_VALUES, effect_str
-from ..lang.terms import term_str
-from .configuration import Channel, Configuration, Instance, configuration_cost
+from ..lang.formulas import Eq, Exists, Forall, Lit, StateView, holds, term_formula, terms_of, walk
+from ..lang.model import FALSE_VALUES, Effect, Number, Port, State, effect_str
+from ..lang.terms import Compound, Key, Term, term_str
+from .configuration import Channel, Configuration, Instance, InstanceId, Signature, configuration_cost
 from .configuration import relabel_instance as _relabel
 
 DEFAULT_SHARING_BUDGET = 256          # producer substitutions scored per merge
+
+ActionKey: TypeAlias = str
+"""An action of the plan, by its key (:attr:`peisplan.planning.parallel.PlanAction.key`)."""
+
+Marks: TypeAlias = frozenset[ActionKey]
+"""The actions a part of a merged configuration belongs to."""
+
+Score: TypeAlias = tuple[Number, Number]
+"""(missing resource units, cost): what producer sharing minimises, in that order."""
+
+_T = TypeVar("_T", bound=Hashable)
 
 
 @dataclass(frozen=True)
@@ -45,62 +58,70 @@ class MergeFailure:
         return False
 
 
+class Merger(Protocol):
+    """MERGE-CONFIGURATIONS as the combination step calls it (:func:`merge`, or another one under verification)."""
+
+    def __call__(self, c1: Merged, c2: Merged, state: State, *,
+                 share_producers: bool = ...) -> Merged | MergeFailure: ...
+
+
 @dataclass(frozen=True)
 class Merged:
     """A configuration whose parts carry the actions they belong to (Section 6.2)."""
 
-    functionalities: tuple = ()       # Instance, labelled f1..fn
-    own: tuple = ()                   # frozenset of action keys, one per functionality
-    channels: tuple = ()              # Channel
-    action_preconditions: tuple = ()  # (formula term, frozenset of action keys)
-    action_postconditions: tuple = () # ((key, value), frozenset of action keys)
-    actions: tuple = ()               # action keys, in the order they joined
-    robot_cost: float | int = 10
-    channel_cost: float | int = 1
+    functionalities: tuple[Instance, ...] = ()    # labelled f1..fn
+    own: tuple[Marks, ...] = ()                   # one per functionality
+    channels: tuple[Channel, ...] = ()
+    action_preconditions: tuple[tuple[Term, Marks], ...] = ()    # (formula term, actions)
+    action_postconditions: tuple[tuple[Effect, Marks], ...] = ()  # ((key, value), actions)
+    actions: tuple[ActionKey, ...] = ()           # in the order they joined
+    robot_cost: Number = 10
+    channel_cost: Number = 1
 
     @property
     def is_nil(self) -> bool:
         return not self.actions
 
     @cached_property
-    def marks(self) -> tuple:
+    def marks(self) -> tuple[Marks, ...]:
         """Own marks closed upstream: a producer belongs to every action its consumers belong to."""
         return _close_marks(self.functionalities, self.own, self.channels)
 
-    def marks_of(self, label: str) -> frozenset:
+    def marks_of(self, label: str) -> Marks:
         return self.marks[self._index[label]]
 
     @cached_property
-    def _index(self) -> dict:
+    def _index(self) -> dict[str, int]:
         return {f.label: i for i, f in enumerate(self.functionalities)}
 
     @property
-    def cost(self):
+    def cost(self) -> Number:
         return configuration_cost(self.functionalities, self.channels, self.robot_cost, self.channel_cost)
 
     @property
-    def preconditions(self) -> list:
+    def preconditions(self) -> list[tuple[Term, Marks]]:
         """``(term, actions)``: the action preconditions, then those of the functionalities."""
         return _collect(self.action_preconditions,
                         ((p, m) for f, m in zip(self.functionalities, self.marks) for p in f.preconditions))
 
     @property
-    def postconditions(self) -> list:
+    def postconditions(self) -> list[tuple[Effect, Marks]]:
         """``((key, value), actions)``: the action results, then the functionalities' postconditions."""
         return _collect(self.action_postconditions,
                         ((p, m) for f, m in zip(self.functionalities, self.own) for p in f.postconditions))
 
     @property
-    def resources(self) -> list:
+    def resources(self) -> list[tuple[Compound, int, Marks]]:
         """``(resource, units, actions)`` in first-use order."""
-        units, marks = {}, {}
+        units: dict[Compound, int] = {}
+        marks: dict[Compound, Marks] = {}
         for f, m in zip(self.functionalities, self.marks):
             for r in f.resources:
                 units[r] = units.get(r, 0) + 1
                 marks[r] = marks.get(r, frozenset()) | m
         return [(r, n, marks[r]) for r, n in units.items()]
 
-    def effects(self, key) -> tuple:
+    def effects(self, key: ActionKey) -> tuple[Effect, ...]:
         """What finishing ``key`` changes: its results and its own functionalities' postconditions."""
         out = [e for e, m in self.action_postconditions if key in m]
         for f, m in zip(self.functionalities, self.own):
@@ -108,7 +129,7 @@ class Merged:
                 out.extend(e for e in f.postconditions if e not in out)
         return tuple(dict.fromkeys(out))
 
-    def terminating(self, key=None) -> list:
+    def terminating(self, key: ActionKey | None = None) -> list[Instance]:
         """Terminating functionalities (of one action, if ``key`` is given)."""
         return [f for f, m in zip(self.functionalities, self.marks) if f.terminating and (key is None or key in m)]
 
@@ -119,7 +140,7 @@ class Merged:
                              extra_preconditions=tuple(p for p, _ in self.action_preconditions),
                              extra_postconditions=tuple(e for e, _ in self.action_postconditions))
 
-    def signature(self) -> tuple:
+    def signature(self) -> Signature:
         """Identity up to labels and marks."""
         return self.as_configuration().signature()
 
@@ -127,8 +148,8 @@ class Merged:
 NIL = Merged()
 
 
-def _collect(first, rest) -> list:
-    out: dict = {}
+def _collect(first: Iterable[tuple[_T, Marks]], rest: Iterable[tuple[_T, Marks]]) -> list[tuple[_T, Marks]]:
+    out: dict[_T, Marks] = {}
     for item, m in first:
         out[item] = out.get(item, frozenset()) | m
     for item, m in rest:
@@ -136,7 +157,8 @@ def _collect(first, rest) -> list:
     return list(out.items())
 
 
-def _close_marks(functionalities, own, channels) -> tuple:
+def _close_marks(functionalities: Iterable[Instance], own: Iterable[Marks],
+                 channels: Iterable[Channel]) -> tuple[Marks, ...]:
     index = {f.label: i for i, f in enumerate(functionalities)}
     marks = list(own)
     changed = True
@@ -153,7 +175,8 @@ def _close_marks(functionalities, own, channels) -> tuple:
 # --------------------------------------------------------------------------- marking
 
 
-def mark(config: Configuration, key, *, preconditions=(), results=()) -> Merged:
+def mark(config: Configuration, key: ActionKey, *, preconditions: Iterable[Term] = (),
+         results: Iterable[Effect] = ()) -> Merged:
     """Algorithm 6.1's input: ``config`` with every part marked as belonging to action ``key``.
 
     ``preconditions`` (formula terms) and ``results`` (effects) are the action's
@@ -167,36 +190,38 @@ def mark(config: Configuration, key, *, preconditions=(), results=()) -> Merged:
                   config.robot_cost, config.channel_cost)
 
 
-def _build(functionalities, own, channels, pre, post, actions, robot_cost, channel_cost) -> Merged:
+def _build(functionalities: Sequence[Instance], own: Iterable[Marks], channels: Iterable[Channel],
+           pre: Iterable[tuple[Term, Marks]], post: Iterable[tuple[Effect, Marks]], actions: Iterable[ActionKey],
+           robot_cost: Number, channel_cost: Number) -> Merged:
     """A Merged with labels f1..fn in member order and channels in the planner's order."""
     relabel = {f.label: f"f{i + 1}" for i, f in enumerate(functionalities)}
     instances = tuple(_relabel(f, relabel[f.label]) for f in functionalities)
-    chans = {Channel(relabel[c.source], relabel[c.target], c.port) for c in channels}
-    chans = tuple(sorted(chans, key=lambda c: (int(c.source[1:]), int(c.target[1:]), _port_text(c.port))))
+    relabelled = {Channel(relabel[c.source], relabel[c.target], c.port) for c in channels}
+    chans = tuple(sorted(relabelled, key=lambda c: (int(c.source[1:]), int(c.target[1:]), _port_text(c.port))))
     return Merged(functionalities=instances, own=tuple(own), channels=chans, action_preconditions=tuple(pre),
                   action_postconditions=tuple(post), actions=tuple(actions), robot_cost=robot_cost,
                   channel_cost=channel_cost)
 
 
 @lru_cache(maxsize=8192)
-def _port_text(port) -> str:
+def _port_text(port: Port) -> str:
     return term_str(port)
 
 
-def _keys_text(keys) -> str:
+def _keys_text(keys: Iterable[ActionKey]) -> str:
     return ", ".join(sorted(term_str(k) if not isinstance(k, str) else k for k in keys))
 
 
 # --------------------------------------------------------------------------- merge (Algorithm 6.1)
 
 
-def _norm(value):
+def _norm(value: Term) -> Term:
     return "f" if value in FALSE_VALUES else value
 
 
-def postcondition_conflict(first, second) -> str | None:
+def postcondition_conflict(first: Iterable[tuple[Effect, Marks]], second: Iterable[tuple[Effect, Marks]]) -> str | None:
     """COMPATIBLE-POSTCONDITIONS: a reason if the two ``((key, value), actions)`` lists set a variable differently."""
-    seen = {}
+    seen: dict[Key, tuple[Term, Marks]] = {}
     for (key, value), m in first:
         seen.setdefault(key, (value, m))
     for (key, value), m in second:
@@ -207,7 +232,7 @@ def postcondition_conflict(first, second) -> str | None:
     return None
 
 
-def merge(c1: Merged, c2: Merged, state, *, share_producers: bool = True,
+def merge(c1: Merged, c2: Merged, state: State, *, share_producers: bool = True,
           budget: int = DEFAULT_SHARING_BUDGET) -> Merged | MergeFailure:
     """MERGE-CONFIGURATIONS(c1, c2, s): one admissible configuration running both, or why not.
 
@@ -232,7 +257,9 @@ def merge(c1: Merged, c2: Merged, state, *, share_producers: bool = True,
     root = remove_redundancies(union)
     best = share_producers_search(root, state, budget=budget, involving=frozenset(c2.actions))
     if best is None:
-        return MergeFailure(resource_shortage(root, state) + " (no producer sharing frees enough)")
+        shortage = resource_shortage(root, state)
+        assert shortage is not None, "only a resource shortage leaves no candidate"  # root scores 0 otherwise
+        return MergeFailure(shortage + " (no producer sharing frees enough)")
     return best
 
 
@@ -240,7 +267,7 @@ def _union(c1: Merged, c2: Merged) -> Merged | MergeFailure:
     """Lines 8-31 of Algorithm 6.1 without the resource test: c2 added to c1, identical instances shared."""
     funcs, own = list(c1.functionalities), list(c1.own)
     by_name = {f.name: i for i, f in enumerate(funcs)}
-    rename = {}
+    rename: dict[str, str] = {}
     n = len(funcs)
     for f, m in zip(c2.functionalities, c2.own):
         i = by_name.get(f.name)
@@ -266,9 +293,9 @@ def _union(c1: Merged, c2: Merged) -> Merged | MergeFailure:
     return _build(funcs, own, channels, pre, post, actions, c1.robot_cost, c1.channel_cost)
 
 
-def resource_shortage(m: Merged, state) -> str | None:
+def resource_shortage(m: Merged, state: State) -> str | None:
     """Why ``m`` is not resource admissible in ``state`` (Equation 3.5), or None."""
-    units_of: dict = {}
+    units_of: dict[Compound, int] = {}
     for f in m.functionalities:
         for r in f.resources:
             units_of[r] = units_of.get(r, 0) + 1
@@ -289,18 +316,19 @@ def _removable(f: Instance) -> bool:
     return not f.terminating and not f.postconditions
 
 
-def _dropped(functionalities, channels, lost_output: set) -> tuple:
+def _dropped(functionalities: Iterable[Instance], channels: Iterable[Channel],
+             lost_output: set[str]) -> tuple[set[str], set[Channel]]:
     """Steps 3-4 of REMOVE-REDUNDANCIES on labels: (labels dropped, channels left).
 
     What lost an output channel, feeds nothing now and is removable goes, with
     its input channels; that repeats upstream.
     """
     by = {f.label: f for f in functionalities}
-    channels = set(channels)
-    outs: dict = {}
-    for c in channels:
+    left = set(channels)
+    outs: dict[str, int] = {}
+    for c in left:
         outs[c.source] = outs.get(c.source, 0) + 1
-    gone: set = set()
+    gone: set[str] = set()
     pending = deque(sorted(lost_output, key=lambda lb: int(lb[1:])))
     while pending:
         label = pending.popleft()
@@ -308,18 +336,19 @@ def _dropped(functionalities, channels, lost_output: set) -> tuple:
         if f is None or label in gone or not _removable(f) or outs.get(label, 0):
             continue
         gone.add(label)
-        inputs = [c for c in channels if c.target == label]
-        channels.difference_update(inputs)
+        inputs = [c for c in left if c.target == label]
+        left.difference_update(inputs)
         for c in inputs:
             outs[c.source] -= 1
         pending.extend(sorted({c.source for c in inputs}, key=lambda lb: int(lb[1:])))
-    return gone, channels
+    return gone, left
 
 
-def _drop(functionalities, own, channels, lost_output: set):
-    gone, channels = _dropped(functionalities, channels, lost_output)
+def _drop(functionalities: Iterable[Instance], own: Iterable[Marks], channels: Iterable[Channel],
+          lost_output: set[str]) -> tuple[list[Instance], list[Marks], set[Channel]]:
+    gone, left = _dropped(functionalities, channels, lost_output)
     kept = [(f, o) for f, o in zip(functionalities, own) if f.label not in gone]
-    return [f for f, _ in kept], [o for _, o in kept], channels
+    return [f for f, _ in kept], [o for _, o in kept], left
 
 
 def remove_redundancies(m: Merged) -> Merged:
@@ -328,10 +357,10 @@ def remove_redundancies(m: Merged) -> Merged:
     Step 2 (marking upstream producers with the consumer's actions) is the
     upstream closure :attr:`Merged.marks` always applies.
     """
-    by_input: dict = {}
+    by_input: dict[tuple[str, Port], list[Channel]] = {}
     for c in m.channels:
         by_input.setdefault((c.target, c.port), []).append(c)
-    channels, lost = set(m.channels), set()
+    channels, lost = set(m.channels), set[str]()
     for group in by_input.values():
         if len(group) > 1:
             group.sort(key=lambda c: int(c.source[1:]))
@@ -348,11 +377,11 @@ def remove_redundancies(m: Merged) -> Merged:
 # --------------------------------------------------------------------------- producer sharing
 
 
-def _upstream(channels, label) -> set:
-    feeds: dict = {}
+def _upstream(channels: Iterable[Channel], label: str) -> set[str]:
+    feeds: dict[str, set[str]] = {}
     for c in channels:
         feeds.setdefault(c.target, set()).add(c.source)
-    seen, stack = set(), [label]
+    seen, stack = set[str](), [label]
     while stack:
         for s in feeds.get(stack.pop(), ()):
             if s not in seen:
@@ -361,7 +390,7 @@ def _upstream(channels, label) -> set:
     return seen
 
 
-def producer_substitutions(m: Merged, involving=None):
+def producer_substitutions(m: Merged, involving: Marks | None = None) -> Iterator[tuple[str, str]]:
     """Pairs (p, q): every channel out of p carries a port q also produces, so q can serve p's consumers.
 
     p must be removable (not terminating, no postconditions); q must not depend on
@@ -370,10 +399,10 @@ def producer_substitutions(m: Merged, involving=None):
     """
     if involving is not None:
         involved = {f.label for f, o in zip(m.functionalities, m.own) if o & involving}
-    outs: dict = {}
+    outs: dict[str, list[Channel]] = {}
     for c in m.channels:
         outs.setdefault(c.source, []).append(c)
-    upstream: dict = {}
+    upstream: dict[str, set[str]] = {}
     for p in m.functionalities:
         out = outs.get(p.label)
         if not out or not _removable(p):
@@ -391,7 +420,7 @@ def producer_substitutions(m: Merged, involving=None):
                 yield p.label, q.label
 
 
-def _substituted(m: Merged, p: str, q: str) -> tuple:
+def _substituted(m: Merged, p: str, q: str) -> tuple[set[str], set[Channel]]:
     """(labels dropped, channels left) when q takes over p's consumers."""
     channels = {Channel(q, c.target, c.port) if c.source == p else c for c in m.channels}
     return _dropped(m.functionalities, channels, {p})
@@ -405,9 +434,10 @@ def substitute_producer(m: Merged, p: str, q: str) -> Merged:
                   m.action_postconditions, m.actions, m.robot_cost, m.channel_cost)
 
 
-def _score(functionalities, channels, state, robot_cost, channel_cost) -> tuple:
+def _score(functionalities: Collection[Instance], channels: Collection[Channel], state: State,
+           robot_cost: Number, channel_cost: Number) -> Score:
     """(missing resource units, cost): what the search minimises, in that order."""
-    units: dict = {}
+    units: dict[Compound, int] = {}
     for f in functionalities:
         for r in f.resources:
             units[r] = units.get(r, 0) + 1
@@ -415,8 +445,8 @@ def _score(functionalities, channels, state, robot_cost, channel_cost) -> tuple:
     return excess, configuration_cost(functionalities, channels, robot_cost, channel_cost)
 
 
-def share_producers_search(root: Merged, state, *, budget: int = DEFAULT_SHARING_BUDGET,
-                           involving=None) -> Merged | None:
+def share_producers_search(root: Merged, state: State, *, budget: int = DEFAULT_SHARING_BUDGET,
+                           involving: Marks | None = None) -> Merged | None:
     """The cheapest resource-admissible configuration found from ``root`` by producer substitutions.
 
     A greedy descent: every substitution is scored (missing resource units, then
@@ -434,7 +464,7 @@ def share_producers_search(root: Merged, state, *, budget: int = DEFAULT_SHARING
     best = root if score[0] == 0 else None
     scored = 0
     while scored < budget:
-        choice = None
+        choice: tuple[Score, str, str] | None = None
         for p, q in producer_substitutions(current, involving):
             if scored >= budget:
                 break
@@ -455,24 +485,24 @@ def share_producers_search(root: Merged, state, *, budget: int = DEFAULT_SHARING
 # --------------------------------------------------------------------------- reduce (Section 6.3)
 
 
-def reduce(m: Merged, keys) -> Merged:
+def reduce(m: Merged, keys: Iterable[ActionKey]) -> Merged:
     """Remove everything that belongs only to the finished or failed actions ``keys``."""
-    keys = frozenset(keys)
-    if not keys & set(m.actions):
+    gone = frozenset(keys)
+    if not gone & set(m.actions):
         return m
-    own = [o - keys for o in m.own]
+    own = [o - gone for o in m.own]
     marks = _close_marks(m.functionalities, own, m.channels)
     kept = {f.label for f, mk in zip(m.functionalities, marks) if mk}
     funcs = [f for f in m.functionalities if f.label in kept]
     own = [o for f, o in zip(m.functionalities, own) if f.label in kept]
     channels = [c for c in m.channels if c.source in kept and c.target in kept]
-    pre = tuple((p, mk - keys) for p, mk in m.action_preconditions if mk - keys)
-    post = tuple((e, mk - keys) for e, mk in m.action_postconditions if mk - keys)
-    actions = tuple(a for a in m.actions if a not in keys)
+    pre = tuple((p, mk - gone) for p, mk in m.action_preconditions if mk - gone)
+    post = tuple((e, mk - gone) for e, mk in m.action_postconditions if mk - gone)
+    actions = tuple(a for a in m.actions if a not in gone)
     return _build(funcs, own, channels, pre, post, actions, m.robot_cost, m.channel_cost)
 
 
-def dependent_actions(m: Merged, name) -> frozenset:
+def dependent_actions(m: Merged, name: InstanceId) -> Marks:
     """The actions that must be reconfigured when the functionality ``name`` (a ground Id) fails."""
     for f, mk in zip(m.functionalities, m.marks):
         if f.name == name:
@@ -484,29 +514,29 @@ def dependent_actions(m: Merged, name) -> frozenset:
 
 
 @lru_cache(maxsize=4096)
-def keys_read(term) -> frozenset | None:
+def keys_read(term: Term) -> frozenset[Key] | None:
     """The state variables a ground precondition term reads; None if it quantifies (reads any)."""
-    acc: set = set()
+    acc: set[Key] = set()
     for node, _ in walk(term_formula(term)):
         kind = type(node)
         if kind is Exists or kind is Forall:
             return None
-        if kind is Lit:
+        if isinstance(node, Lit):
             acc.add(node.key)
         elif kind is Eq:
             acc.update(x for x in terms_of(node) if isinstance(x, tuple))
     return frozenset(acc)
 
 
-def term_holds(term, state) -> bool:
+def term_holds(term: Term, state: StateView) -> bool:
     """Whether a ground precondition term (as configurations store them) holds in ``state``."""
     return holds(term_formula(term), {}, state)
 
 
-def admissibility_reason(m: Merged, state) -> str | None:
+def admissibility_reason(m: Merged, state: State) -> str | None:
     """Why ``m`` is not admissible in ``state`` (LANGUAGE.md Section 10), or None if it is."""
     by = {f.label: f for f in m.functionalities}
-    fed = set()
+    fed: set[tuple[str, Port]] = set()
     for c in m.channels:
         src, dst = by.get(c.source), by.get(c.target)
         if src is None or dst is None:
@@ -530,12 +560,12 @@ def admissibility_reason(m: Merged, state) -> str | None:
     return resource_shortage(m, state)
 
 
-def kept_parts(m: Merged) -> dict:
+def kept_parts(m: Merged) -> dict[InstanceId, tuple[Number, int]]:
     """Name -> (cost, distinct inputs) of the functionalities no merge or sharing ever drops."""
     return {f.name: (f.cost, len(set(f.inputs))) for f in m.functionalities if not _removable(f)}
 
 
-def cost_lower_bound(m: Merged):
+def cost_lower_bound(m: Merged) -> Number:
     """A bound no merge with further configurations goes below: what merging never removes.
 
     Terminating and world-changing functionalities are never dropped (nor their
