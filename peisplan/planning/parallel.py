@@ -26,14 +26,21 @@ per action and stops after a budget of merges.
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TypeAlias
 
-from ..lang.formulas import formula_term, holds, term_formula
-from ..lang.terms import term_str
+from ..lang.formulas import Formula, StateView, formula_term, holds, term_formula
+from ..lang.model import Effect, Number, State
+from ..lang.terms import Goal, Key, Term, term_str
+from .budget import Budget
+from .configuration import Configuration, InstanceId
 from .merge import (
     NIL,
+    ActionKey,
     Merged,
     MergeFailure,
+    Merger,
     admissibility_reason,
     cost_lower_bound,
     kept_parts,
@@ -43,28 +50,35 @@ from .merge import (
     postcondition_conflict,
     term_holds,
 )
+from .results import Step
 
 DEFAULT_MAX_ALTERNATIVES = 3     # configurations per action considered when combining
 DEFAULT_COMBINATION_BUDGET = 500   # merges per combination step
+
+EffectsByKey: TypeAlias = Mapping[ActionKey, tuple[Effect, ...]]
+"""The effects an action is taken to have, by key, where they differ from :attr:`PlanAction.effects`."""
+
+Alternatives: TypeAlias = tuple["PlanAction", Sequence[Merged]]
+"""A parallel action and its alternative (marked) configurations."""
 
 
 @dataclass(frozen=True)
 class PlanAction:
     """One step of a configuration plan as plain data: a ground action and its configurations."""
 
-    key: str                    # unique within the plan (the term text; "#2" on repeats)
-    term: tuple                 # ground action term
-    preconditions: tuple = ()   # ground formulas (tagged tuples, see peisplan.lang.formulas)
-    results: tuple = ()         # ground (key, value) effects
-    configurations: tuple = ()  # Configuration alternatives, the plan's choice first
+    key: ActionKey              # unique within the plan (the term text; "#2" on repeats)
+    term: Goal                  # ground action term
+    preconditions: tuple[Formula, ...] = ()   # ground formulas (see peisplan.lang.formulas)
+    results: tuple[Effect, ...] = ()          # ground (key, value) effects
+    configurations: tuple[Configuration, ...] = ()  # alternatives, the plan's choice first
     duration: float = 1.0       # estimate, seconds
 
     @property
-    def precondition_terms(self) -> tuple:
+    def precondition_terms(self) -> tuple[Term, ...]:
         return tuple(formula_term(f) for f in self.preconditions)
 
     @property
-    def effects(self) -> tuple:
+    def effects(self) -> tuple[Effect, ...]:
         """Results plus the postconditions of the plan's configuration (Section 5.4.3)."""
         out = list(self.results)
         if self.configurations:
@@ -73,7 +87,7 @@ class PlanAction:
         return tuple(out)
 
 
-def actions_from_steps(steps) -> list:
+def actions_from_steps(steps: Iterable[Step]) -> list[PlanAction]:
     """Adapter: the steps of a :class:`peisplan.planning.config_plans.TaskResult` as PlanActions.
 
     Each step's chosen configuration comes first, then its alternatives (cost
@@ -91,9 +105,9 @@ def actions_from_steps(steps) -> list:
     return unique_keys(out)
 
 
-def unique_keys(actions) -> list:
+def unique_keys(actions: Iterable[PlanAction]) -> list[PlanAction]:
     """The same actions, a repeated term getting the key ``"TERM #k"`` for its k-th occurrence."""
-    seen: dict = {}
+    seen: dict[ActionKey, int] = {}
     out = []
     for a in actions:
         n = seen.get(a.key, 0) + 1
@@ -103,20 +117,21 @@ def unique_keys(actions) -> list:
     return out
 
 
-def preconds_hold(action: PlanAction, state) -> bool:
+def preconds_hold(action: PlanAction, state: StateView) -> bool:
     """PRECONDS-HOLD(Pr_a, s)."""
     return all(holds(f, {}, state) for f in action.preconditions)
 
 
-def _effects_of(effects):
-    effects = effects or {}
-    return lambda a: effects.get(a.key, a.effects)
+def _effects_of(effects: EffectsByKey | None) -> Callable[[PlanAction], tuple[Effect, ...]]:
+    known: EffectsByKey = effects or {}
+    return lambda a: known.get(a.key, a.effects)
 
 
 # --------------------------------------------------------------------------- Algorithm 6.2
 
 
-def prev_preconds_hold(finished, seq, stop: PlanAction, state, *, effects=None) -> bool:
+def prev_preconds_hold(finished: Collection[ActionKey], seq: Iterable[PlanAction], stop: PlanAction, state: State,
+                       *, effects: EffectsByKey | None = None) -> bool:
     """PREV-PRECONDS-HOLD: the unfinished actions before ``stop`` still run, in order, from ``state``.
 
     Finished actions are skipped entirely: their effects are already in the state
@@ -134,7 +149,9 @@ def prev_preconds_hold(finished, seq, stop: PlanAction, state, *, effects=None) 
     return True
 
 
-def keeps_plan_valid(new, seq, started, started_state, *, effects=None, task=None) -> str | None:
+def keeps_plan_valid(new: Iterable[PlanAction], seq: Sequence[PlanAction], started: Collection[ActionKey],
+                     started_state: State, *, effects: EffectsByKey | None = None,
+                     task: Formula | None = None) -> str | None:
     """Why starting ``new`` now would break the plan, or None.
 
     ``started_state`` is the state after every started action in start order (the
@@ -166,7 +183,7 @@ def keeps_plan_valid(new, seq, started, started_state, *, effects=None, task=Non
     return None
 
 
-def _still_admissible(config, state, dynamic) -> bool:
+def _still_admissible(config: Configuration, state: StateView, dynamic: set[Key]) -> bool:
     """A stored configuration's preconditions on variables the plan writes still hold (the rest are
     as they were when it was planned; its resources are only contended while others run)."""
     for term in config.preconditions:
@@ -176,8 +193,10 @@ def _still_admissible(config, state, dynamic) -> bool:
     return True
 
 
-def find_parallel_actions(current, finished, seq, state, *, effects=None, started=None, started_state=None,
-                          task=None) -> list:
+def find_parallel_actions(current: Iterable[PlanAction], finished: Iterable[ActionKey], seq: Sequence[PlanAction],
+                          state: State, *, effects: EffectsByKey | None = None,
+                          started: Collection[ActionKey] | None = None, started_state: State | None = None,
+                          task: Formula | None = None) -> list[PlanAction]:
     """FIND-PARALLEL-ACTIONS(A_current, A_finished, A_seq, s0): ``current`` and the actions that may join it.
 
     Without ``started_state`` this is Algorithm 6.2. With it (and ``started``,
@@ -185,17 +204,17 @@ def find_parallel_actions(current, finished, seq, state, *, effects=None, starte
     :func:`keeps_plan_valid` accepts it together with the candidates before it.
     """
     eff = _effects_of(effects)
-    finished = set(finished)
+    done = set(finished)
     par = list(current)
     keys = {a.key for a in par}
     po = [(e, frozenset([a.key])) for a in par for e in eff(a)]
     for a in seq:
-        if a.key in finished or a.key in keys:
+        if a.key in done or a.key in keys:
             continue
         mine = [(e, frozenset([a.key])) for e in eff(a)]
         if not preconds_hold(a, state):
             continue
-        if not prev_preconds_hold(finished, seq, a, state.updated(eff(a)), effects=effects):
+        if not prev_preconds_hold(done, seq, a, state.updated(eff(a)), effects=effects):
             continue
         if postcondition_conflict(po, mine):
             continue
@@ -212,10 +231,12 @@ def find_parallel_actions(current, finished, seq, state, *, effects=None, starte
 # --------------------------------------------------------------------------- Algorithm 6.3
 
 
-def associated_configurations(action: PlanAction, state, *, limit=None) -> tuple:
+def associated_configurations(action: PlanAction, state: State, *,
+                              limit: int | None = None) -> tuple[list[Merged], str | None]:
     """GET-ASSOCIATED-CONFIGURATIONS: (the action's configurations admissible in ``state``, marked;
     the reason the first inadmissible one fails, if any)."""
-    out, reason = [], None
+    out: list[Merged] = []
+    reason: str | None = None
     for c in action.configurations:
         m = mark(c, action.key, preconditions=action.precondition_terms, results=action.results)
         why = admissibility_reason(m, state)
@@ -228,7 +249,8 @@ def associated_configurations(action: PlanAction, state, *, limit=None) -> tuple
     return out, reason
 
 
-def interference(m: Merged, state, cache: dict | None = None, *, new=None) -> str | None:
+def interference(m: Merged, state: State, cache: dict[tuple[ActionKey, tuple[Effect, ...]], State] | None = None, *,
+                 new: ActionKey | None = None) -> str | None:
     """Why one of ``m``'s actions finishing would falsify a precondition another still needs, or None.
 
     Checked for each action's effects alone; for preconditions that are
@@ -243,7 +265,7 @@ def interference(m: Merged, state, cache: dict | None = None, *, new=None) -> st
         if not eff:
             continue
         written = {k for k, _ in eff}
-        after = None
+        after: State | None = None
         for term, keys in pre:
             rest = keys - {key}
             if not rest or (new is not None and key != new and new not in keys):
@@ -261,13 +283,14 @@ def interference(m: Merged, state, cache: dict | None = None, *, new=None) -> st
     return None
 
 
-def combine_actions(base, others, state, *, share_producers=True, merger=merge) -> list:
+def combine_actions(base: Iterable[Merged], others: Iterable[Alternatives], state: State, *,
+                    share_producers: bool = True, merger: Merger = merge) -> list[Merged]:
     """COMBINE-ACTIONS (Algorithm 6.3): every merged configuration of ``base`` with each other
     action's configurations or its nil-configuration, in the algorithm's order (``merger``: the
     MERGE-CONFIGURATIONS to use, :func:`peisplan.planning.merge.merge` unless verifying another one)."""
     combined = list(base)
     for _, alternatives in others:
-        nxt = []
+        nxt: list[Merged] = []
         for x in combined:
             for y in list(alternatives) + [NIL]:
                 r = merger(x, y, state, share_producers=share_producers)
@@ -277,7 +300,7 @@ def combine_actions(base, others, state, *, share_producers=True, merger=merge) 
     return combined
 
 
-def select_merged(candidates):
+def select_merged(candidates: Iterable[Merged]) -> Merged | None:
     """6.4.3: most actions first, then lowest cost; the first of equals."""
     ranked = sorted(candidates, key=lambda m: (-len(m.actions), m.cost))
     return ranked[0] if ranked else None
@@ -288,13 +311,15 @@ class Combination:
     """The selected merged configuration and why the other parallel actions were left out."""
 
     merged: Merged | None
-    deferred: tuple          # (action key, reason), in the order of ``others``
+    deferred: tuple[tuple[ActionKey, str], ...]   # (action key, reason), in the order of ``others``
     merges: int              # MERGE-CONFIGURATIONS calls made
     exhausted: bool          # the budget ran out before the search was complete
 
 
-def best_combination(base, others, state, *, accept=None, share_producers=True, check_interference=True,
-                     budget=DEFAULT_COMBINATION_BUDGET, merger=merge, limits=None) -> Combination:
+def best_combination(base: Sequence[Merged], others: Sequence[Alternatives], state: State, *,
+                     accept: Callable[[Merged], str | None] | None = None, share_producers: bool = True,
+                     check_interference: bool = True, budget: int = DEFAULT_COMBINATION_BUDGET,
+                     merger: Merger = merge, limits: Budget | None = None) -> Combination:
     """The configuration :func:`select_merged` would pick from :func:`combine_actions`, found by
     branch and bound.
 
@@ -305,37 +330,39 @@ def best_combination(base, others, state, *, accept=None, share_producers=True, 
     tried; ``limits``, a planning :class:`~peisplan.planning.budget.Budget`, is
     charged one node per merge (it raises when the run's time or nodes are spent).
     """
-    reasons: dict = {}
-    best = {"m": None, "key": None}
-    stats = {"merges": 0, "exhausted": False}
-    cache: dict = {}
+    reasons: dict[ActionKey, str] = {}
+    best: Merged | None = None
+    best_key: tuple[int, Number] | None = None      # (-actions, cost) of ``best``
+    merges, exhausted = 0, False
+    cache: dict[tuple[ActionKey, tuple[Effect, ...]], State] = {}
     n = len(others)
     floor = _remaining_floor(base, others)
     joinable = [0] * (n + 1)
     for i in range(n - 1, -1, -1):
         joinable[i] = joinable[i + 1] + (1 if others[i][1] else 0)
 
-    def better(m) -> bool:
+    def better(m: Merged) -> bool:
         key = (-len(m.actions), m.cost)
-        return best["key"] is None or key < best["key"]
+        return best_key is None or key < best_key
 
-    def hopeless(m, i) -> bool:
-        if best["key"] is None:
+    def hopeless(m: Merged, i: int) -> bool:
+        if best_key is None:
             return False
         reachable = len(m.actions) + joinable[i]
-        if reachable != -best["key"][0]:
-            return reachable < -best["key"][0]
+        if reachable != -best_key[0]:
+            return reachable < -best_key[0]
         # every remaining action must join to tie on count: their unshared kept parts add up
-        return cost_lower_bound(m) + floor[i] >= best["key"][1]
+        return cost_lower_bound(m) + floor[i] >= best_key[1]
 
-    def dfs(i, m):
+    def dfs(i: int, m: Merged) -> None:
+        nonlocal best, best_key, merges, exhausted
         if hopeless(m, i):
             return
         if i == n:
             if better(m):
                 why = accept(m) if accept is not None else None
                 if why is None:
-                    best["m"], best["key"] = m, (-len(m.actions), m.cost)
+                    best, best_key = m, (-len(m.actions), m.cost)
                 else:
                     for a, _ in others:
                         if a.key in m.actions:
@@ -343,10 +370,10 @@ def best_combination(base, others, state, *, accept=None, share_producers=True, 
             return
         action, alternatives = others[i]
         for c in alternatives:
-            if stats["merges"] >= budget:       # out of merges: leaving actions out costs none
-                stats["exhausted"] = True
+            if merges >= budget:       # out of merges: leaving actions out costs none
+                exhausted = True
                 break
-            stats["merges"] += 1
+            merges += 1
             if limits is not None:
                 limits.spend(1)
             r = merger(m, c, state, share_producers=share_producers)
@@ -363,7 +390,7 @@ def best_combination(base, others, state, *, accept=None, share_producers=True, 
 
     for b in base:
         dfs(0, b)
-    chosen = best["m"]
+    chosen = best
     deferred = []
     for a, alternatives in others:
         if chosen is not None and a.key in chosen.actions:
@@ -371,20 +398,20 @@ def best_combination(base, others, state, *, accept=None, share_producers=True, 
         if not alternatives:
             why = "no configuration is admissible in the current state"
         else:
-            why = reasons.get(a.key, "the combination budget ran out before it was tried" if stats["exhausted"]
+            why = reasons.get(a.key, "the combination budget ran out before it was tried" if exhausted
                               else "a combination without it ranked first")
         deferred.append((a.key, why))
-    return Combination(chosen, tuple(deferred), stats["merges"], stats["exhausted"])
+    return Combination(chosen, tuple(deferred), merges, exhausted)
 
 
-def _remaining_floor(base, others) -> list:
+def _remaining_floor(base: Sequence[Merged], others: Sequence[Alternatives]) -> list[Number]:
     """floor[i]: a lower bound on what actions i.. add to any merge that includes all of them.
 
     Only terminating or world-changing functionalities count (merging never drops
     them), and only those whose name occurs for no other action or base, so no
     two actions can share them; robots are not counted (they may be shared).
     """
-    seen: dict = {}
+    seen: dict[InstanceId, set[ActionKey | None]] = {}
     for m in base:
         for name in kept_parts(m):
             seen.setdefault(name, set()).add(None)
@@ -395,7 +422,7 @@ def _remaining_floor(base, others) -> list:
             for name in kp:
                 seen.setdefault(name, set()).add(a.key)
         parts.append(alts)
-    floor = [0] * (len(others) + 1)
+    floor: list[Number] = [0] * (len(others) + 1)
     for i in range(len(others) - 1, -1, -1):
         alts = parts[i]
         channel_cost = base[0].channel_cost if base else 1
@@ -408,16 +435,17 @@ def _remaining_floor(base, others) -> list:
 # --------------------------------------------------------------------------- Algorithm 6.4
 
 
-def next_action(seq, running, finished, *, failed=None):
+def next_action(seq: Iterable[PlanAction], running: Iterable[PlanAction], finished: Collection[ActionKey], *,
+                failed: PlanAction | None = None) -> list[PlanAction] | None:
     """GET-NEXT-ACTION: the actions to find parallel actions for, or None when the task has finished.
 
     After a completion (or at the start), the running actions if any, else the
     first action of the plan not yet finished. After ``failed`` failed, the
     running actions if any, else the failed action itself.
     """
-    running = list(running)
-    if running:
-        return running
+    now = list(running)
+    if now:
+        return now
     if failed is not None:
         return [failed]
     for a in seq:
