@@ -20,14 +20,20 @@ parallel run.
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
+from typing import TypeAlias
 
-from ..lang.formulas import holds
+from ..lang.formulas import Formula, holds
+from ..lang.model import Effect, State
 from .actions import resources_at_max
-from .merge import NIL, Merged, admissibility_reason, mark, merge, reduce
+from .budget import Budget
+from .configuration import Configuration
+from .merge import NIL, ActionKey, Merged, Merger, admissibility_reason, mark, merge, reduce
 from .parallel import (
     DEFAULT_COMBINATION_BUDGET,
     DEFAULT_MAX_ALTERNATIVES,
+    PlanAction,
     associated_configurations,
     best_combination,
     find_parallel_actions,
@@ -37,29 +43,32 @@ from .parallel import (
 
 EPS = 1e-9
 
+Configure: TypeAlias = Callable[[PlanAction, State], Iterable[Configuration] | None]
+"""Configurations for an action in a state, when none of those it stores is admissible there."""
+
 
 @dataclass(frozen=True)
 class Options:
     """Bounds and switches of the combination step."""
 
-    task: tuple | None = None             # formula the plan must reach
+    task: Formula | None = None           # formula the plan must reach
     share_producers: bool = True
     max_alternatives: int | None = DEFAULT_MAX_ALTERNATIVES
     budget: int = DEFAULT_COMBINATION_BUDGET
-    configure: object = None              # (action, state) -> [Configuration], when none stored is admissible
-    merger: object = merge                # MERGE-CONFIGURATIONS (another one only when verifying it)
-    limits: object = None                 # a planning Budget charged one node per merge (None: none)
+    configure: Configure | None = None    # (action, state) -> [Configuration], when none stored is admissible
+    merger: Merger = merge                # MERGE-CONFIGURATIONS (another one only when verifying it)
+    limits: Budget | None = None          # a planning Budget charged one node per merge (None: none)
 
 
 @dataclass(frozen=True)
 class Progress:
     """Where the process stands: which actions run, which finished, and the running configuration."""
 
-    seq: tuple                            # PlanAction, plan order
-    running: tuple = ()                   # keys, start order
-    finished: tuple = ()                  # keys, finish order
-    started: tuple = ()                   # keys, start order (running and finished)
-    started_state: object = None          # state after every started action in start order
+    seq: tuple[PlanAction, ...]           # plan order
+    running: tuple[ActionKey, ...] = ()   # start order
+    finished: tuple[ActionKey, ...] = ()  # finish order
+    started: tuple[ActionKey, ...] = ()   # start order (running and finished)
+    started_state: State | None = None    # state after every started action in start order (initial sets it)
     merged: Merged = NIL
 
 
@@ -67,25 +76,34 @@ class Progress:
 class Step:
     """What :func:`advance` decided: start ``started`` and run ``merged`` (or the task is done, or stuck)."""
 
-    started: tuple = ()
+    started: tuple[ActionKey, ...] = ()
     merged: Merged = NIL
-    deferred: tuple = ()                  # (key, reason): parallel actions left for later
+    deferred: tuple[tuple[ActionKey, str], ...] = ()   # (key, reason): parallel actions left for later
     merges: int = 0
     exhausted: bool = False
     done: bool = False
     stuck: str | None = None
 
 
-def initial(actions, state) -> Progress:
+def initial(actions: Iterable[PlanAction], state: State) -> Progress:
     return Progress(seq=tuple(actions), started_state=state)
 
 
-def advance(progress: Progress, state, options: Options = Options(), *, failed=None):
+def _started_state(progress: Progress) -> State:
+    """The state after the started actions, which a :class:`Progress` from :func:`initial` always has."""
+    if progress.started_state is None:
+        raise ValueError("the progress has no started_state: build it with initial()")
+    return progress.started_state
+
+
+def advance(progress: Progress, state: State, options: Options = Options(), *,
+            failed: ActionKey | None = None) -> tuple[Progress, Step]:
     """Steps 4-9 of Figure 6.7 in ``state``: returns the new progress and the :class:`Step` taken."""
     seq = progress.seq
     by_key = {a.key: a for a in seq}
     running = [by_key[k] for k in progress.running]
-    current = next_action(seq, running, set(progress.finished), failed=by_key.get(failed))
+    current = next_action(seq, running, set(progress.finished),
+                          failed=by_key.get(failed) if failed is not None else None)
     if current is None:
         return progress, Step(done=True)
     if running:
@@ -108,11 +126,11 @@ def advance(progress: Progress, state, options: Options = Options(), *, failed=N
     others = [(a, associated_configurations(a, state, limit=options.max_alternatives)[0])
               for a in par if a.key not in current_keys]
 
-    def accept(m):
+    def accept(m: Merged) -> str | None:
         new = [a for a in seq if a.key in m.actions and a.key not in progress.running]
         if not new:
             return None
-        return keeps_plan_valid(new, seq, started, progress.started_state,
+        return keeps_plan_valid(new, seq, started, _started_state(progress),
                                 effects={a.key: m.effects(a.key) for a in new}, task=options.task)
 
     combo = best_combination(base, others, state, accept=accept, share_producers=options.share_producers,
@@ -122,8 +140,10 @@ def advance(progress: Progress, state, options: Options = Options(), *, failed=N
         merged = base[0]
     new = [a for a in seq if a.key in merged.actions and a.key not in progress.running]
     s_hat = progress.started_state
-    for a in new:
-        s_hat = s_hat.updated(merged.effects(a.key))
+    if new:
+        s_hat = _started_state(progress)
+        for a in new:
+            s_hat = s_hat.updated(merged.effects(a.key))
     keys = tuple(a.key for a in new)
     nxt = Progress(seq=seq, running=progress.running + keys, finished=progress.finished,
                    started=progress.started + keys, started_state=s_hat, merged=merged)
@@ -131,29 +151,30 @@ def advance(progress: Progress, state, options: Options = Options(), *, failed=N
                      exhausted=combo.exhausted)
 
 
-def complete(progress: Progress, keys):
+def complete(progress: Progress, keys: Iterable[ActionKey]) -> tuple[Progress, tuple[Effect, ...]]:
     """Step 11 after ``keys`` finished: (new progress, the effects their finishing predicts, in plan order)."""
-    keys = [a.key for a in progress.seq if a.key in set(keys)]
-    effects = []
-    for k in keys:
+    given = set(keys)
+    done = [a.key for a in progress.seq if a.key in given]
+    effects: list[Effect] = []
+    for k in done:
         effects.extend(progress.merged.effects(k))
-    nxt = Progress(seq=progress.seq, running=tuple(k for k in progress.running if k not in keys),
-                   finished=progress.finished + tuple(keys), started=progress.started,
-                   started_state=progress.started_state, merged=reduce(progress.merged, keys))
+    nxt = Progress(seq=progress.seq, running=tuple(k for k in progress.running if k not in done),
+                   finished=progress.finished + tuple(done), started=progress.started,
+                   started_state=progress.started_state, merged=reduce(progress.merged, done))
     return nxt, tuple(effects)
 
 
-def fail(progress: Progress, keys, state) -> Progress:
+def fail(progress: Progress, keys: Iterable[ActionKey], state: State) -> Progress:
     """Step 11 after ``keys`` failed (use :func:`peisplan.planning.merge.dependent_actions` for a failed
     functionality): they are removed and count as not started; the others keep running."""
-    keys = set(keys)
-    running = tuple(k for k in progress.running if k not in keys)
-    merged = reduce(progress.merged, keys)
+    failed = set(keys)
+    running = tuple(k for k in progress.running if k not in failed)
+    merged = reduce(progress.merged, failed)
     s_hat = state
     for k in running:
         s_hat = s_hat.updated(merged.effects(k))
     return Progress(seq=progress.seq, running=running, finished=progress.finished,
-                    started=tuple(k for k in progress.started if k not in keys), started_state=s_hat,
+                    started=tuple(k for k in progress.started if k not in failed), started_state=s_hat,
                     merged=merged)
 
 
@@ -166,33 +187,35 @@ class Phase:
 
     start: float
     end: float
-    running: tuple
-    started: tuple
-    finished: tuple
+    running: tuple[ActionKey, ...]
+    started: tuple[ActionKey, ...]
+    finished: tuple[ActionKey, ...]
     configuration: Merged
-    state: object                         # the predicted state while the phase runs
-    deferred: tuple = ()
+    state: State                          # the predicted state while the phase runs
+    deferred: tuple[tuple[ActionKey, str], ...] = ()
 
 
 @dataclass(frozen=True)
 class Schedule:
-    phases: tuple
+    phases: tuple[Phase, ...]
     makespan: float
     sequential_makespan: float
-    order: tuple                          # keys in start order: the sequential linearisation
-    intervals: tuple                      # (key, start, end)
+    order: tuple[ActionKey, ...]          # keys in start order: the sequential linearisation
+    intervals: tuple[tuple[ActionKey, float, float], ...]   # (key, start, end)
     complete: bool
     reason: str | None = None
     task_reached: bool | None = None
-    final_state: object = None
+    final_state: State | None = None
     merges: int = 0
     exhausted: bool = False
-    effects: dict = field(default_factory=dict)   # key -> effects predicted at its finish
+    effects: dict[ActionKey, tuple[Effect, ...]] = field(default_factory=dict)   # predicted at its finish
 
 
-def merged_schedule(actions, state, *, task=None, share_producers=True,
-                    max_alternatives=DEFAULT_MAX_ALTERNATIVES, budget=DEFAULT_COMBINATION_BUDGET,
-                    configure=None, durations=None, merger=merge, limits=None) -> Schedule:
+def merged_schedule(actions: Iterable[PlanAction], state: State, *, task: Formula | None = None,
+                    share_producers: bool = True, max_alternatives: int | None = DEFAULT_MAX_ALTERNATIVES,
+                    budget: int = DEFAULT_COMBINATION_BUDGET, configure: Configure | None = None,
+                    durations: Mapping[ActionKey, float] | None = None, merger: Merger = merge,
+                    limits: Budget | None = None) -> Schedule:
     """Run the process of Section 6.5 on duration estimates (``durations`` overrides by key).
 
     ``budget`` is the merges per combination step; ``limits`` a planning
@@ -201,12 +224,16 @@ def merged_schedule(actions, state, *, task=None, share_producers=True,
     """
     options = Options(task=task, share_producers=share_producers, max_alternatives=max_alternatives,
                       budget=budget, configure=configure, merger=merger, limits=limits)
-    durations = dict(durations or {})
+    estimates = dict(durations or {})
     progress = initial(actions, state)
     order_of = {a.key: i for i, a in enumerate(progress.seq)}
-    dur = {a.key: float(durations.get(a.key, a.duration)) for a in progress.seq}
-    t, starts, ends, phases, reason = 0.0, {}, {}, [], None
-    merges, exhausted, predicted = 0, False, {}
+    dur = {a.key: float(estimates.get(a.key, a.duration)) for a in progress.seq}
+    t, reason = 0.0, None
+    starts: dict[ActionKey, float] = {}
+    ends: dict[ActionKey, float] = {}
+    phases: list[Phase] = []
+    merges, exhausted = 0, False
+    predicted: dict[ActionKey, tuple[Effect, ...]] = {}
     while True:
         progress, step = advance(progress, state, options)
         merges += step.merges
@@ -219,8 +246,8 @@ def merged_schedule(actions, state, *, task=None, share_producers=True,
         for k in step.started:
             starts[k], ends[k] = t, t + dur[k]
         end = min(ends[k] for k in progress.running)
-        done = sorted((k for k in progress.running if ends[k] <= end + EPS), key=order_of.get)
-        phases.append(Phase(start=t, end=end, running=tuple(sorted(progress.running, key=order_of.get)),
+        done = sorted((k for k in progress.running if ends[k] <= end + EPS), key=order_of.__getitem__)
+        phases.append(Phase(start=t, end=end, running=tuple(sorted(progress.running, key=order_of.__getitem__)),
                             started=step.started, finished=tuple(done), configuration=step.merged,
                             state=state, deferred=step.deferred))
         for k in done:
