@@ -83,16 +83,18 @@ from __future__ import annotations
 
 import itertools
 import time
+from collections.abc import Callable, Hashable, Iterable, Iterator, Sequence
 from dataclasses import replace
 from enum import StrEnum
-from typing import Any
+from typing import Any, Final, Literal, Protocol, TypeAlias, TypeVar, cast
 
-from ..lang.formulas import holds
-from ..lang.model import FALSE_VALUES
-from ..lang.terms import term_str
-from .action_planner import DEFAULT_MAX_LENGTH, ActionPlanner, PlannerStats, check_bounds
+from ..lang.formulas import Formula, Precondition, holds
+from ..lang.model import FALSE_VALUES, ActionOp, Domain, Effect, State
+from ..lang.terms import Term, term_str
+from .action_planner import DEFAULT_MAX_LENGTH, ActionPlanner, ActionPlannerProtocol, PlannerStats, check_bounds
 from .actions import (
     UNIVERSE,
+    GroundAction,
     Successors,
     advance,
     dynamic_predicates,
@@ -102,10 +104,14 @@ from .actions import (
 )
 from .budget import Budget, BudgetExceeded, PlanningTimeout
 from .config_planner import SearchStats, plan_configurations
+from .configuration import Configuration
 from .heuristics import DEFAULT_HEURISTIC, make_heuristic
 from .heuristics.blind import Blind
 from .results import TASK_FAILS, Failure, FailureKind, Limit, Status, Step, TaskResult, TaskStats
 from .search import INF, Lexicographic, astar
+
+_Edge: TypeAlias = tuple[GroundAction, Configuration, tuple[Configuration, ...]]
+"""An edge of the integrated search: the action, the configuration taken, and all generated for it."""
 
 
 class Mode(StrEnum):
@@ -125,13 +131,45 @@ class Removal(StrEnum):
 
 MODES = tuple(m.value for m in Mode)
 #: ``r`` of Algorithm 5.2 by default: as many configurations as the plan needs (see the module docstring).
-AS_NEEDED = "as-needed"
+AS_NEEDED: Final = "as-needed"
 #: The configurations generated for an action at first (the thesis's experiments generate a few), and
 #: the alternatives execution falls back on.
 DEFAULT_CONFIGS_PER_ACTION = 3
 #: Kept for importers; iterative deepening no longer stops at a default n (it stops where configurations
 #: stop growing, or when the budget is spent).
 DEFAULT_DEEPENING_FUNCTIONALITIES = 12
+
+ConfigsPerAction: TypeAlias = int | Literal["as-needed"] | None
+"""``r`` of Algorithm 5.2: a number, None (every configuration) or :data:`AS_NEEDED`."""
+
+_Default: TypeAlias = Literal["default"]
+"""The ``r`` of a call that takes the generator's own."""
+
+Generation: TypeAlias = tuple[tuple[Configuration, ...], str | None]
+"""What GENERATE-CONFIGURATIONS gives: the configurations (cost order), and why there are none."""
+
+_GenerationKey: TypeAlias = tuple[Hashable, GroundAction, int | None, int | None]   # (state key, action, n, r)
+_EveryKey: TypeAlias = tuple[Hashable, GroundAction, int | None]                   # (state key, action, n)
+
+_E = TypeVar("_E", bound=StrEnum)
+
+StepsOrFailure: TypeAlias = tuple[tuple[Step, ...] | None, "Failure | None"]
+"""Algorithm 5.2's answer: ``(steps, None)``, or ``(None, P_max)`` (``(None, None)``: the task fails
+where no action is left to blame, which only an empty action plan whose task does not hold gives)."""
+
+
+class GeneratorFactory(Protocol):
+    """Builds the configuration generator of a run (:class:`ConfigurationGenerator` is one)."""
+
+    def __call__(self, domain: Domain, *, r: ConfigsPerAction, max_functionalities: int | None, stats: TaskStats,
+                 budget: Budget) -> ConfigurationGenerator: ...
+
+
+class ActionPlannerFactory(Protocol):
+    """Builds the action planner of a run (:class:`~peisplan.planning.action_planner.ActionPlanner` is one)."""
+
+    def __call__(self, domain: Domain, state: State, task: Formula, *, max_length: int | None, heuristic: str,
+                 deadline: Budget) -> ActionPlannerProtocol: ...
 
 
 # --------------------------------------------------------------------------- configurations per action
@@ -147,19 +185,20 @@ class ConfigurationGenerator:
     functionality bound.
     """
 
-    def __init__(self, domain, *, r=AS_NEEDED, max_functionalities=None,
-                 stats: TaskStats | None = None, deadline: float | None = None, budget: Budget | None = None):
+    def __init__(self, domain: Domain, *, r: ConfigsPerAction = AS_NEEDED, max_functionalities: int | None = None,
+                 stats: TaskStats | None = None, deadline: float | None = None, budget: Budget | None = None) -> None:
         self.domain = domain
         self.r = r
         self.max_functionalities = max_functionalities
         self.stats = stats if stats is not None else TaskStats()
         self.budget = budget if budget is not None else Budget.of(deadline)
         self.pruned = False
-        self._cache: dict[Any, tuple[Any, ...]] = {}
-        self._pruned: set[Any] = set()        # cache keys of the calls the functionality bound pruned
-        self._every: dict[Any, tuple[Any, ...]] = {}   # (state key, action, n) -> every configuration there is
+        self._cache: dict[_GenerationKey, Generation] = {}
+        self._pruned: set[_GenerationKey] = set()     # cache keys of the calls the functionality bound pruned
+        self._every: dict[_EveryKey, Generation] = {}  # (state key, action, n) -> every configuration there is
 
-    def __call__(self, action, state, *, key=None, max_functionalities=None, r="default") -> tuple:
+    def __call__(self, action: GroundAction, state: State, *, key: Hashable | None = None,
+                 max_functionalities: int | None = None, r: ConfigsPerAction | _Default = "default") -> Generation:
         """``(configurations, reason)``; reason says why there are none."""
         n = self.max_functionalities if max_functionalities is None else max_functionalities
         r = self.r if r == "default" else r
@@ -180,6 +219,7 @@ class ConfigurationGenerator:
             return hit
         self.budget.check()
         pruned, complete = False, True
+        out: Generation
         if not action.execute:
             out = ((), "the action has no :execute goal, so no configuration can perform it")
         elif not action.holds_in(state):
@@ -211,8 +251,8 @@ class ConfigurationGenerator:
         self._cache[ck] = out
         return out
 
-    def more(self, action: Any, state: Any, have: int, *, key: Any = None,
-             max_functionalities: int | None = None) -> tuple[Any, ...]:
+    def more(self, action: GroundAction, state: State, have: int, *, key: Hashable | None = None,
+             max_functionalities: int | None = None) -> tuple[Configuration, ...]:
         """With ``r`` as needed: the configurations after the first ``have`` (cost order), generating
         twice as many (the configuration planner's order does not depend on how many it is asked
         for); () when there are no more, or when ``r`` is fixed."""
@@ -227,20 +267,22 @@ class ConfigurationGenerator:
         return configs[have:]
 
 
-def _same_value(actual, value) -> bool:
+def _same_value(actual: Term | None, value: Term) -> bool:
     if value in FALSE_VALUES:
         return actual is None or actual in FALSE_VALUES
     return actual == value
 
 
-def _posts(c) -> frozenset:
+def _posts(c: Configuration) -> frozenset[Effect]:
     return frozenset(c.postconditions)
 
 
 # --------------------------------------------------------------------------- Algorithm 5.2
 
-def generate_configuration_plan(actions, state, task, generate, *, max_functionalities=None, r="default",
-                                budget: Budget | None = None):
+def generate_configuration_plan(actions: Iterable[GroundAction], state: State, task: Formula,
+                                generate: ConfigurationGenerator, *, max_functionalities: int | None = None,
+                                r: ConfigsPerAction | _Default = "default",
+                                budget: Budget | None = None) -> StepsOrFailure:
     """Algorithm 5.2 on an action plan: ``(steps, None)`` on success, ``(None, Failure)`` otherwise.
 
     ``generate`` is a :class:`ConfigurationGenerator`; ``state`` is the initial state ``s_0``.
@@ -249,22 +291,25 @@ def generate_configuration_plan(actions, state, task, generate, *, max_functiona
     as needed), an action whose configurations all failed asks it for the next ones: the
     configurations tried, and their order, are those of ``r`` = all.
     """
-    actions = tuple(actions)
-    more = getattr(generate, "more", None) if r == "default" else None
+    plan = tuple(actions)
+    more: Callable[..., tuple[Configuration, ...]] | None = getattr(generate, "more", None) if r == "default" \
+        else None
 
-    def gcp(i, s):
-        if i == len(actions):
+    def gcp(i: int, s: State) -> StepsOrFailure:
+        if i == len(plan):
             return (() if holds(task, {}, s) else None), None
-        a = actions[i]
+        a = plan[i]
         pmax = Failure(a, i + 1, TASK_FAILS + " in the state the configurations' postconditions predict",
-                       actions, s, FailureKind.TASK_FAILS)
+                       plan, s, FailureKind.TASK_FAILS)
         if budget is not None:
             budget.doing = ("generating configurations for", a, "at position", i + 1, "of a plan of",
-                            len(actions), "actions")
+                            len(plan), "actions")
         configs, reason = generate(a, s, max_functionalities=max_functionalities, r=r)
         if not configs:
-            return None, Failure(a, i + 1, reason, actions, s)
-        generated, pending, failed = list(configs), list(configs), set()
+            assert reason is not None, "a generator says why there are no configurations"
+            return None, Failure(a, i + 1, reason, plan, s)
+        generated, pending = list(configs), list(configs)
+        failed: set[frozenset[Effect]] = set()
         while pending:
             if budget is not None:
                 budget.spend(1)
@@ -288,11 +333,13 @@ def generate_configuration_plan(actions, state, task, generate, *, max_functiona
 
 # --------------------------------------------------------------------------- the couplings
 
-def plan_task(domain, state, task, *, mode: Mode | str = Mode.LOOSE, configs_per_action=AS_NEEDED,
-              max_length: int | None = DEFAULT_MAX_LENGTH, max_functionalities=None, iterative_deepening: bool = False,
+def plan_task(domain: Domain, state: State, task: Formula, *, mode: Mode | str = Mode.LOOSE,
+              configs_per_action: ConfigsPerAction = AS_NEEDED, max_length: int | None = DEFAULT_MAX_LENGTH,
+              max_functionalities: int | None = None, iterative_deepening: bool = False,
               timeout: float | None = None, heuristic: str = DEFAULT_HEURISTIC,
-              removal: Removal | str = Removal.CONFIGURATION, generator=None, edge_only=None,
-              action_planner=None, max_nodes: int | None = None, budget: Budget | None = None) -> TaskResult:
+              removal: Removal | str = Removal.CONFIGURATION, generator: GeneratorFactory | None = None,
+              edge_only: Callable[[State], bool] | None = None, action_planner: ActionPlannerFactory | None = None,
+              max_nodes: int | None = None, budget: Budget | None = None) -> TaskResult:
     """A configuration plan for ``task`` (a formula) from ``state`` (Figure 5.2 and Section 5.3).
 
     ``configs_per_action`` is ``r``: a number, None (all, bounded by ``max_functionalities``) or
@@ -330,7 +377,7 @@ def plan_task(domain, state, task, *, mode: Mode | str = Mode.LOOSE, configs_per
     spent_before = budget.nodes
     stats = TaskStats()
     result = TaskResult(task=task, mode=mode, steps=(), cost=None, stats=stats)
-    planner_stats = None
+    planner_stats: Any = None             # the action planner's (its protocol only promises as_dict)
     bounds = _Bounds(configs_per_action, max_length, max_functionalities)
     try:
         generate = (generator or ConfigurationGenerator)(domain, r=configs_per_action,
@@ -351,6 +398,7 @@ def plan_task(domain, state, task, *, mode: Mode | str = Mode.LOOSE, configs_per
                 if not result.ok and iterative_deepening:
                     _deepening(planner, generate, result, max_length, max_functionalities, budget)
                 elif not result.ok and stats.diverging_configurations and result.failures:
+                    assert result.reason is not None, "a failed run has a reason"
                     result.reason += ("; note: some configurations set state variables their actions do not "
                                       "predict, so removing an action in the planner's state may have lost a plan "
                                       "(--iterative-deepening searches without that assumption)")
@@ -420,7 +468,7 @@ class _Bounds:
         result.fail(status, "; ".join(parts + notes), [Limit(exc.limit, exc.value)] + limits)
 
 
-def _option(kind, value, what: str):
+def _option(kind: type[_E], value: _E | str, what: str) -> _E:
     try:
         return kind(value)
     except ValueError:
@@ -440,22 +488,23 @@ class ConfigurationReads:
     an equality could read a state variable through a variable bound to a compound term.
     """
 
-    def __init__(self, domain, state):
+    def __init__(self, domain: Domain, state: State) -> None:
         self.domain = domain
-        self.written = dynamic_predicates(domain)
-        self.compound = has_compound_terms(domain, state)
-        self._cache: dict = {}
+        self.written: set[str] = dynamic_predicates(domain)
+        self.compound: bool = has_compound_terms(domain, state)
+        self._cache: dict[tuple[Precondition, tuple[str, ...]], tuple[str, ...] | None] = {}
 
-    def __call__(self, action):
-        key = (action.op.precond, tuple(g[0] for g in action.execute))     # all that _compute reads of it
+    def __call__(self, action: GroundAction) -> tuple[str, ...] | None:
+        key = (_operator(action).precond, tuple(g[0] for g in action.execute))   # all that _compute reads of it
         if key not in self._cache:
             self._cache[key] = self._compute(action)
         return self._cache[key]
 
-    def _compute(self, action):
+    def _compute(self, action: GroundAction) -> tuple[str, ...] | None:
         preds = {"cost", "re", "funct", "failed"}
-        todo, seen = [g[0] for g in action.execute], set()
-        preconds = [action.op.precond]
+        todo: list[str] = [g[0] for g in action.execute]
+        seen: set[str] = set()
+        preconds = [_operator(action).precond]
         while todo:
             name = todo.pop()
             if name in seen:
@@ -476,7 +525,14 @@ class ConfigurationReads:
         return tuple(sorted(preds & self.written)) + ((UNIVERSE,) if universe else ())
 
 
-def _no_plan(unreachable: bool, max_length: int | None, failures: Any, states: int | None = None) -> tuple[Status, str]:
+def _operator(action: GroundAction) -> ActionOp:
+    """The operator a ground action was made from (:func:`~peisplan.planning.actions.ground_action` always sets it;
+    ``GroundAction.op`` is declared ``object`` in :mod:`peisplan.planning.actions`)."""
+    return cast(ActionOp, action.op)
+
+
+def _no_plan(unreachable: bool, max_length: int | None, failures: Sequence[Failure],
+             states: int | None = None) -> tuple[Status, str]:
     """``(status, reason)`` when the action planner has no (more) plans."""
     if unreachable:
         return Status.UNSOLVABLE, ("the task is unreachable: no sequence of actions can make it true, even ignoring "
@@ -493,16 +549,16 @@ def _no_plan(unreachable: bool, max_length: int | None, failures: Any, states: i
         f"action planner has no other plan{within}; the last failure: {failures[-1].describe()}")
 
 
-def _states(planner: Any) -> int | None:
+def _states(planner: object) -> int | None:
     states = getattr(getattr(planner, "stats", None), "states", None)
     return states if isinstance(states, int) else None
 
 
-def _found(planner) -> Status:
+def _found(planner: ActionPlannerProtocol) -> Status:
     return Status.OPTIMAL if planner.optimal else Status.SOLVED
 
 
-def _independent(planner, result, max_length) -> None:
+def _independent(planner: ActionPlannerProtocol, result: TaskResult, max_length: int | None) -> None:
     plan = planner.plan()
     result.stats.action_plans = int(plan is not None)
     if plan is None:
@@ -511,7 +567,9 @@ def _independent(planner, result, max_length) -> None:
     result.succeed((Step(a, None, (), s) for a, s in zip(plan.actions, plan.states)), plan.cost, _found(planner))
 
 
-def _loose(planner, generate, result, max_length, reads=None, edge_only=None, budget=None) -> None:
+def _loose(planner: ActionPlannerProtocol, generate: ConfigurationGenerator, result: TaskResult,
+           max_length: int | None, reads: ConfigurationReads | None = None,
+           edge_only: Callable[[State], bool] | None = None, budget: Budget | None = None) -> None:
     """The loop of Figure 5.2 (steps 1, 2, A)."""
     while True:
         plan = planner.plan()
@@ -524,6 +582,7 @@ def _loose(planner, generate, result, max_length, reads=None, edge_only=None, bu
         if steps is not None:
             result.succeed(steps, plan.cost, _found(planner))
             return
+        assert failure is not None, "a plan the action planner returns reaches the task, so it is not empty"
         result.failures.append(failure)
         k = failure.position - 1
         s, a = plan.states[k], plan.actions[k]
@@ -534,7 +593,8 @@ def _loose(planner, generate, result, max_length, reads=None, edge_only=None, bu
             planner.remove(s, a)
 
 
-def _deepening(planner, generate, result, max_length, max_functionalities, budget=None) -> None:
+def _deepening(planner: ActionPlannerProtocol, generate: ConfigurationGenerator, result: TaskResult,
+               max_length: int | None, max_functionalities: int | None, budget: Budget | None = None) -> None:
     """Theorem 5.8: every plan of at most m actions with configurations of at most n functionalities,
     for m + n = 1, 2, … (all configurations per action, no edge removal).
 
@@ -546,7 +606,7 @@ def _deepening(planner, generate, result, max_length, max_functionalities, budge
         raise ValueError("iterative deepening needs an action planner that enumerates plans (iter_plans)")
     m_max = INF if max_length is None else max_length
     n_max = INF if max_functionalities is None else max_functionalities
-    saturated: dict = {}                  # m -> the n beyond which configurations do not grow
+    saturated: dict[int, float] = {}      # m -> the n beyond which configurations do not grow
     tracks = max_functionalities is None and hasattr(generate, "pruned")
     tried, m_hi, n_hi = 0, 0, 0
     for total in itertools.count(1):
@@ -584,7 +644,7 @@ def _deepening(planner, generate, result, max_length, max_functionalities, budge
                      f"and {n_text}")
 
 
-def _configurations_write_what_actions_read(domain, task) -> bool:
+def _configurations_write_what_actions_read(domain: Domain, task: Formula) -> bool:
     """Do functionality postconditions set predicates that action preconditions or the task read?"""
     written = {k[0] for op in domain.functionalities.values() for k, _ in op.postcond}
     if not written:
@@ -596,7 +656,8 @@ def _configurations_write_what_actions_read(domain, task) -> bool:
     return bool(written & read)
 
 
-def _integrated(domain, state, generate, result, max_length, heuristic, budget, stats) -> None:
+def _integrated(domain: Domain, state: State, generate: ConfigurationGenerator, result: TaskResult,
+                max_length: int | None, heuristic: str, budget: Budget, stats: PlannerStats) -> None:
     """Section 5.3.2: A* directly over configuration plans, lexicographic in (action cost, configuration
     cost); ``stats`` are the search's :class:`PlannerStats`."""
     check_bounds(domain, max_length)
@@ -608,16 +669,16 @@ def _integrated(domain, state, generate, result, max_length, heuristic, budget, 
     successors_of = Successors(domain, state)
     root = state_key(state)
     h0 = h(state)
-    nodes = {root: (state, h0, holds(task, {}, state))}
+    nodes: dict[Hashable, tuple[State, float, bool]] = {root: (state, h0, holds(task, {}, state))}
     stats.states, stats.heuristic_evaluations = 1, 1
     if h0 == INF:
         result.fail(*_no_plan(True, max_length, []))
         return
-    first_without = []                            # an action without configurations, and why
+    first_without: list[tuple[GroundAction, str | None]] = []   # an action without configurations, and why
 
-    r = None if getattr(generate, "r", None) == AS_NEEDED else "default"     # as needed: every one
+    r: None | _Default = None if getattr(generate, "r", None) == AS_NEEDED else "default"   # as needed: every one
 
-    def successors(key):
+    def successors(key: Hashable) -> Iterator[tuple[_Edge, Hashable, Lexicographic, Lexicographic]]:
         s = nodes[key][0]
         for a in successors_of(domain, s, key):
             budget.doing = ("searching configuration plans (integrated), generating configurations for", a)
@@ -626,7 +687,7 @@ def _integrated(domain, state, generate, result, max_length, heuristic, budget, 
                 if not first_without:
                     first_without.append((a, reason))
                 continue
-            seen = set()
+            seen: set[frozenset[Effect]] = set()
             for c in configs:
                 posts = _posts(c)
                 if posts in seen:
@@ -643,7 +704,7 @@ def _integrated(domain, state, generate, result, max_length, heuristic, budget, 
                 if sh != INF:
                     yield (a, c, configs), skey, Lexicographic((a.cost, c.cost)), Lexicographic((sh, 0))
 
-    def is_goal(key):
+    def is_goal(key: Hashable) -> bool:
         stats.states = len(nodes)                 # the states known when the last one was taken
         return nodes[key][2]
 
