@@ -16,9 +16,13 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import TypeAlias
 
 from ..errors import UnsolvableError
+from .configuration import Configuration
+
+LimitValue: TypeAlias = int | float | str | None
+"""The value of a named limit: seconds, nodes, a bound, or ``"as-needed"``/None for ``configs_per_action``."""
 
 #: The command line's limits when none are given (``--timeout``, ``--max-nodes``); see README.
 DEFAULT_TIMEOUT = 60.0
@@ -35,10 +39,10 @@ class BudgetExceeded(UnsolvableError):
 
     limit = "budget"
 
-    def __init__(self, message: str, value: Any = None) -> None:
+    def __init__(self, message: str, value: LimitValue = None) -> None:
         super().__init__(message)
         self.value = value
-        self.found: tuple[Any, ...] = ()
+        self.found: tuple[Configuration, ...] = ()
 
 
 class PlanningTimeout(BudgetExceeded):

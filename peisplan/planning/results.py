@@ -10,6 +10,12 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
+from ..lang.formulas import Formula
+from ..lang.model import Number, State
+from .actions import GroundAction
+from .budget import LimitValue
+from .configuration import Configuration
+
 
 class Status(StrEnum):
     """The outcome of :func:`peisplan.planning.config_plans.plan_task` (JSON ``"status"``).
@@ -46,21 +52,21 @@ TASK_FAILS = "the task does not hold"
 class Step:
     """One step of a configuration plan: the action, its configuration and the state before it."""
 
-    action: Any                          # GroundAction
-    configuration: Any                   # Configuration (None in independent mode)
-    alternatives: tuple[Any, ...]        # the other configurations generated for it, cost order
-    state: Any                           # State the configuration was generated for
+    action: GroundAction
+    configuration: Configuration | None  # None in independent mode
+    alternatives: tuple[Configuration, ...]   # the other configurations generated for it, cost order
+    state: State                         # the state the configuration was generated for
 
 
 @dataclass(frozen=True)
 class Failure:
     """``P_max`` of one action plan: the furthest action without a configuration, 1-based."""
 
-    action: Any
+    action: GroundAction
     position: int
     reason: str
-    plan: tuple[Any, ...]                # the action plan's actions
-    state: Any = field(default=None, compare=False)   # the predicted state it failed in
+    plan: tuple[GroundAction, ...]       # the action plan's actions
+    state: State | None = field(default=None, compare=False)   # the predicted state it failed in
     kind: FailureKind = FailureKind.NO_CONFIGURATION
 
     def describe(self) -> str:
@@ -80,9 +86,9 @@ class Limit:
     and its value (JSON ``"limits"``)."""
 
     name: str
-    value: Any
+    value: LimitValue
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self) -> dict[str, LimitValue]:
         return {"name": self.name, "value": self.value}
 
 
@@ -107,10 +113,10 @@ class TaskResult:
     """What :func:`peisplan.planning.config_plans.plan_task` found: the steps (empty when it failed),
     its status, and why it failed."""
 
-    task: Any
+    task: Formula
     mode: str
     steps: tuple[Step, ...]
-    cost: float | int | None
+    cost: Number | None
     stats: TaskStats
     failures: list[Failure] = field(default_factory=list)
     reason: str | None = None
@@ -125,7 +131,7 @@ class TaskResult:
     def timed_out(self) -> bool:
         return self.status is Status.TIMEOUT
 
-    def succeed(self, steps: Iterable[Step], cost: float | int, status: Status = Status.OPTIMAL) -> None:
+    def succeed(self, steps: Iterable[Step], cost: Number, status: Status = Status.OPTIMAL) -> None:
         self.steps, self.cost, self.reason, self.status = tuple(steps), cost, None, status
         self.limits = ()
 
@@ -134,12 +140,13 @@ class TaskResult:
         self.limits = tuple(limits)
 
     @property
-    def actions(self) -> list[Any]:
+    def actions(self) -> list[GroundAction]:
         return [s.action for s in self.steps]
 
     @property
-    def configuration_cost(self) -> float | int | None:
-        if not self.steps or any(s.configuration is None for s in self.steps):
+    def configuration_cost(self) -> Number | None:
+        configs = [s.configuration for s in self.steps if s.configuration is not None]
+        if not self.steps or len(configs) < len(self.steps):
             return None
-        total: float | int = sum(s.configuration.cost for s in self.steps)
+        total: Number = sum(c.cost for c in configs)
         return total
