@@ -34,11 +34,12 @@ configuration plans and calls :meth:`ActionPlanner.remove` when an action has no
 """
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Hashable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 from ..errors import InputError
+from ..lang.formulas import Formula
 from ..lang.model import Domain, State
 from .actions import GroundAction, Successors, TransitionGraph
 from .budget import Budget
@@ -77,6 +78,12 @@ class PlannerStats:
 
     def as_dict(self) -> dict[str, int]:
         return dict(self.__dict__)
+
+
+class PlannerCounters(Protocol):
+    """An action planner's statistics: counters by name, for the JSON (:class:`PlannerStats` is one)."""
+
+    def as_dict(self) -> dict[str, Any]: ...
 
 
 class ActionPlannerProtocol(Protocol):
@@ -123,7 +130,7 @@ class ActionPlannerProtocol(Protocol):
     optimal: bool
 
     @property
-    def stats(self) -> Any: ...
+    def stats(self) -> PlannerCounters: ...
 
     @property
     def unreachable(self) -> bool: ...
@@ -132,7 +139,7 @@ class ActionPlannerProtocol(Protocol):
 
     def remove(self, state: State, action: GroundAction) -> None: ...
 
-    def remove_where(self, state: State, action: GroundAction, predicates: Any) -> None: ...
+    def remove_where(self, state: State, action: GroundAction, predicates: Sequence[str] | None) -> None: ...
 
 
 class EnumeratingActionPlanner(ActionPlannerProtocol, Protocol):
@@ -156,7 +163,7 @@ class ActionPlanner:
     is a :class:`~peisplan.planning.budget.Budget`, or a ``time.monotonic()`` time, or None.
     """
 
-    def __init__(self, domain: Domain, state: State, task: Any, *, max_length: int | None = DEFAULT_MAX_LENGTH,
+    def __init__(self, domain: Domain, state: State, task: Formula, *, max_length: int | None = DEFAULT_MAX_LENGTH,
                  heuristic: str = DEFAULT_HEURISTIC, deadline: Budget | float | None = None) -> None:
         check_bounds(domain, max_length)
         self.domain = domain
@@ -177,7 +184,7 @@ class ActionPlanner:
         """Remove action ``action`` in state ``state`` (only that edge) from the transition graph."""
         self.graph.remove(state, action)
 
-    def remove_where(self, state: State, action: GroundAction, predicates: Any) -> None:
+    def remove_where(self, state: State, action: GroundAction, predicates: Sequence[str] | None) -> None:
         """Remove ``action`` in every state whose facts of ``predicates`` are those of ``state``.
 
         ``predicates=None`` means the whole state (the same as :meth:`remove`).
@@ -208,7 +215,7 @@ class ActionPlanner:
         graph = self.graph
         nodes = graph.nodes
 
-        def successors(key: Any) -> Iterator[tuple[GroundAction, Any, Any, Any]]:
+        def successors(key: Hashable) -> Iterator[tuple[GroundAction, Hashable, float, float]]:
             node = nodes[key]
             check = avoid_removed and graph.has_removals
             for a, child_key in graph.edges(node):

@@ -86,12 +86,19 @@ import time
 from collections.abc import Callable, Hashable, Iterable, Iterator, Sequence
 from dataclasses import replace
 from enum import StrEnum
-from typing import Any, Final, Literal, Protocol, TypeAlias, TypeVar, cast
+from typing import Final, Literal, Protocol, TypeAlias, TypeVar, cast
 
 from ..lang.formulas import Formula, Precondition, holds
 from ..lang.model import FALSE_VALUES, ActionOp, Domain, Effect, State
 from ..lang.terms import Term, term_str
-from .action_planner import DEFAULT_MAX_LENGTH, ActionPlanner, ActionPlannerProtocol, PlannerStats, check_bounds
+from .action_planner import (
+    DEFAULT_MAX_LENGTH,
+    ActionPlanner,
+    ActionPlannerProtocol,
+    PlannerCounters,
+    PlannerStats,
+    check_bounds,
+)
 from .actions import (
     UNIVERSE,
     GroundAction,
@@ -377,7 +384,7 @@ def plan_task(domain: Domain, state: State, task: Formula, *, mode: Mode | str =
     spent_before = budget.nodes
     stats = TaskStats()
     result = TaskResult(task=task, mode=mode, steps=(), cost=None, stats=stats)
-    planner_stats: Any = None             # the action planner's (its protocol only promises as_dict)
+    planner_stats: PlannerCounters | None = None
     bounds = _Bounds(configs_per_action, max_length, max_functionalities)
     try:
         generate = (generator or ConfigurationGenerator)(domain, r=configs_per_action,
@@ -416,7 +423,7 @@ def plan_task(domain: Domain, state: State, task: Formula, *, mode: Mode | str =
 class _Bounds:
     """The bounds of one run, and the words a failed run's reason uses for the ones that cut it."""
 
-    def __init__(self, r: Any, max_length: int | None, max_functionalities: int | None) -> None:
+    def __init__(self, r: ConfigsPerAction, max_length: int | None, max_functionalities: int | None) -> None:
         self.r, self.max_length, self.n = r, max_length, max_functionalities
 
     def cuts(self, result: TaskResult) -> tuple[list[Limit], list[str]]:
@@ -446,7 +453,7 @@ class _Bounds:
         if notes:
             result.reason = f"{result.reason}; " + "; ".join(notes)
 
-    def stopped(self, result: TaskResult, exc: BudgetExceeded, planner_stats: Any) -> None:
+    def stopped(self, result: TaskResult, exc: BudgetExceeded, planner_stats: PlannerCounters | None) -> None:
         """The budget stopped the run: say which limit, what the run was doing and how far it got."""
         parts = [str(exc)]
         deepest = getattr(planner_stats, "deepest", None) if planner_stats is not None else None
