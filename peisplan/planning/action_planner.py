@@ -36,7 +36,7 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeAlias
 
 from ..errors import InputError
 from ..lang.formulas import Formula
@@ -45,6 +45,8 @@ from .actions import GroundAction, Successors, TransitionGraph
 from .budget import Budget
 from .heuristics import DEFAULT_HEURISTIC, make_heuristic
 from .search import INF, Found, astar
+
+_Found: TypeAlias = Found[Hashable, GroundAction, float]   # a goal state found, the path of actions to it
 
 #: No bound on plan length unless one is given: the run's budget bounds the search (issue 20).
 DEFAULT_MAX_LENGTH = None
@@ -211,7 +213,7 @@ class ActionPlanner:
         for found in self._search(bound, avoid_removed=False, closed=False):
             yield self._plan_of(found)
 
-    def _search(self, bound: int | None, *, avoid_removed: bool, closed: bool) -> Iterator[Found]:
+    def _search(self, bound: int | None, *, avoid_removed: bool, closed: bool) -> Iterator[_Found]:
         graph = self.graph
         nodes = graph.nodes
 
@@ -228,6 +230,6 @@ class ActionPlanner:
         return astar(self.root.key, self.root.h, successors, lambda key: nodes[key].goal, max_depth=bound,
                      closed=closed, budget=self.budget, counts=self.stats)
 
-    def _plan_of(self, found: Found) -> ActionPlan:
+    def _plan_of(self, found: _Found) -> ActionPlan:
         nodes = self.graph.nodes
         return ActionPlan(actions=found.labels, states=tuple(nodes[k].state for k in found.keys), cost=found.cost)

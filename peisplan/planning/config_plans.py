@@ -674,7 +674,7 @@ def _integrated(domain: Domain, state: State, generate: ConfigurationGenerator, 
     if _configurations_write_what_actions_read(domain, task):
         h = Blind(domain, state, task)            # the action-only relaxation would not be a bound
     successors_of = Successors(domain, state)
-    root = state_key(state)
+    root: Hashable = state_key(state)
     h0 = h(state)
     nodes: dict[Hashable, tuple[State, float, bool]] = {root: (state, h0, holds(task, {}, state))}
     stats.states, stats.heuristic_evaluations = 1, 1

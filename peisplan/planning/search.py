@@ -29,13 +29,35 @@ import heapq
 import operator
 from collections.abc import Callable, Hashable, Iterable, Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Generic, Protocol, Self, TypeAlias, TypeVar, overload
 
 from .budget import Budget, Deadline, PlanningTimeout
 
 INF = float("inf")
 
-__all__ = ["INF", "Budget", "Deadline", "Found", "Lexicographic", "PlanningTimeout", "Successors", "astar"]
+__all__ = ["INF", "Budget", "Cost", "Deadline", "Found", "Lexicographic", "PlanningTimeout", "SearchCounts",
+           "Successors", "astar"]
+
+
+class Cost(Protocol):
+    """What a path cost must do: add (``g + cost``, ``g + h``) and compare (the queue's order)."""
+
+    def __add__(self, other: Self, /) -> Self: ...
+
+    def __lt__(self, other: Self, /) -> bool: ...
+
+
+class SearchCounts(Protocol):
+    """The counters :func:`astar` keeps when given ``counts`` (as
+    :class:`~peisplan.planning.action_planner.PlannerStats` has them)."""
+
+    expanded: int
+    deepest: int
+
+
+K = TypeVar("K", bound=Hashable)     # a node's key
+L = TypeVar("L")                     # an edge's label
+C = TypeVar("C", bound=Cost)         # a cost
 
 
 class Lexicographic(tuple[Any, ...]):
@@ -48,21 +70,33 @@ class Lexicographic(tuple[Any, ...]):
 
 
 @dataclass(frozen=True)
-class Found:
+class Found(Generic[K, L, C]):
     """A goal node and the path to it: ``keys[i]`` is the node before ``labels[i]``; ``keys[-1]`` the goal."""
 
-    cost: Any
-    keys: tuple[Hashable, ...]
-    labels: tuple[Any, ...]
+    cost: C
+    keys: tuple[K, ...]
+    labels: tuple[L, ...]
 
 
-# successors(key) -> (edge label, child key, edge cost, child h) for every child that is not a dead end
-Successors = Callable[[Any], Iterable[tuple[Any, Hashable, Any, Any]]]
+Successors: TypeAlias = Callable[[K], Iterable[tuple[L, K, C, C]]]
+"""``successors(key)`` -> (edge label, child key, edge cost, child h) for every child that is not a dead end."""
 
 
-def astar(root: Hashable, h_root: Any, successors: Successors, is_goal: Callable[[Any], bool], *,
+@overload
+def astar(root: K, h_root: float, successors: Successors[K, L, float], is_goal: Callable[[K], bool], *,
+          max_depth: int | None, closed: bool = True, zero: float = 0, deadline: Deadline | None = None,
+          budget: Budget | None = None, counts: SearchCounts | None = None) -> Iterator[Found[K, L, float]]: ...
+
+
+@overload
+def astar(root: K, h_root: C, successors: Successors[K, L, C], is_goal: Callable[[K], bool], *,
+          max_depth: int | None, closed: bool = True, zero: C, deadline: Deadline | None = None,
+          budget: Budget | None = None, counts: SearchCounts | None = None) -> Iterator[Found[K, L, C]]: ...
+
+
+def astar(root: Hashable, h_root: Any, successors: Successors[Any, Any, Any], is_goal: Callable[[Any], bool], *,
           max_depth: int | None, closed: bool = True, zero: Any = 0, deadline: Deadline | None = None,
-          budget: Budget | None = None, counts: Any = None) -> Iterator[Found]:
+          budget: Budget | None = None, counts: SearchCounts | None = None) -> Iterator[Found[Any, Any, Any]]:
     """Yield the goal nodes in the order A* takes them from the queue (see the module docstring).
 
     ``successors(key)`` gives the edges out of a node that lead to live children (a child whose
@@ -108,7 +142,7 @@ def astar(root: Hashable, h_root: Any, successors: Successors, is_goal: Callable
             budget.spend(seq - before)
 
 
-def _found(root: Hashable, path: Any, cost: Any) -> Found:
+def _found(root: Hashable, path: Any, cost: Any) -> Found[Any, Any, Any]:
     labels: list[Any] = []
     keys: list[Hashable] = []
     final = root if path is None else path[3]
