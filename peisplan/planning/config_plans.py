@@ -165,6 +165,13 @@ StepsOrFailure: TypeAlias = tuple[tuple[Step, ...] | None, "Failure | None"]
 where no action is left to blame, which only an empty action plan whose task does not hold gives)."""
 
 
+class _More(Protocol):
+    """:meth:`ConfigurationGenerator.more`: the configurations after the first ``have``."""
+
+    def __call__(self, action: GroundAction, state: State, have: int, *,
+                 max_functionalities: int | None = None) -> tuple[Configuration, ...]: ...
+
+
 class GeneratorFactory(Protocol):
     """Builds the configuration generator of a run (:class:`ConfigurationGenerator` is one)."""
 
@@ -290,7 +297,8 @@ def generate_configuration_plan(actions: Iterable[GroundAction], state: State, t
                                 generate: ConfigurationGenerator, *, max_functionalities: int | None = None,
                                 r: ConfigsPerAction | _Default = "default",
                                 budget: Budget | None = None) -> StepsOrFailure:
-    """Algorithm 5.2 on an action plan: ``(steps, None)`` on success, ``(None, Failure)`` otherwise.
+    """Algorithm 5.2 on an action plan: ``(steps, None)`` on success, ``(None, Failure)`` otherwise
+    (``(None, None)`` when ``actions`` is empty and the task does not hold in ``state``).
 
     ``generate`` is a :class:`ConfigurationGenerator`; ``state`` is the initial state ``s_0``.
     ``budget`` is charged one node per configuration tried (the backtracking of lines 15-25 can
@@ -299,8 +307,7 @@ def generate_configuration_plan(actions: Iterable[GroundAction], state: State, t
     configurations tried, and their order, are those of ``r`` = all.
     """
     plan = tuple(actions)
-    more: Callable[..., tuple[Configuration, ...]] | None = getattr(generate, "more", None) if r == "default" \
-        else None
+    more: _More | None = getattr(generate, "more", None) if r == "default" else None
 
     def gcp(i: int, s: State) -> StepsOrFailure:
         if i == len(plan):
