@@ -7,7 +7,8 @@ line); ``sh`` holds commands — ``peisplan …`` lines are run, ``mkdir``/``cd`
 and a ``text output`` block right after is their exact output (up to trailing blank lines): what
 the terminal shows, stderr then stdout (``2>/dev/null`` at the end of a command: stdout only). Two
 numbers that depend on the machine are not compared: the planning time of ``plan --format text``
-and the real-time factor of ``execute``. Any other block is an error, so nothing is skipped silently.
+and the real-time factor of ``execute``; nor is the random id of a run over Zenoh. Any other block
+is an error, so nothing is skipped silently.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ DOC = os.path.join(ROOT, "docs", "tutorial.md")
 EXAMPLE = os.path.join(ROOT, "examples", "warehouse")
 SHOWN_ONLY = ("mkdir", "cd")
 MACHINE = [(re.compile(r"\(\d+x real time\)"), "(Nx real time)"),
-           (re.compile(r"configuration\(s\) generated, \d+\.\d+ s"), "configuration(s) generated, T s")]
+           (re.compile(r"configuration\(s\) generated, \d+\.\d+ s"), "configuration(s) generated, T s"),
+           (re.compile(r"^peisplan: run [0-9a-f]+ on", re.M), "peisplan: run ID on")]
 
 
 @dataclass

@@ -34,16 +34,19 @@ configuration plans and calls :meth:`ActionPlanner.remove` when an action has no
 """
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Hashable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeAlias
 
 from ..errors import InputError
+from ..lang.formulas import Formula
 from ..lang.model import Domain, State
 from .actions import GroundAction, Successors, TransitionGraph
 from .budget import Budget
 from .heuristics import DEFAULT_HEURISTIC, make_heuristic
 from .search import INF, Found, astar
+
+_Found: TypeAlias = Found[Hashable, GroundAction, float]   # a goal state found, the path of actions to it
 
 #: No bound on plan length unless one is given: the run's budget bounds the search (issue 20).
 DEFAULT_MAX_LENGTH = None
@@ -77,6 +80,12 @@ class PlannerStats:
 
     def as_dict(self) -> dict[str, int]:
         return dict(self.__dict__)
+
+
+class PlannerCounters(Protocol):
+    """An action planner's statistics: counters by name, for the JSON (:class:`PlannerStats` is one)."""
+
+    def as_dict(self) -> dict[str, Any]: ...
 
 
 class ActionPlannerProtocol(Protocol):
@@ -123,7 +132,7 @@ class ActionPlannerProtocol(Protocol):
     optimal: bool
 
     @property
-    def stats(self) -> Any: ...
+    def stats(self) -> PlannerCounters: ...
 
     @property
     def unreachable(self) -> bool: ...
@@ -132,7 +141,7 @@ class ActionPlannerProtocol(Protocol):
 
     def remove(self, state: State, action: GroundAction) -> None: ...
 
-    def remove_where(self, state: State, action: GroundAction, predicates: Any) -> None: ...
+    def remove_where(self, state: State, action: GroundAction, predicates: Sequence[str] | None) -> None: ...
 
 
 class EnumeratingActionPlanner(ActionPlannerProtocol, Protocol):
@@ -156,7 +165,7 @@ class ActionPlanner:
     is a :class:`~peisplan.planning.budget.Budget`, or a ``time.monotonic()`` time, or None.
     """
 
-    def __init__(self, domain: Domain, state: State, task: Any, *, max_length: int | None = DEFAULT_MAX_LENGTH,
+    def __init__(self, domain: Domain, state: State, task: Formula, *, max_length: int | None = DEFAULT_MAX_LENGTH,
                  heuristic: str = DEFAULT_HEURISTIC, deadline: Budget | float | None = None) -> None:
         check_bounds(domain, max_length)
         self.domain = domain
@@ -177,7 +186,7 @@ class ActionPlanner:
         """Remove action ``action`` in state ``state`` (only that edge) from the transition graph."""
         self.graph.remove(state, action)
 
-    def remove_where(self, state: State, action: GroundAction, predicates: Any) -> None:
+    def remove_where(self, state: State, action: GroundAction, predicates: Sequence[str] | None) -> None:
         """Remove ``action`` in every state whose facts of ``predicates`` are those of ``state``.
 
         ``predicates=None`` means the whole state (the same as :meth:`remove`).
@@ -204,11 +213,11 @@ class ActionPlanner:
         for found in self._search(bound, avoid_removed=False, closed=False):
             yield self._plan_of(found)
 
-    def _search(self, bound: int | None, *, avoid_removed: bool, closed: bool) -> Iterator[Found]:
+    def _search(self, bound: int | None, *, avoid_removed: bool, closed: bool) -> Iterator[_Found]:
         graph = self.graph
         nodes = graph.nodes
 
-        def successors(key: Any) -> Iterator[tuple[GroundAction, Any, Any, Any]]:
+        def successors(key: Hashable) -> Iterator[tuple[GroundAction, Hashable, float, float]]:
             node = nodes[key]
             check = avoid_removed and graph.has_removals
             for a, child_key in graph.edges(node):
@@ -221,6 +230,6 @@ class ActionPlanner:
         return astar(self.root.key, self.root.h, successors, lambda key: nodes[key].goal, max_depth=bound,
                      closed=closed, budget=self.budget, counts=self.stats)
 
-    def _plan_of(self, found: Found) -> ActionPlan:
+    def _plan_of(self, found: _Found) -> ActionPlan:
         nodes = self.graph.nodes
         return ActionPlan(actions=found.labels, states=tuple(nodes[k].state for k in found.keys), cost=found.cost)

@@ -9,7 +9,8 @@
   :meth:`ZenohFabric.publish` (JSON, sequence numbers, replay history) and through a bare Zenoh
   publisher, BLOCK congestion control both.
 
-The peer is this module run as ``python -m peisplan.fabrics.zenoh.bench --serve ENDPOINT``.
+The peer is this module run as ``python -m peisplan.fabrics.zenoh.bench --serve ENDPOINT``; it listens
+on a port the system gives it and says which on its first line (``ready ENDPOINT``).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import threading
 import time
 
 from ..base import NoReply
-from .config import DEFAULT_LEASE_MS, free_port, loopback, require_zenoh
+from .config import DEFAULT_LEASE_MS, DEFAULT_LISTEN, require_zenoh
 from .fabric import ZenohFabric, encode
 
 TOKEN = "bench/holder"
@@ -32,16 +33,16 @@ PAYLOAD = "x" * 62              # 64 bytes as JSON text
 
 
 def _peer(lease_ms: int = DEFAULT_LEASE_MS):
-    endpoint = loopback(free_port())
     env = dict(os.environ)
     root = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, os.pardir))
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    child = subprocess.Popen([sys.executable, "-m", "peisplan.fabrics.zenoh.bench", "--serve", endpoint,
+    child = subprocess.Popen([sys.executable, "-m", "peisplan.fabrics.zenoh.bench", "--serve", DEFAULT_LISTEN,
                               "--lease", str(lease_ms)], stdout=subprocess.PIPE, stdin=subprocess.DEVNULL, env=env)
-    if child.stdout.readline().strip() != b"ready":
+    ready = child.stdout.readline().split()       # "ready ENDPOINT"
+    if len(ready) != 2:
         _stop(child)
         raise RuntimeError(f"the benchmark's peer process exited with status {child.returncode} before it was ready")
-    return child, endpoint
+    return child, ready[1].decode()
 
 
 def _stop(child) -> None:
@@ -166,7 +167,7 @@ def _serve(endpoint: str, lease_ms: int) -> None:
     fabric.serve("bench/echo", lambda request: request)
     fabric.serve("bench/count", lambda _request: count[0])
     fabric.serve("bench/reset", reset)
-    print("ready", flush=True)
+    print("ready", fabric.endpoints()[0], flush=True)
     try:
         while True:
             fabric.dispatch(0.2)
