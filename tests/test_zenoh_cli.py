@@ -8,6 +8,7 @@ import sys
 
 import pytest
 from conftest import run_cli
+from schemas import assert_matches
 
 from peisplan.trace import read_trace
 
@@ -69,6 +70,7 @@ def test_a_spawned_kill_run_on_the_command_line(tmp_path):
     assert "failure tracker/id32 (tracking-system): tracker left the ecology" in proc.stderr
     assert proc.stderr.startswith(f"peisplan: run {out['run_id']} on --fabric zenoh\n")
     assert read_trace(str(tmp_path / "kill.mcap")).metadata["run_id"] == out["run_id"]
+    assert_matches(out, "execute.json")
 
 
 def test_run_options_are_checked_before_anything_starts(capsys, tmp_path):
