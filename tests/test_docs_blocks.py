@@ -3,7 +3,11 @@
 The info string after the opening fence says what a block is (GitHub shows only its first word):
 
 ``sh``                 ``peisplan`` commands, run in a scratch copy of the repository's data (comments and
-                       ``\\`` continuations as in a shell); each must exit 0, or N with ``sh exit=N``
+                       ``\\`` continuations as in a shell); each must exit 0, or N with ``sh exit=N``.
+                       A block with other commands (openssl, a loop) runs as a whole in bash
+``sh excerpt``         the commands of a block above with other options, not complete on their own:
+                       each ``--flag`` must be one of its command's options
+``json5``              a Zenoh configuration: eclipse-zenoh must accept it
 ``text output``,       what a command prints, or a sample of an output: not run. Right after an ``sh``
 ``json output`` …      block it is compared with what the commands printed: each of its lines, ``…``
                        matching anything, is a line of the real output, in order
@@ -160,7 +164,7 @@ def scratch(tmp_path, monkeypatch):
 
 
 def test_every_block_is_run_owned_or_output():
-    kinds = {"sh", "python", "toml", "lisp"}
+    kinds = {"sh", "python", "toml", "lisp", "json5"}
     for page in PAGES:
         for block in page_blocks(page):
             if owner(block):
@@ -191,7 +195,8 @@ def test_loose_output_matching():
 
 @pytest.mark.parametrize("block", SINGLE)
 def test_block(block, scratch, capsys):
-    {"sh": run_sh, "toml": check_toml, "lisp": check_lisp, "text": check_usage}[block.lang](block, scratch, capsys)
+    {"sh": run_sh, "toml": check_toml, "lisp": check_lisp, "text": check_usage, "json5": check_json5}[block.lang](
+        block, scratch, capsys)
 
 
 @pytest.mark.parametrize("blocks", PYTHON)
@@ -203,7 +208,11 @@ def test_python_blocks_of_a_page(blocks, scratch, capsys):
 
 
 def run_sh(block, scratch, capsys):
+    if "excerpt" in block.words:
+        return check_usage(block, scratch, capsys)
     cmds = commands(block.text)
+    if not all(c[0] in ("peisplan", "python3") for c in cmds):
+        return run_bash(block, scratch)
     for c in [c for c in cmds if c[:4] == ["python3", "-m", "pip", "install"]]:
         check_install(block, c)
         cmds.remove(c)
@@ -257,6 +266,17 @@ def run_processes(block, cmds, scratch):
                 p.wait()
 
 
+def run_bash(block, scratch):
+    done = subprocess.run(["bash", "-euo", "pipefail", "-c", block.text], cwd=scratch, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, f"{block}: {done.stderr[-1500:]}"
+
+
+def check_json5(block, scratch, capsys):
+    zenoh = pytest.importorskip("zenoh")
+    zenoh.Config.from_json5(block.text)
+
+
 def check_install(block, words):
     """``pip install -e '.[EXTRA,…]'`` is what the README's test command has done already: the extras
     must be the project's (their packages are then installed where the tests run)."""
@@ -298,7 +318,8 @@ def check_lisp(block, scratch, capsys):
 
 
 def check_usage(block, scratch, capsys):
-    entries = re.split(r"\n(?=peisplan )", block.text.strip())
+    text = "\n".join(line for line in block.text.splitlines() if not line.lstrip().startswith("#"))
+    entries = re.split(r"\n(?=peisplan )", text.strip())
     for entry in entries:
         words = entry.split()
         names = words[1].split("|")
