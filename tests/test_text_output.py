@@ -3,6 +3,7 @@ of its own, and ``> file`` gives a proper text file)."""
 from __future__ import annotations
 
 import os
+import re
 
 import pytest
 from conftest import DATA, ROOT, run_cli
@@ -22,6 +23,11 @@ CASES = {
 }
 
 
+def timeless(text: str) -> str:
+    """The text without the planning time (the one part that varies between runs)."""
+    return re.sub(r"\d+\.\d+ s\b", "T s", text)
+
+
 @pytest.mark.parametrize("case", CASES)
 def test_text_ends_with_one_newline(case, capsys, tmp_path):
     args, status = CASES[case]
@@ -30,4 +36,4 @@ def test_text_ends_with_one_newline(case, capsys, tmp_path):
     assert out.endswith("\n") and not out.endswith("\n\n"), repr(out[-40:])
     target = tmp_path / "out.txt"
     run_cli(capsys, "plan", *args, "--format", "text", "--out", str(target))
-    assert target.read_text() == out
+    assert timeless(target.read_text()) == timeless(out)
