@@ -7,14 +7,17 @@ the trace reader nor Zenoh, and ``peisplan --help`` none of the planners.
 """
 from __future__ import annotations
 
+import errno
+import functools
 import os
+import signal
 import sys
 from typing import NamedTuple
 
 import click
 
-from ..errors import InputError, PeisplanError, Pos, UnsolvableError
-from .lazy import LazyCommand, LazyGroup
+from ..errors import InputError, Interrupted, PeisplanError, Pos, UnsolvableError, one_line
+from .lazy import LazyCommand, LazyGroup, force_option, input_options
 
 EXIT_UNSOLVABLE = 1
 EXIT_BAD_INPUT = 2
@@ -43,15 +46,24 @@ def _heuristics() -> tuple:
     return heuristic_names()
 
 
-def _emit(text: str, out: str | None) -> None:
+def _emit(text: str, out: str | None, *, force: bool = False) -> None:
+    """The command's output: to the file ``out`` (by :mod:`peisplan.outputs`' rules), else stdout."""
     if out:
-        try:
-            with open(out, "w", encoding="utf-8") as handle:
-                handle.write(text)
-        except OSError as exc:
-            raise InputError(f"cannot write output: {exc.strerror}", None) from None
+        from ..outputs import write_output
+
+        write_output(out, text, force=force)
     else:
         click.echo(text, nl=False)
+
+
+def _output(out: str | None, force: bool):
+    """The ``emit`` of a command with ``--out``: the file is checked now (exists without --force? an
+    input?), before the work, and written by :func:`_emit` at the end."""
+    if out:
+        from ..outputs import check_output
+
+        check_output(out, force=force)
+    return functools.partial(_emit, force=force)
 
 
 def _check_goal_at(goal, domain, pos):
@@ -88,7 +100,7 @@ def wants_task(sc, goal, tasks) -> bool:
     """Is this ``plan`` call about a task? (--task given, or a scenario with a task and no goal.)"""
     if tasks:
         return True
-    return not goal and sc is not None and sc.goal is None and bool(sc.tasks)
+    return goal is None and sc is not None and sc.goal is None and bool(sc.tasks)
 
 
 #: The adapter commands, imported when used; the summary is what ``peisplan --help`` shows for each.
@@ -110,8 +122,12 @@ ADAPTER_COMMANDS = {
 
 @click.group(cls=LazyGroup, lazy_commands=ADAPTER_COMMANDS, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="peisplan")
-def cli():
+@click.pass_context
+def cli(ctx):
     """Plan, verify and execute configurations of robots that help each other."""
+    from ..lang.reader import recording_inputs
+
+    ctx.with_resource(recording_inputs())    # no output of this run may overwrite one of its inputs
 
 
 @cli.command()
@@ -124,6 +140,8 @@ def cli():
 @click.option("--max-functionalities", type=click.IntRange(min=1), help="Bound on functionalities per configuration.")
 @click.option("--format", "fmt", type=click.Choice(["json", "text", "dot"]), default="json", show_default=True)
 @click.option("--out", type=click.Path(), help="Write the output to FILE instead of stdout.")
+@force_option
+@input_options
 @click.option("--task", "tasks", multiple=True, help="Task formula (Chapter 5), e.g. '(object-smelled fridge)'.")
 @click.option("--mode", type=RegisteredChoice(_modes),
               help="Coupling of action and configuration planning (Section 5.3; default loose).")
@@ -135,7 +153,7 @@ def cli():
 @click.option("--parallel", is_flag=True, help="Also merge the plan into a parallel schedule (Chapter 6).")
 @click.option("--heuristic", type=RegisteredChoice(_heuristics),
               help="Heuristic of the action planner, by registered name (default hmax).")
-def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out, tasks, mode,
+def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out, force, tasks, mode,
          configs_per_action, max_length, iterative_deepening, timeout, parallel, heuristic):
     """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
     (Chapter 5)."""
@@ -147,8 +165,9 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
 
     if top is not None and all_:
         raise InputError("--top and --all exclude each other")
-    if goal and tasks:
+    if goal is not None and tasks:
         raise InputError("--goal and --task exclude each other")
+    emit = _output(out, force)
     sc, domain, state = _problem(scenario, domain_files, state_files)
     task_options = {"mode": mode, "configs_per_action": configs_per_action, "max_length": max_length,
                     "iterative_deepening": iterative_deepening or None, "timeout": timeout,
@@ -161,14 +180,14 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
         task_options["iterative_deepening"] = bool(iterative_deepening)
         task_options["parallel"] = parallel
         return task_cli.run_task(sc, domain, state, tasks, max_functionalities=max_functionalities, fmt=fmt,
-                                 emit=_emit, out=out, **task_options)
+                                 emit=emit, out=out, **task_options)
     given = [k for k, v in task_options.items() if v is not None]
     if given:
         raise InputError(f"--{given[0].replace('_', '-')} applies to --task, not to a configuration goal")
-    goal_term = read_goal(goal) if goal else (sc.goal if sc else None)
+    goal_term = read_goal(goal) if goal is not None else (sc.goal if sc else None)
     if goal_term is None:
         raise InputError("no goal: give --goal TERM or a scenario with a goal")
-    _check_goal_at(goal_term, domain, Pos("--goal", 1, 1) if goal else sc.goal_pos)
+    _check_goal_at(goal_term, domain, Pos("--goal", 1, 1) if goal is not None else sc.goal_pos)
     limit = None if all_ else (top or 1)
     if limit is None and max_functionalities is None and is_recursive(domain):
         raise InputError("the domain's methods recurse: --all needs --max-functionalities N")
@@ -180,15 +199,15 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     if not configs:
         result["reason"] = f"no admissible configuration for {term_str(goal_term)}: {stats.reason}"
     if fmt == "json":
-        _emit(dumps(result), out)
+        emit(dumps(result), out)
     elif fmt == "text":
         lines = [f"goal {term_str(goal_term)}: {len(configs)} configuration(s)"]
         lines += [configuration_text(c, i + 1) for i, c in enumerate(configs)]
         if not configs:
             lines.append(result["reason"])
-        _emit("\n".join(lines) + "\n", out)
+        emit("\n".join(lines) + "\n", out)
     else:
-        _emit("".join(configuration_dot(c, f"configuration {i + 1}") for i, c in enumerate(configs)), out)
+        emit("".join(configuration_dot(c, f"configuration {i + 1}") for i, c in enumerate(configs)), out)
     if not configs:
         raise UnsolvableError(result["reason"])
 
@@ -197,6 +216,7 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
 @click.argument("scenario", required=False, type=click.Path())
 @click.option("--domain", "domain_files", multiple=True, type=click.Path())
 @click.option("--state", "state_files", multiple=True, type=click.Path())
+@input_options
 def lint(scenario, domain_files, state_files):
     """Static checks of a domain (and state): exit 0 clean, 1 warnings, 2 errors."""
     from ..lang.files import load_domain, load_state
@@ -262,7 +282,8 @@ class _BenchCommand(click.Command):
 @click.option("--repeat", type=click.IntRange(min=1), default=21, show_default=True,
               help="Runs per case; the median is reported.")
 @click.option("--out", type=click.Path(), help="Write the JSON to FILE instead of stdout.")
-def bench(name, repeat, out):
+@force_option
+def bench(name, repeat, out, force):
     """Benchmarks, as JSON: configurations (Section 4.7 and synthetic ecologies) and others."""
     import importlib
 
@@ -271,40 +292,94 @@ def bench(name, repeat, out):
     if name not in BENCHMARKS:
         raise InputError(f"unknown benchmark {name!r} (known: {', '.join(sorted(BENCHMARKS))})")
     benchmark = BENCHMARKS[name]
+    emit = _output(out, force)
     result = getattr(importlib.import_module(benchmark.module), benchmark.function)(repeat=repeat)
-    _emit(dumps(result), out)
+    emit(dumps(result), out)
 
 
 def main(argv=None) -> None:
-    """Entry point: every error is one line on stderr with the exit status of its kind."""
+    """Entry point: every error is one line on stderr with the exit status of its kind (0 done,
+    1 unsolvable or not admissible, 2 bad input, 128 + N after signal N); never a traceback.
+
+    Standard output is flushed here, so that a full disk or a closed pipe is an error line too
+    (the group records the files a run reads, so that no output of it overwrites one of them:
+    :mod:`peisplan.outputs`)."""
+    status = _run(argv)
+    status = _flush_stdout() or status
+    if status:
+        sys.exit(status)
+
+
+def _say(line: str) -> None:
+    """One line on stderr, at most 500 characters (:func:`peisplan.errors.one_line`)."""
+    try:
+        click.echo(one_line(line), err=True)
+    except OSError:
+        pass
+
+
+def _run(argv) -> int:
     try:
         code = cli.main(args=argv, prog_name="peisplan", standalone_mode=False)
-        if isinstance(code, int) and code:
-            sys.exit(code)
+        return code if isinstance(code, int) else 0
     except click.exceptions.Exit as exc:
-        sys.exit(exc.exit_code)
+        return exc.exit_code
     except click.Abort:
-        click.echo("peisplan: aborted", err=True)
-        sys.exit(130)
+        _say("peisplan: aborted")
+        return 130
     except click.UsageError as exc:
-        click.echo(f"peisplan: error: {exc.format_message()}", err=True)
-        sys.exit(EXIT_BAD_INPUT)
+        _say(f"peisplan: error: {exc.format_message()}")
+        return EXIT_BAD_INPUT
     except InputError as exc:
-        click.echo(f"peisplan: error: {exc}", err=True)
-        sys.exit(EXIT_BAD_INPUT)
+        _say(f"peisplan: error: {exc}")
+        return EXIT_BAD_INPUT
     except UnsolvableError as exc:
-        click.echo(f"peisplan: {exc}", err=True)
-        sys.exit(EXIT_UNSOLVABLE)
+        _say(f"peisplan: {exc}")
+        return EXIT_UNSOLVABLE
     except PeisplanError as exc:
-        click.echo(f"peisplan: error: {exc}", err=True)
-        sys.exit(EXIT_BAD_INPUT)
+        _say(f"peisplan: error: {exc}")
+        return EXIT_BAD_INPUT
+    except Interrupted as exc:
+        name = signal.Signals(exc.signum).name
+        _say(f"peisplan: interrupted by {name}" + (f"; {exc.detail}" if exc.detail else ""))
+        return exc.exit_status
     except KeyboardInterrupt:
-        click.echo("peisplan: interrupted", err=True)
-        sys.exit(130)
+        _say("peisplan: interrupted")
+        return 130
+    except SystemExit as exc:           # a command's own sys.exit(N) (lint): flush first, like the rest
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else EXIT_BAD_INPUT)
+    except OSError as exc:              # the environment, not the input: a full disk, a closed pipe
+        if exc.filename is None and exc.errno in (errno.ENOSPC, errno.EPIPE, errno.EIO):
+            _say(f"peisplan: error: cannot write standard output: {exc.strerror or exc}")
+            _drop_stdout()
+        else:
+            where = f"{exc.filename}: " if exc.filename else ""
+            _say(f"peisplan: error: {where}{exc.strerror or exc}")
+        return EXIT_BAD_INPUT
     except Exception as exc:  # a bug: say so in one line, traceback only on request
         if os.environ.get("PEISPLAN_DEBUG"):
             raise
-        click.echo(f"peisplan: internal error: {type(exc).__name__}: {exc} (set PEISPLAN_DEBUG=1 for a traceback)",
-                   err=True)
-        sys.exit(3)
+        _say(f"peisplan: internal error: {type(exc).__name__}: {exc} (set PEISPLAN_DEBUG=1 for a traceback)")
+        return 3
 
+
+def _flush_stdout() -> int:
+    """Flush standard output; if it cannot be written (``/dev/full``, a closed pipe), say so once
+    and point it at /dev/null so that the interpreter's own flush at exit does not fail again."""
+    try:
+        sys.stdout.flush()
+        return 0
+    except (OSError, ValueError) as exc:
+        _say(f"peisplan: error: cannot write standard output: {getattr(exc, 'strerror', None) or exc}")
+        _drop_stdout()
+        return EXIT_BAD_INPUT
+
+
+def _drop_stdout() -> None:
+    """Point standard output at /dev/null (what is still buffered goes nowhere, without an error)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass

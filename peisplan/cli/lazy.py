@@ -7,13 +7,26 @@ command not yet imported with the summary declared next to its import path (the 
 of the command's help), so listing the commands imports none of them: importing
 ``peisplan.trace.cli`` alone loads mcap. ``tests/test_cli_lazy.py`` checks every summary against
 the command's own help.
+
+The options every file-reading or file-writing command shares are defined here too, since this
+module is the one every command (built in or lazy) can import without loading anything else:
+
+* ``--max-input-bytes N``: the largest input file read (default 64 MiB; also the environment
+  variable ``PEISPLAN_MAX_INPUT_BYTES``), see :func:`peisplan.lang.reader.read_bytes`;
+* ``--force``: let an output option write over an existing file (never over an input of the
+  run), see :mod:`peisplan.outputs`.
 """
 from __future__ import annotations
 
 import importlib
-from typing import NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple, TypeVar
 
 import click
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+DEFAULT_MAX_INPUT_BYTES = 64 * 1024 * 1024     # peisplan.lang.reader's (not imported: start-up)
 
 
 class LazyCommand(NamedTuple):
@@ -51,3 +64,26 @@ class LazyGroup(click.Group):
         shown = {name: self.commands.get(name) or click.Command(name, help=self.lazy_commands[name].summary)
                  for name in self.list_commands(ctx)}
         click.Group(self.name, commands=shown).format_commands(ctx, formatter)
+
+
+# --------------------------------------------------------------------------- shared options
+
+
+def _set_input_limit(ctx: click.Context, _param: click.Parameter, value: int) -> None:
+    from ..lang.reader import input_limit
+
+    ctx.with_resource(input_limit(value))
+
+
+def input_options(f: F) -> F:
+    """``--max-input-bytes N`` on a command that reads files."""
+    return click.option("--max-input-bytes", type=click.IntRange(min=1), default=DEFAULT_MAX_INPUT_BYTES,
+                        envvar="PEISPLAN_MAX_INPUT_BYTES", show_default=True, metavar="N", expose_value=False,
+                        is_eager=True, callback=_set_input_limit,
+                        help="Refuse an input file larger than N bytes (checked before it is read).")(f)
+
+
+def force_option(f: F) -> F:
+    """``--force`` on a command that writes a file."""
+    return click.option("--force", is_flag=True,
+                        help="Overwrite an existing output file (never a file this run reads).")(f)

@@ -52,9 +52,11 @@ def configuration_to_json(c) -> dict:
     }
 
 
-def dumps(obj) -> str:
-    """Stable JSON text (same input, same bytes)."""
-    return json.dumps(obj, indent=2, ensure_ascii=False) + "\n"
+def dumps(obj, **options) -> str:
+    """Stable, strict JSON text (same input, same bytes): every JSON file and stream peisplan writes
+    goes through here. A number that is not finite raises ValueError, never becomes ``Infinity``
+    (the readers refuse non-finite input, so none should reach an output)."""
+    return json.dumps(obj, indent=2, ensure_ascii=False, allow_nan=False, **options) + "\n"
 
 
 def configuration_text(c, index: int | None = None) -> str:

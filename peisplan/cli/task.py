@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-from ..errors import InputError, UnsolvableError
+from ..errors import InputError, Pos, UnsolvableError
 from ..lang.files import read_task
 from ..lang.formulas import conjunction, formula_term
 from ..lang.terms import term_str
@@ -75,6 +75,10 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     found = read_tasks(sc, tasks)
     if not found:
         raise InputError("no task: give --task FORMULA or a scenario with a task")
+    if not domain.actions:
+        where = Pos("--task", 1, 1) if tasks else (sc.task_pos if sc is not None else None)
+        files = ", ".join(domain.sources) or "the domain"
+        raise InputError(f"the domain has no action operators: a task needs (action …) forms (read: {files})", where)
     mode = mode or Mode.LOOSE
     if mode not in MODES:
         raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")

@@ -12,7 +12,7 @@ import signal
 import threading
 
 from .. import fabrics
-from ..errors import PeisplanError
+from ..errors import Interrupted, PeisplanError
 from ..execute.run import execute
 from ..fabrics.base import DEFAULT_LEASE_MS, FabricSpec
 from ..sim import validate_world
@@ -20,8 +20,8 @@ from .session import DistributedSession, Network, devices_of
 from .spawn import Spawner
 
 
-def _interrupt(_signum, _frame):
-    raise KeyboardInterrupt
+def _interrupt(signum, _frame):
+    raise Interrupted(signum)       # exit 143, as when the run itself is interrupted (peisplan.execute.interrupt)
 
 
 def execute_distributed(execution, *, fabric: FabricSpec | str = fabrics.DEFAULT_DISTRIBUTED, parallel: bool = True,

@@ -10,12 +10,12 @@ of the registered fabrics (:mod:`peisplan.fabrics`); one whose devices run in pr
 
 from __future__ import annotations
 
-import json
 import sys
 
 import click
 
 from .. import fabrics
+from ..cli.lazy import force_option, input_options
 from ..errors import InputError, UnsolvableError
 
 LINE_EVENTS = {
@@ -107,6 +107,8 @@ def _runner(fabric: str, spawn: bool, connect, listen):
 @click.argument("scenario", type=click.Path())
 @click.option("--trace", "trace_path", type=click.Path(), metavar="FILE",
               help="Trace file to write (default traces/<scenario>-<time>.mcap).")
+@force_option
+@input_options
 @click.option("--sequential", is_flag=True, help="One action at a time (Figure 5.8), no merged configurations.")
 @click.option("--seed", type=click.IntRange(min=0), help="Seed of the sensor noise (overrides [simulation] seed).")
 @click.option("--json", "as_json", is_flag=True, help="Print the outcome as JSON on stdout.")
@@ -117,15 +119,19 @@ def _runner(fabric: str, spawn: bool, connect, listen):
 @click.option("--connect", multiple=True, metavar="ENDPOINT",
               help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).")
 @click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
-def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen):
+def execute_command(scenario, trace_path, force, sequential, seed, as_json, fabric, spawn, connect, listen):
     """Execute a scenario in the simulated PEIS-Home: acquire, plan, deploy, monitor, re-configure, re-plan."""
+    from ..cli.render import dumps
+    from ..outputs import check_output, fresh_path
     from ..trace.errors import TraceError
     from .run import default_trace_path
     from .scenario import load_execution
 
     run = _runner(fabric, spawn, connect, listen)
     execution = load_execution(scenario)
-    trace = trace_path or default_trace_path(execution.name)
+    if trace_path:
+        check_output(trace_path, force=force)
+    trace = trace_path or fresh_path(default_trace_path(execution.name))
     progress = Progress()
     try:
         result = run(execution, parallel=not sequential, seed=seed, trace=trace, progress=progress)
@@ -139,6 +145,6 @@ def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spa
                f"({result['sim_time'] / max(result['wall_time'], 1e-9):.0f}x real time); trace {trace}", err=True)
     if as_json:
         keys = ("outcome", "reason", "makespan", "actions", "reconfigurations", "replans", "trace")
-        click.echo(json.dumps({k: result[k] for k in keys}, indent=2))
+        click.echo(dumps({k: result[k] for k in keys}), nl=False)
     if result["outcome"] != "success":
         raise UnsolvableError(f"execution failed: {result['reason']}")

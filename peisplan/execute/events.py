@@ -12,9 +12,10 @@ import re
 from dataclasses import dataclass, field
 
 from .. import fabrics
-from ..errors import InputError, Pos
+from ..errors import InputError, Pos, quote
 from ..lang.files import read_goal, read_task
 from ..lang.terms import term_str
+from ..planning.config_planner import check_goal
 
 KINDS = {
     "fail": ("device", "id"),            # set the failure tuple of a functionality instance
@@ -122,18 +123,22 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
     at, when = e.get("at"), e.get("when")
     if (at is None) == (when is None):
         bad("give exactly one of 'at' (simulated seconds) and 'when' ({started|done|failed = ACTION})")
-    if at is not None and (isinstance(at, bool) or not isinstance(at, (int, float)) or not at >= 0):
-        bad("'at' must be a number of seconds >= 0", "at")
+    if at is not None and not _seconds(at):
+        bad("'at' must be a number of seconds >= 0, and finite", "at")
     cond = None
     if when is not None:
         if not isinstance(when, dict) or len(when) != 1 or next(iter(when)) not in CONDITIONS \
                 or not isinstance(next(iter(when.values())), str):
             bad("'when' must be one of {started = ACTION}, {done = ACTION}, {failed = ACTION}", "when")
         (c, action), = when.items()
-        cond = (c, term_str(read_goal(action, path, _value_start(path, text, i, "when"))))
+        watched = read_goal(action, path, _value_start(path, text, i, "when"))
+        if domain.kind_of(watched[0]) is None:
+            raise InputError(f"event {i + 1}: 'when' watches {quote(term_str(watched))}, but the domain has no action, "
+                             "method or functionality of that name", event_pos(path, text, i, "when", value=True))
+        cond = (c, term_str(watched))
     delay = e.get("delay", 0.0)
-    if isinstance(delay, bool) or not isinstance(delay, (int, float)) or not delay >= 0 or not math.isfinite(delay):
-        bad("'delay' must be a number of seconds >= 0", "delay")
+    if not _seconds(delay):
+        bad("'delay' must be a number of seconds >= 0, and finite", "delay")
     fields = {}
     for key in KINDS[kind]:
         if key not in e:
@@ -141,8 +146,8 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
         value = e[key]
         if key == "pose":
             if not (isinstance(value, list) and len(value) == 3 and
-                    all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
-                bad("'pose' must be [x, y, heading in degrees]", key)
+                    all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
+                bad("'pose' must be [x, y, heading in degrees], three finite numbers", key)
             fields[key] = [float(v) for v in value]
         elif key not in ("goal", "task"):
             if not isinstance(value, str) or not value:
@@ -159,8 +164,12 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
             bad("'goal' must be a string such as \"(do-cross-door emil door1)\"", "goal")
         goal = read_goal(e["goal"], path, _value_start(path, text, i, "goal"))
         if domain.kind_of(goal[0]) not in ("method", "functionality"):
-            raise InputError(f"goal {term_str(goal)} names no method or functionality of the domain",
+            raise InputError(f"goal {quote(term_str(goal))} names no method or functionality of the domain",
                              event_pos(path, text, i, "goal"))
+        try:
+            check_goal(goal, domain)
+        except InputError as exc:
+            raise InputError(exc.message, event_pos(path, text, i, "goal")) from None
         written = term_str(goal)
     elif kind == "task":
         if not isinstance(e["task"], str):
@@ -169,6 +178,12 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
         written = e["task"]
     return ScenarioEvent(index=i, label=label, kind=kind, at=None if at is None else float(at), when=cond,
                          delay=float(delay), fields=fields, goal=goal, task=task, text=written)
+
+
+def _seconds(value) -> bool:
+    """A finite number of seconds >= 0 (TOML also has inf and nan)."""
+    return (not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+            and value >= 0)
 
 
 def _value_start(path: str, text: str, index: int, key: str) -> tuple:

@@ -10,13 +10,16 @@ from __future__ import annotations
 import dataclasses
 import functools
 import os
+import signal
 import time
 
 from .. import fabrics
+from ..errors import Interrupted
 from ..fabrics.base import FabricSpec
 from ..trace import TraceWriter
 from .events import check_fabric
 from .implementations import check_domain_implemented
+from .interrupt import interrupts
 from .process import TopLevel
 from .session import Session
 
@@ -47,20 +50,33 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
         if spec.name != fabrics.DEFAULT:
             metadata["fabric"] = spec.name
         # zstd: a run writes a complete scene snapshot every simulated second (docs/traces.md)
-        writer = TraceWriter(trace, scenario=execution.name, metadata=metadata, compression="zstd")
+        # the run's signal handler (below) closes the trace, not the writer's own
+        writer = TraceWriter(trace, scenario=execution.name, metadata=metadata, compression="zstd",
+                             handle_signals=False)
     started = time.perf_counter()
+    session = None
     try:
-        session = open_session(execution, writer=writer, progress=progress)
-        try:
-            outcome = TopLevel(session, parallel=parallel).run()
-            sim_time = session.time
-            messages = session.recorder.messages
-            events = session.recorder.events
-        finally:
-            session.close()
-    finally:
-        if writer is not None:
-            writer.close()
+        with interrupts(writer):
+            try:
+                session = open_session(execution, writer=writer, progress=progress)
+                try:
+                    outcome = TopLevel(session, parallel=parallel).run()
+                    sim_time = session.time
+                    messages = session.recorder.messages
+                    events = session.recorder.events
+                except Interrupted as exc:
+                    name = signal.Signals(exc.signum).name
+                    session.recorder.log(session.time, f"interrupted by {name}", level="error")
+                    raise
+                finally:
+                    session.close()
+            finally:
+                if writer is not None:
+                    writer.close()
+    except Interrupted as exc:
+        at = f" at {session.time:.1f} s simulated" if session is not None else ""
+        exc.detail = f"stopped{at}" + (f"; the trace {trace} is complete" if trace is not None else "")
+        raise
     wall = time.perf_counter() - started
     result = outcome.as_dict()
     result["trace"] = trace

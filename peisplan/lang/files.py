@@ -8,7 +8,7 @@ import os
 from collections.abc import Iterable
 from typing import TypeAlias
 
-from ..errors import InputError, Pos
+from ..errors import InputError, Pos, quote
 from .formulas import Formula
 from .lint import check_domain
 from .model import Domain, Fact, State
@@ -63,7 +63,7 @@ def read_goal(text: str, source: str = "--goal", start: tuple[int, int] = (1, 1)
     """A configuration goal from text; it must be a list naming a method or functionality."""
     term = parse_term(text, source, start)
     if not is_goal(term):
-        raise InputError(f"a goal is (NAME args …), got {text!r}", Pos(source, *start))
+        raise InputError(f"a goal is (NAME args …), got {quote(repr(text))}", Pos(source, *start))
     return term
 
 

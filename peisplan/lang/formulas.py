@@ -404,6 +404,19 @@ def precondition_vars(precond: Precondition, bound: Iterable[Var] = frozenset())
     return out
 
 
+def tested_before_bound(precond: Precondition, bound: Iterable[Var] = frozenset()) -> set[Var]:
+    """The variables a test of the precondition list reads before the elements before it bind them
+    (besides ``bound``): at planning time such a test would meet them unbound."""
+    known = set(bound)
+    early: set[Var] = set()
+    for gen, test in precondition_steps(precond):
+        if gen is not None:
+            known |= variables(gen[1]) | variables(gen[2])
+        if test is not None:
+            early |= free_vars(test) - known
+    return early
+
+
 # --------------------------------------------------------------------------- meaning in a state
 
 

@@ -13,7 +13,7 @@ from typing import TypeGuard, overload
 from ..errors import Pos
 from .formulas import Precondition, precondition_steps, precondition_vars, predicates
 from .model import Domain, Label, Method, State
-from .terms import Goal, Substitution, Term, Var, subst, term_str, variables
+from .terms import Goal, Substitution, Term, Var, is_ground, subst, term_str, variables
 
 RESERVED_READ = {"funct", "failed", "cost", "re", "robot", "peis"}
 
@@ -39,6 +39,8 @@ def check_domain(domain: Domain) -> list[Finding]:
     out += _alternatives(domain)
     out += _front_recursion(domain)
     out += _method_variables(domain)
+    out += _caller_bound(domain)
+    out += _execute_variables(domain)
     out += _ports(domain)
     return out
 
@@ -64,6 +66,71 @@ def check_state(domain: Domain, state: State) -> list[Finding]:
             out.append(Finding("warning", "unread-fact",
                                f"no operator reads facts of predicate {pred} (first: {fact})", fact.pos))
     return out
+
+
+def must_bind(domain: Domain) -> dict[str, set[int]]:
+    """Per functionality and method name, the argument positions a goal must give ground values:
+    a precondition tests the name variable there before any element binds it (the operator's
+    ``must_bind``), or — for a method — the variable is handed on unbound to such a position of a
+    body element. A fixpoint over the methods, so it follows methods calling methods."""
+    out: dict[str, set[int]] = {n: set(op.must_bind) for n, op in domain.functionalities.items()}
+    for name, alts in domain.methods.items():
+        out[name] = {i for m in alts for i in m.must_bind}
+    changed = True
+    while changed:
+        changed = False
+        for name, alts in domain.methods.items():
+            for m in alts:
+                generated = precondition_vars(m.precond)
+                for _, t in m.body:
+                    for j in out.get(t[0], ()):
+                        if j + 1 >= len(t):
+                            continue
+                        handed = variables(t[j + 1]) - generated
+                        for i, p in enumerate(m.params):
+                            if p in handed and i not in out[name]:
+                                out[name].add(i)
+                                changed = True
+    return out
+
+
+def can_bind(domain: Domain) -> dict[str, set[int]]:
+    """Per functionality and method name, the argument positions its preconditions bind when a goal
+    leaves them unbound: a generator binds the name variable there (the implicit ``(funct ?r TYPE
+    ?id)`` binds a functionality's device and id), or — for a method, in some alternative — it is
+    handed on to such a position of a body element. The least fixpoint, so recursion binds nothing."""
+    out: dict[str, set[int]] = {}
+    for name, op in domain.functionalities.items():
+        generated = precondition_vars(op.precond)
+        out[name] = {i for i, p in enumerate(op.params) if isinstance(p, Var) and p in generated}
+    for name in domain.methods:
+        out[name] = set()
+    changed = True
+    while changed:
+        changed = False
+        for name, alts in domain.methods.items():
+            for m in alts:
+                generated = precondition_vars(m.precond)
+                handed = {v for _, t in m.body for j in out.get(t[0], ()) if j + 1 < len(t)
+                          for v in variables(t[j + 1])}
+                for i, p in enumerate(m.params):
+                    if isinstance(p, Var) and (p in generated or p in handed) and i not in out[name]:
+                        out[name].add(i)
+                        changed = True
+    return out
+
+
+def goal_binding_problem(domain: Domain, goal: Goal, positions: Mapping[str, set[int]] | None = None) -> str | None:
+    """Why a goal may not leave some arguments unbound (see :func:`must_bind`), or None."""
+    needed = (positions if positions is not None else must_bind(domain)).get(goal[0], set())
+    loose = [i for i in sorted(needed) if i + 1 < len(goal) and not is_ground(goal[i + 1])]
+    if not loose:
+        return None
+    params = (domain.functionalities[goal[0]].params if goal[0] in domain.functionalities
+              else domain.methods[goal[0]][0].params)
+    which = ", ".join(f"{term_str(goal[i + 1])} (for {term_str(params[i])})" for i in loose)
+    return (f"goal {term_str(goal)} leaves {which} unbound, but the preconditions of {goal[0]} test it before "
+            "anything binds it: give it a value")
 
 
 def is_recursive(domain: Domain) -> bool:
@@ -206,6 +273,52 @@ def _method_variables(domain: Domain) -> list[Finding]:
                                        f"method {m.name}: {v.name} is left free in several body elements "
                                        f"({', '.join(term_str(lb) for lb in labels)}); bind it in :precond",
                                        m.pos))
+    return out
+
+
+def _caller_bound(domain: Domain) -> list[Finding]:
+    """Body elements that leave free a variable their operator tests before binding it."""
+    positions = must_bind(domain)
+    out: list[Finding] = []
+    for alts in domain.methods.values():
+        for m in alts:
+            bound = precondition_vars(m.precond, variables(m.params))
+            for label, t in m.body:
+                loose = sorted({v.name for i in positions.get(t[0], ()) if i + 1 < len(t)
+                                for v in variables(t[i + 1]) - bound})
+                if loose:
+                    out.append(Finding("error", "unbound-variable",
+                                       f"method {m.name}: body element {term_str(label)} {term_str(t)} leaves "
+                                       f"{', '.join(loose)} free, but the preconditions of {t[0]} test it before "
+                                       "anything binds it", m.label_pos.get(label, m.pos)))
+    return out
+
+
+def _execute_variables(domain: Domain) -> list[Finding]:
+    """Variables of an :execute goal that neither the action's preconditions nor the goal's operator
+    can bind, and those the operator would test unbound (see :func:`must_bind`)."""
+    binds, needs = can_bind(domain), must_bind(domain)
+    out: list[Finding] = []
+    for actions in domain.actions.values():
+        for a in actions:
+            bound = precondition_vars(a.precond)
+            for goal in a.execute:
+                left = [i for i, arg in enumerate(goal[1:]) if not variables(arg) <= bound]
+                never = sorted({v.name for i in left if i not in binds.get(goal[0], set())
+                                for v in variables(goal[i + 1]) - bound})
+                if never:
+                    out.append(Finding("error", "unbound-variable",
+                                       f"action {a.name}: :execute {term_str(goal)} leaves {', '.join(never)} "
+                                       f"unbound, and neither the action's :precond nor the preconditions of "
+                                       f"{goal[0]} bind it", a.pos))
+                    continue
+                tested = sorted({v.name for i in left if i in needs.get(goal[0], set())
+                                 for v in variables(goal[i + 1]) - bound})
+                if tested:
+                    out.append(Finding("error", "unbound-variable",
+                                       f"action {a.name}: :execute {term_str(goal)} leaves {', '.join(tested)} "
+                                       f"unbound, but the preconditions of {goal[0]} test it before anything "
+                                       "binds it", a.pos))
     return out
 
 

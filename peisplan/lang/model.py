@@ -57,6 +57,7 @@ class FunctionalityOp:
     terminating: bool
     duration: Number | None
     pos: Pos | None = None
+    must_bind: tuple[int, ...] = ()  # name positions a test reads before binding: the caller gives them
 
     @property
     def head(self) -> Goal:
@@ -77,6 +78,7 @@ class Method:
     alternative: int = 0            # index among the methods of this name, file order
     pos: Pos | None = None
     label_pos: dict[Label, Pos | None] = field(default_factory=dict)
+    must_bind: tuple[int, ...] = ()  # name positions a test reads before binding: the caller gives them
 
     @property
     def head(self) -> Goal:

@@ -11,7 +11,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import replace
 from typing import TypeGuard
 
-from ..errors import InputError, Pos
+from ..errors import InputError, Pos, quote
 from .formulas import (
     FALSE_F,
     TRUE_F,
@@ -27,6 +27,7 @@ from .formulas import (
     PreconditionElement,
     free_vars,
     precondition_vars,
+    tested_before_bound,
 )
 from .model import (
     TRUE,
@@ -47,9 +48,18 @@ from .terms import Compound, Goal, Key, Term, Var, is_goal, is_ground, plain, te
 
 _RESERVED_HEADS = {"and", "or", "not", "exists", "forall", "="}
 
+MAX_QUANTITY = 10**15
+"""Largest cost, duration, cost weight or resource count: large enough for anything, small enough
+that the sums the planners form of them stay finite."""
+
 
 def _err(message: str, item: object, fallback: Pos | None = None) -> InputError:
     return InputError(message, pos_of(item, fallback))
+
+
+def _shown(item: Term) -> str:
+    """A datum of the input as a message quotes it: canonical text, at most 40 characters."""
+    return quote(term_str(plain(item)))
 
 
 def _is_empty(value: Term) -> bool:
@@ -70,7 +80,7 @@ def _as_list(value: Term, what: str, where: object) -> tuple[Term, ...]:
     if _is_empty(value):
         return ()
     if not isinstance(value, tuple):
-        raise _err(f"{what} must be a list, got {term_str(plain(value))}", value, pos_of(where))
+        raise _err(f"{what} must be a list, got {_shown(value)}", value, pos_of(where))
     return value
 
 
@@ -83,7 +93,7 @@ def parse_term(text: str, source: str = "<term>", start: tuple[int, int] = (1, 1
 
 def _symbol(item: Term, what: str, where: object = None) -> str:
     if not isinstance(item, str) or isinstance(item, Var):
-        raise _err(f"{what} must be a symbol, got {term_str(plain(item))}", item, pos_of(where))
+        raise _err(f"{what} must be a symbol, got {_shown(item)}", item, pos_of(where))
     return plain(item)
 
 
@@ -97,9 +107,9 @@ def parse_formula(item: Term, where: object = None) -> Formula:
             return TRUE_F
         if item in ("nil", "f"):
             return FALSE_F
-        raise InputError(f"expected a formula, got the symbol {item}", pos)
+        raise InputError(f"expected a formula, got the symbol {_shown(item)}", pos)
     if not isinstance(item, tuple) or not item:
-        raise InputError(f"expected a formula, got {term_str(plain(item))}", pos)
+        raise InputError(f"expected a formula, got {_shown(item)}", pos)
     head = item[0]
     if head == "and" or head == "or":
         return (And if head == "and" else Or)(parse_formula(x, item) for x in item[1:])
@@ -110,6 +120,7 @@ def parse_formula(item: Term, where: object = None) -> Formula:
     if head in ("exists", "forall"):
         if len(item) != 3 or not isinstance(item[1], tuple) or not _is_var_list(item[1]):
             raise InputError(f"({head} (?v …) F): expected a list of variables and one formula", pos)
+        _check_distinct(item[1], f"({head} …)", pos)
         return (Exists if head == "exists" else Forall)(tuple(item[1]), parse_formula(item[2], item))
     if head == "=":
         if len(item) != 3:
@@ -120,7 +131,7 @@ def parse_formula(item: Term, where: object = None) -> Formula:
             return Eq(head, plain(item[2]))
         raise InputError("a formula cannot start with a variable (except (?x = Y))", pos)
     if not isinstance(head, str):
-        raise InputError(f"a literal must start with a predicate symbol, got {term_str(plain(head))}", pos)
+        raise InputError(f"a literal must start with a predicate symbol, got {_shown(head)}", pos)
     return _literal(item, pos)
 
 
@@ -140,7 +151,7 @@ def parse_preconditions(value: Term, where: object, bound: set[Var], context: st
     if _is_empty(value):
         return ()
     if not isinstance(value, tuple):
-        raise _err(f":precond must be a list, got {term_str(plain(value))}", value, pos_of(where))
+        raise _err(f":precond must be a list, got {_shown(value)}", value, pos_of(where))
     items = (value,) if _is_formula_head(value) else value
     out: list[PreconditionElement] = []
     bound = set(bound)
@@ -149,6 +160,7 @@ def parse_preconditions(value: Term, where: object, bound: set[Var], context: st
         if isinstance(item, tuple) and item and isinstance(item[0], tuple) and _is_var_list(item[0]):
             if len(item) not in (2, 3):
                 raise InputError("a binding group is ((?v …) GENERATOR [TEST])", pos)
+            _check_distinct(item[0], "binding group", pos)
             gen = parse_formula(item[1], item)
             if type(gen) is not Lit:
                 raise InputError("the generator of a binding group must be a literal such as (room ?r)",
@@ -171,6 +183,18 @@ def parse_preconditions(value: Term, where: object, bound: set[Var], context: st
     return tuple(out)
 
 
+def _check_distinct(names: tuple[Var, ...], what: str, pos: Pos | None) -> None:
+    """A variable list names each variable once: ``((?x ?x) …)`` is a contradiction, not a choice."""
+    seen: set[Var] = set()
+    twice: set[str] = set()
+    for v in names:
+        if v in seen:
+            twice.add(v.name)
+        seen.add(v)
+    if twice:
+        raise InputError(f"{what} lists {', '.join(sorted(twice))} twice", pos_of(names, pos))
+
+
 def _is_formula_head(value: tuple[Term, ...]) -> bool:
     head = value[0] if value else None
     return (isinstance(head, str) and not isinstance(head, Var)
@@ -189,7 +213,7 @@ def parse_effects(value: Term, where: object) -> tuple[Effect, ...]:
     if _is_empty(value):
         return ()
     if not isinstance(value, tuple):
-        raise _err(f"effects must be a list, got {term_str(plain(value))}", value, pos_of(where))
+        raise _err(f"effects must be a list, got {_shown(value)}", value, pos_of(where))
     if value[0] == "and":
         items = value[1:]
     elif isinstance(value[0], str) and not isinstance(value[0], Var):
@@ -210,7 +234,8 @@ def parse_effects(value: Term, where: object) -> tuple[Effect, ...]:
         f = parse_formula(item, where)
         if type(f) is not Lit:
             raise InputError("an effect is (P args = V), (P args) or (not (P args))", pos)
-        out.append((f[1], f[2]))
+        # nil and f are one false value: (P a = nil) and (not (P a)) are the same effect
+        out.append((f[1], "f" if f[2] == "nil" else f[2]))
     return tuple(out)
 
 
@@ -220,17 +245,17 @@ def parse_port(item: Term, where: object) -> Port:
     """``(DESC DOM)`` or the flat ``(DOM DESCNAME a …)`` of Appendix A, as ``(desc, dom)``."""
     pos = pos_of(item, pos_of(where))
     if not isinstance(item, tuple) or len(item) < 2:
-        raise InputError(f"a port is (DESC DOM) or (DOM DESCNAME args …), got {term_str(plain(item))}", pos)
+        raise InputError(f"a port is (DESC DOM) or (DOM DESCNAME args …), got {_shown(item)}", pos)
     if isinstance(item[0], tuple):
         if len(item) != 2:
             raise InputError("a port (DESC DOM) has exactly two elements", pos)
         desc, dom = item
     else:
         if isinstance(item[0], Var) or isinstance(item[1], tuple):
-            raise InputError(f"malformed port {term_str(plain(item))}", pos)
+            raise InputError(f"malformed port {_shown(item)}", pos)
         dom, desc = item[0], tuple(item[1:])
     if not isinstance(dom, str) or isinstance(dom, Var):
-        raise InputError(f"the domain of a port must be a symbol, got {term_str(plain(dom))}", pos)
+        raise InputError(f"the domain of a port must be a symbol, got {_shown(dom)}", pos)
     return (plain(desc), plain(dom))
 
 
@@ -249,15 +274,15 @@ def _fields(form: tuple[Term, ...], allowed: dict[str, str], kind: str) -> dict[
     while i < len(items):
         key = items[i]
         if not (isinstance(key, str) and key.startswith(":")):
-            raise _err(f"expected a :keyword in {kind}, got {term_str(plain(key))}", key, pos_of(form))
+            raise _err(f"expected a :keyword in {kind}, got {_shown(key)}", key, pos_of(form))
         name = allowed.get(str(key))
         if name is None:
             known = ", ".join(sorted(set(allowed)))
-            raise _err(f"unknown field {key} in {kind} (known: {known})", key)
+            raise _err(f"unknown field {_shown(key)} in {kind} (known: {known})", key)
         if i + 1 >= len(items):
-            raise _err(f"{key} has no value", key)
+            raise _err(f"{_shown(key)} has no value", key)
         if name in out:
-            raise _err(f"{key} given twice (first at {where[name]})", key)
+            raise _err(f"{_shown(key)} given twice (first at {where[name]})", key)
         out[name] = items[i + 1]
         where[name] = pos_of(key)
         i += 2
@@ -268,16 +293,18 @@ def _head(value: Term, kind: str, form: tuple[Term, ...], min_params: int = 0) -
     if not isinstance(value, tuple) or not value or not isinstance(value[0], str) or isinstance(value[0], Var):
         raise _err(f"the :name of a {kind} must be a list (NAME args …)", value, pos_of(form))
     if len(value) - 1 < min_params:
-        raise _err(f"{kind} {value[0]} needs at least {min_params} parameters "
+        raise _err(f"{kind} {_shown(value[0])} needs at least {min_params} parameters "
                    "(the device it runs on and the instance id)", value)
     return plain(value[0]), plain(tuple(value[1:]))
 
 
 def _number(value: Term, what: str, where: object, *, minimum: Number | None = None) -> Number:
     if not _is_number(value):
-        raise _err(f"{what} must be a number, got {term_str(plain(value))}", value, pos_of(where))
+        raise _err(f"{what} must be a number, got {_shown(value)}", value, pos_of(where))
     if minimum is not None and value < minimum:
         raise _err(f"{what} must be at least {minimum}, got {value}", value, pos_of(where))
+    if value > MAX_QUANTITY:
+        raise _err(f"{what} must be at most {MAX_QUANTITY:.0e}, got {quote(value)}", value, pos_of(where))
     return value
 
 
@@ -286,7 +313,7 @@ def _flag(value: Term, what: str, where: object) -> bool:
         return True
     if _is_empty(value) or value == "f":
         return False
-    raise _err(f"{what} must be t or nil, got {term_str(plain(value))}", value, pos_of(where))
+    raise _err(f"{what} must be t or nil, got {_shown(value)}", value, pos_of(where))
 
 
 _FUNCT_FIELDS = {":name": "name", ":input": "input", ":in": "input", ":output": "output", ":out": "output",
@@ -309,7 +336,7 @@ def parse_functionality(form: tuple[Term, ...]) -> FunctionalityOp:
     resources: list[Compound] = []
     for entry in _as_list(f.get("resource", "-"), ":resource", form):
         if not isinstance(entry, tuple) or not entry:
-            raise _err(f"a resource is (re RTYPE a …), got {term_str(plain(entry))}", entry, pos_of(form))
+            raise _err(f"a resource is (re RTYPE a …), got {_shown(entry)}", entry, pos_of(form))
         body = entry[1:] if entry[0] == "re" else entry
         if not body:
             raise _err("a resource needs a type: (re RTYPE a …)", entry)
@@ -319,9 +346,17 @@ def parse_functionality(form: tuple[Term, ...]) -> FunctionalityOp:
     op = FunctionalityOp(
         name=name, params=params, inputs=inputs, outputs=outputs, precond=precond,
         postcond=parse_effects(f.get("postcond", "-"), form), resources=tuple(resources), cost=cost,
-        terminating=_flag(f.get("term", "-"), ":term", form), duration=duration, pos=pos_of(form))
+        terminating=_flag(f.get("term", "-"), ":term", form), duration=duration, pos=pos_of(form),
+        must_bind=_must_bind(params, precond))
     _check_determined(op, form)
     return op
+
+
+def _must_bind(params: Compound, precond: Precondition) -> tuple[int, ...]:
+    """Positions of the name variables that a test reads before any element binds them: the caller
+    must give them values (a goal that leaves one unbound is refused, LANGUAGE.md Section 4)."""
+    early = tested_before_bound(precond)
+    return tuple(i for i, p in enumerate(params) if isinstance(p, Var) and p in early)
 
 
 def _check_determined(op: FunctionalityOp, form: tuple[Term, ...]) -> None:
@@ -344,7 +379,7 @@ def _label(item: Term, what: str, form: tuple[Term, ...]) -> Label:
         return item
     if isinstance(item, str):
         return plain(item)
-    raise _err(f"{what} must be a label such as ?f1, got {term_str(plain(item))}", item, pos_of(form))
+    raise _err(f"{what} must be a label such as ?f1, got {_shown(item)}", item, pos_of(form))
 
 
 def parse_method(form: tuple[Term, ...]) -> Method:
@@ -360,7 +395,7 @@ def parse_method(form: tuple[Term, ...]) -> Method:
             raise _err("a body element is (?label (NAME args …))", entry, pos_of(form))
         label = _label(entry[0], "a body label", form)
         if label in label_pos:
-            raise _err(f"body label {term_str(label)} used twice (first at {label_pos[label]})", entry[0])
+            raise _err(f"body label {_shown(label)} used twice (first at {label_pos[label]})", entry[0])
         if not is_goal(entry[1]):
             raise _err("a body element must name a functionality or a method", entry[1])
         label_pos[label] = pos_of(entry[0], pos_of(entry))
@@ -370,7 +405,7 @@ def parse_method(form: tuple[Term, ...]) -> Method:
 
     def known(label: Label, item: Term) -> Label:
         if label not in label_pos:
-            raise _err(f"label {term_str(label)} is not in the :body of method {name}", item)
+            raise _err(f"label {_shown(label)} is not in the :body of method {name}", item)
         return label
 
     inputs: list[tuple[Label, Port]] = []
@@ -387,7 +422,8 @@ def parse_method(form: tuple[Term, ...]) -> Method:
         channels.append((known(_label(entry[0], "a label", form), entry),
                          known(_label(entry[1], "a label", form), entry), parse_port(entry[2], entry)))
     return Method(name=name, params=params, precond=precond, inputs=tuple(inputs), outputs=tuple(outputs),
-                  channels=tuple(channels), body=tuple(body), pos=pos_of(form), label_pos=label_pos)
+                  channels=tuple(channels), body=tuple(body), pos=pos_of(form), label_pos=label_pos,
+                  must_bind=_must_bind(params, precond))
 
 
 _ACTION_FIELDS = {":name": "name", ":precond": "precond", ":results": "results", ":effects": "results",
@@ -395,11 +431,15 @@ _ACTION_FIELDS = {":name": "name", ":precond": "precond", ":results": "results",
 
 
 def parse_action(form: tuple[Term, ...]) -> ActionOp:
+    """An action; nothing binds its variables but its own preconditions (the action planner grounds
+    an action from them alone), so its tests, name and results may use only the variables its
+    generators bind (an :execute goal may leave some to the goal's operator: see lint)."""
     f = _fields(form, _ACTION_FIELDS, "action")
     if "name" not in f:
         raise _err("action has no :name", form)
     name, params = _head(f["name"], "action", form)
-    precond = parse_preconditions(f.get("precond", "-"), f.get("precond", form), variables(params), f"action {name}")
+    precond = parse_preconditions(f.get("precond", "-"), f.get("precond", form), set(), f"action {name}")
+    bound = precondition_vars(precond)
     execute = _as_list(f.get("execute", "-"), ":execute", form)
     if execute and isinstance(execute[0], str) and not isinstance(execute[0], Var):
         execute = (execute,)
@@ -408,10 +448,21 @@ def parse_action(form: tuple[Term, ...]) -> ActionOp:
         if not is_goal(goal):
             raise _err("an :execute goal is (METHOD args …)", goal, pos_of(form))
         goals.append(plain(goal))
+    _check_action_vars(name, ":name", params, bound, pos_of(f["name"], pos_of(form)))
+    results = parse_effects(f.get("results", "-"), form)
+    _check_action_vars(name, ":results", tuple(t for effect in results for t in effect), bound,
+                       pos_of(f.get("results"), pos_of(form)))
     cost = _number(f["cost"], ":cost", form, minimum=0) if "cost" in f else 1
     duration = _number(f["duration"], ":duration", form, minimum=0) if "duration" in f else None
-    return ActionOp(name=name, params=params, precond=precond, results=parse_effects(f.get("results", "-"), form),
+    return ActionOp(name=name, params=params, precond=precond, results=results,
                     execute=tuple(goals), cost=cost, duration=duration, pos=pos_of(form))
+
+
+def _check_action_vars(name: str, what: str, terms: Term, bound: set[Var], pos: Pos | None) -> None:
+    loose = sorted(v.name for v in variables(terms) - bound)
+    if loose:
+        raise InputError(f"{what} of action {name} uses {', '.join(loose)}, which no precondition binds "
+                         "(an action's variables are bound by its :precond alone)", pos)
 
 
 def parse_costs(form: tuple[Term, ...], domain: Domain) -> None:
@@ -429,14 +480,23 @@ _DOMAIN_FORMS = {
 }
 
 
-def add_domain_forms(domain: Domain, forms: Iterable[Term], source: str) -> None:
+def _not_peisplan(forms: Sequence[Term], what: str, source: str) -> None:
+    """A file whose first datum is not a list (every form of a domain or a state is one) is not
+    peisplan syntax at all: refuse it by name and quote nothing of it (it may be any file,
+    ``/etc/shadow`` included)."""
+    if forms and not isinstance(forms[0], tuple):
+        raise InputError(f"not a peisplan {what} file: {source}")
+
+
+def add_domain_forms(domain: Domain, forms: Sequence[Term], source: str) -> None:
     """Add the forms of one domain file to ``domain`` (files merge in order)."""
+    _not_peisplan(forms, "domain", source)
     for form in forms:
         if not isinstance(form, tuple) or not form or not isinstance(form[0], str):
             raise _err("expected (functionality …), (method …), (action …) or (costs …)", form, Pos(source, 1, 1))
         kind = _DOMAIN_FORMS.get(str(form[0]))
         if kind is None:
-            raise _err(f"unknown form ({form[0]} …); expected functionality, method, action or costs", form)
+            raise _err(f"unknown form ({_shown(form[0])} …); expected functionality, method, action or costs", form)
         if kind == "functionality":
             op = parse_functionality(form)
             if op.name in domain.functionalities:
@@ -455,8 +515,10 @@ def add_domain_forms(domain: Domain, forms: Iterable[Term], source: str) -> None
             methods.append(replace(m, alternative=len(methods)))
         elif kind == "action":
             a = parse_action(form)
-            actions = domain.actions.setdefault(a.name, [])
-            actions.append(replace(a, alternative=len(actions)))
+            if a.name in domain.actions:
+                raise _err(f"action {a.name} defined twice (first at {domain.actions[a.name][0].pos}); "
+                           "a plan names its steps by action, so two actions may not share a name", form)
+            domain.actions[a.name] = [a]
         else:
             parse_costs(form, domain)
     domain.sources = domain.sources + (source,)
@@ -473,6 +535,7 @@ def parse_domain(text: str, source: str = "<domain>") -> Domain:
 
 def state_facts(forms: Sequence[Term], source: str) -> list[Fact]:
     """The facts of one state file: ``(state FACT …)`` or a plain sequence of facts."""
+    _not_peisplan(forms, "state", source)
     items: Sequence[Term]
     if len(forms) == 1 and isinstance(forms[0], tuple) and forms[0] and forms[0][0] == "state":
         items = forms[0][1:]
@@ -492,9 +555,9 @@ def parse_fact(item: Term, source: str = "<state>") -> Fact:
         item = read_one(item, source)
     pos = pos_of(item, Pos(source, 1, 1))
     if not isinstance(item, tuple) or not item:
-        raise InputError(f"a fact is (P args …) or (P args … = V), got {term_str(plain(item))}", pos)
+        raise InputError(f"a fact is (P args …) or (P args … = V), got {_shown(item)}", pos)
     if not isinstance(item[0], str) or isinstance(item[0], Var) or item[0] in _RESERVED_HEADS:
-        raise InputError(f"a fact must start with a predicate symbol, got {term_str(plain(item[0]))}", pos)
+        raise InputError(f"a fact must start with a predicate symbol, got {_shown(item[0])}", pos)
     f = _literal(item, pos)
     key, value = f[1], f[2]
     if not is_ground(key) or not is_ground(value):
@@ -517,6 +580,8 @@ def _check_reserved(key: Key, pos: Pos | None) -> None:
             raise InputError("(cost R ID VALUE [on|off]) needs a numeric VALUE", pos)
         if args[2] < 0:
             raise InputError(f"cost must not be negative, got {args[2]}", pos)
+        if args[2] > MAX_QUANTITY:
+            raise InputError(f"cost must be at most {MAX_QUANTITY:.0e}, got {quote(args[2])}", pos)
         if len(args) == 4 and args[3] not in ("on", "off"):
             raise InputError("the last argument of (cost R ID VALUE [on|off]) must be on or off", pos)
     if pred == "re":
@@ -524,7 +589,9 @@ def _check_reserved(key: Key, pos: Pos | None) -> None:
             raise InputError("(re TYPE a … AVAIL MAX) needs a type and two numbers", pos)
         avail, maximum = args[-2], args[-1]
         if avail < 0 or maximum < 0 or avail > maximum:
-            raise InputError(f"resource needs 0 <= AVAIL <= MAX, got {avail} of {maximum}", pos)
+            raise InputError(f"resource needs 0 <= AVAIL <= MAX, got {quote(avail)} of {quote(maximum)}", pos)
+        if maximum > MAX_QUANTITY:
+            raise InputError(f"resource MAX must be at most {MAX_QUANTITY:.0e}, got {quote(maximum)}", pos)
 
 
 def check_state_facts(facts: Iterable[Fact]) -> None:
@@ -536,12 +603,12 @@ def check_state_facts(facts: Iterable[Fact]) -> None:
         if key[0] == "cost" and fact.value == TRUE:
             prev = costs.setdefault(key[1:3], fact)
             if prev is not fact and prev.key[3] != key[3]:
-                raise InputError(f"instance {term_str(key[1])} {term_str(key[2])} given two costs, "
+                raise InputError(f"instance {_shown(key[1])} {_shown(key[2])} given two costs, "
                                  f"{prev.key[3]} (at {prev.pos}) and {key[3]}", fact.pos)
         if key[0] == "re" and fact.value == TRUE:
             prev = resources.setdefault(key[1:-2], fact)
             if prev is not fact and prev.key[-2:] != key[-2:]:
-                raise InputError(f"resource {term_str(key[1:-2])} given twice with different units "
+                raise InputError(f"resource {_shown(key[1:-2])} given twice with different units "
                                  f"(first at {prev.pos})", fact.pos)
 
 

@@ -5,15 +5,39 @@ The reader implements Section 1 of LANGUAGE.md: comments, case folding,
 Lists come back as :class:`SList` (a tuple with a ``pos``) and symbols as
 :class:`Sym` (a ``str`` with a ``pos``) so that later stages can report
 ``file:line:column`` without a parallel structure.
+
+It is also where every input file is read (:func:`read_bytes`), so the bounds on input hold for
+every file of every command: only regular files, at most :func:`max_input_bytes` bytes (checked
+before reading), lists nested at most :data:`MAX_DEPTH` deep (the same bound for TOML and JSON
+data, :func:`data_problem`), only finite numbers.
 """
 from __future__ import annotations
 
+import math
+import os
 import re
-from collections.abc import Iterable
+import stat
+import sys
+from collections.abc import Iterable, Iterator, Mapping
+from contextlib import contextmanager
+from contextvars import ContextVar
 from typing import Self
 
-from ..errors import InputError, Pos
+from ..errors import InputError, Pos, quote
 from .terms import Str, Term, Var
+
+MAX_DEPTH = 100
+"""Deepest nesting of lists read (s-expressions, and TOML and JSON data): deep enough for any
+domain, shallow enough that no later stage recurses out of Python's stack."""
+
+MAX_INT_DIGITS = 4300
+"""Longest integer literal: Python's limit for converting between integers and text."""
+
+DEFAULT_MAX_INPUT_BYTES = 64 * 1024 * 1024
+"""Largest input file read unless told otherwise (``--max-input-bytes``)."""
+
+_max_input_bytes: ContextVar[int] = ContextVar("peisplan_max_input_bytes", default=DEFAULT_MAX_INPUT_BYTES)
+_inputs: ContextVar[dict[tuple[int, int], str] | None] = ContextVar("peisplan_inputs", default=None)
 
 
 class SList(tuple[Term, ...]):
@@ -49,17 +73,131 @@ def pos_of(item: object, default: Pos | None = None) -> Pos | None:
     return pos
 
 
-def read_bytes(path: str) -> bytes:
-    """A file's bytes; a missing, unreadable or directory path is an input error located at the file."""
+def max_input_bytes() -> int:
+    """The largest input file :func:`read_bytes` reads now."""
+    return _max_input_bytes.get()
+
+
+@contextmanager
+def input_limit(limit: int) -> Iterator[None]:
+    """Read input files of at most ``limit`` bytes inside the ``with`` (``--max-input-bytes``)."""
+    if limit < 1:
+        raise ValueError(f"the input limit must be at least 1 byte, got {limit}")
+    token = _max_input_bytes.set(limit)
     try:
-        with open(path, "rb") as handle:
-            return handle.read()
+        yield
+    finally:
+        _max_input_bytes.reset(token)
+
+
+@contextmanager
+def recording_inputs() -> Iterator[Mapping[tuple[int, int], str]]:
+    """Remember every file :func:`read_bytes` reads inside the ``with`` (by device and inode), so
+    that a command never writes its output over one of its inputs (:func:`input_files`)."""
+    token = _inputs.set({})
+    try:
+        yield input_files()
+    finally:
+        _inputs.reset(token)
+
+
+def input_files() -> Mapping[tuple[int, int], str]:
+    """The files read so far under :func:`recording_inputs`: ``(st_dev, st_ino)`` to the name used."""
+    return _inputs.get() or {}
+
+
+_KINDS = ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+          (stat.S_ISSOCK, "a socket"))
+
+
+def _size(n: int) -> str:
+    mib = 1024 * 1024
+    return f"{n // mib} MiB" if n >= mib and n % mib == 0 else f"{n} bytes"
+
+
+def _check_file(mode: int, size: int, limit: int, pos: Pos) -> None:
+    if stat.S_ISDIR(mode):
+        raise InputError("is a directory, not a file", pos)
+    if not stat.S_ISREG(mode):
+        kind = next((name for test, name in _KINDS if test(mode)), "not a regular file")
+        raise InputError(f"{kind}, not a regular file: only regular files are read", pos)
+    if size > limit:
+        raise InputError(f"file of {size} bytes is over the input limit of {_size(limit)} (--max-input-bytes)", pos)
+
+
+def read_bytes(path: str, *, limit: int | None = None) -> bytes:
+    """A regular file's bytes; a missing, unreadable, special (FIFO, device) or too large file is an
+    input error located at the file. The size is checked before reading, and no more than the limit
+    is ever read (a file that grows meanwhile is refused too)."""
+    pos = Pos(path, 1, 1)
+    limit = max_input_bytes() if limit is None else limit
+    try:
+        before = os.stat(path)
+        _check_file(before.st_mode, before.st_size, limit, pos)
+        # O_NONBLOCK: should a FIFO be put there after the check, opening it does not hang.
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+        with os.fdopen(fd, "rb") as handle:
+            now = os.fstat(handle.fileno())
+            _check_file(now.st_mode, now.st_size, limit, pos)
+            data = handle.read(limit + 1)
     except FileNotFoundError:
-        raise InputError("no such file", Pos(path, 1, 1)) from None
+        raise InputError("no such file", pos) from None
     except IsADirectoryError:
-        raise InputError("is a directory, not a file", Pos(path, 1, 1)) from None
+        raise InputError("is a directory, not a file", pos) from None
     except OSError as exc:
-        raise InputError(f"cannot read file: {exc.strerror}", Pos(path, 1, 1)) from None
+        raise InputError(f"cannot read file: {exc.strerror or exc}", pos) from None
+    if len(data) > limit:
+        raise InputError(f"file is over the input limit of {_size(limit)} (--max-input-bytes)", pos)
+    recorded = _inputs.get()
+    if recorded is not None:
+        recorded.setdefault((now.st_dev, now.st_ino), path)
+    return data
+
+
+def nesting_offset(text: str, limit: int = MAX_DEPTH, *, comments: str = "") -> int | None:
+    """Where the text of TOML or JSON data first opens a list or table more than ``limit`` deep
+    (strings skipped; ``comments``: the character that starts a comment, ``#`` in TOML), or None."""
+    depth, i, n = 0, 0, len(text)
+    while i < n:
+        ch = text[i]
+        if ch in "\"'":
+            i += 1
+            while i < n and text[i] != ch:
+                i += 2 if text[i] == "\\" and ch == '"' else 1
+        elif comments and ch == comments:
+            while i < n and text[i] != "\n":
+                i += 1
+        elif ch in "[{":
+            depth += 1
+            if depth > limit:
+                return i
+        elif ch in "]}":
+            depth -= 1
+        i += 1
+    return None
+
+
+def data_problem(value: object, limit: int = MAX_DEPTH) -> tuple[str, str] | None:
+    """The first place where TOML or JSON data breaks a bound of the reader — nested deeper than
+    ``limit``, or a number that is not finite — as ``(key path, problem)``; None if there is none."""
+    stack: list[tuple[object, str, int]] = [(value, "", 0)]
+    while stack:
+        item, where, depth = stack.pop()
+        if isinstance(item, float) and not math.isfinite(item):
+            return where, f"numbers must be finite, got {item!r}"
+        if isinstance(item, int) and abs(item) > sys.float_info.max:
+            return where, f"numbers must be finite floats, got an integer of {len(str(abs(item)))} digits"
+        children: list[tuple[object, str]] = []
+        if isinstance(item, dict):
+            children = [(v, f"{where}.{k}" if where else str(k)) for k, v in item.items()]
+        elif isinstance(item, (list, tuple)):
+            children = [(v, f"{where}[{i}]") for i, v in enumerate(item)]
+        else:
+            continue
+        if depth >= limit:
+            return quote(where), f"nested too deeply (more than {limit} levels)"
+        stack.extend((v, w, depth + 1) for v, w in reversed(children))
+    return None
 
 
 def read_file(path: str) -> list[Term]:
@@ -84,11 +222,7 @@ def _byte_pos(path: str, data: bytes, offset: int) -> Pos:
 
 def read_text(text: str, source: str = "<string>", start: tuple[int, int] = (1, 1)) -> list[Term]:
     """Read every s-expression of ``text``; ``source`` and ``start`` (line, column) place it in messages."""
-    reader = _Reader(text, source, start)
-    try:
-        return reader.read_all()
-    except RecursionError:
-        raise InputError("lists nested too deeply", reader.pos()) from None
+    return _Reader(text, source, start).read_all()
 
 
 def read_one(text: str, source: str = "<string>", start: tuple[int, int] = (1, 1)) -> Term:
@@ -142,25 +276,36 @@ class _Reader:
             items.append(self.read())
 
     def read(self) -> Term:
-        self.skip_space()
-        start = self.pos()
-        ch = self.text[self.i]
-        if ch == "(":
-            self.advance()
-            items: list[Term] = []
-            while True:
-                self.skip_space()
-                if self.i >= len(self.text):
-                    raise InputError("unclosed '(' (missing ')')", start)
-                if self.text[self.i] == ")":
-                    self.advance()
-                    return SList(items, start)
-                items.append(self.read())
-        if ch == '"':
-            return self.read_string(start)
-        if ch == "|":
-            return self.read_quoted(start)
-        return self.read_atom(start)
+        """One datum; lists are read with an explicit stack, at most :data:`MAX_DEPTH` deep."""
+        open_lists: list[tuple[Pos, list[Term]]] = []
+        while True:
+            self.skip_space()
+            if self.i >= len(self.text):
+                raise InputError("unclosed '(' (missing ')')", open_lists[-1][0])
+            start = self.pos()
+            ch = self.text[self.i]
+            value: Term
+            if ch == "(":
+                if len(open_lists) >= MAX_DEPTH:
+                    raise InputError(f"lists nested too deeply (more than {MAX_DEPTH} levels)", start)
+                self.advance()
+                open_lists.append((start, []))
+                continue
+            if ch == ")":
+                if not open_lists:
+                    raise InputError("unexpected ')'", start)
+                self.advance()
+                list_start, items = open_lists.pop()
+                value = SList(items, list_start)
+            elif ch == '"':
+                value = self.read_string(start)
+            elif ch == "|":
+                value = self.read_quoted(start)
+            else:
+                value = self.read_atom(start)
+            if not open_lists:
+                return value
+            open_lists[-1][1].append(value)
 
     def read_string(self, start: Pos) -> Str:
         self.advance()
@@ -199,8 +344,7 @@ class _Reader:
             raise InputError(f"unexpected character {text[self.i]!r}", start)
         self.advance(j - self.i)
         if _NUMBER.match(raw):
-            value = float(raw) if any(c in raw for c in ".eE") else int(raw)
-            return value
+            return self.number(raw, start)
         name = raw.lower()
         if name.startswith(_PACKAGE_PREFIX):
             name = name[len(_PACKAGE_PREFIX):]
@@ -211,3 +355,16 @@ class _Reader:
                 raise InputError("a variable needs a name after '?'", start)
             return Var(name, start)
         return Sym(name, start)
+
+    @staticmethod
+    def number(raw: str, start: Pos) -> int | float:
+        """A number token's value: finite floats, integers of at most :data:`MAX_INT_DIGITS` digits."""
+        if any(c in raw for c in ".eE"):
+            value = float(raw)
+            if not math.isfinite(value):
+                raise InputError(f"number {quote(raw)} is out of range (not a finite float)", start)
+            return value
+        digits = len(raw.lstrip("+-"))
+        if digits > MAX_INT_DIGITS:
+            raise InputError(f"integer of {digits} digits: at most {MAX_INT_DIGITS} are read", start)
+        return int(raw)

@@ -17,7 +17,7 @@ from ..errors import InputError, Pos
 from .files import load_domain, load_state, read_goal, read_task
 from .formulas import Formula
 from .model import Domain, State
-from .reader import read_bytes
+from .reader import MAX_DEPTH, MAX_INT_DIGITS, data_problem, nesting_offset, read_bytes
 from .terms import Goal
 
 KNOWN_KEYS = {"name", "description", "domain", "state", "goal", "task", "world", "simulation", "events",
@@ -36,6 +36,7 @@ class Scenario:
     goal: Goal | None
     goal_pos: Pos | None = None
     tasks: list[Formula] = field(default_factory=list)
+    task_pos: Pos | None = None
     task_texts: list[str] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)   # the other tables, as TOML values
 
@@ -76,7 +77,43 @@ def read_scenario_table(path: str) -> tuple[dict[str, Any], str]:
         m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
         pos = Pos(path, int(m.group(1)), int(m.group(2))) if m else Pos(path, 1, 1)
         raise InputError("TOML syntax: " + re.sub(r"\s*\(at line \d+, column \d+\)", "", msg), pos) from None
+    except RecursionError:              # tomllib reads nested arrays and inline tables recursively
+        at = nesting_offset(text, comments="#") or 0
+        raise InputError(f"nested too deeply (more than {MAX_DEPTH} levels)", _offset_pos(path, text, at)) from None
+    except ValueError:                  # an integer of more digits than Python converts
+        long = re.search(rf"\d{{{MAX_INT_DIGITS + 1},}}", text)
+        raise InputError(f"an integer of more than {MAX_INT_DIGITS} digits",
+                         _offset_pos(path, text, long.start() if long else 0)) from None
+    problem = data_problem(table)
+    if problem is not None:
+        where, what = problem
+        raise InputError(f"{where}: {what}", _problem_pos(path, text, where, what)) from None
     return table, text
+
+
+_NON_FINITE = re.compile(r"(?<![\w.+-])[+-]?(?:inf|nan)(?![\w.+-])(?![ \t]*[=.])")
+_STRING_OR_COMMENT = re.compile(r"\"\"\"[\s\S]*?\"\"\"|'''[\s\S]*?'''|\"(?:\\.|[^\"\\\n])*\"|'[^'\n]*'|#[^\n]*")
+
+
+def _offset_pos(path: str, text: str, offset: int) -> Pos:
+    line = text.count("\n", 0, offset) + 1
+    return Pos(path, line, offset - (text.rfind("\n", 0, offset) + 1) + 1)
+
+
+def _problem_pos(path: str, text: str, where: str, what: str) -> Pos:
+    """Where a bound of :func:`data_problem` is broken: the list or table opened too deep, the first
+    bare ``inf``/``nan`` value of the text (strings and comments blanked out), else the top-level
+    key of the path."""
+    if what.startswith("nested"):
+        at = nesting_offset(text, comments="#")
+        if at is not None:
+            return _offset_pos(path, text, at)
+    if what.startswith("numbers"):
+        blanked = _STRING_OR_COMMENT.sub(lambda m: re.sub(r"[^\n]", " ", m.group()), text)
+        m = _NON_FINITE.search(blanked)
+        if m:
+            return _offset_pos(path, text, m.start())
+    return _key_pos(path, text, re.split(r"[.\[]", where, maxsplit=1)[0])
 
 
 def _file_list(table: dict[str, Any], key: str, path: str, text: str) -> list[str]:
@@ -107,6 +144,9 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     state_files = _file_list(table, "state", path, text)
     domain = load_domain(domain_files)
     state = load_state(state_files)
+    if "goal" in table and "task" in table:
+        raise InputError(f"a scenario gives a goal or tasks, not both (the goal is at {_key_pos(path, text, 'goal')})",
+                         _key_pos(path, text, "task"))
     goal, goal_pos = None, None
     if "goal" in table:
         goal_pos = Pos(path, *_value_start(path, text, "goal"))
@@ -119,9 +159,11 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         task_texts = [task_texts]
     if not isinstance(task_texts, list) or not all(isinstance(t, str) for t in task_texts):
         raise InputError("'task' must be a formula string or a list of them", _key_pos(path, text, "task"))
+    task_pos = Pos(path, *_value_start(path, text, "task")) if "task" in table else None
     tasks = [read_task(t, path, _value_start(path, text, "task")) for t in task_texts]
     name = table.get("name", os.path.splitext(os.path.basename(path))[0])
     extra = {k: v for k, v in table.items() if k in ("world", "simulation", "events", "planner", "expect")}
     return Scenario(path=path, name=str(name), description=str(table.get("description", "")),
                     domain_files=domain_files, state_files=state_files, domain=domain, state=state,
-                    goal=goal, goal_pos=goal_pos, tasks=tasks, task_texts=list(task_texts), extra=extra)
+                    goal=goal, goal_pos=goal_pos, tasks=tasks, task_pos=task_pos, task_texts=list(task_texts),
+                    extra=extra)

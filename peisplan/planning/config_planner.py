@@ -22,8 +22,9 @@ from __future__ import annotations
 import heapq
 from dataclasses import dataclass, field
 
-from ..errors import InputError
+from ..errors import InputError, quote
 from ..lang.formulas import ground_precondition_terms, precondition_bindings
+from ..lang.lint import goal_binding_problem
 from ..lang.terms import Var, is_ground, subst, term_str
 from .configuration import Channel, Configuration, Instance, configuration_cost, information_problem, relabel_instance
 
@@ -375,16 +376,19 @@ def _unify_params(params, args):
 
 def check_goal(goal, domain):
     if not isinstance(goal, tuple) or not goal or not isinstance(goal[0], str):
-        raise InputError(f"a configuration goal is (NAME args …), got {term_str(goal)}")
+        raise InputError(f"a configuration goal is (NAME args …), got {quote(term_str(goal))}")
     name = goal[0]
     if name in domain.functionalities:
         arity = len(domain.functionalities[name].params)
     elif name in domain.methods:
         arity = len(domain.methods[name][0].params)
     else:
-        raise InputError(f"goal {term_str(goal)} names no functionality or method of the domain")
+        raise InputError(f"goal {quote(term_str(goal))} names no functionality or method of the domain")
     if len(goal) - 1 != arity:
-        raise InputError(f"goal {term_str(goal)} has {len(goal) - 1} arguments; {name} takes {arity}")
+        raise InputError(f"goal {quote(term_str(goal))} has {len(goal) - 1} arguments; {quote(name)} takes {arity}")
+    problem = goal_binding_problem(domain, goal)
+    if problem is not None:
+        raise InputError(problem)
     return goal
 
 

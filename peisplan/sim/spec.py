@@ -65,6 +65,9 @@ WORLD_DEFAULTS: dict[str, Any] = {
     "at_room": False,
 }
 SIMULATION_DEFAULTS: dict[str, Any] = {"step": 0.05, "seed": 0, "max_time": 600.0}
+MIN_STEP = 1e-4          # s: below it a run takes millions of steps per simulated minute
+MAX_STEP = 1.0           # s: above it motion and sensing are meaningless
+MAX_TIME = 86400.0       # s: one simulated day bounds every run
 FRIDGE_WALL = 0.03  # cabinet wall and door thickness (m)
 
 
@@ -200,12 +203,16 @@ def parse_simulation(table: dict | None, *, path: str = "simulation") -> dict:
     out = dict(SIMULATION_DEFAULTS)
     if "step" in table:
         out["step"] = _number(table["step"], f"{path}.step", positive=True)
-        if out["step"] > 1.0:
-            _fail("a step above 1 s makes motion and sensing meaningless", f"{path}.step")
+        if out["step"] > MAX_STEP:
+            _fail(f"a step above {MAX_STEP:g} s makes motion and sensing meaningless", f"{path}.step")
+        if out["step"] < MIN_STEP:
+            _fail(f"a step below {MIN_STEP:g} s is not simulated (at least {MIN_STEP:g} s)", f"{path}.step")
     if "seed" in table:
         out["seed"] = _integer(table["seed"], f"{path}.seed")
     if "max_time" in table:
         out["max_time"] = _number(table["max_time"], f"{path}.max_time", positive=True)
+        if out["max_time"] > MAX_TIME:
+            _fail(f"at most {MAX_TIME:g} s (one simulated day), got {out['max_time']:g}", f"{path}.max_time")
     return out
 
 
@@ -350,7 +357,7 @@ def _sensors(value: Any, path: str) -> dict:
         defaults = SENSOR_DEFAULTS[name]
         _known(params, defaults, where)
         merged = dict(defaults)
-        for key, default in defaults.items():
+        for key in defaults:
             if key not in params:
                 continue
             p = f"{where}.{key}"

@@ -101,7 +101,8 @@ def run_get_milk(*, step: float = 0.1, seed: int = 0, sensor_hz: float = 5.0, sp
     return {"ok": bool(ok), "step": step, "seed": seed, "sensor_hz": sensor_hz, "sim_time": phases["deliver"],
             "wall_time": wall, "real_time_factor": phases["deliver"] / wall, "sensor_reads": reads["n"],
             "phases": phases, "facts": facts,
-            "trajectory_digest": hashlib.sha256(repr(trajectory).encode()).hexdigest()[:16], "final_pose": list(trajectory[-1])}
+            "trajectory_digest": hashlib.sha256(repr(trajectory).encode()).hexdigest()[:16],
+            "final_pose": list(trajectory[-1])}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -113,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     result = run_get_milk(step=args.step, seed=args.seed, sensor_hz=args.sensor_hz, speed=args.speed)
     result.pop("facts")
-    print(json.dumps(result, indent=2))
+    print(json.dumps(result, indent=2, allow_nan=False))
     return 0 if result["ok"] else 1
 
 

@@ -7,12 +7,13 @@ Errors about a file (missing, corrupt, unwritable) print one line
 from __future__ import annotations
 
 import functools
-import json
 from collections.abc import Callable
 from typing import Any
 
 import click
 
+from ..cli.lazy import force_option
+from ..errors import InputError, one_line
 from .errors import TraceError
 
 
@@ -28,10 +29,19 @@ def _reporting_errors(command: Callable[..., Any]) -> Callable[..., Any]:
         except OSError as exc:
             where = exc.filename if exc.filename is not None else "?"
             message = f"{where}: {exc.strerror or exc}"
-        click.echo(f"peisplan: error: {message}", err=True)
+        click.echo(one_line(f"peisplan: error: {message}"), err=True)
         raise click.exceptions.Exit(2)
 
     return wrapper
+
+
+def _check_output(check: Callable[..., None], source: str, output: str, force: bool) -> None:
+    """The output rules of :mod:`peisplan.outputs`: no existing file without --force, never the trace read."""
+    import os
+
+    if os.path.exists(source) and os.path.exists(output) and os.path.samefile(source, output):
+        raise InputError(f"{output}: is the trace this command reads; refusing to write over it")
+    check(output, force=force)
 
 
 @click.group("trace")
@@ -45,12 +55,13 @@ def trace() -> None:
 @_reporting_errors
 def summary_command(file: str, as_json: bool) -> None:
     """Scenario, duration, message counts, actions, failures, re-configurations, re-plans."""
+    from ..cli.render import dumps
     from .reader import read_trace
     from .summary import format_summary, summarize
 
     result = summarize(read_trace(file))
     if as_json:
-        click.echo(json.dumps(result, indent=2, sort_keys=False))
+        click.echo(dumps(result), nl=False)
     else:
         click.echo(format_summary(result), nl=False)
 
@@ -59,11 +70,14 @@ def summary_command(file: str, as_json: bool) -> None:
 @click.argument("file")
 @click.option("-o", "--output", "output", required=True, metavar="OUT.png|OUT.svg",
               help="Image to write; the format follows the extension.")
+@force_option
 @_reporting_errors
-def gantt_command(file: str, output: str) -> None:
+def gantt_command(file: str, output: str, force: bool) -> None:
     """Draw the temporal diagram (as in thesis Figures 7.13, 7.19, 7.22, 7.27)."""
+    from ..outputs import check_output
     from .gantt import gantt
 
+    _check_output(check_output, file, output, force)
     model = gantt(file, output)
     click.echo(f"wrote {output} ({len(model.rows)} rows, {model.end - model.start:.2f} s)")
 
@@ -87,11 +101,14 @@ def export_command(file: str, rosbag_dir: str) -> None:
 @click.argument("file")
 @click.option("-o", "--output", "output", required=True, metavar="OUT",
               help="New MCAP file to write.")
+@force_option
 @_reporting_errors
-def recover_command(file: str, output: str) -> None:
+def recover_command(file: str, output: str, force: bool) -> None:
     """Rebuild a valid MCAP file from a trace cut off mid-write (e.g. by SIGKILL)."""
+    from ..outputs import check_output
     from .recover import recover
 
+    _check_output(check_output, file, output, force)
     report = recover(file, output)
     state = "was complete" if report.was_complete else \
         f"was truncated; {report.discarded_bytes} trailing bytes discarded"

@@ -11,7 +11,7 @@ import json
 import os
 import signal
 import threading
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from types import FrameType
 from typing import Any
@@ -67,7 +67,7 @@ class TraceWriter:
         self._snapshot_ids: list[str] = []
         self._closed = False
         self._busy = False
-        self._pending_signal: tuple[int, FrameType | None] | None = None
+        self._pending: Callable[[], None] | None = None
         self._previous_handlers: dict[int, Any] = {}
         try:
             self._stream = DurableStream(self.path)
@@ -246,11 +246,16 @@ class TraceWriter:
         self._previous_handlers.clear()
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        self.when_idle(lambda: self._close_for_signal(signum, frame))
+
+    def when_idle(self, action: Callable[[], None]) -> None:
+        """Run ``action`` now or, when the writer is inside a record (a signal handler calling this
+        interrupted it there), as soon as that record is complete: a handler that stops the run
+        (``peisplan execute``'s, or this writer's own) never cuts a record in half."""
         if self._busy:
-            # The mcap writer is mid-record; finish that first (see _guard).
-            self._pending_signal = (signum, frame)
-            return
-        self._close_for_signal(signum, frame)
+            self._pending = action
+        else:
+            action()
 
     def _close_for_signal(self, signum: int, frame: FrameType | None) -> None:
         previous = self._previous_handlers.get(signum, signal.SIG_DFL)
@@ -271,6 +276,6 @@ class TraceWriter:
             yield
         finally:
             self._busy = False
-            pending, self._pending_signal = self._pending_signal, None
+            pending, self._pending = self._pending, None
             if pending is not None:
-                self._close_for_signal(*pending)
+                pending()

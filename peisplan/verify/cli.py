@@ -10,8 +10,8 @@ import sys
 
 import click
 
+from ..cli.lazy import force_option, input_options
 from ..errors import InputError, Pos
-from ..lang.reader import read_bytes
 
 DEFAULT_PLANNER = "peisplan:plan_configurations"
 
@@ -33,6 +33,7 @@ DEFAULT_PLANNER = "peisplan:plan_configurations"
               help="The merge under test (Chapter 6 properties), MODULE:CALLABLE with the signature of "
                    "peisplan.planning.merge.merge(c1, c2, state, *, share_producers=True).")
 @click.option("--report", "report_file", type=click.Path(dir_okay=False), help="Write the JSON report to FILE.")
+@force_option
 @click.option("--counterexamples", type=click.Path(file_okay=False), default="verify-counterexamples",
               show_default=True, help="Folder for shrunk counterexamples (DIR/<property>/…).")
 @click.option("--property", "properties", multiple=True, metavar="NAME",
@@ -42,8 +43,9 @@ DEFAULT_PLANNER = "peisplan:plan_configurations"
 @click.option("--no-shrink", is_flag=True, help="Report the first failing example as found (faster, larger).")
 @click.option("--replay", type=click.Path(), help="Re-check a stored counterexample folder instead of generating.")
 @click.option("--list", "list_", is_flag=True, help="List the properties and exit.")
-def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_file, counterexamples, properties,
-           known_issues, no_shrink, replay, list_):
+@input_options
+def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_file, force, counterexamples,
+           properties, known_issues, no_shrink, replay, list_):
     """Property-based verification of the planner against the thesis's theorems (exit 1 on a failure)."""
     from . import runner
     from .properties import PROPERTIES
@@ -52,6 +54,10 @@ def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_
         for p in PROPERTIES.values():
             click.echo(f"{p.name:<42} {p.theorem}: {p.summary}")
         return
+    if report_file:
+        from ..outputs import check_output
+
+        check_output(report_file, force=force)      # before the run, not after it
     if replay:
         report = runner.replay(replay, planner=planner, task_planner=task_planner, merger=merger,
                                properties=properties or None, progress=click.echo)
@@ -67,28 +73,12 @@ def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_
                             known_issues=known_issues, shrink=not no_shrink, progress=click.echo)
     click.echo(runner.report_text(report))
     if report_file:
-        try:
-            with open(report_file, "w", encoding="utf-8") as handle:
-                json.dump(report, handle, indent=2, default=str)
-                handle.write("\n")
-        except OSError as exc:
-            raise InputError(f"cannot write the report: {exc.strerror}", Pos(report_file, 1, 1)) from None
+        from ..cli.render import dumps
+        from ..outputs import write_output
+
+        write_output(report_file, dumps(report, default=str), force=force)
     if not report["ok"]:
         sys.exit(1)
-
-
-def _read_json(path: str):
-    data = read_bytes(path)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError("file is not UTF-8 text", Pos(path, 1, exc.start + 1)) from None
-    if not text.strip():
-        raise InputError("empty file: expected a configuration JSON object or a plan output", Pos(path, 1, 1))
-    try:
-        return json.loads(text), text
-    except json.JSONDecodeError as exc:
-        raise InputError(f"invalid JSON: {exc.msg}", Pos(path, exc.lineno, exc.colno)) from None
 
 
 def _locate(text: str, needle) -> tuple:
@@ -113,16 +103,21 @@ def _locate(text: str, needle) -> tuple:
 @click.option("--require-terminating", is_flag=True,
               help="Also require a terminating functionality (as for an action's configuration).")
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@input_options
 def check(config, domain_files, state_files, require_terminating, fmt):
     """Check a configuration (or each one of a plan output) for admissibility: exit 0 admissible, 1 not."""
+    from ..cli.render import dumps
     from ..lang.files import load_domain, load_state
     from .checker import check_plan_output
+    from .inputs import ShapeError, check_configurations, key_pos, read_json
 
     domain = load_domain(domain_files)
     state = load_state(state_files)
-    obj, text = _read_json(config)
-    if not isinstance(obj, (dict, list)):
-        raise InputError("expected a configuration object or a plan output", Pos(config, 1, 1))
+    obj, text = read_json(config, "a configuration JSON object or a plan output")
+    try:
+        check_configurations(obj)
+    except ShapeError as exc:
+        raise InputError(str(exc), key_pos(config, text, exc.where)) from None
     try:
         results = check_plan_output(domain, state, obj, require_terminating=require_terminating)
     except InputError as exc:
@@ -132,11 +127,9 @@ def check(config, domain_files, state_files, require_terminating, fmt):
     single = isinstance(obj, dict) and "functionalities" in obj
     bad = sum(1 for _, v in results if v)
     if fmt == "json":
-        click.echo(json.dumps({"admissible": not bad, "configurations": [
-            {"index": i, "admissible": not v, "violations": [x.as_dict() for x in v]} for i, v in results]},
-            indent=2))
-    elif not results:
-        click.echo("no configuration to check")
+        click.echo(dumps({"admissible": not bad, "configurations": [
+            {"index": i, "admissible": not v, "violations": [x.as_dict() for x in v]} for i, v in results]}),
+            nl=False)
     else:
         for i, violations in results:
             if single:

@@ -15,7 +15,6 @@ answer, and the ``peisplan verify --replay`` command that re-checks the property
 from __future__ import annotations
 
 import importlib
-import json
 import multiprocessing
 import os
 import random
@@ -31,6 +30,7 @@ from hypothesis import HealthCheck, Phase, Verbosity, given, reject, settings
 from hypothesis import seed as hyp_seed
 from hypothesis.errors import Unsatisfiable
 
+from ..cli.render import dumps
 from ..errors import InputError
 from .properties import PROPERTIES, Context, PropertyFailure, Unverifiable
 from .strategies import KNOWN_ISSUES, LARGE, SMALL, Problem, Scale
@@ -340,6 +340,8 @@ def replay(directory: str, *, planner=DEFAULT_PLANNER, properties=None, countere
     for path, name, problem in problems:
         names = list(properties or ([name] if name in PROPERTIES else
                                     [n for n, p in PROPERTIES.items() if p.kind == problem.kind]))
+        if not names:
+            raise InputError(f"no property checks {problem.kind} problems: nothing to replay", _pos(path))
         for n in names:
             if PROPERTIES[n].kind != problem.kind:
                 raise InputError(f"property {n} checks {PROPERTIES[n].kind} problems; {path} holds a "
@@ -358,6 +360,11 @@ def replay(directory: str, *, planner=DEFAULT_PLANNER, properties=None, countere
 
 
 def _read_problem_dirs(directory: str) -> list:
+    from ..lang.reader import read_bytes
+    from .inputs import ShapeError, check_params, key_pos, read_json
+
+    kinds = sorted({p.kind for p in PROPERTIES.values()})
+
     def one(path):
         def read(name, default=None):
             full = os.path.join(path, name)
@@ -365,9 +372,17 @@ def _read_problem_dirs(directory: str) -> list:
                 if default is not None:
                     return default
                 raise InputError("missing file of a stored counterexample", _pos(full))
-            with open(full, encoding="utf-8") as handle:
-                return handle.read()
-        params = json.loads(read("params.json", "{}"))
+            try:
+                return read_bytes(full).decode("utf-8")
+            except UnicodeDecodeError:
+                raise InputError("file is not UTF-8 text", _pos(full)) from None
+        params_file = os.path.join(path, "params.json")
+        params, text = read_json(params_file, "the parameters of a stored counterexample (a JSON object)") \
+            if os.path.exists(params_file) else ({}, "{}")
+        try:
+            check_params(params, kinds, PROPERTIES)
+        except ShapeError as exc:
+            raise InputError(str(exc), key_pos(params_file, text, exc.where)) from None
         kind = params.get("kind", "configuration")
         problem = Problem(domain_text=read("domain.dom"), state_text=read("state.state"),
                           goal_text=read("goal.txt").strip(), max_functionalities=params.get("max_functionalities"),
@@ -467,7 +482,7 @@ def write_counterexample(directory: str, prop_name: str, failure: dict, specs=No
         "domain.dom": problem["domain_text"],
         "state.state": problem["state_text"],
         "goal.txt": problem["goal_text"] + "\n",
-        "params.json": json.dumps(params, indent=2) + "\n",
+        "params.json": dumps(params),
         "failure.txt": f"{prop_name}: {PROPERTIES[prop_name].theorem}\n\n{failure['message']}\n"
                        + (f"\nexpected: {failure.get('expected')}\ngot:      {failure.get('got')}\n"
                           if failure.get("expected") is not None or failure.get("got") is not None else ""),
@@ -510,5 +525,6 @@ def report_text(report: dict) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["DEFAULT_MERGER", "DEFAULT_PLANNER", "DEFAULT_TASK_PLANNER", "IMPLEMENTATIONS", "KNOWN_ISSUES", "PROFILES", "Profile", "plan_command", "replay", "report_text",
-           "resolve_planner", "run", "run_task", "write_counterexample"]
+__all__ = ["DEFAULT_MERGER", "DEFAULT_PLANNER", "DEFAULT_TASK_PLANNER", "IMPLEMENTATIONS", "KNOWN_ISSUES", "PROFILES",
+           "Profile", "plan_command", "replay", "report_text", "resolve_planner", "run", "run_task",
+           "write_counterexample"]

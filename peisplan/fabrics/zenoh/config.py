@@ -13,6 +13,7 @@ import json
 import re
 import socket
 
+from ...errors import quote
 from ..base import DEFAULT_LEASE_MS, require_module
 
 EXTRA = "pip install 'peisplan[zenoh]'"
@@ -25,10 +26,20 @@ def require_zenoh(what: str = "--fabric zenoh"):
     return require_module("zenoh", EXTRA, what)
 
 
+_PORTED = re.compile(r"(tcp|udp|tls|quic|ws)/(.+):([^:\]]*)\Z")
+
+
 def check_endpoint(endpoint: str) -> str:
-    """A Zenoh endpoint such as ``tcp/127.0.0.1:7447`` (a ValueError names a bad one)."""
+    """A Zenoh endpoint such as ``tcp/127.0.0.1:7447`` (a ValueError names a bad one: the syntax, or a
+    port that is not a number from 0 to 65535)."""
     if not _ENDPOINT.match(endpoint):
-        raise ValueError(f"not a Zenoh endpoint: {endpoint!r} (e.g. tcp/127.0.0.1:7447)")
+        raise ValueError(f"not a Zenoh endpoint: {quote(repr(endpoint))} (e.g. tcp/127.0.0.1:7447)")
+    m = _PORTED.match(endpoint.split("#", 1)[0])
+    if m is None and not endpoint.startswith("unixsock-stream/"):
+        raise ValueError(f"not a Zenoh endpoint: {quote(repr(endpoint))} needs HOST:PORT (e.g. tcp/127.0.0.1:7447)")
+    if m is not None and not (m.group(3).isdigit() and int(m.group(3)) <= 65535):
+        raise ValueError(f"invalid port {quote(repr(m.group(3)))} in the Zenoh endpoint {quote(endpoint)} "
+                         "(a number from 0 to 65535)")
     return endpoint
 
 

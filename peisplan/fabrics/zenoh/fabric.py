@@ -31,16 +31,17 @@ from __future__ import annotations
 import collections
 import json
 import queue
+import re
 import sys
 import time
 import traceback
 from typing import Any
 
-from ...errors import PeisplanError
+from ...errors import InputError, PeisplanError
 from ..base import NetworkFabric, NoReply, RemoteError
 from ..inprocess import InProcessFabric
 from ..keys import check_key, device_of, key_matches
-from .config import DEFAULT_LEASE_MS, require_zenoh, session_config
+from .config import DEFAULT_LEASE_MS, DEFAULT_LISTEN, require_zenoh, session_config
 
 GRACE = 0.02            # s a reported sample may take to arrive before it is fetched from the replay
 HISTORY = 512           # samples per key a publisher keeps for replays
@@ -66,6 +67,21 @@ def decode(payload) -> object:
     return json.loads(bytes(payload))
 
 
+def open_session(zenoh, *, listen, connect, lease_ms):
+    """A Zenoh session on these endpoints; a port already in use, or an endpoint Zenoh cannot open,
+    is an input error naming it (one line, exit status 2), not Zenoh's error with its Rust sources."""
+    try:
+        return zenoh.open(session_config(zenoh, listen=listen, connect=connect, lease_ms=lease_ms))
+    except zenoh.ZError as exc:
+        reason = re.sub(r"\s+at \S+\.rs:\d+\.?", "", str(exc)).strip(" .[]")
+        endpoint = listen or DEFAULT_LISTEN
+        if "Address already in use" in reason:
+            raise InputError(f"cannot listen on {endpoint}: port {endpoint.rpartition(':')[2]} is already in use "
+                             "(another process listens there)") from None
+        where = f"listen {endpoint}" + (f", connect {', '.join(connect)}" if connect else "")
+        raise InputError(f"cannot open the Zenoh session ({where}): {reason}") from None
+
+
 class ZenohFabric(InProcessFabric, NetworkFabric):
     """One Zenoh peer session as a fabric. ``hosts``: the devices whose instances run in this process
     (their keys stay local); ``journal``: record what is published, for :meth:`journal`."""
@@ -75,7 +91,7 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
         zenoh = require_zenoh()
         super().__init__()
         self._z = zenoh
-        self.session = zenoh.open(session_config(zenoh, listen=listen, connect=connect, lease_ms=lease_ms))
+        self.session = open_session(zenoh, listen=listen, connect=connect, lease_ms=lease_ms)
         self.src = str(self.session.zid())
         self.hosts = frozenset(hosts)
         self.timeout = timeout
