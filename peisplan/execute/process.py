@@ -24,15 +24,17 @@ from ..lang.formulas import conjunction, holds
 from ..lang.terms import term_str
 from ..planning import schedule as sched
 from ..planning.actions import advance
+from ..planning.budget import BudgetExceeded
 from ..planning.config_plans import generate_configuration_plan
 from ..planning.merge import MergeFailure, admissibility_reason, dependent_actions, mark, merge
 from ..planning.merge import reduce as reduce_merged
 from ..planning.parallel import actions_from_steps
 from ..planning.results import Step
-from .deploy import instance_label
+from .deploy import detail_label, instance_detail, instance_label
 from .planning import (
     ExcludingGenerator,
     Exclusions,
+    PlanningLimits,
     configurations_for,
     continuing_configurations,
     goal_configurations,
@@ -71,6 +73,27 @@ def instances_of(functionalities) -> list:
     return sorted(instance_label(atom(f.robot), atom(f.ident)) for f in functionalities)
 
 
+def details_of(functionalities, labels) -> list:
+    """``{device, type, id}`` of the instances with these ``device/id`` labels, in their order."""
+    by_label = {instance_label(atom(f.robot), atom(f.ident)): instance_detail(f) for f in functionalities}
+    return [by_label[label] for label in labels]
+
+
+def helpers_of(functionalities, channels) -> list:
+    """Who helps whom: the channels between instances of different devices, as ``{from, to, data}``
+    with ``device:type/id`` labels, in channel order (each pair once)."""
+    by_label = {f.label: f for f in functionalities}
+    out = []
+    for ch in channels:
+        src, dst = by_label[ch.source], by_label[ch.target]
+        if atom(src.robot) != atom(dst.robot):
+            entry = {"from": detail_label(instance_detail(src)), "to": detail_label(instance_detail(dst)),
+                     "data": term_str(ch.port[0])}
+            if entry not in out:
+                out.append(entry)
+    return out
+
+
 def _terminating(functionalities) -> set:
     return {term_str(f.name) for f in functionalities if f.terminating}
 
@@ -82,6 +105,7 @@ class TopLevel:
         self.s = session
         self.parallel = parallel
         self.domain = session.execution.scenario.domain
+        self.limits = getattr(session.execution, "planning", None) or PlanningLimits()
         self.exclusions = Exclusions()
         self.intervals: list = []
         self._open: dict[str, dict] = {}
@@ -128,13 +152,15 @@ class TopLevel:
 
     def deploy(self, functionalities, channels, actions_of, actions, state) -> None:
         self.s.deployment.apply(functionalities, channels, actions_of, state)
-        self.event("deploy", actions=list(actions), instances=instances_of(functionalities), channels=len(channels))
+        self.event("deploy", actions=list(actions), instances=instances_of(functionalities), channels=len(channels),
+                   helps=helpers_of(functionalities, channels))
 
     def reconfigure(self, action: str, reason: str, old, new) -> None:
         before, after = set(instances_of(old)), set(instances_of(new))
         self._reconfigured[action] = self._reconfigured.get(action, 0) + 1
-        self.event("reconfigure", action=action, reason=reason, replaced=sorted(before - after),
-                   by=sorted(after - before))
+        replaced, by = sorted(before - after), sorted(after - before)
+        self.event("reconfigure", action=action, reason=reason, replaced=replaced, by=by,
+                   replaced_detail=details_of(old, replaced), by_detail=details_of(new, by))
 
     def functionality_failed(self, sig) -> None:
         self.event("functionality_failed", device=sig.device, id=sig.fid, functionality=sig.ftype,
@@ -173,7 +199,7 @@ class TopLevel:
                     done = self.goal(obj) if kind == "goal" else (self.task_parallel(obj) if self.parallel
                                                                    else self.task_sequential(obj))
                     self.task_end("success", done, **{kind: text})
-                except TaskFailed as exc:
+                except (TaskFailed, BudgetExceeded) as exc:     # a planning call over its limits fails the task
                     outcome, reason = "failure", str(exc)
                     self._abandon(reason)
                     self.task_end("failure", reason, **{kind: text})
@@ -204,7 +230,7 @@ class TopLevel:
     def goal(self, goal) -> str:
         text = term_str(goal)
         state = self.acquire()
-        configs = goal_configurations(self.domain, goal, state, self.exclusions)
+        configs = goal_configurations(self.domain, goal, state, self.exclusions, self.limits)
         self.event("plan", goal=text, actions=[text], configurations=len(configs),
                    cost=configs[0].cost if configs else None)
         if not configs:
@@ -225,7 +251,7 @@ class TopLevel:
                 return f"{text} done"
             if failures:
                 state = self.failure_state(failures)
-                configs = goal_configurations(self.domain, goal, state, self.exclusions)
+                configs = goal_configurations(self.domain, goal, state, self.exclusions, self.limits)
                 why = "; ".join(f"{s.device}/{s.fid} failed: {s.reason}" for s in failures)
                 if not configs or self._reconfigured.get(text, 0) >= MAX_RECONFIGURATIONS:
                     self.action_end(text, "failed", why)
@@ -238,8 +264,10 @@ class TopLevel:
     # -- Chapter 5: a configuration plan, one action at a time ----------------------------
 
     def plan(self, task, state, *, replanning: str | None = None):
-        result = plan_task(self.domain, state, task, self.exclusions)
+        result = plan_task(self.domain, state, task, self.exclusions, limits=self.limits)
         actions = [term_str(s.action.head) for s in result.steps]
+        for s in result.steps:
+            self.s.durations[term_str(s.action.head)] = getattr(s.action.op, "duration", None)
         if replanning is not None:
             self.event("replan", reason=replanning, actions=actions)
             self.s.recorder.log(self.t, f"re-plan ({replanning}): {' '.join(actions) or 'no plan'}", level="warning")
@@ -269,7 +297,7 @@ class TopLevel:
         for alt in step.alternatives:
             if inadmissible(alt, key, excluded) is None:
                 return alt, why
-        configs, reason = configurations_for(self.domain, step.action, state, self.exclusions)
+        configs, reason = configurations_for(self.domain, step.action, state, self.exclusions, self.limits)
         if configs:
             return configs[0], why
         return None, f"no configuration for {key}: {why}" + (f" ({reason})" if reason else "")
@@ -296,7 +324,7 @@ class TopLevel:
             if config is not step.configuration:
                 self.reconfigure(key, why, step.configuration.functionalities, config.functionalities)
                 if frozenset(config.postconditions) != frozenset(step.configuration.postconditions):
-                    generate = ExcludingGenerator(self.domain, self.exclusions)
+                    generate = ExcludingGenerator(self.domain, self.exclusions, budget=self.limits.budget())
                     rest, _failure = generate_configuration_plan([s.action for s in steps[i + 1:]],
                                                                  advance(state, config.postconditions), task, generate)
                     if rest is None:
@@ -352,7 +380,7 @@ class TopLevel:
             c = without_start_conditions(c)
             if inadmissible(c, key, excluded) is None:
                 return c
-        configs = continuing_configurations(self.domain, action, state, self.exclusions)
+        configs = continuing_configurations(self.domain, action, state, self.exclusions, self.limits)
         return configs[0] if configs else None
 
     # -- Chapter 6: merged configurations --------------------------------------------------
@@ -407,10 +435,11 @@ class TopLevel:
     def _progress(self, result, task, state):
         actions = actions_from_steps(result.steps)
         grounds = {a.key: s.action for a, s in zip(actions, result.steps)}
+        self.s.durations.update((a.key, a.duration) for a in actions)
         self._grounds = grounds
 
         def configure(action, s):
-            return configurations_for(self.domain, grounds[action.key], s, self.exclusions)[0]
+            return configurations_for(self.domain, grounds[action.key], s, self.exclusions, self.limits)[0]
 
         options = sched.Options(task=task, configure=configure)
         return sched.initial(actions, state), options
@@ -480,7 +509,7 @@ class TopLevel:
                 lost.append(k)
                 continue
             candidates = [without_start_conditions(c) for c in a.configurations] + \
-                continuing_configurations(self.domain, self._grounds[k], state, self.exclusions)
+                continuing_configurations(self.domain, self._grounds[k], state, self.exclusions, self.limits)
             for c in candidates:
                 m = mark(c, k, results=a.results)
                 if admissibility_reason(m, excluded) is not None:
