@@ -282,17 +282,24 @@ def attacks() -> list:
         Attack("check-huge-number", (*CHECK, "{A}/huge.json"), 2, "number 1e400 is out of range"),
         Attack("check-big-integer", (*CHECK, "{A}/bigint.json"), 2, "5000 digits"),
         # --- simulation bounds
-        Attack("place-robot-nan", ("execute", "{A}/place-nan.toml"), 2, "events[0].pose[0]: numbers must be finite"),
-        Attack("place-robot-inf", ("execute", "{A}/place-inf.toml"), 2, "events[0].pose[1]: numbers must be finite"),
-        Attack("event-at-inf", ("execute", "{A}/at-inf.toml"), 2, "events[0].at: numbers must be finite, got inf"),
-        Attack("event-at-nan", ("execute", "{A}/at-nan.toml"), 2, "events[0].at: numbers must be finite"),
-        Attack("event-delay-inf", ("execute", "{A}/delay-inf.toml"), 2, "events[0].delay: numbers must be finite"),
+        Attack("place-robot-nan", ("execute", "{A}/place-nan.toml"), 2,
+               "event 1: 'pose' must be [x, y, heading in degrees], three finite numbers"),
+        Attack("place-robot-inf", ("execute", "{A}/place-inf.toml"), 2,
+               "place-inf.toml:86:1: event 1: 'pose' must be [x, y, heading in degrees], three finite"),
+        Attack("event-at-inf", ("execute", "{A}/at-inf.toml"), 2,
+               "at-inf.toml:87:1: event 1: 'at' must be a number of seconds >= 0, and finite"),
+        Attack("event-at-nan", ("execute", "{A}/at-nan.toml"), 2,
+               "event 1: 'at' must be a number of seconds >= 0, and finite"),
+        Attack("event-delay-inf", ("execute", "{A}/delay-inf.toml"), 2,
+               "event 1: 'delay' must be a number of seconds >= 0, and finite"),
         Attack("step-below-bound", ("execute", "{A}/step-tiny.toml"), 2, "a step below 0.0001 s"),
         Attack("step-zero", ("execute", "{A}/step-zero.toml"), 2, "simulation.step: must be > 0"),
-        Attack("step-nan", ("execute", "{A}/step-nan.toml"), 2, "numbers must be finite"),
+        Attack("step-nan", ("execute", "{A}/step-nan.toml"), 2, "simulation.step: numbers must be finite, got nan"),
         Attack("max-time-above-bound", ("execute", "{A}/max-time-huge.toml"), 2, "at most 86400 s"),
-        Attack("max-time-inf", ("execute", "{A}/max-time-inf.toml"), 2, "numbers must be finite"),
-        Attack("robot-pose-nan", ("execute", "{A}/robot-pose-nan.toml"), 2, "numbers must be finite"),
+        Attack("max-time-inf", ("execute", "{A}/max-time-inf.toml"), 2,
+               "max-time-inf.toml:79:1: simulation.max_time: numbers must be finite, got inf"),
+        Attack("robot-pose-nan", ("execute", "{A}/robot-pose-nan.toml"), 2,
+               "world.robots.pippi.pose[1]: numbers must be finite, got nan"),
         # --- check: JSON of the wrong shape, and nothing to check
         Attack("check-empty-list", (*CHECK, "{A}/empty-list.json"), 2, "no configuration to check"),
         Attack("check-empty-plan", (*CHECK, "{A}/empty-plan.json"), 2, "no configuration to check"),
@@ -403,10 +410,11 @@ def run_in_process(argv: list) -> tuple:
     import contextlib
     import io
 
-    from peisplan.cli import main
+    from peisplan.cli import app, main
 
     out, err = io.StringIO(), io.StringIO()
     code = 0
+    loaded = dict(app.cli.commands)     # the group imports a lazy command on first use: forget it after
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
             main(list(argv))
@@ -415,6 +423,9 @@ def run_in_process(argv: list) -> tuple:
         except BaseException as exc:        # a peisplan that lets something through: count it as a crash
             err.write(f"escaped: {type(exc).__name__}: {exc}\n")
             code = 3
+        finally:
+            app.cli.commands.clear()
+            app.cli.commands.update(loaded)
     return code, out.getvalue(), err.getvalue()
 
 

@@ -18,7 +18,7 @@ from .. import worlds
 from ..errors import InputError, PeisplanError, Pos
 from ..lang.files import load_state
 from ..lang.parser import parse_state
-from ..lang.scenario import Scenario, load_scenario, read_scenario_table, scenario_relative
+from ..lang.scenario import Scenario, check_finite, load_scenario, read_scenario_table, scenario_relative
 from ..sim import WorldSpecError, parse_simulation
 from .events import event_pos, fact_problem, parse_events
 from .planning import PlanningLimits
@@ -102,6 +102,7 @@ def load_execution(path: str) -> Execution:
     events = parse_events(table.get("events"), path, text, sc.domain)
     for event in events:
         _check_event(event, kind, world, sc, path, text)
+    check_finite(table, path, text)
     if sc.goal is None and not sc.tasks and not any(e.kind in ("goal", "task") for e in events):
         raise InputError("nothing to execute: give a goal or a task (or an event that assigns one)", Pos(path, 1, 1))
     return Execution(scenario=sc, world=world, step=sim["step"], seed=sim["seed"], max_time=sim["max_time"],

@@ -177,13 +177,14 @@ def nesting_offset(text: str, limit: int = MAX_DEPTH, *, comments: str = "") -> 
     return None
 
 
-def data_problem(value: object, limit: int = MAX_DEPTH) -> tuple[str, str] | None:
+def data_problem(value: object, limit: int = MAX_DEPTH, *, finite: bool = True) -> tuple[str, str] | None:
     """The first place where TOML or JSON data breaks a bound of the reader — nested deeper than
-    ``limit``, or a number that is not finite — as ``(key path, problem)``; None if there is none."""
+    ``limit``, an integer beyond the float range, or (``finite``) a float that is not finite — as
+    ``(key path, problem)``; None if there is none."""
     stack: list[tuple[object, str, int]] = [(value, "", 0)]
     while stack:
         item, where, depth = stack.pop()
-        if isinstance(item, float) and not math.isfinite(item):
+        if finite and isinstance(item, float) and not math.isfinite(item):
             return where, f"numbers must be finite, got {item!r}"
         if isinstance(item, int) and abs(item) > sys.float_info.max:
             return where, f"numbers must be finite floats, got an integer of {len(str(abs(item)))} digits"

@@ -61,6 +61,12 @@ def _value_start(path: str, text: str, key: str) -> tuple[int, int]:
     return (line, off - (text.rfind("\n", 0, off) + 1) + 1)
 
 
+EXECUTE_TABLES = ("world", "simulation", "events")
+"""The tables only ``peisplan execute`` reads: it checks their numbers itself, with messages that
+name what each number means, and then by :func:`check_finite` (non-finite numbers elsewhere are
+refused when the file is read)."""
+
+
 def read_scenario_table(path: str) -> tuple[dict[str, Any], str]:
     """The parsed TOML table and the raw text of a scenario file."""
     raw = read_bytes(path)
@@ -84,11 +90,20 @@ def read_scenario_table(path: str) -> tuple[dict[str, Any], str]:
         long = re.search(rf"\d{{{MAX_INT_DIGITS + 1},}}", text)
         raise InputError(f"an integer of more than {MAX_INT_DIGITS} digits",
                          _offset_pos(path, text, long.start() if long else 0)) from None
-    problem = data_problem(table)
+    _refuse(data_problem(table, finite=False), path, text)
+    _refuse(data_problem({k: v for k, v in table.items() if k not in EXECUTE_TABLES}), path, text)
+    return table, text
+
+
+def check_finite(table: dict[str, Any], path: str, text: str) -> None:
+    """Refuse a non-finite number in the tables of :data:`EXECUTE_TABLES` (after their own checks)."""
+    _refuse(data_problem({k: table[k] for k in EXECUTE_TABLES if k in table}), path, text)
+
+
+def _refuse(problem: tuple[str, str] | None, path: str, text: str) -> None:
     if problem is not None:
         where, what = problem
-        raise InputError(f"{where}: {what}", _problem_pos(path, text, where, what)) from None
-    return table, text
+        raise InputError(f"{where}: {what}", _problem_pos(path, text, where, what))
 
 
 _NON_FINITE = re.compile(r"(?<![\w.+-])[+-]?(?:inf|nan)(?![\w.+-])(?![ \t]*[=.])")

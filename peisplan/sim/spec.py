@@ -91,8 +91,10 @@ def _known(table: dict, allowed: set[str] | dict, path: str) -> None:
 
 
 def _number(value: Any, path: str, *, minimum: float | None = None, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
         _fail(f"expected a number, got {value!r}", path)
+    if not math.isfinite(value):
+        _fail(f"numbers must be finite, got {value!r}", path)
     if positive and value <= 0:
         _fail(f"must be > 0, got {value!r}", path)
     if minimum is not None and value < minimum:
