@@ -14,10 +14,15 @@ def run_cli(capsys, *args):
     """Run ``peisplan ARGS`` in-process: (exit status, stdout, stderr)."""
     import pytest
 
-    from peisplan.cli import main
+    from peisplan.cli import app, main
 
-    with pytest.raises(SystemExit) as exc:
-        main(list(args))
-        raise SystemExit(0)
+    loaded = dict(app.cli.commands)     # the group imports a lazy command on first use: forget it after
+    try:
+        with pytest.raises(SystemExit) as exc:
+            main(list(args))
+            raise SystemExit(0)
+    finally:
+        app.cli.commands.clear()
+        app.cli.commands.update(loaded)
     out, err = capsys.readouterr()
     return exc.value.code or 0, out, err
