@@ -17,7 +17,7 @@ from typing import NamedTuple
 import click
 
 from ..errors import InputError, Interrupted, PeisplanError, Pos, UnsolvableError, one_line
-from .lazy import LazyCommand, LazyGroup, force_option, input_options
+from .lazy import LazyCommand, LazyGroup, Seconds, force_option, input_options
 
 EXIT_UNSOLVABLE = 1
 EXIT_BAD_INPUT = 2
@@ -152,7 +152,7 @@ def cli(ctx):
               "is bounded by --timeout and --max-nodes).")
 @click.option("--iterative-deepening", is_flag=True, help="When the loop gives up, deepen over plan length and "
               "configuration size (Theorem 5.8).")
-@click.option("--timeout", type=click.FloatRange(min=0, min_open=True),
+@click.option("--timeout", type=Seconds(),
               help="Seconds planning may take, all its searches together (default 60).")
 @click.option("--max-nodes", type=click.IntRange(min=1), help="Search nodes planning may generate, all its searches "
               "together (default 1000000; bounds memory).")

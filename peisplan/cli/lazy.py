@@ -19,6 +19,7 @@ module is the one every command (built in or lazy) can import without loading an
 from __future__ import annotations
 
 import importlib
+import math
 from collections.abc import Callable
 from typing import Any, NamedTuple, TypeVar
 
@@ -67,6 +68,22 @@ class LazyGroup(click.Group):
 
 
 # --------------------------------------------------------------------------- shared options
+
+
+class Seconds(click.FloatRange):
+    """A positive, finite number of seconds (``--timeout``): click's FloatRange lets ``nan`` and
+    ``inf`` through, which no bound can use."""
+
+    name = "float"      # as click.FloatRange: the help keeps its metavar FLOAT
+
+    def __init__(self) -> None:
+        super().__init__(min=0, min_open=True)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        seconds = super().convert(value, param, ctx)
+        if not math.isfinite(seconds):
+            self.fail(f"{value!r} is not a finite number of seconds", param, ctx)
+        return seconds
 
 
 def _set_input_limit(ctx: click.Context, _param: click.Parameter, value: int) -> None:

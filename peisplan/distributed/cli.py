@@ -14,6 +14,7 @@ import signal
 import click
 
 from .. import fabrics
+from ..cli.lazy import input_options
 from ..execute.cli import FabricChoice
 from ..fabrics.base import DEFAULT_LEASE_MS
 
@@ -71,6 +72,7 @@ def _network_options(default_listen: str):
                          help="A peer to connect to, e.g. tcp/192.168.1.10:7447 (repeatable).")(f)
         f = click.option("--listen", default=default_listen, show_default=True,
                          metavar="ENDPOINT", help="Where this process listens.")(f)
+        f = input_options(f)
         return click.option("--scenario", required=True, type=click.Path(), metavar="FILE",
                             help="The scenario (the same file as the configurator's).")(f)
     return decorate

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 from ..errors import PeisplanError
 from ..fabrics.base import DEFAULT_LEASE_MS
+from ..lang.reader import max_input_bytes
 
 STOP_GRACE = 3.0     # s between SIGTERM and SIGKILL
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.pardir))   # holds peisplan/
@@ -60,6 +61,7 @@ class Spawner:
         env = dict(os.environ)
         env["PYTHONPATH"] = ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         env.pop("PEISPLAN_DEBUG", None)
+        env["PEISPLAN_MAX_INPUT_BYTES"] = str(max_input_bytes())    # the configurator's --max-input-bytes
         return env
 
     def _start(self, role: str, device: str | None, endpoint: str, *args: str) -> None:

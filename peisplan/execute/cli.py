@@ -16,7 +16,7 @@ import sys
 import click
 
 from .. import fabrics
-from ..cli.lazy import force_option, input_options
+from ..cli.lazy import Seconds, force_option, input_options
 from ..errors import InputError, UnsolvableError
 
 
@@ -141,7 +141,7 @@ def _runner(fabric: str, spawn: bool, connect, listen):
 @click.option("--connect", multiple=True, metavar="ENDPOINT",
               help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).")
 @click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
-@click.option("--timeout", type=click.FloatRange(min=0, min_open=True),
+@click.option("--timeout", type=Seconds(),
               help="Seconds each planning call (plan, re-plan, re-configuration) may take (default 60).")
 @click.option("--max-nodes", type=click.IntRange(min=1),
               help="Search nodes each planning call may generate (default 1000000).")

@@ -115,12 +115,20 @@ def _size(n: int) -> str:
     return f"{n // mib} MiB" if n >= mib and n % mib == 0 else f"{n} bytes"
 
 
-def _check_file(mode: int, size: int, limit: int, pos: Pos) -> None:
+def not_regular(mode: int) -> str | None:
+    """Why a file of this ``st_mode`` is not read (a directory, a FIFO, a device …), None for a regular file."""
+    if stat.S_ISREG(mode):
+        return None
     if stat.S_ISDIR(mode):
-        raise InputError("is a directory, not a file", pos)
-    if not stat.S_ISREG(mode):
-        kind = next((name for test, name in _KINDS if test(mode)), "not a regular file")
-        raise InputError(f"{kind}, not a regular file: only regular files are read", pos)
+        return "is a directory, not a file"
+    kind = next((name for test, name in _KINDS if test(mode)), "not a regular file")
+    return f"{kind}, not a regular file: only regular files are read"
+
+
+def _check_file(mode: int, size: int, limit: int, pos: Pos) -> None:
+    why = not_regular(mode)
+    if why is not None:
+        raise InputError(why, pos)
     if size > limit:
         raise InputError(f"file of {size} bytes is over the input limit of {_size(limit)} (--max-input-bytes)", pos)
 

@@ -24,6 +24,7 @@ from mcap.records import McapRecord
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, IndexType, Writer
 
+from ..lang.reader import not_regular
 from .errors import TraceError
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -96,7 +97,11 @@ class Extent:
 def measure(path: str | os.PathLike[str]) -> Extent:
     """Walk the record framing of ``path`` without parsing record bodies."""
     try:
-        size = os.path.getsize(path)
+        st = os.stat(path)
+        why = not_regular(st.st_mode)
+        if why is not None:         # a FIFO would block, /dev/zero never end
+            raise TraceError(path, why)
+        size = st.st_size
         if size == 0:
             raise TraceError(path, "empty file, not an MCAP trace")
         with open(path, "rb") as f:
