@@ -122,7 +122,7 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
         if key not in KEYS:
             bad(f"unknown key '{key}' (known: {', '.join(sorted(KEYS))})", key)
     kind = e.get("kind")
-    if kind not in KINDS:
+    if not isinstance(kind, str) or kind not in KINDS:
         bad(f"'kind' must be one of {', '.join(KINDS)}", "kind" if "kind" in e else None)
     label = e.get("label", kind)
     if not isinstance(label, str) or not label:

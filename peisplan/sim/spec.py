@@ -186,7 +186,8 @@ def load_world_spec(table: dict, *, path: str = "world") -> dict:
         for i, item in enumerate(removals):
             where = f"{path}.remove[{i}]"
             kind, _, name = _string(item, where).partition(".")
-            if kind not in KINDS or name not in spec.get(kind, {}):
+            table_of_kind = spec.get(kind, {})
+            if kind not in KINDS or not isinstance(table_of_kind, dict) or name not in table_of_kind:
                 _fail(f"nothing to remove at {item!r}", where)
             del spec[kind][name]
     return validate_world(spec, path=path)
