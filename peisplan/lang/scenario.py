@@ -14,11 +14,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import InputError, Pos
-from .files import load_domain, load_state, read_goal, read_task
-from .formulas import Formula
+from .files import load_domain, load_state_and_tasks, read_goal, read_task
+from .formulas import Formula, formula_term
 from .model import Domain, State
 from .reader import MAX_DEPTH, MAX_INT_DIGITS, data_problem, nesting_offset, read_bytes
-from .terms import Goal
+from .terms import Goal, term_str
 
 KNOWN_KEYS = {"name", "description", "domain", "state", "goal", "task", "world", "simulation", "events",
               "planner", "expect"}
@@ -158,7 +158,7 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     domain_files = _file_list(table, "domain", path, text)
     state_files = _file_list(table, "state", path, text)
     domain = load_domain(domain_files)
-    state = load_state(state_files)
+    state, stated_tasks = load_state_and_tasks(state_files)
     if "goal" in table and "task" in table:
         raise InputError(f"a scenario gives a goal or tasks, not both (the goal is at {_key_pos(path, text, 'goal')})",
                          _key_pos(path, text, "task"))
@@ -176,6 +176,9 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         raise InputError("'task' must be a formula string or a list of them", _key_pos(path, text, "task"))
     task_pos = Pos(path, *_value_start(path, text, "task")) if "task" in table else None
     tasks = [read_task(t, path, _value_start(path, text, "task")) for t in task_texts]
+    if not tasks and "goal" not in table and stated_tasks:      # a PDDL problem's goal
+        tasks = list(stated_tasks)
+        task_texts = [term_str(formula_term(t)) for t in tasks]
     name = table.get("name", os.path.splitext(os.path.basename(path))[0])
     extra = {k: v for k, v in table.items() if k in ("world", "simulation", "events", "planner", "expect")}
     return Scenario(path=path, name=str(name), description=str(table.get("description", "")),
