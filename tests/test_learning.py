@@ -217,15 +217,16 @@ def test_a_negative_or_non_finite_option_is_a_located_error(tmp_path, capsys, op
     assert code == 2 and err == f"peisplan: error: {option}:1:1: must be a finite number >= 0, got {shown}\n"
 
 
-@pytest.mark.parametrize("weight,message", [("-1", ":failure must be at least 0, got -1"),
-                                            ("1e999", ":failure must be a finite number, got inf")])
+# 1e999: the reader refuses a float literal beyond the float range wherever it stands (issue 13), at the number
+@pytest.mark.parametrize("weight,message", [("-1", "1: :failure must be at least 0, got -1"),
+                                            ("1e999", "17: number 1e999 is out of range (not a finite float)")])
 def test_a_negative_or_non_finite_failure_weight_in_a_domain_is_located(tmp_path, capsys, weight, message):
     dom = tmp_path / "w.dom"
     dom.write_text(open(os.path.join(WAREHOUSE, "warehouse.dom")).read() + f"\n(costs :failure {weight})\n")
     code, _, err = run_cli(capsys, "plan", "--domain", str(dom), "--state", os.path.join(WAREHOUSE, "warehouse.state"),
                            "--goal", "(move rover shelf-a)")
     line = len(dom.read_text().splitlines())
-    assert code == 2 and err == f"peisplan: error: {dom}:{line}:1: {message}\n"
+    assert code == 2 and err == f"peisplan: error: {dom}:{line}:{message}\n"
 
 
 def test_traces_of_different_scenarios_combine_and_disagreements_are_warned(tmp_path):

@@ -380,6 +380,10 @@ def bench(ctx, name, repeat, out, force, episodes, out_png):
         out_png = os.path.splitext(out)[0] + ".png"
     values = {"repeat": repeat, "episodes": episodes, "out_png": out_png}
     options = {k: values[k] for k in benchmark.options if values[k] is not None}
+    if options.get("out_png"):
+        from ..outputs import check_output
+
+        check_output(options["out_png"], force=force)
     result = getattr(importlib.import_module(benchmark.module), benchmark.function)(**options)
     emit(dumps(result), out)
 
