@@ -245,6 +245,8 @@ BENCHMARKS = {
                         "Zenoh on loopback: failure detection, round trip, rate."),
     "startup": Benchmark("peisplan.cli.bench.startup", "bench_startup",
                          "A whole `peisplan plan` process against `import click`."),
+    "scale": Benchmark("peisplan.cli.bench.scale", "bench_scale",
+                       "Ecologies of 2-4096 robots, households against Fast Downward."),
 }
 
 
