@@ -11,9 +11,9 @@ from typing import TypeAlias
 from ..errors import InputError, Pos
 from .formulas import Formula
 from .lint import check_domain
-from .model import Domain, Fact, State
-from .parser import add_domain_forms, check_state_facts, parse_formula, parse_term, state_facts
-from .reader import read_file, read_one
+from .model import Domain, State
+from .parser import Interner, add_domain_forms, add_state_text, parse_formula, parse_term
+from .reader import read_file, read_file_text, read_one, read_text
 from .terms import Goal, is_goal, plain
 
 PathName: TypeAlias = str | bytes | os.PathLike[str] | os.PathLike[bytes]
@@ -47,16 +47,25 @@ def load_domain(paths: Paths, *, check: bool = True) -> Domain:
 
 
 def load_state(paths: Paths) -> State:
-    """Read and merge state files in order (static facts, then dynamic ones)."""
-    facts: list[Fact] = []
+    """Read and merge state files in order (static facts, then dynamic ones).
+
+    Each file is read one item at a time into one :class:`~peisplan.lang.model.StateBuilder`, so a
+    large state never exists as a tree of read items or a list of facts (issue 13).
+    """
+    builder = State.build()
+    intern = Interner()
     for path in _paths(paths):
-        forms = read_file(path)
-        if not forms:
+        text = read_file_text(path)
+        if not add_state_text(builder, text, path, intern) and not _has_state_form(text, path):
             raise InputError("empty state file: expected (state FACT …); write (state) for an empty state",
                              Pos(path, 1, 1))
-        facts.extend(state_facts(forms, path))
-    check_state_facts(facts)
-    return State(facts)
+        del text
+    return builder.finish()
+
+
+def _has_state_form(text: str, path: str) -> bool:
+    """Does a text without facts hold a form, ``(state)``?"""
+    return bool(read_text(text, path))
 
 
 def read_goal(text: str, source: str = "--goal", start: tuple[int, int] = (1, 1)) -> Goal:

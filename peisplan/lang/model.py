@@ -6,9 +6,10 @@ formulas are the nodes of :mod:`peisplan.lang.formulas`. Nothing in this module 
 """
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from array import array
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, TypeAlias
+from typing import TYPE_CHECKING, TypeAlias, TypeVar, cast
 
 from ..errors import InputError, Pos
 from .terms import Compound, Goal, Key, Term, Var, atoms, is_ground, term_str
@@ -30,6 +31,8 @@ Label: TypeAlias = Var | str
 
 Number: TypeAlias = int | float
 """A cost, a duration or a resource count."""
+
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -123,7 +126,7 @@ class Domain:
         return None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Fact:
     """One state variable and its value; ``str`` gives the canonical fact text."""
 
@@ -137,58 +140,194 @@ class Fact:
         return term_str(self.key)[:-1] + " = " + term_str(self.value) + ")"
 
 
+class Positions:
+    """Where the facts of a state were read: one packed integer per fact, in fact order.
+
+    A :class:`~peisplan.errors.Pos` object per fact would cost more than the fact itself (issue 13:
+    a 50 MB state took 4.4 GB); here a position is 8 bytes — the file's number, the line and the
+    column — and a ``Pos`` is made only when a message or a :class:`Fact` asks for one.
+    """
+
+    __slots__ = ("sources", "_source_index", "packed")
+
+    _LINE = 1 << 20             # columns below 2**20, files below 2**11, lines below 2**32
+    _FILE = 1 << 52
+
+    def __init__(self) -> None:
+        self.sources: list[str] = []
+        self._source_index: dict[str, int] = {}
+        self.packed = array("Q")
+
+    def append(self, pos: Pos | None) -> None:
+        if pos is None or pos.line >= 1 << 32 or pos.col >= self._LINE:
+            self.packed.append(0)
+            return
+        i = self._source_index.get(pos.file)
+        if i is None:
+            if len(self.sources) >= (1 << 11) - 1:
+                self.packed.append(0)
+                return
+            i = self._source_index[pos.file] = len(self.sources)
+            self.sources.append(pos.file)
+        self.packed.append((i + 1) * self._FILE + pos.line * self._LINE + pos.col)
+
+    def __len__(self) -> int:
+        return len(self.packed)
+
+    def __getitem__(self, i: int) -> Pos | None:
+        if i >= len(self.packed):
+            return None
+        p = self.packed[i]
+        if not p:
+            return None
+        return Pos(self.sources[p // self._FILE - 1], p % self._FILE // self._LINE, p % self._LINE)
+
+
+_NO_POSITIONS = Positions()
+INDEX_ABOVE = 32
+"""A predicate with more facts than this gets an index on whichever argument a pattern binds
+(smaller ones are scanned: the index would cost more than the scan)."""
+
+
 class State:
     """A mapping from state variables to values, kept in fact order.
 
     Built once and then read only: the planners never mutate a state, they
     derive new ones (:meth:`updated`).
+
+    Memory (issue 13): a fact is its key (a tuple of shared atoms) and one entry of
+    :attr:`values`, plus 8 bytes for where it was read (:class:`Positions`); :class:`Fact` objects
+    are made when asked for (:attr:`facts`, :meth:`facts_of`). The derived views — facts and keys
+    by predicate, the argument indexes of :meth:`candidates`, the universe — are built on first
+    use; a state made by :meth:`updated` takes over the views of the predicates its effects do not
+    touch, so a planner's many states share them.
     """
 
     values: dict[Key, Term]
-    _facts: dict[Key, Fact]
-    # derived views, built on first use (see _index)
+    _positions: Positions
+    _keys: dict[Term, list[Key]] | None
+    _ordinals: dict[Term, list[int]] | None       # each key's place in fact order (-1: added by updated)
+    _fact_lists: dict[Term, list[Fact]]
     _by_pred: dict[Term, list[Fact]] | None
     _by_first: dict[Term, dict[Term, list[Fact]]]
+    _by_arg: dict[tuple[Term, int], dict[Term, list[Fact]]]
     _universe: list[Term] | None
     _universe_set: set[Term] | None
     _costs: dict[tuple[Term, Term], Number] | None
     _resources: dict[Key, tuple[Number, Number]] | None
+    _memo: dict[str, object] | None
+    _hash: int | None
 
     def __init__(self, facts: Iterable[Fact] = ()):
         self.values = {}
-        self._facts = {}
+        self._positions = Positions()
         for fact in facts:
-            self._add(fact)
-        self._index()
+            self._add(fact.key, fact.value, fact.pos)
+        self._reset()
 
-    def _add(self, fact: Fact) -> None:
-        old = self._facts.get(fact.key)
-        if old is not None:
-            if old.value != fact.value:
-                where = f" (first given at {old.pos})" if old.pos else ""
-                raise InputError(f"state variable {term_str(fact.key)} given two values, "
-                                 f"{term_str(old.value)} and {term_str(fact.value)}{where}", fact.pos)
+    @classmethod
+    def build(cls) -> StateBuilder:
+        """A builder that takes facts one at a time (:class:`StateBuilder`): the state files' path."""
+        return StateBuilder()
+
+    def _add(self, key: Key, value: Term, pos: Pos | None) -> None:
+        old = self.values.get(key, _ABSENT)
+        if old is not _ABSENT:
+            if old != value:
+                first = self.position(key)
+                where = f" (first given at {first})" if first else ""
+                raise InputError(f"state variable {term_str(key)} given two values, "
+                                 f"{term_str(cast(Term, old))} and {term_str(value)}{where}", pos)
             return
-        self._facts[fact.key] = fact
-        self.values[fact.key] = fact.value
+        self.values[key] = value
+        self._positions.append(pos)
 
-    def _index(self) -> None:
-        """Reset the derived views; each is built on first use, since many states made by
-        :meth:`updated` (e.g. while merging plans) are never queried."""
+    def _reset(self) -> None:
+        """No derived views yet: each is built on first use (many states made by :meth:`updated`,
+        e.g. while merging plans, are never queried)."""
+        self._keys = None
+        self._ordinals = None
+        self._fact_lists = {}
         self._by_pred = None
         self._by_first = {}   # predicate -> first argument -> facts, filled by candidates()
+        self._by_arg = {}     # (predicate, argument position) -> argument -> facts
         self._universe = None
         self._universe_set = None
         self._costs = None
         self._resources = None
+        self._memo = None
+        self._hash = None
+
+    def memo(self, name: str, compute: Callable[[], T]) -> T:
+        """What ``compute()`` derives from this state, computed on the first call for ``name`` and kept
+        (the planners keep their analyses of a state here, e.g. its symmetry classes)."""
+        if self._memo is None:
+            self._memo = {}
+        if name not in self._memo:
+            self._memo[name] = compute()
+        return cast(T, self._memo[name])
+
+    # ------------------------------------------------------------------ positions
+    def position(self, key: Key) -> Pos | None:
+        """Where the fact of ``key`` was read (None: made by a program, or not a fact)."""
+        if key not in self.values:
+            return None
+        for i, k in enumerate(self.values):
+            if i >= len(self._positions):
+                return None
+            if k == key:
+                return self._positions[i]
+        return None
+
+    # ------------------------------------------------------------------ views
+    def _key_lists(self) -> dict[Term, list[Key]]:
+        if self._keys is None:
+            keys: dict[Term, list[Key]] = {}
+            for key in self.values:
+                lst = keys.get(key[0])
+                if lst is None:
+                    keys[key[0]] = [key]
+                else:
+                    lst.append(key)
+            self._keys = keys
+        return self._keys
+
+    def _ordinal_lists(self) -> dict[Term, list[int]]:
+        if self._ordinals is None:
+            ords: dict[Term, list[int]] = {}
+            for i, key in enumerate(self.values):
+                lst = ords.get(key[0])
+                if lst is None:
+                    ords[key[0]] = [i]
+                else:
+                    lst.append(i)
+            self._ordinals = ords
+        return self._ordinals
+
+    def keys_of(self, pred: Term) -> Sequence[Key]:
+        """The state variables of a predicate, in fact order."""
+        return self._key_lists().get(pred, ())
+
+    def facts_of(self, pred: Term) -> list[Fact]:
+        """The facts of a predicate, in fact order (the same list every time)."""
+        facts = self._fact_lists.get(pred)
+        if facts is None:
+            values = self.values
+            keys = self._key_lists().get(pred, ())
+            positions = self._positions
+            if keys and len(positions):
+                ords = self._ordinal_lists()[pred]
+                facts = [Fact(k, values[k], positions[i] if i >= 0 else None) for k, i in zip(keys, ords)]
+            else:
+                facts = [Fact(k, values[k]) for k in keys]
+            self._fact_lists[pred] = facts
+        return facts
 
     @property
     def by_pred(self) -> dict[Term, list[Fact]]:
         """The facts of each predicate, in fact order."""
         if self._by_pred is None:
-            self._by_pred = {}
-            for fact in self._facts.values():
-                self._by_pred.setdefault(fact.key[0], []).append(fact)
+            self._by_pred = {pred: self.facts_of(pred) for pred in self._key_lists()}
         return self._by_pred
 
     def candidates(self, key: Key) -> Sequence[Fact]:
@@ -196,30 +335,50 @@ class State:
 
         A ground first argument (usually the robot, as in ``(funct ?r camera ?id)``
         with ``?r`` bound) narrows the predicate's facts to those with an equal first
-        argument, so the planners need not scan every robot's facts.  The result is a
-        superset of the matches in fact order, so callers that still ``match`` each
-        fact bind exactly as a full scan would, in the same order.  Each predicate's
-        index is built on its first such query, at the cost of one scan: states made
-        by :meth:`updated` and queried once stay as cheap as before.
+        argument, so the planners need not scan every robot's facts; in a predicate of more
+        than :data:`INDEX_ABOVE` facts, so does the first ground argument of any other position
+        (``(funct ?p door-camera ?id)``). The result is a superset of the matches in fact order,
+        so callers that still ``match`` each fact bind exactly as a full scan would, in the same
+        order. Each index is built on its first such query, at the cost of one scan: states
+        made by :meth:`updated` and queried once stay as cheap as before.
         """
         pred = key[0]
-        if len(key) < 2 or not is_ground(key[1]):
-            return self.by_pred.get(pred, ())
-        index = self._by_first.get(pred)
+        n = len(key)
+        if n < 2:
+            return self.facts_of(pred)
+        if is_ground(key[1]):
+            index = self._by_first.get(pred)
+            if index is None:
+                index = {}
+                for fact in self.facts_of(pred):
+                    if len(fact.key) > 1:
+                        index.setdefault(fact.key[1], []).append(fact)
+                self._by_first[pred] = index
+            return index.get(key[1], ())
+        facts = self.facts_of(pred)
+        if n > 2 and len(facts) > INDEX_ABOVE:
+            for i in range(2, n):
+                if is_ground(key[i]):
+                    return self._arg_index(pred, i, facts).get(key[i], ())
+        return facts
+
+    def _arg_index(self, pred: Term, i: int, facts: list[Fact]) -> dict[Term, list[Fact]]:
+        index = self._by_arg.get((pred, i))
         if index is None:
             index = {}
-            for fact in self.by_pred.get(pred, ()):
-                if len(fact.key) > 1:
-                    index.setdefault(fact.key[1], []).append(fact)
-            self._by_first[pred] = index
-        return index.get(key[1], ())
+            for fact in facts:
+                if len(fact.key) > i:
+                    index.setdefault(fact.key[i], []).append(fact)
+            self._by_arg[(pred, i)] = index
+        return index
 
     @property
     def facts(self) -> list[Fact]:
-        return list(self._facts.values())
+        positions = self._positions
+        return [Fact(k, v, positions[i]) for i, (k, v) in enumerate(self.values.items())]
 
     def __len__(self) -> int:
-        return len(self._facts)
+        return len(self.values)
 
     def value(self, key: Key) -> Term | None:
         return self.values.get(key)
@@ -233,10 +392,10 @@ class State:
         if self._universe is None:
             acc: list[Term] = []
             seen: set[Term] = set()
-            for fact in self._facts.values():
-                for t in fact.key[1:]:
+            for key, value in self.values.items():
+                for t in key[1:]:
                     atoms(t, acc, seen)
-                atoms(fact.value, acc, seen)
+                atoms(value, acc, seen)
             self._universe = acc
         return self._universe
 
@@ -249,18 +408,19 @@ class State:
         """The state's ``(cost R ID VALUE [on|off])`` for an instance, or ``None``."""
         if self._costs is None:
             self._costs = {}
-            for fact in self.by_pred.get("cost", ()):
-                if fact.value == TRUE and len(fact.key) in (4, 5) and isinstance(fact.key[3], (int, float)):
-                    self._costs.setdefault((fact.key[1], fact.key[2]), fact.key[3])
+            values = self.values
+            for k in self.keys_of("cost"):
+                if values[k] == TRUE and len(k) in (4, 5) and isinstance(k[3], (int, float)):
+                    self._costs.setdefault((k[1], k[2]), k[3])
         return self._costs.get((robot, ident))
 
     def resource(self, rkey: Key) -> tuple[Number, Number]:
         """``(avail, max)`` for a resource term; absent means exclusive, 1 of 1."""
         if self._resources is None:
             self._resources = {}
-            for fact in self.by_pred.get("re", ()):
-                k = fact.key
-                if (fact.value == TRUE and len(k) >= 4 and isinstance(k[-1], (int, float))
+            values = self.values
+            for k in self.keys_of("re"):
+                if (values[k] == TRUE and len(k) >= 4 and isinstance(k[-1], (int, float))
                         and isinstance(k[-2], (int, float))):
                     self._resources.setdefault(k[1:-2], (k[-2], k[-1]))
         return self._resources.get(rkey, (1, 1))
@@ -268,19 +428,96 @@ class State:
     def updated(self, effects: Iterable[Effect]) -> State:
         """A new state with ``(key, value)`` effects applied (later ones win)."""
         new = State.__new__(State)
-        new._facts = dict(self._facts)
-        new.values = dict(self.values)
+        values = dict(self.values)
+        changed: dict[Term, list[Key]] = {}            # predicate -> its keys new to the state
         for key, value in effects:
-            new._facts[key] = Fact(key, value)
-            new.values[key] = value
-        new._index()
+            if key not in values:
+                changed.setdefault(key[0], []).append(key)
+            elif key[0] not in changed:
+                changed[key[0]] = []
+            values[key] = value
+        new.values = values
+        new._positions = self._positions
+        new._reset()
+        if self._keys is not None:
+            keys = {p: lst for p, lst in self._keys.items() if p not in changed}
+            for p, added in changed.items():
+                if added or p in self._keys:
+                    keys[p] = self._keys.get(p, []) + list(dict.fromkeys(added))
+            new._keys = keys
+        if self._ordinals is not None:
+            ords = {p: lst for p, lst in self._ordinals.items() if p not in changed}
+            for p, added in changed.items():
+                if added or p in self._ordinals:
+                    ords[p] = self._ordinals.get(p, []) + [-1] * len(dict.fromkeys(added))
+            new._ordinals = ords
+        if self._fact_lists:
+            new._fact_lists = {p: lst for p, lst in self._fact_lists.items() if p not in changed}
+        if self._by_first:
+            new._by_first = {p: ix for p, ix in self._by_first.items() if p not in changed}
+        if self._by_arg:
+            new._by_arg = {pi: ix for pi, ix in self._by_arg.items() if pi[0] not in changed}
+        if self._costs is not None and "cost" not in changed:
+            new._costs = self._costs
+        if self._resources is not None and "re" not in changed:
+            new._resources = self._resources
         return new
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, State) and self.values == other.values
 
     def __hash__(self) -> int:
-        return hash(frozenset(self.values.items()))
+        if self._hash is None:
+            self._hash = hash(frozenset(self.values.items()))
+        return self._hash
+
+
+_ABSENT = object()
+
+
+class StateBuilder:
+    """Facts in, a :class:`State` out, without a list of :class:`Fact` objects in between.
+
+    The state-file readers feed it one fact at a time (a 1e6-fact file then never holds a
+    million ``Fact`` objects), with the cross-fact checks of :func:`peisplan.lang.parser.check_state_facts`
+    done as the facts arrive.
+    """
+
+    def __init__(self) -> None:
+        self.state = State.__new__(State)
+        self.state.values = {}
+        self.state._positions = Positions()
+        self.state._reset()
+        self._costs: dict[Key, tuple[Key, Pos | None]] = {}
+        self._resources: dict[Key, tuple[Key, Pos | None]] = {}
+        self._conflict: InputError | None = None
+
+    def add(self, key: Key, value: Term, pos: Pos | None = None) -> None:
+        """One fact: a second value for a variable, a second cost for an instance or other units
+        for a resource are input errors, located at the fact."""
+        if value == TRUE:
+            if key[0] == "cost":
+                prev = self._costs.setdefault(key[1:3], (key, pos))
+                if prev[0] is not key and prev[0][3] != key[3]:
+                    raise InputError(f"instance {term_str(key[1])} {term_str(key[2])} given two costs, "
+                                     f"{prev[0][3]} (at {prev[1]}) and {key[3]}", pos)
+            elif key[0] == "re":
+                prev = self._resources.setdefault(key[1:-2], (key, pos))
+                if prev[0] is not key and prev[0][-2:] != key[-2:]:
+                    raise InputError(f"resource {term_str(key[1:-2])} given twice with different units "
+                                     f"(first at {prev[1]})", pos)
+        if self._conflict is None:
+            try:
+                self.state._add(key, value, pos)
+            except InputError as exc:       # reported after the checks above have seen every fact
+                self._conflict = exc
+
+    def finish(self) -> State:
+        if self._conflict is not None:
+            raise self._conflict
+        self._costs.clear()
+        self._resources.clear()
+        return self.state
 
 
 def effect_str(effect: Effect) -> str:

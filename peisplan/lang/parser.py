@@ -7,6 +7,7 @@ Checks that need the whole domain (unknown names, recursion, ports) live in
 """
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterable, Sequence
 from dataclasses import replace
 from typing import TypeGuard
@@ -41,8 +42,9 @@ from .model import (
     Number,
     Port,
     State,
+    StateBuilder,
 )
-from .reader import pos_of, read_one, read_text
+from .reader import pos_of, read_one, read_state_items, read_text
 from .terms import Compound, Goal, Key, Term, Var, is_goal, is_ground, plain, term_str, variables
 
 _RESERVED_HEADS = {"and", "or", "not", "exists", "forall", "="}
@@ -490,6 +492,33 @@ def parse_fact(item: Term, source: str = "<state>") -> Fact:
     """One fact, from text such as ``"(light kitchen)"`` or from an item the reader returned."""
     if type(item) is str:
         item = read_one(item, source)
+    key, value, pos = fact_parts(item, source)
+    return Fact(key, value, pos)
+
+
+class Interner:
+    """One object per distinct atom (and compound argument) of a state: a 1e6-fact state names the
+    same robots and predicates over and over, and would otherwise hold a copy per mention."""
+
+    def __init__(self) -> None:
+        self._table: dict[tuple[type, Term], Term] = {}
+
+    def __call__(self, term: Term) -> Term:
+        if type(term) is str:
+            return sys.intern(term)
+        if isinstance(term, tuple):
+            term = tuple([self(t) for t in term])
+        elif not isinstance(term, (int, float)):
+            return term
+        return self._table.setdefault((type(term), term), term)
+
+    def key(self, key: Key) -> Key:
+        return tuple([self(t) for t in key])
+
+
+def fact_parts(item: Term, source: str = "<state>", intern: Interner | None = None) -> tuple[Key, Term, Pos | None]:
+    """``(key, value, position)`` of the fact an item read from a state file stands for (the checks
+    of :func:`parse_fact`); ``intern`` shares the atoms between facts."""
     pos = pos_of(item, Pos(source, 1, 1))
     if not isinstance(item, tuple) or not item:
         raise InputError(f"a fact is (P args …) or (P args … = V), got {term_str(plain(item))}", pos)
@@ -500,7 +529,9 @@ def parse_fact(item: Term, source: str = "<state>") -> Fact:
     if not is_ground(key) or not is_ground(value):
         raise InputError("a state fact must be ground (no ?variables)", pos)
     _check_reserved(key, pos)
-    return Fact(key, value, pos)
+    if intern is not None:
+        return intern.key(key), intern(value), pos
+    return key, value, pos
 
 
 def _check_reserved(key: Key, pos: Pos | None) -> None:
@@ -547,6 +578,19 @@ def check_state_facts(facts: Iterable[Fact]) -> None:
 
 def parse_state(text: str, source: str = "<state>") -> State:
     """A state from text: ``(state FACT …)`` or a sequence of facts."""
-    facts = state_facts(read_text(text, source), source)
-    check_state_facts(facts)
-    return State(facts)
+    builder = State.build()
+    add_state_text(builder, text, source)
+    return builder.finish()
+
+
+def add_state_text(builder: StateBuilder, text: str, source: str, intern: Interner | None = None) -> int:
+    """Feed the facts of one state text to ``builder``, one item at a time (see
+    :func:`peisplan.lang.reader.read_state_items`); the number of items read."""
+    intern = intern or Interner()
+    n = 0
+    for item in read_state_items(text, source):
+        n += 1
+        if isinstance(item, tuple) and item and item[0] == "state":
+            raise _err("(state …) must be the only form of a state file", item)
+        builder.add(*fact_parts(item, source, intern))
+    return n

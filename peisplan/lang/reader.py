@@ -9,7 +9,7 @@ Lists come back as :class:`SList` (a tuple with a ``pos``) and symbols as
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from typing import Self
 
 from ..errors import InputError, Pos
@@ -64,15 +64,19 @@ def read_bytes(path: str) -> bytes:
 
 def read_file(path: str) -> list[Term]:
     """Read every s-expression of a file; missing, binary or undecodable files are input errors."""
+    return read_text(read_file_text(path), path)
+
+
+def read_file_text(path: str) -> str:
+    """A file's text; missing, binary or undecodable files are input errors."""
     data = read_bytes(path)
     if b"\x00" in data:
         raise InputError("binary file (contains NUL bytes), expected s-expression text",
                          _byte_pos(path, data, data.index(b"\x00")))
     try:
-        text = data.decode("utf-8")
+        return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise InputError("file is not UTF-8 text", _byte_pos(path, data, exc.start)) from None
-    return read_text(text, path)
 
 
 def _byte_pos(path: str, data: bytes, offset: int) -> Pos:
@@ -87,6 +91,48 @@ def read_text(text: str, source: str = "<string>", start: tuple[int, int] = (1, 
     reader = _Reader(text, source, start)
     try:
         return reader.read_all()
+    except RecursionError:
+        raise InputError("lists nested too deeply", reader.pos()) from None
+
+
+def read_state_items(text: str, source: str = "<state>") -> Iterator[Term]:
+    """The items of a state text one at a time: the elements of ``(state ITEM …)``, or the forms
+    themselves when the text is not one ``(state …)`` form.
+
+    A state file can hold millions of facts; read whole, each would stay in memory as read
+    (positions on every symbol) until the last is parsed. Read one at a time, each item can be
+    turned into its fact and dropped. An empty text yields nothing; a ``(state …)`` form followed
+    by another form is an input error located at the ``(state``.
+    """
+    reader = _Reader(text, source)
+    try:
+        reader.skip_space()
+        if reader.at_head("state"):
+            start = reader.pos()
+            reader.advance()
+            reader.skip_space()
+            reader.read()                               # the head: state
+            while True:
+                reader.skip_space()
+                if reader.i >= len(reader.text):
+                    raise InputError("unclosed '(' (missing ')')", start)
+                if reader.text[reader.i] == ")":
+                    reader.advance()
+                    break
+                yield reader.read()
+            reader.skip_space()
+            if reader.i < len(reader.text):
+                if reader.text[reader.i] == ")":
+                    raise InputError("unexpected ')'", reader.pos())
+                raise InputError("(state …) must be the only form of a state file", start)
+            return
+        while True:
+            reader.skip_space()
+            if reader.i >= len(reader.text):
+                return
+            if reader.text[reader.i] == ")":
+                raise InputError("unexpected ')'", reader.pos())
+            yield reader.read()
     except RecursionError:
         raise InputError("lists nested too deeply", reader.pos()) from None
 
@@ -118,6 +164,19 @@ class _Reader:
             else:
                 self.col += 1
             self.i += 1
+
+    def at_head(self, name: str) -> bool:
+        """Is the reader at ``(`` followed by the symbol ``name`` (any case, any space between)?"""
+        text = self.text
+        if self.i >= len(text) or text[self.i] != "(":
+            return False
+        saved = (self.i, self.line, self.col)
+        self.advance()
+        self.skip_space()
+        j = self.i
+        self.i, self.line, self.col = saved
+        end = j + len(name)
+        return text[j:end].lower() == name and (end == len(text) or text[end] in _DELIMS)
 
     def skip_space(self) -> None:
         text = self.text

@@ -130,8 +130,8 @@ class Successors:
             if dyn is None:
                 mk = (i, key if key is not None else state_key(state))
             else:
-                by_pred = state.by_pred
-                mk = (i,) + tuple((f.key, f.value) for p in dyn for f in by_pred.get(p, ()))
+                values, keys_of = state.values, state.keys_of
+                mk = (i,) + tuple((k, values[k]) for p in dyn for k in keys_of(p))
             found = self._memo.get(mk)
             if found is None:
                 found = []
@@ -160,8 +160,8 @@ def dynamic_predicates(domain) -> set:
 
 def has_compound_terms(domain, state) -> bool:
     """Could a variable ever be bound to a compound term (which ``=`` would read as a state variable)?"""
-    for fact in state.facts:
-        if any(isinstance(t, tuple) for t in fact.key[1:]) or isinstance(fact.value, tuple):
+    for key, value in state.values.items():
+        if any(isinstance(t, tuple) for t in key[1:]) or isinstance(value, tuple):
             return True
     for alts in domain.actions.values():
         for op in alts:
@@ -250,21 +250,24 @@ def precondition_reads(precond):
 
 def resources_at_max(state: State) -> State:
     """The state with every ``(re TYPE … AVAIL MAX)`` fact at ``AVAIL = MAX`` (footnote 3, Alg. 5.2)."""
-    facts = state.by_pred.get("re", ())
-    if not any(_re_short(f) for f in facts):
+    if not _has_short_resources(state):
         return state
     out = []
     for fact in state.facts:
-        if _re_short(fact):
+        if _re_short(fact.key, fact.value):
             out.append(Fact(fact.key[:-2] + (fact.key[-1], fact.key[-1]), fact.value, fact.pos))
         else:
             out.append(fact)
     return State(out)
 
 
-def _re_short(fact) -> bool:
-    k = fact.key
-    return (k[0] == "re" and fact.value == "t" and len(k) >= 4 and isinstance(k[-1], (int, float))
+def _has_short_resources(state: State) -> bool:
+    values = state.values
+    return any(_re_short(k, values[k]) for k in state.keys_of("re"))
+
+
+def _re_short(k, value) -> bool:
+    return (k[0] == "re" and value == "t" and len(k) >= 4 and isinstance(k[-1], (int, float))
             and isinstance(k[-2], (int, float)) and k[-2] < k[-1])
 
 
@@ -281,8 +284,8 @@ UNIVERSE = "?universe"          # in a predicate list: the state's universe of t
 
 
 def _project(state: State, predicates) -> tuple:
-    by_pred = state.by_pred
-    out = tuple((f.key, f.value) for p in predicates if p != UNIVERSE for f in by_pred.get(p, ()))
+    values, keys_of = state.values, state.keys_of
+    out = tuple((k, values[k]) for p in predicates if p != UNIVERSE for k in keys_of(p))
     if UNIVERSE in predicates:
         out += (frozenset(state.universe),)
     return out
@@ -335,7 +338,7 @@ class TransitionGraph:
         if node.edges is None:
             edges = []
             state, nodes = node.state, self.nodes
-            plain = not any(_re_short(f) for f in state.by_pred.get("re", ()))
+            plain = not _has_short_resources(state)
             for a in self.successors(self.domain, state, node.key):
                 if plain:                         # the key first: most successors are known
                     values = dict(state.values)

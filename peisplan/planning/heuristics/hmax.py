@@ -88,10 +88,11 @@ class _RelaxedAtoms:
         self.vals: dict = {}
         self.by_pred: dict = {}
         self._universe = None
-        for fact in state.facts:
-            self.add(fact.key, fact.value)
-        for fact in resources_at_max(state).by_pred.get("re", ()):
-            self.add(fact.key, fact.value)
+        for key, value in state.values.items():
+            self.add(key, value)
+        at_max = resources_at_max(state)
+        for key in at_max.keys_of("re"):
+            self.add(key, at_max.values[key])
 
     def add(self, key, value) -> bool:
         vs = self.vals.setdefault(key, {})
