@@ -16,6 +16,23 @@ already members are certain, but a channel never disappears and never changes
 its port, so each port present keeps at least one channel. Every term grows
 along a path, so the bound is also monotone. ``tests/test_config_planner.py``
 checks the bound against exhaustive enumeration.
+
+Symmetry (issue 15; thesis Section 8.2.2). Devices that are interchangeable in the state
+(:mod:`peisplan.planning.symmetry`) give isomorphic partial configurations. At each choice, the
+alternatives that differ from an earlier one only by a permutation of interchangeable devices
+that the partial configuration does not mention yet are *mirrors* of it: their subtrees are the
+renamed subtree of the first one (the *representative*), with the same costs. Only the
+representative is built and expanded; its mirrors are parked in one queue entry whose key is a
+lower bound on every completion below them — the least bound still open below the
+representative, or a completion found there. The entry is raised as the representative's subtree
+is searched; only when that bound comes down to the entry's key are the mirrors built and
+searched (instantiated lazily). So the first configuration of least cost is found without
+expanding its mirrors, and ``--all``/``--top K`` still give every distinct configuration in the
+order of LANGUAGE.md Section 10: no configuration below a parked entry can come out before the
+entry is taken from the queue. A partial configuration taken from the queue after a smaller one
+(by key) with the same canonical form was expanded out of order is expanded again, so the first
+derivation of every configuration is the one the order names. ``docs/language.md`` §10 says
+which devices are interchangeable.
 """
 from __future__ import annotations
 
@@ -26,6 +43,7 @@ from ..errors import InputError
 from ..lang.formulas import ground_precondition_terms, precondition_bindings
 from ..lang.terms import Var, is_ground, subst, term_str
 from .configuration import Channel, Configuration, Instance, configuration_cost, information_problem, relabel_instance
+from .symmetry import NO_SYMMETRY, SymmetricBindings, Symmetry, constants, domain_constants, symmetry
 
 DEFAULT_MAX_EXPANSIONS = 64
 
@@ -41,6 +59,8 @@ class SearchStats:
     duplicates: int = 0
     configurations: int = 0
     reason: str | None = None
+    mirrors_parked: int = 0         # alternatives not built: mirrors of a representative (symmetry)
+    mirrors_built: int = 0          # of those, built after all (their entry came up in the queue)
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)
@@ -60,28 +80,76 @@ class _Node:
     bound: float = 0
     seq: int = 0
     extras: dict = field(default_factory=dict)
+    mentions: frozenset = frozenset()   # interchangeable devices the node names (symmetry)
+    watch: tuple = ()                   # the mirror groups whose representative's subtree holds it
 
     def key(self):
         return (self.bound, self.path, self.seq)
+
+
+INF = float("inf")
+
+
+class _Mirrors:
+    """The parked mirrors of one representative block of alternatives (see the module docstring):
+    how to build them, and what is known of the completions below the representatives."""
+
+    __slots__ = ("outer", "specs", "path", "bound", "seq", "found", "frozen", "reps", "_open", "_bounds")
+
+    def __init__(self, outer: tuple, specs: list) -> None:
+        self.outer = outer          # the groups whose representatives' subtrees hold these mirrors
+        self.specs = specs          # (path, bindings, Mirror, build) of each parked block, in choice order
+        self.path = specs[0][0]     # the first parked alternative's path
+        self.bound = 0.0
+        self.seq = 0
+        self.found = INF            # least cost of a completion taken from the queue below the representatives
+        self.frozen = INF           # least bound of a node below them not expanded as a duplicate
+        self.reps: list = []        # the representatives, until the group is queued
+        self._open: dict = {}       # bound -> entries in the queue below the representatives
+        self._bounds: list = []
+
+    def key(self):
+        return (self.bound, self.path, self.seq)
+
+    def opened(self, bound) -> None:
+        n = self._open.get(bound, 0)
+        self._open[bound] = n + 1
+        if n == 0:
+            heapq.heappush(self._bounds, bound)
+
+    def closed(self, bound) -> None:
+        self._open[bound] -= 1
+
+    def least_open(self):
+        bounds, open_ = self._bounds, self._open
+        while bounds and not open_.get(bounds[0]):
+            heapq.heappop(bounds)
+        return bounds[0] if bounds else INF
 
 
 class ConfigurationPlanner:
     """Plans configurations for goals in one domain and state (pure: no I/O)."""
 
     def __init__(self, domain, state, *, fixed_post: dict | None = None,
-                 max_expansions: int = DEFAULT_MAX_EXPANSIONS):
+                 max_expansions: int = DEFAULT_MAX_EXPANSIONS, use_symmetry: bool = True):
         self.domain = domain
+        self.use_symmetry = use_symmetry
         self.state = state
         self.fixed_post = dict(fixed_post or {})
         self.max_expansions = max_expansions
         self.stats = SearchStats()
         self.failures: dict = {}
         self._seq = 0
+        self.sym: Symmetry = NO_SYMMETRY
+        self._groups: list = []        # the mirror groups the last expansion made
 
     # ------------------------------------------------------------------ API
     def plan(self, goals, *, top=None, max_functionalities=None, require_terminating=False):
         """Configurations for ``goals`` in cost order (all of them when ``top`` is None)."""
         goals = tuple(check_goal(g, self.domain) for g in goals)
+        fixed = set(domain_constants(self.domain))
+        constants((goals, tuple(self.fixed_post.items())), fixed)
+        self.sym = symmetry(self.state, fixed) if self.use_symmetry else NO_SYMMETRY
         stack = tuple((f"g{i}", g) for i, g in enumerate(goals))
         root = _Node(stack=stack, members=(), ids={}, channels=frozenset(), post=dict(self.fixed_post),
                      used={}, next_label=0, path=(), expansions=0)
@@ -89,19 +157,30 @@ class ConfigurationPlanner:
         heap = [(root.key(), root)]
         incumbents: list = []          # max-heap (negated) of the best complete costs seen
         results, seen, incumbent_sigs = [], set(), set()
-        expanded = set()
+        expanded: dict = {}            # canonical partial configuration -> (bound, path) it was expanded at
+        limits = (top, max_functionalities, require_terminating, goals)
         while heap:
             _, node = heapq.heappop(heap)
+            if type(node) is _Mirrors:
+                self._take_mirrors(node, heap, incumbents, incumbent_sigs, limits)
+                continue
+            for group in node.watch:
+                group.closed(node.bound)
             if node.stack:
                 state_key = _canonical(node)
-                if state_key in expanded:
+                before = expanded.get(state_key)
+                if before is not None and before <= (node.bound, node.path):
                     self.stats.duplicates += 1
+                    for group in node.watch:
+                        group.frozen = min(group.frozen, node.bound)
                     continue
-                expanded.add(state_key)
+                expanded[state_key] = (node.bound, node.path)
             if top is not None and len(incumbents) >= top and node.bound > -incumbents[0]:
                 self.stats.pruned_bound += 1
                 continue
             if not node.stack:
+                for group in node.watch:
+                    group.found = min(group.found, node.bound)
                 config = node.extras["config"]
                 sig = config.signature()
                 if sig in seen:
@@ -117,31 +196,131 @@ class ConfigurationPlanner:
             children = list(self._expand(node))
             if not children:
                 self.stats.dead_ends += 1
-            for child in children:
-                if max_functionalities is not None and len(child.members) > max_functionalities:
-                    self.stats.pruned_size += 1
-                    continue
-                child.bound = self._bound(child)
-                if top is not None and len(incumbents) >= top and child.bound > -incumbents[0]:
-                    self.stats.pruned_bound += 1
-                    continue
-                if not child.stack:
-                    config = self._finish(child, goals, require_terminating)
-                    if config is None:
-                        self.stats.dead_ends += 1
-                        continue
-                    child.extras = {"config": config}
-                    sig = config.signature()
-                    if top is not None and sig not in incumbent_sigs:
-                        incumbent_sigs.add(sig)
-                        heapq.heappush(incumbents, -child.bound)
-                        if len(incumbents) > top:
-                            heapq.heappop(incumbents)
-                self._seq += 1
-                child.seq = self._seq
-                self.stats.generated += 1
-                heapq.heappush(heap, (child.key(), child))
+            self._admit(children, heap, incumbents, incumbent_sigs, limits)
+            for group in self._groups:
+                self._park(group, heap)
         return results
+
+    def _admit(self, children, heap, incumbents, incumbent_sigs, limits) -> None:
+        """Bound, check and queue the children of an expansion (or the mirrors of a group)."""
+        top, max_functionalities, require_terminating, goals = limits
+        for child in children:
+            if max_functionalities is not None and len(child.members) > max_functionalities:
+                self.stats.pruned_size += 1
+                continue
+            child.bound = self._bound(child)
+            if top is not None and len(incumbents) >= top and child.bound > -incumbents[0]:
+                self.stats.pruned_bound += 1
+                continue
+            if not child.stack:
+                config = self._finish(child, goals, require_terminating)
+                if config is None:
+                    self.stats.dead_ends += 1
+                    continue
+                child.extras = {"config": config}
+                sig = config.signature()
+                if top is not None and sig not in incumbent_sigs:
+                    incumbent_sigs.add(sig)
+                    heapq.heappush(incumbents, -child.bound)
+                    if len(incumbents) > top:
+                        heapq.heappop(incumbents)
+            self._seq += 1
+            child.seq = self._seq
+            self.stats.generated += 1
+            for group in child.watch:
+                group.opened(child.bound)
+            heapq.heappush(heap, (child.key(), child))
+
+    # ------------------------------------------------------------------ mirrors (symmetry)
+    def _park(self, group: _Mirrors, heap) -> None:
+        """Queue a new group of parked mirrors at its representatives' least bound (none queued:
+        they were pruned or are dead ends, and so are the mirrors)."""
+        group.bound = min((rep.bound for rep in group.reps if rep.seq), default=INF)
+        group.reps = []
+        if group.bound == INF:
+            return
+        self._seq += 1
+        group.seq = self._seq
+        for outer in group.outer:
+            outer.opened(group.bound)
+        heapq.heappush(heap, (group.key(), group))
+
+    def _take_mirrors(self, group: _Mirrors, heap, incumbents, incumbent_sigs, limits) -> None:
+        """A group's entry came up: build its first parked block, or raise the entry to the bound now
+        known below the representatives, or drop it when nothing is left there."""
+        top = limits[0]
+        for g in group.outer:
+            g.closed(group.bound)
+        if top is not None and len(incumbents) >= top and group.bound > -incumbents[0]:
+            self.stats.pruned_bound += 1
+            return
+        below = min(group.found, group.frozen, group.least_open())
+        if below == INF:
+            return                      # the representatives' subtrees are spent without completions
+        if below > group.bound:
+            group.bound = below
+            self._seq += 1
+            group.seq = self._seq
+            for g in group.outer:
+                g.opened(group.bound)
+            heapq.heappush(heap, (group.key(), group))
+            return
+        # The first parked block; the others mirror it too, so they stay parked behind it.
+        (_, bindings, mirror, build), specs = group.specs[0], group.specs[1:]
+        rest = _Mirrors(group.outer, specs) if specs else None
+        outer = group.outer + ((rest,) if rest else ())
+        made = [(build(k, sigma), blocks) for k, sigma, blocks in bindings.mirror(mirror)]
+        self.stats.mirrors_built += 1
+        children = [c for c, _ in made if c is not None]
+        new_groups = self._group_mirrors(made, bindings, build, outer)
+        if rest is not None:
+            rest.reps = children
+        self._admit(children, heap, incumbents, incumbent_sigs, limits)
+        for g in new_groups:
+            self._park(g, heap)
+        if rest is not None:
+            self._park(rest, heap)
+
+    def _choices(self, node: _Node, precond, sigma0):
+        """``(number, binding, blocks)`` of a precondition list: every binding, or, with
+        interchangeable devices, up to symmetry (:class:`~peisplan.planning.symmetry.SymmetricBindings`);
+        returns the binding enumerator too, for the mirrors."""
+        if not self.sym:
+            return None, ((k, sigma, ()) for k, sigma in enumerate(precondition_bindings(precond, sigma0, self.state)))
+        bindings = SymmetricBindings(precond, self.state, self.sym, node.mentions)
+        return bindings, bindings(sigma0)
+
+    def _group_mirrors(self, made, bindings, build, outer: tuple) -> list:
+        """Make a group for each block of ``made`` (``(child, blocks)`` in choice order) that has
+        mirrors, and give every child the groups it lies below; the new groups, outermost first."""
+        groups: dict = {}
+        for _, blocks in made:
+            for block in blocks:
+                if block.mirrors and block not in groups:
+                    specs = [(build.path(m.start), bindings, m, build) for m in block.mirrors]
+                    g = groups[block] = _Mirrors(outer + tuple(groups[p] for p in block.parents if p in groups), specs)
+                    self.stats.mirrors_parked += sum(1 for _ in block.mirrors)
+        if not groups:
+            for child, _ in made:
+                if child is not None:
+                    child.watch = outer
+            return []
+        for child, blocks in made:
+            if child is None:
+                continue
+            mine = tuple(groups[b] for b in blocks if b in groups)
+            child.watch = outer + mine
+            for g in mine:
+                g.reps.append(child)
+        return list(groups.values())
+
+    def _mentions_of(self, node: _Node, terms) -> frozenset:
+        """``node.mentions`` plus the interchangeable devices that ``terms`` name."""
+        owner = self.sym.owner
+        found: set = set()
+        constants(terms, found)
+        new = {owner[c] for c in found if c in owner}
+        return node.mentions | new if new else node.mentions
 
     def _fail(self, reason: str) -> None:
         self.failures[reason] = self.failures.get(reason, 0) + 1
@@ -155,6 +334,9 @@ class ConfigurationPlanner:
 
     # ------------------------------------------------------------------ expansion
     def _expand(self, node: _Node):
+        """The children of a node; alternatives that mirror an earlier one are parked in
+        ``self._groups`` instead (see :class:`~peisplan.planning.symmetry.SymmetricBindings`)."""
+        self._groups = []
         (label, term), rest = node.stack[0], node.stack[1:]
         name = term[0]
         if name in self.domain.functionalities:
@@ -171,22 +353,18 @@ class ConfigurationPlanner:
         sigma0 = _unify_params(op.params, term[1:])
         if sigma0 is None:
             return
-        reused_heads = set()
+        build = _BuildInstance(self, node, label, op, rest)
+        bindings, choices = self._choices(node, op.precond, sigma0)
+        made = []
         found = False
-        for k, sigma in enumerate(precondition_bindings(op.precond, sigma0, self.state)):
+        for k, sigma, blocks in choices:
             found = True
-            head = subst(op.head, sigma)
-            if not is_ground(head):
-                continue
-            if head in node.ids:
-                if head not in reused_heads:
-                    reused_heads.add(head)
-                    self.stats.reused += 1
-                    yield self._reuse(node, label, node.ids[head], rest, (k,))
-                continue
-            child = self._add(node, label, op, head, sigma, rest, (k,))
+            child = build(k, sigma)
+            made.append((child, blocks))
             if child is not None:
                 yield child
+        if bindings is not None:
+            self._groups.extend(self._group_mirrors(made, bindings, build, node.watch))
         if not found:
             self._fail(f"no instance of {term_str(term)} exists whose preconditions hold")
 
@@ -194,7 +372,7 @@ class ConfigurationPlanner:
         channels = frozenset(_rename(c, label, existing) for c in node.channels)
         return _Node(stack=rest, members=node.members, ids=node.ids, channels=channels, post=node.post,
                      used=node.used, next_label=node.next_label, path=node.path + (choice,),
-                     expansions=node.expansions)
+                     expansions=node.expansions, mentions=node.mentions, watch=node.watch)
 
     def _add(self, node, label, op, head, sigma, rest, choice):
         inputs, outputs = subst(op.inputs, sigma), subst(op.outputs, sigma)
@@ -225,9 +403,13 @@ class ConfigurationPlanner:
                         postconditions=effects, resources=resources)
         ids = dict(node.ids)
         ids[head] = label
-        return _Node(stack=rest, members=node.members + (inst,), ids=ids, channels=node.channels, post=post,
-                     used=used, next_label=node.next_label, path=node.path + (choice,),
-                     expansions=node.expansions)
+        child = _Node(stack=rest, members=node.members + (inst,), ids=ids, channels=node.channels, post=post,
+                      used=used, next_label=node.next_label, path=node.path + (choice,),
+                      expansions=node.expansions, mentions=node.mentions, watch=node.watch)
+        if self.sym:
+            child.mentions = self._mentions_of(node, (head, inst.inputs, inst.outputs, inst.preconditions,
+                                                      effects, resources))
+        return child
 
     def _expand_method(self, node, label, term, rest):
         if node.expansions >= self.max_expansions:
@@ -238,11 +420,17 @@ class ConfigurationPlanner:
             sigma0 = _unify_params(method.params, term[1:])
             if sigma0 is None:
                 continue
-            for b, sigma in enumerate(precondition_bindings(method.precond, sigma0, self.state)):
+            build = _BuildExpansion(self, node, label, method, rest)
+            bindings, choices = self._choices(node, method.precond, sigma0)
+            made = []
+            for b, sigma, blocks in choices:
                 applicable = True
-                child = self._apply_method(node, label, method, sigma, rest, (method.alternative, b))
+                child = build(b, sigma)
+                made.append((child, blocks))
                 if child is not None:
                     yield child
+            if bindings is not None:
+                self._groups.extend(self._group_mirrors(made, bindings, build, node.watch))
         if not applicable:
             self._fail(f"no method for {term_str(term)} has preconditions that hold")
 
@@ -273,9 +461,12 @@ class ConfigurationPlanner:
             if not is_ground(port):
                 return None
             channels.add((fresh[src], port, fresh[dst]))
-        return _Node(stack=tuple(body) + rest, members=node.members, ids=node.ids, channels=frozenset(channels),
-                     post=node.post, used=node.used, next_label=n, path=node.path + (choice,),
-                     expansions=node.expansions + 1)
+        child = _Node(stack=tuple(body) + rest, members=node.members, ids=node.ids, channels=frozenset(channels),
+                      post=node.post, used=node.used, next_label=n, path=node.path + (choice,),
+                      expansions=node.expansions + 1, mentions=node.mentions, watch=node.watch)
+        if self.sym:
+            child.mentions = self._mentions_of(node, (tuple(body), tuple(channels)))
+        return child
 
     # ------------------------------------------------------------------ cost
     def _bound(self, node: _Node):
@@ -321,6 +512,44 @@ class ConfigurationPlanner:
         return Configuration(functionalities=instances, channels=channels, cost=cost,
                              robot_cost=self.domain.robot_cost, channel_cost=self.domain.channel_cost,
                              goals=goals, choices=node.path)
+
+
+class _BuildInstance:
+    """The child of a functionality goal for binding number ``k``: a reuse or a new instance."""
+
+    def __init__(self, planner, node, label, op, rest) -> None:
+        self.planner, self.node, self.label, self.op, self.rest = planner, node, label, op, rest
+        self.reused: set = set()
+
+    def path(self, k: int) -> tuple:
+        return self.node.path + ((k,),)
+
+    def __call__(self, k: int, sigma):
+        planner, node = self.planner, self.node
+        head = subst(self.op.head, sigma)
+        if not is_ground(head):
+            return None
+        if head in node.ids:
+            if head in self.reused:
+                return None
+            self.reused.add(head)
+            planner.stats.reused += 1
+            return planner._reuse(node, self.label, node.ids[head], self.rest, (k,))
+        return planner._add(node, self.label, self.op, head, sigma, self.rest, (k,))
+
+
+class _BuildExpansion:
+    """The child of a method goal for binding number ``k`` of one alternative."""
+
+    def __init__(self, planner, node, label, method, rest) -> None:
+        self.planner, self.node, self.label, self.method, self.rest = planner, node, label, method, rest
+
+    def path(self, k: int) -> tuple:
+        return self.node.path + ((self.method.alternative, k),)
+
+    def __call__(self, k: int, sigma):
+        return self.planner._apply_method(self.node, self.label, self.method, sigma, self.rest,
+                                          (self.method.alternative, k))
 
 
 def _canonical(node: _Node):
@@ -389,14 +618,17 @@ def check_goal(goal, domain):
 
 
 def plan_configurations(domain, state, goal, *, top=None, max_functionalities=None, require_terminating=False,
-                        fixed_post=None, stats: SearchStats | None = None, max_depth=DEFAULT_MAX_EXPANSIONS):
+                        fixed_post=None, stats: SearchStats | None = None, max_depth=DEFAULT_MAX_EXPANSIONS,
+                        use_symmetry: bool = True):
     """The admissible configurations for ``goal`` (a term or list of terms) in cost order.
 
     ``top=None`` returns all of them (bounded by ``max_functionalities`` when methods recurse);
-    a derivation expands at most ``max_depth`` methods.
+    a derivation expands at most ``max_depth`` methods. ``use_symmetry=False`` expands every
+    alternative (the same configurations in the same order, more slowly: for checking).
     """
     goals = [goal] if goal and isinstance(goal[0], str) else list(goal)
-    planner = ConfigurationPlanner(domain, state, fixed_post=fixed_post, max_expansions=max_depth)
+    planner = ConfigurationPlanner(domain, state, fixed_post=fixed_post, max_expansions=max_depth,
+                                   use_symmetry=use_symmetry)
     result = planner.plan(goals, top=top, max_functionalities=max_functionalities,
                           require_terminating=require_terminating)
     if stats is not None:

@@ -1,0 +1,464 @@
+"""Interchangeable devices: the symmetry classes of a state (issue 15; thesis Section 8.2.2).
+
+Many homogeneous robots give many configurations (and action plans) that are the same up to
+which robot does what. Two devices are **interchangeable** in a state when exchanging their
+names — and the names of their *private* constants, the instance identifiers and the like that
+occur only in facts about them — maps the set of facts onto itself: the same functionality
+instances by type, the same costs and resources, the same facts up to that renaming. A domain or
+a goal that names a device (or one of its private constants) fixes it: it is in no class.
+
+Interchangeability is an equivalence (if exchanging a with b and b with c are automorphisms, so
+is a with c: conjugate one by the other), so the devices fall into classes, and every
+permutation of a class is an automorphism of the state. A planner that only reads the state
+through the domain's formulas gives the same answers, up to the renaming, for renamed
+inputs: so of several choices that differ only by interchangeable devices that the rest of
+the search has not yet mentioned, one needs expanding. ``docs/language.md`` §10 states what
+the configuration planner does with this.
+
+How it is found (:func:`device_classes`, once per state, kept on the state): the candidate
+devices are the symbols that are the first argument of some fact; a constant is private to a
+device when every fact it occurs in has that device as its first argument. A device's
+*signature* is the set of its facts (every fact it occurs in) with its name replaced by a mark
+and its private constants by numbered marks, numbered in the order of their own signatures.
+Devices of equal signature are interchangeable when no fact names two of them (then the
+exchange maps each one's facts onto the other's by construction); otherwise the exchange is
+checked fact by fact.
+"""
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from typing import Any, TypeAlias
+
+from ..lang.formulas import Lit, Precondition, holds, solve
+from ..lang.model import FALSE_VALUES, TRUE, BindingGroup, Domain, State
+from ..lang.terms import Key, Substitution, Term, Var
+
+_NOT_DEVICE = frozenset((TRUE, *FALSE_VALUES))
+
+
+class _Mark:
+    """A mark in a signature: the device itself, another private constant, or the i-th private one."""
+
+    __slots__ = ("i",)
+
+    def __init__(self, i: int) -> None:
+        self.i = i
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is _Mark and other.i == self.i
+
+    def __hash__(self) -> int:
+        return hash(("mark", self.i))
+
+    def __repr__(self) -> str:
+        return f"<{self.i}>"
+
+
+_SELF = _Mark(-1)                   # the device itself
+_OTHER = _Mark(-2)                  # another private constant, in a private constant's own signature
+_THIS = _Mark(-3)                   # the private constant whose signature it is
+_MISSING = object()
+
+Item: TypeAlias = tuple[Key, Term]
+"""A fact as ``(key, value)``."""
+Pattern: TypeAlias = tuple[Any, ...]
+"""A fact with marks in place of a device and its private constants."""
+Signature: TypeAlias = frozenset[Pattern]
+
+
+@dataclass(frozen=True)
+class DeviceClass:
+    """Interchangeable devices, in first-mention order, and each one's private constants (the
+    i-th of one corresponds to the i-th of another)."""
+
+    members: tuple[Term, ...]
+    private: tuple[tuple[Term, ...], ...]
+
+
+class Symmetry:
+    """The classes of interchangeable devices of a state, for a domain and goals that fix some
+    constants. ``owner[c]`` is the device a constant belongs to (itself, or the device it is
+    private to) and ``index[c]`` its position among that device's private constants (-1: the
+    device itself); ``klass[d]`` is the class number of a device."""
+
+    def __init__(self, classes: Iterable[DeviceClass]) -> None:
+        self.classes = tuple(classes)
+        self.owner: dict[Term, Term] = {}
+        self.index: dict[Term, int] = {}
+        self.klass: dict[Term, int] = {}
+        for k, cls in enumerate(self.classes):
+            for device, private in zip(cls.members, cls.private):
+                self.klass[device] = k
+                self.owner[device] = device
+                self.index[device] = -1
+                for i, c in enumerate(private):
+                    self.owner[c] = device
+                    self.index[c] = i
+
+    def __bool__(self) -> bool:
+        return bool(self.classes)
+
+    def mapping(self, pairs: Iterable[tuple[Term, Term]]) -> dict[Term, Term]:
+        """The constant renaming that sends each device ``a`` to ``b`` (with their private constants)."""
+        out: dict[Term, Term] = {}
+        for a, b in pairs:
+            k = self.klass[a]
+            cls = self.classes[k]
+            pa = cls.private[cls.members.index(a)]
+            pb = cls.private[cls.members.index(b)]
+            out[a] = b
+            out.update(zip(pa, pb))
+        return out
+
+
+NO_SYMMETRY = Symmetry(())
+
+
+def rename(term: Term, mapping: dict[Term, Term]) -> Term:
+    """``term`` with constants renamed."""
+    if isinstance(term, tuple):
+        return tuple(rename(t, mapping) for t in term)
+    if isinstance(term, Var):
+        return term
+    return mapping.get(term, term)
+
+
+def constants(term: object, acc: set[Term]) -> None:
+    """Collect the symbols (and strings, numbers) of a term, formula or tuple structure."""
+    if isinstance(term, tuple):
+        for t in term:
+            constants(t, acc)
+    elif isinstance(term, (str, int, float)):
+        acc.add(term)
+
+
+def domain_constants(domain: Domain) -> frozenset[Term]:
+    """Every constant the domain's operators, methods and actions mention (they fix devices)."""
+    acc: set[Term] = set()
+    for op in domain.functionalities.values():
+        for part in (op.params, op.inputs, op.outputs, op.precond, op.postcond, op.resources):
+            _collect(part, acc)
+    for methods in domain.methods.values():
+        for m in methods:
+            for part in (m.params, m.precond, m.inputs, m.outputs, m.channels, m.body):
+                _collect(part, acc)
+    for ops in domain.actions.values():
+        for a in ops:
+            for part in (a.params, a.precond, a.results, a.execute):
+                _collect(part, acc)
+    return frozenset(acc)
+
+
+def _collect(part: object, acc: set[Term]) -> None:
+    if isinstance(part, tuple):
+        for x in part:
+            _collect(x, acc)
+    elif isinstance(part, (str, int, float)):
+        acc.add(part)
+    elif isinstance(part, BindingGroup):
+        _collect(part.gen, acc)
+        _collect(part.test, acc)
+
+
+# --------------------------------------------------------------------------- finding the classes
+
+def _atoms_of(term: Term, out: list[Term]) -> None:
+    if isinstance(term, tuple):
+        for t in term:
+            _atoms_of(t, out)
+    else:
+        out.append(term)
+
+
+def _flat(key: Key, value: Term) -> list[Term]:
+    """The atoms of a fact's arguments and value (keys are usually flat: the fast path)."""
+    for t in key:
+        if type(t) is tuple:
+            out: list[Term] = []
+            _atoms_of(key[1:], out)
+            _atoms_of(value, out)
+            return out
+    if type(value) is tuple:
+        out = list(key[1:])
+        _atoms_of(value, out)
+        return out
+    return [*key[1:], value]
+
+
+def _mark(term: Term, marks: dict[Term, _Mark]) -> Any:
+    if type(term) is tuple:
+        return tuple([_mark(t, marks) for t in term])
+    return marks.get(term, term)
+
+
+def _pattern(key: Key, value: Term, marks: dict[Term, _Mark]) -> Pattern:
+    get = marks.get
+    return (tuple([_mark(t, marks) if type(t) is tuple else get(t, t) for t in key]),
+            _mark(value, marks) if type(value) is tuple else get(value, value))
+
+
+def _scan(state: State) -> tuple[dict[Term, list[Item]], dict[Term, Term], list[list[Term]]]:
+    """One pass over the facts: candidate devices with the facts they occur in, each private
+    constant's device, and the facts that name two or more devices."""
+    values = state.values
+    devices: dict[Term, list[Item]] = {}
+    for key in values:
+        if len(key) > 1:
+            first = key[1]
+            if type(first) is str and first not in _NOT_DEVICE and first not in devices:
+                devices[first] = []
+    owner: dict[Term, Any] = {}
+    shared: list[list[Term]] = []
+    for key, value in values.items():
+        head: Term | None = key[1] if len(key) > 1 else None
+        named = 0
+        seen = _flat(key, value)
+        for t in (set(seen) if len(seen) > 2 else seen):
+            facts = devices.get(t)
+            if facts is not None:
+                facts.append((key, value))
+                named += 1
+            elif type(t) is str and t not in _NOT_DEVICE:
+                o = owner.get(t, _MISSING)
+                if o is _MISSING:
+                    owner[t] = head if head in devices else None
+                elif o != head:
+                    owner[t] = None
+        if named > 1:
+            shared.append(seen)
+    private = {c: d for c, d in owner.items() if d is not None}
+    return devices, private, shared
+
+
+def _signatures(devices: dict[Term, list[Item]],
+                private: dict[Term, Term]) -> dict[Term, tuple[Signature, tuple[Term, ...], bool]]:
+    """device -> (signature, its private constants in mark order, whether marks were tied)."""
+    mine: dict[Term, list[Term]] = {}
+    for c, d in private.items():
+        mine.setdefault(d, []).append(c)
+    out = {}
+    for d, facts in devices.items():
+        privs = mine.get(d, [])
+        tied = False
+        if privs:
+            anon: dict[Term, _Mark] = {p: _OTHER for p in privs}
+            anon[d] = _SELF
+            ranked = []
+            for p in privs:
+                marks = dict(anon)
+                marks[p] = _THIS
+                sig = frozenset(_pattern(k, v, marks) for k, v in facts if p in _flat(k, v))
+                ranked.append((sorted(map(repr, sig)), sig, p))
+            ranked.sort(key=lambda r: r[0])
+            sigs = [r[1] for r in ranked]
+            tied = len(set(sigs)) < len(sigs)
+            privs = [r[2] for r in ranked]
+        marks = {p: _Mark(i) for i, p in enumerate(privs)}
+        marks[d] = _SELF
+        out[d] = (frozenset([_pattern(k, v, marks) for k, v in facts]), tuple(privs), tied)
+    return out
+
+
+def device_classes(state: State) -> tuple[DeviceClass, ...]:
+    """The classes of interchangeable devices of ``state`` (of at least two members), ignoring
+    which constants a domain fixes; computed once per state."""
+    return state.memo("peisplan.symmetry", lambda: _device_classes(state))
+
+
+def _device_classes(state: State) -> tuple[DeviceClass, ...]:
+    devices, private, shared = _scan(state)
+    sigs = _signatures(devices, private)
+    groups: dict[Signature, list[Term]] = {}
+    for d, (sig, _, _) in sigs.items():
+        groups.setdefault(sig, []).append(d)
+    group_of = {d: i for i, members in enumerate(groups.values()) if len(members) > 1 for d in members}
+    unclean = set()
+    for atoms in shared:                     # a fact naming two members of one group
+        found: dict[int, Term] = {}
+        for t in atoms:
+            g = group_of.get(t)
+            if g is not None and found.setdefault(g, t) != t:
+                unclean.add(g)
+    out = []
+    for g, members in enumerate(groups.values()):
+        if len(members) < 2:
+            continue
+        if g not in unclean and not any(sigs[d][2] for d in members):
+            out.append(DeviceClass(tuple(members), tuple(sigs[d][1] for d in members)))
+            continue
+        todo = list(members)
+        while len(todo) > 1:
+            rep, rest = todo[0], todo[1:]
+            cls: list[Term] = [rep]
+            left: list[Term] = []
+            for d in rest:
+                (cls if _exchange_holds(state, devices, rep, d, sigs) else left).append(d)
+            if len(cls) > 1:
+                out.append(DeviceClass(tuple(cls), tuple(sigs[d][1] for d in cls)))
+            todo = left
+    return tuple(out)
+
+
+def _exchange_holds(state: State, devices: dict[Term, list[Item]], a: Term, b: Term,
+                    sigs: dict[Term, tuple[Signature, tuple[Term, ...], bool]]) -> bool:
+    """Does exchanging ``a`` and ``b`` (with their private constants) map the facts onto themselves?"""
+    pa, pb = sigs[a][1], sigs[b][1]
+    if len(pa) != len(pb):
+        return False
+    mapping: dict[Term, Term] = {a: b, b: a}
+    for x, y in zip(pa, pb):
+        mapping[x], mapping[y] = y, x
+    values = state.values
+    for key, value in devices[a] + devices[b]:
+        image = tuple(rename(t, mapping) for t in key)
+        if values.get(image, _MISSING) != rename(value, mapping):
+            return False
+    return True
+
+
+def symmetry(state: State, fixed: Iterable[Term] = ()) -> Symmetry:
+    """The classes of ``state`` without the devices that ``fixed`` constants (a domain's, a goal's)
+    name, directly or through a private constant."""
+    classes = device_classes(state)
+    if not classes:
+        return NO_SYMMETRY
+    fixed = set(fixed)
+    out = []
+    for cls in classes:
+        keep = [(d, p) for d, p in zip(cls.members, cls.private) if d not in fixed and not fixed.intersection(p)]
+        if len(keep) > 1:
+            out.append(DeviceClass(tuple(d for d, _ in keep), tuple(p for _, p in keep)))
+    return Symmetry(out) if out else NO_SYMMETRY
+
+
+# --------------------------------------------------------------------------- bindings up to symmetry
+
+class Block:
+    """The bindings a precondition list gives below one generator solution (a *representative*),
+    and the solutions whose bindings are the same up to interchangeable devices (its mirrors,
+    not enumerated: :class:`Mirror`)."""
+
+    __slots__ = ("parents", "size", "mirrors")
+
+    def __init__(self, parents: tuple[Block, ...]) -> None:
+        self.parents = parents          # the blocks this one lies in
+        self.size = 0                   # how many bindings it holds
+        self.mirrors: list[Mirror] = []
+
+
+@dataclass(frozen=True)
+class Mirror:
+    """A block not enumerated: its bindings are numbered from ``start``, and they are what the
+    precondition list gives from element ``step`` on under ``sigma``."""
+
+    start: int
+    step: int
+    sigma: Substitution
+
+
+Binding: TypeAlias = tuple[int, Substitution, tuple[Block, ...]]
+"""A binding's number, the substitution, and the representative blocks it lies in."""
+
+
+class SymmetricBindings:
+    """The bindings of a precondition list in a state, in the order (and with the numbers)
+    :func:`peisplan.lang.formulas.precondition_bindings` gives them, except that below a generator
+    solution that differs from an earlier one of the same element only by interchangeable devices
+    that neither ``mentioned`` nor the bindings so far name, nothing is enumerated: the solution is
+    recorded as a :class:`Mirror` of the earlier one's :class:`Block` (its bindings are that block's
+    under the exchange of those devices, as many, numbered after it). :meth:`mirror` enumerates
+    such a block later.
+
+    Each binding comes as ``(number, substitution, blocks)``: ``blocks`` are the representative
+    blocks it lies in, outermost first.
+    """
+
+    def __init__(self, precond: Precondition, state: State, sym: Symmetry, mentioned: Iterable[Term]) -> None:
+        self.precond = tuple(precond)
+        self.state = state
+        self.sym = sym
+        self.mentioned = mentioned
+
+    def __call__(self, sigma0: Substitution) -> Iterator[Binding]:
+        return _Run(self, 0).bind(0, sigma0, ())
+
+    def mirror(self, m: Mirror) -> Iterator[Binding]:
+        return _Run(self, m.start).bind(m.step, m.sigma, ())
+
+    def key(self, sigma: Substitution, s: Substitution, named: set[Term]) -> tuple[Any, ...] | None:
+        """The new bindings of ``s`` with the devices neither named nor in ``sigma`` marked by class
+        and first-occurrence number; None when there are none."""
+        sym = self.sym
+        owner, klass, index = sym.owner, sym.klass, sym.index
+        numbers: dict[Term, tuple[int, int]] = {}
+        free = False
+
+        def mark(t: Term) -> Any:
+            nonlocal free
+            if isinstance(t, tuple):
+                return tuple(mark(x) for x in t)
+            d = owner.get(t)
+            if d is None or d in named:
+                return t
+            free = True
+            n = numbers.get(d)
+            if n is None:
+                k = klass[d]
+                n = numbers[d] = (k, sum(1 for e in numbers.values() if e[0] == k))
+            return (_SELF, n, index[t])
+
+        new = tuple((v, mark(t)) for v, t in s.items() if v not in sigma)
+        return new if free else None
+
+
+class _Run:
+    def __init__(self, bindings: SymmetricBindings, start: int) -> None:
+        self.b = bindings
+        self.counter = start
+
+    def bind(self, i: int, sigma: Substitution, blocks: tuple[Block, ...]) -> Iterator[Binding]:
+        b = self.b
+        precond, state = b.precond, b.state
+        if i == len(precond):
+            k = self.counter
+            self.counter += 1
+            yield k, sigma, blocks
+            return
+        element = precond[i]
+        if isinstance(element, BindingGroup):
+            gen, test = element.gen, element.test
+        elif type(element) is Lit:
+            gen, test = element, None
+        else:
+            if holds(element, sigma, state):
+                yield from self.bind(i + 1, sigma, blocks)
+            return
+        owner = b.sym.owner
+        named: set[Term] | None = None
+        reps: dict[tuple[Any, ...], Block] = {}
+        for s in solve(gen, sigma, state):
+            key = None
+            if owner:
+                if named is None:
+                    named = set(b.mentioned)
+                    found: set[Term] = set()
+                    constants(tuple(sigma.values()), found)
+                    named |= {owner[c] for c in found if c in owner}
+                key = b.key(sigma, s, named)
+            if key is None:
+                if test is None or holds(test, s, state):
+                    yield from self.bind(i + 1, s, blocks)
+                continue
+            block = reps.get(key)
+            if block is not None:
+                if block.size:
+                    block.mirrors.append(Mirror(self.counter, i + 1, s))
+                    self.counter += block.size
+                continue
+            block = reps[key] = Block(blocks)
+            if test is not None and not holds(test, s, state):
+                continue
+            start = self.counter
+            yield from self.bind(i + 1, s, blocks + (block,))
+            block.size = self.counter - start
