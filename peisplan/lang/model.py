@@ -9,16 +9,14 @@ from __future__ import annotations
 from array import array
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, TypeAlias, TypeVar, cast
+from typing import TypeAlias, TypeVar, cast
 
 from ..errors import InputError, Pos
+from .formulas import BindingGroup as BindingGroup  # re-exported: operators hold them
+from .formulas import Precondition
+from .terms import FALSE_VALUES as FALSE_VALUES
+from .terms import TRUE as TRUE
 from .terms import Compound, Goal, Key, Term, Var, atoms, is_ground, term_str
-
-if TYPE_CHECKING:
-    from .formulas import Formula, Lit, Precondition
-
-TRUE = "t"
-FALSE_VALUES = ("f", "nil")
 
 Effect: TypeAlias = tuple[Key, Term]
 """An effect: the state variable and the value it gets (``"f"`` for a negated one)."""
@@ -33,16 +31,6 @@ Number: TypeAlias = int | float
 """A cost, a duration or a resource count."""
 
 T = TypeVar("T")
-
-
-@dataclass(frozen=True)
-class BindingGroup:
-    """``((?v …) GEN [TEST])``: GEN binds the listed variables, TEST filters."""
-
-    variables: tuple[Var, ...]
-    gen: Lit
-    test: Formula | None
-    pos: Pos | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -30,8 +30,8 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any, TypeAlias
 
-from ..lang.formulas import Lit, Precondition, holds, solve
-from ..lang.model import FALSE_VALUES, TRUE, BindingGroup, Domain, State
+from ..lang.formulas import BindingGroup, Lit, Precondition, holds, solve
+from ..lang.model import FALSE_VALUES, TRUE, Domain, State
 from ..lang.terms import Key, Substitution, Term, Var
 
 _NOT_DEVICE = frozenset((TRUE, *FALSE_VALUES))
