@@ -102,52 +102,147 @@ def applicable_actions(domain, state, key=None) -> list:
 class Successors:
     """:func:`applicable_actions` with memoisation (exact: same actions, same order).
 
-    An operator's bindings depend only on the facts of the predicates its preconditions read, in
-    state order. Facts of predicates no action writes are the same in every state, so each
-    operator's applicable instances are cached under the facts of the *dynamic* predicates it
-    reads. An operator whose preconditions quantify over the whole universe of terms (``forall``,
-    a negation or equality with unbound variables) is cached under the whole state.
+    The states a planner reaches differ only in the facts of the *dynamic* predicates (those an
+    action or a functionality writes, and ``re``); the others are the same in every state of the
+    family. An operator's bindings are enumerated in two levels — the solutions of its first
+    precondition element, then, below each, the bindings of the rest — and each level is kept
+    under what its enumeration *read* of the dynamic facts (every state variable it looked up,
+    every set of candidate facts it scanned, the universe if it enumerated it: evaluation reads a
+    state only through :class:`peisplan.lang.formulas.StateView`). An enumeration that reads the
+    same is the same computation, so a kept result is reused whenever those reads give what they
+    gave. The second level is per solution of the first, usually per robot: a robot's bindings
+    are reused while its own facts stay as they were, whatever the other robots do.
     """
 
     def __init__(self, domain, state):
-        written = dynamic_predicates(domain)
-        compound = has_compound_terms(domain, state)
         self.domain = domain
-        self.ops = []
-        for alternatives in domain.actions.values():
-            for op in alternatives:
-                reads, var_operand, whole = precondition_reads(op.precond)
-                if whole or (compound and var_operand):
-                    self.ops.append((op, None))
-                else:
-                    self.ops.append((op, tuple(sorted(reads & written))))
-        self._memo: dict = {}
+        self.dynamic = dynamic_predicates(domain) | {
+            k[0] for op in domain.functionalities.values() for k, _ in op.postcond}
+        self.ops = [op for alternatives in domain.actions.values() for op in alternatives]
+        self._first: dict = {}              # op index -> [(reads, solutions)]
+        self._rest: dict = {}               # (op index, first solution) -> [(reads, ground actions)]
         self._ground: dict = {}
 
     def __call__(self, domain, state, key=None) -> list:
         out, seen = [], set()
-        for i, (op, dyn) in enumerate(self.ops):
-            if dyn is None:
-                mk = (i, key if key is not None else state_key(state))
-            else:
-                values, keys_of = state.values, state.keys_of
-                mk = (i,) + tuple((k, values[k]) for p in dyn for k in keys_of(p))
-            found = self._memo.get(mk)
-            if found is None:
-                found = []
-                for sigma in precondition_bindings(op.precond, {}, state):
-                    gk = (i, tuple(sorted(sigma.items(), key=lambda kv: kv[0].name)))
-                    a = self._ground.get(gk)
-                    if a is None:
-                        a = self._ground[gk] = ground_action(op, sigma)
-                    if a is not None:
-                        found.append(a)
-                self._memo[mk] = found
-            for a in found:
-                if a not in seen:
-                    seen.add(a)
-                    out.append(a)
+        view = _Reading(state, self.dynamic)
+        for i, op in enumerate(self.ops):
+            head, tail = op.precond[:1], op.precond[1:]
+            for s1 in self._kept(self._first, i, view, _first_bindings, head, view):
+                found = self._kept(self._rest, (i, tuple(s1.items())), view, self._actions, i, op, tail, s1, view)
+                for a in found:
+                    if a not in seen:
+                        seen.add(a)
+                        out.append(a)
         return out
+
+    @staticmethod
+    def _kept(memo: dict, key, view: _Reading, compute, *args) -> list:
+        """The result kept under ``key`` for what its reads give in ``view``'s state, or a new one.
+
+        The results of one key form a tree: the computation is deterministic, so it starts with
+        the same read every time; each node holds a read and, by what it gave, the next node, and
+        a leaf the result. A lookup makes the reads the computation would make, and no others.
+        """
+        node = memo.get(key)
+        path = []
+        while node is not None and type(node) is _Read:
+            seen = view.observe(node.kind, node.arg)
+            path.append((node, seen))
+            node = node.next.get(seen)
+        if node is not None:
+            return node.result
+        view.log = reads = []
+        result = compute(*args)
+        view.log = None
+        leaf = _Leaf(result)
+        rest = reads[len(path):]            # the reads already made on the way down come first
+        child = leaf
+        for kind, arg, seen in reversed(rest):
+            read = _Read(kind, arg)
+            read.next[seen] = child
+            child = read
+        if path:
+            parent, seen = path[-1]
+            parent.next[seen] = child
+        else:
+            memo[key] = child
+        return result
+
+    def _actions(self, i: int, op, tail, s1, view) -> list:
+        found = []
+        for sigma in precondition_bindings(tail, s1, view):
+            gk = (i, tuple(sorted(sigma.items(), key=lambda kv: kv[0].name)))
+            a = self._ground.get(gk)
+            if a is None:
+                a = self._ground[gk] = ground_action(op, sigma)
+            if a is not None:
+                found.append(a)
+        return found
+
+
+def _first_bindings(head, view) -> list:
+    return list(precondition_bindings(head, {}, view))
+
+
+class _Read:
+    __slots__ = ("kind", "arg", "next")
+
+    def __init__(self, kind: int, arg) -> None:
+        self.kind, self.arg, self.next = kind, arg, {}
+
+
+class _Leaf:
+    __slots__ = ("result",)
+
+    def __init__(self, result) -> None:
+        self.result = result
+
+
+class _Reading:
+    """A :class:`~peisplan.lang.formulas.StateView` of a state that logs what evaluation reads of
+    its dynamic facts (``log``: None, not logging), and observes a read again."""
+
+    __slots__ = ("state", "dynamic", "log")
+
+    def __init__(self, state: State, dynamic) -> None:
+        self.state, self.dynamic, self.log = state, dynamic, None
+
+    def value(self, key):
+        v = self.state.value(key)
+        if self.log is not None and key[0] in self.dynamic:
+            self.log.append((0, key, v))
+        return v
+
+    def candidates(self, key):
+        facts = self.state.candidates(key)
+        if self.log is not None and key[0] in self.dynamic:
+            self.log.append((1, key, tuple((f.key, f.value) for f in facts)))
+        return facts
+
+    @property
+    def universe(self):
+        u = self.state.universe
+        if self.log is not None:
+            self.log.append((2, None, tuple(u)))
+        return u
+
+    def in_universe(self, term):
+        r = self.state.in_universe(term)
+        if self.log is not None:
+            self.log.append((3, term, r))
+        return r
+
+    def observe(self, kind: int, arg):
+        """What a logged read gives in this state."""
+        state = self.state
+        if kind == 0:
+            return state.value(arg)
+        if kind == 1:
+            return tuple((f.key, f.value) for f in state.candidates(arg))
+        if kind == 2:
+            return tuple(state.universe)
+        return state.in_universe(arg)
 
 
 def dynamic_predicates(domain) -> set:

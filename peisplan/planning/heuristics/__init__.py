@@ -23,6 +23,7 @@ from ...errors import InputError
 from ...lang.model import Domain, State
 from .blind import Blind
 from .hmax import HMax
+from .lmcut import LMCut
 
 
 class Heuristic(Protocol):
@@ -77,3 +78,4 @@ def make_heuristic(name: str, domain: Domain, state: State, task: Any) -> Heuris
 
 register("hmax", HMax)
 register("blind", Blind)
+register("lmcut", LMCut)

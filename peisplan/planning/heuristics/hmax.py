@@ -334,8 +334,10 @@ class HMax:
         # An action whose condition is a small disjunction of conjunctions becomes one relaxed
         # action per disjunct (same results and cost): h_max takes the cheapest anyway.
         split_pres, split_adds, split_costs = [], [], []
-        for pre, add, cost in zip(pres, adds, costs):
+        self._group = []                            # the ground relaxed action of each relaxed action
+        for g, (pre, add, cost) in enumerate(zip(pres, adds, costs)):
             for conj in (_dnf(pre) or [pre]):
+                self._group.append(g)
                 split_pres.append(conj)
                 split_adds.append(add)
                 split_costs.append(cost)
