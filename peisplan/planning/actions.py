@@ -22,18 +22,32 @@ planning reads).
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Hashable, Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 from ..lang.formulas import (
+    And,
+    Eq,
+    Exists,
+    Forall,
+    Formula,
     FormulaVisitor,
+    Lit,
+    Not,
+    Or,
+    Precondition,
     free_vars,
     ground_precondition_terms,
     holds,
     precondition_bindings,
     precondition_steps,
 )
-from ..lang.model import Fact, State
-from ..lang.terms import Var, is_ground, subst, term_str, variables
+from ..lang.model import ActionOp, Domain, Effect, Fact, State
+from ..lang.terms import Key, Substitution, Term, Var, is_ground, subst, term_str, variables
+
+#: A state's identity in the transition graph: its facts as ``(key, value)`` items.
+StateKey = frozenset[tuple[Key, Term]]
 
 # --------------------------------------------------------------------------- ground actions
 
@@ -41,53 +55,56 @@ from ..lang.terms import Var, is_ground, subst, term_str, variables
 class GroundAction:
     """One ground action instance: the edge label of the transition graph."""
 
-    head: tuple                                     # (name, args …), ground
-    effects: tuple                                  # ground (key, value) results
-    execute: tuple                                  # configuration goal terms
+    head: tuple[Term, ...]                          # (name, args …), ground
+    effects: tuple[Effect, ...]                     # ground (key, value) results
+    execute: tuple[Term, ...]                       # configuration goal terms
     cost: float | int = 1
-    preconditions: tuple = field(default=(), compare=False)   # ground formula terms (carried)
-    sigma: tuple = field(default=(), compare=False)           # the binding, as sorted items
-    op: object = field(default=None, compare=False, repr=False)
+    preconditions: tuple[Term, ...] = field(default=(), compare=False)   # ground formula terms (carried)
+    sigma: tuple[tuple[Var, Term], ...] = field(default=(), compare=False)   # the binding, as sorted items
+    op: ActionOp | None = field(default=None, compare=False, repr=False)
     _hash: int = field(default=0, init=False, compare=False, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "_hash", hash((self.head, self.effects, self.execute, self.cost)))
 
-    def __hash__(self):
+    def __hash__(self) -> int:
         return self._hash
 
     @property
     def name(self) -> str:
-        return self.head[0]
+        return str(self.head[0])
 
     def __str__(self) -> str:
         return term_str(self.head)
 
-    def binding(self) -> dict:
+    def binding(self) -> Substitution:
         return dict(self.sigma)
 
-    def holds_in(self, state) -> bool:
+    def holds_in(self, state: State) -> bool:
         """Do the action's preconditions (with its own binding) hold in ``state``?"""
+        if self.op is None:
+            raise ValueError(f"{self} carries no operator")
         for _ in precondition_bindings(self.op.precond, self.binding(), state):
             return True
         return False
 
 
-def ground_action(op, sigma) -> GroundAction | None:
+def ground_action(op: ActionOp, sigma: Substitution) -> GroundAction | None:
     head = subst(op.head, sigma)
-    effects = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.results)
+    effects: tuple[Effect, ...] = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.results)
     if not is_ground(head) or not is_ground(effects):
         return None
     items = tuple(sorted(sigma.items(), key=lambda kv: kv[0].name))
     return GroundAction(head=head, effects=effects, execute=subst(op.execute, sigma), cost=op.cost,
                         preconditions=ground_precondition_terms(op.precond, sigma), sigma=items, op=op)
 
-def applicable_actions(domain, state, key=None) -> list:
+def applicable_actions(domain: Domain, state: State, key: StateKey | None = None) -> list[GroundAction]:
     """Ground actions applicable in ``state``: operator file order, then binding order, no repeats.
 
     (``key``, the state's key, is accepted for the signature of :class:`Successors` and ignored.)
     """
-    out, seen = [], set()
+    out: list[GroundAction] = []
+    seen: set[GroundAction] = set()
     for alternatives in domain.actions.values():
         for op in alternatives:
             for sigma in precondition_bindings(op.precond, {}, state):
@@ -114,17 +131,18 @@ class Successors:
     are reused while its own facts stay as they were, whatever the other robots do.
     """
 
-    def __init__(self, domain, state):
+    def __init__(self, domain: Domain, state: State) -> None:
         self.domain = domain
-        self.dynamic = dynamic_predicates(domain) | {
+        self.dynamic: set[Term] = dynamic_predicates(domain) | {
             k[0] for op in domain.functionalities.values() for k, _ in op.postcond}
         self.ops = [op for alternatives in domain.actions.values() for op in alternatives]
-        self._first: dict = {}              # op index -> [(reads, solutions)]
-        self._rest: dict = {}               # (op index, first solution) -> [(reads, ground actions)]
-        self._ground: dict = {}
+        self._first: dict[Hashable, _Node] = {}     # op index -> the tree of its first element's solutions
+        self._rest: dict[Hashable, _Node] = {}      # (op index, first solution) -> the tree of its actions
+        self._ground: dict[tuple[int, tuple[tuple[Var, Term], ...]], GroundAction | None] = {}
 
-    def __call__(self, domain, state, key=None) -> list:
-        out, seen = [], set()
+    def __call__(self, domain: Domain, state: State, key: StateKey | None = None) -> list[GroundAction]:
+        out: list[GroundAction] = []
+        seen: set[GroundAction] = set()
         view = _Reading(state, self.dynamic)
         for i, op in enumerate(self.ops):
             head, tail = op.precond[:1], op.precond[1:]
@@ -137,7 +155,8 @@ class Successors:
         return out
 
     @staticmethod
-    def _kept(memo: dict, key, view: _Reading, compute, *args) -> list:
+    def _kept(memo: dict[Hashable, _Node], key: Hashable, view: _Reading, compute: Callable[..., list[Any]],
+              *args: Any) -> list[Any]:
         """The result kept under ``key`` for what its reads give in ``view``'s state, or a new one.
 
         The results of one key form a tree: the computation is deterministic, so it starts with
@@ -145,19 +164,19 @@ class Successors:
         a leaf the result. A lookup makes the reads the computation would make, and no others.
         """
         node = memo.get(key)
-        path = []
-        while node is not None and type(node) is _Read:
+        path: list[tuple[_Read, Any]] = []
+        while isinstance(node, _Read):
             seen = view.observe(node.kind, node.arg)
             path.append((node, seen))
             node = node.next.get(seen)
         if node is not None:
             return node.result
-        view.log = reads = []
+        reads: list[tuple[int, Any, Any]] = []
+        view.log = reads
         result = compute(*args)
         view.log = None
-        leaf = _Leaf(result)
         rest = reads[len(path):]            # the reads already made on the way down come first
-        child = leaf
+        child: _Node = _Leaf(result)
         for kind, arg, seen in reversed(rest):
             read = _Read(kind, arg)
             read.next[seen] = child
@@ -169,8 +188,9 @@ class Successors:
             memo[key] = child
         return result
 
-    def _actions(self, i: int, op, tail, s1, view) -> list:
-        found = []
+    def _actions(self, i: int, op: ActionOp, tail: Precondition, s1: Substitution,
+                 view: _Reading) -> list[GroundAction]:
+        found: list[GroundAction] = []
         for sigma in precondition_bindings(tail, s1, view):
             gk = (i, tuple(sorted(sigma.items(), key=lambda kv: kv[0].name)))
             a = self._ground.get(gk)
@@ -181,22 +201,30 @@ class Successors:
         return found
 
 
-def _first_bindings(head, view) -> list:
+def _first_bindings(head: Precondition, view: _Reading) -> list[Substitution]:
     return list(precondition_bindings(head, {}, view))
 
 
 class _Read:
+    """A node of a memo tree: a read (kind and argument) and, by what it gave, the next node."""
+
     __slots__ = ("kind", "arg", "next")
 
-    def __init__(self, kind: int, arg) -> None:
-        self.kind, self.arg, self.next = kind, arg, {}
+    def __init__(self, kind: int, arg: Any) -> None:
+        self.kind, self.arg = kind, arg
+        self.next: dict[Any, _Node] = {}
 
 
 class _Leaf:
+    """A leaf of a memo tree: the result of the computation whose reads led here."""
+
     __slots__ = ("result",)
 
-    def __init__(self, result) -> None:
+    def __init__(self, result: list[Any]) -> None:
         self.result = result
+
+
+_Node = _Read | _Leaf
 
 
 class _Reading:
@@ -205,35 +233,36 @@ class _Reading:
 
     __slots__ = ("state", "dynamic", "log")
 
-    def __init__(self, state: State, dynamic) -> None:
-        self.state, self.dynamic, self.log = state, dynamic, None
+    def __init__(self, state: State, dynamic: set[Term]) -> None:
+        self.state, self.dynamic = state, dynamic
+        self.log: list[tuple[int, Any, Any]] | None = None
 
-    def value(self, key):
+    def value(self, key: Key) -> Term | None:
         v = self.state.value(key)
         if self.log is not None and key[0] in self.dynamic:
             self.log.append((0, key, v))
         return v
 
-    def candidates(self, key):
+    def candidates(self, key: Key) -> Sequence[Fact]:
         facts = self.state.candidates(key)
         if self.log is not None and key[0] in self.dynamic:
             self.log.append((1, key, tuple((f.key, f.value) for f in facts)))
         return facts
 
     @property
-    def universe(self):
+    def universe(self) -> list[Term]:
         u = self.state.universe
         if self.log is not None:
             self.log.append((2, None, tuple(u)))
         return u
 
-    def in_universe(self, term):
+    def in_universe(self, term: Term) -> bool:
         r = self.state.in_universe(term)
         if self.log is not None:
             self.log.append((3, term, r))
         return r
 
-    def observe(self, kind: int, arg):
+    def observe(self, kind: int, arg: Any) -> Any:
         """What a logged read gives in this state."""
         state = self.state
         if kind == 0:
@@ -245,15 +274,15 @@ class _Reading:
         return state.in_universe(arg)
 
 
-def dynamic_predicates(domain) -> set:
+def dynamic_predicates(domain: Domain) -> set[Term]:
     """The predicates whose facts can differ between states: those some action writes, and ``re``
     (footnote 3 rewrites resource facts)."""
-    written = {k[0] for alts in domain.actions.values() for op in alts for k, _ in op.results}
+    written: set[Term] = {k[0] for alts in domain.actions.values() for op in alts for k, _ in op.results}
     written.add("re")
     return written
 
 
-def has_compound_terms(domain, state) -> bool:
+def has_compound_terms(domain: Domain, state: State) -> bool:
     """Could a variable ever be bound to a compound term (which ``=`` would read as a state variable)?"""
     for key, value in state.values.items():
         if any(isinstance(t, tuple) for t in key[1:]) or isinstance(value, tuple):
@@ -266,22 +295,22 @@ def has_compound_terms(domain, state) -> bool:
     return False
 
 
-class _Reads(FormulaVisitor):
+class _Reads(FormulaVisitor[set[Var]]):
     """What evaluating a formula reads: ``visit(f, bound)`` returns the variables bound after it and
     collects the predicates read and whether evaluation enumerates the universe or compares a
     variable operand (see :func:`precondition_reads`)."""
 
     def __init__(self) -> None:
         super().__init__()
-        self.preds: set = set()
+        self.preds: set[Term] = set()
         self.universe = False
         self.var_operand = False
 
-    def lit(self, f, bound):
+    def lit(self, f: Lit, bound: set[Var]) -> set[Var]:
         self.preds.add(f[1][0])
         return bound | variables(f[1]) | variables(f[2])
 
-    def eq(self, f, bound):
+    def eq(self, f: Eq, bound: set[Var]) -> set[Var]:
         x, y = f[1], f[2]
         for t in (x, y):
             if isinstance(t, tuple) and t and isinstance(t[0], str):
@@ -298,47 +327,48 @@ class _Reads(FormulaVisitor):
         self.universe = True
         return bound | vx | vy
 
-    def not_(self, f, bound):
+    def not_(self, f: Not, bound: set[Var]) -> set[Var]:
         if free_vars(f[1]) - bound:
             self.universe = True
         self.visit(f[1], bound)
         return bound
 
-    def and_(self, f, bound):
+    def and_(self, f: And, bound: set[Var]) -> set[Var]:
         for g in f[1]:
             bound = self.visit(g, bound)
         return bound
 
-    def or_(self, f, bound):
+    def or_(self, f: Or, bound: set[Var]) -> set[Var]:
         outs = [self.visit(g, bound) for g in f[1]]
         return set.intersection(*outs) if outs else bound
 
-    def exists(self, f, bound):
+    def exists(self, f: Exists | Forall, bound: set[Var]) -> set[Var]:
         self.visit(f[2], bound - set(f[1]))
         return bound
 
-    def forall(self, f, bound):
+    def forall(self, f: Forall, bound: set[Var]) -> set[Var]:
         self.universe = True
         return self.exists(f, bound)
 
-    def default(self, f, bound):
+    def default(self, f: Formula, *args: Any) -> set[Var]:
+        bound: set[Var] = args[0]
         return bound
 
 
-def precondition_reads(precond):
+def precondition_reads(precond: Precondition) -> tuple[set[Term], bool, bool]:
     """``(predicates read, an = has a variable operand, needs the whole state)`` for preconditions.
 
     A variable operand of ``=`` reads any state variable if the variable is bound to a compound
     term. The whole state is needed when evaluation enumerates the universe.
     """
     reads = _Reads()
-    bound: set = set()
+    bound: set[Var] = set()
     for gen, test in precondition_steps(precond):
         if gen is not None:
             bound = reads.visit(gen, bound)
             if test is not None:
                 reads.visit(test, bound)
-        else:
+        elif test is not None:
             reads.visit(test, bound)
     return reads.preds, reads.var_operand, reads.universe
 
@@ -361,26 +391,26 @@ def _has_short_resources(state: State) -> bool:
     return any(_re_short(k, values[k]) for k in state.keys_of("re"))
 
 
-def _re_short(k, value) -> bool:
+def _re_short(k: Key, value: Term) -> bool:
     return (k[0] == "re" and value == "t" and len(k) >= 4 and isinstance(k[-1], (int, float))
             and isinstance(k[-2], (int, float)) and k[-2] < k[-1])
 
 
-def advance(state: State, effects) -> State:
+def advance(state: State, effects: Iterable[Effect]) -> State:
     """The successor state: effects applied, resources back at their maximum."""
     return resources_at_max(state.updated(effects))
 
 
-def state_key(state: State) -> frozenset:
+def state_key(state: State) -> StateKey:
     return frozenset(state.values.items())
 
 
 UNIVERSE = "?universe"          # in a predicate list: the state's universe of terms (no predicate is named so)
 
 
-def _project(state: State, predicates) -> tuple:
+def _project(state: State, predicates: Sequence[Term]) -> tuple[Any, ...]:
     values, keys_of = state.values, state.keys_of
-    out = tuple((k, values[k]) for p in predicates if p != UNIVERSE for k in keys_of(p))
+    out: tuple[Any, ...] = tuple((k, values[k]) for p in predicates if p != UNIVERSE for k in keys_of(p))
     if UNIVERSE in predicates:
         out += (frozenset(state.universe),)
     return out
@@ -393,9 +423,9 @@ class Node:
 
     __slots__ = ("key", "state", "h", "goal", "edges")
 
-    def __init__(self, key, state, h, goal):
+    def __init__(self, key: StateKey, state: State, h: float, goal: bool) -> None:
         self.key, self.state, self.h, self.goal = key, state, h, goal
-        self.edges = None                 # [(GroundAction, successor key)] once expanded
+        self.edges: list[tuple[GroundAction, StateKey]] | None = None     # once expanded
 
 
 class TransitionGraph:
@@ -405,16 +435,18 @@ class TransitionGraph:
     planner's) counts the states, heuristic evaluations and removed edges.
     """
 
-    def __init__(self, domain, successors: Successors, heuristic, task, stats) -> None:
+    def __init__(self, domain: Domain, successors: Callable[[Domain, State, StateKey], list[GroundAction]],
+                 heuristic: Callable[[State], float], task: Formula, stats: Any) -> None:
         self.domain, self.successors, self.heuristic, self.task, self.stats = domain, successors, heuristic, task, stats
-        self.nodes: dict = {}
-        self.removed: set = set()                 # (state key, action)
-        self._removed_like: dict = {}             # action -> {predicates: {facts of them}}
+        self.nodes: dict[StateKey, Node] = {}
+        self.removed: set[tuple[StateKey, GroundAction]] = set()
+        self._removed_like: dict[GroundAction, dict[tuple[Term, ...], set[tuple[Any, ...]]]] = {}
+        # action -> {predicates: {the facts of them in the states it is removed in}}
 
     def __len__(self) -> int:
         return len(self.nodes)
 
-    def __getitem__(self, key) -> Node:
+    def __getitem__(self, key: StateKey) -> Node:
         return self.nodes[key]
 
     def node(self, state: State) -> Node:
@@ -428,10 +460,10 @@ class TransitionGraph:
             self.stats.states += 1
         return node
 
-    def edges(self, node: Node) -> list:
+    def edges(self, node: Node) -> list[tuple[GroundAction, StateKey]]:
         """The outgoing edges of a state (computed once, kept in the graph)."""
         if node.edges is None:
-            edges = []
+            edges: list[tuple[GroundAction, StateKey]] = []
             state, nodes = node.state, self.nodes
             plain = not _has_short_resources(state)
             for a in self.successors(self.domain, state, node.key):
@@ -460,7 +492,7 @@ class TransitionGraph:
         self.removed.add((state_key(state), action))
         self._count_removed()
 
-    def remove_where(self, state: State, action: GroundAction, predicates) -> None:
+    def remove_where(self, state: State, action: GroundAction, predicates: Iterable[Term] | None) -> None:
         """Remove ``action`` in every state whose facts of ``predicates`` are those of ``state``.
 
         ``predicates=None`` means the whole state (the same as :meth:`remove`); :data:`UNIVERSE`
@@ -468,8 +500,8 @@ class TransitionGraph:
         """
         if predicates is None:
             return self.remove(state, action)
-        predicates = tuple(sorted(predicates))
-        self._removed_like.setdefault(action, {}).setdefault(predicates, set()).add(_project(state, predicates))
+        names = tuple(sorted(predicates, key=str))
+        self._removed_like.setdefault(action, {}).setdefault(names, set()).add(_project(state, names))
         self._count_removed()
 
     def _count_removed(self) -> None:
