@@ -32,11 +32,13 @@ which makes them weak exactly on these single-goal tasks.
 from __future__ import annotations
 
 import heapq
+from collections.abc import Iterable, Iterator, Sequence
 from itertools import product
+from typing import Any, TypeAlias
 
-from ...lang.formulas import Eq, FormulaVisitor, Lit, precondition_steps
-from ...lang.model import FALSE_VALUES, State
-from ...lang.terms import Var, atoms, is_ground, match, subst, variables
+from ...lang.formulas import Eq, Formula, FormulaVisitor, Lit, precondition_steps
+from ...lang.model import FALSE_VALUES, Domain, State
+from ...lang.terms import Key, Substitution, Term, Var, atoms, is_ground, match, subst, variables
 from ..actions import precondition_reads, resources_at_max
 from ..search import INF
 
@@ -44,16 +46,20 @@ from ..search import INF
 class _Absent:
     __slots__ = ()
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return "<absent>"
 
 
 ABSENT = _Absent()
-_T = ("T",)
-_F = ("F",)
+
+#: A relaxed condition: ``_T``, ``_F``, an atom ``("a", key, value)`` (compiled: ``("a", atom id)``),
+#: a conjunction ``("&", (conditions …))`` or a disjunction ``("|", (conditions …))``.
+Cond: TypeAlias = tuple[Any, ...]
+_T: Cond = ("T",)
+_F: Cond = ("F",)
 
 
-def _and(a, b):
+def _and(a: Cond, b: Cond) -> Cond:
     if a is _F or b is _F:
         return _F
     if a is _T:
@@ -65,8 +71,8 @@ def _and(a, b):
     return ("&", left + right)
 
 
-def _or(conds):
-    out = []
+def _or(conds: Iterable[Cond]) -> Cond:
+    out: list[Cond] = []
     for c in conds:
         if c is _T:
             return _T
@@ -83,18 +89,18 @@ def _or(conds):
 class _RelaxedAtoms:
     """Every value each state variable may take, as far as the relaxation has reached."""
 
-    def __init__(self, state: State):
+    def __init__(self, state: State) -> None:
         self.s0_keys = set(state.values)
-        self.vals: dict = {}
-        self.by_pred: dict = {}
-        self._universe = None
+        self.vals: dict[Key, dict[Any, None]] = {}
+        self.by_pred: dict[Term, list[tuple[Key, Any]]] = {}
+        self._universe: list[Term] | None = None
         for key, value in state.values.items():
             self.add(key, value)
         at_max = resources_at_max(state)
         for key in at_max.keys_of("re"):
             self.add(key, at_max.values[key])
 
-    def add(self, key, value) -> bool:
+    def add(self, key: Key, value: Any) -> bool:
         vs = self.vals.setdefault(key, {})
         if value in vs:
             return False
@@ -103,13 +109,14 @@ class _RelaxedAtoms:
         self._universe = None
         return True
 
-    def values_of(self, key):
+    def values_of(self, key: Key) -> dict[Any, None]:
         return self.vals.get(key, {})
 
     @property
-    def universe(self) -> list:
+    def universe(self) -> list[Term]:
         if self._universe is None:
-            acc, seen = [], set()
+            acc: list[Term] = []
+            seen: set[Term] = set()
             for facts in self.by_pred.values():
                 for key, value in facts:
                     for t in key[1:]:
@@ -118,18 +125,18 @@ class _RelaxedAtoms:
             self._universe = acc
         return self._universe
 
-    def lit(self, key, value):
+    def lit(self, key: Key, value: Term) -> Cond:
         if key[0] == "re":
             return _T
         vs = self.values_of(key)
         if value in FALSE_VALUES:
-            opts = [("a", key, v) for v in FALSE_VALUES if v in vs]
+            opts: list[Cond] = [("a", key, v) for v in FALSE_VALUES if v in vs]
             if key not in self.s0_keys:
                 opts.append(("a", key, ABSENT))
             return _or(opts)
         return ("a", key, value) if value in vs else _F
 
-    def not_lit(self, key, value):
+    def not_lit(self, key: Key, value: Term) -> Cond:
         if key[0] == "re":
             return _T
         vs = self.values_of(key)
@@ -140,7 +147,7 @@ class _RelaxedAtoms:
             opts.append(("a", key, ABSENT))
         return _or(opts)
 
-    def term_values(self, t):
+    def term_values(self, t: Term) -> list[tuple[Any, Cond]]:
         """(value, condition) pairs for an ``=`` operand: a state variable's values, or the term itself."""
         if isinstance(t, tuple):
             if t and t[0] == "re":
@@ -149,18 +156,22 @@ class _RelaxedAtoms:
         return [(t, _T)]
 
 
-def _ground(f, sigma):
+def _ground(f: Lit | Eq, sigma: Substitution) -> tuple[Term, Term, bool]:
     """A literal's or equality's two operands under ``sigma``, and whether both are ground."""
     x, y = subst(f[1], sigma), subst(f[2], sigma)
     return x, y, is_ground(x) and is_ground(y)
 
 
-class _RelaxedSolver(FormulaVisitor):
+_Bound: TypeAlias = Iterator[tuple[Substitution, Cond]]
+
+
+class _RelaxedSolver(FormulaVisitor[_Bound]):
     """``visit(f, sigma, R)`` yields ``(sigma', cond)``: optimistic bindings of ``f`` over the relaxed
     atoms ``R`` and the relaxed condition for each (the relaxation's reading of LANGUAGE.md 3)."""
 
-    def lit(self, f, sigma, R):
+    def lit(self, f: Lit, sigma: Substitution, R: _RelaxedAtoms) -> _Bound:
         key, value, ground = _ground(f, sigma)
+        assert isinstance(key, tuple)
         if ground:
             c = R.lit(key, value)
             if c is not _F:
@@ -174,16 +185,16 @@ class _RelaxedSolver(FormulaVisitor):
                 if s is not None:
                     yield s, (_T if pred_true else ("a", k, v))
 
-    def true(self, f, sigma, R):
+    def true(self, f: Formula, sigma: Substitution, R: _RelaxedAtoms) -> _Bound:
         yield sigma, _T
 
-    def false(self, f, sigma, R):
+    def false(self, f: Formula, sigma: Substitution, R: _RelaxedAtoms) -> _Bound:
         return iter(())
 
-    def and_(self, f, sigma, R):
+    def and_(self, f: Any, sigma: Substitution, R: _RelaxedAtoms) -> _Bound:
         return self._all(f[1], 0, sigma, _T, R)
 
-    def _all(self, fs, i, sigma, cond, R):
+    def _all(self, fs: Sequence[Formula], i: int, sigma: Substitution, cond: Cond, R: _RelaxedAtoms) -> _Bound:
         if i == len(fs):
             yield sigma, cond
             return
@@ -192,16 +203,17 @@ class _RelaxedSolver(FormulaVisitor):
             if nc is not _F:
                 yield from self._all(fs, i + 1, s, nc, R)
 
-    def or_(self, f, sigma, R):
+    def or_(self, f: Any, sigma: Substitution, R: _RelaxedAtoms) -> _Bound:
         for g in f[1]:
             yield from self.visit(g, sigma, R)
 
-    def not_(self, f, sigma, R):
+    def not_(self, f: Any, sigma: Substitution, R: _RelaxedAtoms) -> _Bound:
         inner = f[1]
         kind = type(inner)
         if kind is Lit:
             key, value, ground = _ground(inner, sigma)
             if ground:
+                assert isinstance(key, tuple)
                 c = R.not_lit(key, value)
                 if c is not _F:
                     yield sigma, c
@@ -214,7 +226,7 @@ class _RelaxedSolver(FormulaVisitor):
                 return
         yield sigma, _T                                  # optimistic
 
-    def eq(self, f, sigma, R):
+    def eq(self, f: Eq, sigma: Substitution, R: _RelaxedAtoms) -> _Bound:
         x, y = subst(f[1], sigma), subst(f[2], sigma)
         if isinstance(x, Var) and not isinstance(y, Var) and is_ground(y):
             for v, c in R.term_values(y):
@@ -228,7 +240,7 @@ class _RelaxedSolver(FormulaVisitor):
         candidates = ([{**sigma, **dict(zip(unbound, combo))} for combo in product(R.universe, repeat=len(unbound))]
                       if unbound else [sigma])
         for s in candidates:
-            opts = []
+            opts: list[Cond] = []
             for vx, cx in R.term_values(subst(f[1], s)):
                 for vy, cy in R.term_values(subst(f[2], s)):
                     if vx == vy:
@@ -237,31 +249,32 @@ class _RelaxedSolver(FormulaVisitor):
             if c is not _F:
                 yield s, c
 
-    def exists(self, f, sigma, R):
+    def exists(self, f: Any, sigma: Substitution, R: _RelaxedAtoms) -> _Bound:
         inner = {k: v for k, v in sigma.items() if k not in f[1]}
         c = _or([c for _, c in self.visit(f[2], inner, R)])
         if c is not _F:
             yield sigma, c
 
-    def forall(self, f, sigma, R):
+    def forall(self, f: Any, sigma: Substitution, R: _RelaxedAtoms) -> _Bound:
         yield sigma, _T
 
 
 _csolve = _RelaxedSolver().visit
 
 
-def _test(f, sigma, R):
+def _test(f: Formula, sigma: Substitution, R: _RelaxedAtoms) -> Cond:
     return _or([c for _, c in _csolve(f, sigma, R)])
 
 
-def _cbind(steps, i, sigma, cond, R):
+def _cbind(steps: Sequence[tuple[Lit | None, Formula | None]], i: int, sigma: Substitution, cond: Cond,
+           R: _RelaxedAtoms) -> _Bound:
     """Relaxed bindings of a precondition list (as :func:`precondition_steps` reads it) and their conditions."""
     if i == len(steps):
         yield sigma, cond
         return
     gen, test = steps[i]
     if gen is None:
-        nc = _and(cond, _test(test, sigma, R))
+        nc = cond if test is None else _and(cond, _test(test, sigma, R))
         if nc is not _F:
             yield from _cbind(steps, i + 1, sigma, nc, R)
         return
@@ -278,24 +291,25 @@ class HMax:
 
     admissible = True
 
-    def __init__(self, domain, state: State, task):
+    def __init__(self, domain: Domain, state: State, task: Formula) -> None:
         R = _RelaxedAtoms(state)
         ops = [op for alts in domain.actions.values() for op in alts]
-        reads = []
+        reads: list[tuple[Term, ...] | None] = []
         for op in ops:
             preds, var_operand, whole = precondition_reads(op.precond)
-            reads.append(None if (whole or var_operand) else tuple(sorted(preds)))
-        version: dict = {}                          # predicate -> atoms added so far
+            reads.append(None if (whole or var_operand) else tuple(sorted(preds, key=str)))
+        version: dict[Term, int] = {}               # predicate -> atoms added so far
         total = [0]
-        done: dict = {}                             # op index -> (snapshot, [(key, cond, cost, effects)])
+        done: dict[int, tuple[Any, dict[Any, Cond]]] = {}   # op index -> (snapshot, {(i, head, effects): cond})
         while True:                                 # semi-naive fixpoint: re-bind only what can change
             changed = False
             for i, op in enumerate(ops):
-                snap = total[0] if reads[i] is None else tuple(version.get(p, 0) for p in reads[i])
+                read = reads[i]
+                snap: Any = total[0] if read is None else tuple(version.get(p, 0) for p in read)
                 if i in done and done[i][0] == snap:
                     continue
                 changed = True
-                found: dict = {}
+                found: dict[Any, Cond] = {}
                 for sigma, cond in _cbind(tuple(precondition_steps(op.precond)), 0, {}, _T, R):
                     head = subst(op.head, sigma)
                     effects = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.results)
@@ -311,13 +325,15 @@ class HMax:
                             total[0] += 1
             if not changed:
                 break
-        relaxed = {}
+        relaxed: dict[Any, tuple[Cond, Any]] = {}
         for i in range(len(ops)):
             for key, cond in done[i][1].items():
                 relaxed[(key[1], key[2], i)] = (cond, ops[i].cost)
-        self._ids: dict = {}
-        self._absent: list = []                     # (atom id, key)
-        pres, adds, costs = [], [], []
+        self._ids: dict[tuple[Key, Any], int] = {}
+        self._absent: list[tuple[int, Key]] = []    # (atom id, key)
+        pres: list[Cond] = []
+        adds: list[tuple[int, ...]] = []
+        costs: list[Any] = []
         for (_head, effects, _), (cond, cost) in relaxed.items():
             pres.append(self._compile(cond))
             adds.append(tuple(self._id((k, v)) for k, v in effects))
@@ -327,14 +343,16 @@ class HMax:
         # Conjunctions of atoms (most preconditions) are counted down; other conditions are
         # re-evaluated when one of their atoms is reached.
         self._n = n
-        self._need = []
-        self._conj_watch = [[] for _ in range(n)]
-        self._gen_watch = [[] for _ in range(n)]
-        self._free = []                             # actions whose precondition is always true
+        self._need: list[int] = []
+        self._conj_watch: list[list[int]] = [[] for _ in range(n)]
+        self._gen_watch: list[list[int]] = [[] for _ in range(n)]
+        self._free: list[int] = []                  # actions whose precondition is always true
         # An action whose condition is a small disjunction of conjunctions becomes one relaxed
         # action per disjunct (same results and cost): h_max takes the cheapest anyway.
-        split_pres, split_adds, split_costs = [], [], []
-        self._group = []                            # the ground relaxed action of each relaxed action
+        split_pres: list[Cond] = []
+        split_adds: list[tuple[int, ...]] = []
+        split_costs: list[Any] = []
+        self._group: list[int] = []                 # the ground relaxed action of each relaxed action
         for g, (pre, add, cost) in enumerate(zip(pres, adds, costs)):
             for conj in (_dnf(pre) or [pre]):
                 self._group.append(g)
@@ -343,27 +361,27 @@ class HMax:
                 split_costs.append(cost)
         pres, adds, costs = split_pres, split_adds, split_costs
         for j, pre in enumerate(pres):
-            conj = _conjunction(pre)
+            conj_ids = _conjunction(pre)
             if pre is _T:
                 self._free.append(j)
                 self._need.append(0)
-            elif conj is not None:
-                self._need.append(len(conj))
-                for a in conj:
+            elif conj_ids is not None:
+                self._need.append(len(conj_ids))
+                for a in conj_ids:
                     self._conj_watch[a].append(j)
             else:
                 self._need.append(-1)
-                atoms = set()
-                _atoms_of(pre, atoms)
-                for a in sorted(atoms):
+                ids: set[int] = set()
+                _atoms_of(pre, ids)
+                for a in sorted(ids):
                     self._gen_watch[a].append(j)
         self._goal_conj = _conjunction(self._goal)
-        goal_atoms = set()
+        goal_atoms: set[int] = set()
         _atoms_of(self._goal, goal_atoms)
         self._goal_atoms = goal_atoms
         self._pres, self._adds, self._costs = pres, adds, costs
 
-    def _id(self, atom) -> int:
+    def _id(self, atom: tuple[Key, Any]) -> int:
         i = self._ids.get(atom)
         if i is None:
             i = self._ids[atom] = len(self._ids)
@@ -371,7 +389,7 @@ class HMax:
                 self._absent.append((i, atom[0]))
         return i
 
-    def _compile(self, cond):
+    def _compile(self, cond: Cond) -> Cond:
         if cond is _T or cond is _F:
             return cond
         if cond[0] == "a":
@@ -391,7 +409,7 @@ class HMax:
             return INF
         ids = self._ids
         final = bytearray(self._n)
-        level0 = []
+        level0: list[int] = []
         for item in state.values.items():
             i = ids.get(item)
             if i is not None and not final[i]:
@@ -418,10 +436,10 @@ class HMax:
         conj_watch, gen_watch = self._conj_watch, self._gen_watch
         pres, adds, costs = self._pres, self._adds, self._costs
         fired = bytearray(len(pres))
-        heap = []
-        best = {}
+        heap: list[tuple[float, int]] = []
+        best: dict[int, float] = {}
 
-        def fire(j, c):
+        def fire(j: int, c: float) -> None:
             fired[j] = 1
             nc = c + costs[j]
             for b in adds[j]:
@@ -432,7 +450,7 @@ class HMax:
         for j in self._free:
             fire(j, 0)
 
-        def reach(a, c):
+        def reach(a: int, c: float) -> None:
             for j in conj_watch[a]:
                 need[j] -= 1
                 if need[j] == 0 and not fired[j]:
@@ -459,12 +477,12 @@ class HMax:
         return INF
 
 
-def _dnf(cond, limit: int = 16):
+def _dnf(cond: Cond, limit: int = 16) -> list[Cond] | None:
     """A condition as a list of conjunctions (conditions), or None if that takes more than ``limit``."""
     if cond is _T or cond is _F or cond[0] == "a":
         return [cond]
     if cond[0] == "|":
-        out = []
+        out: list[Cond] = []
         for c in cond[1]:
             d = _dnf(c, limit)
             if d is None:
@@ -482,7 +500,7 @@ def _dnf(cond, limit: int = 16):
     return out
 
 
-def _conjunction(cond):
+def _conjunction(cond: Cond) -> tuple[int, ...] | None:
     """The atom ids of a condition that is a conjunction of atoms, else None."""
     if cond is _T:
         return ()
@@ -493,7 +511,7 @@ def _conjunction(cond):
     return None
 
 
-def _atoms_of(cond, acc: set) -> None:
+def _atoms_of(cond: Cond, acc: set[int]) -> None:
     if cond is _T or cond is _F:
         return
     if cond[0] == "a":
@@ -503,12 +521,12 @@ def _atoms_of(cond, acc: set) -> None:
             _atoms_of(c, acc)
 
 
-def _eval(cond, final) -> bool:
+def _eval(cond: Cond, final: bytearray) -> bool:
     tag = cond[0]
     if tag == "a":
-        return final[cond[1]]
+        return bool(final[cond[1]])
     if tag == "&":
         return all(_eval(c, final) for c in cond[1])
     if tag == "|":
         return any(_eval(c, final) for c in cond[1])
-    return tag == "T"
+    return bool(tag == "T")

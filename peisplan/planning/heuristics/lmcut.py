@@ -277,7 +277,8 @@ def _lm_cut(relax: HMax, level0: list[int], goals: list[tuple[int, ...]],
     return landmarks, costs
 
 
-def _hmax(pres, adds, group, residual, watch, start, size) -> tuple[list[float], list[int]]:
+def _hmax(pres: list[tuple[int, ...]], adds: list[tuple[int, ...]], group: list[int], residual: dict[int, float],
+          watch: list[list[int]], start: list[int], size: int) -> tuple[list[float], list[int]]:
     """h_max of every atom under the residual costs, and each action's precondition choice (the
     precondition of greatest h_max, the first such; -1: never applicable)."""
     hm = [INF] * size
