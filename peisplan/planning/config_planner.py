@@ -45,17 +45,34 @@ exist), so a caller can name the bound that cut its search.
 from __future__ import annotations
 
 import heapq
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 from ..errors import InputError
 from ..lang.formulas import ground_precondition_terms, precondition_bindings
-from ..lang.terms import Var, is_ground, subst, term_str
+from ..lang.model import Domain, FunctionalityOp, Label, Method, State
+from ..lang.terms import Key, Substitution, Term, Var, is_ground, subst, term_str
 from .budget import Budget, BudgetExceeded
 from .configuration import Channel, Configuration, Instance, configuration_cost, information_problem, relabel_instance
-from .symmetry import NO_SYMMETRY, SymmetricBindings, Symmetry, constants, domain_constants, symmetry
+from .symmetry import (
+    NO_SYMMETRY,
+    Binding,
+    Block,
+    Mirror,
+    SymmetricBindings,
+    Symmetry,
+    constants,
+    domain_constants,
+    symmetry,
+)
 
 DEFAULT_MAX_EXPANSIONS = 64
+
+Frame = tuple[str, Any]
+"""A pending goal of a partial configuration: its label and the goal term."""
+Link = tuple[str, Any, str]
+"""A channel of a partial configuration: (source label, port, target label)."""
 
 
 @dataclass
@@ -75,28 +92,28 @@ class SearchStats:
     pruned_expansions: int = 0        # derivations over max_expansions method expansions
     stopped_at_top: bool = False      # ``top`` configurations found with the queue not empty
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
 
 
 @dataclass
 class _Node:
-    stack: tuple                      # ((label, term), …), top first
-    members: tuple                    # Instance, in the order added
-    ids: dict                         # ground name -> label
-    channels: frozenset               # (from_label, port, to_label)
-    post: dict                        # state variable -> value set by members
-    used: dict                        # resource -> units taken
+    stack: tuple[Frame, ...]          # ((label, term), …), top first
+    members: tuple[Instance, ...]     # in the order added
+    ids: dict[Any, str]               # ground name -> label
+    channels: frozenset[Link]         # (from_label, port, to_label)
+    post: dict[Key, Term]             # state variable -> value set by members
+    used: dict[Term, int]             # resource -> units taken
     next_label: int
-    path: tuple
+    path: tuple[tuple[int, ...], ...]
     expansions: int
     bound: float = 0
     seq: int = 0
-    extras: dict = field(default_factory=dict)
-    mentions: frozenset = frozenset()   # interchangeable devices the node names (symmetry)
-    watch: tuple = ()                   # the mirror groups whose representative's subtree holds it
+    extras: dict[str, Any] = field(default_factory=dict)
+    mentions: frozenset[Term] = frozenset()   # interchangeable devices the node names (symmetry)
+    watch: tuple[_Mirrors, ...] = ()          # the mirror groups whose representative's subtree holds it
 
-    def key(self):
+    def key(self) -> tuple[float, tuple[tuple[int, ...], ...], int]:
         return (self.bound, self.path, self.seq)
 
 
@@ -109,7 +126,7 @@ class _Mirrors:
 
     __slots__ = ("outer", "specs", "path", "bound", "seq", "found", "frozen", "reps", "_open", "_bounds")
 
-    def __init__(self, outer: tuple, specs: list) -> None:
+    def __init__(self, outer: tuple[_Mirrors, ...], specs: list[_Spec]) -> None:
         self.outer = outer          # the groups whose representatives' subtrees hold these mirrors
         self.specs = specs          # (path, bindings, Mirror, build) of each parked block, in choice order
         self.path = specs[0][0]     # the first parked alternative's path
@@ -117,23 +134,23 @@ class _Mirrors:
         self.seq = 0
         self.found = INF            # least cost of a completion taken from the queue below the representatives
         self.frozen = INF           # least bound of a node below them not expanded as a duplicate
-        self.reps: list = []        # the representatives, until the group is queued
-        self._open: dict = {}       # bound -> entries in the queue below the representatives
-        self._bounds: list = []
+        self.reps: list[_Node] = []         # the representatives, until the group is queued
+        self._open: dict[float, int] = {}    # bound -> entries in the queue below the representatives
+        self._bounds: list[float] = []
 
-    def key(self):
+    def key(self) -> tuple[float, tuple[tuple[int, ...], ...], int]:
         return (self.bound, self.path, self.seq)
 
-    def opened(self, bound) -> None:
+    def opened(self, bound: float) -> None:
         n = self._open.get(bound, 0)
         self._open[bound] = n + 1
         if n == 0:
             heapq.heappush(self._bounds, bound)
 
-    def closed(self, bound) -> None:
+    def closed(self, bound: float) -> None:
         self._open[bound] -= 1
 
-    def least_open(self):
+    def least_open(self) -> float:
         bounds, open_ = self._bounds, self._open
         while bounds and not open_.get(bounds[0]):
             heapq.heappop(bounds)
@@ -143,9 +160,9 @@ class _Mirrors:
 class ConfigurationPlanner:
     """Plans configurations for goals in one domain and state (pure: no I/O)."""
 
-    def __init__(self, domain, state, *, fixed_post: dict | None = None,
+    def __init__(self, domain: Domain, state: State, *, fixed_post: dict[Key, Term] | None = None,
                  max_expansions: int = DEFAULT_MAX_EXPANSIONS, budget: Budget | None = None,
-                 use_symmetry: bool = True):
+                 use_symmetry: bool = True) -> None:
         self.domain = domain
         self.use_symmetry = use_symmetry
         self.state = state
@@ -153,10 +170,10 @@ class ConfigurationPlanner:
         self.max_expansions = max_expansions
         self.budget = budget
         self.stats = SearchStats()
-        self.failures: dict = {}
+        self.failures: dict[str, int] = {}
         self._seq = 0
         self.sym: Symmetry = NO_SYMMETRY
-        self._groups: list = []        # the mirror groups the last expansion made
+        self._groups: list[_Mirrors] = []    # the mirror groups the last expansion made
 
     # ------------------------------------------------------------------ API
     def plan(self, goals: Any, *, top: int | None = None, max_functionalities: int | None = None,
@@ -184,14 +201,15 @@ class ConfigurationPlanner:
         root = _Node(stack=stack, members=(), ids={}, channels=frozenset(), post=dict(self.fixed_post),
                      used={}, next_label=0, path=(), expansions=0)
         root.bound = self._bound(root)
-        heap = [(root.key(), root)]
-        incumbents: list = []          # max-heap (negated) of the best complete costs seen
-        seen, incumbent_sigs = set(), set()
-        expanded: dict = {}            # canonical partial configuration -> (bound, path) it was expanded at
-        limits = (top, max_functionalities, require_terminating, goals)
+        heap: _Queue = [(root.key(), root)]
+        incumbents: list[float] = []   # max-heap (negated) of the best complete costs seen
+        seen: set[Any] = set()
+        incumbent_sigs: set[Any] = set()
+        expanded: dict[Any, tuple[float, Any]] = {}   # canonical partial configuration -> (bound, path) expanded at
+        limits: _Limits = (top, max_functionalities, require_terminating, goals)
         while heap:
             _, node = heapq.heappop(heap)
-            if type(node) is _Mirrors:
+            if isinstance(node, _Mirrors):
                 self._take_mirrors(node, heap, incumbents, incumbent_sigs, limits)
                 continue
             for group in node.watch:
@@ -236,7 +254,8 @@ class ConfigurationPlanner:
                                      and (bool(heap) or self.stats.pruned_bound > 0))
         return results
 
-    def _admit(self, children, heap, incumbents, incumbent_sigs, limits) -> None:
+    def _admit(self, children: list[_Node], heap: _Queue, incumbents: list[float], incumbent_sigs: set[Any],
+               limits: _Limits) -> None:
         """Bound, check and queue the children of an expansion (or the mirrors of a group)."""
         top, max_functionalities, require_terminating, goals = limits
         for child in children:
@@ -268,7 +287,7 @@ class ConfigurationPlanner:
             heapq.heappush(heap, (child.key(), child))
 
     # ------------------------------------------------------------------ mirrors (symmetry)
-    def _park(self, group: _Mirrors, heap) -> None:
+    def _park(self, group: _Mirrors, heap: _Queue) -> None:
         """Queue a new group of parked mirrors at its representatives' least bound (none queued:
         they were pruned or are dead ends, and so are the mirrors)."""
         group.bound = min((rep.bound for rep in group.reps if rep.seq), default=INF)
@@ -281,7 +300,8 @@ class ConfigurationPlanner:
             outer.opened(group.bound)
         heapq.heappush(heap, (group.key(), group))
 
-    def _take_mirrors(self, group: _Mirrors, heap, incumbents, incumbent_sigs, limits) -> None:
+    def _take_mirrors(self, group: _Mirrors, heap: _Queue, incumbents: list[float], incumbent_sigs: set[Any],
+                      limits: _Limits) -> None:
         """A group's entry came up: build its first parked block, or raise the entry to the bound now
         known below the representatives, or drop it when nothing is left there."""
         top = limits[0]
@@ -319,7 +339,8 @@ class ConfigurationPlanner:
         if rest is not None:
             self._park(rest, heap)
 
-    def _choices(self, node: _Node, precond, sigma0):
+    def _choices(self, node: _Node, precond: Any,
+                 sigma0: Substitution) -> tuple[SymmetricBindings | None, Iterator[Binding]]:
         """``(number, binding, blocks)`` of a precondition list: every binding, or, with
         interchangeable devices, up to symmetry (:class:`~peisplan.planning.symmetry.SymmetricBindings`);
         returns the binding enumerator too, for the mirrors."""
@@ -328,10 +349,11 @@ class ConfigurationPlanner:
         bindings = SymmetricBindings(precond, self.state, self.sym, node.mentions)
         return bindings, bindings(sigma0)
 
-    def _group_mirrors(self, made, bindings, build, outer: tuple) -> list:
+    def _group_mirrors(self, made: list[tuple[_Node | None, tuple[Block, ...]]], bindings: SymmetricBindings,
+                       build: _Build, outer: tuple[_Mirrors, ...]) -> list[_Mirrors]:
         """Make a group for each block of ``made`` (``(child, blocks)`` in choice order) that has
         mirrors, and give every child the groups it lies below; the new groups, outermost first."""
-        groups: dict = {}
+        groups: dict[Block, _Mirrors] = {}
         for _, blocks in made:
             for block in blocks:
                 if block.mirrors and block not in groups:
@@ -352,10 +374,10 @@ class ConfigurationPlanner:
                 g.reps.append(child)
         return list(groups.values())
 
-    def _mentions_of(self, node: _Node, terms) -> frozenset:
+    def _mentions_of(self, node: _Node, terms: object) -> frozenset[Term]:
         """``node.mentions`` plus the interchangeable devices that ``terms`` name."""
         owner = self.sym.owner
-        found: set = set()
+        found: set[Term] = set()
         constants(terms, found)
         new = {owner[c] for c in found if c in owner}
         return node.mentions | new if new else node.mentions
@@ -375,7 +397,7 @@ class ConfigurationPlanner:
         return text + "".join(bounds_note(self.stats, max_functionalities, max_expansions))
 
     # ------------------------------------------------------------------ expansion
-    def _expand(self, node: _Node):
+    def _expand(self, node: _Node) -> Iterator[_Node]:
         """The children of a node; alternatives that mirror an earlier one are parked in
         ``self._groups`` instead (see :class:`~peisplan.planning.symmetry.SymmetricBindings`)."""
         self._groups = []
@@ -386,7 +408,7 @@ class ConfigurationPlanner:
         else:
             yield from self._expand_method(node, label, term, rest)
 
-    def _expand_functionality(self, node, label, term, rest):
+    def _expand_functionality(self, node: _Node, label: str, term: Any, rest: tuple[Frame, ...]) -> Iterator[_Node]:
         op = self.domain.functionalities[term[0]]
         if is_ground(term) and term in node.ids:
             self.stats.reused += 1
@@ -397,7 +419,7 @@ class ConfigurationPlanner:
             return
         build = _BuildInstance(self, node, label, op, rest)
         bindings, choices = self._choices(node, op.precond, sigma0)
-        made = []
+        made: list[tuple[_Node | None, tuple[Block, ...]]] = []
         found = False
         for k, sigma, blocks in choices:
             found = True
@@ -410,13 +432,15 @@ class ConfigurationPlanner:
         if not found:
             self._fail(f"no instance of {term_str(term)} exists whose preconditions hold")
 
-    def _reuse(self, node, label, existing, rest, choice):
+    def _reuse(self, node: _Node, label: str, existing: str, rest: tuple[Frame, ...],
+               choice: tuple[int, ...]) -> _Node:
         channels = frozenset(_rename(c, label, existing) for c in node.channels)
         return _Node(stack=rest, members=node.members, ids=node.ids, channels=channels, post=node.post,
                      used=node.used, next_label=node.next_label, path=node.path + (choice,),
                      expansions=node.expansions, mentions=node.mentions, watch=node.watch)
 
-    def _add(self, node, label, op, head, sigma, rest, choice):
+    def _add(self, node: _Node, label: str, op: FunctionalityOp, head: Any, sigma: Substitution,
+             rest: tuple[Frame, ...], choice: tuple[int, ...]) -> _Node | None:
         inputs, outputs = subst(op.inputs, sigma), subst(op.outputs, sigma)
         resources = subst(op.resources, sigma)
         effects = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.postcond)
@@ -426,7 +450,7 @@ class ConfigurationPlanner:
         used = dict(node.used)
         for r in resources:
             used[r] = used.get(r, 0) + 1
-            avail = self.state.resource(r)[0]
+            avail = self.state.resource(cast(Key, r))[0]      # a resource is a ground list
             if used[r] > avail:
                 self._fail(f"resource {term_str(r)} is exhausted ({avail} available)")
                 return None
@@ -453,7 +477,7 @@ class ConfigurationPlanner:
                                                       effects, resources))
         return child
 
-    def _expand_method(self, node, label, term, rest):
+    def _expand_method(self, node: _Node, label: str, term: Any, rest: tuple[Frame, ...]) -> Iterator[_Node]:
         if node.expansions >= self.max_expansions:
             self.stats.pruned_size += 1
             self.stats.pruned_expansions += 1
@@ -465,7 +489,7 @@ class ConfigurationPlanner:
                 continue
             build = _BuildExpansion(self, node, label, method, rest)
             bindings, choices = self._choices(node, method.precond, sigma0)
-            made = []
+            made: list[tuple[_Node | None, tuple[Block, ...]]] = []
             for b, sigma, blocks in choices:
                 applicable = True
                 child = build(b, sigma)
@@ -477,13 +501,14 @@ class ConfigurationPlanner:
         if not applicable:
             self._fail(f"no method for {term_str(term)} has preconditions that hold")
 
-    def _apply_method(self, node, label, method, sigma, rest, choice):
+    def _apply_method(self, node: _Node, label: str, method: Method, sigma: Substitution, rest: tuple[Frame, ...],
+                      choice: tuple[int, ...]) -> _Node | None:
         n = node.next_label
-        fresh = {}
+        fresh: dict[Label, str] = {}
         for body_label, _ in method.body:
             fresh[body_label] = f"n{n}"
             n += 1
-        body = []
+        body: list[Frame] = []
         for body_label, t in method.body:
             t = subst(t, sigma)
             if t[0] not in self.domain.functionalities and not is_ground(t):
@@ -491,7 +516,7 @@ class ConfigurationPlanner:
             body.append((fresh[body_label], t))
         ins = [(fresh[lb], subst(p, sigma)) for lb, p in method.inputs]
         outs = [(fresh[lb], subst(p, sigma)) for lb, p in method.outputs]
-        channels = set()
+        channels: set[Link] = set()
         for src, port, dst in node.channels:
             # Section 4.4 clause (4): reconnect each end that is the expanded element (both, for a loop)
             sources = [lb for lb, p in outs if p == port] if src == label else [src]
@@ -499,11 +524,11 @@ class ConfigurationPlanner:
             if not sources or not targets:
                 return None
             channels.update((s, port, t) for s in sources for t in targets)
-        for src, dst, port in method.channels:
-            port = subst(port, sigma)
+        for src_label, dst_label, port_term in method.channels:
+            port = subst(port_term, sigma)
             if not is_ground(port):
                 return None
-            channels.add((fresh[src], port, fresh[dst]))
+            channels.add((fresh[src_label], port, fresh[dst_label]))
         child = _Node(stack=tuple(body) + rest, members=node.members, ids=node.ids, channels=frozenset(channels),
                       post=node.post, used=node.used, next_label=n, path=node.path + (choice,),
                       expansions=node.expansions + 1, mentions=node.mentions, watch=node.watch)
@@ -512,11 +537,11 @@ class ConfigurationPlanner:
         return child
 
     # ------------------------------------------------------------------ cost
-    def _bound(self, node: _Node):
+    def _bound(self, node: _Node) -> float:
         labels = {f.label for f in node.members}
         robots = {f.robot for f in node.members}
         cost = sum(f.cost for f in node.members)
-        pending = set()
+        pending: set[Any] = set()
         for _, term in node.stack:
             op = self.domain.functionalities.get(term[0])
             if op is None:
@@ -529,7 +554,8 @@ class ConfigurationPlanner:
                 if c is None:
                     c = op.cost or 0
                 cost += c
-        resolved, ports = {}, set()
+        resolved: dict[Term, int] = {}
+        ports: set[Term] = set()
         for src, port, dst in node.channels:
             ports.add(port)
             if src in labels and dst in labels:
@@ -538,7 +564,7 @@ class ConfigurationPlanner:
         return self.domain.robot_cost * len(robots) + self.domain.channel_cost * channel_bound + cost
 
     # ------------------------------------------------------------------ completion
-    def _finish(self, node, goals, require_terminating):
+    def _finish(self, node: _Node, goals: tuple[Any, ...], require_terminating: bool) -> Configuration | None:
         """The configuration of a complete node, or None if it is not information admissible."""
         problem = information_problem(node.members, node.channels)
         if problem is not None:
@@ -560,14 +586,15 @@ class ConfigurationPlanner:
 class _BuildInstance:
     """The child of a functionality goal for binding number ``k``: a reuse or a new instance."""
 
-    def __init__(self, planner, node, label, op, rest) -> None:
+    def __init__(self, planner: ConfigurationPlanner, node: _Node, label: str, op: FunctionalityOp,
+                 rest: tuple[Frame, ...]) -> None:
         self.planner, self.node, self.label, self.op, self.rest = planner, node, label, op, rest
-        self.reused: set = set()
+        self.reused: set[Any] = set()
 
-    def path(self, k: int) -> tuple:
+    def path(self, k: int) -> tuple[tuple[int, ...], ...]:
         return self.node.path + ((k,),)
 
-    def __call__(self, k: int, sigma):
+    def __call__(self, k: int, sigma: Substitution) -> _Node | None:
         planner, node = self.planner, self.node
         head = subst(self.op.head, sigma)
         if not is_ground(head):
@@ -584,25 +611,35 @@ class _BuildInstance:
 class _BuildExpansion:
     """The child of a method goal for binding number ``k`` of one alternative."""
 
-    def __init__(self, planner, node, label, method, rest) -> None:
+    def __init__(self, planner: ConfigurationPlanner, node: _Node, label: str, method: Method,
+                 rest: tuple[Frame, ...]) -> None:
         self.planner, self.node, self.label, self.method, self.rest = planner, node, label, method, rest
 
-    def path(self, k: int) -> tuple:
+    def path(self, k: int) -> tuple[tuple[int, ...], ...]:
         return self.node.path + ((self.method.alternative, k),)
 
-    def __call__(self, k: int, sigma):
+    def __call__(self, k: int, sigma: Substitution) -> _Node | None:
         return self.planner._apply_method(self.node, self.label, self.method, sigma, self.rest,
                                           (self.method.alternative, k))
 
 
-def _canonical(node: _Node):
+_Queue = list[tuple[tuple[float, Any, int], "_Node | _Mirrors"]]
+"""The search queue: partial configurations and groups of parked mirrors, by key."""
+_Limits = tuple[int | None, int | None, bool, tuple[Any, ...]]
+"""``(top, max_functionalities, require_terminating, goals)`` of a search."""
+_Build = _BuildInstance | _BuildExpansion
+_Spec = tuple[tuple[tuple[int, ...], ...], SymmetricBindings, Mirror, _Build]
+"""A parked block of mirrors: its first alternative's path, the enumerator, the block, its builder."""
+
+
+def _canonical(node: _Node) -> tuple[Any, ...]:
     """A partial configuration up to labels: members, pending goals, and channels between them.
 
     Two derivations that reach the same partial configuration have the same
     completions, so only the first one popped (the lowest key) is expanded;
     this also ends recursion that only re-uses instances.
     """
-    names = {f.label: ("f", f.name) for f in node.members}
+    names: dict[str, tuple[str, Any]] = {f.label: ("f", f.name) for f in node.members}
     for i, (label, _) in enumerate(node.stack):
         names[label] = ("g", i)
     return (frozenset((f.name, f.postconditions) for f in node.members),
@@ -610,7 +647,7 @@ def _canonical(node: _Node):
             frozenset((names[s], p, names[d]) for s, p, d in node.channels))
 
 
-def _information_reason(problem) -> str:
+def _information_reason(problem: tuple[Any, ...]) -> str:
     if problem[0] == "dangling":
         return "a channel is left without a functionality at one end"
     if problem[0] == "port":
@@ -623,16 +660,16 @@ def _label_order(label: str) -> int:
     return int(label[1:])
 
 
-def _rename(channel, old, new):
+def _rename(channel: Link, old: str, new: str) -> Link:
     src, port, dst = channel
     return (new if src == old else src, port, new if dst == old else dst)
 
 
-def _unify_params(params, args):
+def _unify_params(params: tuple[Term, ...], args: tuple[Term, ...]) -> Substitution | None:
     """Bind operator parameters to a goal's arguments; variable arguments leave the parameter free."""
     if len(params) != len(args):
         return None
-    sigma = {}
+    sigma: Substitution = {}
     for p, a in zip(params, args):
         if isinstance(a, Var) or not is_ground(a):
             continue
@@ -659,7 +696,7 @@ def bounds_note(stats: SearchStats, max_functionalities: int | None = None,
     return notes
 
 
-def check_goal(goal, domain):
+def check_goal(goal: Any, domain: Domain) -> Any:
     if not isinstance(goal, tuple) or not goal or not isinstance(goal[0], str):
         raise InputError(f"a configuration goal is (NAME args …), got {term_str(goal)}")
     name = goal[0]
@@ -674,9 +711,11 @@ def check_goal(goal, domain):
     return goal
 
 
-def plan_configurations(domain, state, goal, *, top=None, max_functionalities=None, require_terminating=False,
-                        fixed_post=None, stats: SearchStats | None = None, max_depth=DEFAULT_MAX_EXPANSIONS,
-                        budget: Budget | None = None, use_symmetry: bool = True):
+def plan_configurations(domain: Domain, state: State, goal: Any, *, top: int | None = None,
+                        max_functionalities: int | None = None, require_terminating: bool = False,
+                        fixed_post: dict[Key, Term] | None = None, stats: SearchStats | None = None,
+                        max_depth: int = DEFAULT_MAX_EXPANSIONS,
+                        budget: Budget | None = None, use_symmetry: bool = True) -> list[Configuration]:
     """The admissible configurations for ``goal`` (a term or list of terms) in cost order.
 
     ``top=None`` returns all of them (bounded by ``max_functionalities`` when methods recurse);
@@ -688,7 +727,7 @@ def plan_configurations(domain, state, goal, *, top=None, max_functionalities=No
     goals = [goal] if goal and isinstance(goal[0], str) else list(goal)
     planner = ConfigurationPlanner(domain, state, fixed_post=fixed_post, max_expansions=max_depth, budget=budget,
                                    use_symmetry=use_symmetry)
-    result: list = []
+    result: list[Configuration] = []
     try:
         result = planner.plan(goals, top=top, max_functionalities=max_functionalities,
                               require_terminating=require_terminating)
