@@ -34,16 +34,17 @@ configuration plans and calls :meth:`ActionPlanner.remove` when an action has no
 """
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 from ..errors import InputError
 from ..lang.model import Domain, State
-from .actions import GroundAction, Successors, TransitionGraph
+from .actions import GroundAction, Node, Successors, TransitionGraph, dynamic_predicates
 from .budget import Budget
 from .heuristics import DEFAULT_HEURISTIC, make_heuristic
-from .search import INF, Found, astar
+from .search import INF, Found, astar, astar_up_to
+from .symmetry import state_canon
 
 #: No bound on plan length unless one is given: the run's budget bounds the search (issue 20).
 DEFAULT_MAX_LENGTH = None
@@ -154,10 +155,15 @@ class ActionPlanner:
 
     ``heuristic`` names a registered heuristic (:mod:`peisplan.planning.heuristics`); ``deadline``
     is a :class:`~peisplan.planning.budget.Budget`, or a ``time.monotonic()`` time, or None.
+    With interchangeable devices (robots that are copies of each other:
+    :class:`~peisplan.planning.symmetry.StateCanon`) and no removed edge, :meth:`plan` expands
+    one state of each set of states equal up to renaming them (:func:`~peisplan.planning.search.astar_up_to`;
+    plans stay cheapest); ``symmetry=False`` expands every state (for checking).
     """
 
     def __init__(self, domain: Domain, state: State, task: Any, *, max_length: int | None = DEFAULT_MAX_LENGTH,
-                 heuristic: str = DEFAULT_HEURISTIC, deadline: Budget | float | None = None) -> None:
+                 heuristic: str = DEFAULT_HEURISTIC, deadline: Budget | float | None = None,
+                 symmetry: bool = True) -> None:
         check_bounds(domain, max_length)
         self.domain = domain
         self.task = task
@@ -168,6 +174,8 @@ class ActionPlanner:
         self.optimal = bool(self.h.admissible)
         self.graph = TransitionGraph(domain, Successors(domain, state), self.h, task, self.stats)
         self.root = self.graph.node(state)
+        self.canon = state_canon(domain, state, task, dynamic_predicates(domain)) if symmetry else None
+        self._canonical: dict[Any, Any] = {}
 
     @property
     def unreachable(self) -> bool:
@@ -218,9 +226,30 @@ class ActionPlanner:
                 if h != INF:
                     yield a, child_key, a.cost, h
 
+        canon = self.canon
+        if canon is not None and closed and not graph.has_removals:
+            known = self._canonical
+
+            def identity(key: Any) -> Any:
+                c = known.get(key)
+                if c is None:
+                    c = known[key] = canon(nodes[key].state)
+                return c
+
+            def lazy(key: Any) -> Iterator[tuple[GroundAction, Any, Any, Callable[[], float]]]:
+                for a, child_key in graph.edges(nodes[key]):       # no edge is removed here
+                    yield a, child_key, a.cost, _value_of(nodes[child_key])
+
+            return astar_up_to(self.root.key, self.root.h, lazy, lambda key: nodes[key].goal, identity,
+                               max_depth=bound, budget=self.budget, counts=self.stats)
         return astar(self.root.key, self.root.h, successors, lambda key: nodes[key].goal, max_depth=bound,
                      closed=closed, budget=self.budget, counts=self.stats)
 
     def _plan_of(self, found: Found) -> ActionPlan:
         nodes = self.graph.nodes
         return ActionPlan(actions=found.labels, states=tuple(nodes[k].state for k in found.keys), cost=found.cost)
+
+
+def _value_of(node: Node) -> Callable[[], float]:
+    """The node's heuristic value, computed when the search asks for it."""
+    return lambda: node.h

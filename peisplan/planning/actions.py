@@ -419,13 +419,27 @@ def _project(state: State, predicates: Sequence[Term]) -> tuple[Any, ...]:
 # --------------------------------------------------------------------------- the transition graph
 
 class Node:
-    """A state of the transition graph: its key, heuristic value, whether the task holds, its edges."""
+    """A state of the transition graph: its key, heuristic value, whether the task holds, its edges.
 
-    __slots__ = ("key", "state", "h", "goal", "edges")
+    Made by a :class:`TransitionGraph` (``graph``), the heuristic value is computed when it is first
+    read: a search that skips a state (a duplicate up to symmetry) never pays for it.
+    """
 
-    def __init__(self, key: StateKey, state: State, h: float, goal: bool) -> None:
-        self.key, self.state, self.h, self.goal = key, state, h, goal
+    __slots__ = ("key", "state", "_h", "goal", "edges", "_graph")
+
+    def __init__(self, key: StateKey, state: State, h: float | None, goal: bool,
+                 graph: TransitionGraph | None = None) -> None:
+        self.key, self.state, self._h, self.goal, self._graph = key, state, h, goal, graph
         self.edges: list[tuple[GroundAction, StateKey]] | None = None     # once expanded
+
+    @property
+    def h(self) -> float:
+        if self._h is None:
+            if self._graph is None:
+                raise ValueError("a node made without a graph needs its heuristic value")
+            self._h = self._graph.heuristic(self.state)
+            self._graph.stats.heuristic_evaluations += 1
+        return self._h
 
 
 class TransitionGraph:
@@ -454,8 +468,7 @@ class TransitionGraph:
         key = state_key(state)
         node = self.nodes.get(key)
         if node is None:
-            node = Node(key, state, self.heuristic(state), holds(self.task, {}, state))
-            self.stats.heuristic_evaluations += 1
+            node = Node(key, state, None, holds(self.task, {}, state), self)
             self.nodes[key] = node
             self.stats.states += 1
         return node

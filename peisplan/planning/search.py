@@ -120,3 +120,69 @@ def _found(root: Hashable, path: Any, cost: Any) -> Found:
     keys.reverse()
     keys.append(final)
     return Found(cost, tuple(keys), tuple(labels))
+
+
+# successors(key) -> (edge label, child key, edge cost, child's h as a function, called only if needed)
+LazySuccessors = Callable[[Any], Iterable[tuple[Any, Hashable, Any, Callable[[], Any]]]]
+
+
+def astar_up_to(root: Hashable, h_root: Any, successors: LazySuccessors, is_goal: Callable[[Any], bool],
+                identity: Callable[[Hashable], Hashable], *, max_depth: int | None, zero: Any = 0,
+                budget: Budget | None = None, counts: Any = None) -> Iterator[Found]:
+    """:func:`astar` with ``closed=True`` over nodes *up to* ``identity``: nodes of the same identity
+    (states equal up to a symmetry of the problem: the same cost to go, and the same actions up to
+    the renaming) are expanded once — again only when reached cheaper (or, under ``max_depth``,
+    with fewer edges). Paths stay real: a node is never replaced by another of its identity, it is
+    only not expanded when one has been, at no more cost.
+
+    Why plans stay cheapest with any admissible heuristic, consistent across a symmetry or not:
+    this is A* with re-opening on the graph of identities, where a node's ``h`` is that of the
+    member reached (admissible for every member, as they share their cost to go). A child whose
+    identity was already expanded at no more cost is left out *before* its heuristic is computed
+    (``successors`` give it as a function), which is where the saving lies; so is a child whose
+    identity is in the queue already at no more cost (that entry is expanded first, or is itself
+    covered by a cheaper one).
+    """
+    limit: float = INF if max_depth is None else max_depth
+    heap: list[tuple[Any, ...]] = [(zero + h_root, h_root, 0, zero, 0, root, None)]
+    seq = 0
+    deepest = -1
+    done: dict[Hashable, list[tuple[Any, int]]] = {}     # identity -> (cost, edges) of its expansions
+    queued: dict[Hashable, list[tuple[Any, int]]] = {}   # identity -> (cost, edges) of its entries
+
+    def covered(ident: Hashable, g: Any, depth: int) -> bool:
+        return (any(g0 <= g and (max_depth is None or d0 <= depth) for g0, d0 in done.get(ident, ()))
+                or any(g0 <= g and (max_depth is None or d0 <= depth) for g0, d0 in queued.get(ident, ())))
+
+    push, pop = heapq.heappush, heapq.heappop
+    while heap:
+        _, _, _, g, depth, key, path = pop(heap)
+        ident = identity(key)
+        if any(g0 <= g and (max_depth is None or d0 <= depth) for g0, d0 in done.get(ident, ())):
+            continue
+        done.setdefault(ident, []).append((g, depth))
+        if depth > deepest:
+            deepest = depth
+            if counts is not None and depth > getattr(counts, "deepest", -1):
+                counts.deepest = depth
+        if is_goal(key):
+            yield _found(root, path, g)
+        if counts is not None:
+            counts.expanded += 1
+        if depth >= limit:
+            continue
+        depth += 1
+        before = seq
+        for label, child, cost, h_of in successors(key):
+            ng = g + cost
+            child_ident = identity(child)
+            if covered(child_ident, ng, depth):
+                continue
+            h = h_of()
+            if h == INF:
+                continue
+            queued.setdefault(child_ident, []).append((ng, depth))
+            seq += 1
+            push(heap, (ng + h, h, seq, ng, depth, child, (path, key, label, child)))
+        if budget is not None:
+            budget.spend(seq - before)

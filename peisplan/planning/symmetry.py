@@ -26,7 +26,8 @@ checked fact by fact.
 """
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections import Counter
+from collections.abc import Hashable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any, TypeAlias
 
@@ -462,3 +463,114 @@ class _Run:
             start = self.counter
             yield from self.bind(i + 1, s, blocks + (block,))
             block.size = self.counter - start
+
+
+# --------------------------------------------------------------------------- states up to symmetry
+
+class StateCanon:
+    """A canonical form of the states of one planning problem up to its interchangeable devices,
+    for the action planner's duplicate detection (issue 15: robots that are copies of each other).
+
+    The states an action planner reaches differ only in the facts of the ``dynamic`` predicates;
+    the other facts are those of the initial state, which every permutation of a class maps onto
+    themselves (that is what :func:`symmetry` checks). So a state is put in canonical form by
+    renaming its dynamic facts only: the members of each class are ordered by their *profile* —
+    the dynamic facts that mention them or their private constants, with every constant of a
+    class member replaced by its class and private index, and a mark for the member itself — and
+    the member in ``i``-th place is renamed to the class's ``i``-th member. Two states with equal
+    canonical forms are images of each other under a permutation of classes (the composition of
+    the two renamings), hence have the same cost to go and the same plans up to that renaming;
+    states that are images of each other may still get different forms (members with equal
+    profiles are left in their order), which only costs duplicates, never a wrong answer.
+    """
+
+    def __init__(self, sym: Symmetry, dynamic: Iterable[Term]) -> None:
+        self.sym = sym
+        self.dynamic = tuple(sorted(set(dynamic), key=repr))
+        self._items: dict[Item, tuple[Term, ...] | tuple[Term, Item]] = {}
+
+    def __call__(self, state: State) -> Hashable:
+        values = state.values
+        items = [(k, values[k]) for p in self.dynamic for k in state.keys_of(p)]
+        # The usual case: no dynamic fact names two class members. Then the facts of no member and,
+        # for each class, the multiset of its members' profiles (their facts, marked) determine the
+        # state up to a permutation of classes, and are its canonical form.
+        plain: list[Item] = []
+        profiles: dict[Term, list[Item]] = {}
+        for item in items:
+            info = self._info(item)
+            if len(info) == 0:
+                plain.append(item)
+            elif len(info) == 2:
+                profiles.setdefault(info[0], []).append(info[1])  # type: ignore[arg-type]
+            else:
+                return self._general(items)
+        klass = self.sym.klass
+        per_class: dict[int, Counter[frozenset[Item]]] = {}
+        for device, marked in profiles.items():
+            per_class.setdefault(klass[device], Counter())[frozenset(marked)] += 1
+        return (frozenset(plain), frozenset((k, frozenset(c.items())) for k, c in per_class.items()))
+
+    def _info(self, item: Item) -> tuple[Term, ...] | tuple[Term, Item]:
+        """``()`` for a fact that names no class member, ``(member, the fact marked)`` for one that
+        names one, ``(member, member, …)`` for one that names more."""
+        info = self._items.get(item)
+        if info is None:
+            owner, index, klass = self.sym.owner, self.sym.index, self.sym.klass
+            found: set[Term] = set()
+            constants(item, found)
+            devices = sorted({owner[c] for c in found if c in owner}, key=repr)
+            if not devices:
+                info = ()
+            elif len(devices) == 1:
+                def mark(t: Term) -> Term:
+                    o = owner.get(t)
+                    return t if o is None else ("?self", klass[o], index[t])
+                info = (devices[0], (_map(item[0], mark), _map(item[1], mark)))
+            else:
+                info = tuple(devices)
+            self._items[item] = info
+        return info
+
+    def _general(self, items: list[Item]) -> Hashable:
+        """The canonical form when some fact names two class members: order each class by its
+        members' profiles (other members marked by class only) and rename."""
+        sym = self.sym
+        owner, index, klass = sym.owner, sym.index, sym.klass
+        profiles: dict[Term, list[str]] = {}
+        for key, value in items:
+            found: set[Term] = set()
+            constants((key, value), found)
+            for d in {owner[c] for c in found if c in owner}:
+                def mark(t: Term, d: Term = d) -> Term:
+                    o = owner.get(t)
+                    if o is None:
+                        return t
+                    return ("?self" if o == d else "?class", klass[o], index[t])
+                profiles.setdefault(d, []).append(repr((_map(key, mark), _map(value, mark))))
+        pairs: list[tuple[Term, Term]] = []
+        for cls in sym.classes:
+            order = sorted(range(len(cls.members)),
+                           key=lambda i: (sorted(profiles.get(cls.members[i], ())), i))
+            pairs.extend((cls.members[j], cls.members[i]) for i, j in enumerate(order) if i != j)
+        if not pairs:
+            return frozenset(items)
+        mapping = sym.mapping(pairs)
+        return frozenset((rename(k, mapping), rename(v, mapping)) for k, v in items)
+
+
+def _map(term: Term, f: Any) -> Term:
+    if isinstance(term, tuple):
+        return tuple(_map(t, f) for t in term)
+    if isinstance(term, Var):
+        return term
+    return f(term)  # type: ignore[no-any-return]
+
+
+def state_canon(domain: Domain, state: State, task: object, dynamic: Iterable[Term]) -> StateCanon | None:
+    """The canonical form of :class:`StateCanon` for a problem, None when it has no interchangeable
+    devices (the domain's constants and the task's fix the devices they name)."""
+    fixed = set(domain_constants(domain))
+    constants(task, fixed)
+    sym = symmetry(state, fixed)
+    return StateCanon(sym, dynamic) if sym else None
