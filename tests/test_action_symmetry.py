@@ -1,0 +1,98 @@
+"""Symmetry in the action planner (issue 15): states equal up to a permutation of interchangeable
+robots are expanded once, and plans stay cheapest.
+
+Fleets of identical robots (the same facts up to their names and private identifiers) on a small
+map carry books; an explicit enumeration of the reachable states is the oracle (as in
+``tests/test_action_planner.py``)."""
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from peisplan.lang.parser import parse_domain, parse_formula, parse_state
+from peisplan.lang.reader import read_one
+from peisplan.planning.action_planner import ActionPlanner
+from peisplan.planning.actions import dynamic_predicates, state_key
+from peisplan.planning.heuristics import admissible_heuristics
+from peisplan.planning.symmetry import state_canon
+from tests.test_action_planner import check_plan, cost_to_go, explore
+
+FLEET = """
+(action :name (move ?r ?t)
+  :precond (((?r ?f) (at ?r = ?f)) ((?t) (adj ?f ?t))) :results ((at ?r = ?t)))
+(action :name (pick ?r ?b)
+  :precond (((?r ?p) (at ?r = ?p)) ((?g) (funct ?r gripper ?g) (not (busy ?g)))
+            ((?b) (at ?b = ?p) (book ?b)))
+  :results ((at ?b = ?r) (busy ?g)) :cost 2)
+(action :name (drop ?r ?b)
+  :precond (((?r ?p) (at ?r = ?p)) ((?b) (at ?b = ?r)) ((?g) (funct ?r gripper ?g)))
+  :results ((at ?b = ?p) (not (busy ?g))))
+"""
+
+
+@st.composite
+def fleets(draw):
+    """2-3 robots (most of them copies starting together), 3 places, a book (two with two robots),
+    a goal on the books and sometimes on one named robot (which fixes it)."""
+    places = ["l1", "l2", "l3"]
+    robots = [f"r{i}" for i in range(1, draw(st.integers(2, 3)) + 1)]
+    start = draw(st.sampled_from(places))
+    facts = ["(adj l1 l2) (adj l2 l1) (adj l2 l3) (adj l3 l2)"]
+    if draw(st.booleans()):
+        facts.append("(adj l1 l3) (adj l3 l1)")
+    for i, r in enumerate(robots):
+        at = start if i < 2 or draw(st.booleans()) else draw(st.sampled_from(places))
+        facts.append(f"(robot {r}) (at {r} = {at}) (funct {r} gripper g{i + 1})")
+    books = [f"b{i}" for i in range(1, (draw(st.integers(1, 2)) if len(robots) == 2 else 1) + 1)]
+    for b in books:
+        facts.append(f"(book {b}) (at {b} = {draw(st.sampled_from(places))})")
+    goals = [f"(at {b} = {draw(st.sampled_from(places))})" for b in books]
+    if draw(st.booleans()):
+        goals.append(f"(at r1 = {draw(st.sampled_from(places))})")
+    task = goals[0] if len(goals) == 1 else "(and " + " ".join(goals) + ")"
+    return parse_domain(FLEET, "<fleet>"), parse_state("(state " + " ".join(facts) + ")", "<fleet>"), \
+        parse_formula(read_one(task))
+
+
+@settings(max_examples=12)
+@given(fleets(), st.sampled_from(admissible_heuristics()))
+def test_plans_up_to_symmetry_are_cheapest(problem, heuristic):
+    domain, state, task = problem
+    states, edges = explore(domain, state)
+    dist = cost_to_go(states, edges, task)
+    planner = ActionPlanner(domain, state, task, heuristic=heuristic)
+    plan = planner.plan()
+    plain = ActionPlanner(domain, state, task, heuristic=heuristic, symmetry=False).plan()
+    root = state_key(state)
+    if root not in dist:
+        assert plan is None and plain is None
+        return
+    assert plan is not None and plain is not None
+    assert plan.cost == dist[root] == plain.cost
+    check_plan(domain, state, task, plan)
+
+
+@settings(max_examples=8)
+@given(fleets())
+def test_states_of_one_canonical_form_have_the_same_cost_to_go(problem):
+    domain, state, task = problem
+    canon = state_canon(domain, state, task, dynamic_predicates(domain))
+    states, edges = explore(domain, state)
+    dist = cost_to_go(states, edges, task)
+    forms: dict = {}
+    for k, s in states.items():
+        forms.setdefault(canon(s) if canon else k, []).append(k)
+    for keys in forms.values():
+        assert len({dist.get(k) for k in keys}) == 1
+
+
+def test_copies_of_a_robot_are_interchangeable_and_cut_the_search():
+    from peisplan.cli.bench.households import load_household
+    domain, state, task = load_household(3, 2, 1)
+    canon = state_canon(domain, state, task, dynamic_predicates(domain))
+    assert canon is not None
+    assert ("astrid", "robot2") in [c.members for c in canon.sym.classes]
+    up_to = ActionPlanner(domain, state, task, heuristic="lmcut")
+    every = ActionPlanner(domain, state, task, heuristic="lmcut", symmetry=False)
+    a, b = up_to.plan(), every.plan()
+    assert a is not None and b is not None and len(a) == len(b) == 9 and a.cost == b.cost
+    assert up_to.stats.expanded < every.stats.expanded
+    assert up_to.stats.heuristic_evaluations < every.stats.heuristic_evaluations
