@@ -7,6 +7,7 @@ Checks that need the whole domain (unknown names, recursion, ports) live in
 """
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Iterable, Sequence
 from dataclasses import replace
@@ -416,18 +417,27 @@ def parse_action(form: tuple[Term, ...]) -> ActionOp:
                     execute=tuple(goals), cost=cost, duration=duration, pos=pos_of(form))
 
 
+def _weight(value: Term, what: str, form: tuple[Term, ...]) -> Number:
+    number = _number(value, what, form, minimum=0)
+    if not math.isfinite(number):
+        raise _err(f"{what} must be a finite number, got {number}", value, pos_of(form))
+    return number
+
+
 def parse_costs(form: tuple[Term, ...], domain: Domain) -> None:
-    f = _fields(form, {":robot": "robot", ":channel": "channel"}, "costs")
+    f = _fields(form, {":robot": "robot", ":channel": "channel", ":failure": "failure"}, "costs")
     if "robot" in f:
-        domain.robot_cost = _number(f["robot"], ":robot", form, minimum=0)
+        domain.robot_cost = _weight(f["robot"], ":robot", form)
     if "channel" in f:
-        domain.channel_cost = _number(f["channel"], ":channel", form, minimum=0)
+        domain.channel_cost = _weight(f["channel"], ":channel", form)
+    if "failure" in f:
+        domain.failure_cost = _weight(f["failure"], ":failure", form)
 
 
 _DOMAIN_FORMS = {
     "functionality": "functionality", "cfg-functionality": "functionality",
     "method": "method", "config-method": "method", "cfg-method": "method",
-    "action": "action", "ptl-action": "action", "costs": "costs",
+    "action": "action", "ptl-action": "action", "costs": "costs", "execute": "execute",
 }
 
 
@@ -435,10 +445,11 @@ def add_domain_forms(domain: Domain, forms: Iterable[Term], source: str) -> None
     """Add the forms of one domain file to ``domain`` (files merge in order)."""
     for form in forms:
         if not isinstance(form, tuple) or not form or not isinstance(form[0], str):
-            raise _err("expected (functionality …), (method …), (action …) or (costs …)", form, Pos(source, 1, 1))
+            raise _err("expected (functionality …), (method …), (action …), (execute …) or (costs …)", form,
+                       Pos(source, 1, 1))
         kind = _DOMAIN_FORMS.get(str(form[0]))
         if kind is None:
-            raise _err(f"unknown form ({form[0]} …); expected functionality, method, action or costs", form)
+            raise _err(f"unknown form ({form[0]} …); expected functionality, method, action, execute or costs", form)
         if kind == "functionality":
             op = parse_functionality(form)
             if op.name in domain.functionalities:
@@ -459,9 +470,27 @@ def add_domain_forms(domain: Domain, forms: Iterable[Term], source: str) -> None
             a = parse_action(form)
             actions = domain.actions.setdefault(a.name, [])
             actions.append(replace(a, alternative=len(actions)))
+        elif kind == "execute":
+            parse_execute_tie(form, domain)
         else:
             parse_costs(form, domain)
     domain.sources = domain.sources + (source,)
+
+
+def parse_execute_tie(form: tuple[Term, ...], domain: Domain) -> None:
+    """``(execute ACTION (GOAL args…) …)``: the configuration goals of an action defined elsewhere (a PDDL
+    domain, LANGUAGE.md §16); the variables are the action's parameters."""
+    if len(form) < 3:
+        raise _err("(execute ACTION (GOAL args …) …) names an action and at least one configuration goal", form)
+    name = _symbol(form[1], "the action of (execute …)", form)
+    goals: list[Goal] = []
+    for goal in form[2:]:
+        if not is_goal(goal):
+            raise _err("an execute goal is (METHOD args …)", goal, pos_of(form))
+        goals.append(plain(goal))
+    if name in domain.ties:
+        raise _err(f"(execute {name} …) given twice (first at {domain.ties[name][1]})", form)
+    domain.ties[name] = (tuple(goals), pos_of(form))
 
 
 def parse_domain(text: str, source: str = "<domain>") -> Domain:
