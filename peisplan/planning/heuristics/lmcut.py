@@ -36,8 +36,11 @@ import heapq
 from typing import Any
 
 from ...lang.model import Domain, State
+from ..actions import dynamic_predicates
 from ..search import INF
 from .hmax import _F, _T, HMax, _conjunction, _dnf
+
+_NONE = object()
 
 
 class LMCut:
@@ -67,6 +70,10 @@ class LMCut:
         self._missing = 1 << len(self.landmarks)     # the bit of "cannot be reached"
         self._all = (self._missing << 1) - 1          # every landmark and that bit: an unreachable atom
         self._conj = [(_conjunction(p) or ()) for p in relax._pres]
+        self._dynamic = tuple(dynamic_predicates(domain))
+        dynamic = set(self._dynamic)
+        self._static0 = [i for item, i in relax._ids.items()
+                         if item[0][0] not in dynamic and state.values.get(item[0], _NONE) == item[1]]
 
     @property
     def value(self) -> float:
@@ -92,61 +99,75 @@ class LMCut:
             got ^= low
         return total
 
+    def _level0(self, state: State) -> list[int]:
+        """:func:`_level0` of a state of the problem: the atoms of the facts no action writes are
+        those of the initial state, found once; only the others are looked up."""
+        relax = self.relax
+        ids, values = relax._ids, state.values
+        out = list(self._static0)
+        for p in self._dynamic:
+            for key in state.keys_of(p):
+                i = ids.get((key, values[key]))
+                if i is not None:
+                    out.append(i)
+        for i, key in relax._absent:
+            if key not in values:
+                out.append(i)
+        return out
+
     def _propagate(self, state: State) -> list[int | None]:
         """For every atom the landmarks every relaxed way to it from ``state`` goes through (None:
-        unreachable), by forward propagation to the fixpoint."""
+        unreachable), by forward propagation to the fixpoint (a relaxed action fires when its last
+        precondition is reached, and again whenever the set of one of them shrinks)."""
         relax = self.relax
-        pres, adds, own = relax._pres, relax._adds, self._own
+        pres, adds, own, pres_conj = relax._pres, relax._adds, self._own, self._conj
         conj_watch, gen_watch = relax._conj_watch, relax._gen_watch
-        everything = self._all
+        everything, missing = self._all, self._missing
         need: list[int | None] = [None] * relax._n
         count = relax._need[:]
         fired = bytearray(len(pres))
         queue: list[int] = []
-        for a in _level0(relax, state):
+        push = queue.append
+        for a in self._level0(state):
             if need[a] is None:
                 need[a] = 0
-                queue.append(a)
-
-        def fire(j: int, through: int) -> None:
-            fired[j] = 1
-            for b in adds[j]:
-                old = need[b]
-                if old is None:
-                    need[b] = through
-                    queue.append(b)
-                elif old & through != old:
-                    need[b] = old & through
-                    queue.append(b)
-
-        def conj_need(j: int) -> int:
-            x = own[j]
-            for q in pres_conj[j]:
-                x |= need[q]                        # type: ignore[operator]
-            return x
-
-        pres_conj = self._conj
-        for j in relax._free:
-            fire(j, own[j])
+                push(a)
+        fire: list[tuple[int, int]] = [(j, own[j]) for j in relax._free]
         reached = bytearray(relax._n)
         head = 0
-        while head < len(queue):
+        while True:
+            for j, through in fire:                 # the relaxed actions that fired, and through what
+                fired[j] = 1
+                for b in adds[j]:
+                    old = need[b]
+                    if old is None:
+                        need[b] = through
+                        push(b)
+                    elif old & through != old:
+                        need[b] = old & through
+                        push(b)
+            if head == len(queue):
+                return need
             a = queue[head]
             head += 1
+            fire = []
             first = not reached[a]
             reached[a] = 1
             for j in conj_watch[a]:
                 if first:
                     count[j] -= 1
-                    if count[j] == 0:
-                        fire(j, conj_need(j))
-                elif fired[j]:
-                    fire(j, conj_need(j))
+                    if count[j]:
+                        continue
+                elif not fired[j]:
+                    continue
+                x = own[j]
+                for q in pres_conj[j]:
+                    x |= need[q]                    # type: ignore[operator]
+                fire.append((j, x))
             for j in gen_watch[a]:
                 x = _need_of(pres[j], need, everything)
-                if not x & self._missing:
-                    fire(j, x | own[j])
-        return need
+                if not x & missing:
+                    fire.append((j, x | own[j]))
 
 
 def _need_of(cond: Any, need: list[int | None], everything: int) -> int:
