@@ -47,6 +47,7 @@ HOUSEHOLDS = tuple(dict.fromkeys(
 HOUSEHOLD_TARGETS = {(3, 8, 1): 0.100, (65, 1, 1): 0.100}
 
 CASE_TIMEOUT = 60.0
+DIRECT_ENCODING = "peisplan.cli.bench.fast_downward.household_pddl"
 REPEAT_BELOW = 1.0
 PROGRESS_SECONDS = 2.0
 
@@ -137,6 +138,11 @@ def fd_case(rooms: int, robots: int, objects: int, timeout: float = CASE_TIMEOUT
                                                                   objects=objects)
     out = fast_downward.run(domain_pddl, problem_pddl, timeout=timeout)
     out["encoding"] = encoding
+    if "error" in out and encoding != DIRECT_ENCODING:
+        # the general export may need what A* + LM-cut does not take (axioms): the direct encoding
+        direct = fast_downward.run(*fast_downward.household_pddl(rooms, robots, objects), timeout=timeout)
+        direct.update(encoding=DIRECT_ENCODING, export_error=out["error"])
+        return direct
     return out
 
 
