@@ -28,11 +28,13 @@ def default_trace_path(name: str, directory: str = "traces") -> str:
 
 
 def execute(execution, *, parallel: bool = True, seed: int | None = None, trace: str | None = None,
-            progress=None, fabric: FabricSpec | str = fabrics.DEFAULT, open_session=None) -> dict:
+            progress=None, fabric: FabricSpec | str = fabrics.DEFAULT, open_session=None,
+            trace_metadata: dict | None = None) -> dict:
     """Run a loaded scenario (:func:`peisplan.execute.scenario.load_execution`); the ``--json`` result
     plus ``sim_time``, ``wall_time``, ``messages`` and the run's ``events``. ``fabric`` is a registered
     fabric (its name or spec); ``open_session(execution, writer=, progress=)`` makes the session (a
-    :class:`Session` on that fabric unless given: a distributed run gives its own)."""
+    :class:`Session` on that fabric unless given: a distributed run gives its own); ``trace_metadata``:
+    more entries of the trace's metadata (a distributed run's id)."""
     spec = fabric if isinstance(fabric, FabricSpec) else fabrics.get(fabric)
     check_domain_implemented(execution.scenario.domain, execution)
     check_fabric(execution, spec)
@@ -51,6 +53,7 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
             metadata["world"] = execution.world_kind
         if execution.scenario.domain.failure_cost != DEFAULT_FAILURE_COST:   # (costs :failure W), for costs learn
             metadata["failure_weight"] = execution.scenario.domain.failure_cost
+        metadata.update(trace_metadata or {})
         # zstd: a run writes a complete scene snapshot every simulated second (docs/traces.md)
         writer = TraceWriter(trace, scenario=execution.name, metadata=metadata, compression="zstd")
     started = time.perf_counter()

@@ -34,17 +34,20 @@ configuration plans and calls :meth:`ActionPlanner.remove` when an action has no
 """
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Hashable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeAlias
 
 from ..errors import InputError
+from ..lang.formulas import Formula
 from ..lang.model import Domain, State
 from .actions import GroundAction, Node, Successors, TransitionGraph, dynamic_predicates
 from .budget import Budget
 from .heuristics import DEFAULT_HEURISTIC, make_heuristic
 from .search import INF, Found, astar, astar_up_to
 from .symmetry import state_canon
+
+_Found: TypeAlias = Found[Hashable, GroundAction, float]   # a goal state found, the path of actions to it
 
 #: No bound on plan length unless one is given: the run's budget bounds the search (issue 20).
 DEFAULT_MAX_LENGTH = None
@@ -78,6 +81,12 @@ class PlannerStats:
 
     def as_dict(self) -> dict[str, int]:
         return dict(self.__dict__)
+
+
+class PlannerCounters(Protocol):
+    """An action planner's statistics: counters by name, for the JSON (:class:`PlannerStats` is one)."""
+
+    def as_dict(self) -> dict[str, Any]: ...
 
 
 class ActionPlannerProtocol(Protocol):
@@ -124,7 +133,7 @@ class ActionPlannerProtocol(Protocol):
     optimal: bool
 
     @property
-    def stats(self) -> Any: ...
+    def stats(self) -> PlannerCounters: ...
 
     @property
     def unreachable(self) -> bool: ...
@@ -133,7 +142,7 @@ class ActionPlannerProtocol(Protocol):
 
     def remove(self, state: State, action: GroundAction) -> None: ...
 
-    def remove_where(self, state: State, action: GroundAction, predicates: Any) -> None: ...
+    def remove_where(self, state: State, action: GroundAction, predicates: Sequence[str] | None) -> None: ...
 
 
 class EnumeratingActionPlanner(ActionPlannerProtocol, Protocol):
@@ -161,7 +170,7 @@ class ActionPlanner:
     plans stay cheapest); ``symmetry=False`` expands every state (for checking).
     """
 
-    def __init__(self, domain: Domain, state: State, task: Any, *, max_length: int | None = DEFAULT_MAX_LENGTH,
+    def __init__(self, domain: Domain, state: State, task: Formula, *, max_length: int | None = DEFAULT_MAX_LENGTH,
                  heuristic: str = DEFAULT_HEURISTIC, deadline: Budget | float | None = None,
                  symmetry: bool = True) -> None:
         check_bounds(domain, max_length)
@@ -185,7 +194,7 @@ class ActionPlanner:
         """Remove action ``action`` in state ``state`` (only that edge) from the transition graph."""
         self.graph.remove(state, action)
 
-    def remove_where(self, state: State, action: GroundAction, predicates: Any) -> None:
+    def remove_where(self, state: State, action: GroundAction, predicates: Sequence[str] | None) -> None:
         """Remove ``action`` in every state whose facts of ``predicates`` are those of ``state``.
 
         ``predicates=None`` means the whole state (the same as :meth:`remove`).
@@ -212,11 +221,11 @@ class ActionPlanner:
         for found in self._search(bound, avoid_removed=False, closed=False):
             yield self._plan_of(found)
 
-    def _search(self, bound: int | None, *, avoid_removed: bool, closed: bool) -> Iterator[Found]:
+    def _search(self, bound: int | None, *, avoid_removed: bool, closed: bool) -> Iterator[_Found]:
         graph = self.graph
         nodes = graph.nodes
 
-        def successors(key: Any) -> Iterator[tuple[GroundAction, Any, Any, Any]]:
+        def successors(key: Hashable) -> Iterator[tuple[GroundAction, Hashable, float, float]]:
             node = nodes[key]
             check = avoid_removed and graph.has_removals
             for a, child_key in graph.edges(node):
@@ -245,7 +254,7 @@ class ActionPlanner:
         return astar(self.root.key, self.root.h, successors, lambda key: nodes[key].goal, max_depth=bound,
                      closed=closed, budget=self.budget, counts=self.stats)
 
-    def _plan_of(self, found: Found) -> ActionPlan:
+    def _plan_of(self, found: _Found) -> ActionPlan:
         nodes = self.graph.nodes
         return ActionPlan(actions=found.labels, states=tuple(nodes[k].state for k in found.keys), cost=found.cost)
 

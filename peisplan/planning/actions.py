@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 from ..lang.formulas import (
     And,
@@ -44,7 +44,7 @@ from ..lang.formulas import (
     precondition_steps,
 )
 from ..lang.model import ActionOp, Domain, Effect, Fact, State
-from ..lang.terms import Key, Substitution, Term, Var, is_ground, subst, term_str, variables
+from ..lang.terms import Goal, Key, Substitution, Term, Var, is_ground, subst, term_str, variables
 
 #: A state's identity in the transition graph: its facts as ``(key, value)`` items.
 StateKey = frozenset[tuple[Key, Term]]
@@ -55,9 +55,9 @@ StateKey = frozenset[tuple[Key, Term]]
 class GroundAction:
     """One ground action instance: the edge label of the transition graph."""
 
-    head: tuple[Term, ...]                          # (name, args …), ground
+    head: Goal                                      # (name, args …), ground
     effects: tuple[Effect, ...]                     # ground (key, value) results
-    execute: tuple[Term, ...]                       # configuration goal terms
+    execute: tuple[Goal, ...]                       # configuration goal terms
     cost: float | int = 1
     preconditions: tuple[Term, ...] = field(default=(), compare=False)   # ground formula terms (carried)
     sigma: tuple[tuple[Var, Term], ...] = field(default=(), compare=False)   # the binding, as sorted items
@@ -95,10 +95,11 @@ def ground_action(op: ActionOp, sigma: Substitution) -> GroundAction | None:
     if not is_ground(head) or not is_ground(effects):
         return None
     items = tuple(sorted(sigma.items(), key=lambda kv: kv[0].name))
-    return GroundAction(head=head, effects=effects, execute=subst(op.execute, sigma), cost=op.cost,
+    execute = cast(tuple[Goal, ...], subst(op.execute, sigma))         # substitution keeps their shapes
+    return GroundAction(head=head, effects=effects, execute=execute, cost=op.cost,
                         preconditions=ground_precondition_terms(op.precond, sigma), sigma=items, op=op)
 
-def applicable_actions(domain: Domain, state: State, key: StateKey | None = None) -> list[GroundAction]:
+def applicable_actions(domain: Domain, state: State, key: Hashable | None = None) -> list[GroundAction]:
     """Ground actions applicable in ``state``: operator file order, then binding order, no repeats.
 
     (``key``, the state's key, is accepted for the signature of :class:`Successors` and ignored.)
@@ -133,14 +134,14 @@ class Successors:
 
     def __init__(self, domain: Domain, state: State) -> None:
         self.domain = domain
-        self.dynamic: set[Term] = dynamic_predicates(domain) | {
-            k[0] for op in domain.functionalities.values() for k, _ in op.postcond}
+        self.dynamic: set[str] = dynamic_predicates(domain) | {
+            str(k[0]) for op in domain.functionalities.values() for k, _ in op.postcond}
         self.ops = [op for alternatives in domain.actions.values() for op in alternatives]
         self._first: dict[Hashable, _Node] = {}     # op index -> the tree of its first element's solutions
         self._rest: dict[Hashable, _Node] = {}      # (op index, first solution) -> the tree of its actions
         self._ground: dict[tuple[int, tuple[tuple[Var, Term], ...]], GroundAction | None] = {}
 
-    def __call__(self, domain: Domain, state: State, key: StateKey | None = None) -> list[GroundAction]:
+    def __call__(self, domain: Domain, state: State, key: Hashable | None = None) -> list[GroundAction]:
         out: list[GroundAction] = []
         seen: set[GroundAction] = set()
         view = _Reading(state, self.dynamic)
@@ -233,7 +234,7 @@ class _Reading:
 
     __slots__ = ("state", "dynamic", "log")
 
-    def __init__(self, state: State, dynamic: set[Term]) -> None:
+    def __init__(self, state: State, dynamic: set[str]) -> None:
         self.state, self.dynamic = state, dynamic
         self.log: list[tuple[int, Any, Any]] | None = None
 
@@ -274,10 +275,10 @@ class _Reading:
         return state.in_universe(arg)
 
 
-def dynamic_predicates(domain: Domain) -> set[Term]:
+def dynamic_predicates(domain: Domain) -> set[str]:
     """The predicates whose facts can differ between states: those some action writes, and ``re``
     (footnote 3 rewrites resource facts)."""
-    written: set[Term] = {k[0] for alts in domain.actions.values() for op in alts for k, _ in op.results}
+    written: set[str] = {str(k[0]) for alts in domain.actions.values() for op in alts for k, _ in op.results}
     written.add("re")
     return written
 
@@ -302,12 +303,12 @@ class _Reads(FormulaVisitor[set[Var]]):
 
     def __init__(self) -> None:
         super().__init__()
-        self.preds: set[Term] = set()
+        self.preds: set[str] = set()
         self.universe = False
         self.var_operand = False
 
     def lit(self, f: Lit, bound: set[Var]) -> set[Var]:
-        self.preds.add(f[1][0])
+        self.preds.add(str(f[1][0]))
         return bound | variables(f[1]) | variables(f[2])
 
     def eq(self, f: Eq, bound: set[Var]) -> set[Var]:
@@ -355,7 +356,7 @@ class _Reads(FormulaVisitor[set[Var]]):
         return bound
 
 
-def precondition_reads(precond: Precondition) -> tuple[set[Term], bool, bool]:
+def precondition_reads(precond: Precondition) -> tuple[set[str], bool, bool]:
     """``(predicates read, an = has a variable operand, needs the whole state)`` for preconditions.
 
     A variable operand of ``=`` reads any state variable if the variable is bound to a compound
@@ -452,7 +453,7 @@ class TransitionGraph:
     def __init__(self, domain: Domain, successors: Callable[[Domain, State, StateKey], list[GroundAction]],
                  heuristic: Callable[[State], float], task: Formula, stats: Any) -> None:
         self.domain, self.successors, self.heuristic, self.task, self.stats = domain, successors, heuristic, task, stats
-        self.nodes: dict[StateKey, Node] = {}
+        self.nodes: dict[Hashable, Node] = {}
         self.removed: set[tuple[StateKey, GroundAction]] = set()
         self._removed_like: dict[GroundAction, dict[tuple[Term, ...], set[tuple[Any, ...]]]] = {}
         # action -> {predicates: {the facts of them in the states it is removed in}}

@@ -51,7 +51,7 @@ from typing import Any, cast
 
 from ..errors import InputError
 from ..lang.formulas import ground_precondition_terms, precondition_bindings
-from ..lang.model import Domain, FunctionalityOp, Label, Method, State
+from ..lang.model import Domain, FunctionalityOp, Label, Method, Port, State
 from ..lang.terms import Key, Substitution, Term, Var, is_ground, subst, term_str
 from .budget import Budget, BudgetExceeded
 from .configuration import Channel, Configuration, Instance, configuration_cost, information_problem, relabel_instance
@@ -441,8 +441,9 @@ class ConfigurationPlanner:
 
     def _add(self, node: _Node, label: str, op: FunctionalityOp, head: Any, sigma: Substitution,
              rest: tuple[Frame, ...], choice: tuple[int, ...]) -> _Node | None:
-        inputs, outputs = subst(op.inputs, sigma), subst(op.outputs, sigma)
-        resources = subst(op.resources, sigma)
+        inputs = cast(tuple[Port, ...], subst(op.inputs, sigma))        # substitution keeps their shapes
+        outputs = cast(tuple[Port, ...], subst(op.outputs, sigma))
+        resources = cast(tuple[Key, ...], subst(op.resources, sigma))
         effects = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.postcond)
         if not (is_ground(inputs) and is_ground(outputs) and is_ground(resources) and is_ground(effects)):
             self._fail(f"{term_str(head)} leaves a port, effect or resource unbound")
@@ -450,7 +451,7 @@ class ConfigurationPlanner:
         used = dict(node.used)
         for r in resources:
             used[r] = used.get(r, 0) + 1
-            avail = self.state.resource(cast(Key, r))[0]      # a resource is a ground list
+            avail = self.state.resource(r)[0]
             if used[r] > avail:
                 self._fail(f"resource {term_str(r)} is exhausted ({avail} available)")
                 return None
