@@ -15,6 +15,7 @@ too large) is reported with its error. Progress goes to stderr once the run has 
 from __future__ import annotations
 
 import glob
+import multiprocessing
 import os
 import statistics
 import sys
@@ -54,12 +55,43 @@ def _run(sc, factory, repeat: int) -> dict:
     return out
 
 
+def _case(sc, name: str, repeat: int) -> dict:
+    """One task with one planner. An engine runs in a forked child: some (pyperplan) ignore the time
+    limit, so the child is stopped when it runs past it and the case is reported as timed out."""
+    from ...interop.engines import action_planner_factory
+
+    factory = action_planner_factory(name)
+    if factory is None:
+        return _run(sc, None, repeat)
+    runs = min(repeat, 3)
+    receive, send = multiprocessing.get_context("fork").Pipe(duplex=False)
+
+    def child() -> None:
+        try:
+            send.send(_run(sc, factory, runs))
+        except PeisplanError as exc:
+            send.send({"error": str(exc)})
+        except Exception as exc:            # the engine's own crash, reported as this case's error
+            send.send({"error": f"{type(exc).__name__}: {exc}"})
+
+    process = multiprocessing.get_context("fork").Process(target=child, daemon=True)
+    process.start()
+    send.close()
+    limit = runs * (TIMEOUT + 10)
+    got = receive.recv() if receive.poll(limit) else None
+    process.join(1)
+    if process.is_alive():
+        process.kill()
+        process.join()
+    return got if got is not None else {"error": f"timed out: no answer in {limit:g} s (the engine ignores the limit)"}
+
+
 def _ratio(a, b):
     return round(a / b, 2) if a is not None and b else None
 
 
 def bench_planners(repeat: int = 21) -> dict:
-    from ...interop.engines import action_planner_factory, action_planner_names
+    from ...interop.engines import action_planner_names
     from ...lang.scenario import load_scenario
     from ..formats import register_formats
 
@@ -74,8 +106,7 @@ def bench_planners(repeat: int = 21) -> dict:
         row = {"task": os.path.relpath(path, ROOT), "planners": {}}
         for name in planners:
             try:
-                factory = action_planner_factory(name)
-                row["planners"][name] = _run(sc, factory, repeat if factory is None else min(repeat, 3))
+                row["planners"][name] = _case(sc, name, repeat)
             except PeisplanError as exc:
                 row["planners"][name] = {"error": str(exc)}
             if time.monotonic() - start > 2:
