@@ -15,8 +15,8 @@ from .formats import reader_for
 from .formulas import Formula
 from .lint import check_domain
 from .model import Domain, Fact, State
-from .parser import add_domain_forms, check_state_facts, parse_formula, parse_term, state_facts
-from .reader import read_file, read_one
+from .parser import Interner, add_domain_forms, add_state_text, parse_formula, parse_term
+from .reader import read_file, read_file_text, read_one, read_text
 from .terms import Goal, Var, is_goal, plain, variables
 
 PathName: TypeAlias = str | bytes | os.PathLike[str] | os.PathLike[bytes]
@@ -67,23 +67,33 @@ def load_state(paths: Paths) -> State:
 
 def load_state_and_tasks(paths: Paths) -> tuple[State, list[Formula]]:
     """``(state, tasks)``: the merged state, and the tasks that files in other formats state (a PDDL
-    problem's goal)."""
-    facts: list[Fact] = []
+    problem's goal).
+
+    A peisplan state file is read one item at a time into one :class:`~peisplan.lang.model.StateBuilder`,
+    so a large state never exists as a tree of read items or a list of facts (issue 13).
+    """
+    builder = State.build()
+    intern = Interner()
     tasks: list[Formula] = []
     for path in _paths(paths):
         reader = reader_for(path)
         if reader is not None:
             more, goals = reader.state(path)
-            facts.extend(more)
+            for fact in more:
+                builder.add(fact.key, fact.value, fact.pos)
             tasks.extend(goals)
             continue
-        forms = read_file(path)
-        if not forms:
+        text = read_file_text(path)
+        if not add_state_text(builder, text, path, intern) and not _has_state_form(text, path):
             raise InputError("empty state file: expected (state FACT …); write (state) for an empty state",
                              Pos(path, 1, 1))
-        facts.extend(state_facts(forms, path))
-    check_state_facts(facts)
-    return State(facts), tasks
+        del text
+    return builder.finish(), tasks
+
+
+def _has_state_form(text: str, path: str) -> bool:
+    """Does a text without facts hold a form, ``(state)``?"""
+    return bool(read_text(text, path))
 
 
 def apply_execute_ties(domain: Domain, foreign: Iterable[str]) -> None:

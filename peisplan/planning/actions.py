@@ -22,18 +22,32 @@ planning reads).
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Hashable, Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import Any, cast
 
 from ..lang.formulas import (
+    And,
+    Eq,
+    Exists,
+    Forall,
+    Formula,
     FormulaVisitor,
+    Lit,
+    Not,
+    Or,
+    Precondition,
     free_vars,
     ground_precondition_terms,
     holds,
     precondition_bindings,
     precondition_steps,
 )
-from ..lang.model import Fact, State
-from ..lang.terms import Var, is_ground, subst, term_str, variables
+from ..lang.model import ActionOp, Domain, Effect, Fact, State
+from ..lang.terms import Goal, Key, Substitution, Term, Var, is_ground, subst, term_str, variables
+
+#: A state's identity in the transition graph: its facts as ``(key, value)`` items.
+StateKey = frozenset[tuple[Key, Term]]
 
 # --------------------------------------------------------------------------- ground actions
 
@@ -41,53 +55,57 @@ from ..lang.terms import Var, is_ground, subst, term_str, variables
 class GroundAction:
     """One ground action instance: the edge label of the transition graph."""
 
-    head: tuple                                     # (name, args …), ground
-    effects: tuple                                  # ground (key, value) results
-    execute: tuple                                  # configuration goal terms
+    head: Goal                                      # (name, args …), ground
+    effects: tuple[Effect, ...]                     # ground (key, value) results
+    execute: tuple[Goal, ...]                       # configuration goal terms
     cost: float | int = 1
-    preconditions: tuple = field(default=(), compare=False)   # ground formula terms (carried)
-    sigma: tuple = field(default=(), compare=False)           # the binding, as sorted items
-    op: object = field(default=None, compare=False, repr=False)
+    preconditions: tuple[Term, ...] = field(default=(), compare=False)   # ground formula terms (carried)
+    sigma: tuple[tuple[Var, Term], ...] = field(default=(), compare=False)   # the binding, as sorted items
+    op: ActionOp | None = field(default=None, compare=False, repr=False)
     _hash: int = field(default=0, init=False, compare=False, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "_hash", hash((self.head, self.effects, self.execute, self.cost)))
 
-    def __hash__(self):
+    def __hash__(self) -> int:
         return self._hash
 
     @property
     def name(self) -> str:
-        return self.head[0]
+        return str(self.head[0])
 
     def __str__(self) -> str:
         return term_str(self.head)
 
-    def binding(self) -> dict:
+    def binding(self) -> Substitution:
         return dict(self.sigma)
 
-    def holds_in(self, state) -> bool:
+    def holds_in(self, state: State) -> bool:
         """Do the action's preconditions (with its own binding) hold in ``state``?"""
+        if self.op is None:
+            raise ValueError(f"{self} carries no operator")
         for _ in precondition_bindings(self.op.precond, self.binding(), state):
             return True
         return False
 
 
-def ground_action(op, sigma) -> GroundAction | None:
+def ground_action(op: ActionOp, sigma: Substitution) -> GroundAction | None:
     head = subst(op.head, sigma)
-    effects = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.results)
+    effects: tuple[Effect, ...] = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.results)
     if not is_ground(head) or not is_ground(effects):
         return None
     items = tuple(sorted(sigma.items(), key=lambda kv: kv[0].name))
-    return GroundAction(head=head, effects=effects, execute=subst(op.execute, sigma), cost=op.cost,
+    execute = cast(tuple[Goal, ...], subst(op.execute, sigma))         # substitution keeps their shapes
+    return GroundAction(head=head, effects=effects, execute=execute, cost=op.cost,
                         preconditions=ground_precondition_terms(op.precond, sigma), sigma=items, op=op)
 
-def applicable_actions(domain, state, key=None) -> list:
+def applicable_actions(domain: Domain, state: State, key: Hashable | None = None) -> list[GroundAction]:
     """Ground actions applicable in ``state``: operator file order, then binding order, no repeats.
 
     (``key``, the state's key, is accepted for the signature of :class:`Successors` and ignored.)
     """
-    out, seen = [], set()
+    out: list[GroundAction] = []
+    seen: set[GroundAction] = set()
     for alternatives in domain.actions.values():
         for op in alternatives:
             for sigma in precondition_bindings(op.precond, {}, state):
@@ -102,66 +120,173 @@ def applicable_actions(domain, state, key=None) -> list:
 class Successors:
     """:func:`applicable_actions` with memoisation (exact: same actions, same order).
 
-    An operator's bindings depend only on the facts of the predicates its preconditions read, in
-    state order. Facts of predicates no action writes are the same in every state, so each
-    operator's applicable instances are cached under the facts of the *dynamic* predicates it
-    reads. An operator whose preconditions quantify over the whole universe of terms (``forall``,
-    a negation or equality with unbound variables) is cached under the whole state.
+    The states a planner reaches differ only in the facts of the *dynamic* predicates (those an
+    action or a functionality writes, and ``re``); the others are the same in every state of the
+    family. An operator's bindings are enumerated in two levels — the solutions of its first
+    precondition element, then, below each, the bindings of the rest — and each level is kept
+    under what its enumeration *read* of the dynamic facts (every state variable it looked up,
+    every set of candidate facts it scanned, the universe if it enumerated it: evaluation reads a
+    state only through :class:`peisplan.lang.formulas.StateView`). An enumeration that reads the
+    same is the same computation, so a kept result is reused whenever those reads give what they
+    gave. The second level is per solution of the first, usually per robot: a robot's bindings
+    are reused while its own facts stay as they were, whatever the other robots do.
     """
 
-    def __init__(self, domain, state):
-        written = dynamic_predicates(domain)
-        compound = has_compound_terms(domain, state)
+    def __init__(self, domain: Domain, state: State) -> None:
         self.domain = domain
-        self.ops = []
-        for alternatives in domain.actions.values():
-            for op in alternatives:
-                reads, var_operand, whole = precondition_reads(op.precond)
-                if whole or (compound and var_operand):
-                    self.ops.append((op, None))
-                else:
-                    self.ops.append((op, tuple(sorted(reads & written))))
-        self._memo: dict = {}
-        self._ground: dict = {}
+        self.dynamic: set[str] = dynamic_predicates(domain) | {
+            str(k[0]) for op in domain.functionalities.values() for k, _ in op.postcond}
+        self.ops = [op for alternatives in domain.actions.values() for op in alternatives]
+        self._first: dict[Hashable, _Node] = {}     # op index -> the tree of its first element's solutions
+        self._rest: dict[Hashable, _Node] = {}      # (op index, first solution) -> the tree of its actions
+        self._ground: dict[tuple[int, tuple[tuple[Var, Term], ...]], GroundAction | None] = {}
 
-    def __call__(self, domain, state, key=None) -> list:
-        out, seen = [], set()
-        for i, (op, dyn) in enumerate(self.ops):
-            if dyn is None:
-                mk = (i, key if key is not None else state_key(state))
-            else:
-                by_pred = state.by_pred
-                mk = (i,) + tuple((f.key, f.value) for p in dyn for f in by_pred.get(p, ()))
-            found = self._memo.get(mk)
-            if found is None:
-                found = []
-                for sigma in precondition_bindings(op.precond, {}, state):
-                    gk = (i, tuple(sorted(sigma.items(), key=lambda kv: kv[0].name)))
-                    a = self._ground.get(gk)
-                    if a is None:
-                        a = self._ground[gk] = ground_action(op, sigma)
-                    if a is not None:
-                        found.append(a)
-                self._memo[mk] = found
-            for a in found:
-                if a not in seen:
-                    seen.add(a)
-                    out.append(a)
+    def __call__(self, domain: Domain, state: State, key: Hashable | None = None) -> list[GroundAction]:
+        out: list[GroundAction] = []
+        seen: set[GroundAction] = set()
+        view = _Reading(state, self.dynamic)
+        for i, op in enumerate(self.ops):
+            head, tail = op.precond[:1], op.precond[1:]
+            for s1 in self._kept(self._first, i, view, _first_bindings, head, view):
+                found = self._kept(self._rest, (i, tuple(s1.items())), view, self._actions, i, op, tail, s1, view)
+                for a in found:
+                    if a not in seen:
+                        seen.add(a)
+                        out.append(a)
         return out
 
+    @staticmethod
+    def _kept(memo: dict[Hashable, _Node], key: Hashable, view: _Reading, compute: Callable[..., list[Any]],
+              *args: Any) -> list[Any]:
+        """The result kept under ``key`` for what its reads give in ``view``'s state, or a new one.
 
-def dynamic_predicates(domain) -> set:
+        The results of one key form a tree: the computation is deterministic, so it starts with
+        the same read every time; each node holds a read and, by what it gave, the next node, and
+        a leaf the result. A lookup makes the reads the computation would make, and no others.
+        """
+        node = memo.get(key)
+        path: list[tuple[_Read, Any]] = []
+        while isinstance(node, _Read):
+            seen = view.observe(node.kind, node.arg)
+            path.append((node, seen))
+            node = node.next.get(seen)
+        if node is not None:
+            return node.result
+        reads: list[tuple[int, Any, Any]] = []
+        view.log = reads
+        result = compute(*args)
+        view.log = None
+        rest = reads[len(path):]            # the reads already made on the way down come first
+        child: _Node = _Leaf(result)
+        for kind, arg, seen in reversed(rest):
+            read = _Read(kind, arg)
+            read.next[seen] = child
+            child = read
+        if path:
+            parent, seen = path[-1]
+            parent.next[seen] = child
+        else:
+            memo[key] = child
+        return result
+
+    def _actions(self, i: int, op: ActionOp, tail: Precondition, s1: Substitution,
+                 view: _Reading) -> list[GroundAction]:
+        found: list[GroundAction] = []
+        for sigma in precondition_bindings(tail, s1, view):
+            gk = (i, tuple(sorted(sigma.items(), key=lambda kv: kv[0].name)))
+            a = self._ground.get(gk)
+            if a is None:
+                a = self._ground[gk] = ground_action(op, sigma)
+            if a is not None:
+                found.append(a)
+        return found
+
+
+def _first_bindings(head: Precondition, view: _Reading) -> list[Substitution]:
+    return list(precondition_bindings(head, {}, view))
+
+
+class _Read:
+    """A node of a memo tree: a read (kind and argument) and, by what it gave, the next node."""
+
+    __slots__ = ("kind", "arg", "next")
+
+    def __init__(self, kind: int, arg: Any) -> None:
+        self.kind, self.arg = kind, arg
+        self.next: dict[Any, _Node] = {}
+
+
+class _Leaf:
+    """A leaf of a memo tree: the result of the computation whose reads led here."""
+
+    __slots__ = ("result",)
+
+    def __init__(self, result: list[Any]) -> None:
+        self.result = result
+
+
+_Node = _Read | _Leaf
+
+
+class _Reading:
+    """A :class:`~peisplan.lang.formulas.StateView` of a state that logs what evaluation reads of
+    its dynamic facts (``log``: None, not logging), and observes a read again."""
+
+    __slots__ = ("state", "dynamic", "log")
+
+    def __init__(self, state: State, dynamic: set[str]) -> None:
+        self.state, self.dynamic = state, dynamic
+        self.log: list[tuple[int, Any, Any]] | None = None
+
+    def value(self, key: Key) -> Term | None:
+        v = self.state.value(key)
+        if self.log is not None and key[0] in self.dynamic:
+            self.log.append((0, key, v))
+        return v
+
+    def candidates(self, key: Key) -> Sequence[Fact]:
+        facts = self.state.candidates(key)
+        if self.log is not None and key[0] in self.dynamic:
+            self.log.append((1, key, tuple((f.key, f.value) for f in facts)))
+        return facts
+
+    @property
+    def universe(self) -> list[Term]:
+        u = self.state.universe
+        if self.log is not None:
+            self.log.append((2, None, tuple(u)))
+        return u
+
+    def in_universe(self, term: Term) -> bool:
+        r = self.state.in_universe(term)
+        if self.log is not None:
+            self.log.append((3, term, r))
+        return r
+
+    def observe(self, kind: int, arg: Any) -> Any:
+        """What a logged read gives in this state."""
+        state = self.state
+        if kind == 0:
+            return state.value(arg)
+        if kind == 1:
+            return tuple((f.key, f.value) for f in state.candidates(arg))
+        if kind == 2:
+            return tuple(state.universe)
+        return state.in_universe(arg)
+
+
+def dynamic_predicates(domain: Domain) -> set[str]:
     """The predicates whose facts can differ between states: those some action writes, and ``re``
     (footnote 3 rewrites resource facts)."""
-    written = {k[0] for alts in domain.actions.values() for op in alts for k, _ in op.results}
+    written: set[str] = {str(k[0]) for alts in domain.actions.values() for op in alts for k, _ in op.results}
     written.add("re")
     return written
 
 
-def has_compound_terms(domain, state) -> bool:
+def has_compound_terms(domain: Domain, state: State) -> bool:
     """Could a variable ever be bound to a compound term (which ``=`` would read as a state variable)?"""
-    for fact in state.facts:
-        if any(isinstance(t, tuple) for t in fact.key[1:]) or isinstance(fact.value, tuple):
+    for key, value in state.values.items():
+        if any(isinstance(t, tuple) for t in key[1:]) or isinstance(value, tuple):
             return True
     for alts in domain.actions.values():
         for op in alts:
@@ -171,22 +296,22 @@ def has_compound_terms(domain, state) -> bool:
     return False
 
 
-class _Reads(FormulaVisitor):
+class _Reads(FormulaVisitor[set[Var]]):
     """What evaluating a formula reads: ``visit(f, bound)`` returns the variables bound after it and
     collects the predicates read and whether evaluation enumerates the universe or compares a
     variable operand (see :func:`precondition_reads`)."""
 
     def __init__(self) -> None:
         super().__init__()
-        self.preds: set = set()
+        self.preds: set[str] = set()
         self.universe = False
         self.var_operand = False
 
-    def lit(self, f, bound):
-        self.preds.add(f[1][0])
+    def lit(self, f: Lit, bound: set[Var]) -> set[Var]:
+        self.preds.add(str(f[1][0]))
         return bound | variables(f[1]) | variables(f[2])
 
-    def eq(self, f, bound):
+    def eq(self, f: Eq, bound: set[Var]) -> set[Var]:
         x, y = f[1], f[2]
         for t in (x, y):
             if isinstance(t, tuple) and t and isinstance(t[0], str):
@@ -203,86 +328,90 @@ class _Reads(FormulaVisitor):
         self.universe = True
         return bound | vx | vy
 
-    def not_(self, f, bound):
+    def not_(self, f: Not, bound: set[Var]) -> set[Var]:
         if free_vars(f[1]) - bound:
             self.universe = True
         self.visit(f[1], bound)
         return bound
 
-    def and_(self, f, bound):
+    def and_(self, f: And, bound: set[Var]) -> set[Var]:
         for g in f[1]:
             bound = self.visit(g, bound)
         return bound
 
-    def or_(self, f, bound):
+    def or_(self, f: Or, bound: set[Var]) -> set[Var]:
         outs = [self.visit(g, bound) for g in f[1]]
         return set.intersection(*outs) if outs else bound
 
-    def exists(self, f, bound):
+    def exists(self, f: Exists | Forall, bound: set[Var]) -> set[Var]:
         self.visit(f[2], bound - set(f[1]))
         return bound
 
-    def forall(self, f, bound):
+    def forall(self, f: Forall, bound: set[Var]) -> set[Var]:
         self.universe = True
         return self.exists(f, bound)
 
-    def default(self, f, bound):
+    def default(self, f: Formula, *args: Any) -> set[Var]:
+        bound: set[Var] = args[0]
         return bound
 
 
-def precondition_reads(precond):
+def precondition_reads(precond: Precondition) -> tuple[set[str], bool, bool]:
     """``(predicates read, an = has a variable operand, needs the whole state)`` for preconditions.
 
     A variable operand of ``=`` reads any state variable if the variable is bound to a compound
     term. The whole state is needed when evaluation enumerates the universe.
     """
     reads = _Reads()
-    bound: set = set()
+    bound: set[Var] = set()
     for gen, test in precondition_steps(precond):
         if gen is not None:
             bound = reads.visit(gen, bound)
             if test is not None:
                 reads.visit(test, bound)
-        else:
+        elif test is not None:
             reads.visit(test, bound)
     return reads.preds, reads.var_operand, reads.universe
 
 
 def resources_at_max(state: State) -> State:
     """The state with every ``(re TYPE … AVAIL MAX)`` fact at ``AVAIL = MAX`` (footnote 3, Alg. 5.2)."""
-    facts = state.by_pred.get("re", ())
-    if not any(_re_short(f) for f in facts):
+    if not _has_short_resources(state):
         return state
     out = []
     for fact in state.facts:
-        if _re_short(fact):
+        if _re_short(fact.key, fact.value):
             out.append(Fact(fact.key[:-2] + (fact.key[-1], fact.key[-1]), fact.value, fact.pos))
         else:
             out.append(fact)
     return State(out)
 
 
-def _re_short(fact) -> bool:
-    k = fact.key
-    return (k[0] == "re" and fact.value == "t" and len(k) >= 4 and isinstance(k[-1], (int, float))
+def _has_short_resources(state: State) -> bool:
+    values = state.values
+    return any(_re_short(k, values[k]) for k in state.keys_of("re"))
+
+
+def _re_short(k: Key, value: Term) -> bool:
+    return (k[0] == "re" and value == "t" and len(k) >= 4 and isinstance(k[-1], (int, float))
             and isinstance(k[-2], (int, float)) and k[-2] < k[-1])
 
 
-def advance(state: State, effects) -> State:
+def advance(state: State, effects: Iterable[Effect]) -> State:
     """The successor state: effects applied, resources back at their maximum."""
     return resources_at_max(state.updated(effects))
 
 
-def state_key(state: State) -> frozenset:
+def state_key(state: State) -> StateKey:
     return frozenset(state.values.items())
 
 
 UNIVERSE = "?universe"          # in a predicate list: the state's universe of terms (no predicate is named so)
 
 
-def _project(state: State, predicates) -> tuple:
-    by_pred = state.by_pred
-    out = tuple((f.key, f.value) for p in predicates if p != UNIVERSE for f in by_pred.get(p, ()))
+def _project(state: State, predicates: Sequence[Term]) -> tuple[Any, ...]:
+    values, keys_of = state.values, state.keys_of
+    out: tuple[Any, ...] = tuple((k, values[k]) for p in predicates if p != UNIVERSE for k in keys_of(p))
     if UNIVERSE in predicates:
         out += (frozenset(state.universe),)
     return out
@@ -291,13 +420,27 @@ def _project(state: State, predicates) -> tuple:
 # --------------------------------------------------------------------------- the transition graph
 
 class Node:
-    """A state of the transition graph: its key, heuristic value, whether the task holds, its edges."""
+    """A state of the transition graph: its key, heuristic value, whether the task holds, its edges.
 
-    __slots__ = ("key", "state", "h", "goal", "edges")
+    Made by a :class:`TransitionGraph` (``graph``), the heuristic value is computed when it is first
+    read: a search that skips a state (a duplicate up to symmetry) never pays for it.
+    """
 
-    def __init__(self, key, state, h, goal):
-        self.key, self.state, self.h, self.goal = key, state, h, goal
-        self.edges = None                 # [(GroundAction, successor key)] once expanded
+    __slots__ = ("key", "state", "_h", "goal", "edges", "_graph")
+
+    def __init__(self, key: StateKey, state: State, h: float | None, goal: bool,
+                 graph: TransitionGraph | None = None) -> None:
+        self.key, self.state, self._h, self.goal, self._graph = key, state, h, goal, graph
+        self.edges: list[tuple[GroundAction, StateKey]] | None = None     # once expanded
+
+    @property
+    def h(self) -> float:
+        if self._h is None:
+            if self._graph is None:
+                raise ValueError("a node made without a graph needs its heuristic value")
+            self._h = self._graph.heuristic(self.state)
+            self._graph.stats.heuristic_evaluations += 1
+        return self._h
 
 
 class TransitionGraph:
@@ -307,16 +450,18 @@ class TransitionGraph:
     planner's) counts the states, heuristic evaluations and removed edges.
     """
 
-    def __init__(self, domain, successors: Successors, heuristic, task, stats) -> None:
+    def __init__(self, domain: Domain, successors: Callable[[Domain, State, StateKey], list[GroundAction]],
+                 heuristic: Callable[[State], float], task: Formula, stats: Any) -> None:
         self.domain, self.successors, self.heuristic, self.task, self.stats = domain, successors, heuristic, task, stats
-        self.nodes: dict = {}
-        self.removed: set = set()                 # (state key, action)
-        self._removed_like: dict = {}             # action -> {predicates: {facts of them}}
+        self.nodes: dict[Hashable, Node] = {}
+        self.removed: set[tuple[StateKey, GroundAction]] = set()
+        self._removed_like: dict[GroundAction, dict[tuple[Term, ...], set[tuple[Any, ...]]]] = {}
+        # action -> {predicates: {the facts of them in the states it is removed in}}
 
     def __len__(self) -> int:
         return len(self.nodes)
 
-    def __getitem__(self, key) -> Node:
+    def __getitem__(self, key: StateKey) -> Node:
         return self.nodes[key]
 
     def node(self, state: State) -> Node:
@@ -324,18 +469,17 @@ class TransitionGraph:
         key = state_key(state)
         node = self.nodes.get(key)
         if node is None:
-            node = Node(key, state, self.heuristic(state), holds(self.task, {}, state))
-            self.stats.heuristic_evaluations += 1
+            node = Node(key, state, None, holds(self.task, {}, state), self)
             self.nodes[key] = node
             self.stats.states += 1
         return node
 
-    def edges(self, node: Node) -> list:
+    def edges(self, node: Node) -> list[tuple[GroundAction, StateKey]]:
         """The outgoing edges of a state (computed once, kept in the graph)."""
         if node.edges is None:
-            edges = []
+            edges: list[tuple[GroundAction, StateKey]] = []
             state, nodes = node.state, self.nodes
-            plain = not any(_re_short(f) for f in state.by_pred.get("re", ()))
+            plain = not _has_short_resources(state)
             for a in self.successors(self.domain, state, node.key):
                 if plain:                         # the key first: most successors are known
                     values = dict(state.values)
@@ -362,7 +506,7 @@ class TransitionGraph:
         self.removed.add((state_key(state), action))
         self._count_removed()
 
-    def remove_where(self, state: State, action: GroundAction, predicates) -> None:
+    def remove_where(self, state: State, action: GroundAction, predicates: Iterable[Term] | None) -> None:
         """Remove ``action`` in every state whose facts of ``predicates`` are those of ``state``.
 
         ``predicates=None`` means the whole state (the same as :meth:`remove`); :data:`UNIVERSE`
@@ -370,8 +514,8 @@ class TransitionGraph:
         """
         if predicates is None:
             return self.remove(state, action)
-        predicates = tuple(sorted(predicates))
-        self._removed_like.setdefault(action, {}).setdefault(predicates, set()).add(_project(state, predicates))
+        names = tuple(sorted(predicates, key=str))
+        self._removed_like.setdefault(action, {}).setdefault(names, set()).add(_project(state, names))
         self._count_removed()
 
     def _count_removed(self) -> None:

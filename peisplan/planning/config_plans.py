@@ -241,9 +241,9 @@ class ConfigurationGenerator:
         else:
             self.stats.configuration_calls += 1
             s = SearchStats()
-            configs = plan_configurations(self.domain, state, list(action.execute), top=r, max_functionalities=n,
-                                          require_terminating=True, fixed_post=dict(action.effects), stats=s,
-                                          budget=self.budget)
+            configs = tuple(plan_configurations(self.domain, state, list(action.execute), top=r,
+                                                max_functionalities=n, require_terminating=True,
+                                                fixed_post=dict(action.effects), stats=s, budget=self.budget))
             self.stats.configurations_generated += len(configs)
             complete = not s.stopped_at_top
             self.stats.configurations_cut += fixed and not complete
