@@ -68,14 +68,16 @@ def fresh(monkeypatch):
 
 def test_the_built_in_fabrics_and_their_capabilities(fresh):
     known = fabrics.registry()
-    assert list(known) == ["inprocess", "zenoh"] and fabrics.DEFAULT == "inprocess"
-    inprocess, zenoh = known["inprocess"], known["zenoh"]
+    assert list(known) == ["inprocess", "ros2", "zenoh"] and fabrics.DEFAULT == "inprocess"
+    inprocess, zenoh, ros2 = known["inprocess"], known["zenoh"], known["ros2"]
     assert not inprocess.separate_processes and not inprocess.kill_agent and not inprocess.needs_peers
     assert zenoh.separate_processes and zenoh.kill_agent and zenoh.needs_peers and zenoh.requires == ("zenoh",)
+    assert not ros2.separate_processes and ros2.connects and not ros2.kill_agent and "zenoh" in ros2.requires
+    assert [o.flag for o in ros2.options] == ["--spawn-router", "--ros-domain-id", "--ros-types"]
     assert fabrics.names(separate_processes=True) == ["zenoh"]
-    assert fabrics.names(separate_processes=False) == ["inprocess"]
+    assert fabrics.names(separate_processes=False) == ["inprocess", "ros2"]
     assert isinstance(inprocess.open(), InProcessFabric)
-    with pytest.raises(PeisplanError, match=r"unknown fabric 'carrier-pigeon' \(known: inprocess, zenoh\)"):
+    with pytest.raises(PeisplanError, match=r"unknown fabric 'carrier-pigeon' \(known: inprocess, ros2, zenoh\)"):
         fabrics.get("carrier-pigeon")
 
 
@@ -90,9 +92,9 @@ def test_discovery_and_the_command_line_import_no_transport():
 
 def test_an_entry_point_adds_a_fabric_that_execute_lists_and_runs_on(fresh, tmp_path, capsys):
     fresh(tmp_path, "quiet-fabric", {"quiet_fabric.py": QUIET}, {fabrics.GROUP: {"quiet": "quiet_fabric"}})
-    assert list(fabrics.registry()) == ["inprocess", "quiet", "zenoh"]
+    assert list(fabrics.registry()) == ["inprocess", "quiet", "ros2", "zenoh"]
     code, out, _err = run_cli(capsys, "execute", "--help")
-    assert code == 0 and "[inprocess|quiet|zenoh]" in out
+    assert code == 0 and "[inprocess|quiet|ros2|zenoh]" in out
     trace = str(tmp_path / "q.mcap")
     code, out, err = run_cli(capsys, "execute", EXP1, "--fabric", "quiet", "--json", "--trace", trace)
     assert code == 0 and '"outcome": "success"' in out, err

@@ -24,27 +24,35 @@ def _port(port) -> dict:
     return {"desc": term_str(port[0]), "dom": term_str(port[1])}
 
 
+def functionality_to_json(f) -> dict:
+    """One ground functionality instance of a configuration, as the JSON of a configuration shows it."""
+    return {
+        "label": f.label,
+        "name": term_str(f.name),
+        "cost": _num(f.cost),
+        "terminating": f.terminating,
+        "type": term_str(f.type),
+        "robot": term_str(f.robot),
+        "id": term_str(f.ident),
+        "inputs": [_port(p) for p in f.inputs],
+        "outputs": [_port(p) for p in f.outputs],
+        "preconditions": [term_str(p) for p in f.preconditions],
+        "postconditions": [effect_str(e) for e in f.postconditions],
+        "resources": [term_str(r) for r in f.resources],
+    }
+
+
+def channel_to_json(ch) -> dict:
+    return {"from": ch.source, "to": ch.target, "desc": term_str(ch.desc), "dom": term_str(ch.dom)}
+
+
 def configuration_to_json(c) -> dict:
     """The JSON object of a configuration (keys fixed by the core issue; extra keys added)."""
     return {
         "cost": _num(c.cost),
         "robots": [term_str(r) for r in c.robots],
-        "functionalities": [{
-            "label": f.label,
-            "name": term_str(f.name),
-            "cost": _num(f.cost),
-            "terminating": f.terminating,
-            "type": term_str(f.type),
-            "robot": term_str(f.robot),
-            "id": term_str(f.ident),
-            "inputs": [_port(p) for p in f.inputs],
-            "outputs": [_port(p) for p in f.outputs],
-            "preconditions": [term_str(p) for p in f.preconditions],
-            "postconditions": [effect_str(e) for e in f.postconditions],
-            "resources": [term_str(r) for r in f.resources],
-        } for f in c.functionalities],
-        "channels": [{"from": ch.source, "to": ch.target, "desc": term_str(ch.desc), "dom": term_str(ch.dom)}
-                     for ch in c.channels],
+        "functionalities": [functionality_to_json(f) for f in c.functionalities],
+        "channels": [channel_to_json(ch) for ch in c.channels],
         "preconditions": [term_str(p) for p in c.preconditions],
         "postconditions": [effect_str(e) for e in c.postconditions],
         "resources": [{"resource": term_str(r), "units": n} for r, n in c.resources],

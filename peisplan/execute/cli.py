@@ -100,14 +100,31 @@ class FabricChoice(click.Choice):
         pass
 
 
-def _runner(fabric: str, spawn: bool, connect, listen):
+def _runner(fabric: str, spawn: bool, connect, listen, given=None):
     """How to run on ``fabric``: the distributed ``execute`` for a fabric of separate processes, the
-    in-process one otherwise; the options are checked first."""
+    in-process one otherwise; the options are checked first. ``given`` are the fabrics' own options
+    (:attr:`~peisplan.fabrics.base.FabricSpec.options`) by name, as ``(value, typed on the command line)``."""
     spec = fabrics.get(fabric)
+    given = given or {}
+    own = {option.name for option in spec.options}
+    for flag, (option, declaring) in fabrics.options().items():
+        if option.name not in own and given.get(option.name, (None, False))[1]:
+            raise click.UsageError(f"{flag} needs --fabric {' or '.join(declaring)}")
+    values = {name: given[name][0] for name in own if name in given}
     if not spec.separate_processes:
-        if spawn or connect or listen:
+        if spawn or listen or (connect and not spec.connects):
             able = fabrics.names(separate_processes=True)
+            if not spawn and not listen:
+                able = sorted(set(able) | {n for n, s in fabrics.registry().items() if s.connects})
+                raise click.UsageError(f"--connect needs --fabric {' or '.join(able)}")
             raise click.UsageError(f"--spawn, --connect and --listen need --fabric {' or '.join(able)}")
+        if spec.connects or values:
+            spec.require(f"--fabric {spec.name}")
+            try:
+                endpoints = tuple(spec.check_endpoint(e) for e in connect)
+            except ValueError as exc:
+                raise click.UsageError(str(exc)) from None
+            spec = spec.opened_with(**values, **({"connect": endpoints} if spec.connects and endpoints else {}))
         from .run import execute
 
         return lambda execution, **options: execute(execution, fabric=spec, **options)
@@ -125,7 +142,38 @@ def _runner(fabric: str, spawn: bool, connect, listen):
                                                             listen=listen, **options)
 
 
-@click.command("execute")
+class FabricOptionsCommand(click.Command):
+    """A command that also takes the options the registered fabrics declare for themselves
+    (``--ros-domain-id`` of ``ros2``), read from the registry when it parses or shows its help, not
+    when it is built: building the command line imports no fabric."""
+
+    def get_params(self, ctx):
+        params = super().get_params(ctx)
+        taken = {opt for p in params for opt in getattr(p, "opts", ())}
+        extra = []
+        for flag, (option, declaring) in fabrics.options().items():
+            if flag in taken:
+                continue
+            kwargs = {"is_flag": True, "default": bool(option.default)} if option.is_flag else \
+                {"type": option.type, "default": option.default, "metavar": option.metavar}
+            extra.append(click.Option([flag, option.name], help=f"With --fabric {' or '.join(declaring)}: "
+                                      f"{option.help}", envvar=option.envvar, show_envvar=option.envvar is not None,
+                                      **kwargs))
+        help_option = [p for p in params if p.name == "help"]
+        return [p for p in params if p.name != "help"] + extra + help_option
+
+
+def fabric_options_given(ctx) -> dict:
+    """The fabrics' own options of a command run: name -> (value, typed on the command line)."""
+    out = {}
+    for _flag, (option, _declaring) in fabrics.options().items():
+        if option.name in ctx.params:
+            source = ctx.get_parameter_source(option.name)
+            out[option.name] = (ctx.params[option.name], source == click.core.ParameterSource.COMMANDLINE)
+    return out
+
+
+@click.command("execute", cls=FabricOptionsCommand)
 @click.argument("scenario", type=click.Path())
 @click.option("--trace", "trace_path", type=click.Path(), metavar="FILE",
               help="Trace file to write (default traces/<scenario>-<time>.mcap).")
@@ -137,16 +185,19 @@ def _runner(fabric: str, spawn: bool, connect, listen):
 @click.option("--spawn", is_flag=True, help="With --fabric zenoh: start the world server and one agent per device "
                                             "here, on loopback, and stop them afterwards.")
 @click.option("--connect", multiple=True, metavar="ENDPOINT",
-              help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).")
+              help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable); with --fabric "
+                   "ros2: the Zenoh router (default tcp/127.0.0.1:7447).")
 @click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
-def execute_command(scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen):
+@click.pass_context
+def execute_command(ctx, scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen,
+                    **_fabric_options):
     """Execute a scenario in its world (the simulated PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor,
     re-configure, re-plan."""
     from ..trace.errors import TraceError
     from .run import default_trace_path
     from .scenario import load_execution
 
-    run = _runner(fabric, spawn, connect, listen)
+    run = _runner(fabric, spawn, connect, listen, fabric_options_given(ctx))
     execution = load_execution(scenario)
     trace = trace_path or default_trace_path(execution.name)
     progress = Progress()

@@ -119,6 +119,7 @@ class Deployment:
         self._presence_handles: dict[str, int] = {}
         self._order: list[str] = []
         self.runtime = Runtime()
+        self.deployed: tuple = ((), ())             # (functionalities, channels) of the configuration applied last
 
     # -- applying a configuration -----------------------------------------------------------
 
@@ -160,6 +161,7 @@ class Deployment:
             diff.started.append(name)
         self._connect(functionalities, channels)
         self._sort()
+        self.deployed = (tuple(functionalities), tuple(channels))
         return diff
 
     def create(self, cls, instance):

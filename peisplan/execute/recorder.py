@@ -35,6 +35,7 @@ class Recorder:
     def __init__(self, writer=None, *, progress=None) -> None:
         self.writer = writer
         self.progress = progress
+        self.observers: list = []     # also told every event and world step: objects with event() and world()
         self.events: list[dict] = []
         self.messages = 0
         self._next_pose = 0.0
@@ -50,6 +51,8 @@ class Recorder:
             self.messages += 1
         if self.progress is not None:
             self.progress.event(t, event_type, fields)
+        for observer in self.observers:
+            observer.event(t, event_type, fields)
 
     def activity(self, t: float, *, device: str, ftype: str, fid: str, status: str, label: str,
                  actions) -> None:
@@ -73,6 +76,8 @@ class Recorder:
 
     def world(self, t: float, world) -> None:
         """Robot poses every POSE_PERIOD; the complete scene once in every SCENE_PERIOD of simulated time."""
+        for observer in self.observers:
+            observer.world(t, world)
         if self.writer is None:
             return
         if t + 1e-9 >= self._next_pose:

@@ -13,17 +13,28 @@ import os
 import time
 
 from .. import fabrics, worlds
+from ..errors import InputError
 from ..fabrics.base import FabricSpec
 from ..trace import TraceWriter
 from .events import check_fabric
 from .implementations import check_domain_implemented
 from .process import TopLevel
+from .scenario import key_path_pos
 from .session import Session
 
 
 def default_trace_path(name: str, directory: str = "traces") -> str:
     """``traces/<scenario>-<local time>.mcap`` (only the file name carries the wall clock)."""
     return os.path.join(directory, f"{name}-{time.strftime('%Y%m%d-%H%M%S')}.mcap")
+
+
+def check_world_fabric(execution, spec: FabricSpec) -> None:
+    """A world kind that talks over its fabric (``ros2``) runs on the fabrics it names only."""
+    kind = execution.kind
+    if kind.fabrics is not None and spec.name not in kind.fabrics:
+        raise InputError(f"a [world] kind = \"{kind.name}\" world runs on --fabric {' or '.join(kind.fabrics)} "
+                         f"(its robots are reached through it), not on --fabric {spec.name}",
+                         key_path_pos(execution.scenario.path, execution.text, "world.kind"))
 
 
 def execute(execution, *, parallel: bool = True, seed: int | None = None, trace: str | None = None,
@@ -35,6 +46,7 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
     spec = fabric if isinstance(fabric, FabricSpec) else fabrics.get(fabric)
     check_domain_implemented(execution.scenario.domain, execution)
     check_fabric(execution, spec)
+    check_world_fabric(execution, spec)
     if open_session is None:
         open_session = functools.partial(Session, fabric=spec)
     if seed is not None:

@@ -52,6 +52,7 @@ class Session:
         self.beliefs: dict = {}                  # results of finished actions the world cannot show
         self.retracted: set = set()              # variables unset by events that the world does not report
         self.fact_key = self.kind.fact_key(execution.world)
+        self.fabric.attach(self)
         if self.kind.geometry:
             self.recorder.world(0.0, self.world)
 
@@ -65,6 +66,9 @@ class Session:
         return spec.open()
 
     def open_world(self):
+        if self.kind.fabrics is not None:        # its world talks over the run's fabric (ros2: topics)
+            return self.kind.open(self.execution.world, step=self.execution.step, seed=self.execution.seed,
+                                  fabric=self.fabric)
         return self.kind.open(self.execution.world, step=self.execution.step, seed=self.execution.seed)
 
     def open_deployment(self):
@@ -124,6 +128,9 @@ class Session:
             else:
                 self.world.step()
                 self.ctx.tick += 1
+            if self.kind.robots_leave:
+                for robot, reason in self.world.departures():
+                    self.lose(robot, reason)
             for event in self.events.due(self.time):
                 self.apply(event)
             self.deployment.tick()
@@ -177,6 +184,16 @@ class Session:
             result = self.change(kind, event.fact)
             if not result["ok"]:
                 self.recorder.log(t, f"scenario: {event.label}: {result['reason']}", level="warning")
+
+    def lose(self, robot: str, reason: str) -> None:
+        """A robot left by itself (a world of real robots: its odometry went silent): its running
+        instances fail with the reason, and it leaves the ecology as a removed robot does."""
+        self.recorder.log(self.time, f"{robot}: {reason}", level="warning")
+        for run in list(self.deployment.running.values()):
+            f = run.functionality
+            if f.device == robot:
+                self.deployment.inject_failure(robot, f.id, reason)
+        self.devices.withdraw(robot)
 
     def change(self, kind: str, fact: tuple) -> dict:
         """A ``set`` or ``unset`` event: the world changes the fact if it keeps facts itself, else

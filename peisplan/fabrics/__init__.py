@@ -20,14 +20,14 @@ import importlib
 import pkgutil
 
 from ..errors import PeisplanError
-from .base import Fabric, FabricSpec, NetworkFabric
+from .base import Fabric, FabricOption, FabricSpec, NetworkFabric
 
 GROUP = "peisplan.fabrics"
 DEFAULT = "inprocess"               # execute's --fabric
 DEFAULT_DISTRIBUTED = "zenoh"       # the fabric of `peisplan agent` and `peisplan world-server`
 
-__all__ = ["DEFAULT", "DEFAULT_DISTRIBUTED", "GROUP", "Fabric", "FabricSpec", "NetworkFabric", "get", "names",
-           "register", "registry"]
+__all__ = ["DEFAULT", "DEFAULT_DISTRIBUTED", "GROUP", "Fabric", "FabricOption", "FabricSpec", "NetworkFabric", "get",
+           "names", "options", "register", "registry"]
 
 _added: dict[str, FabricSpec] = {}
 
@@ -74,6 +74,16 @@ def names(*, separate_processes: bool | None = None) -> list[str]:
     """The registered names (only those whose devices do or do not run in processes of their own)."""
     return [name for name, spec in registry().items()
             if separate_processes is None or spec.separate_processes == separate_processes]
+
+
+def options() -> dict:
+    """Every fabric's own command-line options: flag -> (the option, the names of the fabrics declaring it)."""
+    found: dict = {}
+    for name, spec in registry().items():
+        for option in spec.options:
+            first, declaring = found.get(option.flag, (option, ()))
+            found[option.flag] = (first, declaring + (name,))
+    return found
 
 
 def get(name: str) -> FabricSpec:

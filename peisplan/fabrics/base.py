@@ -97,6 +97,11 @@ class Fabric(abc.ABC):
     def close(self) -> None:  # noqa: B027  (optional: a fabric may hold nothing to release)
         """Release everything this fabric holds."""
 
+    def attach(self, session) -> None:  # noqa: B027  (optional: most fabrics only carry the channels)
+        """Called once the session that runs on this fabric is open (its world, recorder and
+        deployment at hand): a fabric that shows the run elsewhere (``ros2``: as ROS 2 topics) hooks
+        in here. Nothing by default."""
+
 
 class NoReply(PeisplanError):
     """Nobody answered a call: the server or agent is not there (or no longer)."""
@@ -184,10 +189,35 @@ def require_module(module: str, extra: str, what: str):
 
 
 @dataclass(frozen=True)
+class FabricOption:
+    """A command-line option of ``peisplan execute`` that a fabric declares for itself (``--ros-domain-id
+    N`` of ``ros2``): the value goes to the fabric's ``open`` as the keyword :attr:`name`; given with
+    another ``--fabric`` it is refused."""
+
+    flag: str                        # "--ros-domain-id"
+    help: str
+    type: Any = str                  # a Python or click type (ignored for a flag)
+    is_flag: bool = False
+    default: Any = None
+    metavar: str | None = None
+    envvar: str | None = None        # its default is read from this environment variable
+
+    def __post_init__(self) -> None:
+        if not self.flag.startswith("--") or len(self.flag) < 3 or any(c.isspace() for c in self.flag):
+            raise ValueError(f"not a long option: {self.flag!r}")
+
+    @property
+    def name(self) -> str:
+        """The keyword ``open`` is given: ``--ros-domain-id`` -> ``ros_domain_id``."""
+        return self.flag[2:].replace("-", "_")
+
+
+@dataclass(frozen=True)
 class FabricSpec:
     """A fabric as the registry knows it: its ``--fabric`` name, what it can do, and how to open one.
 
-    ``open()`` makes an in-process fabric; a fabric with ``separate_processes`` is a
+    ``open()`` makes an in-process fabric (``open(connect=, **options)`` for one that ``connects``,
+    ``open(**options)`` for one with ``options``); a fabric with ``separate_processes`` is a
     :class:`NetworkFabric` and is opened as ``open(listen=, connect=, hosts=, journal=, lease_ms=)``.
     """
 
@@ -200,17 +230,28 @@ class FabricSpec:
     extra: str = ""                            # how to install them: "pip install 'peisplan[zenoh]'"
     check_endpoint: Callable[[str], str] = any_endpoint   # a ValueError names a bad --connect/--listen
     free_endpoint: Callable[[], str] | None = None        # one on loopback nothing listens on (--spawn)
+    connects: bool = False                     # in this process, but it connects to what --connect names (a router)
+    options: tuple = ()                        # FabricOption: command-line options of its own, given to open()
 
     def __post_init__(self) -> None:
         if not self.name or any(c.isspace() or c in "/,|" for c in self.name):
             raise ValueError(f"not a fabric name: {self.name!r}")
         if self.separate_processes and self.free_endpoint is None:
             raise ValueError(f"fabric {self.name}: a fabric of separate processes needs free_endpoint (for --spawn)")
+        if not all(isinstance(o, FabricOption) for o in self.options):
+            raise ValueError(f"fabric {self.name}: options must be FabricOption")
 
     @property
     def needs_peers(self) -> bool:
         """A run needs its world server and agents: started here (``--spawn``) or reached (``--connect``)."""
         return self.separate_processes
+
+    def opened_with(self, **options) -> FabricSpec:
+        """This fabric, whose ``open`` is given these keywords as well (its own options, ``connect``)."""
+        import dataclasses
+        import functools
+
+        return dataclasses.replace(self, open=functools.partial(self.open, **options))
 
     def require(self, what: str) -> None:
         """Import what the fabric needs, or an InputError (exit status 2) saying what to install."""

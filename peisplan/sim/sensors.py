@@ -39,15 +39,17 @@ def _ranges(world: World, robot: str, params: dict, angles: np.ndarray, stream: 
     return [float(r) for r in ranges]
 
 
-def laser(world: World, robot: str) -> dict:
-    """A planar scan over the field of view; beams that hit nothing read the maximum range."""
+def laser(world: World, robot: str, *, stream: str | None = None) -> dict:
+    """A planar scan over the field of view; beams that hit nothing read the maximum range. ``stream``
+    names the noise stream (default ``<robot>/laser``): an observer that must not change what the
+    run's own readings draw reads with a stream of its own."""
     params = _sensor(world, robot, "laser")
     fov = math.radians(params["fov"])
     full = params["fov"] >= 360.0
     angles = np.linspace(-fov / 2, fov / 2, params["beams"], endpoint=not full) if params["beams"] > 1 \
         else np.zeros(1)
     return {"time": world.time, "angles": [float(a) for a in angles],
-            "ranges": _ranges(world, robot, params, angles, f"{robot}/laser"), "max_range": params["range"]}
+            "ranges": _ranges(world, robot, params, angles, stream or f"{robot}/laser"), "max_range": params["range"]}
 
 
 def sonars(world: World, robot: str) -> dict:

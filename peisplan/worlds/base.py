@@ -80,6 +80,11 @@ class LiveWorld(abc.ABC):
 
         raise WorldError(f"the {self.spec.get('kind', 'world')} world has no sensors (asked for {sensor} of {carrier})")
 
+    def departures(self) -> list:
+        """``(robot, reason)`` of the robots that left by themselves since the last call (asked after
+        every step when the kind says :attr:`~WorldKind.robots_leave`)."""
+        return []
+
     def close(self) -> None:  # noqa: B027  (optional: a world may hold nothing to release)
         """Release what the world holds."""
 
@@ -96,6 +101,8 @@ class WorldKind(abc.ABC):
     records_facts: bool = False        # the world keeps finished actions' results and set/unset changes itself
     requires: tuple = ()               # modules it imports when used (an optional dependency)
     extra: str = ""                    # how to install them
+    fabrics: tuple | None = None       # the fabrics it runs on (None: any); such a kind is opened with fabric=
+    robots_leave: bool = False         # robots may leave by themselves (their middleware goes silent): departures()
 
     @abc.abstractmethod
     def load(self, table: dict, scenario) -> dict:
@@ -104,7 +111,8 @@ class WorldKind(abc.ABC):
 
     @abc.abstractmethod
     def open(self, spec: dict, *, step: float, seed: int) -> LiveWorld:
-        """The running world of a spec, at time 0."""
+        """The running world of a spec, at time 0 (a kind that names its :attr:`fabrics` is also given
+        ``fabric=``, the run's open fabric: its world talks over it)."""
 
     def check_event(self, event, spec: dict, scenario) -> tuple | None:
         """``(key, message)`` when a scenario event names something this world lacks, else None."""
