@@ -99,6 +99,8 @@ ADAPTER_COMMANDS = {
                          "admissibility: exit 0 admissible, 1 not."),
     "execute": LazyCommand("peisplan.execute.cli:execute_command", "Execute a scenario in its world (the simulated "
                            "PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor, re-configure, re-plan."),
+    "ros2-sim": LazyCommand("peisplan.worlds.ros2.cli:ros2_sim_command", "Serve a scenario's simulated world as ROS "
+                            "2 topics (cmd_vel in; odom, scan, /tf, /clock out) over rmw_zenoh."),
     "trace": LazyCommand("peisplan.trace.cli:trace", "Inspect execution traces (MCAP files written by "
                          "`peisplan execute`)."),
     "verify": LazyCommand("peisplan.verify.cli:verify", "Property-based verification of the planner against the "

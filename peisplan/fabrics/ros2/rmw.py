@@ -108,6 +108,10 @@ class Context:
         found = {str(r.ok.key_expr) for r in replies if r.ok is not None}
         return [e for e in (names.parse_token(key) for key in sorted(found)) if e is not None]
 
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
     def close(self) -> None:
         if self._closed:
             return

@@ -89,18 +89,21 @@ def _value(node, data):
     return [_value(element, item) for item in items]
 
 
+@functools.cache
+def _fields(typename: str) -> tuple:
+    _consts, fields = store().fielddefs[check_type(typename)]
+    return tuple(fields), frozenset(name for name, _node in fields), store().types[typename]
+
+
 def message(typename: str, data: dict | None = None):
     """A message of ``typename`` from plain data: nested dicts, lists for arrays and sequences;
     fields not given take their zero value (a Quaternion's ``w`` too: give it)."""
     data = data or {}
-    _consts, fields = store().fielddefs[check_type(typename)]
-    unknown = set(data) - {name for name, _node in fields}
-    if unknown:
-        raise ValueError(f"{typename} has no field(s) {', '.join(sorted(unknown))}")
-    values = {}
-    for name, node in fields:
-        values[name] = _value(node, data[name]) if name in data else _value(node, _default(node))
-    return store().types[typename](**values)
+    fields, names, cls = _fields(typename)
+    if not names.issuperset(data):
+        raise ValueError(f"{typename} has no field(s) {', '.join(sorted(set(data) - names))}")
+    return cls(**{name: _value(node, data[name]) if name in data else _value(node, _default(node))
+                  for name, node in fields})
 
 
 def plain(msg):
