@@ -23,7 +23,7 @@ from ...errors import InputError
 from ..base import require_module
 from . import names, types
 
-EXTRA = "pip install 'peisplan[ros2]'"
+EXTRA = "pip install 'peisplan[zenoh]'"    # zenoh and xxhash: the extra of both Zenoh fabrics
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"   # where rmw_zenohd listens
 LISTEN = "tcp/127.0.0.1:0"
 ROUTER_WAIT = 5.0                       # s a context waits for the router to answer
