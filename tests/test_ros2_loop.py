@@ -205,3 +205,13 @@ def test_a_ros2_world_needs_the_ros2_fabric(capsys, tmp_path):
     assert code == 2 and out == ""
     assert err == (f"peisplan: error: {EXP3_ROS2}:17:1: a [world] kind = \"ros2\" world runs on --fabric ros2 (its "
                    "robots are reached through it), not on --fabric inprocess\n")
+
+
+def test_a_table_naming_a_domain_no_port_has_is_a_located_error(client, tmp_path, capsys):
+    path = tmp_path / "types.toml"
+    path.write_text('[domains]\ntag-info = "std_msgs/msg/String"\nvoltage = "std_msgs/msg/Float64"\n')
+    code, out, err = run_cli(capsys, "execute", EXP3, "--fabric", "ros2", "--connect", client.endpoint,
+                             "--ros-types", str(path), "--trace", str(tmp_path / "t.mcap"))
+    assert code == 2 and out == ""
+    assert err.startswith(f"peisplan: error: {path}:3:1: no port of the scenario's domain has the domain 'voltage'")
+    assert err.count("\n") == 1

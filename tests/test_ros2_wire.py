@@ -149,7 +149,8 @@ def test_messages_from_plain_data_and_back():
     twist = types.message("geometry_msgs/msg/Twist", {"linear": {"x": 0.3}, "angular": {"z": -0.5}})
     assert types.plain(twist) == {"linear": {"x": 0.3, "y": 0.0, "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": -0.5}}
     scan = types.message("sensor_msgs/msg/LaserScan", {"ranges": [1.0, 2.5], "range_max": 8.0})
-    back = types.plain(types.deserialize(types.serialize(scan, "sensor_msgs/msg/LaserScan"), "sensor_msgs/msg/LaserScan"))
+    laser = "sensor_msgs/msg/LaserScan"
+    back = types.plain(types.deserialize(types.serialize(scan, laser), laser))
     assert back["ranges"] == [1.0, 2.5] and back["range_max"] == 8.0 and back["header"]["frame_id"] == ""
     with pytest.raises(ValueError, match="has no field"):
         types.message("std_msgs/msg/String", {"text": "x"})
