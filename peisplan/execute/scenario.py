@@ -12,7 +12,7 @@ to the scenario) and ``facts`` (inline facts).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .. import worlds
 from ..errors import InputError, PeisplanError, Pos
@@ -21,6 +21,7 @@ from ..lang.parser import parse_state
 from ..lang.scenario import Scenario, load_scenario, read_scenario_table, scenario_relative
 from ..sim import WorldSpecError, parse_simulation
 from .events import event_pos, fact_problem, parse_events
+from .planning import PlanningLimits
 
 STATIC_KEYS = ("static", "facts")
 
@@ -38,6 +39,7 @@ class Execution:
     events: list                # ScenarioEvent
     text: str
     world_kind: str = worlds.DEFAULT
+    planning: PlanningLimits = field(default_factory=PlanningLimits)   # each planning call's limits (--timeout …)
 
     @property
     def name(self) -> str:
