@@ -11,10 +11,12 @@ unicycle and publishes ``/clock``, ``odom`` and ``/tf``), to drive a ``[world] k
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
 import socket
+import tempfile
 import threading
 import time
 
@@ -46,11 +48,19 @@ def write_definitions(directory: str, typenames=TYPES) -> str:
     return directory
 
 
-def sdk(directory: str):
-    """The SDK, reading its definitions from ``directory`` (its registry is process-wide: set it first)."""
+@functools.cache
+def definitions() -> str:
+    """The directory of the definitions, written once per process (the SDK's registry is process-wide)."""
+    return write_definitions(tempfile.mkdtemp(prefix="ros2-msgs-"))
+
+
+def sdk(directory: str | None = None):
+    """The SDK, reading its definitions from ``directory`` (default :func:`definitions`; its registry
+    is process-wide: the first directory stays)."""
     import zenoh_ros2_sdk
     from zenoh_ros2_sdk import message_registry
 
+    directory = directory or definitions()
     if message_registry._registry is None:
         zenoh_ros2_sdk.get_registry(directory)
     assert str(message_registry._registry.messages_dir) == directory
@@ -87,7 +97,7 @@ def start_router():
 class Client:
     """The SDK connected to a router (its session is a process-wide singleton: one client at a time)."""
 
-    def __init__(self, directory: str, port: int, domain_id: int = 0) -> None:
+    def __init__(self, directory: str | None, port: int, domain_id: int = 0) -> None:
         self.sdk = sdk(directory)
         self.port = port
         self.domain_id = domain_id

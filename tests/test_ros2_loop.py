@@ -8,7 +8,6 @@ import math
 import os
 import subprocess
 import sys
-import tempfile
 import time
 
 import pytest
@@ -35,8 +34,7 @@ def router():
     """A Zenoh router for this module (the SDK's session is one per process), and the SDK's definitions."""
     _needs()
     session, endpoint, port = ros2_client.start_router()
-    directory = ros2_client.write_definitions(tempfile.mkdtemp(prefix="ros2-msgs-"))
-    yield endpoint, port, directory
+    yield endpoint, port, ros2_client.definitions()
     from zenoh_ros2_sdk import ZenohSession
 
     if ZenohSession._instance is not None:

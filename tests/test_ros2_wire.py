@@ -3,7 +3,6 @@ attachments, GIDs, RIHS01 hashes and CDR -- checked against rmw_zenoh's design d
 format's definition and an independent implementation (zenoh-ros2-sdk) where it has one."""
 
 import math
-import tempfile
 
 import pytest
 import ros2_client
@@ -18,7 +17,7 @@ STRING_HASH = "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f
 @pytest.fixture(scope="module")
 def sdk():
     pytest.importorskip("zenoh_ros2_sdk", reason="the ROS 2 tests need zenoh-ros2-sdk (pip install 'peisplan[test]')")
-    return ros2_client.sdk(ros2_client.write_definitions(tempfile.mkdtemp(prefix="ros2-msgs-")))
+    return ros2_client.sdk()
 
 
 def test_the_data_key_of_the_design_documents_example():
