@@ -213,3 +213,24 @@ def test_a_table_naming_a_domain_no_port_has_is_a_located_error(client, tmp_path
     assert code == 2 and out == ""
     assert err.startswith(f"peisplan: error: {path}:3:1: no port of the scenario's domain has the domain 'voltage'")
     assert err.count("\n") == 1
+
+
+def test_another_ros_domain_is_another_graph(router, tmp_path):
+    endpoint, port, directory = router
+    seven, zero = ros2_client.Client(directory, port, domain_id=7), ros2_client.Client(directory, port, domain_id=0)
+    try:
+        on_seven, on_zero = seven.subscribe("/peisplan/events", STRING), zero.subscribe("/peisplan/events", STRING)
+        env = dict(os.environ, ROS_DOMAIN_ID="7")                  # the default of --ros-domain-id
+        proc = _peisplan("execute", EXP3, "--fabric", "ros2", "--connect", endpoint, "--trace",
+                         str(tmp_path / "d.mcap"), env=env)
+        seen_on_seven = set()
+        while proc.poll() is None:
+            seen_on_seven |= seven.nodes()
+        code, _out, err = _finish(proc)
+        assert code == 0, err
+        time.sleep(0.3)
+        assert "peisplan_pippi" in seen_on_seven
+        assert len(on_seven) == len(_trace_events(str(tmp_path / "d.mcap"))) and len(on_zero) == 0
+    finally:
+        seven.close()
+        zero.close()
