@@ -234,3 +234,14 @@ def test_another_ros_domain_is_another_graph(router, tmp_path):
     finally:
         seven.close()
         zero.close()
+
+
+def test_robots_that_never_answer_stop_the_run_with_one_line(client, tmp_path):
+    text = open(PIPPI, encoding="utf-8").read().replace('"../../../', f'"{ROOT}/').replace("wait = 20.0", "wait = 1.0")
+    scenario = tmp_path / "nobody.toml"
+    scenario.write_text(text)
+    code, out, err = _finish(_peisplan("execute", str(scenario), "--fabric", "ros2", "--connect", client.endpoint,
+                                       "--trace", str(tmp_path / "n.mcap")), timeout=60)
+    assert code == 2 and out == ""
+    assert err.splitlines()[-1] == ("peisplan: error: nothing arrives on /pippi/odom, /clock after 1 s "
+                                    "(ROS 2 domain 0): start `peisplan ros2-sim SCENARIO` or the robots")

@@ -39,22 +39,30 @@ class Session:
         self.kind = execution.kind
         self.fabric_spec = fabric if isinstance(fabric, FabricSpec) else fabrics.get(fabric)
         self.fabric = self.open_fabric()
-        self.world = self.open_world()
-        self.ctx = Context(self.world, self.fabric, step=execution.step)
-        self.recorder = Recorder(writer, progress=progress)
-        self.durations: dict = {}                # action key -> its :duration (None if it gives none), as planned
-        self.deployment = self.open_deployment()
-        self.deployment.runtime = Runtime(self.kind, execution.world, seed=execution.seed, durations=self.durations)
-        self.devices = self.open_devices()
-        self.events = EventQueue(execution.events)
-        self.failed: dict[tuple, str] = {}       # (device, id) -> reason: failure tuples that stay set
-        self.assignments: list = []              # goals and tasks given by events, not yet started
-        self.beliefs: dict = {}                  # results of finished actions the world cannot show
-        self.retracted: set = set()              # variables unset by events that the world does not report
-        self.fact_key = self.kind.fact_key(execution.world)
-        self.fabric.attach(self)
-        if self.kind.geometry:
-            self.recorder.world(0.0, self.world)
+        self.world = None
+        try:
+            self.world = self.open_world()
+            self.ctx = Context(self.world, self.fabric, step=execution.step)
+            self.recorder = Recorder(writer, progress=progress)
+            self.durations: dict = {}            # action key -> its :duration (None if it gives none), as planned
+            self.deployment = self.open_deployment()
+            self.deployment.runtime = Runtime(self.kind, execution.world, seed=execution.seed,
+                                              durations=self.durations)
+            self.devices = self.open_devices()
+            self.events = EventQueue(execution.events)
+            self.failed: dict[tuple, str] = {}    # (device, id) -> reason: failure tuples that stay set
+            self.assignments: list = []           # goals and tasks given by events, not yet started
+            self.beliefs: dict = {}               # results of finished actions the world cannot show
+            self.retracted: set = set()           # variables unset by events that the world does not report
+            self.fact_key = self.kind.fact_key(execution.world)
+            self.fabric.attach(self)
+            if self.kind.geometry:
+                self.recorder.world(0.0, self.world)
+        except BaseException:           # a part that fails to open: what is open closes (a ros2 fabric's
+            if self.world is not None:  # session would keep the process alive)
+                self.world.close()
+            self.fabric.close()
+            raise
 
     # The parts of the ecology; a distributed session (peisplan.distributed) opens remote ones.
 

@@ -67,7 +67,11 @@ class Ros2World(PybulletWorld):
         if self.sim_time:
             self._subscriptions.append(world_node.subscription("/clock", CLOCK, self._on_clock,
                                                                names.QoS(reliability="best_effort", depth=1)))
-        self._wait_for_robots(own["wait"])
+        try:
+            self._wait_for_robots(own["wait"])
+        except BaseException:
+            self.close()
+            raise
         self._t0 = self._now()
         self._follow()
 
