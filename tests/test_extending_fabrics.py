@@ -128,9 +128,9 @@ def workspace(tmp_path, monkeypatch):
 def test_the_example_fabric_is_registered_listed_and_runs_a_scenario(workspace, capsys):
     example = workspace("Fabrics")
     assert example.files and example.scripts and example.commands and "peisplan.fabrics" in example.entry_points
-    assert list(fabrics.registry()) == ["inprocess", "counting", "zenoh"]
+    assert list(fabrics.registry()) == ["inprocess", "counting", "ros2", "zenoh"]
     code, out, _err = run_cli(capsys, "execute", "--help")
-    assert code == 0 and "--fabric [inprocess|counting|zenoh]" in out
+    assert code == 0 and "--fabric [inprocess|counting|ros2|zenoh]" in out
     for command in example.commands:
         code, _out, err = run_cli(capsys, *command[1:])
         assert code == 0, err

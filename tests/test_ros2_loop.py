@@ -146,27 +146,33 @@ def test_a_robot_whose_odometry_stops_leaves_and_its_instances_fail(client, tmp_
     assert {f["functionality"] for f in failures} == {"odometer", "tc", "wheel-actuators"}
 
 
-@pytest.mark.parametrize("scenario, extra", [(EXP3_ROS2, set()), pytest.param(EXP5_ROS2, {"reconfigure"},
-                                                                                 marks=pytest.mark.slow)])
-def test_the_closed_loop_executor_ros2_simulator(client, tmp_path, scenario, extra):
+@pytest.mark.parametrize("scenario, in_process", [
+    (EXP3_ROS2, EXP3), pytest.param(EXP5_ROS2, os.path.join(ROOT, "scenarios", "exp5-reconfigure.toml"),
+                                    marks=pytest.mark.slow)])
+def test_the_closed_loop_executor_ros2_simulator_tells_the_in_process_story(client, tmp_path, scenario, in_process):
+    code, out, err = _finish(_peisplan("execute", in_process, "--json", "--trace", str(tmp_path / "in.mcap")))
+    assert code == 0, err
+    story = json.loads(out)
     sim = _peisplan("ros2-sim", scenario, "--connect", client.endpoint, "--real-time-factor", "4")
     try:
         deadline = time.monotonic() + 60
         while "peisplan_sim" not in client.nodes() and time.monotonic() < deadline:
             assert sim.poll() is None, sim.communicate()[1]
         scans = client.subscribe("/astrid/scan", "sensor_msgs/msg/LaserScan")
-        trace = str(tmp_path / "loop.mcap")
         code, out, err = _finish(_peisplan("execute", scenario, "--fabric", "ros2", "--connect", client.endpoint,
-                                           "--json", "--trace", trace))
+                                           "--json", "--trace", str(tmp_path / "loop.mcap")))
     finally:
         sim.terminate()
         _sim_code, _sim_out, sim_err = _finish(sim, timeout=30)
     assert code == 0, err
     outcome = json.loads(out)
-    assert outcome["outcome"] == "success"
+    assert outcome["outcome"] == story["outcome"] == "success"
+    assert [(a["action"], a["status"]) for a in outcome["actions"]] == \
+        [(a["action"], a["status"]) for a in story["actions"]]
     assert [a["action"] for a in outcome["actions"]] == ["(goto pippi kitchen)", "(open fridge door)",
                                                          "(dock-to pippi fridge)", "(smell pippi fridge)"]
-    assert bool(outcome["reconfigurations"]) == ("reconfigure" in extra)
+    assert [(r["action"], r["replaced"], r["by"]) for r in outcome["reconfigurations"]] == \
+        [(r["action"], r["replaced"], r["by"]) for r in story["reconfigurations"]]
     assert "wheel commands taken" in sim_err and " 0 wheel commands" not in sim_err
     scan = scans.snapshot()[-1]
     assert scan.header.frame_id == "astrid/base_link" and len(scan.ranges) == 181 and scan.range_max == 8.0
