@@ -92,7 +92,7 @@ def test_peisplans_nodes_topics_events_and_commands_are_seen_on_ros2(client, tmp
                             ("/clock", "rosgraph_msgs/msg/Clock"),
                             ("/peisplan/tracker/pose_world_pippi", "geometry_msgs/msg/PoseStamped"),   # planar-pose
                             ("/peisplan/pippi/target_vel_pippi", "geometry_msgs/msg/TwistStamped"),    # planar-vel
-                            ("/peisplan/fridge/tag_info_fridge", STRING)):                            # unmapped
+                            ("/peisplan/tracker/ceiling_images_tracker", STRING)):                     # unmapped
         assert topics.get(topic) == (typename,), (topic, topics.get(topic))
     assert {"peisplan", "peisplan_pippi", "peisplan_astrid", "peisplan_tracker", "peisplan_fridge"} <= nodes
     # every trace event, in order, as the JSON the trace holds
