@@ -134,6 +134,28 @@ class Client:
                 found.add(str(reply.ok.key_expr).split("/")[-1].replace("%", "/").lstrip("/"))
         return found
 
+    def history(self, topic: str, typename: str, depth: int = 1, timeout: float = 2.0) -> list:
+        """What a late ``transient_local`` subscription gets: the cached samples of the topic's
+        publishers (their Zenoh advanced publishers' caches, queried as rmw_zenoh's advanced
+        subscribers do). The SDK's own late-joining query mangles only a topic's first ``/``, so
+        nested topics are queried here, with the SDK's key expressions, hash and type store."""
+        from zenoh_ros2_sdk.keyexpr import topic_keyexpr
+        from zenoh_ros2_sdk.utils import mangle_name, ros2_to_dds_type
+
+        self.subscribe(topic, typename)                          # registers the type and computes its hash
+        sub = self._entities[-1]
+        dds = ros2_to_dds_type(typename)
+        pattern = f"@ros2_lv/{self.domain_id}/*/*/*/MP/*/*/*/{mangle_name(topic)}/{dds}/{sub.type_hash}/*"
+        zids = {str(r.ok.key_expr).split("/")[2] for r in self.session.liveliness.get(pattern, timeout=timeout)
+                if r.ok is not None}
+        key = topic_keyexpr(self.domain_id, topic, dds, sub.type_hash)
+        out = []
+        for zid in sorted(zids):
+            for reply in self.session.session.get(f"{key}/@adv/pub/{zid}/**?_anyke;_max={depth}", timeout=timeout):
+                if reply.ok is not None:
+                    out.append(self.session.store.deserialize_cdr(reply.ok.payload.to_bytes(), typename))
+        return out
+
     def close(self) -> None:
         for entity in reversed(self._entities):
             entity.close()

@@ -79,10 +79,12 @@ def test_peisplans_nodes_topics_events_and_commands_are_seen_on_ros2(client, tmp
     odometry = client.subscribe("/pippi/odom", ODOM)
     trace = str(tmp_path / "exp3.mcap")
     proc = _peisplan("execute", EXP3, "--fabric", "ros2", "--connect", client.endpoint, "--trace", trace)
-    topics, nodes = {}, set()
+    topics, nodes, late = {}, set(), None
     while proc.poll() is None:                     # discovery, as `ros2 topic list -t` and `ros2 node list` do it
         topics.update(client.topics())
         nodes |= client.nodes()
+        if late is None and len(events) >= 8:     # deployed and started: a late transient-local subscriber
+            late = [json.loads(m.data) for m in client.history("/peisplan/configuration", STRING)]
     code, _out, err = _finish(proc)
     assert code == 0, err
     time.sleep(0.3)                                # the last samples on their way
@@ -104,6 +106,7 @@ def test_peisplans_nodes_topics_events_and_commands_are_seen_on_ros2(client, tmp
     assert deployed[0]["actions"] == ["(goto pippi kitchen)", "(open fridge door)"]
     labels = {f["label"]: f["robot"] for f in deployed[0]["functionalities"]}
     assert any(labels[ch["from"]] == "tracker" and ch["desc"] == "(pose world pippi)" for ch in deployed[0]["channels"])
+    assert late is not None and len(late) == 1 and late[0] in deployed      # the last one, kept for late joiners
     twists = commands.snapshot()
     assert any(t.linear.x > 0.05 for t in twists) and any(abs(t.angular.z) > 0.01 for t in twists)
     assert (twists[-1].linear.x, twists[-1].angular.z) == (0.0, 0.0)        # the run stops Pippi
