@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 
-from ..errors import InputError, UnsolvableError
+from ..errors import InputError, Pos, UnsolvableError
 from ..lang.files import read_task
 from ..lang.formulas import conjunction, formula_term
 from ..lang.terms import term_str
@@ -78,7 +78,7 @@ def read_tasks(sc, tasks) -> list:
 
 def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, max_length=None,
              max_functionalities=None, iterative_deepening=False, timeout=None, parallel=False, heuristic=None,
-             fmt="json", emit, out=None, max_nodes=None) -> None:
+             action_planner=None, fmt="json", emit, out=None, max_nodes=None) -> None:
     """Plan the task(s) and print the result; raise :class:`UnsolvableError` when there is no plan.
 
     Several tasks are planned one after the other, each from the state the previous plans reach,
@@ -106,11 +106,13 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     if not (isinstance(nodes, int) and nodes >= 1):
         raise InputError(f"--max-nodes must be a positive integer, got {max_nodes!r}")
     budget = Budget(limit, nodes)
+    factory = _action_planner(action_planner, mode, iterative_deepening)
     results, current = [], state
     for task, _ in found:
         result = plan_task(domain, current, task, mode=mode, configs_per_action=r, max_length=m,
                            max_functionalities=max_functionalities, iterative_deepening=iterative_deepening,
-                           heuristic=heuristic or DEFAULT_HEURISTIC, budget=budget)
+                           heuristic=heuristic or DEFAULT_HEURISTIC, budget=budget,
+                           action_planner=factory)
         results.append(result)
         if not result.ok:
             break
@@ -148,6 +150,21 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
         emit("".join(result_dot(res) for res in results), out)
     if not ok:
         raise UnsolvableError(reason)
+
+
+def _action_planner(name, mode, iterative_deepening):
+    """The factory for ``--action-planner NAME`` (None: the built-in planner)."""
+    if name is None or name == "builtin":
+        return None
+    where = Pos("--action-planner", 1, 1)
+    if mode is Mode.INTEGRATED:
+        raise InputError("--mode integrated searches configuration plans itself: --action-planner applies to the "
+                         "loose and independent couplings", where)
+    if iterative_deepening:
+        raise InputError("--iterative-deepening enumerates plans with the built-in planner: it does not combine "
+                         "with --action-planner", where)
+    from ..interop.engines import action_planner_factory
+    return action_planner_factory(name, where)
 
 
 def _several_to_json(results, mode) -> dict:

@@ -7,6 +7,8 @@ prints the outcome on stdout. Exit status 0 when every goal and task was achieve
 failed, 2 on bad input (one ``peisplan: error: FILE:LINE:COL: message`` line). ``--fabric`` is one
 of the registered fabrics (:mod:`peisplan.fabrics`); one whose devices run in processes of their own
 (``zenoh``, docs/zenoh.md) has them started here with ``--spawn``, or reached through ``--connect``.
+``--costs FILE`` runs with learned costs over the announced ones, ``--learn FILE`` adds the run's
+trace to a learned costs file afterwards (docs/learning.md).
 """
 
 from __future__ import annotations
@@ -98,6 +100,20 @@ class FabricChoice(click.Choice):
     @choices.setter
     def choices(self, _ignored) -> None:
         pass
+
+
+def with_costs(execution, costs_file: str):
+    """The execution with the cost facts of a costs file over the announced costs; a fact naming an
+    instance no device announces is a warning."""
+    import dataclasses
+
+    from ..lang.costs import unknown_instances
+    from ..lang.files import load_costs
+
+    facts, warnings = load_costs(costs_file)
+    for w in warnings + unknown_instances(facts, execution.instances()):
+        click.echo(f"peisplan: warning: {w}", err=True)
+    return dataclasses.replace(execution, costs=tuple(facts))
 
 
 def _runner(fabric: str, spawn: bool, connect, listen, given=None):
@@ -192,9 +208,13 @@ def fabric_options_given(ctx) -> dict:
               help="Seconds each planning call (plan, re-plan, re-configuration) may take (default 60).")
 @click.option("--max-nodes", type=click.IntRange(min=1),
               help="Search nodes each planning call may generate (default 1000000).")
+@click.option("--costs", "costs_file", type=click.Path(), metavar="FILE",
+              help="Costs file (`peisplan costs learn`): its (cost DEVICE ID V) facts override the announced costs.")
+@click.option("--learn", "learn_file", type=click.Path(), metavar="FILE",
+              help="After the run, add its statistics to the costs file FILE (created if missing).")
 @click.pass_context
 def execute_command(ctx, scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen, timeout,
-                    max_nodes, **_fabric_options):
+                    max_nodes, costs_file, learn_file, **_fabric_options):
     """Execute a scenario in its world (the simulated PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor,
     re-configure, re-plan."""
     import dataclasses
@@ -210,6 +230,8 @@ def execute_command(ctx, scenario, trace_path, sequential, seed, as_json, fabric
     execution = dataclasses.replace(execution, planning=PlanningLimits(
         timeout=defaults.timeout if timeout is None else timeout,
         max_nodes=defaults.max_nodes if max_nodes is None else max_nodes))
+    if costs_file:
+        execution = with_costs(execution, costs_file)
     trace = trace_path or default_trace_path(execution.name)
     progress = Progress()
     try:
@@ -225,5 +247,11 @@ def execute_command(ctx, scenario, trace_path, sequential, seed, as_json, fabric
     if as_json:
         keys = ("outcome", "reason", "makespan", "actions", "reconfigurations", "replans", "trace")
         click.echo(json.dumps({k: result[k] for k in keys}, indent=2))
+    if learn_file:
+        from ..learn.cli import learn_file as learn_into
+
+        learning = learn_into([trace], learn_file, update=True)
+        click.echo(f"peisplan: learned costs of {len(learning.learned)} instance(s) from {learning.traces} "
+                   f"trace(s); updated {learn_file}", err=True)
     if result["outcome"] != "success":
         raise UnsolvableError(f"execution failed: {result['reason']}")
