@@ -102,7 +102,7 @@ def installed(tmp_path, monkeypatch):
 
 def test_the_example_world_is_found_by_its_entry_point_and_runs_the_warehouse(installed, capsys):
     assert "peisplan.worlds" in installed.entry_points and "battery.toml" in installed.files
-    assert list(worlds.registry()) == ["pybullet", "battery", "symbolic"]
+    assert list(worlds.registry()) == ["pybullet", "battery", "ros2", "symbolic"]
     assert type(worlds.get("battery")).__module__ == "battery_world"
     namespace, printed = installed.run()
     for line in installed.quoted_outputs():
