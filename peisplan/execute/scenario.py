@@ -165,9 +165,10 @@ def _check_event(event, kind, spec: dict, scenario, path: str, text: str) -> Non
     ids, and (``set``, ``unset``) facts of the domain's vocabulary."""
     runs = worlds.COMMON_EVENTS | kind.events
     if event.kind not in runs:
-        able = [k.name for k in worlds.registry().values() if event.kind in k.events]
-        raise InputError(f"event {event.index + 1}: a '{event.kind}' event needs the {' or '.join(able)} world; "
-                         f"the {kind.name} world runs {', '.join(sorted(runs))}",
+        able = [k.name for k in worlds.registry().values() if event.kind in k.events] or ["another"]
+        also = f" (the {' and the '.join(able[1:])} world runs it too)" if len(able) > 1 else ""
+        raise InputError(f"event {event.index + 1}: a '{event.kind}' event needs the {able[0]} world; "
+                         f"the {kind.name} world runs {', '.join(sorted(runs))}{also}",
                          event_pos(path, text, event.index, "kind"))
     if event.fact is not None:
         problem = fact_problem(event.fact, scenario, spec)
