@@ -6,6 +6,7 @@ odometry), its odometry falling silent, the closed loop with ``peisplan ros2-sim
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -52,6 +53,7 @@ def client(router):
 
 
 def _peisplan(*args, env=None):
+    env = dict(os.environ if env is None else env, PYTHONFAULTHANDLER="1")
     return subprocess.Popen([sys.executable, "-m", "peisplan.cli", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, cwd=ROOT, env=env)
 
@@ -64,6 +66,22 @@ def _finish(proc, timeout=RUN_TIMEOUT):
         out, err = proc.communicate()
         pytest.fail(f"peisplan did not finish in {timeout} s: {err[-2000:]}")
     return proc.returncode, out, err
+
+
+def _stop(proc, timeout=30):
+    """SIGTERM a long-running command and wait; if it does not end, SIGABRT makes faulthandler
+    (PYTHONFAULTHANDLER, set by :func:`_peisplan` for it) print where every thread is, then fail."""
+    proc.terminate()
+    try:
+        return proc.communicate(timeout=timeout)[1]
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGABRT)
+        try:
+            err = proc.communicate(timeout=10)[1]
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            err = proc.communicate()[1]
+        pytest.fail(f"peisplan {proc.args[3]} did not stop within {timeout} s of SIGTERM: {err[-6000:]}")
 
 
 def _trace_events(path):
@@ -165,8 +183,7 @@ def test_the_closed_loop_executor_ros2_simulator_tells_the_in_process_story(clie
         code, out, err = _finish(_peisplan("execute", scenario, "--fabric", "ros2", "--connect", client.endpoint,
                                            "--json", "--trace", str(tmp_path / "loop.mcap")))
     finally:
-        sim.terminate()
-        _sim_code, _sim_out, sim_err = _finish(sim, timeout=30)
+        sim_err = _stop(sim)
     assert code == 0, err
     outcome = json.loads(out)
     assert outcome["outcome"] == story["outcome"] == "success"
