@@ -54,6 +54,8 @@ LINE_EVENTS = {
     "plan": lambda f: f"plan    {' '.join(f.get('actions', []))}",
     "scenario_event": lambda f: f"event   {f['label']}" + (f": {f['kind']} {f['fact']}" if "fact" in f else ""),
     "task_end": lambda f: f"task    {f['outcome']}: {f.get('reason', '')}",
+    "external-change": lambda f: f"EXTERNAL {f['method']} {'applied' if f['applied'] else 'refused'}"
+                                 f"{': ' + f['reason'] if f.get('reason') else ''}",
 }
 
 
@@ -116,7 +118,7 @@ def with_costs(execution, costs_file: str):
     return dataclasses.replace(execution, costs=tuple(facts))
 
 
-def _runner(fabric: str, spawn: bool, connect, listen, given=None):
+def _runner(fabric: str, spawn: bool, connect, listen, given=None, allow_external: bool = False, zenoh_config=None):
     """How to run on ``fabric``: the distributed ``execute`` for a fabric of separate processes, the
     in-process one otherwise; the options are checked first. ``given`` are the fabrics' own options
     (:attr:`~peisplan.fabrics.base.FabricSpec.options`) by name, as ``(value, typed on the command line)``."""
@@ -134,6 +136,9 @@ def _runner(fabric: str, spawn: bool, connect, listen, given=None):
                 able = sorted(set(able) | {n for n, s in fabrics.registry().items() if s.connects})
                 raise click.UsageError(f"--connect needs --fabric {' or '.join(able)}")
             raise click.UsageError(f"--spawn, --connect and --listen need --fabric {' or '.join(able)}")
+        if allow_external or zenoh_config:
+            able = " or ".join(fabrics.names(separate_processes=True))
+            raise click.UsageError(f"--allow-external and --zenoh-config need --fabric {able}")
         if spec.connects or values:
             spec.require(f"--fabric {spec.name}")
             try:
@@ -147,15 +152,23 @@ def _runner(fabric: str, spawn: bool, connect, listen, given=None):
     if spec.needs_peers and not spawn and not connect:
         raise click.UsageError(f"--fabric {spec.name} needs --spawn or --connect ENDPOINT (where the world server is)")
     spec.require(f"--fabric {spec.name}")
+    from ..distributed.protocol import new_run_id
     from ..distributed.run import execute_distributed
 
     try:
         connect = tuple(spec.check_endpoint(e) for e in connect)
         listen = None if listen is None else spec.check_endpoint(listen)
+        config = None if zenoh_config is None else spec.check_config(zenoh_config)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
-    return lambda execution, **options: execute_distributed(execution, fabric=spec, spawn=spawn, connect=connect,
-                                                            listen=listen, **options)
+
+    def run(execution, **options):
+        run_id = new_run_id()
+        click.echo(f"peisplan: run {run_id} on --fabric {spec.name}"
+                   f"{' (external changes allowed)' if allow_external else ''}", err=True)
+        return execute_distributed(execution, fabric=spec, spawn=spawn, connect=connect, listen=listen, run_id=run_id,
+                                   allow_external=allow_external, fabric_config=config, **options)
+    return run
 
 
 class FabricOptionsCommand(click.Command):
@@ -204,6 +217,11 @@ def fabric_options_given(ctx) -> dict:
               help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable); with --fabric "
                    "ros2: the Zenoh router (default tcp/127.0.0.1:7447).")
 @click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
+@click.option("--allow-external", is_flag=True, help="With --fabric zenoh: apply world changes from outside the run "
+                                                     "(refused otherwise); the trace records them either way.")
+@click.option("--zenoh-config", type=click.Path(dir_okay=False), metavar="FILE",
+              help="With --fabric zenoh: a Zenoh configuration file (JSON5) for every process of the run: TLS, "
+                   "access control (docs/zenoh.md).")
 @click.option("--timeout", type=click.FloatRange(min=0, min_open=True),
               help="Seconds each planning call (plan, re-plan, re-configuration) may take (default 60).")
 @click.option("--max-nodes", type=click.IntRange(min=1),
@@ -213,8 +231,8 @@ def fabric_options_given(ctx) -> dict:
 @click.option("--learn", "learn_file", type=click.Path(), metavar="FILE",
               help="After the run, add its statistics to the costs file FILE (created if missing).")
 @click.pass_context
-def execute_command(ctx, scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen, timeout,
-                    max_nodes, costs_file, learn_file, **_fabric_options):
+def execute_command(ctx, scenario, trace_path, sequential, seed, as_json, fabric, spawn, connect, listen,
+                    allow_external, zenoh_config, timeout, max_nodes, costs_file, learn_file, **_fabric_options):
     """Execute a scenario in its world (the simulated PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor,
     re-configure, re-plan."""
     import dataclasses
@@ -224,7 +242,7 @@ def execute_command(ctx, scenario, trace_path, sequential, seed, as_json, fabric
     from .run import default_trace_path
     from .scenario import load_execution
 
-    run = _runner(fabric, spawn, connect, listen, fabric_options_given(ctx))
+    run = _runner(fabric, spawn, connect, listen, fabric_options_given(ctx), allow_external, zenoh_config)
     execution = load_execution(scenario)
     defaults = PlanningLimits()
     execution = dataclasses.replace(execution, planning=PlanningLimits(
@@ -245,8 +263,8 @@ def execute_command(ctx, scenario, trace_path, sequential, seed, as_json, fabric
     click.echo(f"peisplan: {result['outcome']} in {result['makespan']:.1f} s simulated "
                f"({result['sim_time'] / max(result['wall_time'], 1e-9):.0f}x real time); trace {trace}", err=True)
     if as_json:
-        keys = ("outcome", "reason", "makespan", "actions", "reconfigurations", "replans", "trace")
-        click.echo(json.dumps({k: result[k] for k in keys}, indent=2))
+        keys = ("outcome", "reason", "makespan", "actions", "reconfigurations", "replans", "trace", "run_id")
+        click.echo(json.dumps({k: result[k] for k in keys if k in result}, indent=2))
     if learn_file:
         from ..learn.cli import learn_file as learn_into
 
