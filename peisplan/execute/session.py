@@ -44,21 +44,30 @@ class Session:
         self.kind = execution.kind
         self.fabric_spec = fabric if isinstance(fabric, FabricSpec) else fabrics.get(fabric)
         self.fabric = self.open_fabric()
-        self.world = self.open_world()
-        self.ctx = Context(self.world, self.fabric, step=execution.step)
-        self.recorder = Recorder(writer, progress=progress)
-        self.durations: dict = {}                # action key -> its :duration (None if it gives none), as planned
-        self.deployment = self.open_deployment()
-        self.deployment.runtime = Runtime(self.kind, execution.world, seed=execution.seed, durations=self.durations)
-        self.devices = self.open_devices()
-        self.events = EventQueue(execution.events)
-        self.failed: dict[tuple, str] = {}       # (device, id) -> reason: failure tuples that stay set
-        self.assignments: list = []              # goals and tasks given by events, not yet started
-        self.beliefs: dict = {}                  # results of finished actions the world cannot show
-        self.retracted: set = set()              # variables unset by events that the world does not report
-        self.fact_key = self.kind.fact_key(execution.world)
-        if self.kind.geometry:
-            self.recorder.world(0.0, self.world)
+        self.world = None
+        try:
+            self.world = self.open_world()
+            self.ctx = Context(self.world, self.fabric, step=execution.step)
+            self.recorder = Recorder(writer, progress=progress)
+            self.durations: dict = {}            # action key -> its :duration (None if it gives none), as planned
+            self.deployment = self.open_deployment()
+            self.deployment.runtime = Runtime(self.kind, execution.world, seed=execution.seed,
+                                              durations=self.durations)
+            self.devices = self.open_devices()
+            self.events = EventQueue(execution.events)
+            self.failed: dict[tuple, str] = {}    # (device, id) -> reason: failure tuples that stay set
+            self.assignments: list = []           # goals and tasks given by events, not yet started
+            self.beliefs: dict = {}               # results of finished actions the world cannot show
+            self.retracted: set = set()           # variables unset by events that the world does not report
+            self.fact_key = self.kind.fact_key(execution.world)
+            self.fabric.attach(self)
+            if self.kind.geometry:
+                self.recorder.world(0.0, self.world)
+        except BaseException:           # a part that fails to open: what is open closes (a ros2 fabric's
+            if self.world is not None:  # session would keep the process alive)
+                self.world.close()
+            self.fabric.close()
+            raise
 
     # The parts of the ecology; a distributed session (peisplan.distributed) opens remote ones.
 
@@ -70,6 +79,9 @@ class Session:
         return spec.open()
 
     def open_world(self):
+        if self.kind.fabrics is not None:        # its world talks over the run's fabric (ros2: topics)
+            return self.kind.open(self.execution.world, step=self.execution.step, seed=self.execution.seed,
+                                  fabric=self.fabric)
         return self.kind.open(self.execution.world, step=self.execution.step, seed=self.execution.seed)
 
     def open_deployment(self):
@@ -138,6 +150,9 @@ class Session:
             else:
                 self.world.step()
                 self.ctx.tick += 1
+            if self.kind.robots_leave:
+                for robot, reason in self.world.departures():
+                    self.lose(robot, reason)
             for event in self.events.due(self.time):
                 self.apply(event)
             self.deployment.tick()
@@ -191,6 +206,16 @@ class Session:
             result = self.change(kind, event.fact)
             if not result["ok"]:
                 self.recorder.log(t, f"scenario: {event.label}: {result['reason']}", level="warning")
+
+    def lose(self, robot: str, reason: str) -> None:
+        """A robot left by itself (a world of real robots: its odometry went silent): its running
+        instances fail with the reason, and it leaves the ecology as a removed robot does."""
+        self.recorder.log(self.time, f"{robot}: {reason}", level="warning")
+        for run in list(self.deployment.running.values()):
+            f = run.functionality
+            if f.device == robot:
+                self.deployment.inject_failure(robot, f.id, reason)
+        self.devices.withdraw(robot)
 
     def change(self, kind: str, fact: tuple) -> dict:
         """A ``set`` or ``unset`` event: the world changes the fact if it keeps facts itself, else
