@@ -118,16 +118,34 @@ def with_costs(execution, costs_file: str):
     return dataclasses.replace(execution, costs=tuple(facts))
 
 
-def _runner(fabric: str, spawn: bool, connect, listen, allow_external: bool = False, zenoh_config=None):
+def _runner(fabric: str, spawn: bool, connect, listen, given=None, allow_external: bool = False, zenoh_config=None):
     """How to run on ``fabric``: the distributed ``execute`` for a fabric of separate processes, the
-    in-process one otherwise; the options are checked first."""
+    in-process one otherwise; the options are checked first. ``given`` are the fabrics' own options
+    (:attr:`~peisplan.fabrics.base.FabricSpec.options`) by name, as ``(value, typed on the command line)``."""
     spec = fabrics.get(fabric)
+    given = given or {}
+    own = {option.name for option in spec.options}
+    for flag, (option, declaring) in fabrics.options().items():
+        if option.name not in own and given.get(option.name, (None, False))[1]:
+            raise click.UsageError(f"{flag} needs --fabric {' or '.join(declaring)}")
+    values = {name: given[name][0] for name in own if name in given}
     if not spec.separate_processes:
-        able = " or ".join(fabrics.names(separate_processes=True))
-        if spawn or connect or listen:
-            raise click.UsageError(f"--spawn, --connect and --listen need --fabric {able}")
+        if spawn or listen or (connect and not spec.connects):
+            able = fabrics.names(separate_processes=True)
+            if not spawn and not listen:
+                able = sorted(set(able) | {n for n, s in fabrics.registry().items() if s.connects})
+                raise click.UsageError(f"--connect needs --fabric {' or '.join(able)}")
+            raise click.UsageError(f"--spawn, --connect and --listen need --fabric {' or '.join(able)}")
         if allow_external or zenoh_config:
+            able = " or ".join(fabrics.names(separate_processes=True))
             raise click.UsageError(f"--allow-external and --zenoh-config need --fabric {able}")
+        if spec.connects or values:
+            spec.require(f"--fabric {spec.name}")
+            try:
+                endpoints = tuple(spec.check_endpoint(e) for e in connect)
+            except ValueError as exc:
+                raise click.UsageError(str(exc)) from None
+            spec = spec.opened_with(**values, **({"connect": endpoints} if spec.connects and endpoints else {}))
         from .run import execute
 
         return lambda execution, **options: execute(execution, fabric=spec, **options)
@@ -153,7 +171,38 @@ def _runner(fabric: str, spawn: bool, connect, listen, allow_external: bool = Fa
     return run
 
 
-@click.command("execute")
+class FabricOptionsCommand(click.Command):
+    """A command that also takes the options the registered fabrics declare for themselves
+    (``--ros-domain-id`` of ``ros2``), read from the registry when it parses or shows its help, not
+    when it is built: building the command line imports no fabric."""
+
+    def get_params(self, ctx):
+        params = super().get_params(ctx)
+        taken = {opt for p in params for opt in getattr(p, "opts", ())}
+        extra = []
+        for flag, (option, declaring) in fabrics.options().items():
+            if flag in taken:
+                continue
+            kwargs = {"is_flag": True, "default": bool(option.default)} if option.is_flag else \
+                {"type": option.type, "default": option.default, "metavar": option.metavar}
+            extra.append(click.Option([flag, option.name], help=f"With --fabric {' or '.join(declaring)}: "
+                                      f"{option.help}", envvar=option.envvar, show_envvar=option.envvar is not None,
+                                      **kwargs))
+        help_option = [p for p in params if p.name == "help"]
+        return [p for p in params if p.name != "help"] + extra + help_option
+
+
+def fabric_options_given(ctx) -> dict:
+    """The fabrics' own options of a command run: name -> (value, typed on the command line)."""
+    out = {}
+    for _flag, (option, _declaring) in fabrics.options().items():
+        if option.name in ctx.params:
+            source = ctx.get_parameter_source(option.name)
+            out[option.name] = (ctx.params[option.name], source == click.core.ParameterSource.COMMANDLINE)
+    return out
+
+
+@click.command("execute", cls=FabricOptionsCommand)
 @click.argument("scenario", type=click.Path())
 @click.option("--trace", "trace_path", type=click.Path(), metavar="FILE",
               help="Trace file to write (default traces/<scenario>-<time>.mcap).")
@@ -167,7 +216,8 @@ def _runner(fabric: str, spawn: bool, connect, listen, allow_external: bool = Fa
 @click.option("--spawn", is_flag=True, help="With --fabric zenoh: start the world server and one agent per device "
                                             "here, on loopback, and stop them afterwards.")
 @click.option("--connect", multiple=True, metavar="ENDPOINT",
-              help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).")
+              help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable); with --fabric "
+                   "ros2: the Zenoh router (default tcp/127.0.0.1:7447).")
 @click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
 @click.option("--allow-external", is_flag=True, help="With --fabric zenoh: apply world changes from outside the run "
                                                      "(refused otherwise); the trace records them either way.")
@@ -182,8 +232,9 @@ def _runner(fabric: str, spawn: bool, connect, listen, allow_external: bool = Fa
               help="Costs file (`peisplan costs learn`): its (cost DEVICE ID V) facts override the announced costs.")
 @click.option("--learn", "learn_file", type=click.Path(), metavar="FILE",
               help="After the run, add its statistics to the costs file FILE (created if missing).")
-def execute_command(scenario, trace_path, force, sequential, seed, as_json, fabric, spawn, connect, listen,
-                    allow_external, zenoh_config, timeout, max_nodes, costs_file, learn_file):
+@click.pass_context
+def execute_command(ctx, scenario, trace_path, force, sequential, seed, as_json, fabric, spawn, connect, listen,
+                    allow_external, zenoh_config, timeout, max_nodes, costs_file, learn_file, **_fabric_options):
     """Execute a scenario in its world (the simulated PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor,
     re-configure, re-plan."""
     import dataclasses
@@ -195,7 +246,7 @@ def execute_command(scenario, trace_path, force, sequential, seed, as_json, fabr
     from .run import default_trace_path
     from .scenario import load_execution
 
-    run = _runner(fabric, spawn, connect, listen, allow_external, zenoh_config)
+    run = _runner(fabric, spawn, connect, listen, fabric_options_given(ctx), allow_external, zenoh_config)
     execution = load_execution(scenario)
     defaults = PlanningLimits()
     execution = dataclasses.replace(execution, planning=PlanningLimits(
