@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 from ..errors import PeisplanError
 from ..fabrics.base import DEFAULT_LEASE_MS
+from ..lang.reader import max_input_bytes
 
 STOP_GRACE = 3.0     # s between SIGTERM and SIGKILL
 REPORT_TIMEOUT = 60.0  # s a child may take to report where it listens
@@ -78,6 +79,7 @@ class Spawner:
         env = dict(os.environ)
         env["PYTHONPATH"] = ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         env.pop("PEISPLAN_DEBUG", None)
+        env["PEISPLAN_MAX_INPUT_BYTES"] = str(max_input_bytes())    # the configurator's --max-input-bytes
         return env
 
     def _start(self, role: str, device: str | None, *args: str, stdin=subprocess.DEVNULL) -> Child:

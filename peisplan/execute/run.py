@@ -10,21 +10,34 @@ from __future__ import annotations
 import dataclasses
 import functools
 import os
+import signal
 import time
 
 from .. import fabrics, worlds
+from ..errors import InputError, Interrupted
 from ..fabrics.base import FabricSpec
 from ..lang.model import DEFAULT_FAILURE_COST
 from ..trace import TraceWriter
 from .events import check_fabric
 from .implementations import check_domain_implemented
+from .interrupt import interrupts
 from .process import TopLevel
+from .scenario import key_path_pos
 from .session import Session
 
 
 def default_trace_path(name: str, directory: str = "traces") -> str:
     """``traces/<scenario>-<local time>.mcap`` (only the file name carries the wall clock)."""
     return os.path.join(directory, f"{name}-{time.strftime('%Y%m%d-%H%M%S')}.mcap")
+
+
+def check_world_fabric(execution, spec: FabricSpec) -> None:
+    """A world kind that talks over its fabric (``ros2``) runs on the fabrics it names only."""
+    kind = execution.kind
+    if kind.fabrics is not None and spec.name not in kind.fabrics:
+        raise InputError(f"a [world] kind = \"{kind.name}\" world runs on --fabric {' or '.join(kind.fabrics)} "
+                         f"(its robots are reached through it), not on --fabric {spec.name}",
+                         key_path_pos(execution.scenario.path, execution.text, "world.kind"))
 
 
 def execute(execution, *, parallel: bool = True, seed: int | None = None, trace: str | None = None,
@@ -38,6 +51,7 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
     spec = fabric if isinstance(fabric, FabricSpec) else fabrics.get(fabric)
     check_domain_implemented(execution.scenario.domain, execution)
     check_fabric(execution, spec)
+    check_world_fabric(execution, spec)
     if open_session is None:
         open_session = functools.partial(Session, fabric=spec)
     if seed is not None:
@@ -55,20 +69,33 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
             metadata["failure_weight"] = execution.scenario.domain.failure_cost
         metadata.update(trace_metadata or {})
         # zstd: a run writes a complete scene snapshot every simulated second (docs/traces.md)
-        writer = TraceWriter(trace, scenario=execution.name, metadata=metadata, compression="zstd")
+        # the run's signal handler (below) closes the trace, not the writer's own
+        writer = TraceWriter(trace, scenario=execution.name, metadata=metadata, compression="zstd",
+                             handle_signals=False)
     started = time.perf_counter()
+    session = None
     try:
-        session = open_session(execution, writer=writer, progress=progress)
-        try:
-            outcome = TopLevel(session, parallel=parallel).run()
-            sim_time = session.time
-            messages = session.recorder.messages
-            events = session.recorder.events
-        finally:
-            session.close()
-    finally:
-        if writer is not None:
-            writer.close()
+        with interrupts(writer):
+            try:
+                session = open_session(execution, writer=writer, progress=progress)
+                try:
+                    outcome = TopLevel(session, parallel=parallel).run()
+                    sim_time = session.time
+                    messages = session.recorder.messages
+                    events = session.recorder.events
+                except Interrupted as exc:
+                    name = signal.Signals(exc.signum).name
+                    session.recorder.log(session.time, f"interrupted by {name}", level="error")
+                    raise
+                finally:
+                    session.close()
+            finally:
+                if writer is not None:
+                    writer.close()
+    except Interrupted as exc:
+        at = f" at {session.time:.1f} s simulated" if session is not None else ""
+        exc.detail = f"stopped{at}" + (f"; the trace {trace} is complete" if trace is not None else "")
+        raise
     wall = time.perf_counter() - started
     result = outcome.as_dict()
     result["trace"] = trace

@@ -18,7 +18,7 @@ from .. import worlds
 from ..errors import InputError, PeisplanError, Pos
 from ..lang.files import load_state
 from ..lang.parser import parse_state
-from ..lang.scenario import Scenario, load_scenario, read_scenario_table, scenario_relative
+from ..lang.scenario import Scenario, check_finite, load_scenario, read_scenario_table, scenario_relative
 from ..lang.terms import term_str
 from ..sim import WorldSpecError, parse_simulation
 from .events import event_pos, fact_problem, parse_events
@@ -112,6 +112,7 @@ def load_execution(path: str) -> Execution:
     events = parse_events(table.get("events"), path, text, sc.domain)
     for event in events:
         _check_event(event, kind, world, sc, path, text)
+    check_finite(table, path, text)
     if sc.goal is None and not sc.tasks and not any(e.kind in ("goal", "task") for e in events):
         raise InputError("nothing to execute: give a goal or a task (or an event that assigns one)", Pos(path, 1, 1))
     return Execution(scenario=sc, world=world, step=sim["step"], seed=sim["seed"], max_time=sim["max_time"],
@@ -165,9 +166,10 @@ def _check_event(event, kind, spec: dict, scenario, path: str, text: str) -> Non
     ids, and (``set``, ``unset``) facts of the domain's vocabulary."""
     runs = worlds.COMMON_EVENTS | kind.events
     if event.kind not in runs:
-        able = [k.name for k in worlds.registry().values() if event.kind in k.events]
-        raise InputError(f"event {event.index + 1}: a '{event.kind}' event needs the {' or '.join(able)} world; "
-                         f"the {kind.name} world runs {', '.join(sorted(runs))}",
+        able = [k.name for k in worlds.registry().values() if event.kind in k.events] or ["another"]
+        also = f" (the {' and the '.join(able[1:])} world runs it too)" if len(able) > 1 else ""
+        raise InputError(f"event {event.index + 1}: a '{event.kind}' event needs the {able[0]} world; "
+                         f"the {kind.name} world runs {', '.join(sorted(runs))}{also}",
                          event_pos(path, text, event.index, "kind"))
     if event.fact is not None:
         problem = fact_problem(event.fact, scenario, spec)

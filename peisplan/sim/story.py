@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     result = run_get_milk(step=args.step, seed=args.seed, sensor_hz=args.sensor_hz, speed=args.speed)
     result.pop("facts")
-    print(json.dumps(result, indent=2))
+    print(json.dumps(result, indent=2, allow_nan=False))
     return 0 if result["ok"] else 1
 
 

@@ -72,6 +72,25 @@ def decode(payload) -> object:
     return json.loads(bytes(payload))
 
 
+def open_session(zenoh, *, listen, connect, lease_ms, config=None):
+    """A Zenoh session on these endpoints; a port already in use, or an endpoint (a host, a
+    certificate file) Zenoh cannot open, is an input error naming it (one line, exit status 2), not
+    Zenoh's error with its Rust sources."""
+    try:
+        settings = session_config(zenoh, listen=listen, connect=connect, lease_ms=lease_ms, config=config)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    try:
+        return zenoh.open(settings)
+    except zenoh.ZError as exc:
+        reason = _reason(str(exc)).strip(" .[]")
+        endpoint = listen or DEFAULT_LISTEN
+        if "Address already in use" in reason:
+            raise InputError(f"cannot listen on {endpoint}: port {endpoint.rpartition(':')[2]} is already in use "
+                             "(another process listens there)") from None
+        raise InputError(f"cannot open a Zenoh session listening on {endpoint}: {reason}") from None
+
+
 class ZenohFabric(InProcessFabric, NetworkFabric):
     """One Zenoh peer session as a fabric. ``hosts``: the devices whose instances run in this process
     (their keys stay local); ``journal``: record what is published, for :meth:`journal`; ``config``: a
@@ -82,15 +101,7 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
         zenoh = require_zenoh()
         super().__init__()
         self._z = zenoh
-        try:
-            settings = session_config(zenoh, listen=listen, connect=connect, lease_ms=lease_ms, config=config)
-        except ValueError as exc:
-            raise InputError(str(exc)) from None
-        try:
-            self.session = zenoh.open(settings)
-        except zenoh.ZError as exc:              # a busy port, an unknown host, a certificate file missing
-            raise InputError(f"cannot open a Zenoh session listening on {listen or DEFAULT_LISTEN}: "
-                             f"{_reason(str(exc))}") from None
+        self.session = open_session(zenoh, listen=listen, connect=connect, lease_ms=lease_ms, config=config)
         self.src = str(self.session.zid())
         self._listen = listen or DEFAULT_LISTEN
         self._endpoints: list | None = None
