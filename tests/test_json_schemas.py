@@ -220,6 +220,27 @@ def test_bench_configurations(capsys):
     assert_matches(bench_configurations(sizes=(2, 4), repeat=1), "bench-configurations.json")
 
 
+def test_bench_scale(monkeypatch):
+    from peisplan.cli.bench import scale
+
+    monkeypatch.setattr(scale, "ECOLOGY_SIZES", (2, 1024))          # 1024 carries its target
+    monkeypatch.setattr(scale, "HOUSEHOLDS", ((3, 1, 1),))
+    seen: list = []
+    result = scale.bench_scale(repeat=1, progress=seen.append)
+    assert_matches(result, "bench-scale.json")
+    assert [c["robots"] for c in result["ecology"]] == [2, 1024] and "meets_target" in result["ecology"][1]
+    assert seen and seen[0] == "ecology N = 2"
+
+
+def test_bench_memory():
+    from peisplan.cli.bench.memory import bench_memory
+
+    steps: list = []
+    result = bench_memory(facts=2000, progress=lambda done, total, item: steps.append((done, total)))
+    assert_matches(result, "bench-memory.json")
+    assert result["state"]["facts"] == 2000 and steps == [(k, 4) for k in range(5)]
+
+
 def test_bench_table_5_1(monkeypatch):
     from peisplan.cli.bench import plans
 

@@ -342,7 +342,7 @@ BENCHMARKS = {
     "startup": Benchmark("peisplan.cli.bench.startup", "bench_startup",
                          "A whole `peisplan plan` process against `import click`."),
     "scale": Benchmark("peisplan.cli.bench.scale", "bench_scale",
-                       "Ecologies of 2-4096 robots; households vs Fast Downward."),
+                       "Ecologies of 2-4096 robots; households vs Fast Downward.", progress="lines"),
     "memory": Benchmark("peisplan.cli.bench.memory", "bench_memory",
                         "Bytes per fact of a 1e6-fact state, peak memory of a plan."),
     "learning": Benchmark("peisplan.learn.bench", "bench_learning",

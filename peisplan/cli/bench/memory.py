@@ -107,15 +107,21 @@ def _peak_rss(argv: list[str]) -> dict:
     return {"argv": argv, "seconds": round(seconds, 3), "peak_bytes": peak}
 
 
-def bench_memory(repeat: int = 1, facts: int = FACTS) -> dict:
+def bench_memory(repeat: int = 1, facts: int = FACTS, progress=None) -> dict:
     """Both measurements (see the module docstring); ``repeat`` is accepted for ``peisplan bench``
-    and unused: memory does not vary between runs the way time does."""
+    and unused: memory does not vary between runs the way time does. ``progress(done, total, item)``
+    is told before each of the four steps."""
     del repeat
-    print(f"memory: writing and reading a state of {facts} facts (about a minute per million)",
-          file=sys.stderr, flush=True)
+
+    def step(done: int, item: str | None) -> None:
+        if progress:
+            progress(done, 4, item)
+
+    step(0, f"writing a state of {facts} facts")
     with tempfile.TemporaryDirectory(prefix="peisplan-memory-") as tmp:
         path = os.path.join(tmp, "large.state")
         size = write_state(path, facts)
+        step(1, f"reading the {facts}-fact state in a fresh process")
         code = ("import json, sys; from peisplan.cli.bench.memory import measure_state; "
                 "print(json.dumps(measure_state(sys.argv[1])))")
         proc = subprocess.run([sys.executable, "-c", code, path], cwd=ROOT, env=_child_environment(),
@@ -126,9 +132,11 @@ def bench_memory(repeat: int = 1, facts: int = FACTS) -> dict:
     state.update(file_bytes=size, target_bytes_per_fact=TARGET_BYTES_PER_FACT,
                  meets_target=state["bytes_per_fact"] is not None
                  and state["bytes_per_fact"] <= TARGET_BYTES_PER_FACT)
-    print("memory: planning Section 4.7", file=sys.stderr, flush=True)
+    step(2, "planning Section 4.7")
     plan = _peak_rss([sys.executable, "-m", "peisplan.cli", "plan", SCENARIO])
+    step(3, "python3 -c 'import click'")
     click = _peak_rss([sys.executable, "-c", "import click"])
+    step(4, None)
     return {"benchmark": "memory", "state": state,
             "plan": {"scenario": SCENARIO, "peak_bytes": plan["peak_bytes"], "seconds": plan["seconds"],
                      "click_peak_bytes": click["peak_bytes"],

@@ -180,9 +180,10 @@ def bench_households(cases=HOUSEHOLDS, heuristics=None, repeat: int = 3, progres
             "timeout_seconds": timeout}
 
 
-def bench_scale(repeat: int = 5) -> dict:
-    """Both families (see the module docstring)."""
-    progress = _Progress()
+def bench_scale(repeat: int = 5, progress=None) -> dict:
+    """Both families (see the module docstring); ``progress(text)`` is told what runs (default: a line
+    on stderr at most every few seconds)."""
+    progress = progress or _Progress()
     return {"benchmark": "scale", "repeat": repeat,
-            "ecology": bench_ecology(repeat=repeat, progress=progress),
-            "households": bench_households(repeat=min(repeat, 3), progress=progress)}
+            "ecology": bench_ecology(ECOLOGY_SIZES, repeat=repeat, progress=progress),
+            "households": bench_households(HOUSEHOLDS, repeat=min(repeat, 3), progress=progress)}
