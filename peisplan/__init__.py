@@ -8,6 +8,7 @@ file first, and ``peisplan --help`` or ``peisplan trace`` should not pay for the
 the planner. ``import peisplan; peisplan.plan_configurations`` and ``from peisplan import …``
 work as with plain imports.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -18,22 +19,50 @@ __version__ = "0.1.0"
 #: Each public name and the module that defines it.
 _EXPORTS = {
     "configuration_to_json": ".cli.render",
-    "InputError": ".errors", "PeisplanError": ".errors", "UnsolvableError": ".errors",
-    "load_domain": ".lang.files", "load_state": ".lang.files", "read_goal": ".lang.files", "read_task": ".lang.files",
-    "Domain": ".lang.model", "Fact": ".lang.model", "State": ".lang.model",
-    "parse_domain": ".lang.parser", "parse_fact": ".lang.parser", "parse_formula": ".lang.parser",
-    "parse_state": ".lang.parser", "parse_term": ".lang.parser",
+    "InputError": ".errors",
+    "PeisplanError": ".errors",
+    "UnsolvableError": ".errors",
+    "load_domain": ".lang.files",
+    "load_state": ".lang.files",
+    "read_goal": ".lang.files",
+    "read_task": ".lang.files",
+    "Domain": ".lang.model",
+    "Fact": ".lang.model",
+    "State": ".lang.model",
+    "parse_domain": ".lang.parser",
+    "parse_fact": ".lang.parser",
+    "parse_formula": ".lang.parser",
+    "parse_state": ".lang.parser",
+    "parse_term": ".lang.parser",
     "load_scenario": ".lang.scenario",
     "plan_configurations": ".planning.config_planner",
-    "Channel": ".planning.configuration", "Configuration": ".planning.configuration",
+    "Channel": ".planning.configuration",
+    "Configuration": ".planning.configuration",
     "Instance": ".planning.configuration",
 }
 
 __all__ = [
-    "Channel", "Configuration", "Domain", "Fact", "InputError", "Instance", "PeisplanError", "State",
-    "UnsolvableError", "configuration_to_json", "load_domain", "load_scenario", "load_state",
-    "parse_domain", "parse_fact", "parse_formula", "parse_state", "parse_term", "plan_configurations",
-    "read_goal", "read_task",
+    "Channel",
+    "Configuration",
+    "Domain",
+    "Fact",
+    "InputError",
+    "Instance",
+    "PeisplanError",
+    "State",
+    "UnsolvableError",
+    "configuration_to_json",
+    "load_domain",
+    "load_scenario",
+    "load_state",
+    "parse_domain",
+    "parse_fact",
+    "parse_formula",
+    "parse_state",
+    "parse_term",
+    "plan_configurations",
+    "read_goal",
+    "read_task",
 ]
 
 if TYPE_CHECKING:

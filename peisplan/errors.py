@@ -5,6 +5,7 @@ shown to a user goes through :func:`one_line` (one line, at most :data:`MAX_LINE
 datum of the input is shown through :func:`quote` (at most :data:`MAX_QUOTE` characters), so a
 10 MB atom never becomes a 10 MB error line.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -25,7 +26,7 @@ def quote(text: object, limit: int = MAX_QUOTE) -> str:
 def one_line(text: str, limit: int = MAX_LINE) -> str:
     """``text`` as one line of at most ``limit`` characters (line breaks become spaces)."""
     flat = " ".join(str(text).splitlines())
-    return flat if len(flat) <= limit else flat[:limit - 1] + "…"
+    return flat if len(flat) <= limit else flat[: limit - 1] + "…"
 
 
 @dataclass(frozen=True)

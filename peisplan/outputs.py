@@ -9,6 +9,7 @@ and inode, so another name or a link to it is refused too. The inputs are those
 (the command line records every run). A write that fails (a full disk, ``/dev/full``) is an
 :class:`~peisplan.errors.InputError` naming the file.
 """
+
 from __future__ import annotations
 
 import os
@@ -25,7 +26,7 @@ def check_output(path: str, *, force: bool = False) -> None:
     try:
         st = os.stat(path)
     except OSError:
-        return          # nothing there (or nothing we can see): opening it says what is wrong
+        return  # nothing there (or nothing we can see): opening it says what is wrong
     read_as = input_files().get((st.st_dev, st.st_ino))
     if read_as is not None:
         same = "" if os.path.normpath(read_as) == os.path.normpath(path) else f" (read as {read_as})"

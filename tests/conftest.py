@@ -33,7 +33,7 @@ def run_cli(capsys, *args):
 
     from peisplan.cli import app, main
 
-    loaded = dict(app.cli.commands)     # the group imports a lazy command on first use: forget it after
+    loaded = dict(app.cli.commands)  # the group imports a lazy command on first use: forget it after
     try:
         with pytest.raises(SystemExit) as exc:
             main(list(args))

@@ -1,4 +1,5 @@
 """Shared by the interop tests: which external planners are installed, and running them on PDDL files."""
+
 from __future__ import annotations
 
 import glob
@@ -15,8 +16,9 @@ HAVE_FD = importlib.util.find_spec("up_fast_downward") is not None
 HAVE_PYPERPLAN = importlib.util.find_spec("pyperplan") is not None
 
 needs_up = pytest.mark.skipif(not HAVE_UP, reason="unified-planning is not installed (pip install '.[interop]')")
-needs_fd = pytest.mark.skipif(not (HAVE_UP and HAVE_FD),
-                              reason="up-fast-downward is not installed (pip install '.[interop]')")
+needs_fd = pytest.mark.skipif(
+    not (HAVE_UP and HAVE_FD), reason="up-fast-downward is not installed (pip install '.[interop]')"
+)
 needs_pyperplan = pytest.mark.skipif(not HAVE_PYPERPLAN, reason="pyperplan is not installed (pip install '.[interop]')")
 
 
@@ -36,8 +38,13 @@ def fast_downward(domain_file: str, problem_file: str, workdir: str, search: str
     spec = importlib.util.find_spec("up_fast_downward")
     driver = os.path.join(os.path.dirname(spec.origin), "downward", "fast-downward.py")
     plan = os.path.join(workdir, "sas_plan")
-    run = subprocess.run([sys.executable, driver, "--plan-file", plan, domain_file, problem_file, "--search", search],
-                         cwd=workdir, capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [sys.executable, driver, "--plan-file", plan, domain_file, problem_file, "--search", search],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
     with open(plan, encoding="utf-8") as handle:
         return handle.read().splitlines()
@@ -45,8 +52,12 @@ def fast_downward(domain_file: str, problem_file: str, workdir: str, search: str
 
 def pyperplan(domain_file: str, problem_file: str) -> list:
     """pyperplan (breadth-first search: shortest plans) on PDDL files: the plan's lines."""
-    run = subprocess.run([sys.executable, "-m", "pyperplan", "-s", "bfs", domain_file, problem_file],
-                         capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [sys.executable, "-m", "pyperplan", "-s", "bfs", domain_file, problem_file],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
     with open(problem_file + ".soln", encoding="utf-8") as handle:
         return handle.read().splitlines()

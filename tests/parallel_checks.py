@@ -4,6 +4,7 @@ Admissibility is judged by the independent checker (peisplan.verify.checker, whi
 member from its operator); the rest — who holds a terminating functionality, that producers carry
 their consumers' actions, that a sequence of actions is executable — is spelled out here.
 """
+
 import os
 
 from conftest import ROOT
@@ -32,8 +33,12 @@ def planned(name):
 
 def violations(domain, state, m) -> list:
     """Everything inadmissible about merged configuration ``m`` in ``state`` (empty: admissible)."""
-    found = [str(v) for v in check_configuration(domain, state, merged_to_json(m),
-                                                 extra_postconditions=[e for e, _ in m.action_postconditions])]
+    found = [
+        str(v)
+        for v in check_configuration(
+            domain, state, merged_to_json(m), extra_postconditions=[e for e, _ in m.action_postconditions]
+        )
+    ]
     world = World(state)
     for term, _ in m.preconditions:
         if not world.holds(parse_formula(term), {}):

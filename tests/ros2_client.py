@@ -21,9 +21,18 @@ import threading
 import time
 
 SEPARATOR = "\n" + "=" * 80 + "\nMSG: "
-TYPES = ("std_msgs/msg/String", "std_msgs/msg/Float64", "geometry_msgs/msg/Twist", "nav_msgs/msg/Odometry",
-         "sensor_msgs/msg/LaserScan", "tf2_msgs/msg/TFMessage", "rosgraph_msgs/msg/Clock",
-         "geometry_msgs/msg/PointStamped", "geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/TwistStamped")
+TYPES = (
+    "std_msgs/msg/String",
+    "std_msgs/msg/Float64",
+    "geometry_msgs/msg/Twist",
+    "nav_msgs/msg/Odometry",
+    "sensor_msgs/msg/LaserScan",
+    "tf2_msgs/msg/TFMessage",
+    "rosgraph_msgs/msg/Clock",
+    "geometry_msgs/msg/PointStamped",
+    "geometry_msgs/msg/PoseStamped",
+    "geometry_msgs/msg/TwistStamped",
+)
 
 
 def write_definitions(directory: str, typenames=TYPES) -> str:
@@ -107,13 +116,17 @@ class Client:
 
     def subscribe(self, topic: str, typename: str, qos=None) -> Inbox:
         inbox = Inbox()
-        self._entities.append(self.sdk.ROS2Subscriber(topic, typename, inbox.put, router_port=self.port,
-                                                      domain_id=self.domain_id, qos=qos))
+        self._entities.append(
+            self.sdk.ROS2Subscriber(
+                topic, typename, inbox.put, router_port=self.port, domain_id=self.domain_id, qos=qos
+            )
+        )
         return inbox
 
     def publisher(self, topic: str, typename: str, node: str, qos=None):
-        pub = self.sdk.ROS2Publisher(topic, typename, node_name=node, router_port=self.port,
-                                     domain_id=self.domain_id, qos=qos)
+        pub = self.sdk.ROS2Publisher(
+            topic, typename, node_name=node, router_port=self.port, domain_id=self.domain_id, qos=qos
+        )
         self._entities.append(pub)
         return pub
 
@@ -142,12 +155,15 @@ class Client:
         from zenoh_ros2_sdk.keyexpr import topic_keyexpr
         from zenoh_ros2_sdk.utils import mangle_name, ros2_to_dds_type
 
-        self.subscribe(topic, typename)                          # registers the type and computes its hash
+        self.subscribe(topic, typename)  # registers the type and computes its hash
         sub = self._entities[-1]
         dds = ros2_to_dds_type(typename)
         pattern = f"@ros2_lv/{self.domain_id}/*/*/*/MP/*/*/*/{mangle_name(topic)}/{dds}/{sub.type_hash}/*"
-        zids = {str(r.ok.key_expr).split("/")[2] for r in self.session.liveliness.get(pattern, timeout=timeout)
-                if r.ok is not None}
+        zids = {
+            str(r.ok.key_expr).split("/")[2]
+            for r in self.session.liveliness.get(pattern, timeout=timeout)
+            if r.ok is not None
+        }
         key = topic_keyexpr(self.domain_id, topic, dds, sub.type_hash)
         out = []
         for zid in sorted(zids):
@@ -189,27 +205,46 @@ class UnicycleRobot:
     simulated time, starting at ``pose`` (x, y, yaw in radians) in the map. ``silent_after``: how long
     (simulated s) after its first wheel command its odometry falls silent (the clock goes on)."""
 
-    def __init__(self, client: Client, name: str, pose, *, period: float = 0.05, factor: float = 5.0,
-                 max_speed: float = 0.3, silent_after: float | None = None) -> None:
+    def __init__(
+        self,
+        client: Client,
+        name: str,
+        pose,
+        *,
+        period: float = 0.05,
+        factor: float = 5.0,
+        max_speed: float = 0.3,
+        silent_after: float | None = None,
+    ) -> None:
         from zenoh_ros2_sdk.qos import QosProfile, QosReliability
 
         self.client = client
         self.name = name
         self.start = tuple(pose)
-        self.odom = [0.0, 0.0, 0.0]                 # in <name>/odom, which starts at ``pose``
+        self.odom = [0.0, 0.0, 0.0]  # in <name>/odom, which starts at ``pose``
         self.period, self.factor, self.max_speed = period, factor, max_speed
         self.silent_after = silent_after
-        self.first_command = None              # the simulated time of the first wheel command
+        self.first_command = None  # the simulated time of the first wheel command
         self.t = 0.0
         self.command = (0.0, 0.0)
         self.commands = Inbox()
         node = f"{name}_driver"
-        self._clock = client.publisher("/clock", "rosgraph_msgs/msg/Clock", node,
-                                       qos=QosProfile(reliability=QosReliability.BEST_EFFORT, history_depth=1))
+        self._clock = client.publisher(
+            "/clock",
+            "rosgraph_msgs/msg/Clock",
+            node,
+            qos=QosProfile(reliability=QosReliability.BEST_EFFORT, history_depth=1),
+        )
         self._odom = client.publisher(f"/{name}/odom", "nav_msgs/msg/Odometry", node)
         self._tf = client.publisher("/tf", "tf2_msgs/msg/TFMessage", node, qos=QosProfile(history_depth=100))
-        self._sub = client.sdk.ROS2Subscriber(f"/{name}/cmd_vel", "geometry_msgs/msg/Twist", self._on_command,
-                                              node_name=node, router_port=client.port, domain_id=client.domain_id)
+        self._sub = client.sdk.ROS2Subscriber(
+            f"/{name}/cmd_vel",
+            "geometry_msgs/msg/Twist",
+            self._on_command,
+            node_name=node,
+            router_port=client.port,
+            domain_id=client.domain_id,
+        )
         client._entities.append(self._sub)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=f"{name}-driver", daemon=True)
@@ -223,8 +258,11 @@ class UnicycleRobot:
     @property
     def silent(self) -> bool:
         """Whether its odometry has stopped."""
-        return self.silent_after is not None and self.first_command is not None \
+        return (
+            self.silent_after is not None
+            and self.first_command is not None
             and self.t > self.first_command + self.silent_after
+        )
 
     def pose(self) -> tuple:
         """Where the robot is in the map."""
@@ -247,8 +285,11 @@ class UnicycleRobot:
             v, omega = self.command
             v = max(-self.max_speed, min(self.max_speed, v))
             x, y, th = self.odom
-            self.odom = [x + v * math.cos(th) * self.period, y + v * math.sin(th) * self.period,
-                         th + omega * self.period]
+            self.odom = [
+                x + v * math.cos(th) * self.period,
+                y + v * math.sin(th) * self.period,
+                th + omega * self.period,
+            ]
             self.t += self.period
             self._publish(v, omega)
             ahead = started + self.t / self.factor - time.monotonic()
@@ -257,21 +298,30 @@ class UnicycleRobot:
 
     def _stamp(self):
         sec = math.floor(self.t)
-        return self.client.message("builtin_interfaces/msg/Time", sec=int(sec),
-                                   nanosec=min(int(round((self.t - sec) * 1e9)), 999_999_999))
+        return self.client.message(
+            "builtin_interfaces/msg/Time", sec=int(sec), nanosec=min(int(round((self.t - sec) * 1e9)), 999_999_999)
+        )
 
     def _pose(self, x, y, th):
         m = self.client.message
-        return m("geometry_msgs/msg/Pose", position=m("geometry_msgs/msg/Point", x=x, y=y, z=0.0),
-                 orientation=m("geometry_msgs/msg/Quaternion", x=0.0, y=0.0, z=math.sin(th / 2), w=math.cos(th / 2)))
+        return m(
+            "geometry_msgs/msg/Pose",
+            position=m("geometry_msgs/msg/Point", x=x, y=y, z=0.0),
+            orientation=m("geometry_msgs/msg/Quaternion", x=0.0, y=0.0, z=math.sin(th / 2), w=math.cos(th / 2)),
+        )
 
     def _transform(self, parent: str, child: str, x, y, th):
         m = self.client.message
-        return m("geometry_msgs/msg/TransformStamped",
-                 header=m("std_msgs/msg/Header", stamp=self._stamp(), frame_id=parent), child_frame_id=child,
-                 transform=m("geometry_msgs/msg/Transform", translation=m("geometry_msgs/msg/Vector3", x=x, y=y, z=0.0),
-                             rotation=m("geometry_msgs/msg/Quaternion", x=0.0, y=0.0, z=math.sin(th / 2),
-                                        w=math.cos(th / 2))))
+        return m(
+            "geometry_msgs/msg/TransformStamped",
+            header=m("std_msgs/msg/Header", stamp=self._stamp(), frame_id=parent),
+            child_frame_id=child,
+            transform=m(
+                "geometry_msgs/msg/Transform",
+                translation=m("geometry_msgs/msg/Vector3", x=x, y=y, z=0.0),
+                rotation=m("geometry_msgs/msg/Quaternion", x=0.0, y=0.0, z=math.sin(th / 2), w=math.cos(th / 2)),
+            ),
+        )
 
     def _publish(self, v: float, omega: float) -> None:
         import numpy as np
@@ -287,7 +337,15 @@ class UnicycleRobot:
             header=m("std_msgs/msg/Header", stamp=self._stamp(), frame_id=f"{self.name}/odom"),
             child_frame_id=f"{self.name}/base_link",
             pose=m("geometry_msgs/msg/PoseWithCovariance", pose=self._pose(x, y, th), covariance=np.zeros(36)),
-            twist=m("geometry_msgs/msg/TwistWithCovariance", twist=m("geometry_msgs/msg/Twist", linear=vector,
-                                                                       angular=turn), covariance=np.zeros(36)))
-        self._tf.publish(transforms=[self._transform("map", f"{self.name}/odom", *self.start),
-                                     self._transform(f"{self.name}/odom", f"{self.name}/base_link", x, y, th)])
+            twist=m(
+                "geometry_msgs/msg/TwistWithCovariance",
+                twist=m("geometry_msgs/msg/Twist", linear=vector, angular=turn),
+                covariance=np.zeros(36),
+            ),
+        )
+        self._tf.publish(
+            transforms=[
+                self._transform("map", f"{self.name}/odom", *self.start),
+                self._transform(f"{self.name}/odom", f"{self.name}/base_link", x, y, th),
+            ]
+        )

@@ -3,6 +3,7 @@
 The schemas refer to each other by file name (``"$ref": "configuration.json"``), as a validator
 reading them from the folder resolves them; here they are registered under those names.
 """
+
 from __future__ import annotations
 
 import functools
@@ -36,4 +37,5 @@ def assert_matches(instance, name: str) -> None:
     """Fail with every error's place when ``instance`` does not match ``docs/schemas/NAME``."""
     errors = sorted(validator(name).iter_errors(instance), key=lambda e: list(e.absolute_path))
     assert not errors, f"{name}:\n" + "\n".join(
-        f"  at /{'/'.join(map(str, e.absolute_path))}: {e.message[:300]}" for e in errors[:10])
+        f"  at /{'/'.join(map(str, e.absolute_path))}: {e.message[:300]}" for e in errors[:10]
+    )

@@ -6,6 +6,7 @@ variables, exists, forall, or) and multi-valued state variables; an explicit bre
 enumeration of the reachable states is the oracle for optimal costs, the heuristic's
 admissibility and consistency, bounded plans, removal and enumeration.
 """
+
 import heapq
 import time
 
@@ -27,17 +28,54 @@ from peisplan.planning.search import INF, PlanningTimeout
 # --------------------------------------------------------------------------- random domains
 
 TESTS = [
-    "(p ?x)", "(not (p ?y))", "(q ?x ?y)", "(not (q ?y ?x))", "(loc ?x = l1)", "(not (loc ?y = l3))",
-    "(= (loc ?x) (loc ?y))", "(not (= ?x ?y))", "(= ?l l2)", "(not (= ?l l1))",
-    "(exists (?z) (and (obj ?z) (p ?z) (not (= ?z ?x))))", "(or (p ?y) (q ?x ?x))",
-    "(forall (?z) (or (not (obj ?z)) (not (loc ?z = l3))))", "(not (flag))", "(flag)", "(mode = m2)",
-    "(not (mode = m1))", "(cl-user::exists (?z) (q ?z ?y))",
+    "(p ?x)",
+    "(not (p ?y))",
+    "(q ?x ?y)",
+    "(not (q ?y ?x))",
+    "(loc ?x = l1)",
+    "(not (loc ?y = l3))",
+    "(= (loc ?x) (loc ?y))",
+    "(not (= ?x ?y))",
+    "(= ?l l2)",
+    "(not (= ?l l1))",
+    "(exists (?z) (and (obj ?z) (p ?z) (not (= ?z ?x))))",
+    "(or (p ?y) (q ?x ?x))",
+    "(forall (?z) (or (not (obj ?z)) (not (loc ?z = l3))))",
+    "(not (flag))",
+    "(flag)",
+    "(mode = m2)",
+    "(not (mode = m1))",
+    "(cl-user::exists (?z) (q ?z ?y))",
 ]
-EFFECTS = ["(p ?x)", "(not (p ?x))", "(p ?y)", "(not (p ?y))", "(q ?x ?y)", "(not (q ?x ?y))", "(loc ?x = l1)",
-           "(loc ?x = l2)", "(loc ?y = l3)", "(loc ?x = ?l)", "(flag)", "(not (flag))", "(mode = m2)", "(mode = m3)"]
-GOALS = ["(p o1)", "(not (p o2))", "(q o1 o2)", "(q o2 o2)", "(loc o2 = l3)", "(loc o1 = l2)", "(flag)",
-         "(mode = m3)", "(exists (?z) (and (obj ?z) (p ?z) (loc ?z = l1)))", "(or (q o2 o1) (mode = m2))",
-         "(= (loc o1) (loc o2))"]
+EFFECTS = [
+    "(p ?x)",
+    "(not (p ?x))",
+    "(p ?y)",
+    "(not (p ?y))",
+    "(q ?x ?y)",
+    "(not (q ?x ?y))",
+    "(loc ?x = l1)",
+    "(loc ?x = l2)",
+    "(loc ?y = l3)",
+    "(loc ?x = ?l)",
+    "(flag)",
+    "(not (flag))",
+    "(mode = m2)",
+    "(mode = m3)",
+]
+GOALS = [
+    "(p o1)",
+    "(not (p o2))",
+    "(q o1 o2)",
+    "(q o2 o2)",
+    "(loc o2 = l3)",
+    "(loc o1 = l2)",
+    "(flag)",
+    "(mode = m3)",
+    "(exists (?z) (and (obj ?z) (p ?z) (loc ?z = l1)))",
+    "(or (q o2 o1) (mode = m2))",
+    "(= (loc o1) (loc o2))",
+]
 
 
 @st.composite
@@ -51,18 +89,32 @@ def action_problems(draw, max_actions=6, costs=(1,)):
         t1 = t1.replace("?y", "?x").replace("?l", "?x")
         effects = draw(st.lists(st.sampled_from(EFFECTS), min_size=1, max_size=3, unique=True))
         cost = draw(st.sampled_from(costs))
-        forms.append(f"(action :name (a{k} ?x ?y)\n"
-                     f"  :precond (((?x) (obj ?x) {t1}) ((?y ?l) (loc ?y = ?l) {t2}))\n"
-                     f"  :results ({' '.join(effects)})\n  :cost {cost})")
-    facts = ["(obj o1)", "(obj o2)", f"(loc o1 = {draw(st.sampled_from(['l1', 'l2', 'l3']))})",
-             f"(loc o2 = {draw(st.sampled_from(['l1', 'l2', 'l3']))})", "(mode = m1)"]
+        forms.append(
+            f"(action :name (a{k} ?x ?y)\n"
+            f"  :precond (((?x) (obj ?x) {t1}) ((?y ?l) (loc ?y = ?l) {t2}))\n"
+            f"  :results ({' '.join(effects)})\n  :cost {cost})"
+        )
+    facts = [
+        "(obj o1)",
+        "(obj o2)",
+        f"(loc o1 = {draw(st.sampled_from(['l1', 'l2', 'l3']))})",
+        f"(loc o2 = {draw(st.sampled_from(['l1', 'l2', 'l3']))})",
+        "(mode = m1)",
+    ]
     for fact in ["(p o1)", "(p o2)", "(q o1 o2)", "(q o2 o1)", "(flag)", "(flag = f)"]:
         if draw(st.booleans()):
             if fact == "(flag = f)" and "(flag)" in facts:
                 continue
             facts.append(fact)
-    produced = sorted({e.replace("?x", o).replace("?y", o).replace("?l", "l2")
-                       for f in forms for e in EFFECTS if e in f for o in ("o1", "o2")})
+    produced = sorted(
+        {
+            e.replace("?x", o).replace("?y", o).replace("?l", "l2")
+            for f in forms
+            for e in EFFECTS
+            if e in f
+            for o in ("o1", "o2")
+        }
+    )
     goals = draw(st.lists(st.sampled_from(GOALS + produced * 3), min_size=1, max_size=3, unique=True))
     task = goals[0] if len(goals) == 1 else "(and " + " ".join(goals) + ")"
     domain = parse_domain("\n".join(forms), "<random>")
@@ -78,8 +130,12 @@ def chain_problems(draw, costs=(1,)):
     adj = {(places[i], places[i + 1]) for i in range(n - 1)}
     adj |= set(draw(st.lists(st.tuples(st.sampled_from(places), st.sampled_from(places)), max_size=3)))
     facts = [f"(adj {a} {b})" for a, b in sorted(adj) if a != b] + [f"(adj {b} {a})" for a, b in sorted(adj) if a != b]
-    facts += ["(obj o1)", "(obj o2)", f"(loc o1 = {draw(st.sampled_from(places))})",
-              f"(loc o2 = {draw(st.sampled_from(places))})"]
+    facts += [
+        "(obj o1)",
+        "(obj o2)",
+        f"(loc o1 = {draw(st.sampled_from(places))})",
+        f"(loc o2 = {draw(st.sampled_from(places))})",
+    ]
     doors = draw(st.lists(st.sampled_from(places), max_size=2, unique=True))
     facts += [f"(door {d})" for d in doors]
     collide = draw(st.booleans())
@@ -96,12 +152,29 @@ def chain_problems(draw, costs=(1,)):
   :precond (((?d) (open ?d) (forall (?z) (not (loc ?z = ?d)))))
   :results ((not (open ?d))) :cost {c3})
 """
-    goals = draw(st.lists(st.sampled_from([f"(loc o1 = {places[-1]})", f"(loc o2 = {places[0]})",
-                                           "(= (loc o1) (loc o2))", f"(not (open {doors[0]}))" if doors else "t",
-                                           f"(loc o2 = {places[-1]})"]), min_size=1, max_size=3, unique=True))
+    goals = draw(
+        st.lists(
+            st.sampled_from(
+                [
+                    f"(loc o1 = {places[-1]})",
+                    f"(loc o2 = {places[0]})",
+                    "(= (loc o1) (loc o2))",
+                    f"(not (open {doors[0]}))" if doors else "t",
+                    f"(loc o2 = {places[-1]})",
+                ]
+            ),
+            min_size=1,
+            max_size=3,
+            unique=True,
+        )
+    )
     task = "(and " + " ".join(goals) + ")"
-    return (parse_domain(domain, "<chain>"), parse_state("(state " + " ".join(facts) + ")"),
-            parse_formula(read_one(task)), task)
+    return (
+        parse_domain(domain, "<chain>"),
+        parse_state("(state " + " ".join(facts) + ")"),
+        parse_formula(read_one(task)),
+        task,
+    )
 
 
 def any_problems(costs=(1,)):
@@ -175,6 +248,7 @@ def check_plan(domain, state, task, plan):
 
 
 # --------------------------------------------------------------------------- properties
+
 
 @pytest.mark.parametrize("heuristic", admissible_heuristics())
 @settings(max_examples=50)
@@ -298,11 +372,11 @@ def test_figures_5_5_and_5_6_remove_an_action_in_one_state_only():
     planner = ActionPlanner(domain, state, task)
     first = planner.plan()
     assert first.texts() == ["(move a1)", "(move a6)", "(move a7)"]
-    planner.remove(first.states[1], first.actions[1])           # a6 in s1
+    planner.remove(first.states[1], first.actions[1])  # a6 in s1
     second = planner.plan()
     assert second.texts() == ["(move a1)", "(move a5)", "(move a8)"]
-    planner.remove(second.states[1], second.actions[1])         # a5 in s1
-    third = planner.plan()                                      # a6 is still usable in s0 and s2
+    planner.remove(second.states[1], second.actions[1])  # a5 in s1
+    third = planner.plan()  # a6 is still usable in s0 and s2
     assert third.cost == 4 and "(move a6)" in third.texts()
     assert planner.stats.removed_edges == 2
 
@@ -318,12 +392,11 @@ def test_the_transition_graph_is_kept_between_searches():
     assert planner.stats.states <= len(planner.graph) and len(planner.graph) >= known
     evaluations = planner.stats.heuristic_evaluations
     planner.plan()
-    assert planner.stats.heuristic_evaluations == evaluations     # nothing recomputed
+    assert planner.stats.heuristic_evaluations == evaluations  # nothing recomputed
 
 
 def test_resources_are_back_at_their_maximum_after_the_first_step():
-    domain = parse_domain("(action :name (go ?x) :precond (((?x) (room ?x) (not (in r = ?x)))) "
-                          ":results ((in r = ?x)))")
+    domain = parse_domain("(action :name (go ?x) :precond (((?x) (room ?x) (not (in r = ?x)))) :results ((in r = ?x)))")
     state = parse_state("(state (room a) (room b) (in r = a) (re laser r l1 0 1) (re cam r c1 1 2))")
     plan = ActionPlanner(domain, state, parse_formula(read_one("(in r = b)"))).plan()
     assert plan.states[0].resource(("laser", "r", "l1")) == (0, 1)
@@ -333,8 +406,10 @@ def test_resources_are_back_at_their_maximum_after_the_first_step():
 
 
 def test_an_action_that_changes_nothing_is_never_planned():
-    domain = parse_domain("(action :name (stay) :results ((in r = a)))\n"
-                          "(action :name (go) :precond ((in r = a)) :results ((in r = b)) :cost 5)")
+    domain = parse_domain(
+        "(action :name (stay) :results ((in r = a)))\n"
+        "(action :name (go) :precond ((in r = a)) :results ((in r = b)) :cost 5)"
+    )
     state = parse_state("(state (in r = a))")
     plan = ActionPlanner(domain, state, parse_formula(read_one("(in r = b)"))).plan()
     assert plan.texts() == ["(go)"] and plan.cost == 5
@@ -360,10 +435,13 @@ def test_no_action_operators_is_an_input_error():
 
 
 def test_deadline_stops_a_large_search():
-    toggles = "\n".join(f"(action :name (flip{i}) :precond ((not (b{i}))) :results ((b{i})))\n"
-                        f"(action :name (unflip{i}) :precond ((b{i})) :results ((not (b{i}))))" for i in range(10))
+    toggles = "\n".join(
+        f"(action :name (flip{i}) :precond ((not (b{i}))) :results ((b{i})))\n"
+        f"(action :name (unflip{i}) :precond ((b{i})) :results ((not (b{i}))))"
+        for i in range(10)
+    )
     domain = parse_domain(toggles)
-    task = parse_formula(read_one("(and (b0) (not (b0)))"))     # never true, but not in the relaxation
+    task = parse_formula(read_one("(and (b0) (not (b0)))"))  # never true, but not in the relaxation
     planner = ActionPlanner(domain, parse_state("(state)"), task, max_length=30, deadline=time.monotonic() - 1)
     assert not planner.unreachable
     with pytest.raises(PlanningTimeout):

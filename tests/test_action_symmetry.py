@@ -4,6 +4,7 @@ robots are expanded once, and plans stay cheapest.
 Fleets of identical robots (the same facts up to their names and private identifiers) on a small
 map carry books; an explicit enumeration of the reachable states is the oracle (as in
 ``tests/test_action_planner.py``)."""
+
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -48,8 +49,11 @@ def fleets(draw):
     if draw(st.booleans()):
         goals.append(f"(at r1 = {draw(st.sampled_from(places))})")
     task = goals[0] if len(goals) == 1 else "(and " + " ".join(goals) + ")"
-    return parse_domain(FLEET, "<fleet>"), parse_state("(state " + " ".join(facts) + ")", "<fleet>"), \
-        parse_formula(read_one(task))
+    return (
+        parse_domain(FLEET, "<fleet>"),
+        parse_state("(state " + " ".join(facts) + ")", "<fleet>"),
+        parse_formula(read_one(task)),
+    )
 
 
 @settings(max_examples=12)
@@ -86,6 +90,7 @@ def test_states_of_one_canonical_form_have_the_same_cost_to_go(problem):
 
 def test_copies_of_a_robot_are_interchangeable_and_cut_the_search():
     from peisplan.cli.bench.households import load_household
+
     domain, state, task = load_household(3, 2, 1)
     canon = state_canon(domain, state, task, dynamic_predicates(domain))
     assert canon is not None

@@ -28,6 +28,7 @@ making false circles:
 A circle is a strongly connected component of more than one node; the failure message lists each
 with the imports (file:line, where they are) that close it.
 """
+
 from __future__ import annotations
 
 import ast
@@ -40,10 +41,29 @@ from dataclasses import dataclass
 from conftest import ROOT
 
 PACKAGE = os.path.join(ROOT, "peisplan")
-HEAVY = ("mcap", "pybullet", "numpy", "matplotlib", "zenoh", "rosbags", "hypothesis", "jsonschema", "unified_planning",
-         "up_fast_downward", "pyperplan")
-ADAPTERS = ("peisplan.execute", "peisplan.sim", "peisplan.trace", "peisplan.verify", "peisplan.fabrics",
-            "peisplan.distributed", "peisplan.learn", "peisplan.interop")
+HEAVY = (
+    "mcap",
+    "pybullet",
+    "numpy",
+    "matplotlib",
+    "zenoh",
+    "rosbags",
+    "hypothesis",
+    "jsonschema",
+    "unified_planning",
+    "up_fast_downward",
+    "pyperplan",
+)
+ADAPTERS = (
+    "peisplan.execute",
+    "peisplan.sim",
+    "peisplan.trace",
+    "peisplan.verify",
+    "peisplan.fabrics",
+    "peisplan.distributed",
+    "peisplan.learn",
+    "peisplan.interop",
+)
 CORE = ("peisplan.lang", "peisplan.planning")
 
 
@@ -57,7 +77,7 @@ class Import:
     source: str
     target: str
     line: int
-    deferred: bool          # inside a function, under TYPE_CHECKING or from a lazy table: not run on load
+    deferred: bool  # inside a function, under TYPE_CHECKING or from a lazy table: not run on load
     where: str
 
 
@@ -79,7 +99,8 @@ def module_files(root: str = PACKAGE) -> dict[str, str]:
 
 def _is_type_checking(test: ast.expr) -> bool:
     return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
-        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
 
 
 def _import_nodes(tree: ast.Module):
@@ -112,12 +133,11 @@ def imports_of(name: str, path: str, modules: dict[str, str]) -> list[Import]:
         else:
             if node.level:
                 parts = package.split(".")
-                base = ".".join(parts[:len(parts) - node.level + 1])
+                base = ".".join(parts[: len(parts) - node.level + 1])
                 base = f"{base}.{node.module}" if node.module else base
             else:
                 base = node.module
-            targets = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in modules else base
-                       for alias in node.names]
+            targets = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in modules else base for alias in node.names]
         out += [Import(name, t, node.lineno, deferred, where) for t in dict.fromkeys(targets)]
     return out
 
@@ -229,8 +249,13 @@ def describe(component: list[str], graph: dict[str, dict[str, Import]], modules:
 
 def test_every_import_inside_peisplan_names_a_module_or_package():
     modules, found = all_imports()
-    unresolved = sorted({f"{os.path.relpath(modules.get(i.source, i.source), ROOT)}:{i.line} {i.target}"
-                         for i in found if i.target.split(".")[0] == "peisplan" and i.target not in modules})
+    unresolved = sorted(
+        {
+            f"{os.path.relpath(modules.get(i.source, i.source), ROOT)}:{i.line} {i.target}"
+            for i in found
+            if i.target.split(".")[0] == "peisplan" and i.target not in modules
+        }
+    )
     assert not unresolved, "imports of modules that do not exist:\n" + "\n".join(unresolved)
 
 
@@ -280,7 +305,7 @@ def test_the_rules_see_circles_through_package_reexports(tmp_path):
     modules = module_files(str(pkg))
     found = [i for name, path in modules.items() for i in imports_of(name, path, modules)]
     assert strongly_connected(dependency_graph(modules, found)) == []
-    (pkg / "sub" / "b.py").write_text("from pkg import f\n")      # reads the re-export: a real circle
+    (pkg / "sub" / "b.py").write_text("from pkg import f\n")  # reads the re-export: a real circle
     found = [i for name, path in modules.items() for i in imports_of(name, path, modules)]
     assert strongly_connected(dependency_graph(modules, found)) == [["pkg", "pkg.sub.a", "pkg.sub.b", "pkg:init"]]
     (pkg / "sub" / "b.py").write_text("import os\n")
@@ -312,8 +337,11 @@ def loaded_by(*args: str) -> tuple[int, list[str]]:
 
 
 def _heavy(modules: list[str]) -> list[str]:
-    return sorted(m for m in modules if m.split(".")[0] in HEAVY or m.startswith(tuple(a + "." for a in ADAPTERS))
-                  or m in ADAPTERS)
+    return sorted(
+        m
+        for m in modules
+        if m.split(".")[0] in HEAVY or m.startswith(tuple(a + "." for a in ADAPTERS)) or m in ADAPTERS
+    )
 
 
 def test_plan_imports_no_heavy_library_and_no_adapter():

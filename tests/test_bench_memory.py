@@ -1,6 +1,7 @@
 """``peisplan bench memory`` (issue 13): bytes per fact of a large state and a plan's peak memory.
 
 The figures themselves are the benchmark's business; here: that it measures what it says."""
+
 from peisplan.cli.bench.memory import bench_memory, write_state
 from peisplan.lang.files import load_state
 

@@ -2,6 +2,7 @@
 no default bound on plan length, and a failed run that names each bound that cut its search.
 
 No timing asserts: a time limit is tested by the status it gives and by the run having ended."""
+
 import json
 import os
 import subprocess
@@ -40,6 +41,7 @@ def limits(d):
 
 # --------------------------------------------------------------------------- the budget
 
+
 def test_the_node_limit_is_exact_and_named():
     budget = Budget(max_nodes=10)
     budget.spend(4)
@@ -52,7 +54,7 @@ def test_the_node_limit_is_exact_and_named():
 
 
 def test_a_spent_time_limit_is_named_with_what_was_being_done():
-    budget = Budget(timeout=1, start=time.monotonic() - 10, every=4)     # started ten seconds ago
+    budget = Budget(timeout=1, start=time.monotonic() - 10, every=4)  # started ten seconds ago
     budget.doing = ("generating configurations for", "(goto a b)")
     budget.spend(3)
     with pytest.raises(PlanningTimeout) as exc:
@@ -63,10 +65,15 @@ def test_a_spent_time_limit_is_named_with_what_was_being_done():
 
 def test_no_limits_never_stop_and_bad_limits_are_refused():
     budget = Budget()
-    budget.spend(10 ** 9)
+    budget.spend(10**9)
     assert not budget.limited
-    for bad in ({"timeout": 0}, {"timeout": float("nan")}, {"timeout": float("inf")}, {"max_nodes": 0},
-                {"max_nodes": 2.5}):
+    for bad in (
+        {"timeout": 0},
+        {"timeout": float("nan")},
+        {"timeout": float("inf")},
+        {"max_nodes": 0},
+        {"max_nodes": 2.5},
+    ):
         with pytest.raises(ValueError):
             Budget(**bad)
 
@@ -87,10 +94,12 @@ def test_astar_charges_the_nodes_it_queues_and_says_how_deep_it_got():
 
 # --------------------------------------------------------------------------- issue 20: no default length cap
 
+
 def chain_domain(n):
     """(step i) moves a token from p_i to p_{i+1}: the only plan has n actions."""
-    domain = parse_domain("(action :name (step ?a ?b) :precond (((?a) (at ?a)) ((?b) (next ?a ?b))) "
-                          ":results ((at ?b) (not (at ?a))))")
+    domain = parse_domain(
+        "(action :name (step ?a ?b) :precond (((?a) (at ?a)) ((?b) (next ?a ?b))) :results ((at ?b) (not (at ?a))))"
+    )
     state = parse_state("(state (at p0) " + " ".join(f"(next p{i} p{i + 1})" for i in range(n)) + ")")
     return domain, state, parse_formula(read_one(f"(at p{n})"))
 
@@ -105,9 +114,12 @@ def test_plans_longer_than_the_old_default_of_twelve_are_found():
 
 
 def test_without_a_length_bound_an_exhausted_search_is_unsolvable():
-    flips = "\n".join(f"(action :name (flip{i}) :precond ((not (b{i}))) :results ((b{i})))\n"
-                      f"(action :name (unflip{i}) :precond ((b{i})) :results ((not (b{i}))))" for i in range(4))
-    task = parse_formula(read_one("(and (b0) (not (b0)))"))       # never true, but not in the relaxation
+    flips = "\n".join(
+        f"(action :name (flip{i}) :precond ((not (b{i}))) :results ((b{i})))\n"
+        f"(action :name (unflip{i}) :precond ((b{i})) :results ((not (b{i}))))"
+        for i in range(4)
+    )
+    task = parse_formula(read_one("(and (b0) (not (b0)))"))  # never true, but not in the relaxation
     result = plan_task(parse_domain(flips), parse_state("(state)"), task, mode="independent")
     # every b_i unset, true or false: 3^4 states
     assert result.status is Status.UNSOLVABLE and "searched all 81 reachable states" in result.reason
@@ -123,6 +135,7 @@ def test_max_length_is_named_when_it_stops_the_search(capsys):
 
 # --------------------------------------------------------------------------- issue 13's reproducer
 
+
 def test_the_reproducer_goal_stops_at_the_timeout(capsys):
     d, err = plan_json(capsys, *BOOM, "--goal", "(boom r)", "--timeout", "0.3", code=1)
     assert d["status"] == "timeout" and limits(d) == [("timeout", 0.3)] and d["configurations"] == []
@@ -137,14 +150,21 @@ def test_the_reproducer_task_stops_at_the_timeout_inside_configuration_planning(
     assert "searched plans of up to 1 action(s)" in d["reason"]
 
 
-@pytest.mark.parametrize("form", [["--goal", "(boom r)"], ["--goal", "(boom r)", "--top", "3"],
-                                  ["--task", "(boomed r)"], ["--task", "(boomed r)", "--parallel"],
-                                  ["--task", "(boomed r)", "--mode", "integrated"]])
+@pytest.mark.parametrize(
+    "form",
+    [
+        ["--goal", "(boom r)"],
+        ["--goal", "(boom r)", "--top", "3"],
+        ["--task", "(boomed r)"],
+        ["--task", "(boomed r)", "--parallel"],
+        ["--task", "(boomed r)", "--mode", "integrated"],
+    ],
+)
 def test_the_reproducer_stops_at_the_node_limit_which_bounds_memory(capsys, form):
     d, _ = plan_json(capsys, *BOOM, *form, "--max-nodes", "500", code=1)
     assert d["status"] == "bound_exhausted" and limits(d) == [("max_nodes", 500)]
     assert "limit of 500 search nodes (--max-nodes 500)" in d["reason"]
-    assert 500 < d["stats"]["nodes"] <= 500 + 10          # one expansion's children past the limit at most
+    assert 500 < d["stats"]["nodes"] <= 500 + 10  # one expansion's children past the limit at most
 
 
 def test_the_library_call_is_bounded_too():
@@ -159,24 +179,35 @@ def test_the_library_call_is_bounded_too():
 def test_configurations_found_before_the_limit_stay_in_the_json(capsys):
     every, _ = plan_json(capsys, os.path.join(SCENARIOS, "sec3.6-cross-door-all.toml"), "--all")
     assert [c["cost"] for c in every["configurations"]] == [23, 37, 52, 55]
-    d, _ = plan_json(capsys, os.path.join(SCENARIOS, "sec3.6-cross-door-all.toml"), "--all", "--max-nodes", "20",
-                     code=1)
+    d, _ = plan_json(
+        capsys, os.path.join(SCENARIOS, "sec3.6-cross-door-all.toml"), "--all", "--max-nodes", "20", code=1
+    )
     assert d["status"] == "bound_exhausted" and limits(d) == [("max_nodes", 20)]
-    assert d["configurations"] == every["configurations"][:2]          # the cheapest, in cost order
+    assert d["configurations"] == every["configurations"][:2]  # the cheapest, in cost order
     assert "the 2 cheapest found so far are listed" in d["reason"]
 
 
 def test_timeout_is_accepted_with_a_goal_and_changes_nothing_when_not_reached(capsys):
     plain = run_cli(capsys, "plan", *DOOR, "--goal", "(do-cross-door pippi door1)")
-    bounded = run_cli(capsys, "plan", *DOOR, "--goal", "(do-cross-door pippi door1)", "--timeout", "30",
-                      "--max-nodes", "100000")
+    bounded = run_cli(
+        capsys, "plan", *DOOR, "--goal", "(do-cross-door pippi door1)", "--timeout", "30", "--max-nodes", "100000"
+    )
     assert plain[0] == bounded[0] == 0 and plain[1] == bounded[1]
 
 
 def test_several_tasks_share_one_budget(capsys):
     one, _ = plan_json(capsys, *NEWS, "--task", "(holding johanna paper)")
-    d, _ = plan_json(capsys, *NEWS, "--task", "(holding johanna paper)", "--task", "(at pippi = bed)",
-                     "--max-nodes", str(one["stats"]["nodes"] + 50), code=1)
+    d, _ = plan_json(
+        capsys,
+        *NEWS,
+        "--task",
+        "(holding johanna paper)",
+        "--task",
+        "(at pippi = bed)",
+        "--max-nodes",
+        str(one["stats"]["nodes"] + 50),
+        code=1,
+    )
     assert d["status"] == "bound_exhausted" and limits(d) == [("max_nodes", one["stats"]["nodes"] + 50)]
     assert d["tasks"][0]["status"] == "optimal" and d["tasks"][1]["status"] == "bound_exhausted"
 
@@ -192,17 +223,19 @@ def test_the_merge_into_a_schedule_is_bounded_by_the_same_budget(capsys):
 
 
 def test_iterative_deepening_without_bounds_runs_until_the_budget(capsys):
-    d, _ = plan_json(capsys, *NEWS, "--task", "(at pippi = bed)", "--iterative-deepening", "--max-nodes", "20000",
-                     code=1)
+    d, _ = plan_json(
+        capsys, *NEWS, "--task", "(at pippi = bed)", "--iterative-deepening", "--max-nodes", "20000", code=1
+    )
     assert d["status"] == "bound_exhausted" and "iterative deepening had reached m = " in d["reason"]
 
 
 def test_iterative_deepening_with_a_length_bound_ends_where_configurations_stop_growing(capsys):
-    d, _ = plan_json(capsys, *NEWS, "--task", "(at pippi = bed)", "--iterative-deepening", "--max-length", "3",
-                     code=1)
+    d, _ = plan_json(capsys, *NEWS, "--task", "(at pippi = bed)", "--iterative-deepening", "--max-length", "3", code=1)
     assert d["status"] == "no_configuration" and limits(d) == [("max_length", 3)]
-    assert "iterative deepening found no configuration plan with at most 3 actions and configurations of any size" \
+    assert (
+        "iterative deepening found no configuration plan with at most 3 actions and configurations of any size"
         in d["reason"]
+    )
 
 
 # --------------------------------------------------------------------------- configurations per action
@@ -222,8 +255,10 @@ PREP = """
 (action :name (finish ?r) :precond (((?r) (robot ?r)) (prepared ?r)) :results ((finished ?r))
   :execute (finisher ?r ?id))
 """
-PREP_STATE = "(state (robot r) (mode r = rough) (funct r cheap c1) (funct r cheap c2) (funct r helper h1) " \
-             "(funct r dear d1) (funct r finisher f1))"
+PREP_STATE = (
+    "(state (robot r) (mode r = rough) (funct r cheap c1) (funct r cheap c2) (funct r helper h1) "
+    "(funct r dear d1) (funct r finisher f1))"
+)
 
 
 @pytest.fixture
@@ -263,6 +298,7 @@ def test_configuration_order_does_not_depend_on_how_many_are_asked_for():
 
 # --------------------------------------------------------------------------- functionalities per configuration
 
+
 def test_max_functionalities_is_named_for_a_goal(capsys):
     d, err = plan_json(capsys, *DOOR, "--goal", "(do-cross-door pippi door1)", "--max-functionalities", "3", code=1)
     assert d["status"] == "bound_exhausted" and limits(d) == [("max_functionalities", 3)]
@@ -277,19 +313,40 @@ def test_max_functionalities_is_named_for_a_task(capsys):
 
 # --------------------------------------------------------------------------- planning inside execute
 
+
 def peisplan(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "peisplan.cli", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=300, env=dict(os.environ, PYTHONPATH=ROOT))
+    return subprocess.run(
+        [sys.executable, "-m", "peisplan.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+        env=dict(os.environ, PYTHONPATH=ROOT),
+    )
 
 
 def test_execute_passes_the_limits_to_its_planning(tmp_path):
-    proc = peisplan("execute", os.path.join(SCENARIOS, "exp5-reconfigure.toml"), "--json", "--max-nodes", "5",
-                    "--trace", str(tmp_path / "t.mcap"))
+    proc = peisplan(
+        "execute",
+        os.path.join(SCENARIOS, "exp5-reconfigure.toml"),
+        "--json",
+        "--max-nodes",
+        "5",
+        "--trace",
+        str(tmp_path / "t.mcap"),
+    )
     assert proc.returncode == 1, proc.stderr
     out = json.loads(proc.stdout)
     assert out["outcome"] == "failure" and "(--max-nodes 5)" in out["reason"]
-    proc = peisplan("execute", os.path.join(SCENARIOS, "exp1-cross-door.toml"), "--json", "--max-nodes", "5",
-                    "--trace", str(tmp_path / "g.mcap"))
+    proc = peisplan(
+        "execute",
+        os.path.join(SCENARIOS, "exp1-cross-door.toml"),
+        "--json",
+        "--max-nodes",
+        "5",
+        "--trace",
+        str(tmp_path / "g.mcap"),
+    )
     assert proc.returncode == 1 and "(--max-nodes 5) while searching configurations for the goal" in proc.stdout
     proc = peisplan("execute", os.path.join(SCENARIOS, "exp5-reconfigure.toml"), "--timeout", "0")
     assert proc.returncode == 2 and "--timeout" in proc.stderr

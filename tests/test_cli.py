@@ -1,4 +1,5 @@
 """The command line: outputs, exit statuses, and one located line for every kind of bad input."""
+
 import json
 import os
 import re
@@ -24,8 +25,9 @@ def write(tmp_path, name, text, mode="w"):
 
 
 def test_plan_json_shape(capsys):
-    code, out, err = run(capsys, "plan", "--domain", DOOR, "--state", DOOR_STATE,
-                         "--goal", "(do-cross-door pippi door1)")
+    code, out, err = run(
+        capsys, "plan", "--domain", DOOR, "--state", DOOR_STATE, "--goal", "(do-cross-door pippi door1)"
+    )
     assert code == 0 and err == ""
     result = json.loads(out)
     assert set(result) == {"goal", "configurations", "stats"}
@@ -43,8 +45,9 @@ def test_plan_is_byte_for_byte_deterministic(capsys):
 
 
 def test_no_configuration_exits_1_with_reason(capsys):
-    code, out, err = run(capsys, "plan", "--domain", DOOR, "--state", DOOR_STATE,
-                         "--goal", "(do-cross-door emil door1)")
+    code, out, err = run(
+        capsys, "plan", "--domain", DOOR, "--state", DOOR_STATE, "--goal", "(do-cross-door emil door1)"
+    )
     assert code == 1
     result = json.loads(out)
     assert result["configurations"] == [] and "do-cross-door emil door1" in result["reason"]
@@ -52,12 +55,34 @@ def test_no_configuration_exits_1_with_reason(capsys):
 
 
 def test_text_and_dot_formats(capsys, tmp_path):
-    code, out, _ = run(capsys, "plan", "--domain", DOOR, "--state", DOOR_STATE, "--goal", "(do-cross-door pippi door1)",
-                       "--format", "text")
+    code, out, _ = run(
+        capsys,
+        "plan",
+        "--domain",
+        DOOR,
+        "--state",
+        DOOR_STATE,
+        "--goal",
+        "(do-cross-door pippi door1)",
+        "--format",
+        "text",
+    )
     assert code == 0 and "cost 52 = 2 robots x 10 + 10 channels x 1 + 22 functionalities" in out
     dot = str(tmp_path / "c.dot")
-    code, out, _ = run(capsys, "plan", "--domain", DOOR, "--state", DOOR_STATE, "--goal", "(do-cross-door pippi door1)",
-                       "--format", "dot", "--out", dot)
+    code, out, _ = run(
+        capsys,
+        "plan",
+        "--domain",
+        DOOR,
+        "--state",
+        DOOR_STATE,
+        "--goal",
+        "(do-cross-door pippi door1)",
+        "--format",
+        "dot",
+        "--out",
+        dot,
+    )
     text = open(dot).read()
     assert code == 0 and out == ""
     assert text.startswith("digraph") and text.count("subgraph cluster_") == 2 and text.count(" -> ") == 10
@@ -66,13 +91,17 @@ def test_text_and_dot_formats(capsys, tmp_path):
 BAD_DOMAINS = {
     "syntax": ("(functionality :name (cam ?r ?id)\n  :output (((image ?r) image))", "unclosed"),
     "unknown-name": ("(method :name (m ?r)\n  :body ((?f (nothing ?r))))", "nothing"),
-    "unbound": ("(functionality :name (cam ?r ?id)\n  :precond ((light ?rm)\n   (not (dark ?x))))",
-                "unbound variable ?x"),
+    "unbound": (
+        "(functionality :name (cam ?r ?id)\n  :precond ((light ?rm)\n   (not (dark ?x))))",
+        "unbound variable ?x",
+    ),
     "few-params": ("(functionality :name (cam ?r))", "at least 2 parameters"),
     "unknown-field": ("(functionality :name (cam ?r ?id) :colour red)", "unknown field :colour"),
     "negative-cost": ("(functionality :name (cam ?r ?id) :cost -3)", "at least 0"),
-    "both-kinds": ("(functionality :name (cam ?r ?id))\n(method :name (cam ?r ?id) :body ((?a (cam ?r ?id))))",
-                   "a name may not be both"),
+    "both-kinds": (
+        "(functionality :name (cam ?r ?id))\n(method :name (cam ?r ?id) :body ((?a (cam ?r ?id))))",
+        "a name may not be both",
+    ),
     "empty": ("; nothing but a comment\n", "empty domain file"),
     "unknown-form": ("(define (domain x))", "unknown form"),
     "port": ("(functionality :name (cam ?r ?id) :output ((image)))", "port"),
@@ -113,8 +142,11 @@ def test_bad_states_get_one_located_line_and_exit_2(capsys, tmp_path, case):
 
 def test_binary_missing_and_directory_files(capsys, tmp_path):
     binary = write(tmp_path, "b.dom", b"\x89PNG\x00\x01", mode="wb")
-    for path, words in ((binary, "binary"), (str(tmp_path / "missing.dom"), "no such file"),
-                        (str(tmp_path), "directory")):
+    for path, words in (
+        (binary, "binary"),
+        (str(tmp_path / "missing.dom"), "no such file"),
+        (str(tmp_path), "directory"),
+    ):
         code, _, err = run(capsys, "plan", "--domain", path, "--state", DOOR_STATE, "--goal", "(x)")
         assert code == 2 and LOCATED.match(err) and words in err, err
 
@@ -142,13 +174,17 @@ def test_usage_errors_are_one_line(capsys):
 
 
 def test_lint_reports_findings_with_places(capsys, tmp_path):
-    path = write(tmp_path, "l.dom", """(functionality :name (cam ?r ?id) :output (((image ?r) image)))
+    path = write(
+        tmp_path,
+        "l.dom",
+        """(functionality :name (cam ?r ?id) :output (((image ?r) image)))
 (functionality :name (use ?r ?id) :input (((image ?r) image)) :term t)
 (method :name (m ?r)
   :precond (((?c) (funct ?r cam ?c)) ((?u) (funct ?r use ?u)))
   :channels ((?a ?b ((picture ?r) image)))
   :body ((?a (cam ?r ?c)) (?b (use ?r ?u))))
-""")
+""",
+    )
     state = write(tmp_path, "l.state", "(state (robot a) (funct a cam c) (colour a red))")
     code, out, err = run(capsys, "lint", "--domain", path, "--state", state)
     assert code == 1

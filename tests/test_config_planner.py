@@ -1,4 +1,5 @@
 """The configuration planner (Algorithm 4.2, best-first branch-and-bound)."""
+
 import os
 
 import pytest
@@ -24,10 +25,18 @@ def test_section_4_7_optimum():
     assert j["cost"] == 52
     assert j["robots"] == ["emil", "pippi"]
     assert len(j["channels"]) == 10 and len(j["functionalities"]) == 8
-    assert names(c) == sorted([
-        "(camera emil ca1)", "(measure-door emil md1 door1)", "(compass emil co2)", "(compass pippi co4)",
-        "(measure-robot-orient-compass emil mroc3 pippi)", "(measure-robot-pos emil mrp6 pippi)",
-        "(transform-info emil ti1 pippi door1)", "(cross-door pippi cd1 door1)"])
+    assert names(c) == sorted(
+        [
+            "(camera emil ca1)",
+            "(measure-door emil md1 door1)",
+            "(compass emil co2)",
+            "(compass pippi co4)",
+            "(measure-robot-orient-compass emil mroc3 pippi)",
+            "(measure-robot-pos emil mrp6 pippi)",
+            "(transform-info emil ti1 pippi door1)",
+            "(cross-door pippi cd1 door1)",
+        ]
+    )
     assert j["postconditions"] == ["(in pippi = room2)"]
     assert [f["label"] for f in j["functionalities"] if f["terminating"]] == j["terminating"]
 
@@ -38,20 +47,23 @@ def test_identical_instance_is_added_once_and_feeds_both_consumers():
     cams = [f["label"] for f in j["functionalities"] if f["type"] == "camera"]
     assert len(cams) == 1
     assert sorted(ch["to"] for ch in j["channels"] if ch["from"] == cams[0]) == sorted(
-        f["label"] for f in j["functionalities"] if f["type"] in ("measure-door", "measure-robot-pos"))
+        f["label"] for f in j["functionalities"] if f["type"] in ("measure-door", "measure-robot-pos")
+    )
 
 
 def test_pippi_alone_when_it_sees_the_door():
     state = DOOR_STATE.updated([(("visible", "pippi", "door1"), "t")])
     configs = peisplan.plan_configurations(DOOR, state, GOAL)
-    assert [c.cost for c in configs] == [23, 52]     # 10 + 3 channels + 3+2+5, then the helper
-    assert names(configs[0]) == ["(camera pippi ca1)", "(cross-door pippi cd1 door1)",
-                                 "(measure-door pippi md1 door1)"]
+    assert [c.cost for c in configs] == [23, 52]  # 10 + 3 channels + 3+2+5, then the helper
+    assert names(configs[0]) == ["(camera pippi ca1)", "(cross-door pippi cd1 door1)", "(measure-door pippi md1 door1)"]
 
 
 def test_failed_instance_is_never_used():
-    state = peisplan.parse_state(open(os.path.join(DATA, "door.state")).read().replace(
-        "(re camera emil ca1 10 10))", "(re camera emil ca1 10 10) (failed emil co2))"))
+    state = peisplan.parse_state(
+        open(os.path.join(DATA, "door.state"))
+        .read()
+        .replace("(re camera emil ca1 10 10))", "(re camera emil ca1 10 10) (failed emil co2))")
+    )
     assert peisplan.plan_configurations(DOOR, state, GOAL) == []
 
 
@@ -106,18 +118,21 @@ def test_exclusive_resource_forbids_a_second_user_and_counted_allows_it():
     assert sorted(helpers(c) for c in exclusive) == [["a", "c"], ["a", "c"]]
     counted = peisplan.plan_configurations(domain, sensor_state("(re filter a f1 2 2) (re filter c f3 2 2)"), goal)
     assert sorted(helpers(c) for c in counted) == [["a", "a"], ["a", "c"], ["a", "c"], ["c", "c"]]
-    for c in counted:   # the shared sensor is one instance, one unit
+    for c in counted:  # the shared sensor is one instance, one unit
         sensors = [f.name for f in c.functionalities if f.type == "sensor"]
         assert len(sensors) == len(set(sensors))
 
 
 def test_postcondition_conflict_is_refused():
-    domain = parse_domain(SENSORS + """
+    domain = parse_domain(
+        SENSORS
+        + """
 (functionality :name (user2 ?r ?id) :input (((clean ?r) raw)) :postcond ((busy ?r = other)) :term t)
 (method :name (clash ?r) :precond (((?u) (funct ?r user ?u)) ((?v) (funct ?r user2 ?v)) ((?s) (funct ?r sensor ?s))
    ((?f) (funct ?r filter ?f)))
   :channels ((?s1 ?f1 ((data ?r) raw)) (?f1 ?u1 ((clean ?r) raw)) (?f1 ?u2 ((clean ?r) raw)))
-  :body ((?s1 (sensor ?r ?s)) (?f1 (filter ?r ?f ?r)) (?u1 (user ?r ?u)) (?u2 (user2 ?r ?v))))""")
+  :body ((?s1 (sensor ?r ?s)) (?f1 (filter ?r ?f ?r)) (?u1 (user ?r ?u)) (?u2 (user2 ?r ?v))))"""
+    )
     state = sensor_state("(funct a user2 v1)")
     stats = SearchStats()
     assert peisplan.plan_configurations(domain, state, parse_term("(clash a)"), stats=stats) == []
@@ -155,20 +170,23 @@ RECURSIVE_STATE = "(state (robot a) (funct a src s) (funct a relay y) (level 1) 
 
 
 def test_front_recursion_is_a_static_error():
-    domain = peisplan.parse_domain(RECURSIVE.replace("(?b (relay ?r ?s ?n)) (?a (chain ?r))",
-                                                     "(?a (chain ?r)) (?b (relay ?r ?s ?n))"))
+    domain = peisplan.parse_domain(
+        RECURSIVE.replace("(?b (relay ?r ?s ?n)) (?a (chain ?r))", "(?a (chain ?r)) (?b (relay ?r ?s ?n))")
+    )
     from peisplan.lang.lint import check_domain
+
     assert [f.code for f in check_domain(domain) if f.severity == "error"] == ["front-recursion"]
 
 
 def test_recursion_is_bounded_by_max_functionalities():
     domain = peisplan.parse_domain(RECURSIVE)
     from peisplan.lang.lint import check_domain, is_recursive
+
     assert is_recursive(domain) and not [f for f in check_domain(domain) if f.severity == "error"]
     state = parse_state(RECURSIVE_STATE)
     configs = peisplan.plan_configurations(domain, state, parse_term("(chain a)"), max_functionalities=3)
     costs = [c.cost for c in configs]
-    assert costs == sorted(costs) and costs[0] == 11          # the source alone
+    assert costs == sorted(costs) and costs[0] == 11  # the source alone
     assert max(len(c.functionalities) for c in configs) == 3
     sizes = {len(c.functionalities) for c in configs}
     assert sizes == {1, 2, 3}

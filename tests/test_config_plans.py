@@ -9,6 +9,7 @@ drift, which other functionalities read). Every returned plan is checked step by
 Definition 5.2 by an independent checker, and costs are compared with a brute-force search over
 every action plan and every configuration of each step.
 """
+
 from types import SimpleNamespace
 
 import pytest
@@ -70,7 +71,7 @@ def config_problems(draw, divergent=False, costs=(1,)):
     if doors and draw(st.booleans()):
         facts.append("(funct hub motor m1)")
         if draw(st.booleans()):
-            facts.append("(re motor hub m1 0 1)")          # busy now: only later steps may use it
+            facts.append("(re motor hub m1 0 1)")  # busy now: only later steps may use it
     covered = draw(st.lists(st.sampled_from(places), min_size=1, max_size=n, unique=True))
     facts += [f"(covers cam {pl})" for pl in covered] + ["(funct cam ceiling c1)"]
     if draw(st.sampled_from([True, False, False])):
@@ -86,18 +87,24 @@ def config_problems(draw, divergent=False, costs=(1,)):
         collide="(not (exists (?z) (and (obj ?z) (loc ?z = ?t))))" if draw(st.booleans()) else "t",
         odo_post=":postcond ((drift ?r))" if divergent else "",
         nav_pre=":precond ((not (drift ?r)))" if divergent and draw(st.booleans()) else "",
-        c_move=draw(st.sampled_from(costs)), c_open=draw(st.sampled_from(costs)),
-        c_close=draw(st.sampled_from(costs)))
+        c_move=draw(st.sampled_from(costs)),
+        c_open=draw(st.sampled_from(costs)),
+        c_close=draw(st.sampled_from(costs)),
+    )
     goals = [draw(st.sampled_from([f"(loc o1 = {places[-1]})", f"(loc o1 = {places[1]})", "t"]))]
     goals.append(draw(st.sampled_from([f"(loc o2 = {places[0]})", "(not (loc o2 = l2))", "t"])))
     if doors:
         goals.append(draw(st.sampled_from([f"(open {doors[0]})", f"(not (open {doors[0]}))", "t"])))
     task = "(and " + " ".join(goals) + ")"
-    return (parse_domain(domain_text, "<config>"), parse_state("(state " + " ".join(facts) + ")"),
-            parse_formula(read_one(task)))
+    return (
+        parse_domain(domain_text, "<config>"),
+        parse_state("(state " + " ".join(facts) + ")"),
+        parse_formula(read_one(task)),
+    )
 
 
 # --------------------------------------------------------------------------- oracles
+
 
 def check_admissible_plan(domain, state, task, result):
     """Definition 5.2, step by step, independently of the planners."""
@@ -108,21 +115,21 @@ def check_admissible_plan(domain, state, task, result):
         assert a in applicable_actions(domain, s)
         assert c.goals == tuple(a.execute)
         members = {f.label: f for f in c.functionalities}
-        for ch in c.channels:                                   # information admissible
+        for ch in c.channels:  # information admissible
             assert ch.source in members and ch.target in members
             assert ch.port in members[ch.source].outputs and ch.port in members[ch.target].inputs
         for f in c.functionalities:
             for port in f.inputs:
                 assert any(ch.target == f.label and ch.port == port for ch in c.channels)
             assert s.holds(("funct", f.robot, f.type, f.ident)) and not s.holds(("failed", f.robot, f.ident))
-        for p in c.preconditions:                                # causal admissible
+        for p in c.preconditions:  # causal admissible
             assert holds(parse_formula(p), {}, s), f"precondition {p} fails at step {i + 1}"
         post = {}
         for k, v in c.postconditions:
             assert post.get(k, v) == v, "two members set one state variable to different values"
             post[k] = v
         assert set(a.effects) <= set(c.postconditions) and all(p in c.preconditions for p in a.preconditions)
-        for r, units in c.resources:                             # resource admissible (MAX after step 1)
+        for r, units in c.resources:  # resource admissible (MAX after step 1)
             assert units <= s.resource(r)[0]
         assert any(f.terminating for f in c.functionalities)
         s = advance(s, c.postconditions)
@@ -140,8 +147,15 @@ def brute_force(domain, state, task, max_length, max_functionalities=None):
         k = state_key(s)
         out = []
         for a in applicable_actions(domain, s):
-            configs = plan_configurations(domain, s, list(a.execute), top=None, max_functionalities=max_functionalities,
-                                          require_terminating=True, fixed_post=dict(a.effects))
+            configs = plan_configurations(
+                domain,
+                s,
+                list(a.execute),
+                top=None,
+                max_functionalities=max_functionalities,
+                require_terminating=True,
+                fixed_post=dict(a.effects),
+            )
             for c in configs:
                 t = advance(s, tuple(a.effects) + tuple(c.postconditions))
                 tk = state_key(t)
@@ -191,8 +205,7 @@ def test_integrated_coupling_is_optimal_and_loose_matches_it(problem):
     check_admissible_plan(domain, state, task, integrated)
     check_admissible_plan(domain, state, task, loose)
     assert integrated.cost == loose.cost == expected
-    assert integrated.stats.configurations_generated >= loose.stats.configurations_generated or \
-        len(loose.failures) > 0
+    assert integrated.stats.configurations_generated >= loose.stats.configurations_generated or len(loose.failures) > 0
 
 
 @settings(max_examples=25)
@@ -223,13 +236,21 @@ def test_integrated_coupling_is_optimal_even_when_configurations_diverge(problem
 def test_iterative_deepening_is_complete(problem):
     domain, state, task = problem
     expected = brute_force(domain, state, task, 4, max_functionalities=3)
-    result = plan_task(domain, state, task, configs_per_action=1, max_length=4, max_functionalities=3,
-                       iterative_deepening=True, timeout=60)
+    result = plan_task(
+        domain,
+        state,
+        task,
+        configs_per_action=1,
+        max_length=4,
+        max_functionalities=3,
+        iterative_deepening=True,
+        timeout=60,
+    )
     assert result.ok == (expected < INF), result.reason
     if result.ok:
         check_admissible_plan(domain, state, task, result)
         deepening = result.stats.deepening
-        if deepening is not None:        # optimal within the m and n it stopped at
+        if deepening is not None:  # optimal within the m and n it stopped at
             assert result.cost == brute_force(domain, state, task, deepening["m"], deepening["n"])
 
 
@@ -287,7 +308,7 @@ def test_backtracking_skips_configurations_with_the_same_postconditions():
     assert failure is None
     assert [s.configuration for s in steps] == [c2, d1]
     assert steps[0].alternatives == (c1, c1b)
-    assert len(calls) == 3          # a1 once, a2 after c1, a2 after c2: c1b (same postconditions) skipped
+    assert len(calls) == 3  # a1 once, a2 after c1, a2 after c2: c1b (same postconditions) skipped
 
 
 def test_p_max_is_the_furthest_failing_action_and_its_position():
@@ -371,12 +392,14 @@ def test_configuration_generator_counts_and_reuses():
 
 # --------------------------------------------------------------------------- the loop on a small home
 
+
 def _news(task_text, **kw):
     import os
 
     from conftest import DATA
 
     from peisplan import load_domain, load_state
+
     domain = load_domain(os.path.join(DATA, "task-news.dom"))
     state = load_state(os.path.join(DATA, "task-news.state"))
     task = parse_formula(read_one(task_text))
@@ -388,8 +411,13 @@ def test_the_loop_replans_when_an_action_has_no_configuration():
     assert result.ok
     assert result.failures[0].action.head == ("dock-to", "pippi", "bed") and result.failures[0].position == 4
     assert [str(a) for a in result.actions] == [
-        "(goto astrid living)", "(dock-to astrid entrance)", "(take astrid paper)", "(goto astrid bedroom)",
-        "(dock-to astrid bed)", "(deliver astrid paper johanna)"]
+        "(goto astrid living)",
+        "(dock-to astrid entrance)",
+        "(take astrid paper)",
+        "(goto astrid bedroom)",
+        "(dock-to astrid bed)",
+        "(deliver astrid paper johanna)",
+    ]
     assert result.stats.action_plans == len(result.failures) + 1
     check_admissible_plan(domain, state, task, result)
 
@@ -432,10 +460,17 @@ def test_configuration_removal_skips_states_that_differ_only_in_what_configurati
     from peisplan import load_state
     from peisplan.lang.parser import add_domain_forms
     from peisplan.lang.reader import read_text
+
     domain = parse_domain(open(os.path.join(DATA, "task-news.dom")).read())
-    add_domain_forms(domain, read_text("(action :name (radio ?x) :precond (((?x) (radio-mode ?x) (not (radio = ?x)))) "
-                                       ":results ((radio = ?x)) :execute (gripper pippi ?g paper))", "<radio>"),
-                     "<radio>")
+    add_domain_forms(
+        domain,
+        read_text(
+            "(action :name (radio ?x) :precond (((?x) (radio-mode ?x) (not (radio = ?x)))) "
+            ":results ((radio = ?x)) :execute (gripper pippi ?g paper))",
+            "<radio>",
+        ),
+        "<radio>",
+    )
     state = load_state(os.path.join(DATA, "task-news.state"))
     state = state.updated([(("radio-mode", "on"), "t"), (("radio-mode", "off"), "t"), (("radio",), "off")])
     task = parse_formula(read_one("(at pippi = bed)"))
@@ -452,8 +487,10 @@ def test_configuration_removal_skips_states_that_differ_only_in_what_configurati
 
 # --------------------------------------------------------------------------- statuses, kinds, plug-ins
 
+
 def test_results_carry_a_status_and_failures_a_kind():
     from peisplan.planning.results import FailureKind, Status
+
     _, _, _, result = _news("(holding johanna paper)")
     assert result.status is Status.OPTIMAL and result.ok
     assert {f.kind for f in result.failures} == {FailureKind.NO_CONFIGURATION}
@@ -473,6 +510,7 @@ def test_results_carry_a_status_and_failures_a_kind():
 
 def test_a_plan_whose_configurations_undo_the_task_fails_with_the_task_fails_kind():
     from peisplan.planning.results import FailureKind
+
     state, task, plan = _plan_of("(and (done2) (not (broken)))")
 
     def generate(a, s, **_):
@@ -505,10 +543,11 @@ def test_an_inadmissible_heuristic_solves_but_does_not_claim_optimal(monkeypatch
 def test_heuristics_are_chosen_by_registered_name():
     from peisplan.errors import InputError
     from peisplan.planning import heuristics
+
     with pytest.raises(InputError, match="registered: hmax, blind"):
         _news("(holding johanna paper)", heuristic="psychic")
     with pytest.raises(TypeError):
-        heuristics.register("undeclared", lambda domain, state, task: (lambda s: 0))
+        heuristics.register("undeclared", lambda domain, state, task: lambda s: 0)
     with pytest.raises(ValueError):
         heuristics.register("hmax", heuristics.HEURISTICS["blind"])
 

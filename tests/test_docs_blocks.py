@@ -21,6 +21,7 @@ The info string after the opening fence says what a block is (GitHub shows only 
 Pages (or sections) with a test of their own are left to it (OWNED); any other info string fails,
 so no block is skipped silently. Blocks that start the simulator or processes are ``slow``.
 """
+
 from __future__ import annotations
 
 import glob
@@ -37,8 +38,10 @@ from dataclasses import dataclass
 import pytest
 from conftest import ROOT, run_cli
 
-PAGES = ["README.md", *sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "docs", "**", "*.md"),
-                                                                         recursive=True))]
+PAGES = [
+    "README.md",
+    *sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "docs", "**", "*.md"), recursive=True)),
+]
 #: pages and (page, section) with a test of their own, which runs or checks every block there
 OWNED = {
     "docs/language.md": "test_language_docs.py",
@@ -110,7 +113,7 @@ def page_blocks(page: str) -> list:
     for m in FENCE.finditer(text):
         section = next((h for at, h in reversed(headings) if at < m.start()), None)
         block = Block(page, text.count("\n", 0, m.start()) + 1, section, m.group(1).split(), m.group(2))
-        between = text[blocks[-1].end if blocks else 0:m.start()] if blocks else ""
+        between = text[blocks[-1].end if blocks else 0 : m.start()] if blocks else ""
         if blocks and block.is_output and blocks[-1].lang == "sh" and not between.strip():
             blocks[-1].output = block
         block.end = m.end()
@@ -152,8 +155,12 @@ def scratch(tmp_path, monkeypatch):
     """A folder that looks like the repository's root to the blocks: its data mirrored (a new file stays
     here), ``traces/`` empty; the blocks run in it."""
     for d in DATA_DIRS:
-        shutil.copytree(os.path.join(ROOT, d), tmp_path / d, copy_function=os.symlink,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.mcap"))
+        shutil.copytree(
+            os.path.join(ROOT, d),
+            tmp_path / d,
+            copy_function=os.symlink,
+            ignore=shutil.ignore_patterns("__pycache__", "*.mcap"),
+        )
     (tmp_path / "traces").mkdir()
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
@@ -171,7 +178,8 @@ def test_every_block_is_run_owned_or_output():
                 continue
             assert block.is_output or block.lang in kinds or block.info == ["text", "usage"], (
                 f"{block}: a ```{' '.join(block.info)} block is neither run nor marked as output (tests/"
-                f"test_docs_blocks.py says which info strings exist)")
+                f"test_docs_blocks.py says which info strings exist)"
+            )
 
 
 def test_every_owner_names_its_page_and_section():
@@ -196,7 +204,8 @@ def test_loose_output_matching():
 @pytest.mark.parametrize("block", SINGLE)
 def test_block(block, scratch, capsys):
     {"sh": run_sh, "toml": check_toml, "lisp": check_lisp, "text": check_usage, "json5": check_json5}[block.lang](
-        block, scratch, capsys)
+        block, scratch, capsys
+    )
 
 
 @pytest.mark.parametrize("blocks", PYTHON)
@@ -229,7 +238,8 @@ def run_sh(block, scratch, capsys):
         assert code == (want if c is cmds[-1] else 0), f"{block}: {shlex.join(c)} exited {code}: {err[-800:]}"
     if block.output is not None:
         assert matches_loosely(block.output.text, "".join(printed)), (
-            f"{block.output}: the quoted output is not what\n{block.text}printed:\n{''.join(printed)[-2000:]}")
+            f"{block.output}: the quoted output is not what\n{block.text}printed:\n{''.join(printed)[-2000:]}"
+        )
 
 
 def run_processes(block, cmds, scratch):
@@ -249,8 +259,11 @@ def run_processes(block, cmds, scratch):
     try:
         for c in cmds:
             if c[1] in ("agent", "world-server"):
-                background.append(subprocess.Popen(argv(c), cwd=scratch, env=env, stdout=subprocess.DEVNULL,
-                                                   stderr=subprocess.PIPE, text=True))
+                background.append(
+                    subprocess.Popen(
+                        argv(c), cwd=scratch, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+                    )
+                )
                 time.sleep(0.5)
             else:
                 done = subprocess.run(argv(c), cwd=scratch, env=env, capture_output=True, text=True, timeout=300)
@@ -267,8 +280,9 @@ def run_processes(block, cmds, scratch):
 
 
 def run_bash(block, scratch):
-    done = subprocess.run(["bash", "-euo", "pipefail", "-c", block.text], cwd=scratch, capture_output=True,
-                          text=True, timeout=300)
+    done = subprocess.run(
+        ["bash", "-euo", "pipefail", "-c", block.text], cwd=scratch, capture_output=True, text=True, timeout=300
+    )
     assert done.returncode == 0, f"{block}: {done.stderr[-1500:]}"
 
 
@@ -281,7 +295,8 @@ def check_install(block, words):
     """``pip install -e '.[EXTRA,…]'`` is what the README's test command has done already: the extras
     must be the project's (their packages are then installed where the tests run)."""
     declared = tomllib.loads(open(os.path.join(ROOT, "pyproject.toml"), encoding="utf-8").read())["project"][
-        "optional-dependencies"]
+        "optional-dependencies"
+    ]
     extras = [e for w in words for m in [re.fullmatch(r"\.\[([a-z0-9,_-]+)\]", w)] if m for e in m.group(1).split(",")]
     assert extras and set(extras) <= set(declared), f"{block}: {shlex.join(words)} names extras the project lacks"
 
@@ -326,7 +341,7 @@ def check_usage(block, scratch, capsys):
         for name in names:
             code, out, err = run_cli(capsys, name, "--help")
             assert code == 0, f"{block}: peisplan {name} --help: {err}"
-        if len(words) > 2 and "|" in words[2] and not words[2].startswith("["):   # trace summary|gantt|…
+        if len(words) > 2 and "|" in words[2] and not words[2].startswith("["):  # trace summary|gantt|…
             code, out, _ = run_cli(capsys, words[1], "--help")
             for sub in words[2].split("|"):
                 assert re.search(rf"^\s+{re.escape(sub)}\s", out, re.M), f"{block}: peisplan {words[1]} {sub}"

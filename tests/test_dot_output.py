@@ -6,6 +6,7 @@ shared functionalities name the actions they serve. The text is checked structur
 by pydot (a maintained pure-Python DOT parser, in the test extra), and drawn by Graphviz's ``dot``
 when it is installed.
 """
+
 from __future__ import annotations
 
 import os
@@ -25,8 +26,11 @@ CASES = {
     "top": ([os.path.join(SCENARIOS, "sec3.6-cross-door-all.toml"), "--top", "3"], "configuration ", 3),
     "task": ([*NEWS, "--task", "(holding johanna paper)"], "step ", 6),
     "parallel": ([os.path.join(SCENARIOS, "exp8-get-milk.toml"), "--parallel"], "phase ", 8),
-    "tasks": ([os.path.join(SCENARIOS, "sec6.2.3-vacuum.toml"), "--task", "(cleaned bedroom)",
-               "--task", "(cleaned kitchen)"], "step ", None),
+    "tasks": (
+        [os.path.join(SCENARIOS, "sec6.2.3-vacuum.toml"), "--task", "(cleaned bedroom)", "--task", "(cleaned kitchen)"],
+        "step ",
+        None,
+    ),
 }
 
 
@@ -68,7 +72,7 @@ def test_several_configurations_are_one_graph(case, capsys):
     else:
         assert len(titled) >= 2
     pydot = pytest.importorskip("pydot", reason="pydot (test extra) parses the dot text")
-    with warnings.catch_warnings():                 # pydot's grammar uses pyparsing's old names
+    with warnings.catch_warnings():  # pydot's grammar uses pyparsing's old names
         warnings.simplefilter("ignore", DeprecationWarning)
         [graph] = pydot.graph_from_dot_data(text)
     assert graph.get_type() == "digraph"
@@ -79,11 +83,11 @@ def test_a_parallel_schedule_draws_each_merged_configuration_with_the_actions_it
     clusters = structure(text)["clusters"]
     first = next(t for t in clusters if t.startswith("phase 1,"))
     for action in ("(goto astrid kitchen)", "(open fridge door)", "(pick-up fridge milk)"):
-        assert action in first                         # Figure 7.26: the three actions merged
+        assert action in first  # Figure 7.26: the three actions merged
     # a functionality of the merged configuration names the actions it serves, one per line
     assert re.search(r'label="\(tc astrid id44 goto kitchen world astrid\)\\n\(goto astrid kitchen\)"', text)
     steps = [t for t in clusters if t.startswith("step ")]
-    assert len(steps) == 8 and clusters.index(first) == 8               # the steps in order, then the phases
+    assert len(steps) == 8 and clusters.index(first) == 8  # the steps in order, then the phases
     assert steps[0].startswith("step 1: (goto astrid kitchen)")
 
 

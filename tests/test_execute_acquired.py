@@ -36,24 +36,27 @@ def acquired(name, setup=None):
 def configuration_plan(domain, state, task):
     result = plan_task(domain, state, task, timeout=60)
     assert result.ok, result.reason
-    return [(term_str(s.action.head), sorted(term_str(f.name) for f in s.configuration.functionalities))
-            for s in result.steps]
+    return [
+        (term_str(s.action.head), sorted(term_str(f.name) for f in s.configuration.functionalities))
+        for s in result.steps
+    ]
 
 
-@pytest.mark.parametrize("name", ["exp3-smell-fridge", "exp4-smell-fridge-astrid", "exp7-fetch-book",
-                                  "exp8-get-milk"])
+@pytest.mark.parametrize("name", ["exp3-smell-fridge", "exp4-smell-fridge-astrid", "exp7-fetch-book", "exp8-get-milk"])
 def test_same_configuration_plan_from_the_world(name):
     x = scenario(name)
     sc = x.scenario
-    assert configuration_plan(sc.domain, acquired(name), sc.tasks[0]) == \
-        configuration_plan(sc.domain, sc.state, sc.tasks[0])
+    assert configuration_plan(sc.domain, acquired(name), sc.tasks[0]) == configuration_plan(
+        sc.domain, sc.state, sc.tasks[0]
+    )
 
 
 @pytest.mark.parametrize("name", ["exp5-reconfigure", "exp6-replan"])
 def test_executed_variants_start_as_experiment_3(name):
     sc3 = scenario("exp3-smell-fridge").scenario
-    assert configuration_plan(sc3.domain, acquired(name), sc3.tasks[0]) == \
-        configuration_plan(sc3.domain, sc3.state, sc3.tasks[0])
+    assert configuration_plan(sc3.domain, acquired(name), sc3.tasks[0]) == configuration_plan(
+        sc3.domain, sc3.state, sc3.tasks[0]
+    )
 
 
 def test_exp5_failure_tuple_in_the_acquired_state_gives_the_astrid_configuration():
@@ -81,8 +84,9 @@ def test_same_configurations_for_the_goal(name, hand):
     sc = scenario(name).scenario
     mine = peisplan.plan_configurations(sc.domain, acquired(name), sc.goal, top=3)
     theirs = peisplan.plan_configurations(sc.domain, sc.state, sc.goal, top=3)
-    assert [(c.cost, sorted(term_str(f.name) for f in c.functionalities)) for c in mine] == \
-        [(c.cost, sorted(term_str(f.name) for f in c.functionalities)) for c in theirs]
+    assert [(c.cost, sorted(term_str(f.name) for f in c.functionalities)) for c in mine] == [
+        (c.cost, sorted(term_str(f.name) for f in c.functionalities)) for c in theirs
+    ]
 
 
 def test_exp1_step_c_state_gives_pippi_guiding_emil():
@@ -96,15 +100,27 @@ def test_exp1_step_c_state_gives_pippi_guiding_emil():
     state = acquired("exp1-cross-door", step_c)
     mine = peisplan.plan_configurations(sc.domain, state, emil.goal, top=2)
     theirs = peisplan.plan_configurations(emil.domain, emil.state, emil.goal, top=2)
-    assert [(c.cost, sorted(term_str(f.name) for f in c.functionalities)) for c in mine] == \
-        [(c.cost, sorted(term_str(f.name) for f in c.functionalities)) for c in theirs]
+    assert [(c.cost, sorted(term_str(f.name) for f in c.functionalities)) for c in mine] == [
+        (c.cost, sorted(term_str(f.name) for f in c.functionalities)) for c in theirs
+    ]
 
 
 def test_acquired_facts_come_from_the_world_and_the_devices():
     state = acquired("exp3-smell-fridge")
-    for fact in ["(in pippi = living-room)", "(at pippi = entrance)", "(docked astrid charger)", "(light kitchen)",
-                 "(covers tracker kitchen)", "(has-door fridge door)", "(dockable fridge)", "(at milk = fridge)",
-                 "(funct pippi odometry-localization id17)", "(funct pippi rfid-reader id18)",
-                 "(cost astrid id42 20 on)", "(funct lamp lamp id51)", "(object fridge)"]:
+    for fact in [
+        "(in pippi = living-room)",
+        "(at pippi = entrance)",
+        "(docked astrid charger)",
+        "(light kitchen)",
+        "(covers tracker kitchen)",
+        "(has-door fridge door)",
+        "(dockable fridge)",
+        "(at milk = fridge)",
+        "(funct pippi odometry-localization id17)",
+        "(funct pippi rfid-reader id18)",
+        "(cost astrid id42 20 on)",
+        "(funct lamp lamp id51)",
+        "(object fridge)",
+    ]:
         assert fact in {str(f) for f in state.facts}, fact
     assert not any(str(f).startswith("(funct emil") for f in state.facts)

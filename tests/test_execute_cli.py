@@ -25,8 +25,9 @@ def copy_scenario(name, directory, *, replace=(), append=""):
 
 
 def peisplan(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "peisplan.cli", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "peisplan.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=300
+    )
 
 
 def test_json_outcome_and_default_trace_location(tmp_path):
@@ -40,18 +41,22 @@ def test_json_outcome_and_default_trace_location(tmp_path):
     assert out["reconfigurations"][0]["by"] == ["astrid/id41", "astrid/id45"]
     assert re.fullmatch(r"traces/exp5-reconfigure-\d{8}-\d{6}\.mcap", out["trace"])
     assert (tmp_path / out["trace"]).stat().st_size > 1000
-    assert "re-configure (goto pippi kitchen)" in proc.stderr and "[" in proc.stderr   # progress on stderr
+    assert "re-configure (goto pippi kitchen)" in proc.stderr and "[" in proc.stderr  # progress on stderr
 
 
 def test_a_task_that_cannot_be_completed_exits_1(tmp_path):
-    path = copy_scenario("exp6-replan", tmp_path, append='''
+    path = copy_scenario(
+        "exp6-replan",
+        tmp_path,
+        append="""
 [[events]]
 label = "Lamp broken"
 kind = "fail"
 device = "lamp"
 id = "id51"
 at = 0.0
-''')
+""",
+    )
     proc = peisplan("execute", path, "--json", "--trace", str(tmp_path / "t.mcap"))
     assert proc.returncode == 1, proc.stderr
     out = json.loads(proc.stdout)
@@ -103,12 +108,15 @@ def test_scenario_without_world_is_refused():
 
 def test_domain_type_without_implementation_is_refused_before_execution(tmp_path):
     domain = tmp_path / "peis-home-plus.dom"
-    domain.write_text(open(os.path.join(ROOT, "domains", "peis-home.dom")).read() + """
+    domain.write_text(
+        open(os.path.join(ROOT, "domains", "peis-home.dom")).read()
+        + """
 (functionality
   :name     (teleporter ?r ?id)
   :cost     1
   :term     t)
-""")
+"""
+    )
     path = copy_scenario("exp3-smell-fridge", tmp_path, replace=[(f'"{ROOT}/domains/peis-home.dom"', f'"{domain}"')])
     trace = tmp_path / "never.mcap"
     line = error_line(peisplan("execute", path, "--trace", str(trace)))

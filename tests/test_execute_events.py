@@ -16,6 +16,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 def parsed(toml_events, domain):
     import tomllib
+
     text = "name = 'x'\n" + toml_events
     return parse_events(tomllib.loads(text)["events"], "s.toml", text, domain)
 
@@ -26,7 +27,8 @@ def domain():
 
 
 def test_events_fire_once_at_their_time_or_after_their_condition(domain):
-    events = parsed("""
+    events = parsed(
+        """
 [[events]]
 kind = "light-off"
 lamp = "lamp"
@@ -41,27 +43,36 @@ delay = 1.5
 kind = "block-door"
 door = "door1"
 at = 2.0
-""", domain)
+""",
+        domain,
+    )
     assert [e.label for e in events] == ["light-off", "later", "block-door"]
     q = EventQueue(events)
     assert q.due(1.9) == [] and q.next_time() == 2.0
-    assert [e.index for e in q.due(2.0)] == [0, 2]          # same time: file order
+    assert [e.index for e in q.due(2.0)] == [0, 2]  # same time: file order
     assert q.next_time() is None and q.due(100.0) == []
     q.notice("done", "(goto pippi kitchen)", 10.0)
-    q.notice("done", "(goto pippi kitchen)", 20.0)            # the first occurrence counts
+    q.notice("done", "(goto pippi kitchen)", 20.0)  # the first occurrence counts
     assert q.due(11.4) == [] and [e.label for e in q.due(11.5)] == ["later"]
 
 
-@pytest.mark.parametrize("body,message,line", [
-    ('kind = "fail"\ndevice = "tracker"\nat = 1', "a 'fail' event needs 'id'", 2),
-    ('kind = "fail"\ndevice = "tracker"\nid = "id32"', "give exactly one of 'at'", 2),
-    ('kind = "light-off"\nlamp = "lamp"\nat = -1', "'at' must be a number of seconds >= 0", 5),
-    ('kind = "goal"\ngoal = "(fly pippi)"\nat = 0', "goal (fly pippi) names no method or functionality", 4),
-    ('kind = "task"\ntask = "(and (x)"\nat = 0', "", 4),
-    ('kind = "place-robot"\nrobot = "pippi"\npose = [1, 2]\nat = 0', "'pose' must be [x, y, heading in degrees]", 5),
-    ('kind = "light-off"\nlamp = "lamp"\nwhen = { finished = "(goto pippi kitchen)" }', "'when' must be one of", 5),
-    ('kind = "light-off"\nlamp = "lamp"\nat = 0\ncolour = "red"', "unknown key 'colour'", 6),
-])
+@pytest.mark.parametrize(
+    "body,message,line",
+    [
+        ('kind = "fail"\ndevice = "tracker"\nat = 1', "a 'fail' event needs 'id'", 2),
+        ('kind = "fail"\ndevice = "tracker"\nid = "id32"', "give exactly one of 'at'", 2),
+        ('kind = "light-off"\nlamp = "lamp"\nat = -1', "'at' must be a number of seconds >= 0", 5),
+        ('kind = "goal"\ngoal = "(fly pippi)"\nat = 0', "goal (fly pippi) names no method or functionality", 4),
+        ('kind = "task"\ntask = "(and (x)"\nat = 0', "", 4),
+        (
+            'kind = "place-robot"\nrobot = "pippi"\npose = [1, 2]\nat = 0',
+            "'pose' must be [x, y, heading in degrees]",
+            5,
+        ),
+        ('kind = "light-off"\nlamp = "lamp"\nwhen = { finished = "(goto pippi kitchen)" }', "'when' must be one of", 5),
+        ('kind = "light-off"\nlamp = "lamp"\nat = 0\ncolour = "red"', "unknown key 'colour'", 6),
+    ],
+)
 def test_bad_events_are_located(domain, body, message, line):
     with pytest.raises(InputError) as info:
         parsed("[[events]]\n" + body + "\n", domain)
@@ -72,7 +83,10 @@ def test_bad_events_are_located(domain, body, message, line):
 def test_world_changes_show_in_the_acquired_state():
     s = Session(load_execution(os.path.join(ROOT, "scenarios", "exp3-smell-fridge.toml")))
     try:
-        events = {e.kind: e for e in parsed("""
+        events = {
+            e.kind: e
+            for e in parsed(
+                """
 [[events]]
 kind = "light-off"
 lamp = "lamp"
@@ -95,7 +109,10 @@ kind = "fail"
 device = "fridge"
 id = "id22"
 at = 0
-""", s.execution.scenario.domain)}
+""",
+                s.execution.scenario.domain,
+            )
+        }
         before = {str(f) for f in s.acquire(record=False).facts}
         assert {"(light kitchen)", "(conn kitchen living-room)", "(funct astrid camera id41)"} <= before
         for e in events.values():

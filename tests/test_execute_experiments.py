@@ -53,8 +53,16 @@ def last_pose(result, robot):
     return poses[-1].position
 
 
-EXPERIMENTS = ["exp1-cross-door", "exp2-carry-bar", "exp3-smell-fridge", "exp4-smell-fridge-astrid",
-               "exp5-reconfigure", "exp6-replan", "exp7-fetch-book", "exp8-get-milk"]
+EXPERIMENTS = [
+    "exp1-cross-door",
+    "exp2-carry-bar",
+    "exp3-smell-fridge",
+    "exp4-smell-fridge-astrid",
+    "exp5-reconfigure",
+    "exp6-replan",
+    "exp7-fetch-book",
+    "exp8-get-milk",
+]
 
 
 @pytest.mark.parametrize("name", EXPERIMENTS)
@@ -72,17 +80,17 @@ def test_exp1_emil_guides_pippi_then_pippi_guides_emil_then_bearings_replace_the
     pippi, emil = "(do-cross-door pippi door1)", "(do-cross-door emil door1)"
     assert action_list(r) == [(pippi, "done"), (emil, "done")]
     first = deployed(r, pippi)[0]
-    assert {"emil/id21", "emil/id23", "emil/id24", "emil/id28", "pippi/id19"} <= first     # Emil's camera, measures
-    assert "pippi/id11" not in first                                                    # Pippi's camera unused
+    assert {"emil/id21", "emil/id23", "emil/id24", "emil/id28", "pippi/id19"} <= first  # Emil's camera, measures
+    assert "pippi/id11" not in first  # Pippi's camera unused
     guided = deployed(r, emil)[0]
     assert {"pippi/id11", "pippi/id13", "pippi/id18", "emil/id29", "emil/id22", "pippi/id12"} <= guided
     (rec,) = r["reconfigurations"]
     assert rec["action"] == emil and "emil/id22" in rec["reason"]
-    assert set(rec["replaced"]) == {"emil/id22", "pippi/id12", "pippi/id16"}            # both compasses out
-    assert set(rec["by"]) == {"emil/id21", "emil/id25", "pippi/id15", "pippi/id17"}     # mutual bearings
+    assert set(rec["replaced"]) == {"emil/id22", "pippi/id12", "pippi/id16"}  # both compasses out
+    assert set(rec["by"]) == {"emil/id21", "emil/id25", "pippi/id15", "pippi/id17"}  # mutual bearings
     labels = [e["label"] for e in events(r, "scenario_event")]
     assert labels == ["Pippi to observe", "Emil to the door", "Emil's task", "Emil's compass fails"]
-    assert last_pose(r, "pippi")[0] > 3.0 and last_pose(r, "emil")[0] > 3.0           # both reached Room2
+    assert last_pose(r, "pippi")[0] > 3.0 and last_pose(r, "emil")[0] > 3.0  # both reached Room2
 
 
 def test_exp2_laser_fails_and_global_localization_keeps_emil_following_pippi():
@@ -92,23 +100,28 @@ def test_exp2_laser_fails_and_global_localization_keeps_emil_following_pippi():
     (rec,) = r["reconfigurations"]
     assert set(rec["replaced"]) == {"emil/id22", "emil/id28"}
     assert {"emil/id23", "pippi/id12", "emil/id24", "emil/id20", "pippi/id10"} <= set(rec["by"])
-    assert "emil/id26" not in rec["replaced"]                   # the follower kept running: Emil follows Pippi
+    assert "emil/id26" not in rec["replaced"]  # the follower kept running: Emil follows Pippi
     trace = read_trace(r["trace"])
-    measured = [s.value for s in trace.samples
-                if s.desc == "(distance emil pippi)" and s.target.startswith("emil/id26")]
+    measured = [
+        s.value for s in trace.samples if s.desc == "(distance emil pippi)" and s.target.startswith("emil/id26")
+    ]
     assert measured and all(0.7 < d < 1.4 for d in measured)
     at = {}
     for p in trace.poses:
         at.setdefault(p.t, {})[p.child] = p.position
     true = [math.dist(a["emil"][:2], a["pippi"][:2]) for a in at.values() if len(a) == 2]
-    assert true and all(0.7 < d < 1.4 for d in true)            # the bar (1 m) never fell
-    assert last_pose(r, "pippi")[0] > 6.0                       # at operator B, in the other room
+    assert true and all(0.7 < d < 1.4 for d in true)  # the bar (1 m) never fell
+    assert last_pose(r, "pippi")[0] > 6.0  # at operator B, in the other room
 
 
 def test_exp3_sequence_tracker_then_camera_docking_then_fridge_rfid():
     r = run("exp3-smell-fridge", sequential=True)
-    assert action_list(r) == [("(goto pippi kitchen)", "done"), ("(open fridge door)", "done"),
-                              ("(dock-to pippi fridge)", "done"), ("(smell pippi fridge)", "done")]
+    assert action_list(r) == [
+        ("(goto pippi kitchen)", "done"),
+        ("(open fridge door)", "done"),
+        ("(dock-to pippi fridge)", "done"),
+        ("(smell pippi fridge)", "done"),
+    ]
     assert {"tracker/id31", "tracker/id32", "pippi/id13"} <= deployed(r, "(goto pippi kitchen)")[0]
     assert deployed(r, "(open fridge door)")[0] == {"fridge/id21"}
     assert {"pippi/id10", "pippi/id11"} <= deployed(r, "(dock-to pippi fridge)")[0]
@@ -140,10 +153,14 @@ def test_exp5_tracker_fails_during_goto_and_astrid_tracks_pippi():
     (rec,) = r["reconfigurations"]
     assert rec["action"] == "(goto pippi kitchen)"
     assert set(rec["replaced"]) == {"tracker/id31", "tracker/id32"}
-    assert set(rec["by"]) == {"astrid/id41", "astrid/id45"}      # Astrid's camera and object-tracker
+    assert set(rec["by"]) == {"astrid/id41", "astrid/id45"}  # Astrid's camera and object-tracker
     assert not r["replans"]
-    assert [a for a, _ in action_list(r)] == ["(goto pippi kitchen)", "(open fridge door)",
-                                              "(dock-to pippi fridge)", "(smell pippi fridge)"]
+    assert [a for a, _ in action_list(r)] == [
+        "(goto pippi kitchen)",
+        "(open fridge door)",
+        "(dock-to pippi fridge)",
+        "(smell pippi fridge)",
+    ]
     goto = r["actions"][0]
     assert goto["start"] < fail["t"] < goto["end"] and goto["status"] == "done"
 
@@ -155,9 +172,14 @@ def test_exp6_lamp_off_during_docking_then_replan_inserts_turn_on():
     (replan,) = r["replans"]
     assert replan["actions"] == ["(turn-on lamp kitchen)", "(dock-to pippi fridge)", "(smell pippi fridge)"]
     assert "light kitchen" in replan["reason"]
-    assert action_list(r) == [("(goto pippi kitchen)", "done"), ("(open fridge door)", "done"),
-                              ("(dock-to pippi fridge)", "failed"), ("(turn-on lamp kitchen)", "done"),
-                              ("(dock-to pippi fridge)", "done"), ("(smell pippi fridge)", "done")]
+    assert action_list(r) == [
+        ("(goto pippi kitchen)", "done"),
+        ("(open fridge door)", "done"),
+        ("(dock-to pippi fridge)", "failed"),
+        ("(turn-on lamp kitchen)", "done"),
+        ("(dock-to pippi fridge)", "done"),
+        ("(smell pippi fridge)", "done"),
+    ]
     assert not r["reconfigurations"]
     # the object-tracker that failed in the dark is used again once the light is on
     assert "pippi/id11" in deployed(r, "(dock-to pippi fridge)")[-1]
@@ -172,9 +194,16 @@ def test_exp6_parallel_replans_the_same_way():
 def test_exp7_tracker_loses_astrid_in_the_bedroom_and_the_laser_takes_over():
     r = run("exp7-fetch-book", sequential=True)
     assert [a for a, _ in action_list(r)] == [
-        "(turn-on lamp kitchen)", "(goto astrid kitchen)", "(goto-position astrid table)", "(anchor astrid book1)",
-        "(grasp astrid book1)", "(goto astrid living-room)", "(goto astrid bedroom)", "(goto-position astrid bed)",
-        "(deliver astrid book1)"]
+        "(turn-on lamp kitchen)",
+        "(goto astrid kitchen)",
+        "(goto-position astrid table)",
+        "(anchor astrid book1)",
+        "(grasp astrid book1)",
+        "(goto astrid living-room)",
+        "(goto astrid bedroom)",
+        "(goto-position astrid bed)",
+        "(deliver astrid book1)",
+    ]
     (fail,) = events(r, "functionality_failed")
     assert (fail["device"], fail["id"]) == ("tracker", "id32") and "astrid" in fail["reason"]
     (rec,) = r["reconfigurations"]

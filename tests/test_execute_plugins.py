@@ -86,13 +86,16 @@ def domain_file(tmp_path):
 def test_entry_points_naming_a_module_or_a_class_register_their_types(plugin_site, tmp_path):
     domain = domain_file(tmp_path)
     assert missing_types(domain) == ["transporter", "warp-drive"]
-    plugin_site("starship-parts", {"starship_drives.py": DRIVES, "starship_beam.py": BEAM},
-                {GROUP: {"drives": "starship_drives", "beam": "starship_beam:Transporter"}})
+    plugin_site(
+        "starship-parts",
+        {"starship_drives.py": DRIVES, "starship_beam.py": BEAM},
+        {GROUP: {"drives": "starship_drives", "beam": "starship_beam:Transporter"}},
+    )
     assert load_plugins() == ["beam = starship_beam:Transporter", "drives = starship_drives"]
-    check_domain_implemented(domain)            # no refusal: both types can run
+    check_domain_implemented(domain)  # no refusal: both types can run
     assert registry()["warp-drive"].__name__ == "WarpDrive"
     assert registry()["transporter"].__module__ == "starship_beam"
-    assert load_plugins() == []                 # each entry point is loaded once
+    assert load_plugins() == []  # each entry point is loaded once
 
 
 def test_a_missing_type_is_refused_with_how_to_add_one(tmp_path):
@@ -102,13 +105,18 @@ def test_a_missing_type_is_refused_with_how_to_add_one(tmp_path):
     message = exc.value.message
     assert message.startswith("no implementation for functionality type(s) transporter, warp-drive: ")
     assert '@implements("transporter")' in message and GROUP in message and "docs/extending.md" in message
-    assert exc.value.pos.file == str(tmp_path / "starship.dom") and exc.value.pos.line == 7   # at transporter
+    assert exc.value.pos.file == str(tmp_path / "starship.dom") and exc.value.pos.line == 7  # at transporter
 
 
 def test_a_broken_plug_in_is_one_error_naming_it(plugin_site):
-    plugin_site("broken", {"broken_parts.py": "raise RuntimeError('no dilithium')\n",
-                           "plain_parts.py": "class NotAFunctionality:\n    pass\n"},
-                {GROUP: {"broken": "broken_parts"}})
+    plugin_site(
+        "broken",
+        {
+            "broken_parts.py": "raise RuntimeError('no dilithium')\n",
+            "plain_parts.py": "class NotAFunctionality:\n    pass\n",
+        },
+        {GROUP: {"broken": "broken_parts"}},
+    )
     with pytest.raises(PeisplanError, match=r"broken = broken_parts .* cannot be loaded: RuntimeError: no dilithium"):
         load_plugins()
     plugin_site("plain", {}, {GROUP: {"plain": "plain_parts:NotAFunctionality"}})
@@ -122,18 +130,30 @@ def test_a_broken_plug_in_is_one_error_naming_it(plugin_site):
 def test_a_plug_in_type_is_not_refused_by_peisplan_execute(tmp_path):
     """The command line loads the plug-ins of the environment: the teleporter domain of
     test_execute_cli runs once a package implements the type."""
-    site = make_distribution(tmp_path / "site", "teleporting", entry_points={GROUP: {"tele": "teleporting"}},
-                             modules={"teleporting.py": BEAM.replace('"transporter"', '"teleporter"')})
+    site = make_distribution(
+        tmp_path / "site",
+        "teleporting",
+        entry_points={GROUP: {"tele": "teleporting"}},
+        modules={"teleporting.py": BEAM.replace('"transporter"', '"teleporter"')},
+    )
     domain = tmp_path / "peis-home-plus.dom"
-    domain.write_text(open(os.path.join(ROOT, "domains", "peis-home.dom")).read() + """
+    domain.write_text(
+        open(os.path.join(ROOT, "domains", "peis-home.dom")).read()
+        + """
 (functionality
   :name     (teleporter ?r ?id)
   :cost     1
   :term     t)
-""")
+"""
+    )
     path = copy_scenario("exp3-smell-fridge", tmp_path, replace=[(f'"{ROOT}/domains/peis-home.dom"', f'"{domain}"')])
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([site, ROOT, os.environ.get("PYTHONPATH", "")]))
-    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "execute", path, "--json",
-                           "--trace", str(tmp_path / "t.mcap")], capture_output=True, text=True, env=env, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "peisplan.cli", "execute", path, "--json", "--trace", str(tmp_path / "t.mcap")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     assert '"outcome": "success"' in proc.stdout

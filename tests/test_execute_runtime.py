@@ -53,8 +53,9 @@ def test_scan_matching_finds_the_true_pose_from_a_wrong_guess():
 
 def goto_configuration(s):
     state = s.acquire(record=False)
-    (config,) = peisplan.plan_configurations(s.execution.scenario.domain, state,
-                                              peisplan.read_goal("(move-to-room pippi kitchen)"), top=1)
+    (config,) = peisplan.plan_configurations(
+        s.execution.scenario.domain, state, peisplan.read_goal("(move-to-room pippi kitchen)"), top=1
+    )
     return config, state
 
 
@@ -72,7 +73,7 @@ def test_data_flows_on_channels_and_a_silent_input_fails_its_consumer():
             s.ctx.tick += 1
             s.deployment.tick()
         assert received and received[-1]["t"] > 1.0 and len(received[-1]["value"]) == 3
-        assert math.hypot(*(np.subtract(s.world.pose("pippi")[:2], start[:2]))) > 0.05   # the wheels turned
+        assert math.hypot(*(np.subtract(s.world.pose("pippi")[:2], start[:2]))) > 0.05  # the wheels turned
         s.deployment.inject_failure("tracker", "id32", "test")
         signals = s.run()
         assert [(x.fid, x.status) for x in signals] == [("id32", "failed")]
@@ -91,8 +92,9 @@ def test_reconfiguring_keeps_the_instances_both_configurations_have():
         s.deployment.apply(config.functionalities, config.channels, lambda f: ("goto",), state)
         s.failed[("tracker", "id32")] = "test"
         state = s.acquire(record=False)
-        (other,) = peisplan.plan_configurations(s.execution.scenario.domain, state,
-                                                peisplan.read_goal("(move-to-room pippi kitchen)"), top=1)
+        (other,) = peisplan.plan_configurations(
+            s.execution.scenario.domain, state, peisplan.read_goal("(move-to-room pippi kitchen)"), top=1
+        )
         diff = s.deployment.apply(other.functionalities, other.channels, lambda f: ("goto",), state)
         assert sorted(diff.stopped) == ["(cameras tracker id31)", "(tracking-system tracker id32 pippi)"]
         assert sorted(diff.started) == ["(camera astrid id41)", "(object-tracker astrid id45 pippi world)"]

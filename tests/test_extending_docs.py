@@ -4,6 +4,7 @@ in one namespace per section, from the repository root.
 A section listed in SECTIONS must have at least one block; add a section's heading here when its
 examples should run.
 """
+
 import pathlib
 import re
 
@@ -48,7 +49,7 @@ def test_the_examples_of_a_section_run(section, monkeypatch, capsys):
     blocks = python_blocks(sections(DOC.read_text(encoding="utf-8")).get(section, ""))
     assert blocks, f"docs/extending.md has no python example under '## {section}'"
     monkeypatch.chdir(ROOT)
-    monkeypatch.setattr(heuristics, "HEURISTICS", dict(heuristics.HEURISTICS))   # examples register their own
+    monkeypatch.setattr(heuristics, "HEURISTICS", dict(heuristics.HEURISTICS))  # examples register their own
     namespace = {"__name__": f"extending_{section.lower().replace(' ', '_')}"}
     for i, block in enumerate(blocks, 1):
         exec(compile(block, f"docs/extending.md ({section}, example {i})", "exec"), namespace)

@@ -77,8 +77,11 @@ class Example:
         quoted = []
         for script in self.scripts:
             lines = script.splitlines()
-            quoted += [line[2:] for before, line in zip(lines, lines[1:])
-                       if line.startswith("# ") and before.lstrip().startswith("print(")]
+            quoted += [
+                line[2:]
+                for before, line in zip(lines, lines[1:])
+                if line.startswith("# ") and before.lstrip().startswith("print(")
+            ]
         return quoted
 
 
@@ -108,8 +111,7 @@ def workspace(tmp_path, monkeypatch):
         for name, body in example.files.items():
             if not name.endswith(".py"):
                 (tmp_path / name).write_text(body, encoding="utf-8")
-        site = make_distribution(tmp_path / "site", "my-extension", modules=modules,
-                                 entry_points=example.entry_points)
+        site = make_distribution(tmp_path / "site", "my-extension", modules=modules, entry_points=example.entry_points)
         monkeypatch.syspath_prepend(site)
         installed.extend(name[:-3] for name in modules)
         fabrics._discovered.cache_clear()

@@ -60,8 +60,11 @@ class Example:
         quoted = []
         for script in self.scripts:
             lines = script.splitlines()
-            quoted += [line[2:] for before, line in zip(lines, lines[1:])
-                       if line.startswith("# ") and before.lstrip().startswith("print(")]
+            quoted += [
+                line[2:]
+                for before, line in zip(lines, lines[1:])
+                if line.startswith("# ") and before.lstrip().startswith("print(")
+            ]
         return quoted
 
 
@@ -134,7 +137,8 @@ def test_the_example_world_refuses_its_bad_keys_at_their_line(installed, tmp_pat
 @pytest.mark.slow
 def test_the_example_world_runs_over_zenoh_in_spawned_processes(installed, capsys):
     pytest.importorskip("zenoh")
-    code, _out, err = run_cli(capsys, "execute", "battery.toml", "--fabric", "zenoh", "--spawn",
-                              "--trace", "battery-zenoh.mcap")
+    code, _out, err = run_cli(
+        capsys, "execute", "battery.toml", "--fabric", "zenoh", "--spawn", "--trace", "battery-zenoh.mcap"
+    )
     assert code == 0, err
     assert "success in 16.0 s simulated" in err

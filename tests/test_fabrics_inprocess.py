@@ -11,8 +11,10 @@ POSE = (("pose", "world", "pippi"), "planar-pose-a")
 def test_keys_are_chunks_without_reserved_characters():
     assert port_slug(POSE) == "pose,world,pippi:planar-pose-a"
     assert instance_key("tracker", "tracking-system", "id32") == "peis/tracker/tracking-system/id32"
-    assert out_key("tracker", "tracking-system", "id32", POSE) == \
-        "peis/tracker/tracking-system/id32/out/pose,world,pippi:planar-pose-a"
+    assert (
+        out_key("tracker", "tracking-system", "id32", POSE)
+        == "peis/tracker/tracking-system/id32/out/pose,world,pippi:planar-pose-a"
+    )
     assert in_key("pippi", "tc", "id13", POSE).endswith("/in/pose,world,pippi:planar-pose-a")
     assert status_key("pippi", "tc", "id13") == "peis/pippi/tc/id13/status"
     for bad in ("", "/a", "a/", "a//b", "a/*", "a b", "a/$x"):
@@ -20,14 +22,17 @@ def test_keys_are_chunks_without_reserved_characters():
             check_key(bad)
 
 
-@pytest.mark.parametrize("expr,key,ok", [
-    ("peis/*/tc/*/status", "peis/pippi/tc/id13/status", True),
-    ("peis/*/tc/*/status", "peis/pippi/tc/id13/out/x", False),
-    ("peis/**", "peis/pippi/tc/id13/status", True),
-    ("peis/**/status", "peis/status", True),
-    ("peis/pippi/**/out/**", "peis/pippi/laser/id1/out/scan", True),
-    ("peis/emil/**", "peis/pippi/laser/id1", False),
-])
+@pytest.mark.parametrize(
+    "expr,key,ok",
+    [
+        ("peis/*/tc/*/status", "peis/pippi/tc/id13/status", True),
+        ("peis/*/tc/*/status", "peis/pippi/tc/id13/out/x", False),
+        ("peis/**", "peis/pippi/tc/id13/status", True),
+        ("peis/**/status", "peis/status", True),
+        ("peis/pippi/**/out/**", "peis/pippi/laser/id1/out/scan", True),
+        ("peis/emil/**", "peis/pippi/laser/id1", False),
+    ],
+)
 def test_key_expressions_follow_zenoh(expr, key, ok):
     assert key_matches(expr, key) is ok
 
@@ -38,12 +43,14 @@ def test_publish_reaches_subscribers_in_order_and_channels_deliver_on_the_target
     f.subscribe("peis/pippi/tc/id13/in/x", lambda k, v: got.append(("exact", k, v)))
     f.subscribe("peis/*/tc/*/in/*", lambda k, v: got.append(("pattern", k, v)))
     f.publish("peis/tracker/ts/id32/out/x", {"t": 0.0, "value": 1})
-    assert got == []                                   # no channel yet
+    assert got == []  # no channel yet
     f.deploy_channel("peis/tracker/ts/id32/out/x", "peis/pippi/tc/id13/in/x")
-    f.deploy_channel("peis/tracker/ts/id32/out/x", "peis/pippi/tc/id13/in/x")   # idempotent
+    f.deploy_channel("peis/tracker/ts/id32/out/x", "peis/pippi/tc/id13/in/x")  # idempotent
     f.publish("peis/tracker/ts/id32/out/x", {"t": 0.1, "value": 2})
-    assert got == [("exact", "peis/pippi/tc/id13/in/x", {"t": 0.1, "value": 2}),
-                   ("pattern", "peis/pippi/tc/id13/in/x", {"t": 0.1, "value": 2})]
+    assert got == [
+        ("exact", "peis/pippi/tc/id13/in/x", {"t": 0.1, "value": 2}),
+        ("pattern", "peis/pippi/tc/id13/in/x", {"t": 0.1, "value": 2}),
+    ]
     assert f.channels() == [("peis/tracker/ts/id32/out/x", "peis/pippi/tc/id13/in/x")]
     f.undeploy_channel("peis/tracker/ts/id32/out/x", "peis/pippi/tc/id13/in/x")
     f.publish("peis/tracker/ts/id32/out/x", {"t": 0.2, "value": 3})
@@ -62,12 +69,16 @@ def test_undeclared_subscription_gets_nothing_more():
 
 def test_query_asks_the_queryables_whose_expression_overlaps():
     f = InProcessFabric()
-    f.declare_queryable("peis/fridge/**", lambda e: [("peis/fridge/door/id21/info", {"cost": 40}),
-                                                    ("peis/fridge/rfid-reader/id22/info", {"cost": 35})])
+    f.declare_queryable(
+        "peis/fridge/**",
+        lambda e: [("peis/fridge/door/id21/info", {"cost": 40}), ("peis/fridge/rfid-reader/id22/info", {"cost": 35})],
+    )
     f.declare_queryable("peis/lamp/**", lambda e: [("peis/lamp/lamp/id51/info", {"cost": 1})])
-    assert f.query("peis/*/*/*/info") == [("peis/fridge/door/id21/info", {"cost": 40}),
-                                          ("peis/fridge/rfid-reader/id22/info", {"cost": 35}),
-                                          ("peis/lamp/lamp/id51/info", {"cost": 1})]
+    assert f.query("peis/*/*/*/info") == [
+        ("peis/fridge/door/id21/info", {"cost": 40}),
+        ("peis/fridge/rfid-reader/id22/info", {"cost": 35}),
+        ("peis/lamp/lamp/id51/info", {"cost": 1}),
+    ]
     assert f.query("peis/lamp/**") == [("peis/lamp/lamp/id51/info", {"cost": 1})]
     assert f.query("peis/pippi/**") == []
 

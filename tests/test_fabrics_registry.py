@@ -31,13 +31,13 @@ class QuietFabric(InProcessFabric):
 FABRIC = FabricSpec(name="quiet", summary="everything in this process, quietly", open=QuietFabric)
 '''
 
-FAR = '''
+FAR = """
 from peisplan.fabrics.base import FabricSpec
 from peisplan.fabrics.inprocess import InProcessFabric
 
 FAR = FabricSpec(name="far", summary="agents far away", open=InProcessFabric, separate_processes=True,
                  free_endpoint=lambda: "tcp/127.0.0.1:1")
-'''
+"""
 
 
 @pytest.fixture(autouse=True)
@@ -82,9 +82,11 @@ def test_the_built_in_fabrics_and_their_capabilities(fresh):
 
 
 def test_discovery_and_the_command_line_import_no_transport():
-    code = ("import sys, peisplan.cli.app; built = 'peisplan.fabrics.inprocess' in sys.modules; "
-            "import peisplan.fabrics as f; f.registry(); from peisplan.fabrics.zenoh import ZenohFabric; "
-            "print(built, 'zenoh' in sys.modules, issubclass(ZenohFabric, f.NetworkFabric))")
+    code = (
+        "import sys, peisplan.cli.app; built = 'peisplan.fabrics.inprocess' in sys.modules; "
+        "import peisplan.fabrics as f; f.registry(); from peisplan.fabrics.zenoh import ZenohFabric; "
+        "print(built, 'zenoh' in sys.modules, issubclass(ZenohFabric, f.NetworkFabric))"
+    )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert proc.stdout.split() == ["False", "False", "True"], proc.stderr
     assert issubclass(fabrics.get("zenoh").open, NetworkFabric)
@@ -108,8 +110,10 @@ def test_what_execute_accepts_follows_the_capabilities(fresh, tmp_path, capsys):
     code, _out, err = run_cli(capsys, "execute", EXP1, "--fabric", "quiet", "--spawn")
     assert code == 2 and "--spawn, --connect and --listen need --fabric zenoh" in err
     code, _out, err = run_cli(capsys, "execute", KILL, "--fabric", "quiet", "--trace", str(tmp_path / "k.mcap"))
-    assert code == 2 and "a 'kill-agent' event needs device agents in processes of their own: run it with " \
-        "--fabric zenoh" in err
+    assert (
+        code == 2
+        and "a 'kill-agent' event needs device agents in processes of their own: run it with --fabric zenoh" in err
+    )
     fresh(tmp_path, "far-fabric", {"far_fabric.py": FAR}, {fabrics.GROUP: {"far": "far_fabric:FAR"}})
     code, _out, err = run_cli(capsys, "execute", EXP1, "--fabric", "far")
     assert code == 2 and "--fabric far needs --spawn or --connect ENDPOINT" in err
@@ -121,15 +125,23 @@ def test_bad_plug_ins_are_one_error_naming_them(fresh, tmp_path):
     fresh(tmp_path, "misnamed", {"misnamed_fabric.py": QUIET}, {fabrics.GROUP: {"loud": "misnamed_fabric"}})
     with pytest.raises(PeisplanError, match=r"entry point loud = misnamed_fabric .* names the fabric 'quiet'"):
         fabrics.registry()
-    fresh(tmp_path, "shadow", {"shadow_fabric.py": QUIET.replace('"quiet"', '"zenoh"')},
-          {fabrics.GROUP: {"zenoh": "shadow_fabric"}})
+    fresh(
+        tmp_path,
+        "shadow",
+        {"shadow_fabric.py": QUIET.replace('"quiet"', '"zenoh"')},
+        {fabrics.GROUP: {"zenoh": "shadow_fabric"}},
+    )
     sys.path.remove(str(tmp_path / "misnamed"))
     fabrics._discovered.cache_clear()
     with pytest.raises(PeisplanError, match=r"fabric 'zenoh' is registered twice: by peisplan.fabrics.zenoh and by"):
         fabrics.registry()
     sys.path.remove(str(tmp_path / "shadow"))
-    fresh(tmp_path, "broken", {"broken_fabric.py": "import no_such_transport\n"},
-          {fabrics.GROUP: {"broken": "broken_fabric"}})
+    fresh(
+        tmp_path,
+        "broken",
+        {"broken_fabric.py": "import no_such_transport\n"},
+        {fabrics.GROUP: {"broken": "broken_fabric"}},
+    )
     with pytest.raises(PeisplanError, match=r"broken = broken_fabric .* cannot be loaded: ModuleNotFoundError"):
         fabrics.registry()
 

@@ -1,4 +1,5 @@
 """Formulas and precondition bindings (LANGUAGE.md Sections 3 and 4)."""
+
 import pytest
 
 from peisplan.errors import InputError
@@ -16,22 +17,25 @@ def f(text):
     return parse_formula(read_one(text))
 
 
-@pytest.mark.parametrize("text, expected", [
-    ("(in pippi = kitchen)", True),
-    ("(in pippi = living)", False),
-    ("(light kitchen)", True),
-    ("(light living)", False),
-    ("(light living = f)", True),
-    ("(light bathroom = f)", True),          # absent boolean is false
-    ("(not (light bathroom))", True),
-    ("(= (at pippi) (at milk))", True),
-    ("(= (at emil) (at milk))", False),       # absent value equals nothing
-    ("(exists (?r) (and (robot ?r) (in ?r = living)))", True),
-    ("(forall (?r) (or (not (robot ?r)) (light kitchen)))", True),
-    ("(forall (?r) (or (not (robot ?r)) (in ?r = kitchen)))", False),
-    ("(cl-user::exists (?p) (docked emil ?p))", True),
-    ("(and t (not (docked pippi charger)))", True),
-])
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("(in pippi = kitchen)", True),
+        ("(in pippi = living)", False),
+        ("(light kitchen)", True),
+        ("(light living)", False),
+        ("(light living = f)", True),
+        ("(light bathroom = f)", True),  # absent boolean is false
+        ("(not (light bathroom))", True),
+        ("(= (at pippi) (at milk))", True),
+        ("(= (at emil) (at milk))", False),  # absent value equals nothing
+        ("(exists (?r) (and (robot ?r) (in ?r = living)))", True),
+        ("(forall (?r) (or (not (robot ?r)) (light kitchen)))", True),
+        ("(forall (?r) (or (not (robot ?r)) (in ?r = kitchen)))", False),
+        ("(cl-user::exists (?p) (docked emil ?p))", True),
+        ("(and t (not (docked pippi charger)))", True),
+    ],
+)
 def test_truth_in_state(text, expected):
     assert holds(f(text), {}, STATE) is expected
 

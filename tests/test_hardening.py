@@ -5,6 +5,7 @@ The adversarial inputs are the table in ``tests/attacks.py`` (input -> exit stat
 fragment); each runs in-process here. The rest needs processes of its own: standard output on
 ``/dev/full``, signals, a busy Zenoh port.
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -40,8 +41,10 @@ def arena(tmp_path_factory):
 
 def _strict(text: str):
     """JSON text parsed strictly: NaN and Infinity are errors."""
+
     def refuse(token):
         raise ValueError(f"not strict JSON: {token}")
+
     return json.loads(text, parse_constant=refuse)
 
 
@@ -67,8 +70,10 @@ def test_attack(attack, arena):
 def test_the_attacks_wrote_over_no_file(arena):
     for name in ("door.dom", "door.state", "news.dom"):
         with open(os.path.join(arena, name), encoding="utf-8") as handle:
-            assert handle.read() == open(os.path.join(ROOT, "tests", "data",
-                                                      {"news.dom": "task-news.dom"}.get(name, name))).read()
+            assert (
+                handle.read()
+                == open(os.path.join(ROOT, "tests", "data", {"news.dom": "task-news.dom"}.get(name, name))).read()
+            )
     with open(os.path.join(arena, "exists.json")) as handle:
         assert handle.read() == "{}\n"
     with open(os.path.join(SCENARIOS, "..", "domains", "cross-door.dom")) as handle:
@@ -76,6 +81,7 @@ def test_the_attacks_wrote_over_no_file(arena):
 
 
 # --------------------------------------------------------------------------- the shared mechanisms
+
 
 def test_one_line_and_quote_bound_what_a_message_shows():
     assert quote("x" * 100) == "x" * 40 + "…" and quote("short") == "short"
@@ -92,7 +98,7 @@ def test_read_bytes_refuses_special_and_large_files_before_reading_them(tmp_path
     with pytest.raises(InputError, match="a character device"):
         read_bytes("/dev/zero")
     os.mkfifo(tmp_path / "fifo")
-    with pytest.raises(InputError, match="a FIFO"):       # and does not hang: the FIFO is never opened
+    with pytest.raises(InputError, match="a FIFO"):  # and does not hang: the FIFO is never opened
         read_bytes(str(tmp_path / "fifo"))
     assert reader.max_input_bytes() == DEFAULT_MAX_INPUT_BYTES == 64 * 1024 * 1024
 
@@ -108,7 +114,7 @@ def test_outputs_refuse_existing_files_and_inputs_of_the_run(tmp_path):
         read_bytes(out)
         with pytest.raises(InputError, match="is an input of this run"):
             check_output(out, force=True)
-    check_output(out, force=True)                   # outside the run that read it
+    check_output(out, force=True)  # outside the run that read it
     assert fresh_path(out) == str(tmp_path / "out-2.txt")
     assert fresh_path(str(tmp_path / "new.txt")) == str(tmp_path / "new.txt")
 
@@ -127,7 +133,7 @@ def test_data_problem_finds_depth_and_non_finite_numbers():
         deep = [deep]
     where, why = data_problem({"k": deep})
     assert where.startswith("k[0][0]") and "nested too deeply" in why
-    assert data_problem({"k": 10 ** 400})[1].startswith("numbers must be finite floats")
+    assert data_problem({"k": 10**400})[1].startswith("numbers must be finite floats")
 
 
 def test_nesting_at_the_bound_is_read_and_planned(tmp_path):
@@ -135,8 +141,16 @@ def test_nesting_at_the_bound_is_read_and_planned(tmp_path):
     from peisplan import load_domain, load_state, plan_configurations, read_goal
 
     domain = tmp_path / "deep.dom"
-    domain.write_text("(functionality :name (cam ?r ?id) :precond (" + "(not " * 49 + "(blind ?r)" + ")" * 49
-                      + ") :postcond ((seen ?r = " + "(" * 97 + ")" * 97 + ")))")
+    domain.write_text(
+        "(functionality :name (cam ?r ?id) :precond ("
+        + "(not " * 49
+        + "(blind ?r)"
+        + ")" * 49
+        + ") :postcond ((seen ?r = "
+        + "(" * 97
+        + ")" * 97
+        + ")))"
+    )
     state = tmp_path / "deep.state"
     state.write_text("(state (robot r) (funct r cam c) (p " + "(" * 98 + ")" * 98 + "))")
     [config] = plan_configurations(load_domain(str(domain)), load_state(str(state)), read_goal("(cam r c)"), top=1)
@@ -152,8 +166,9 @@ def test_every_json_output_is_strict(arena):
     status, out, _ = run_in_process(["plan", *door, "--goal", "(do-cross-door pippi door1)"])
     plan = _strict(out)
     assert status == 0 and plan["configurations"]
-    status, out, _ = run_in_process(["plan", "--domain", f"{arena}/news.dom", "--state", f"{arena}/news.state",
-                                     "--task", "(holding johanna paper)"])
+    status, out, _ = run_in_process(
+        ["plan", "--domain", f"{arena}/news.dom", "--state", f"{arena}/news.state", "--task", "(holding johanna paper)"]
+    )
     assert _strict(out)["actions"]
     config = os.path.join(arena, "plan-output.json")
     with open(config, "w") as handle:
@@ -164,15 +179,36 @@ def test_every_json_output_is_strict(arena):
 
 # --------------------------------------------------------------------------- standard output, Zenoh
 
+
 def _peisplan(*args, stdout=subprocess.PIPE, timeout=120):
     env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    return subprocess.run([sys.executable, "-m", "peisplan.cli", *args], stdout=stdout, stderr=subprocess.PIPE,
-                          text=True, env=env, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "peisplan.cli", *args],
+        stdout=stdout,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        timeout=timeout,
+    )
 
 
-@pytest.mark.parametrize("args", [("plan", "--domain", "tests/data/door.dom", "--state", "tests/data/door.state",
-                                   "--goal", "(do-cross-door pippi door1)"),
-                                  ("verify", "--list"), ("--help",)], ids=lambda a: a[0])
+@pytest.mark.parametrize(
+    "args",
+    [
+        (
+            "plan",
+            "--domain",
+            "tests/data/door.dom",
+            "--state",
+            "tests/data/door.state",
+            "--goal",
+            "(do-cross-door pippi door1)",
+        ),
+        ("verify", "--list"),
+        ("--help",),
+    ],
+    ids=lambda a: a[0],
+)
 def test_standard_output_on_a_full_disk_is_one_error_line(args):
     with open("/dev/full", "w") as full:
         proc = _peisplan(*[os.path.join(ROOT, a) if a.startswith("tests/") else a for a in args], stdout=full)
@@ -186,21 +222,33 @@ def test_a_busy_zenoh_port_is_one_line_naming_it():
         busy.bind(("127.0.0.1", 0))
         busy.listen()
         port = busy.getsockname()[1]
-        proc = _peisplan("world-server", "--scenario", os.path.join(SCENARIOS, "exp1-cross-door.toml"),
-                         "--listen", f"tcp/127.0.0.1:{port}")
+        proc = _peisplan(
+            "world-server",
+            "--scenario",
+            os.path.join(SCENARIOS, "exp1-cross-door.toml"),
+            "--listen",
+            f"tcp/127.0.0.1:{port}",
+        )
     assert proc.returncode == 2
-    assert proc.stderr == (f"peisplan: error: cannot listen on tcp/127.0.0.1:{port}: port {port} is already in use "
-                           "(another process listens there)\n")
+    assert proc.stderr == (
+        f"peisplan: error: cannot listen on tcp/127.0.0.1:{port}: port {port} is already in use "
+        "(another process listens there)\n"
+    )
 
 
 # --------------------------------------------------------------------------- signals during execute
+
 
 def _long_scenario(tmp_path) -> str:
     """Experiment 1, kept running by an event near the end of a simulated day."""
     from attacks import _scenario
 
-    text = _scenario(replace=[("max_time = 200", "max_time = 86400"),
-                              ('when = { started = "(do-cross-door emil door1)" }\ndelay = 3.0', "at = 80000.0")])
+    text = _scenario(
+        replace=[
+            ("max_time = 200", "max_time = 86400"),
+            ('when = { started = "(do-cross-door emil door1)" }\ndelay = 3.0', "at = 80000.0"),
+        ]
+    )
     path = tmp_path / "long.toml"
     path.write_text(text)
     return str(path)
@@ -209,8 +257,12 @@ def _long_scenario(tmp_path) -> str:
 def _interrupt(tmp_path, signum, *fabric):
     trace = tmp_path / "run.mcap"
     env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    child = subprocess.Popen([sys.executable, "-m", "peisplan.cli", "execute", _long_scenario(tmp_path),
-                              "--trace", str(trace), *fabric], stderr=subprocess.PIPE, text=True, env=env)
+    child = subprocess.Popen(
+        [sys.executable, "-m", "peisplan.cli", "execute", _long_scenario(tmp_path), "--trace", str(trace), *fabric],
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     try:
         seen = ""
         while "start " not in seen:

@@ -1,6 +1,7 @@
 """Issue 20's households: Experiment 7's fetch task over 9, 17, 33 and 65 rooms (rooms chained behind the
 bedroom) plans with the defaults — no bound on plan length — and the plan is a shortest one: as long as
 a breadth-first search over the actions finds, and as the count of the chain says."""
+
 import json
 import os
 from collections import deque
@@ -60,7 +61,7 @@ def test_the_generator_takes_rooms_robots_and_books():
             household_state(**bad)
 
 
-@pytest.mark.parametrize("rooms", [9, 17, 33, 65])         # 65 rooms: a 71-action plan, about 3 s
+@pytest.mark.parametrize("rooms", [9, 17, 33, 65])  # 65 rooms: a 71-action plan, about 3 s
 def test_a_household_plans_with_the_defaults_and_the_plan_is_shortest(capsys, tmp_path, rooms):
     path = write_household(str(tmp_path), rooms)
     code, out, err = run_cli(capsys, "plan", path)
@@ -69,8 +70,11 @@ def test_a_household_plans_with_the_defaults_and_the_plan_is_shortest(capsys, tm
     assert d["status"] == "optimal"
     domain, state, task = load_household(rooms)
     assert len(d["actions"]) == shortest_plan_length(rooms) == breadth_first_length(domain, state, task)
-    assert d["actions"][-3:] == [f"(goto astrid {room_names(rooms)[-1]})", "(goto-position astrid bed)",
-                                 "(deliver astrid book1)"]
+    assert d["actions"][-3:] == [
+        f"(goto astrid {room_names(rooms)[-1]})",
+        "(goto-position astrid bed)",
+        "(deliver astrid book1)",
+    ]
     assert all(s["configuration"] is not None for s in d["steps"])
 
 
@@ -78,5 +82,6 @@ def test_more_books_and_robots_plan_shortest_too():
     for rooms, robots, books in ((3, 1, 2), (3, 2, 1)):
         domain, state, task = load_household(rooms, robots, books)
         result = plan_task(domain, state, task, timeout=120)
-        assert result.ok and len(result.steps) == shortest_plan_length(rooms, books) == \
-            breadth_first_length(domain, state, task)
+        assert result.ok and len(result.steps) == shortest_plan_length(rooms, books) == breadth_first_length(
+            domain, state, task
+        )

@@ -4,6 +4,7 @@ The removed edges are compiled into the problem (peisplan.interop.up_problem); t
 the engine then plans exactly what the built-in planner plans after the same removals — the same
 cheapest cost, never a removed edge — and that every bundled task plans identically.
 """
+
 from __future__ import annotations
 
 import os
@@ -31,11 +32,11 @@ TIES = {"sec5.4.5-newspaper.toml"}
 
 def _factory():
     from peisplan.interop.up_planner import factory
+
     return factory("fast-downward-opt")
 
 
-@pytest.mark.parametrize("path", [p for p in task_scenarios() if os.path.basename(p) not in TIES],
-                         ids=os.path.basename)
+@pytest.mark.parametrize("path", [p for p in task_scenarios() if os.path.basename(p) not in TIES], ids=os.path.basename)
 def test_every_bundled_task_plans_identically_with_fast_downward(path):
     sc = peisplan.load_scenario(path)
     ours = plan_task(sc.domain, sc.state, sc.tasks[0])
@@ -51,7 +52,7 @@ def test_the_newspaper_task_plans_as_cheaply_with_fast_downward():
     ours = plan_task(sc.domain, sc.state, sc.tasks[0])
     theirs = plan_task(sc.domain, sc.state, sc.tasks[0], action_planner=_factory())
     assert theirs.status == ours.status == "optimal" and theirs.cost == ours.cost
-    assert theirs.stats.action_plans == ours.stats.action_plans      # the same ten removals, one by one
+    assert theirs.stats.action_plans == ours.stats.action_plans  # the same ten removals, one by one
 
 
 def _true_facts(state) -> frozenset:
@@ -145,15 +146,34 @@ def _refused(argv, capsys) -> str:
 
 def test_engine_names_are_checked(capsys):
     err = _refused(["plan", "scenarios/exp4-smell-fridge-astrid.toml", "--action-planner", "up:nope"], capsys)
-    assert err.startswith("peisplan: error: --action-planner:1:1: the unified-planning engine 'nope' is not installed "
-                          "(installed: builtin, up:fast-downward")
+    assert err.startswith(
+        "peisplan: error: --action-planner:1:1: the unified-planning engine 'nope' is not installed "
+        "(installed: builtin, up:fast-downward"
+    )
     err = _refused(["plan", "scenarios/exp4-smell-fridge-astrid.toml", "--action-planner", "fd"], capsys)
     assert "unknown action planner 'fd': give builtin or up:ENGINE" in err
-    err = _refused(["plan", "scenarios/exp4-smell-fridge-astrid.toml", "--action-planner", "up:fast-downward-opt",
-                    "--mode", "integrated"], capsys)
+    err = _refused(
+        [
+            "plan",
+            "scenarios/exp4-smell-fridge-astrid.toml",
+            "--action-planner",
+            "up:fast-downward-opt",
+            "--mode",
+            "integrated",
+        ],
+        capsys,
+    )
     assert "--mode integrated searches configuration plans itself" in err
-    err = _refused(["plan", "scenarios/exp4-smell-fridge-astrid.toml", "--action-planner", "up:fast-downward-opt",
-                    "--iterative-deepening"], capsys)
+    err = _refused(
+        [
+            "plan",
+            "scenarios/exp4-smell-fridge-astrid.toml",
+            "--action-planner",
+            "up:fast-downward-opt",
+            "--iterative-deepening",
+        ],
+        capsys,
+    )
     assert "--iterative-deepening enumerates plans with the built-in planner" in err
 
 

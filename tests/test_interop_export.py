@@ -1,6 +1,7 @@
 """``peisplan export pddl``: every bundled task's export is solved by an external planner, and the plan,
 replayed in peisplan's own semantics (:func:`peisplan.interop.plans.replay`), is valid and as cheap as
 peisplan's."""
+
 from __future__ import annotations
 
 import os
@@ -58,7 +59,7 @@ def test_requirements_are_only_those_used():
     home = peisplan.load_scenario(os.path.join(os.path.dirname(__file__), "..", "scenarios", "exp8-get-milk.toml"))
     full = export_task(home.domain, home.state, home.tasks[0])
     assert ":existential-preconditions" in full.requirements and ":universal-preconditions" not in full.requirements
-    assert ":conditional-effects" in full.requirements          # the single-value deletes of (at ?r = ?x)
+    assert ":conditional-effects" in full.requirements  # the single-value deletes of (at ?r = ?x)
     assert "(forall (?old - object) (and (not (at ?r ?old))))" in full.domain_text()
 
 
@@ -68,7 +69,7 @@ def test_the_value_a_precondition_binds_is_deleted_directly():
     assert ("del", ("atom", "in", ("?r", "?y"))) in goto.effects
     assert ("add", ("atom", "in", ("?r", "?x"))) in goto.effects
     engine = [a for a in export_task(sc.domain, sc.state, sc.tasks[0], engine=True).actions if a.op is goto.op]
-    assert [a.name for a in engine] == ["goto-case1", "goto-case2"]   # (at ?r) with an old value, and without
+    assert [a.name for a in engine] == ["goto-case1", "goto-case2"]  # (at ?r) with an old value, and without
     assert all(e[0] != "forall" for a in engine for e in a.effects)
 
 

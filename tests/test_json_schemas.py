@@ -4,6 +4,7 @@ The schemas close their objects (``additionalProperties: false``): a key added t
 its description in the schema fails here. Outputs are produced the way a user gets them (the CLI,
 in-process) on small inputs; the benchmarks run on a subset of their cases, which have the same shape.
 """
+
 from __future__ import annotations
 
 import glob
@@ -53,7 +54,7 @@ def test_every_schema_is_a_valid_2020_12_schema_with_a_title_and_resolvable_refs
         assert schema.get("title"), name
         resolver = reg.resolver(base_uri=name)
         for ref in _refs(schema):
-            resolver.lookup(ref)                       # raises when the file or the pointer is missing
+            resolver.lookup(ref)  # raises when the file or the pointer is missing
 
 
 def test_every_schema_is_listed_in_the_docs_and_every_benchmark_has_one():
@@ -99,8 +100,20 @@ def test_plan_goal_failures(capsys):
     none = plan_json(capsys, CROSS_DOOR, "--goal", "(do-cross-door emil door1)", code=1)
     assert none["status"] == "no_configuration"
     assert_matches(none, "plan-goal.json")
-    stopped = plan_json(capsys, "--domain", os.path.join(DATA, "boom.dom"), "--state", os.path.join(DATA, "boom.state"),
-                        "--goal", "(boom r)", "--max-nodes", "200", "--top", "2", code=1)
+    stopped = plan_json(
+        capsys,
+        "--domain",
+        os.path.join(DATA, "boom.dom"),
+        "--state",
+        os.path.join(DATA, "boom.state"),
+        "--goal",
+        "(boom r)",
+        "--max-nodes",
+        "200",
+        "--top",
+        "2",
+        code=1,
+    )
     assert stopped["status"] == "bound_exhausted" and stopped["limits"][0]["name"] == "max_nodes"
     assert_matches(stopped, "plan-goal.json")
 
@@ -149,9 +162,17 @@ def test_check_json(capsys, tmp_path):
     for name, obj in (("all.json", plan), ("bad.json", bad)):
         path = tmp_path / name
         path.write_text(json.dumps(obj), encoding="utf-8")
-        code, out, _ = run_cli(capsys, "check", "--domain", os.path.join(ROOT, "domains", "cross-door.dom"),
-                               "--state", os.path.join(SCENARIOS, "sec4.7-cross-door.state"), str(path),
-                               "--format", "json")
+        code, out, _ = run_cli(
+            capsys,
+            "check",
+            "--domain",
+            os.path.join(ROOT, "domains", "cross-door.dom"),
+            "--state",
+            os.path.join(SCENARIOS, "sec4.7-cross-door.state"),
+            str(path),
+            "--format",
+            "json",
+        )
         results.append((code, json.loads(out)))
     assert [c for c, _ in results] == [0, 1] and results[1][1]["configurations"][0]["violations"]
     for _, out in results:
@@ -163,8 +184,9 @@ def test_check_json(capsys, tmp_path):
 
 def test_execute_json_and_trace_summary(capsys, tmp_path):
     trace = str(tmp_path / "w.mcap")
-    code, out, err = run_cli(capsys, "execute", os.path.join(ROOT, "examples", "warehouse", "warehouse.toml"),
-                             "--json", "--trace", trace)
+    code, out, err = run_cli(
+        capsys, "execute", os.path.join(ROOT, "examples", "warehouse", "warehouse.toml"), "--json", "--trace", trace
+    )
     assert code == 0, err
     result = json.loads(out)
     assert result["reconfigurations"] and result["replans"]
@@ -181,9 +203,22 @@ def test_execute_json_and_trace_summary(capsys, tmp_path):
 
 def test_verify_report_and_the_counterexample_params(capsys, tmp_path):
     report = tmp_path / "report.json"
-    code, _, err = run_cli(capsys, "verify", "--property", "theorem_4_1_soundness", "--property",
-                           "theorem_5_7_soundness", "--examples", "2", "--seed", "1", "--report", str(report),
-                           "--counterexamples", str(tmp_path / "ce"))
+    code, _, err = run_cli(
+        capsys,
+        "verify",
+        "--property",
+        "theorem_4_1_soundness",
+        "--property",
+        "theorem_5_7_soundness",
+        "--examples",
+        "2",
+        "--seed",
+        "1",
+        "--report",
+        str(report),
+        "--counterexamples",
+        str(tmp_path / "ce"),
+    )
     assert code == 0, err
     assert_matches(json.loads(report.read_text(encoding="utf-8")), "verify-report.json")
     stored = sorted(glob.glob(os.path.join(ROOT, "verify", "counterexamples", "*", "params.json")))
@@ -201,8 +236,16 @@ def test_a_failing_verify_report(tmp_path):
     """A failure carries its message, the shrunk problem and the counterexample folder."""
     from peisplan.verify import runner
 
-    report = runner.run(profile="ci", seed=3, examples=5, jobs=1, planner="verify.broken_planners:drops_one",
-                        properties=["theorem_4_2_completeness"], counterexamples=str(tmp_path), shrink=False)
+    report = runner.run(
+        profile="ci",
+        seed=3,
+        examples=5,
+        jobs=1,
+        planner="verify.broken_planners:drops_one",
+        properties=["theorem_4_2_completeness"],
+        counterexamples=str(tmp_path),
+        shrink=False,
+    )
     assert not report["ok"] and report["properties"][0]["failure"]["counterexample"]
     assert_matches(json.loads(json.dumps(report, default=str)), "verify-report.json")
     with open(os.path.join(tmp_path, "theorem_4_2_completeness", "params.json"), encoding="utf-8") as handle:
@@ -223,7 +266,7 @@ def test_bench_configurations(capsys):
 def test_bench_scale(monkeypatch):
     from peisplan.cli.bench import scale
 
-    monkeypatch.setattr(scale, "ECOLOGY_SIZES", (2, 1024))          # 1024 carries its target
+    monkeypatch.setattr(scale, "ECOLOGY_SIZES", (2, 1024))  # 1024 carries its target
     monkeypatch.setattr(scale, "HOUSEHOLDS", ((3, 1, 1),))
     seen: list = []
     result = scale.bench_scale(repeat=1, progress=seen.append)

@@ -27,6 +27,7 @@ goal take ``cost N``, ``costs N …``, ``members TERM …``, ``members#K TERM �
 ``actions TERM …``, ``configuration-cost N`` and ``none``. Any other info string, a missing result
 or an unknown clause fails the test: no block is skipped silently.
 """
+
 from __future__ import annotations
 
 import re
@@ -46,7 +47,7 @@ from peisplan.lang.reader import read_text
 from peisplan.lang.terms import plain, term_str
 from peisplan.planning.config_plans import plan_task
 
-register_formats()                 # PDDL files (§16) are read as the command line reads them
+register_formats()  # PDDL files (§16) are read as the command line reads them
 
 DOC_PATH = Path(__file__).resolve().parents[1] / "docs" / "language.md"
 DOC = DOC_PATH.read_text(encoding="utf-8")
@@ -57,13 +58,13 @@ ERROR_KINDS = {"domain", "state", "goal", "task", "scenario"}
 
 @dataclass
 class Block:
-    line: int                      # 1-based line of the opening fence
-    lang: str                      # lisp, toml, sh, python, ebnf, text
-    words: list                    # the info string after the language
+    line: int  # 1-based line of the opening fence
+    lang: str  # lisp, toml, sh, python, ebnf, text
+    words: list  # the info string after the language
     text: str
-    heading: str                   # the "## " heading the block is under
-    note: str | None = None        # the HTML comment that follows it
-    output: str | None = None      # for sh: the text output block that follows it
+    heading: str  # the "## " heading the block is under
+    note: str | None = None  # the HTML comment that follows it
+    output: str | None = None  # for sh: the text output block that follows it
     # the context the block is checked in (filled by _contexts)
     domain: str | None = None
     state: str | None = None
@@ -101,11 +102,13 @@ def _blocks(doc: str) -> list:
             i += 1
         assert i < len(lines), f"docs/language.md:{start}: unclosed code block"
         i += 1
-        block = Block(line=start, lang=m.group(1) or "", words=m.group(2).split(), text="\n".join(body) + "\n",
-                      heading=heading)
+        block = Block(
+            line=start, lang=m.group(1) or "", words=m.group(2).split(), text="\n".join(body) + "\n", heading=heading
+        )
         if block.lang == "text" and block.words == ["output"]:
-            assert blocks and blocks[-1].lang == "sh" and blocks[-1].output is None, \
+            assert blocks and blocks[-1].lang == "sh" and blocks[-1].output is None, (
                 f"docs/language.md:{start}: a text output block must follow an sh block"
+            )
             blocks[-1].output = block.text
             target = blocks[-1]
         else:
@@ -126,7 +129,7 @@ def _blocks(doc: str) -> list:
                 assert m, f"docs/language.md:{j}: write Refused: `MESSAGE`"
                 target.note = "error: " + m.group(1)
             else:
-                target.note = "expect: " + text[len("Result:"):].strip()
+                target.note = "expect: " + text[len("Result:") :].strip()
             i = j
     return blocks
 
@@ -134,7 +137,7 @@ def _blocks(doc: str) -> list:
 def _contexts(blocks: list) -> list:
     """Give every block the domain and state it is checked against, and the named files so far."""
     domains, states, files = {}, {}, {}
-    current_domain = current_state = None          # (name, text)
+    current_domain = current_state = None  # (name, text)
     for b in blocks:
         names = [w for w in b.words[1:] if "." in w]
         if b.lang == "lisp" and b.kind in ("domain", "domain+"):
@@ -175,10 +178,11 @@ CHECKED = [b for b in BLOCKS if b.lang not in ("ebnf", "text")]
 
 # --------------------------------------------------------------------------- expectations
 
+
 def _clauses(block: Block, prefix: str) -> list:
     line = "Refused: `…`" if prefix == "error:" else "Result: …"
     assert block.note is not None and block.note.startswith(prefix), f"{block}: needs a line {line} after it"
-    body = block.note[len(prefix):].strip()
+    body = block.note[len(prefix) :].strip()
     if prefix == "error:":
         return [body]
     return [c.strip() for c in body.split(";") if c.strip()]
@@ -201,10 +205,11 @@ def _check_goal_expectations(block, domain, state, goal, clauses):
             assert best.cost == float(rest), f"{block}: cost {best.cost}, page says {rest}"
             assert full[0].cost == best.cost
         elif word == "costs":
-            assert [c.cost for c in full] == [float(x) for x in rest.split()], \
+            assert [c.cost for c in full] == [float(x) for x in rest.split()], (
                 f"{block}: costs {[c.cost for c in full]}, page says {rest}"
+            )
         elif word.startswith("members"):
-            k = int(word[len("members#"):]) if word != "members" else 1
+            k = int(word[len("members#") :]) if word != "members" else 1
             names = [term_str(f.name) for f in full[k - 1].functionalities]
             assert names == _terms(rest), f"{block}: configuration {k} has {names}"
         else:
@@ -220,8 +225,9 @@ def _check_task_expectations(block, domain, state, task, clauses):
             continue
         assert result.ok, f"{block}: no plan: {result.reason}"
         if word == "actions":
-            assert [term_str(a.head) for a in result.actions] == _terms(rest), \
+            assert [term_str(a.head) for a in result.actions] == _terms(rest), (
                 f"{block}: plan {[str(a) for a in result.actions]}"
+            )
         elif word == "configuration-cost":
             assert result.configuration_cost == float(rest), f"{block}: configuration cost {result.configuration_cost}"
         else:
@@ -254,19 +260,22 @@ def _state(block):
 
 # --------------------------------------------------------------------------- the checks, one per kind
 
+
 def _check_domain(block, tmp_path):
     if block.kind == "domain+":
         names = [w for w in block.words[1:] if "." in w]
-        earlier = [b for b in BLOCKS if b.line < block.line and b.kind == "domain"
-                   and (not names or b.words[1:2] == names[:1])]
+        earlier = [
+            b for b in BLOCKS if b.line < block.line and b.kind == "domain" and (not names or b.words[1:2] == names[:1])
+        ]
         assert earlier, f"{block}: continues no domain block"
     peisplan.parse_domain(block.domain, "example.dom")
     (tmp_path / "example.dom").write_text(block.domain, encoding="utf-8")
     domain = peisplan.load_domain("example.dom")
     findings = check_domain(domain)
     assert not [f for f in findings if f.severity == "error"]
-    assert sorted(f.code for f in findings) == _warnings_expected(block), \
+    assert sorted(f.code for f in findings) == _warnings_expected(block), (
         f"{block}: lint findings {[str(f) for f in findings]}"
+    )
 
 
 def _check_state(block, tmp_path):
@@ -322,9 +331,14 @@ def _check_file(block, tmp_path):
     """A file (``LANG file NAME``, e.g. a PDDL domain) is checked by the scenario or command that reads it."""
     assert block.note is None, f"{block}: a file block takes no result line"
     name = block.words[1]
-    readers = [b for b in CHECKED if b.line > block.line and b.kind in ("scenario", "sh", "error")
-               and b.files.get(name) == block.text and name in (b.text + "".join(
-                   t for n, t in b.files.items() if n.endswith(".toml")))]
+    readers = [
+        b
+        for b in CHECKED
+        if b.line > block.line
+        and b.kind in ("scenario", "sh", "error")
+        and b.files.get(name) == block.text
+        and name in (b.text + "".join(t for n, t in b.files.items() if n.endswith(".toml")))
+    ]
     assert readers, f"{block}: no scenario or command below reads {name}"
 
 
@@ -367,9 +381,18 @@ def _check_python(block, tmp_path):
     exec(compile(block.text, str(block), "exec"), {"__name__": "docs_example"})
 
 
-CHECKS = {"domain": _check_domain, "domain+": _check_domain, "state": _check_state, "formula": _check_formula,
-          "goal": _check_goal, "task": _check_task, "error": _check_error, "scenario": _check_scenario,
-          "python": _check_python, "file": _check_file}
+CHECKS = {
+    "domain": _check_domain,
+    "domain+": _check_domain,
+    "state": _check_state,
+    "formula": _check_formula,
+    "goal": _check_goal,
+    "task": _check_task,
+    "error": _check_error,
+    "scenario": _check_scenario,
+    "python": _check_python,
+    "file": _check_file,
+}
 
 
 @pytest.mark.parametrize("block", CHECKED, ids=str)
@@ -399,14 +422,28 @@ def test_the_test_would_fail_if_an_example_stopped_parsing(tmp_path, monkeypatch
     """The harness itself: a broken domain example or a wrong expectation fails its check."""
     monkeypatch.chdir(tmp_path)
     [lend] = [b for b in BLOCKS if b.words[1:2] == ["lend.dom"] and b.kind == "domain"]
-    broken = Block(line=lend.line, lang="lisp", words=["domain"], text="", heading="",
-                   domain=lend.domain.replace(":cost 3)", ":cost 3"))
+    broken = Block(
+        line=lend.line,
+        lang="lisp",
+        words=["domain"],
+        text="",
+        heading="",
+        domain=lend.domain.replace(":cost 3)", ":cost 3"),
+    )
     with pytest.raises(InputError):
         _check_domain(broken, tmp_path)
     goal = next(b for b in BLOCKS if b.kind == "goal" and b.note.startswith("expect: cost "))
     cost = float(goal.note.split(";")[0].split()[2])
-    wrong = Block(line=goal.line, lang="lisp", words=["goal"], text=goal.text, heading="",
-                  note=f"expect: cost {cost + 1}", domain=goal.domain, state=goal.state)
+    wrong = Block(
+        line=goal.line,
+        lang="lisp",
+        words=["goal"],
+        text=goal.text,
+        heading="",
+        note=f"expect: cost {cost + 1}",
+        domain=goal.domain,
+        state=goal.state,
+    )
     with pytest.raises(AssertionError):
         _check_goal(wrong, tmp_path)
 
@@ -424,7 +461,7 @@ def _rules(text: str) -> list:
     out = []
     for k, m in enumerate(starts):
         end = starts[k + 1].start() if k + 1 < len(starts) else len(text)
-        body = text[m.end():end].strip()
+        body = text[m.end() : end].strip()
         out.append((m.group(1), body))
     return out
 
@@ -474,4 +511,3 @@ def test_readme_points_at_the_reference():
     readme = (DOC_PATH.parents[1] / "README.md").read_text(encoding="utf-8")
     section = readme.split("## The language", 1)[1].split("\n## ", 1)[0]
     assert "docs/language.md" in section and "normative" in section
-

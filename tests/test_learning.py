@@ -104,14 +104,17 @@ def test_a_file_that_is_no_peisplan_trace_is_refused_with_its_name(tmp_path, cap
 def test_the_estimate_converges_to_the_rate_the_synthetic_traces_were_drawn_with(tmp_path, rate):
     """The stated tolerance: three standard errors of a Poisson count, 3/sqrt(failures) relative."""
     for runs in (50, 400, 3200):
-        path = write_trace(str(tmp_path / f"{runs}.mcap"), [("dev", "f1", "flaky", rate, 10.0, runs),
-                                                            ("dev", "f2", "steady", 0.0, 10.0, runs)], seed=runs)
+        path = write_trace(
+            str(tmp_path / f"{runs}.mcap"),
+            [("dev", "f1", "flaky", rate, 10.0, runs), ("dev", "f2", "steady", 0.0, 10.0, runs)],
+            seed=runs,
+        )
         stats = trace_stats(read_trace(path)).instances
         flaky = stats[("dev", "f1")]
         prior = pooled_prior(stats.values())
         error = abs(failure_rate(flaky, prior) - rate) / rate
         assert error <= 3 / math.sqrt(flaky.failures), (runs, flaky.failures, error)
-    assert error < 0.1                                        # 3200 runs: within 10 %
+    assert error < 0.1  # 3200 runs: within 10 %
     assert failure_rate(stats[("dev", "f2")], prior) < rate / 20
 
 
@@ -124,15 +127,14 @@ def test_the_prior_is_worth_n_runs_at_the_pooled_rate_and_zero_runs_give_the_max
     assert failure_rate(a, prior) == pytest.approx((0.25 + 5) / (20 + 100))
     assert failure_rate(a, pooled_prior([a, b], 0)) == 0.05
     fresh = InstanceStats("d", "c", "t", runs=1, running=0.0)
-    assert failure_rate(fresh, prior) == pytest.approx(prior.rate)       # nothing seen: the prior's mean
+    assert failure_rate(fresh, prior) == pytest.approx(prior.rate)  # nothing seen: the prior's mean
     assert failure_probability(0.05, 10.0) == pytest.approx(1 - math.exp(-0.5))
     with pytest.raises(ValueError):
         pooled_prior([a], -1)
 
 
 def test_the_learned_cost_is_base_plus_weight_times_the_chance_of_a_failure_per_use():
-    s = InstanceStats("cam", "c1", "camera", runs=4, running=20.0, failures=2, uses=2, use_time=16.0, base=3,
-                      weight=10)
+    s = InstanceStats("cam", "c1", "camera", runs=4, running=20.0, failures=2, uses=2, use_time=16.0, base=3, weight=10)
     item = learn(s, pooled_prior([s], 0))
     assert item.rate == 0.1 and item.use == 8.0
     assert item.cost == pytest.approx(3 + 10 * (1 - math.exp(-0.8)))
@@ -145,9 +147,16 @@ def test_the_learned_cost_is_base_plus_weight_times_the_chance_of_a_failure_per_
 def _warehouse_traces(tmp_path, n=4):
     """Synthetic warehouse traces in which the ceiling tracker fails in most of its uses."""
     costs = {"ceiling/t1": 2, "rover/l1": 8, "rover/m1": 4, "rover/d1": 5}
-    return [write_trace(str(tmp_path / f"w{seed}.mcap"),
-                        [("ceiling", "t1", "tracker", 0.4, 4.0, 3), ("rover", "d1", "drive-t", 0.0, 4.0, 3)],
-                        seed=seed, scenario="warehouse", costs=costs) for seed in range(n)]
+    return [
+        write_trace(
+            str(tmp_path / f"w{seed}.mcap"),
+            [("ceiling", "t1", "tracker", 0.4, 4.0, 3), ("rover", "d1", "drive-t", 0.0, 4.0, 3)],
+            seed=seed,
+            scenario="warehouse",
+            costs=costs,
+        )
+        for seed in range(n)
+    ]
 
 
 def test_costs_learn_writes_facts_with_their_statistics_and_show_prints_them(tmp_path, capsys):
@@ -161,16 +170,33 @@ def test_costs_learn_writes_facts_with_their_statistics_and_show_prints_them(tmp
     t1 = next(s for s in data.stats if s.key == ("ceiling", "t1"))
     assert t1.runs == 12 and t1.base == 2 and t1.weight == 10 and t1.type == "tracker"
     [fact] = [f for f in data.facts if f.key[1:3] == ("ceiling", "t1")]
-    assert 2 + 10 * 0.5 < fact.key[3] < 12                    # it fails in most uses
+    assert 2 + 10 * 0.5 < fact.key[3] < 12  # it fails in most uses
     assert text.index("; ceiling t1 tracker: runs=12 ") < text.index("(cost ceiling t1 ")
     code, out_text, _ = run_cli(capsys, "costs", "show", str(out))
     lines = out_text.splitlines()
     assert code == 0 and lines[0].startswith("prior: 2 run(s) at the pooled rate")
-    assert lines[1].split() == ["device", "id", "type", "runs", "running", "s", "failures", "done", "to", "done",
-                                "s", "rate", "/s", "p_fail", "base", "weight", "cost"]
+    assert lines[1].split() == [
+        "device",
+        "id",
+        "type",
+        "runs",
+        "running",
+        "s",
+        "failures",
+        "done",
+        "to",
+        "done",
+        "s",
+        "rate",
+        "/s",
+        "p_fail",
+        "base",
+        "weight",
+        "cost",
+    ]
     row = next(line.split() for line in lines if line.startswith("ceiling"))
     assert row[:4] == ["ceiling", "t1", "tracker", "12"] and row[-1] == str(fact.key[3])
-    again = tmp_path / "again.state"                          # the same traces, the same bytes
+    again = tmp_path / "again.state"  # the same traces, the same bytes
     run_cli(capsys, "costs", "learn", *traces, "--out", str(again), "--prior-runs", "2")
     assert again.read_bytes() == out.read_bytes()
 
@@ -180,8 +206,14 @@ def test_learned_costs_change_the_configuration_the_planner_chooses(tmp_path, ca
     learned = tmp_path / "learned.state"
     run_cli(capsys, "costs", "learn", *traces, "--out", str(learned))
     scenario = os.path.join(WAREHOUSE, "warehouse.toml")
-    goal = ["--domain", os.path.join(WAREHOUSE, "warehouse.dom"), "--state", os.path.join(WAREHOUSE, "warehouse.state"),
-            "--goal", "(move rover shelf-a)"]
+    goal = [
+        "--domain",
+        os.path.join(WAREHOUSE, "warehouse.dom"),
+        "--state",
+        os.path.join(WAREHOUSE, "warehouse.state"),
+        "--goal",
+        "(move rover shelf-a)",
+    ]
 
     def members(*extra):
         code, out, err = run_cli(capsys, "plan", *goal, *extra)
@@ -189,8 +221,11 @@ def test_learned_costs_change_the_configuration_the_planner_chooses(tmp_path, ca
         return [f["name"] for f in json.loads(out)["configurations"][0]["functionalities"]]
 
     assert members() == ["(tracker ceiling t1 rover)", "(drive rover d1 shelf-a)"]
-    assert members("--costs", str(learned)) == ["(lidar rover l1)", "(scan-matcher rover m1)",
-                                                "(drive rover d1 shelf-a)"]
+    assert members("--costs", str(learned)) == [
+        "(lidar rover l1)",
+        "(scan-matcher rover m1)",
+        "(drive rover d1 shelf-a)",
+    ]
     code, out, _ = run_cli(capsys, "plan", scenario, "--costs", str(learned), "--format", "text")
     assert code == 0 and "(tracker ceiling t1 rover)" not in out and "(lidar rover l1)" in out
 
@@ -203,14 +238,17 @@ def test_a_costs_file_naming_unknown_instances_or_other_facts_gives_located_warn
     assert err.splitlines() == [
         f"peisplan: warning: {costs}:4:3: a costs file holds (cost DEVICE ID VALUE) facts; (robot r2) is ignored",
         f"peisplan: warning: {costs}:3:3: no instance nobody x1 here (no (funct nobody TYPE x1) fact): "
-        "its cost is not used"]
+        "its cost is not used",
+    ]
     costs.write_text("(state (cost ceiling t1 -3))\n")
     code, _, err = run_cli(capsys, "plan", os.path.join(WAREHOUSE, "warehouse.toml"), "--costs", str(costs))
     assert code == 2 and err == f"peisplan: error: {costs}:1:8: cost must not be negative, got -3\n"
 
 
-@pytest.mark.parametrize("option,value", [("--failure-weight", "-1"), ("--failure-weight", "nan"),
-                                          ("--prior-runs", "inf"), ("--prior-runs", "-2")])
+@pytest.mark.parametrize(
+    "option,value",
+    [("--failure-weight", "-1"), ("--failure-weight", "nan"), ("--prior-runs", "inf"), ("--prior-runs", "-2")],
+)
 def test_a_negative_or_non_finite_option_is_a_located_error(tmp_path, capsys, option, value):
     traces = _warehouse_traces(tmp_path, 1)
     code, _, err = run_cli(capsys, "costs", "learn", *traces, "--out", str(tmp_path / "x.state"), option, value)
@@ -219,30 +257,52 @@ def test_a_negative_or_non_finite_option_is_a_located_error(tmp_path, capsys, op
 
 
 # 1e999: the reader refuses a float literal beyond the float range wherever it stands (issue 13), at the number
-@pytest.mark.parametrize("weight,message", [("-1", "1: :failure must be at least 0, got -1"),
-                                            ("1e999", "17: number 1e999 is out of range (not a finite float)")])
+@pytest.mark.parametrize(
+    "weight,message",
+    [
+        ("-1", "1: :failure must be at least 0, got -1"),
+        ("1e999", "17: number 1e999 is out of range (not a finite float)"),
+    ],
+)
 def test_a_negative_or_non_finite_failure_weight_in_a_domain_is_located(tmp_path, capsys, weight, message):
     dom = tmp_path / "w.dom"
     dom.write_text(open(os.path.join(WAREHOUSE, "warehouse.dom")).read() + f"\n(costs :failure {weight})\n")
-    code, _, err = run_cli(capsys, "plan", "--domain", str(dom), "--state", os.path.join(WAREHOUSE, "warehouse.state"),
-                           "--goal", "(move rover shelf-a)")
+    code, _, err = run_cli(
+        capsys,
+        "plan",
+        "--domain",
+        str(dom),
+        "--state",
+        os.path.join(WAREHOUSE, "warehouse.state"),
+        "--goal",
+        "(move rover shelf-a)",
+    )
     line = len(dom.read_text().splitlines())
     assert code == 2 and err == f"peisplan: error: {dom}:{line}:{message}\n"
 
 
 def test_traces_of_different_scenarios_combine_and_disagreements_are_warned(tmp_path):
-    a = write_trace(str(tmp_path / "a.mcap"), [("dev", "f1", "cam", 0.1, 5.0, 10)], seed=1, scenario="one",
-                    costs={"dev/f1": 2})
-    b = write_trace(str(tmp_path / "b.mcap"), [("dev", "f1", "cam", 0.1, 5.0, 10), ("dev", "f2", "arm-t", 0, 2.0, 3)],
-                    seed=2, scenario="two", costs={"dev/f1": 3, "dev/f2": 1}, weight=40)
+    a = write_trace(
+        str(tmp_path / "a.mcap"), [("dev", "f1", "cam", 0.1, 5.0, 10)], seed=1, scenario="one", costs={"dev/f1": 2}
+    )
+    b = write_trace(
+        str(tmp_path / "b.mcap"),
+        [("dev", "f1", "cam", 0.1, 5.0, 10), ("dev", "f2", "arm-t", 0, 2.0, 3)],
+        seed=2,
+        scenario="two",
+        costs={"dev/f1": 3, "dev/f2": 1},
+        weight=40,
+    )
     parts, _ = read_traces([a, b])
     learning = learn_costs(parts)
     by_key = {item.stats.key: item for item in learning.learned}
     f1 = by_key[("dev", "f1")]
     assert f1.stats.runs == 20 and f1.stats.traces == 2 and f1.stats.base == 3 and f1.stats.weight == 40
     assert learning.scenarios == {"one": 1, "two": 1} and learning.traces == 2
-    assert sorted(learning.warnings) == [f"dev f1: base cost 2 in {a} but 3 in {b}; using 3",
-                                         f"dev f1: failure weight 10 in {a} but 40 in {b}; using 40"]
+    assert sorted(learning.warnings) == [
+        f"dev f1: base cost 2 in {a} but 3 in {b}; using 3",
+        f"dev f1: failure weight 10 in {a} but 40 in {b}; using 40",
+    ]
 
 
 # --------------------------------------------------------------------------- execute --costs / --learn
@@ -252,17 +312,27 @@ def test_execute_learn_adds_each_run_and_costs_override_what_the_devices_announc
     scenario = os.path.join(WAREHOUSE, "flaky-ceiling.toml")
     learned = tmp_path / "learned.state"
     for seed in (1, 2):
-        code, _, err = run_cli(capsys, "execute", scenario, "--seed", str(seed),
-                               "--trace", str(tmp_path / f"{seed}.mcap"), "--learn", str(learned))
+        code, _, err = run_cli(
+            capsys,
+            "execute",
+            scenario,
+            "--seed",
+            str(seed),
+            "--trace",
+            str(tmp_path / f"{seed}.mcap"),
+            "--learn",
+            str(learned),
+        )
         assert code == 0 and f"from {seed} trace(s); updated {learned}" in err
     data = read_cost_file(str(learned))
     assert data.traces == 2 and data.scenarios == {"warehouse-flaky-ceiling": 2}
     separately = tmp_path / "separately.state"
     run_cli(capsys, "costs", "learn", str(tmp_path / "1.mcap"), str(tmp_path / "2.mcap"), "--out", str(separately))
-    assert separately.read_text() == learned.read_text()       # one run at a time, or both at once
+    assert separately.read_text() == learned.read_text()  # one run at a time, or both at once
     # with the learned costs: the acquired state carries them, the trace says which were used
-    code, _, err = run_cli(capsys, "execute", scenario, "--seed", "3", "--trace", str(tmp_path / "3.mcap"),
-                           "--costs", str(learned))
+    code, _, err = run_cli(
+        capsys, "execute", scenario, "--seed", "3", "--trace", str(tmp_path / "3.mcap"), "--costs", str(learned)
+    )
     assert code == 0
     [first, *_] = read_trace(str(tmp_path / "3.mcap")).events_of("state_acquired")
     t1 = next(f for f in data.facts if f.key[1:3] == ("ceiling", "t1")).key[3]
@@ -316,4 +386,4 @@ def test_plan_with_a_costs_file_imports_neither_the_learner_nor_the_trace_reader
     costs.write_text("(state (cost ceiling t1 30))\n")
     code, modules = loaded_by("plan", os.path.join(WAREHOUSE, "warehouse.toml"), "--costs", str(costs))
     assert code == 0 and "peisplan.lang.costs" in modules
-    assert _heavy(modules) == []                  # no adapter (peisplan.learn among them), no mcap
+    assert _heavy(modules) == []  # no adapter (peisplan.learn among them), no mcap

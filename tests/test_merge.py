@@ -1,4 +1,5 @@
 """Merging and reducing configurations (thesis Sections 6.2-6.3), with producer sharing (Figure 6.4)."""
+
 import random
 
 from hypothesis import assume, given
@@ -35,8 +36,13 @@ def test_vacuum_configurations_share_the_tracker_and_the_cameras():
     assert j["cost"] == 104 and len(j["functionalities"]) == 9 and len(j["channels"]) == 8
     both = [pippi.key, astrid.key]
     shared = sorted(f["name"] for f in j["functionalities"] if f["actions"] == both)
-    assert shared == ["(ceiling-camera cam1 cc1)", "(ceiling-camera cam2 cc2)", "(ceiling-camera cam3 cc3)",
-                      "(ceiling-camera cam4 cc4)", "(persontracker tracker pt1 johan)"]
+    assert shared == [
+        "(ceiling-camera cam1 cc1)",
+        "(ceiling-camera cam2 cc2)",
+        "(ceiling-camera cam3 cc3)",
+        "(ceiling-camera cam4 cc4)",
+        "(persontracker tracker pt1 johan)",
+    ]
     assert {r["resource"]: (r["units"], r["actions"]) for r in j["resources"]}["(tracker pt1)"] == (1, both)
     assert j["actions"] == both
     assert [p["actions"] for p in j["marks"]["postconditions"]] == [[pippi.key], [astrid.key]]
@@ -89,7 +95,7 @@ def names(m):
 
 def test_figure_6_4_one_producer_serves_both_consumers():
     domain, state, c1, c2 = figure_6_4(2)
-    plain = merge(c1, c2, state, share_producers=False)         # Algorithm 6.1: all four stay
+    plain = merge(c1, c2, state, share_producers=False)  # Algorithm 6.1: all four stay
     assert names(plain) == ["(sense-a p fa)", "(sense-c p fc)", "(use-b p fb)", "(use-d p fd)"]
     assert plain.cost == 10 + 2 + (2 + 3 + 1 + 1)
     shared = merge(c1, c2, state)
@@ -102,13 +108,13 @@ def test_figure_6_4_one_producer_serves_both_consumers():
 
 
 def test_figure_6_4_with_an_exclusive_resource_only_sharing_merges():
-    domain, state, c1, c2 = figure_6_4(None)                   # (cam p): 1 of 1
+    domain, state, c1, c2 = figure_6_4(None)  # (cam p): 1 of 1
     plain = merge(c1, c2, state, share_producers=False)
     assert isinstance(plain, MergeFailure) and "resource (cam p) is exhausted" in plain.reason
     shared = merge(c1, c2, state)
     assert names(shared) == ["(sense-a p fa)", "(use-b p fb)", "(use-d p fd)"]
     assert violations(domain, state, shared) == []
-    after = reduce(shared, ["b"])                               # fa still feeds d
+    after = reduce(shared, ["b"])  # fa still feeds d
     assert names(after) == ["(sense-a p fa)", "(use-d p fd)"] and violations(domain, state, after) == []
 
 
@@ -167,15 +173,17 @@ def test_remove_redundancies_keeps_one_producer_per_input_and_marks_it_for_both(
     use_a = inst("f3", ("use", "a", "ua"), inputs=(POS,), term=True)
     use_b = inst("f4", ("use", "b", "ub"), inputs=(POS,), term=True)
     c1 = mark(config(cam_a, t1, use_a, channels=[("f1", "f2", IMG), ("f2", "f3", POS)]), "a")
-    c2 = mark(config(cam_b, filt, t2, use_b, channels=[("f1", "f2", ("raw", "image")), ("f2", "f3", IMG),
-                                                       ("f3", "f4", POS)]), "b")
+    c2 = mark(
+        config(cam_b, filt, t2, use_b, channels=[("f1", "f2", ("raw", "image")), ("f2", "f3", IMG), ("f3", "f4", POS)]),
+        "b",
+    )
     state = parse_state("(state)")
     m = merge(c1, c2, state, share_producers=False)
     assert names(m) == ["(camera a ca)", "(track t tr)", "(use a ua)", "(use b ub)"]
     label = {term_str(f.name): f.label for f in m.functionalities}
-    assert m.marks_of(label["(camera a ca)"]) == {"a", "b"}      # step 2: upstream of a shared consumer
+    assert m.marks_of(label["(camera a ca)"]) == {"a", "b"}  # step 2: upstream of a shared consumer
     assert m.marks_of(label["(use a ua)"]) == {"a"}
-    assert remove_redundancies(m) is m                          # nothing redundant is left
+    assert remove_redundancies(m) is m  # nothing redundant is left
 
 
 def test_reduce_keeps_what_the_remaining_action_needs():
@@ -210,7 +218,7 @@ def test_merge_is_sound_and_sharing_never_costs_more(rng):
         if isinstance(m, MergeFailure):
             assert m.reason
             continue
-        assert violations(domain, state, m) == []                              # Theorem 6.5
+        assert violations(domain, state, m) == []  # Theorem 6.5
         terminating = {f.name for c in (c1, c2) for f in c.functionalities if f.terminating}
         assert terminating <= {f.name for f in m.functionalities}
         assert {f.name for f in m.functionalities} <= {f.name for c in (c1, c2) for f in c.functionalities}
@@ -219,8 +227,9 @@ def test_merge_is_sound_and_sharing_never_costs_more(rng):
             assert violations(domain, state, left) == []
             assert left.actions == (stays,)
             assert all(stays in marks for marks in left.marks)
-            assert {f.name for f in left.terminating()} == {f.name for c in (c1, c2) for f in c.terminating()
-                                                             if c.actions == (stays,)}
+            assert {f.name for f in left.terminating()} == {
+                f.name for c in (c1, c2) for f in c.terminating() if c.actions == (stays,)
+            }
 
 
 @given(st.randoms(use_true_random=False))

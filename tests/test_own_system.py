@@ -21,7 +21,11 @@ def test_it_lints_clean_and_plans():
     assert check_domain(sc.domain) == [] and check_state(sc.domain, sc.state) == []
     result = plan_task(sc.domain, sc.state, sc.tasks[0])
     assert result.ok and [str(a) for a in result.actions] == [
-        "(move cart corridor)", "(open d1)", "(move cart room12)", "(deliver cart med1 ann)"]
+        "(move cart corridor)",
+        "(open d1)",
+        "(move cart room12)",
+        "(deliver cart med1 ann)",
+    ]
 
 
 def test_it_executes_with_a_reconfiguration_and_a_replan_and_the_same_trace_twice(tmp_path):
@@ -29,8 +33,10 @@ def test_it_executes_with_a_reconfiguration_and_a_replan_and_the_same_trace_twic
     second = execute(load_execution(SCENARIO), trace=str(tmp_path / "second.mcap"))
     assert first["outcome"] == "success" and first["makespan"] == 13.0
     [rec] = first["reconfigurations"]
-    assert (rec["replaced_detail"], rec["by_detail"]) == ([{"device": "cams", "type": "corridor-cam", "id": "k1"}],
-                                                          [{"device": "cams", "type": "corridor-cam", "id": "k2"}])
+    assert (rec["replaced_detail"], rec["by_detail"]) == (
+        [{"device": "cams", "type": "corridor-cam", "id": "k1"}],
+        [{"device": "cams", "type": "corridor-cam", "id": "k2"}],
+    )
     [replan] = first["replans"]
     assert replan["actions"] == ["(open d1)", "(move cart room12)", "(deliver cart med1 ann)"]
     assert "(open d1)" in replan["reason"]

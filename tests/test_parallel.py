@@ -1,4 +1,5 @@
 """Parallel actions (thesis Section 6.4, Algorithms 6.2-6.4) and their combination bound."""
+
 import random
 
 from hypothesis import given
@@ -36,9 +37,13 @@ def lit(name, value=True):
 
 
 def act(key, pre=(), post=(), configs=()):
-    return PlanAction(key=key, term=(key,), preconditions=tuple(lit(*p) if isinstance(p, tuple) else lit(p)
-                                                                  for p in pre),
-                      results=tuple(((k,), "t" if v else "f") for k, v in post), configurations=tuple(configs))
+    return PlanAction(
+        key=key,
+        term=(key,),
+        preconditions=tuple(lit(*p) if isinstance(p, tuple) else lit(p) for p in pre),
+        results=tuple(((k,), "t" if v else "f") for k, v in post),
+        configurations=tuple(configs),
+    )
 
 
 def boolean_state(**values):
@@ -82,18 +87,21 @@ def overwrite_plan():
 def test_the_thesis_checks_alone_would_let_a_later_action_be_overwritten():
     seq, s0, task = overwrite_plan()
     assert [a.key for a in find_parallel_actions([seq[0]], set(), seq, s0)] == ["a0", "a2"]
-    assert keeps_plan_valid([seq[0], seq[2]], seq, set(), s0, task=task) == \
-        "running it now would leave the task unreached"
-    assert [a.key for a in find_parallel_actions([seq[0]], set(), seq, s0, started=set(), started_state=s0,
-                                                 task=task)] == ["a0"]
+    assert (
+        keeps_plan_valid([seq[0], seq[2]], seq, set(), s0, task=task) == "running it now would leave the task unreached"
+    )
+    assert [
+        a.key for a in find_parallel_actions([seq[0]], set(), seq, s0, started=set(), started_state=s0, task=task)
+    ] == ["a0"]
 
 
 def test_keeps_plan_valid_names_the_action_it_would_break():
     a0 = act("a0", post=[("y", True)])
     a1 = act("a1", pre=[("k", False)], post=[("z", True)])
     a2 = act("a2", post=[("k", True)])
-    assert keeps_plan_valid([a0, a2], [a0, a1, a2], set(), boolean_state()) == \
-        "running it now would leave a1 inexecutable"
+    assert (
+        keeps_plan_valid([a0, a2], [a0, a1, a2], set(), boolean_state()) == "running it now would leave a1 inexecutable"
+    )
     assert keeps_plan_valid([a0], [a0, a1, a2], set(), boolean_state()) is None
 
 
@@ -104,10 +112,10 @@ def test_next_action_follows_algorithm_6_4():
     seq, _ = thesis_example()
     a0, a1, a2, a3 = seq
     assert next_action(seq, [], set()) == [a0]
-    assert next_action(seq, [a3], {"a0"}) == [a3]                    # others running: find parallel for them
-    assert next_action(seq, [], {"a0", "a3"}) == [a1]                # skip what finished early
-    assert next_action(seq, [], {"a0", "a1", "a2", "a3"}) is None    # the task has finished
-    assert next_action(seq, [], {"a0"}, failed=a2) == [a2]           # failed, nothing running: retry it
+    assert next_action(seq, [a3], {"a0"}) == [a3]  # others running: find parallel for them
+    assert next_action(seq, [], {"a0", "a3"}) == [a1]  # skip what finished early
+    assert next_action(seq, [], {"a0", "a1", "a2", "a3"}) is None  # the task has finished
+    assert next_action(seq, [], {"a0"}, failed=a2) == [a2]  # failed, nothing running: retry it
     assert next_action(seq, [a3], {"a0"}, failed=a2) == [a3]
 
 
@@ -121,8 +129,15 @@ def test_unique_keys_number_repeated_actions():
 def test_adapter_reads_the_configuration_plan_of_experiment_8():
     sc, actions = planned("exp8-get-milk")
     assert [a.key for a in actions] == [
-        "(goto astrid kitchen)", "(open fridge door)", "(dock-to astrid fridge)", "(pick-up fridge milk)",
-        "(deliver fridge milk)", "(undock astrid fridge)", "(close fridge door)", "(goto astrid living-room)"]
+        "(goto astrid kitchen)",
+        "(open fridge door)",
+        "(dock-to astrid fridge)",
+        "(pick-up fridge milk)",
+        "(deliver fridge milk)",
+        "(undock astrid fridge)",
+        "(close fridge door)",
+        "(goto astrid living-room)",
+    ]
     assert [a.duration for a in actions] == [60, 10, 45, 20, 35, 30, 10, 60]
     assert all(a.configurations and all(c.terminating for c in a.configurations) for a in actions)
     assert actions[1].results == ((("open", "fridge"), "t"),)
@@ -130,8 +145,9 @@ def test_adapter_reads_the_configuration_plan_of_experiment_8():
 
 def test_experiment_8_first_parallel_actions():
     sc, actions = planned("exp8-get-milk")
-    par = find_parallel_actions([actions[0]], set(), actions, sc.state, started=set(), started_state=sc.state,
-                                task=sc.tasks[0])
+    par = find_parallel_actions(
+        [actions[0]], set(), actions, sc.state, started=set(), started_state=sc.state, task=sc.tasks[0]
+    )
     assert [a.key for a in par] == ["(goto astrid kitchen)", "(open fridge door)", "(pick-up fridge milk)"]
 
 
@@ -140,8 +156,10 @@ def test_experiment_8_first_parallel_actions():
 
 def test_selection_prefers_more_actions_then_lower_cost():
     sc, actions = planned("exp8-get-milk")
-    goto, opened = associated_configurations(actions[0], sc.state)[0], associated_configurations(actions[1],
-                                                                                               sc.state)[0]
+    goto, opened = (
+        associated_configurations(actions[0], sc.state)[0],
+        associated_configurations(actions[1], sc.state)[0],
+    )
     alone = goto[0]
     both = merge(goto[0], opened[0], sc.state)
     assert select_merged([alone, both]) is both
@@ -169,8 +187,9 @@ def random_actions(rng, k, m):
     eco = random_ecology(rng, robots=rng.randint(1, 3), ports=rng.randint(1, 3), dynamic=0.0)
     actions, instances = [], []
     for i in range(k):
-        configs = [random_configuration(rng, eco, random_terminating(rng, eco, f"t{i}x{j}", modes=0.3))
-                   for j in range(m)]
+        configs = [
+            random_configuration(rng, eco, random_terminating(rng, eco, f"t{i}x{j}", modes=0.3)) for j in range(m)
+        ]
         instances += [f for c in configs for f in c.functionalities]
         actions.append(PlanAction(key=f"a{i}", term=(f"a{i}",), configurations=tuple(configs)))
     domain, state = domain_and_state(instances, eco.state)
@@ -185,7 +204,7 @@ def test_bounded_search_selects_what_the_exhaustive_algorithm_6_3_selects(rng, k
         return
     others = list(zip(actions[1:], marked[1:]))
     exhaustive = select_merged(combine_actions(marked[0], others, state))
-    bounded = best_combination(marked[0], others, state, check_interference=False, budget=10 ** 6)
+    bounded = best_combination(marked[0], others, state, check_interference=False, budget=10**6)
     assert not bounded.exhausted
     assert bounded.merged.actions == exhaustive.actions and bounded.merged.cost == exhaustive.cost
     assert bounded.merged.signature() == exhaustive.signature()
@@ -199,10 +218,10 @@ def test_bounded_search_prunes_the_combinations():
     marked = [[mark(c, a.key) for c in a.configurations] for a in actions]
     others = list(zip(actions[1:], marked[1:]))
     exhaustive = combine_actions(marked[0], others, state)
-    assert len(exhaustive) == 3 * 4 ** 4                         # every combination, nil included
+    assert len(exhaustive) == 3 * 4**4  # every combination, nil included
     bounded = best_combination(marked[0], others, state, check_interference=False)
     assert bounded.merged.cost == select_merged(exhaustive).cost and len(bounded.merged.actions) == 5
-    assert bounded.merges < sum(3 * 4 ** i * 4 for i in range(4)) / 2
+    assert bounded.merges < sum(3 * 4**i * 4 for i in range(4)) / 2
 
 
 def test_the_budget_bounds_the_merges_and_says_so():
@@ -210,7 +229,7 @@ def test_the_budget_bounds_the_merges_and_says_so():
     marked = [[mark(c, a.key) for c in a.configurations] for a in actions]
     combo = best_combination(marked[0], list(zip(actions[1:], marked[1:])), state, budget=50)
     assert combo.exhausted and combo.merges == 50
-    assert len(combo.merged.actions) == 6                        # configurations first: the first leaf is complete
+    assert len(combo.merged.actions) == 6  # configurations first: the first leaf is complete
 
 
 def test_alternatives_are_capped_and_filtered_by_admissibility():
@@ -231,5 +250,4 @@ def test_merge_failures_are_reported_per_action():
     assert combo.merged.actions == (actions[0].key,)
     [(key, reason)] = combo.deferred
     assert key == actions[1].key and reason.startswith("merge failed: resource (tracker pt1) is exhausted")
-    assert isinstance(merge(base[0], associated_configurations(actions[1], sc.state)[0][0], sc.state),
-                      MergeFailure)
+    assert isinstance(merge(base[0], associated_configurations(actions[1], sc.state)[0][0], sc.state), MergeFailure)

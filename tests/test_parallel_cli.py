@@ -1,4 +1,5 @@
 """``peisplan plan --task F --parallel`` and several tasks at once (issue 4 through the command line)."""
+
 import json
 import os
 
@@ -33,8 +34,15 @@ def test_text_gantt(capsys):
 
 
 def test_two_tasks_merge_into_one_schedule(capsys):
-    code, out, _ = run(capsys, "plan", os.path.join(SCENARIOS, "sec6.2.3-vacuum.toml"),
-                       "--task", "(cleaned bedroom)", "--task", "(cleaned kitchen)")
+    code, out, _ = run(
+        capsys,
+        "plan",
+        os.path.join(SCENARIOS, "sec6.2.3-vacuum.toml"),
+        "--task",
+        "(cleaned bedroom)",
+        "--task",
+        "(cleaned kitchen)",
+    )
     assert code == 0
     result = json.loads(out)
     assert [t["task"] for t in result["tasks"]] == ["(cleaned bedroom)", "(cleaned kitchen)"]
@@ -48,6 +56,7 @@ def test_two_tasks_merge_into_one_schedule(capsys):
 
 
 def test_parallel_refuses_independent_mode(capsys):
-    code, _, err = run(capsys, "plan", os.path.join(SCENARIOS, "exp8-get-milk.toml"), "--parallel",
-                       "--mode", "independent")
+    code, _, err = run(
+        capsys, "plan", os.path.join(SCENARIOS, "exp8-get-milk.toml"), "--parallel", "--mode", "independent"
+    )
     assert code == 2 and "independent" in err

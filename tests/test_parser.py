@@ -1,4 +1,5 @@
 """The language's forms, including the thesis's spellings (LANGUAGE.md Sections 5-9)."""
+
 import pytest
 
 import peisplan
@@ -89,6 +90,7 @@ def test_alternatives_must_share_ports():
 (method :name (m ?r) :out ((?a ((x ?r) d))) :body ((?a (s ?r ?i))))
 (method :name (m ?q) :out ((?a ((y ?q) d))) :body ((?a (s ?q ?i))))"""
     from peisplan.lang.lint import check_domain
+
     codes = [f.code for f in check_domain(peisplan.parse_domain(text, "m.dom"))]
     assert "alternative-ports" in codes
     same = text.replace("((y ?q) d)", "((x ?q) d)")

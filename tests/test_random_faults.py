@@ -20,9 +20,11 @@ def _failures(result) -> list:
 
 
 def test_a_per_instance_fail_rate_fails_that_instance_only_and_repeats_with_the_seed(tmp_path):
-    path = scenario(tmp_path, SYMBOLIC + "[world.functionalities.walk]\nduration = 4\n"
-                    "[world.instances.post1.b1]\nfail_rate = 3.0\n",
-                    state=RELAY_STATE.replace("(cost post2 b2 3)", "(cost post2 b2 1)"))
+    path = scenario(
+        tmp_path,
+        SYMBOLIC + "[world.functionalities.walk]\nduration = 4\n[world.instances.post1.b1]\nfail_rate = 3.0\n",
+        state=RELAY_STATE.replace("(cost post2 b2 3)", "(cost post2 b2 1)"),
+    )
     x = load_execution(path)
     assert x.world["instances"] == {"post1": {"b1": {"fail_rate": 3.0}}}
     runs = {seed: execute(x, seed=seed, trace=str(tmp_path / f"{seed}.mcap")) for seed in (1, 2)}
@@ -37,21 +39,30 @@ def test_a_per_instance_fail_rate_fails_that_instance_only_and_repeats_with_the_
 
 
 def test_an_instance_fail_rate_overrides_its_types_and_zero_switches_it_off(tmp_path):
-    path = scenario(tmp_path, SYMBOLIC + "[world.functionalities.beacon]\nfail_rate = 5.0\n"
-                    "[world.functionalities.walk]\nduration = 3\n"
-                    "[world.instances.post1.b1]\nfail_rate = 0\n[world.instances.post2.b2]\nfail_rate = 0\n")
+    path = scenario(
+        tmp_path,
+        SYMBOLIC + "[world.functionalities.beacon]\nfail_rate = 5.0\n"
+        "[world.functionalities.walk]\nduration = 3\n"
+        "[world.instances.post1.b1]\nfail_rate = 0\n[world.instances.post2.b2]\nfail_rate = 0\n",
+    )
     assert not _failures(execute(load_execution(path), seed=3))
 
 
-@pytest.mark.parametrize("body,key,message", [
-    ("[world.instances.post9.b1]\nfail_rate = 1\n", "[world.instances.post9.b1]", "no device named 'post9'"),
-    ("[world.instances.post1.b7]\nfail_rate = 1\n", "[world.instances.post1.b7]", "post1 has no functionality "
-                                                                                     "instance 'b7'"),
-    ("[world.instances.post1.b1]\nfail_rate = -1\n", "fail_rate = -1", "must not be negative"),
-    ("[world.instances.post1.b1]\nfail_rate = inf\n", "fail_rate = inf", "must be a finite number"),
-    ("[world.instances.post1.b1]\nrate = 2\n", "rate = 2", "the rate is per type"),
-    ("[world.instances.post1]\nb1 = 3\n", "b1 = 3", "must be a table with duration, fail_rate"),
-])
+@pytest.mark.parametrize(
+    "body,key,message",
+    [
+        ("[world.instances.post9.b1]\nfail_rate = 1\n", "[world.instances.post9.b1]", "no device named 'post9'"),
+        (
+            "[world.instances.post1.b7]\nfail_rate = 1\n",
+            "[world.instances.post1.b7]",
+            "post1 has no functionality instance 'b7'",
+        ),
+        ("[world.instances.post1.b1]\nfail_rate = -1\n", "fail_rate = -1", "must not be negative"),
+        ("[world.instances.post1.b1]\nfail_rate = inf\n", "fail_rate = inf", "must be a finite number"),
+        ("[world.instances.post1.b1]\nrate = 2\n", "rate = 2", "the rate is per type"),
+        ("[world.instances.post1]\nb1 = 3\n", "b1 = 3", "must be a table with duration, fail_rate"),
+    ],
+)
 def test_bad_instance_parameters_are_located(tmp_path, body, key, message):
     path = scenario(tmp_path, SYMBOLIC + body)
     with pytest.raises(InputError) as exc:
@@ -74,16 +85,19 @@ def test_a_pybullet_functionality_with_a_fail_rate_fails_at_random_and_the_trace
     [rec] = a["reconfigurations"]
     assert rec["replaced"] == ["tracker/id31", "tracker/id32"] and rec["by"] == ["astrid/id41", "astrid/id45"]
     trace = read_trace(str(tmp_path / "a.mcap"))
-    assert trace.metadata["failure_weight"] == 1000             # exp5-flaky-tracker.dom: (costs :failure 1000)
+    assert trace.metadata["failure_weight"] == 1000  # exp5-flaky-tracker.dom: (costs :failure 1000)
     assert [s.status for s in trace.activities if s.id == "id32"] == ["started", "failed"]
 
 
 def test_a_bad_pybullet_fail_rate_is_located(tmp_path):
     source = open(os.path.join(ROOT, "scenarios", "exp5-flaky-tracker.toml")).read()
     path = tmp_path / "bad.toml"
-    path.write_text(source.replace("fail_rate = 0.05", "fail_rate = -0.5").replace('"../domains/', f'"{ROOT}/domains/')
-                    .replace('"exp', f'"{ROOT}/scenarios/exp').replace('"peis-home-static', f'"{ROOT}/scenarios/peis-'
-                                                                                          'home-static'))
+    path.write_text(
+        source.replace("fail_rate = 0.05", "fail_rate = -0.5")
+        .replace('"../domains/', f'"{ROOT}/domains/')
+        .replace('"exp', f'"{ROOT}/scenarios/exp')
+        .replace('"peis-home-static', f'"{ROOT}/scenarios/peis-home-static')
+    )
     with pytest.raises(InputError) as exc:
         load_execution(str(path))
     line = next(i for i, t in enumerate(path.read_text().splitlines(), start=1) if t.startswith("fail_rate"))

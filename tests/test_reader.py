@@ -1,4 +1,5 @@
 """The s-expression reader and the term printer (LANGUAGE.md Section 1)."""
+
 import pytest
 
 from peisplan.errors import InputError
@@ -17,13 +18,16 @@ def test_canonical_text_is_lower_case_single_spaced():
     assert term_str(("a", "Keep Me")) == "(a |Keep Me|)"
 
 
-@pytest.mark.parametrize("text, line, col, words", [
-    ("(a b", 1, 1, "unclosed"),
-    ("(a)\n  )", 2, 3, "unexpected ')'"),
-    ('(a "b', 1, 4, "unterminated string"),
-    ("(a |b", 1, 4, "unterminated |quoted"),
-    ("(a ? b)", 1, 4, "variable needs a name"),
-])
+@pytest.mark.parametrize(
+    "text, line, col, words",
+    [
+        ("(a b", 1, 1, "unclosed"),
+        ("(a)\n  )", 2, 3, "unexpected ')'"),
+        ('(a "b', 1, 4, "unterminated string"),
+        ("(a |b", 1, 4, "unterminated |quoted"),
+        ("(a ? b)", 1, 4, "variable needs a name"),
+    ],
+)
 def test_syntax_errors_name_line_and_column(text, line, col, words):
     with pytest.raises(InputError) as err:
         read_text(text, "f.dom")

@@ -5,6 +5,7 @@ extras and run the tests); ``.ci/run`` must run exactly those lines, so that wha
 the user gets. The extras (``.[test,zenoh]``) are named on one line of each file — the test
 command's — so adding an extra is a change of one line in each, which this test compares.
 """
+
 from __future__ import annotations
 
 import re
@@ -37,14 +38,12 @@ def test_ci_runs_the_readme_commands_word_for_word_first():
 def test_the_extras_are_named_on_the_test_command_line_only_and_alike():
     [run, test] = readme_commands()
     assert "pytest" in test and not EXTRAS.search(run)
-    named = [line for line in README.splitlines() if EXTRAS.search(line) and "pip install" in line
-             and "pytest" in line]
+    named = [line for line in README.splitlines() if EXTRAS.search(line) and "pip install" in line and "pytest" in line]
     assert named == [test], "one README line installs the test extras: the test command"
     ci_named = [line for line in ci_commands() if EXTRAS.search(line)]
     assert ci_named == [test]
     extras = EXTRAS.search(test).group(1).split(",")
-    declared = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"][
-        "optional-dependencies"]
+    declared = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["optional-dependencies"]
     assert set(extras) <= set(declared), f"extras not in pyproject.toml: {set(extras) - set(declared)}"
     assert {"test", "zenoh"} <= set(extras)
 
@@ -53,8 +52,9 @@ def test_the_test_command_runs_in_parallel_and_says_why_tests_skip():
     [_, test] = readme_commands()
     pytest_part = test.split("&&")[1]
     assert "-rs" in pytest_part.split() and "-n" in pytest_part.split()
-    declared = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"][
-        "optional-dependencies"]["test"]
+    declared = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["optional-dependencies"][
+        "test"
+    ]
     assert any(d.startswith("pytest-xdist") for d in declared) and any(d.startswith("jsonschema") for d in declared)
     assert "peisplan verify --profile ci" in test
 

@@ -21,7 +21,7 @@ EXP3_ROS2 = os.path.join(ROOT, "scenarios", "ros2", "exp3-smell-fridge.toml")
 EXP5_ROS2 = os.path.join(ROOT, "scenarios", "ros2", "exp5-reconfigure.toml")
 PIPPI = os.path.join(ROOT, "tests", "data", "ros2", "pippi-to-kitchen.toml")
 STRING, TWIST, ODOM = "std_msgs/msg/String", "geometry_msgs/msg/Twist", "nav_msgs/msg/Odometry"
-RUN_TIMEOUT = 240          # s: a bound on a subprocess, not a performance target
+RUN_TIMEOUT = 240  # s: a bound on a subprocess, not a performance target
 
 
 def _needs():
@@ -54,8 +54,14 @@ def client(router):
 
 def _peisplan(*args, env=None):
     env = dict(os.environ if env is None else env, PYTHONFAULTHANDLER="1")
-    return subprocess.Popen([sys.executable, "-m", "peisplan.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, cwd=ROOT, env=env)
+    return subprocess.Popen(
+        [sys.executable, "-m", "peisplan.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        env=env,
+    )
 
 
 def _finish(proc, timeout=RUN_TIMEOUT):
@@ -98,21 +104,27 @@ def test_peisplans_nodes_topics_events_and_commands_are_seen_on_ros2(client, tmp
     trace = str(tmp_path / "exp3.mcap")
     proc = _peisplan("execute", EXP3, "--fabric", "ros2", "--connect", client.endpoint, "--trace", trace)
     topics, nodes, late = {}, set(), None
-    while proc.poll() is None:                     # discovery, as `ros2 topic list -t` and `ros2 node list` do it
+    while proc.poll() is None:  # discovery, as `ros2 topic list -t` and `ros2 node list` do it
         topics.update(client.topics())
         nodes |= client.nodes()
-        if late is None and len(events) >= 8:     # deployed and started: a late transient-local subscriber
+        if late is None and len(events) >= 8:  # deployed and started: a late transient-local subscriber
             late = [json.loads(m.data) for m in client.history("/peisplan/configuration", STRING)]
     code, _out, err = _finish(proc)
     assert code == 0, err
-    time.sleep(0.3)                                # the last samples on their way
-    for topic, typename in (("/peisplan/events", STRING), ("/peisplan/configuration", STRING),
-                            ("/pippi/cmd_vel", TWIST), ("/pippi/odom", ODOM), ("/astrid/odom", ODOM),
-                            ("/astrid/scan", "sensor_msgs/msg/LaserScan"), ("/tf", "tf2_msgs/msg/TFMessage"),
-                            ("/clock", "rosgraph_msgs/msg/Clock"),
-                            ("/peisplan/tracker/pose_world_pippi", "geometry_msgs/msg/PoseStamped"),   # planar-pose
-                            ("/peisplan/pippi/target_vel_pippi", "geometry_msgs/msg/TwistStamped"),    # planar-vel
-                            ("/peisplan/tracker/ceiling_images_tracker", STRING)):                     # unmapped
+    time.sleep(0.3)  # the last samples on their way
+    for topic, typename in (
+        ("/peisplan/events", STRING),
+        ("/peisplan/configuration", STRING),
+        ("/pippi/cmd_vel", TWIST),
+        ("/pippi/odom", ODOM),
+        ("/astrid/odom", ODOM),
+        ("/astrid/scan", "sensor_msgs/msg/LaserScan"),
+        ("/tf", "tf2_msgs/msg/TFMessage"),
+        ("/clock", "rosgraph_msgs/msg/Clock"),
+        ("/peisplan/tracker/pose_world_pippi", "geometry_msgs/msg/PoseStamped"),  # planar-pose
+        ("/peisplan/pippi/target_vel_pippi", "geometry_msgs/msg/TwistStamped"),  # planar-vel
+        ("/peisplan/tracker/ceiling_images_tracker", STRING),
+    ):  # unmapped
         assert topics.get(topic) == (typename,), (topic, topics.get(topic))
     assert {"peisplan", "peisplan_pippi", "peisplan_astrid", "peisplan_tracker", "peisplan_fridge"} <= nodes
     # every trace event, in order, as the JSON the trace holds
@@ -124,10 +136,10 @@ def test_peisplans_nodes_topics_events_and_commands_are_seen_on_ros2(client, tmp
     assert deployed[0]["actions"] == ["(goto pippi kitchen)", "(open fridge door)"]
     labels = {f["label"]: f["robot"] for f in deployed[0]["functionalities"]}
     assert any(labels[ch["from"]] == "tracker" and ch["desc"] == "(pose world pippi)" for ch in deployed[0]["channels"])
-    assert late is not None and len(late) == 1 and late[0] in deployed      # the last one, kept for late joiners
+    assert late is not None and len(late) == 1 and late[0] in deployed  # the last one, kept for late joiners
     twists = commands.snapshot()
     assert any(t.linear.x > 0.05 for t in twists) and any(abs(t.angular.z) > 0.01 for t in twists)
-    assert (twists[-1].linear.x, twists[-1].angular.z) == (0.0, 0.0)        # the run stops Pippi
+    assert (twists[-1].linear.x, twists[-1].angular.z) == (0.0, 0.0)  # the run stops Pippi
     frames = {(o.header.frame_id, o.child_frame_id) for o in odometry.snapshot()}
     assert frames == {("pippi/odom", "pippi/base_link")}
 
@@ -137,8 +149,17 @@ def test_a_ros2_world_is_driven_by_a_robot_that_only_exists_on_ros2(client, tmp_
 
     x, y, yaw = load_execution(PIPPI).world["robots"]["pippi"]["pose"]
     with ros2_client.UnicycleRobot(client, "pippi", (x, y, math.radians(yaw)), factor=3.0) as robot:
-        proc = _peisplan("execute", PIPPI, "--fabric", "ros2", "--connect", client.endpoint, "--json",
-                         "--trace", str(tmp_path / "pippi.mcap"))
+        proc = _peisplan(
+            "execute",
+            PIPPI,
+            "--fabric",
+            "ros2",
+            "--connect",
+            client.endpoint,
+            "--json",
+            "--trace",
+            str(tmp_path / "pippi.mcap"),
+        )
         code, out, err = _finish(proc)
     assert code == 0, err
     outcome = json.loads(out)
@@ -146,7 +167,7 @@ def test_a_ros2_world_is_driven_by_a_robot_that_only_exists_on_ros2(client, tmp_
     assert [(a["action"], a["status"]) for a in outcome["actions"]] == [("(goto pippi kitchen)", "done")]
     assert len(robot.commands) > 20 and any(t.linear.x > 0.05 for t in robot.commands.snapshot())
     rx, ry, _ = robot.pose()
-    assert math.dist((rx, ry), (x, y)) > 2.0              # the robot on ROS 2 went, by its own odometry
+    assert math.dist((rx, ry), (x, y)) > 2.0  # the robot on ROS 2 went, by its own odometry
 
 
 def test_a_robot_whose_odometry_stops_leaves_and_its_instances_fail(client, tmp_path):
@@ -154,8 +175,17 @@ def test_a_robot_whose_odometry_stops_leaves_and_its_instances_fail(client, tmp_
 
     x, y, yaw = load_execution(PIPPI).world["robots"]["pippi"]["pose"]
     with ros2_client.UnicycleRobot(client, "pippi", (x, y, math.radians(yaw)), factor=3.0, silent_after=3.0) as robot:
-        proc = _peisplan("execute", PIPPI, "--fabric", "ros2", "--connect", client.endpoint, "--json",
-                         "--trace", str(tmp_path / "silent.mcap"))
+        proc = _peisplan(
+            "execute",
+            PIPPI,
+            "--fabric",
+            "ros2",
+            "--connect",
+            client.endpoint,
+            "--json",
+            "--trace",
+            str(tmp_path / "silent.mcap"),
+        )
         code, out, err = _finish(proc)
     assert robot.silent
     assert code == 1, err
@@ -167,9 +197,13 @@ def test_a_robot_whose_odometry_stops_leaves_and_its_instances_fail(client, tmp_
     assert {f["functionality"] for f in failures} == {"odometer", "tc", "wheel-actuators"}
 
 
-@pytest.mark.parametrize("scenario, in_process", [
-    (EXP3_ROS2, EXP3), pytest.param(EXP5_ROS2, os.path.join(ROOT, "scenarios", "exp5-reconfigure.toml"),
-                                    marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "scenario, in_process",
+    [
+        (EXP3_ROS2, EXP3),
+        pytest.param(EXP5_ROS2, os.path.join(ROOT, "scenarios", "exp5-reconfigure.toml"), marks=pytest.mark.slow),
+    ],
+)
 def test_the_closed_loop_executor_ros2_simulator_tells_the_in_process_story(client, tmp_path, scenario, in_process):
     code, out, err = _finish(_peisplan("execute", in_process, "--json", "--trace", str(tmp_path / "in.mcap")))
     assert code == 0, err
@@ -180,19 +214,36 @@ def test_the_closed_loop_executor_ros2_simulator_tells_the_in_process_story(clie
         while "peisplan_sim" not in client.nodes() and time.monotonic() < deadline:
             assert sim.poll() is None, sim.communicate()[1]
         scans = client.subscribe("/astrid/scan", "sensor_msgs/msg/LaserScan")
-        code, out, err = _finish(_peisplan("execute", scenario, "--fabric", "ros2", "--connect", client.endpoint,
-                                           "--json", "--trace", str(tmp_path / "loop.mcap")))
+        code, out, err = _finish(
+            _peisplan(
+                "execute",
+                scenario,
+                "--fabric",
+                "ros2",
+                "--connect",
+                client.endpoint,
+                "--json",
+                "--trace",
+                str(tmp_path / "loop.mcap"),
+            )
+        )
     finally:
         sim_err = _stop(sim)
     assert code == 0, err
     outcome = json.loads(out)
     assert outcome["outcome"] == story["outcome"] == "success"
-    assert [(a["action"], a["status"]) for a in outcome["actions"]] == \
-        [(a["action"], a["status"]) for a in story["actions"]]
-    assert [a["action"] for a in outcome["actions"]] == ["(goto pippi kitchen)", "(open fridge door)",
-                                                         "(dock-to pippi fridge)", "(smell pippi fridge)"]
-    assert [(r["action"], r["replaced"], r["by"]) for r in outcome["reconfigurations"]] == \
-        [(r["action"], r["replaced"], r["by"]) for r in story["reconfigurations"]]
+    assert [(a["action"], a["status"]) for a in outcome["actions"]] == [
+        (a["action"], a["status"]) for a in story["actions"]
+    ]
+    assert [a["action"] for a in outcome["actions"]] == [
+        "(goto pippi kitchen)",
+        "(open fridge door)",
+        "(dock-to pippi fridge)",
+        "(smell pippi fridge)",
+    ]
+    assert [(r["action"], r["replaced"], r["by"]) for r in outcome["reconfigurations"]] == [
+        (r["action"], r["replaced"], r["by"]) for r in story["reconfigurations"]
+    ]
     assert "wheel commands taken" in sim_err and " 0 wheel commands" not in sim_err
     scan = scans.snapshot()[-1]
     assert scan.header.frame_id == "astrid/base_link" and len(scan.ranges) == 181 and scan.range_max == 8.0
@@ -204,8 +255,10 @@ def test_no_router_is_one_line_and_exit_2(capsys):
     try:
         code, out, err = run_cli(capsys, "execute", EXP3, "--fabric", "ros2", "--connect", endpoint)
         assert code == 2 and out == ""
-        assert err == (f"peisplan: error: no Zenoh router answers at {endpoint} after 5 s: start one "
-                       "(`ros2 run rmw_zenoh_cpp rmw_zenohd`), or give --spawn-router\n")
+        assert err == (
+            f"peisplan: error: no Zenoh router answers at {endpoint} after 5 s: start one "
+            "(`ros2 run rmw_zenoh_cpp rmw_zenohd`), or give --spawn-router\n"
+        )
         code, out, err = run_cli(capsys, "ros2-sim", EXP3_ROS2, "--connect", endpoint)
         assert code == 2 and err.startswith(f"peisplan: error: no Zenoh router answers at {endpoint}")
     finally:
@@ -215,9 +268,20 @@ def test_no_router_is_one_line_and_exit_2(capsys):
 def test_spawn_router_makes_a_single_machine_run(tmp_path, capsys):
     _needs()
     endpoint, held = ros2_client.unanswered_endpoint()
-    held.close()                                   # free again: --spawn-router listens there
-    code, out, err = run_cli(capsys, "execute", EXP3, "--fabric", "ros2", "--connect", endpoint, "--spawn-router",
-                             "--json", "--trace", str(tmp_path / "s.mcap"))
+    held.close()  # free again: --spawn-router listens there
+    code, out, err = run_cli(
+        capsys,
+        "execute",
+        EXP3,
+        "--fabric",
+        "ros2",
+        "--connect",
+        endpoint,
+        "--spawn-router",
+        "--json",
+        "--trace",
+        str(tmp_path / "s.mcap"),
+    )
     if code == 2 and "ddress already in use" in err:
         pytest.skip("another process took the port meanwhile")
     assert code == 0, err
@@ -227,15 +291,28 @@ def test_spawn_router_makes_a_single_machine_run(tmp_path, capsys):
 def test_a_ros2_world_needs_the_ros2_fabric(capsys, tmp_path):
     code, out, err = run_cli(capsys, "execute", EXP3_ROS2, "--trace", str(tmp_path / "x.mcap"))
     assert code == 2 and out == ""
-    assert err == (f"peisplan: error: {EXP3_ROS2}:17:1: a [world] kind = \"ros2\" world runs on --fabric ros2 (its "
-                   "robots are reached through it), not on --fabric inprocess\n")
+    assert err == (
+        f'peisplan: error: {EXP3_ROS2}:17:1: a [world] kind = "ros2" world runs on --fabric ros2 (its '
+        "robots are reached through it), not on --fabric inprocess\n"
+    )
 
 
 def test_a_table_naming_a_domain_no_port_has_is_a_located_error(client, tmp_path, capsys):
     path = tmp_path / "types.toml"
     path.write_text('[domains]\ntag-info = "std_msgs/msg/String"\nvoltage = "std_msgs/msg/Float64"\n')
-    code, out, err = run_cli(capsys, "execute", EXP3, "--fabric", "ros2", "--connect", client.endpoint,
-                             "--ros-types", str(path), "--trace", str(tmp_path / "t.mcap"))
+    code, out, err = run_cli(
+        capsys,
+        "execute",
+        EXP3,
+        "--fabric",
+        "ros2",
+        "--connect",
+        client.endpoint,
+        "--ros-types",
+        str(path),
+        "--trace",
+        str(tmp_path / "t.mcap"),
+    )
     assert code == 2 and out == ""
     assert err.startswith(f"peisplan: error: {path}:3:1: no port of the scenario's domain has the domain 'voltage'")
     assert err.count("\n") == 1
@@ -246,9 +323,10 @@ def test_another_ros_domain_is_another_graph(router, tmp_path):
     seven, zero = ros2_client.Client(directory, port, domain_id=7), ros2_client.Client(directory, port, domain_id=0)
     try:
         on_seven, on_zero = seven.subscribe("/peisplan/events", STRING), zero.subscribe("/peisplan/events", STRING)
-        env = dict(os.environ, ROS_DOMAIN_ID="7")                  # the default of --ros-domain-id
-        proc = _peisplan("execute", EXP3, "--fabric", "ros2", "--connect", endpoint, "--trace",
-                         str(tmp_path / "d.mcap"), env=env)
+        env = dict(os.environ, ROS_DOMAIN_ID="7")  # the default of --ros-domain-id
+        proc = _peisplan(
+            "execute", EXP3, "--fabric", "ros2", "--connect", endpoint, "--trace", str(tmp_path / "d.mcap"), env=env
+        )
         seen_on_seven = set()
         while proc.poll() is None:
             seen_on_seven |= seven.nodes()
@@ -266,8 +344,21 @@ def test_robots_that_never_answer_stop_the_run_with_one_line(client, tmp_path):
     text = open(PIPPI, encoding="utf-8").read().replace('"../../../', f'"{ROOT}/').replace("wait = 20.0", "wait = 1.0")
     scenario = tmp_path / "nobody.toml"
     scenario.write_text(text)
-    code, out, err = _finish(_peisplan("execute", str(scenario), "--fabric", "ros2", "--connect", client.endpoint,
-                                       "--trace", str(tmp_path / "n.mcap")), timeout=60)
+    code, out, err = _finish(
+        _peisplan(
+            "execute",
+            str(scenario),
+            "--fabric",
+            "ros2",
+            "--connect",
+            client.endpoint,
+            "--trace",
+            str(tmp_path / "n.mcap"),
+        ),
+        timeout=60,
+    )
     assert code == 2 and out == ""
-    assert err.splitlines()[-1] == ("peisplan: error: nothing arrives on /pippi/odom, /clock after 1 s "
-                                    "(ROS 2 domain 0): start `peisplan ros2-sim SCENARIO` or the robots")
+    assert err.splitlines()[-1] == (
+        "peisplan: error: nothing arrives on /pippi/odom, /clock after 1 s "
+        "(ROS 2 domain 0): start `peisplan ros2-sim SCENARIO` or the robots"
+    )

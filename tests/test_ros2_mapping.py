@@ -50,8 +50,14 @@ def test_values_become_their_messages():
 
 def test_values_a_type_cannot_carry_are_not_encodable():
     table = Table(DEFAULT_TABLE)
-    for domain, value in (("radians", "north"), ("radians", float("nan")), ("radians", True),
-                          ("real-coordinates", [1.0]), ("planar-pose", {"x": 1}), ("distance", [1.0, 2.0])):
+    for domain, value in (
+        ("radians", "north"),
+        ("radians", float("nan")),
+        ("radians", True),
+        ("real-coordinates", [1.0]),
+        ("planar-pose", {"x": 1}),
+        ("distance", [1.0, 2.0]),
+    ):
         with pytest.raises(NotEncodable):
             table.encode(domain, value, 0.0, "map")
 
@@ -71,16 +77,22 @@ def test_a_table_of_ones_own_adds_to_the_default(tmp_path):
     assert exc.value.pos.line == 2 and "no port of the scenario's domain has the domain 'image'" in str(exc.value)
 
 
-@pytest.mark.parametrize("text, line, message", [
-    ('[domains]\nradians = "std_msgs/msg/Float64"\nimage = "peis_msgs/msg/Picture"\n', 3,
-     "unknown ROS 2 message type 'peis_msgs/msg/Picture' for the domain 'image'"),
-    ('[domains]\nimage = "nav_msgs/msg/Path"\n', 2, "peisplan cannot write a port value as nav_msgs/msg/Path"),
-    ('[domains]\nradians = 3\n', 2, "domains.radians must be a ROS 2 type name"),
-    ('[types]\nradians = "std_msgs/msg/Float64"\n', 1, "unknown key 'types'"),
-    ('title = "mine"\n', 1, "unknown key 'title'"),
-    ('[domains]\nradians = \n', 2, "not TOML"),
-    ('', 1, "needs a [domains] table"),
-])
+@pytest.mark.parametrize(
+    "text, line, message",
+    [
+        (
+            '[domains]\nradians = "std_msgs/msg/Float64"\nimage = "peis_msgs/msg/Picture"\n',
+            3,
+            "unknown ROS 2 message type 'peis_msgs/msg/Picture' for the domain 'image'",
+        ),
+        ('[domains]\nimage = "nav_msgs/msg/Path"\n', 2, "peisplan cannot write a port value as nav_msgs/msg/Path"),
+        ("[domains]\nradians = 3\n", 2, "domains.radians must be a ROS 2 type name"),
+        ('[types]\nradians = "std_msgs/msg/Float64"\n', 1, "unknown key 'types'"),
+        ('title = "mine"\n', 1, "unknown key 'title'"),
+        ("[domains]\nradians = \n", 2, "not TOML"),
+        ("", 1, "needs a [domains] table"),
+    ],
+)
 def test_mistakes_in_a_table_are_located(tmp_path, text, line, message):
     path = tmp_path / "bad.toml"
     path.write_text(text)
@@ -95,19 +107,38 @@ def test_a_bad_table_stops_execute_with_one_located_line(tmp_path, capsys):
     pytest.importorskip("xxhash", reason="the ros2 fabric needs xxhash (pip install 'peisplan[zenoh]')")
     path = tmp_path / "bad.toml"
     path.write_text('[domains]\n\nimage = "peis_msgs/msg/Picture"\n')
-    code, out, err = run_cli(capsys, "execute", "scenarios/exp3-smell-fridge.toml", "--fabric", "ros2",
-                             "--ros-types", str(path), "--trace", str(tmp_path / "t.mcap"))
+    code, out, err = run_cli(
+        capsys,
+        "execute",
+        "scenarios/exp3-smell-fridge.toml",
+        "--fabric",
+        "ros2",
+        "--ros-types",
+        str(path),
+        "--trace",
+        str(tmp_path / "t.mcap"),
+    )
     assert code == 2 and out == ""
     assert err.startswith(f"peisplan: error: {path}:3:1: unknown ROS 2 message type 'peis_msgs/msg/Picture'")
     assert err.count("\n") == 1
-    code, _out, err = run_cli(capsys, "execute", "scenarios/exp3-smell-fridge.toml", "--fabric", "ros2",
-                             "--ros-types", str(tmp_path / "missing.toml"))
+    code, _out, err = run_cli(
+        capsys,
+        "execute",
+        "scenarios/exp3-smell-fridge.toml",
+        "--fabric",
+        "ros2",
+        "--ros-types",
+        str(tmp_path / "missing.toml"),
+    )
     assert code == 2 and "cannot read the ROS 2 type table" in err
 
 
 def test_channel_topics_and_frames():
-    assert parse_out_key("peis/tracker/tracking-system/id32/out/pose,world,pippi:planar-pose") == \
-        ("tracker", ["pose", "world", "pippi"], "planar-pose")
+    assert parse_out_key("peis/tracker/tracking-system/id32/out/pose,world,pippi:planar-pose") == (
+        "tracker",
+        ["pose", "world", "pippi"],
+        "planar-pose",
+    )
     assert channel_topic("tracker", ["pose", "world", "pippi"]) == "/peisplan/tracker/pose_world_pippi"
     assert channel_topic("lamp-kitchen", ["light", "kitchen"]) == "/peisplan/lamp_kitchen/light_kitchen"
     devices = {"pippi", "fridge"}

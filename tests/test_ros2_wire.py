@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from peisplan.fabrics.ros2 import names, types
 
-STRING_HASH = "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"   # rmw_zenoh docs/design.md
+STRING_HASH = "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"  # rmw_zenoh docs/design.md
 
 
 @pytest.fixture(scope="module")
@@ -23,8 +23,10 @@ def sdk():
 def test_the_data_key_of_the_design_documents_example():
     key = names.data_key(0, "/chatter", "std_msgs/msg/String", types.type_hash("std_msgs/msg/String"))
     assert key == f"0/chatter/std_msgs::msg::dds_::String_/{STRING_HASH}"
-    assert names.data_key(7, "/pippi/cmd_vel", "geometry_msgs/msg/Twist", "H") == \
-        "7/pippi/cmd_vel/geometry_msgs::msg::dds_::Twist_/H"
+    assert (
+        names.data_key(7, "/pippi/cmd_vel", "geometry_msgs/msg/Twist", "H")
+        == "7/pippi/cmd_vel/geometry_msgs::msg::dds_::Twist_/H"
+    )
 
 
 def test_type_names_and_topic_names_are_checked():
@@ -49,8 +51,9 @@ def test_rihs01_hashes_agree_with_an_independent_implementation(sdk):
     for typename in ros2_client.TYPES:
         with open(registry.get_msg_file_path(typename), encoding="utf-8") as handle:
             text = handle.read()
-        theirs = get_type_hash(typename, msg_definition=text,
-                               dependencies=load_dependencies_recursive(typename, text, registry))
+        theirs = get_type_hash(
+            typename, msg_definition=text, dependencies=load_dependencies_recursive(typename, text, registry)
+        )
         assert types.type_hash(typename) == theirs, typename
 
 
@@ -64,16 +67,23 @@ def test_liveliness_tokens_are_the_ones_an_independent_implementation_writes(sdk
     assert names.node_token(3, zid, 4, "/", "peisplan_pippi") == node_liveliness_keyexpr(node)
     h = types.type_hash(twist)
     for kind, theirs in ((names.PUBLISHER, EntityKind.PUBLISHER), (names.SUBSCRIPTION, EntityKind.SUBSCRIPTION)):
-        ep = EndpointEntity(node=node, entity_id=9, kind=theirs, name="/pippi/cmd_vel",
-                            dds_type_name=names.dds_type_name(twist), type_hash=h,
-                            qos=QosProfile().encode(default=QosProfile(history_depth=42)))
-        assert names.entity_token(3, zid, 4, 9, kind, "/", "peisplan_pippi", "/pippi/cmd_vel", twist, h,
-                                  names.DEFAULT_QOS) == endpoint_liveliness_keyexpr(ep)
+        ep = EndpointEntity(
+            node=node,
+            entity_id=9,
+            kind=theirs,
+            name="/pippi/cmd_vel",
+            dds_type_name=names.dds_type_name(twist),
+            type_hash=h,
+            qos=QosProfile().encode(default=QosProfile(history_depth=42)),
+        )
+        assert names.entity_token(
+            3, zid, 4, 9, kind, "/", "peisplan_pippi", "/pippi/cmd_vel", twist, h, names.DEFAULT_QOS
+        ) == endpoint_liveliness_keyexpr(ep)
 
 
 def test_qos_strings_leave_rmw_zenohs_defaults_empty():
-    assert names.DEFAULT_QOS.keyexpr() == "::,10:,:,:,,"                   # reliable, volatile, keep-last 10
-    assert names.QoS(depth=42).keyexpr() == "::,:,:,:,,"                   # all of rmw_zenoh's defaults
+    assert names.DEFAULT_QOS.keyexpr() == "::,10:,:,:,,"  # reliable, volatile, keep-last 10
+    assert names.QoS(depth=42).keyexpr() == "::,:,:,:,,"  # all of rmw_zenoh's defaults
     assert names.SENSOR_QOS.keyexpr() == "2::,5:,:,:,,"
     assert names.LATCHED_QOS.keyexpr() == ":1:,1:,:,:,,"
     assert names.QoS(history="keep_all", depth=42).keyexpr() == "::2,:,:,:,,"
@@ -88,17 +98,37 @@ def test_qos_strings_decode_in_an_independent_implementation(sdk):
         return profile.reliability, profile.durability, profile.history_kind
 
     assert decoded(names.SENSOR_QOS) == (QosReliability.BEST_EFFORT, QosDurability.VOLATILE, QosHistoryKind.KEEP_LAST)
-    assert decoded(names.LATCHED_QOS) == (QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL,
-                                          QosHistoryKind.KEEP_LAST)
+    assert decoded(names.LATCHED_QOS) == (
+        QosReliability.RELIABLE,
+        QosDurability.TRANSIENT_LOCAL,
+        QosHistoryKind.KEEP_LAST,
+    )
     assert QosProfile.decode(names.SENSOR_QOS.keyexpr()).history_depth == 5
 
 
 def test_tokens_parse_back():
-    token = names.entity_token(0, "abc", 1, 2, names.PUBLISHER, "/", "peisplan", "/peisplan/events",
-                               "std_msgs/msg/String", STRING_HASH, names.LATCHED_QOS)
+    token = names.entity_token(
+        0,
+        "abc",
+        1,
+        2,
+        names.PUBLISHER,
+        "/",
+        "peisplan",
+        "/peisplan/events",
+        "std_msgs/msg/String",
+        STRING_HASH,
+        names.LATCHED_QOS,
+    )
     entity = names.parse_token(token)
-    assert (entity.kind, entity.node, entity.topic, entity.typename, entity.type_hash, entity.qos) == \
-        ("MP", "peisplan", "/peisplan/events", "std_msgs/msg/String", STRING_HASH, ":1:,1:,:,:,,")
+    assert (entity.kind, entity.node, entity.topic, entity.typename, entity.type_hash, entity.qos) == (
+        "MP",
+        "peisplan",
+        "/peisplan/events",
+        "std_msgs/msg/String",
+        STRING_HASH,
+        ":1:,1:,:,:,,",
+    )
     node = names.parse_token(names.node_token(0, "abc", 1, "/", "peisplan_sim"))
     assert (node.kind, node.namespace, node.node, node.topic) == ("NN", "/", "peisplan_sim", None)
     assert names.parse_token("peis/pippi/x") is None and names.parse_token("@ros2_lv/x/y") is None
@@ -132,14 +162,14 @@ def test_a_gid_is_the_xxh3_128_of_the_token_low_half_first():
     gid = names.gid(token)
     assert len(gid) == names.GID_SIZE
     value = xxhash.xxh3_128_intdigest(token.encode())
-    assert int.from_bytes(gid, "little") == value           # low64 then high64, each little-endian
+    assert int.from_bytes(gid, "little") == value  # low64 then high64, each little-endian
     assert gid == xxhash.xxh3_128_digest(token.encode())[::-1]
     assert names.gid(token + "x") != gid
 
 
 def test_cdr_is_little_endian_with_its_encapsulation_header():
     data = types.serialize(types.message("std_msgs/msg/String", {"data": "hello"}), "std_msgs/msg/String")
-    assert data == bytes.fromhex("00010000" "06000000") + b"hello\0"
+    assert data == bytes.fromhex("0001000006000000") + b"hello\0"
     msg = types.deserialize(data, "std_msgs/msg/String")
     assert msg.data == "hello"
 

@@ -1,4 +1,5 @@
 """The merged schedule (thesis Section 6.5): Experiment 8, Section 6.2.3, and random plans."""
+
 import json
 import random
 from dataclasses import replace
@@ -16,10 +17,18 @@ from peisplan.planning.merge import dependent_actions
 from peisplan.planning.parallel import actions_from_steps, associated_configurations, unique_keys
 from peisplan.planning.schedule import Options, advance, complete, fail, initial, merged_schedule
 
-GOTO_K, OPEN, DOCK, PICK = ("(goto astrid kitchen)", "(open fridge door)", "(dock-to astrid fridge)",
-                            "(pick-up fridge milk)")
-DELIVER, UNDOCK, CLOSE, GOTO_L = ("(deliver fridge milk)", "(undock astrid fridge)", "(close fridge door)",
-                                  "(goto astrid living-room)")
+GOTO_K, OPEN, DOCK, PICK = (
+    "(goto astrid kitchen)",
+    "(open fridge door)",
+    "(dock-to astrid fridge)",
+    "(pick-up fridge milk)",
+)
+DELIVER, UNDOCK, CLOSE, GOTO_L = (
+    "(deliver fridge milk)",
+    "(undock astrid fridge)",
+    "(close fridge door)",
+    "(goto astrid living-room)",
+)
 
 
 def check_phases(domain, actions, schedule):
@@ -41,11 +50,27 @@ def test_experiment_8_runs_as_in_section_7_5_1():
     sc, actions = planned("exp8-get-milk")
     s = merged_schedule(actions, sc.state, task=sc.tasks[0])
     assert s.complete and s.task_reached
-    assert (s.makespan, s.sequential_makespan) == (230, 270)         # the thesis measured 230 s and 270 s
+    assert (s.makespan, s.sequential_makespan) == (230, 270)  # the thesis measured 230 s and 270 s
     assert [p.running for p in s.phases] == [
-        (GOTO_K, OPEN, PICK), (GOTO_K, PICK), (GOTO_K,), (DOCK,), (DELIVER,), (UNDOCK,), (CLOSE, GOTO_L), (GOTO_L,)]
-    assert [p.finished for p in s.phases] == [(OPEN,), (PICK,), (GOTO_K,), (DOCK,), (DELIVER,), (UNDOCK,),
-                                              (CLOSE,), (GOTO_L,)]
+        (GOTO_K, OPEN, PICK),
+        (GOTO_K, PICK),
+        (GOTO_K,),
+        (DOCK,),
+        (DELIVER,),
+        (UNDOCK,),
+        (CLOSE, GOTO_L),
+        (GOTO_L,),
+    ]
+    assert [p.finished for p in s.phases] == [
+        (OPEN,),
+        (PICK,),
+        (GOTO_K,),
+        (DOCK,),
+        (DELIVER,),
+        (UNDOCK,),
+        (CLOSE,),
+        (GOTO_L,),
+    ]
     assert s.phases[0].started == (GOTO_K, OPEN, PICK) and s.phases[6].started == (CLOSE, GOTO_L)
     check_phases(sc.domain, actions, s)
     ok, reached = runs_in_order(actions, s.order, sc.state, sc.tasks[0], s.effects)
@@ -58,13 +83,15 @@ def test_experiment_8_first_merged_configuration_is_figure_7_26():
     m = s.phases[0].configuration
     chosen = {a.key: associated_configurations(a, sc.state)[0][0] for a in actions if a.key in (GOTO_K, OPEN, PICK)}
     assert {f.name for f in m.functionalities} == {f.name for c in chosen.values() for f in c.functionalities}
-    assert all(len(marks) == 1 for marks in m.marks)              # they share no functionality
-    assert {f.name for f in m.functionalities if f.terminating} >= {("door", "fridge", "id21", "open"),
-                                                                     ("manipulator", "fridge", "id23",
-                                                                      "pickup-inside", "milk")}
-    after_open = s.phases[1].configuration                      # reduced when (open fridge door) finished
+    assert all(len(marks) == 1 for marks in m.marks)  # they share no functionality
+    assert {f.name for f in m.functionalities if f.terminating} >= {
+        ("door", "fridge", "id21", "open"),
+        ("manipulator", "fridge", "id23", "pickup-inside", "milk"),
+    }
+    after_open = s.phases[1].configuration  # reduced when (open fridge door) finished
     assert {f.name for f in after_open.functionalities} == {
-        f.name for k in (GOTO_K, PICK) for f in chosen[k].functionalities}
+        f.name for k in (GOTO_K, PICK) for f in chosen[k].functionalities
+    }
 
 
 def test_schedule_json_has_the_contract_keys():
@@ -77,7 +104,7 @@ def test_schedule_json_has_the_contract_keys():
     assert (p["start"], p["end"]) == (0, 10)
     assert {tuple(f["actions"]) for f in p["configuration"]["functionalities"]} == {(GOTO_K,), (OPEN,), (PICK,)}
     assert p["configuration"]["actions"] == [GOTO_K, OPEN, PICK]
-    assert p["configuration"]["cost"] > j["phases"][1]["configuration"]["cost"]   # reduced after the door
+    assert p["configuration"]["cost"] > j["phases"][1]["configuration"]["cost"]  # reduced after the door
     assert j["order"] == [GOTO_K, OPEN, PICK, DOCK, DELIVER, UNDOCK, CLOSE, GOTO_L]
 
 
@@ -111,7 +138,7 @@ def test_gantt_text_draws_one_bar_per_action():
     lines = text.splitlines()
     assert lines[0] == "parallel schedule: makespan 230 s, sequential 270 s (ratio 0.85)"
     bars = {line.split("|")[0].strip(): line.split("|")[1] for line in lines[1:9]}
-    assert bars[GOTO_K] == "#" * 12 + " " * 34                     # 0-60 of 230 s on 46 columns
+    assert bars[GOTO_K] == "#" * 12 + " " * 34  # 0-60 of 230 s on 46 columns
     assert bars[GOTO_L] == " " * 34 + "#" * 12
     assert bars[OPEN].startswith("##") and not bars[OPEN].startswith("###")
     assert "  phase 7: 170-180 s" in text
@@ -130,7 +157,7 @@ def test_a_failed_action_is_reduced_away_and_started_again():
     progress = fail(progress, [OPEN], sc.state)
     assert progress.running == (GOTO_K, PICK) and OPEN not in progress.started
     assert {f.type for f in progress.merged.functionalities}.isdisjoint({"door"})
-    progress, step = advance(progress, sc.state, options)               # running: look for parallel actions
+    progress, step = advance(progress, sc.state, options)  # running: look for parallel actions
     assert step.started == (OPEN,) and progress.running == (GOTO_K, PICK, OPEN)
 
 
@@ -143,7 +170,7 @@ def test_completing_predicts_the_effects_and_reduces():
     assert progress.finished == (OPEN,) and progress.running == (GOTO_K, PICK)
     assert progress.merged.actions == (GOTO_K, PICK)
     progress, step = advance(progress, sc.state.updated(effects), options)
-    assert step.started == () and step.merged is progress.merged     # nothing else can join yet
+    assert step.started == () and step.merged is progress.merged  # nothing else can join yet
 
 
 # --------------------------------------------------------------------------- properties
@@ -159,9 +186,9 @@ def test_random_plans_schedule_soundly(rng, n):
     ok, reached = runs_in_order(plan.actions, s.order, plan.state, plan.task, s.effects)
     assert ok is True and reached is True
     starts = {k: a for k, a, _ in s.intervals}
-    assert [starts[k] for k in s.order] == sorted(starts[k] for k in s.order)   # the order is phase order
+    assert [starts[k] for k in s.order] == sorted(starts[k] for k in s.order)  # the order is phase order
     assert s.makespan <= s.sequential_makespan
-    assert s.final_state.values == _run(plan, s).values          # parallel and sequential end alike
+    assert s.final_state.values == _run(plan, s).values  # parallel and sequential end alike
 
 
 def _run(plan, s):

@@ -1,6 +1,7 @@
 """The one A* (peisplan.planning.search) on small explicit graphs: the tie order, the depth bound with
 the "re-expand only with fewer edges" rule, enumeration without a closed list, lexicographic costs and
 the deadline."""
+
 import time
 
 import pytest
@@ -10,6 +11,7 @@ from peisplan.planning.search import Deadline, Lexicographic, PlanningTimeout, a
 
 def graph_search(edges, h, goals, root="s", *, h_default=0, **options):
     """astar over ``edges = {node: [(label, child, cost)]}`` with heuristic dict ``h``."""
+
     def successors(key):
         for label, child, cost in edges.get(key, ()):
             yield label, child, cost, h.get(child, h_default)
@@ -18,10 +20,14 @@ def graph_search(edges, h, goals, root="s", *, h_default=0, **options):
 
 
 def test_ties_go_to_the_smaller_h_then_to_generation_order():
-    edges = {"s": [("a", "x", 1), ("b", "y", 1), ("c", "z", 1)], "x": [("d", "g1", 1)], "y": [("e", "g2", 1)],
-             "z": [("f", "g3", 1)]}
+    edges = {
+        "s": [("a", "x", 1), ("b", "y", 1), ("c", "z", 1)],
+        "x": [("d", "g1", 1)],
+        "y": [("e", "g2", 1)],
+        "z": [("f", "g3", 1)],
+    }
     found = list(graph_search(edges, {"x": 1, "y": 1, "z": 1}, {"g1", "g2", "g3"}, max_depth=5))
-    assert [f.labels for f in found] == [("a", "d"), ("b", "e"), ("c", "f")]       # generation order
+    assert [f.labels for f in found] == [("a", "d"), ("b", "e"), ("c", "f")]  # generation order
     found = next(graph_search(edges, {"x": 1, "y": 0, "z": 1}, {"g1", "g2", "g3"}, max_depth=5))
     assert found.labels == ("b", "e") and found.keys == ("s", "y", "g2") and found.cost == 2
 
@@ -38,16 +44,21 @@ def test_a_costlier_shorter_path_is_found_when_only_it_fits_the_bound():
 def test_without_a_closed_list_every_path_within_the_bound_comes_out_cheapest_first():
     edges = {"s": [("a", "g", 2), ("b", "t", 1)], "t": [("c", "g", 2), ("d", "s", 1)], "g": [("e", "t", 1)]}
     found = list(graph_search(edges, {}, {"g"}, max_depth=3, closed=False))
-    assert [(f.cost, f.labels) for f in found] == [(2, ("a",)), (3, ("b", "c")), (4, ("b", "d", "a")),
-                                                   (5, ("a", "e", "c"))]
+    assert [(f.cost, f.labels) for f in found] == [
+        (2, ("a",)),
+        (3, ("b", "c")),
+        (4, ("b", "d", "a")),
+        (5, ("a", "e", "c")),
+    ]
     assert len(list(graph_search(edges, {}, {"g"}, max_depth=3))) == 1
 
 
 def test_lexicographic_costs_break_ties_on_the_second_component():
     assert Lexicographic((1, 5)) + Lexicographic((2, 1)) == (3, 6)
     edges = {"s": [("expensive", "g", Lexicographic((1, 9))), ("cheap", "g2", Lexicographic((1, 2)))]}
-    found = next(graph_search(edges, {}, {"g", "g2"}, max_depth=2, zero=Lexicographic((0, 0)),
-                              h_default=Lexicographic((0, 0))))
+    found = next(
+        graph_search(edges, {}, {"g", "g2"}, max_depth=2, zero=Lexicographic((0, 0)), h_default=Lexicographic((0, 0)))
+    )
     assert found.labels == ("cheap",) and found.cost == (1, 2)
 
 

@@ -17,17 +17,40 @@ def world():
 def test_start_state_facts(world):
     facts = acquire_facts(world)
     expected = [
-        "(robot pippi)", "(peis pippi)", "(peis fridge)", "(room kitchen)", "(door door1)",
-        "(connects door1 kitchen living-room)", "(connects door2 living-room bedroom)",
-        "(conn kitchen living-room)", "(conn living-room kitchen)", "(place fridge kitchen)",
-        "(place charger living-room)", "(object milk)", "(person alex)",
-        "(funct pippi camera id10)", "(cost pippi id10 40 on)", "(cost astrid id42 100 off)",
-        "(funct tracker tracking-system id32)", "(funct lamp-kitchen lamp id51)",
-        "(in pippi = living-room)", "(at pippi = entrance)", "(in astrid = living-room)",
-        "(at astrid = charger)", "(docked astrid charger)", "(in milk = kitchen)", "(at milk = fridge)",
-        "(at fridge = fridge)", "(at alex = sofa)", "(in book1 = kitchen)", "(at book1 = table)",
-        "(light kitchen)", "(light living-room)", "(light bedroom)",
-        "(visible tracker pippi)", "(visible emil door1)",
+        "(robot pippi)",
+        "(peis pippi)",
+        "(peis fridge)",
+        "(room kitchen)",
+        "(door door1)",
+        "(connects door1 kitchen living-room)",
+        "(connects door2 living-room bedroom)",
+        "(conn kitchen living-room)",
+        "(conn living-room kitchen)",
+        "(place fridge kitchen)",
+        "(place charger living-room)",
+        "(object milk)",
+        "(person alex)",
+        "(funct pippi camera id10)",
+        "(cost pippi id10 40 on)",
+        "(cost astrid id42 100 off)",
+        "(funct tracker tracking-system id32)",
+        "(funct lamp-kitchen lamp id51)",
+        "(in pippi = living-room)",
+        "(at pippi = entrance)",
+        "(in astrid = living-room)",
+        "(at astrid = charger)",
+        "(docked astrid charger)",
+        "(in milk = kitchen)",
+        "(at milk = fridge)",
+        "(at fridge = fridge)",
+        "(at alex = sofa)",
+        "(in book1 = kitchen)",
+        "(at book1 = table)",
+        "(light kitchen)",
+        "(light living-room)",
+        "(light bedroom)",
+        "(visible tracker pippi)",
+        "(visible emil door1)",
     ]
     missing = [f for f in expected if f not in facts]
     assert not missing
@@ -46,8 +69,15 @@ def test_visibility_is_line_of_sight_within_range(world):
 
 
 def test_resources_and_at_room_option():
-    w = World(load_world_spec({"base": "peis-home", "at_room": True,
-                               "robots": {"emil": {"functionalities": {"id22": {"units": 2, "free": 1}}}}}))
+    w = World(
+        load_world_spec(
+            {
+                "base": "peis-home",
+                "at_room": True,
+                "robots": {"emil": {"functionalities": {"id22": {"units": 2, "free": 1}}}},
+            }
+        )
+    )
     try:
         facts = acquire_facts(w)
         assert "(re laser emil id22 1 2)" in facts
@@ -67,5 +97,11 @@ def test_facts_follow_the_world(world):
 
 def test_fact_key_orders_by_predicate_then_text():
     facts = ["(visible a b)", "(in a = k)", "(robot b)", "(robot a)", "(funct a laser l1)", "(zzz)"]
-    assert sorted(facts, key=fact_key) == ["(robot a)", "(robot b)", "(funct a laser l1)", "(in a = k)",
-                                           "(visible a b)", "(zzz)"]
+    assert sorted(facts, key=fact_key) == [
+        "(robot a)",
+        "(robot b)",
+        "(funct a laser l1)",
+        "(in a = k)",
+        "(visible a b)",
+        "(zzz)",
+    ]

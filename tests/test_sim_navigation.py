@@ -19,7 +19,7 @@ def test_route_passes_door_centres_straight(spec):
     path = plan_path(spec, (0.7, 0.7), "bed", radius=0.2)
     points = [tuple(round(v, 6) for v in wp[:2]) for wp in path]
     k = points.index((3.6, 1.4))  # door2's centre, after a detour around the sofa and Alex
-    assert points[k - 1:k + 2] == [(3.1, 1.4), (3.6, 1.4), (4.1, 1.4)]
+    assert points[k - 1 : k + 2] == [(3.1, 1.4), (3.6, 1.4), (4.1, 1.4)]
     assert k > 1
     assert path[-1] == pytest.approx([5.0, 1.45, -math.pi / 2])
 

@@ -61,8 +61,10 @@ def test_camera_sees_the_door_in_view_and_not_through_a_wall(world):
 
 
 def test_camera_min_range_hides_distance_and_light_is_needed():
-    w = World(load_world_spec({"base": "peis-home",
-                               "robots": {"emil": {"sensors": {"camera": {"min_range": 2.0}}}}}), step=0.1)
+    w = World(
+        load_world_spec({"base": "peis-home", "robots": {"emil": {"sensors": {"camera": {"min_range": 2.0}}}}}),
+        step=0.1,
+    )
     try:
         w.set_pose("emil", 1.5, 2.4, math.pi)
         w.set_pose("pippi", 0.7, 2.4, 0.0)  # 0.8 m in front of Emil
@@ -75,8 +77,7 @@ def test_camera_min_range_hides_distance_and_light_is_needed():
 
 
 def test_stereo_camera_gives_positions():
-    w = World(load_world_spec({"base": "peis-home", "robots": {"emil": {"sensors": {"stereocamera": {}}}}}),
-              step=0.1)
+    w = World(load_world_spec({"base": "peis-home", "robots": {"emil": {"sensors": {"stereocamera": {}}}}}), step=0.1)
     try:
         w.set_pose("emil", 1.5, 2.4, math.pi)
         w.set_pose("pippi", 0.7, 2.4, 0.0)

@@ -164,9 +164,13 @@ def test_remove_robot(world):
 
 
 def test_unknown_names_raise_world_error(world):
-    for call in (lambda: world.pose("bob"), lambda: world.set_lamp("sun", True),
-                 lambda: world.fridge_door("tracker", "open"), lambda: sensors.laser(world, "pippi"),
-                 lambda: world.block_door("door9")):
+    for call in (
+        lambda: world.pose("bob"),
+        lambda: world.set_lamp("sun", True),
+        lambda: world.fridge_door("tracker", "open"),
+        lambda: sensors.laser(world, "pippi"),
+        lambda: world.block_door("door9"),
+    ):
         with pytest.raises(WorldError):
             call()
 
@@ -180,8 +184,9 @@ def run(spec, seed, step=0.1):
             v, omega = follower.command((odo["x"], odo["y"], odo["theta"]))
             w.set_wheel_command("emil", v, omega)
             w.step()
-            out.append((w.pose("emil"), odo, sensors.laser(w, "emil")["ranges"][::30],
-                        sensors.camera(w, "emil")["detections"]))
+            out.append(
+                (w.pose("emil"), odo, sensors.laser(w, "emil")["ranges"][::30], sensors.camera(w, "emil")["detections"])
+            )
         return out, acquire_facts(w)
 
 

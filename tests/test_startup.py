@@ -1,5 +1,6 @@
 """Start-up: the command group imports a command when it is used, the package its names on first
 access, and ``peisplan bench startup`` measures whole processes."""
+
 import json
 import os
 import subprocess
@@ -35,7 +36,7 @@ def test_group_help_lists_the_commands_as_click_would_without_importing_them(wid
     ctx = click.Context(lazy, info_name="peisplan", terminal_width=width)
     listing = click.HelpFormatter(width=width)
     lazy.format_commands(ctx, listing)
-    assert not set(lazy.commands) & set(app.ADAPTER_COMMANDS)       # nothing was imported
+    assert not set(lazy.commands) & set(app.ADAPTER_COMMANDS)  # nothing was imported
     loaded = {n: lazy.load(n) for n in app.ADAPTER_COMMANDS} | eager_only
     eager = click.HelpFormatter(width=width)
     click.Group("peisplan", commands=loaded).format_commands(ctx, eager)
@@ -64,9 +65,12 @@ def _modules_after(*code: str) -> set:
 
 
 def test_group_help_imports_no_planner_and_no_adapter():
-    modules = _modules_after("import contextlib, io", "from peisplan.cli import main",
-                             "with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):",
-                             "    main(['--help'])")
+    modules = _modules_after(
+        "import contextlib, io",
+        "from peisplan.cli import main",
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):",
+        "    main(['--help'])",
+    )
     ours = {m for m in modules if m.startswith("peisplan")}
     assert ours - {"peisplan", "peisplan.cli", "peisplan.cli.app", "peisplan.cli.lazy", "peisplan.errors"} == set()
 
@@ -75,7 +79,8 @@ def test_package_names_load_on_first_use_and_are_the_modules_objects():
     assert sorted(peisplan.__all__) == sorted(peisplan._EXPORTS)
     for name in peisplan.__all__:
         module = sys.modules.get("peisplan" + peisplan._EXPORTS[name]) or __import__(
-            "peisplan" + peisplan._EXPORTS[name], fromlist=[name])
+            "peisplan" + peisplan._EXPORTS[name], fromlist=[name]
+        )
         assert getattr(peisplan, name) is getattr(module, name)
     assert set(peisplan.__all__) <= set(dir(peisplan))
     with pytest.raises(AttributeError):

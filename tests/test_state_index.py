@@ -3,6 +3,7 @@
 The planners' tie order (LANGUAGE.md Section 10) follows binding order, so the
 indexed lookup is checked against a plain scan of every fact of the predicate.
 """
+
 import pytest
 
 from peisplan.cli.bench.configurations import CROSS_DOOR, ecology_state
@@ -39,20 +40,23 @@ def _both(monkeypatch, run):
     return indexed, scanned
 
 
-@pytest.mark.parametrize("text, sigma", [
-    ("(funct ?r camera ?id)", {"?r": "r1"}),      # first argument bound by sigma
-    ("(funct r1 ?t ?id)", {}),                     # first argument written ground
-    ("(funct ?r camera ?id)", {}),                 # first argument free: full scan
-    ("(funct ?r ?t ?id)", {"?r": "r9"}),           # bound to a robot with no facts
-    ("(in ?r = ?room)", {"?r": "r2"}),
-    ("(at (pos r1) = ?v)", {}),                    # ground compound first argument
-    ("(at (pos ?r) = ?v)", {}),                    # non-ground compound first argument
-    ("(at (pos ?r ?x) = ?v)", {"?r": "r1"}),
-    ("(w ?n ?x)", {"?n": 1}),
-    ("(w 1.0 ?x)", {}),                            # 1.0 = 1, as match compares
-    ("(docked ?r = f)", {"?r": "r3"}),             # false value
-    ("(light)", {}),
-])
+@pytest.mark.parametrize(
+    "text, sigma",
+    [
+        ("(funct ?r camera ?id)", {"?r": "r1"}),  # first argument bound by sigma
+        ("(funct r1 ?t ?id)", {}),  # first argument written ground
+        ("(funct ?r camera ?id)", {}),  # first argument free: full scan
+        ("(funct ?r ?t ?id)", {"?r": "r9"}),  # bound to a robot with no facts
+        ("(in ?r = ?room)", {"?r": "r2"}),
+        ("(at (pos r1) = ?v)", {}),  # ground compound first argument
+        ("(at (pos ?r) = ?v)", {}),  # non-ground compound first argument
+        ("(at (pos ?r ?x) = ?v)", {"?r": "r1"}),
+        ("(w ?n ?x)", {"?n": 1}),
+        ("(w 1.0 ?x)", {}),  # 1.0 = 1, as match compares
+        ("(docked ?r = f)", {"?r": "r3"}),  # false value
+        ("(light)", {}),
+    ],
+)
 def test_solve_bindings_and_order_unchanged(monkeypatch, text, sigma):
     formula = parse_formula(read_one(text))
     sigma = {Var(k): v for k, v in sigma.items()}
@@ -67,7 +71,7 @@ def test_candidates_keep_fact_order_within_a_bucket():
 
 
 def test_updated_state_gets_a_fresh_index():
-    STATE.candidates(("in", "r1"))                 # build the index of `in` on the old state
+    STATE.candidates(("in", "r1"))  # build the index of `in` on the old state
     new = STATE.updated([(("in", "r1"), "room2"), (("in", "r4"), "room1")])
     assert [f.value for f in new.candidates(("in", "r1"))] == ["room2"]
     assert [f.key for f in new.candidates(("in", "r4"))] == [("in", "r4")]
@@ -75,8 +79,9 @@ def test_updated_state_gets_a_fresh_index():
 
 
 def test_precondition_bindings_unchanged(monkeypatch):
-    pre = parse_preconditions(read_one(
-        "((funct ?r camera ?c) ((?k) (funct ?r compass ?k)) ((?room) (in ?r = ?room)))"), None, set(), "t")
+    pre = parse_preconditions(
+        read_one("((funct ?r camera ?c) ((?k) (funct ?r compass ?k)) ((?room) (in ?r = ?room)))"), None, set(), "t"
+    )
     indexed, scanned = _both(monkeypatch, lambda: _results(precondition_bindings(pre, {}, STATE)))
     assert indexed == scanned and len(indexed) == 3
 

@@ -1,5 +1,6 @@
 """``peisplan plan --task``: the JSON contract, text and dot output, exit statuses, and the thesis's
 planning outcomes on the PEIS-Home scenarios (Experiments 3-8, Section 5.4.5)."""
+
 import json
 import os
 
@@ -32,6 +33,7 @@ def names(config):
 
 # --------------------------------------------------------------------------- the contract
 
+
 def test_task_json_shape(capsys):
     d, _ = plan_json(capsys, *NEWS, "--task", "(holding johanna paper)")
     assert list(d)[:4] == ["task", "mode", "actions", "steps"]
@@ -41,11 +43,12 @@ def test_task_json_shape(capsys):
     step = d["steps"][0]
     assert list(step) == ["action", "configuration", "alternatives", "state"]
     assert step["action"] == d["actions"][0]
-    assert {"cost", "robots", "functionalities", "channels", "preconditions", "postconditions",
-            "resources"} <= set(step["configuration"])
+    assert {"cost", "robots", "functionalities", "channels", "preconditions", "postconditions", "resources"} <= set(
+        step["configuration"]
+    )
     assert "(in astrid = kitchen)" in step["state"]
     assert "(in astrid = living)" in d["steps"][1]["state"]
-    assert "(in astrid = living)" in step["configuration"]["postconditions"]       # the action's results
+    assert "(in astrid = living)" in step["configuration"]["postconditions"]  # the action's results
     assert {"action_plans", "configurations_generated", "seconds"} <= set(d["stats"])
     assert d["stats"]["action_plans"] == len(d["failures"]) + 1 and d["cost"] == 6
     assert d["failures"][0]["action"] == "(dock-to pippi bed)" and d["failures"][0]["position"] == 4
@@ -111,31 +114,49 @@ def test_text_format_is_a_numbered_list_with_functionalities(capsys):
 
 def test_dot_format_has_one_graph_with_a_cluster_per_step(capsys, tmp_path):
     out_file = tmp_path / "plan.dot"
-    code, _, _ = run(capsys, "plan", *NEWS, "--task", "(holding johanna paper)", "--format", "dot",
-                     "--out", str(out_file))
+    code, _, _ = run(
+        capsys, "plan", *NEWS, "--task", "(holding johanna paper)", "--format", "dot", "--out", str(out_file)
+    )
     assert code == 0
     text = out_file.read_text()
     assert text.count("digraph") == 1 and text.count('label="step ') == 6
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--task", "(holding johanna paper", ], "--task:1:1"),
-    (["--task", "(holding johanna paper)", "--configs-per-action", "0"], "positive integer or 'all'"),
-    (["--task", "(holding johanna paper)", "--top", "2"], "apply to --goal"),
-    (["--task", "(a)", "--goal", "(dock pippi bed)"], "exclude each other"),
-    (["--goal", "(dock pippi bed)", "--mode", "integrated"], "--mode applies to --task"),
-    (["--goal", "(dock pippi bed)", "--max-length", "3"], "--max-length applies to --task"),
-    (["--task", "(a)", "--mode", "psychic"], "psychic"),
-    (["--task", "(a)", "--timeout", "0"], "0"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            [
+                "--task",
+                "(holding johanna paper",
+            ],
+            "--task:1:1",
+        ),
+        (["--task", "(holding johanna paper)", "--configs-per-action", "0"], "positive integer or 'all'"),
+        (["--task", "(holding johanna paper)", "--top", "2"], "apply to --goal"),
+        (["--task", "(a)", "--goal", "(dock pippi bed)"], "exclude each other"),
+        (["--goal", "(dock pippi bed)", "--mode", "integrated"], "--mode applies to --task"),
+        (["--goal", "(dock pippi bed)", "--max-length", "3"], "--max-length applies to --task"),
+        (["--task", "(a)", "--mode", "psychic"], "psychic"),
+        (["--task", "(a)", "--timeout", "0"], "0"),
+    ],
+)
 def test_bad_task_options_exit_2_with_one_line(capsys, args, message):
     code, out, err = run(capsys, "plan", *NEWS, *args)
     assert code == 2 and out == "" and message in err and err.count("\n") == 1
 
 
 def test_domain_without_actions_is_bad_input(capsys):
-    code, _, err = run(capsys, "plan", "--domain", os.path.join(DATA, "door.dom"), "--state",
-                       os.path.join(DATA, "door.state"), "--task", "(in pippi = kitchen)")
+    code, _, err = run(
+        capsys,
+        "plan",
+        "--domain",
+        os.path.join(DATA, "door.dom"),
+        "--state",
+        os.path.join(DATA, "door.state"),
+        "--task",
+        "(in pippi = kitchen)",
+    )
     assert code == 2 and "no action operators" in err
 
 
@@ -146,26 +167,33 @@ def test_goal_mode_is_unchanged(capsys):
 
 def test_scenario_task_is_used_when_there_is_no_goal(capsys, tmp_path):
     path = tmp_path / "news.toml"
-    path.write_text(f'domain = "{os.path.join(DATA, "task-news.dom")}"\n'
-                    f'state = "{os.path.join(DATA, "task-news.state")}"\n'
-                    'task = "(holding johanna paper)"\n')
+    path.write_text(
+        f'domain = "{os.path.join(DATA, "task-news.dom")}"\n'
+        f'state = "{os.path.join(DATA, "task-news.state")}"\n'
+        'task = "(holding johanna paper)"\n'
+    )
     d, _ = plan_json(capsys, str(path))
     assert d["task"] == "(holding johanna paper)" and len(d["steps"]) == 6
-    d, _ = plan_json(capsys, str(path), "--task", "(at astrid = entrance)")        # --task wins
+    d, _ = plan_json(capsys, str(path), "--task", "(at astrid = entrance)")  # --task wins
     assert d["actions"] == ["(goto astrid living)", "(dock-to astrid entrance)"]
-    d, _ = plan_json(capsys, str(path), "--goal", "(dock astrid bed)")              # --goal: configurations
+    d, _ = plan_json(capsys, str(path), "--goal", "(dock astrid bed)")  # --goal: configurations
     assert "configurations" in d
 
 
 # --------------------------------------------------------------------------- the thesis's outcomes
 
+
 def test_experiment_3_smell_fridge(capsys):
     d, _ = plan_json(capsys, scenario("exp3-smell-fridge.toml"))
-    assert d["actions"] == ["(goto pippi kitchen)", "(open fridge door)", "(dock-to pippi fridge)",
-                            "(smell pippi fridge)"]
+    assert d["actions"] == [
+        "(goto pippi kitchen)",
+        "(open fridge door)",
+        "(dock-to pippi fridge)",
+        "(smell pippi fridge)",
+    ]
     goto, opening, dock, smell = (s["configuration"] for s in d["steps"])
     assert goto["cost"] == 245 and any(n.startswith("(tracking-system tracker") for n in names(goto))
-    assert [a["cost"] for a in d["steps"][0]["alternatives"]] == [435, 595]       # Astrid's camera, odometry
+    assert [a["cost"] for a in d["steps"][0]["alternatives"]] == [435, 595]  # Astrid's camera, odometry
     assert opening["cost"] == 50 and names(opening) == ["(door fridge id21 open)"]
     assert dock["cost"] == 365 and any(n.startswith("(object-tracker pippi") for n in names(dock))
     assert smell["cost"] == 147 and any(n.startswith("(rfid-reader fridge") for n in names(smell))
@@ -174,11 +202,16 @@ def test_experiment_3_smell_fridge(capsys):
 
 def test_experiment_4_astrid_undocks_and_uses_her_laser(capsys):
     d, _ = plan_json(capsys, scenario("exp4-smell-fridge-astrid.toml"))
-    assert d["actions"] == ["(undock astrid charger)", "(goto astrid kitchen)", "(open fridge door)",
-                            "(dock-to astrid fridge)", "(smell astrid fridge)"]
+    assert d["actions"] == [
+        "(undock astrid charger)",
+        "(goto astrid kitchen)",
+        "(open fridge door)",
+        "(dock-to astrid fridge)",
+        "(smell astrid fridge)",
+    ]
     goto = d["steps"][1]["configuration"]
     assert goto["cost"] == 141 and any(n.startswith("(self-localization astrid") for n in names(goto))
-    assert d["steps"][1]["alternatives"][0]["cost"] == 150                       # the Tracker
+    assert d["steps"][1]["alternatives"][0]["cost"] == 150  # the Tracker
 
 
 def test_experiment_5_astrid_localizes_pippi(capsys):
@@ -196,9 +229,17 @@ def test_experiment_6_replans_with_the_lamp(capsys):
 
 def test_experiment_7_fetch_book(capsys):
     d, _ = plan_json(capsys, scenario("exp7-fetch-book.toml"))
-    assert d["actions"] == ["(turn-on lamp kitchen)", "(goto astrid kitchen)", "(goto-position astrid table)",
-                            "(anchor astrid book1)", "(grasp astrid book1)", "(goto astrid living-room)",
-                            "(goto astrid bedroom)", "(goto-position astrid bed)", "(deliver astrid book1)"]
+    assert d["actions"] == [
+        "(turn-on lamp kitchen)",
+        "(goto astrid kitchen)",
+        "(goto-position astrid table)",
+        "(anchor astrid book1)",
+        "(grasp astrid book1)",
+        "(goto astrid living-room)",
+        "(goto astrid bedroom)",
+        "(goto-position astrid bed)",
+        "(deliver astrid book1)",
+    ]
     costs = [s["configuration"]["cost"] for s in d["steps"]]
     assert costs[1] == costs[2] == costs[5] == costs[6] == 150 and costs[7] == 221
     assert names(d["steps"][0]["configuration"])[0].startswith("(lamp lamp")
@@ -207,27 +248,47 @@ def test_experiment_7_fetch_book(capsys):
 
 def test_experiment_8_get_milk(capsys):
     d, _ = plan_json(capsys, scenario("exp8-get-milk.toml"))
-    assert d["actions"] == ["(goto astrid kitchen)", "(open fridge door)", "(dock-to astrid fridge)",
-                            "(pick-up fridge milk)", "(deliver fridge milk)", "(undock astrid fridge)",
-                            "(close fridge door)", "(goto astrid living-room)"]
+    assert d["actions"] == [
+        "(goto astrid kitchen)",
+        "(open fridge door)",
+        "(dock-to astrid fridge)",
+        "(pick-up fridge milk)",
+        "(deliver fridge milk)",
+        "(undock astrid fridge)",
+        "(close fridge door)",
+        "(goto astrid living-room)",
+    ]
 
 
 def test_section_5_4_5_newspaper_replans_to_astrid(capsys):
     d, _ = plan_json(capsys, scenario("sec5.4.5-newspaper.toml"))
     first = d["failures"][0]
-    assert first["plan"] == ["(dock-to pippi entrance)", "(take pippi newspaper)", "(undock pippi entrance)",
-                             "(goto pippi bedroom)", "(dock-to pippi bed)", "(wake-up pippi johanna)"]
+    assert first["plan"] == [
+        "(dock-to pippi entrance)",
+        "(take pippi newspaper)",
+        "(undock pippi entrance)",
+        "(goto pippi bedroom)",
+        "(dock-to pippi bed)",
+        "(wake-up pippi johanna)",
+    ]
     assert first["action"] == "(dock-to pippi bed)" and first["position"] == 5
-    assert d["actions"] == ["(goto astrid living-room)", "(dock-to astrid entrance)", "(take astrid newspaper)",
-                            "(undock astrid entrance)", "(goto astrid bedroom)", "(dock-to astrid bed)",
-                            "(wake-up astrid johanna)"]
+    assert d["actions"] == [
+        "(goto astrid living-room)",
+        "(dock-to astrid entrance)",
+        "(take astrid newspaper)",
+        "(undock astrid entrance)",
+        "(goto astrid bedroom)",
+        "(dock-to astrid bed)",
+        "(wake-up astrid johanna)",
+    ]
     dock_bed = d["steps"][5]["configuration"]
     assert any(n.startswith("(self-localization astrid") for n in names(dock_bed))
     independent, _ = plan_json(capsys, scenario("sec5.4.5-newspaper.toml"), "--mode", "independent")
-    assert independent["actions"] == first["plan"]              # would have sent Pippi
+    assert independent["actions"] == first["plan"]  # would have sent Pippi
 
 
 # --------------------------------------------------------------------------- status, kind, --heuristic
+
 
 def test_every_outcome_has_a_status_and_every_failure_a_kind(capsys):
     d, _ = plan_json(capsys, *NEWS, "--task", "(holding johanna paper)")

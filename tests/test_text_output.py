@@ -1,5 +1,6 @@
 """``plan --format text`` ends with exactly one newline, whatever it prints (a shell prompt starts on a line
 of its own, and ``> file`` gives a proper text file)."""
+
 from __future__ import annotations
 
 import os
@@ -18,8 +19,10 @@ CASES = {
     "task": ([os.path.join(SCENARIOS, "exp3-smell-fridge.toml")], 0),
     "no plan": ([os.path.join(SCENARIOS, "exp3-smell-fridge.toml"), "--task", "(robot nobody)"], 1),
     "parallel": ([os.path.join(SCENARIOS, "exp8-get-milk.toml"), "--parallel"], 0),
-    "two tasks": ([os.path.join(SCENARIOS, "sec6.2.3-vacuum.toml"), "--task", "(cleaned bedroom)",
-                   "--task", "(cleaned kitchen)"], 0),
+    "two tasks": (
+        [os.path.join(SCENARIOS, "sec6.2.3-vacuum.toml"), "--task", "(cleaned bedroom)", "--task", "(cleaned kitchen)"],
+        0,
+    ),
 }
 
 

@@ -4,6 +4,7 @@ Each test loads a scenario from ``scenarios/``, plans through the Python API and
 concrete figures the thesis reports (or, where it reports none, those documented in the
 scenario's comments).
 """
+
 import os
 
 import pytest
@@ -33,16 +34,18 @@ def channels(cj):
 
 # --------------------------------------------------------------------- Section 4.7, Figure 4.11
 
-FIG_4_11 = sorted([
-    "(cross-door pippi cd1 door1)",
-    "(transform-info emil ti1 pippi door1)",
-    "(measure-robot-pos emil mrp6 pippi)",
-    "(measure-robot-orient-compass emil mroc3 pippi)",
-    "(compass emil co2)",
-    "(compass pippi co4)",
-    "(measure-door emil md1 door1)",
-    "(camera emil ca1)",
-])
+FIG_4_11 = sorted(
+    [
+        "(cross-door pippi cd1 door1)",
+        "(transform-info emil ti1 pippi door1)",
+        "(measure-robot-pos emil mrp6 pippi)",
+        "(measure-robot-orient-compass emil mroc3 pippi)",
+        "(compass emil co2)",
+        "(compass pippi co4)",
+        "(measure-door emil md1 door1)",
+        "(camera emil ca1)",
+    ]
+)
 
 
 def test_sec47_optimum_is_figure_4_11():
@@ -72,18 +75,20 @@ def test_sec47_channels_of_figure_4_11():
     mroc = "(measure-robot-orient-compass emil mroc3 pippi)"
     mrp = "(measure-robot-pos emil mrp6 pippi)"
     cd = "(cross-door pippi cd1 door1)"
-    assert channels(best) == sorted([
-        ("(camera emil ca1)", mrp, "(image emil)", "image"),
-        ("(camera emil ca1)", md, "(image emil)", "image"),
-        (md, ti, "(pos emil door1)", "real-coordinates"),
-        (md, ti, "(orient emil door1)", "radians"),
-        (mroc, ti, "(orient emil pippi)", "radians"),
-        (mrp, ti, "(pos emil pippi)", "real-coordinates"),
-        (ti, cd, "(pos pippi door1)", "real-coordinates"),
-        (ti, cd, "(orient pippi door1)", "radians"),
-        ("(compass pippi co4)", mroc, "(orient pippi)", "radians"),
-        ("(compass emil co2)", mroc, "(orient emil)", "radians"),
-    ])
+    assert channels(best) == sorted(
+        [
+            ("(camera emil ca1)", mrp, "(image emil)", "image"),
+            ("(camera emil ca1)", md, "(image emil)", "image"),
+            (md, ti, "(pos emil door1)", "real-coordinates"),
+            (md, ti, "(orient emil door1)", "radians"),
+            (mroc, ti, "(orient emil pippi)", "radians"),
+            (mrp, ti, "(pos emil pippi)", "real-coordinates"),
+            (ti, cd, "(pos pippi door1)", "real-coordinates"),
+            (ti, cd, "(orient pippi door1)", "radians"),
+            ("(compass pippi co4)", mroc, "(orient pippi)", "radians"),
+            ("(compass emil co2)", mroc, "(orient emil)", "radians"),
+        ]
+    )
 
 
 def test_sec47_single_robot_alternative_is_not_admissible():
@@ -94,6 +99,7 @@ def test_sec47_single_robot_alternative_is_not_admissible():
 
 
 # ------------------------------------------------------------------ Section 3.6, Figure 3.2
+
 
 def test_sec36_all_four_configurations_of_figure_3_2_in_cost_order():
     configs = plan("sec3.6-cross-door-all")
@@ -112,24 +118,34 @@ def test_sec36_all_four_configurations_of_figure_3_2_in_cost_order():
     assert not any("bearing" in n for n in names(c))
     # (d) helper B with bearings
     assert sorted(d["robots"]) == ["emil", "pippi"]
-    assert {"(measure-bearing emil mb2 pippi)", "(measure-bearing pippi mb1 emil)",
-            "(measure-robot-orient-camera emil mrocam2 pippi)"} <= set(names(d))
+    assert {
+        "(measure-bearing emil mb2 pippi)",
+        "(measure-bearing pippi mb1 emil)",
+        "(measure-robot-orient-camera emil mrocam2 pippi)",
+    } <= set(names(d))
     assert not any(n.startswith("(compass ") for n in names(d))
 
 
 # --------------------------------------------------------------- Experiment 1 (Section 7.3.1)
+
 
 def test_exp1_emil_guides_pippi_with_compasses():
     configs = plan("exp1-cross-door")
     best = configs[0]
     assert best["cost"] == 52
     assert sorted(best["robots"]) == ["emil", "pippi"]
-    assert names(best) == sorted([
-        "(cross-door pippi id19 door1)", "(transform-info emil id28 pippi door1)",
-        "(measure-robot-pos emil id24 pippi)", "(measure-robot-orient-compass emil id26 pippi)",
-        "(compass emil id22)", "(compass pippi id12)", "(measure-door emil id23 door1)",
-        "(camera emil id21)",
-    ])
+    assert names(best) == sorted(
+        [
+            "(cross-door pippi id19 door1)",
+            "(transform-info emil id28 pippi door1)",
+            "(measure-robot-pos emil id24 pippi)",
+            "(measure-robot-orient-compass emil id26 pippi)",
+            "(compass emil id22)",
+            "(compass pippi id12)",
+            "(measure-door emil id23 door1)",
+            "(camera emil id21)",
+        ]
+    )
     assert [c["cost"] for c in configs] == [52, 55]
 
 
@@ -148,17 +164,24 @@ def test_exp1_compass_failed_uses_bearing_configuration_of_figure_7_11_bottom():
     assert best["cost"] == 55
     assert sorted(best["robots"]) == ["emil", "pippi"]
     assert len(best["channels"]) == 12
-    assert names(best) == sorted([
-        "(cross-door emil id29 door1)", "(transform-info pippi id18 emil door1)",
-        "(measure-robot-pos pippi id14 emil)", "(measure-door pippi id13 door1)",
-        "(camera pippi id11)", "(camera emil id21)",
-        "(measure-bearing pippi id15 emil)", "(measure-bearing emil id25 pippi)",
-        "(measure-robot-orient-camera pippi id17 emil)",
-    ])
+    assert names(best) == sorted(
+        [
+            "(cross-door emil id29 door1)",
+            "(transform-info pippi id18 emil door1)",
+            "(measure-robot-pos pippi id14 emil)",
+            "(measure-door pippi id13 door1)",
+            "(camera pippi id11)",
+            "(camera emil id21)",
+            "(measure-bearing pippi id15 emil)",
+            "(measure-bearing emil id25 pippi)",
+            "(measure-robot-orient-camera pippi id17 emil)",
+        ]
+    )
     assert not any(n.startswith("(compass ") for n in names(best))
 
 
 # --------------------------------------------------------------- Experiment 2 (Section 7.3.2)
+
 
 def test_exp2_laser_configuration_costs_33():
     configs = plan("exp2-carry-bar")
@@ -200,6 +223,7 @@ def test_exp2_laser_failed_leaves_only_the_two_expensive_configurations():
 # configuration choices the thesis reports, in the scenario states (updated where the action
 # happens later in the plan).
 
+
 def configs_for(name, goal, *updates):
     sc = peisplan.load_scenario(os.path.join(SCENARIOS, name + ".toml"))
     state = sc.state
@@ -221,8 +245,7 @@ def test_exp3_goto_uses_the_tracker_cheapest_of_three_localizations():
 
 
 def test_exp4_astrid_goto_uses_laser_scan_matching():
-    configs = configs_for("exp4-smell-fridge-astrid", "(move-to-room astrid kitchen)",
-                          "(docked astrid charger = f)")
+    configs = configs_for("exp4-smell-fridge-astrid", "(move-to-room astrid kitchen)", "(docked astrid charger = f)")
     assert [c["cost"] for c in configs] == [141, 150]
     assert {"(laser astrid id42)", "(self-localization astrid id46)"} <= set(names(configs[0]))
     assert not any("pippi" in n for c in configs for n in names(c))
@@ -246,8 +269,9 @@ def test_exp7_tracker_in_covered_rooms_laser_in_the_bedroom():
     covered = configs_for("exp7-fetch-book", "(move-to-room astrid kitchen)")
     assert [c["cost"] for c in covered] == [150, 221]
     assert "(tracking-system tracker id32 astrid)" in names(covered[0])
-    bedroom = configs_for("exp7-fetch-book", "(move-to-place astrid bed)",
-                          "(in astrid = bedroom)", "(at astrid = bedroom)")
+    bedroom = configs_for(
+        "exp7-fetch-book", "(move-to-place astrid bed)", "(in astrid = bedroom)", "(at astrid = bedroom)"
+    )
     assert len(bedroom) == 1
     assert "(self-localization astrid id46)" in names(bedroom[0])
 
@@ -264,10 +288,11 @@ def test_exp8_durations_give_270_s_sequential_and_230_s_parallel():
     d = {name: ops[0].duration for name, ops in sc.domain.actions.items()}
     plan = ["goto", "open", "dock-to", "pick-up", "deliver", "undock", "close", "goto"]
     assert sum(d[a] for a in plan) == 270
-    parallel = (max(d["goto"], d["open"], d["pick-up"]) + d["dock-to"] + d["deliver"] + d["undock"]
-                + max(d["close"], d["goto"]))
+    parallel = (
+        max(d["goto"], d["open"], d["pick-up"]) + d["dock-to"] + d["deliver"] + d["undock"] + max(d["close"], d["goto"])
+    )
     assert parallel == 230
-    assert d["open"] < d["pick-up"] < d["goto"]   # open finishes first, then pick-up (7.5.1 f, g)
+    assert d["open"] < d["pick-up"] < d["goto"]  # open finishes first, then pick-up (7.5.1 f, g)
 
 
 # --------------------------------- PEIS-Home action plans and configuration plans (Chapter 5, 7)
@@ -276,22 +301,56 @@ from peisplan.lang.terms import term_str  # noqa: E402
 from peisplan.planning.config_plans import plan_task  # noqa: E402
 
 EXPECTED_PLANS = {
-    "exp3-smell-fridge": ["(goto pippi kitchen)", "(open fridge door)", "(dock-to pippi fridge)",
-                          "(smell pippi fridge)"],
-    "exp4-smell-fridge-astrid": ["(undock astrid charger)", "(goto astrid kitchen)", "(open fridge door)",
-                                 "(dock-to astrid fridge)", "(smell astrid fridge)"],
-    "exp5-reconfigure": ["(goto pippi kitchen)", "(open fridge door)", "(dock-to pippi fridge)",
-                         "(smell pippi fridge)"],
+    "exp3-smell-fridge": [
+        "(goto pippi kitchen)",
+        "(open fridge door)",
+        "(dock-to pippi fridge)",
+        "(smell pippi fridge)",
+    ],
+    "exp4-smell-fridge-astrid": [
+        "(undock astrid charger)",
+        "(goto astrid kitchen)",
+        "(open fridge door)",
+        "(dock-to astrid fridge)",
+        "(smell astrid fridge)",
+    ],
+    "exp5-reconfigure": [
+        "(goto pippi kitchen)",
+        "(open fridge door)",
+        "(dock-to pippi fridge)",
+        "(smell pippi fridge)",
+    ],
     "exp6-replan": ["(turn-on lamp kitchen)", "(dock-to pippi fridge)", "(smell pippi fridge)"],
-    "exp7-fetch-book": ["(turn-on lamp kitchen)", "(goto astrid kitchen)", "(goto-position astrid table)",
-                        "(anchor astrid book1)", "(grasp astrid book1)", "(goto astrid living-room)",
-                        "(goto astrid bedroom)", "(goto-position astrid bed)", "(deliver astrid book1)"],
-    "exp8-get-milk": ["(goto astrid kitchen)", "(open fridge door)", "(dock-to astrid fridge)",
-                      "(pick-up fridge milk)", "(deliver fridge milk)", "(undock astrid fridge)",
-                      "(close fridge door)", "(goto astrid living-room)"],
-    "sec5.4.5-newspaper": ["(goto astrid living-room)", "(dock-to astrid entrance)", "(take astrid newspaper)",
-                           "(undock astrid entrance)", "(goto astrid bedroom)", "(dock-to astrid bed)",
-                           "(wake-up astrid johanna)"],
+    "exp7-fetch-book": [
+        "(turn-on lamp kitchen)",
+        "(goto astrid kitchen)",
+        "(goto-position astrid table)",
+        "(anchor astrid book1)",
+        "(grasp astrid book1)",
+        "(goto astrid living-room)",
+        "(goto astrid bedroom)",
+        "(goto-position astrid bed)",
+        "(deliver astrid book1)",
+    ],
+    "exp8-get-milk": [
+        "(goto astrid kitchen)",
+        "(open fridge door)",
+        "(dock-to astrid fridge)",
+        "(pick-up fridge milk)",
+        "(deliver fridge milk)",
+        "(undock astrid fridge)",
+        "(close fridge door)",
+        "(goto astrid living-room)",
+    ],
+    "sec5.4.5-newspaper": [
+        "(goto astrid living-room)",
+        "(dock-to astrid entrance)",
+        "(take astrid newspaper)",
+        "(undock astrid entrance)",
+        "(goto astrid bedroom)",
+        "(dock-to astrid bed)",
+        "(wake-up astrid johanna)",
+    ],
 }
 
 
@@ -342,8 +401,13 @@ def test_newspaper_first_plan_fails_on_pippi_docking_to_the_bed():
     first = result.failures[0]
     assert term_str(first.action.head) == "(dock-to pippi bed)"
     assert [term_str(a.head) for a in first.plan] == [
-        "(dock-to pippi entrance)", "(take pippi newspaper)", "(undock pippi entrance)",
-        "(goto pippi bedroom)", "(dock-to pippi bed)", "(wake-up pippi johanna)"]
+        "(dock-to pippi entrance)",
+        "(take pippi newspaper)",
+        "(undock pippi entrance)",
+        "(goto pippi bedroom)",
+        "(dock-to pippi bed)",
+        "(wake-up pippi johanna)",
+    ]
     assert "(laser astrid id47)" in step_names(result.steps[5])
 
 

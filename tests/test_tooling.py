@@ -1,8 +1,9 @@
-"""The static checks as tests: ruff on the code, mypy --strict on the pure core (configured in pyproject.toml).
+"""The static checks as tests: ruff (lint and format) on the code, mypy --strict on the pure core (configured in pyproject.toml).
 
 Each runs the tool as a developer would, from the repository root, and fails with its report. A test
 is skipped only when its tool is not installed (``pip install -e '.[test]'`` installs both).
 """
+
 import importlib.util
 import re
 import shutil
@@ -36,6 +37,11 @@ def _check(tool: str, *args: str) -> None:
 
 def test_ruff_check_is_clean():
     _check("ruff", "check", "peisplan", "tests", "verify")
+
+
+def test_ruff_format_is_clean():
+    """The code is as ``ruff format`` writes it (line length and style from [tool.ruff])."""
+    _check("ruff", "format", "--check", "peisplan", "tests", "verify")
 
 
 def test_mypy_is_clean():

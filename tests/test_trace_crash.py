@@ -48,8 +48,12 @@ except KeyboardInterrupt:
 def _start_child(path: Path, ready_at: int, pause: float) -> subprocess.Popen[str]:
     child = subprocess.Popen(
         [sys.executable, "-c", CHILD, str(path), str(ready_at), str(pause)],
-        cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)},
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        cwd=REPO,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     assert child.stdout.readline().strip() == "ready", child.stderr.read()
     return child
 
@@ -82,8 +86,7 @@ def test_sigkill_mid_write_then_recover(tmp_path: Path) -> None:
     assert report.last_time == pytest.approx(truncated.end)
 
 
-@pytest.mark.parametrize("signum, returncode", [(signal.SIGTERM, 128 + signal.SIGTERM),
-                                                 (signal.SIGINT, 130)])
+@pytest.mark.parametrize("signum, returncode", [(signal.SIGTERM, 128 + signal.SIGTERM), (signal.SIGINT, 130)])
 def test_signal_closes_the_file_properly(tmp_path: Path, signum: int, returncode: int) -> None:
     path = tmp_path / "signalled.mcap"
     child = _start_child(path, ready_at=50, pause=0.01)
@@ -150,7 +153,7 @@ def test_any_truncation_reads_a_prefix_of_the_messages(fraction: float) -> None:
                 list(iter_messages(path))
             return
         got = [(m.topic, m.log_time, m.data) for m in iter_messages(path)]
-        assert got == full[:len(got)]
+        assert got == full[: len(got)]
         assert measure(path).complete == (cut == len(data))
         if cut < header_end:
             with pytest.raises(TraceError, match="nothing to recover"):

@@ -19,11 +19,16 @@ def test_every_event_type_is_documented_with_its_required_fields() -> None:
 
 
 def test_every_topic_and_schema_is_documented() -> None:
-    for topic in (schemas.EVENTS_TOPIC, schemas.FUNCTIONALITIES_TOPIC, schemas.CHANNELS_TOPIC,
-                  schemas.TF_TOPIC, schemas.SCENE_TOPIC, schemas.LOG_TOPIC):
+    for topic in (
+        schemas.EVENTS_TOPIC,
+        schemas.FUNCTIONALITIES_TOPIC,
+        schemas.CHANNELS_TOPIC,
+        schemas.TF_TOPIC,
+        schemas.SCENE_TOPIC,
+        schemas.LOG_TOPIC,
+    ):
         assert f"`{topic}`" in DOC
-    for name in (schemas.EVENTS_SCHEMA_NAME, schemas.FUNCTIONALITY_SCHEMA_NAME,
-                 schemas.CHANNEL_SCHEMA_NAME):
+    for name in (schemas.EVENTS_SCHEMA_NAME, schemas.FUNCTIONALITY_SCHEMA_NAME, schemas.CHANNEL_SCHEMA_NAME):
         assert f"`{name}`" in DOC
     for status in schemas.FUNCTIONALITY_STATUSES:
         assert f"`{status}`" in DOC

@@ -80,43 +80,64 @@ def foxglove_problems(schema: dict[str, Any], where: str = "") -> list[str]:
 def test_the_checker_rejects_the_untyped_value_of_older_traces() -> None:
     assert foxglove_problems(LEGACY_CHANNEL_SCHEMA) == ["value: unsupported type None"]
     assert foxglove_problems({"type": "object", "properties": {"a": {"type": ["number", "null"]}}})
-    assert foxglove_problems({"type": "object", "properties": {"a": {"type": "array", "items": {
-        "type": "array", "items": {"type": "number"}}}}})
+    assert foxglove_problems(
+        {
+            "type": "object",
+            "properties": {"a": {"type": "array", "items": {"type": "array", "items": {"type": "number"}}}},
+        }
+    )
     assert foxglove_problems({"type": "object", "properties": {"a": {"type": "object"}}})
 
 
 # ---------------------------------------------------------------- traces to check
 
+
 def committed_traces() -> list[Path]:
     try:
-        listed = subprocess.run(["git", "ls-files", "-z", "--", "*.mcap"], cwd=REPO, capture_output=True,
-                                check=True).stdout.decode()
+        listed = subprocess.run(
+            ["git", "ls-files", "-z", "--", "*.mcap"], cwd=REPO, capture_output=True, check=True
+        ).stdout.decode()
     except (OSError, subprocess.CalledProcessError):
         return []
     return [REPO / name for name in listed.split("\0") if name]
 
 
 VALUE_ZOO = [
-    0.5, -2, True, False, None, "everything in it smells fresh", [-2.6, 0.0], [0.578, 0.01, None], [],
+    0.5,
+    -2,
+    True,
+    False,
+    None,
+    "everything in it smells fresh",
+    [-2.6, 0.0],
+    [0.578, 0.01, None],
+    [],
     {"angles": [-1.571, 0.0, 1.571], "max_range": 8.0, "ranges": [1.449, 3.0, 0.8]},
-    [{"bearing": -0.276, "color": [0.85, 0.25, 0.25], "kind": "robot", "name": "pippi", "range": 2.3},
-     {"bearing": 0.267, "kind": "door", "name": "door1", "orientation": 0.752, "range": None}],
+    [
+        {"bearing": -0.276, "color": [0.85, 0.25, 0.25], "kind": "robot", "name": "pippi", "range": 2.3},
+        {"bearing": 0.267, "kind": "door", "name": "door1", "orientation": 0.752, "range": None},
+    ],
     [{"object": "fish", "odour": "rotten", "strength": 0.429}, {"object": "milk", "odour": "fresh", "strength": 0.3}],
-    [{"object": "book1", "tag": {"color": "red", "item": "book"}}], [[1, 2], [3, 4]], {"kind": "null", "n": 1},
+    [{"object": "book1", "tag": {"color": "red", "item": "book"}}],
+    [[1, 2], [3, 4]],
+    {"kind": "null", "n": 1},
 ]
 
 
 def _write_value_zoo(path: Path) -> None:
     """Every shape of channel value, and a scene that gains and loses an entity."""
-    lamp = scene.entity("lamp", spheres=[{"pose": scene.pose((1, 1, 2)), "size": scene.vector((0.2, 0.2, 0.2)),
-                                          "color": scene.color((1, 1, 0.5, 1))}])
+    lamp = scene.entity(
+        "lamp",
+        spheres=[
+            {"pose": scene.pose((1, 1, 2)), "size": scene.vector((0.2, 0.2, 0.2)), "color": scene.color((1, 1, 0.5, 1))}
+        ],
+    )
     wall = scene.entity("wall", cubes=[scene.cube((0, 1, 1), (4, 0.1, 2), (0.5, 0.5, 0.5, 1))])
     with TraceWriter(path, scenario="zoo") as w:
         for t, entities in ((0.0, [wall]), (1.0, [wall, lamp]), (2.0, [lamp]), (3.0, [lamp, wall])):
             w.scene_snapshot(t, entities)
         for i, value in enumerate(VALUE_ZOO):
-            w.channel_sample(3.0 + 0.25 * i, source="a/f/out", target="b/g/in", desc=f"(v{i})", dom="any",
-                             value=value)
+            w.channel_sample(3.0 + 0.25 * i, source="a/f/out", target="b/g/in", desc=f"(v{i})", dom="any", value=value)
 
 
 def _scenario(name: str, step: float | None = None):
@@ -132,8 +153,11 @@ def fresh(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     _write_value_zoo(paths["zoo"])
     execute(_scenario("exp8-get-milk"), trace=str(paths["exp8"]))
     execute(_scenario("exp1-cross-door", step=0.2), trace=str(paths["exp1"]))
-    removed = copy_scenario("exp6-replan", base, append='\n[[events]]\nlabel = "Astrid leaves"\n'
-                            'kind = "remove-robot"\nrobot = "astrid"\nat = 10.0\n')
+    removed = copy_scenario(
+        "exp6-replan",
+        base,
+        append='\n[[events]]\nlabel = "Astrid leaves"\nkind = "remove-robot"\nrobot = "astrid"\nat = 10.0\n',
+    )
     execute(load_execution(removed), trace=str(paths["exp6-removed"]))
     return paths
 
@@ -157,14 +181,21 @@ def _channels(path: Path) -> list[tuple[str, str, dict[str, Any]]]:
 
 # ---------------------------------------------------------------- every channel loads and every message validates
 
+
 def test_every_field_of_every_channel_schema_has_a_type(traces: list[Path]) -> None:
     checked = set()
     for path in traces:
         for topic, name, schema in _channels(path):
             assert foxglove_problems(schema) == [], f"{path.name} {topic} ({name})"
             checked.add(topic)
-    assert checked == {schemas.EVENTS_TOPIC, schemas.FUNCTIONALITIES_TOPIC, schemas.CHANNELS_TOPIC,
-                       schemas.TF_TOPIC, schemas.SCENE_TOPIC, schemas.LOG_TOPIC}
+    assert checked == {
+        schemas.EVENTS_TOPIC,
+        schemas.FUNCTIONALITIES_TOPIC,
+        schemas.CHANNELS_TOPIC,
+        schemas.TF_TOPIC,
+        schemas.SCENE_TOPIC,
+        schemas.LOG_TOPIC,
+    }
 
 
 def test_every_message_validates_against_its_channel_schema(traces: list[Path]) -> None:
@@ -195,6 +226,7 @@ def test_foxglove_schemas_are_the_vendored_official_ones_with_required_lists(fre
 
 # ---------------------------------------------------------------- a seek shows the whole scene
 
+
 def _apply(entities: dict[str, dict], update: dict[str, Any]) -> dict[str, dict]:
     """A SceneUpdate applied as Foxglove's 3D panel does: entities replace those with the same id,
     then deletions remove matching entities older than the deletion."""
@@ -214,7 +246,7 @@ def _content(entities: dict[str, dict]) -> dict[str, dict]:
 
 def test_seeking_to_any_message_time_shows_the_complete_scene(traces: list[Path]) -> None:
     for path in traces:
-        messages = sorted(iter_messages(path), key=lambda m: m.log_time)     # stable: file order at equal times
+        messages = sorted(iter_messages(path), key=lambda m: m.log_time)  # stable: file order at equal times
         scenes = [m for m in messages if m.topic == schemas.SCENE_TOPIC]
         assert scenes and scenes[0].log_time == messages[0].log_time, f"{path.name}: no scene at the start"
         played: dict[str, dict] = {}
@@ -249,7 +281,11 @@ def test_executed_traces_have_a_snapshot_in_every_simulated_second(fresh: dict[s
 def test_snapshots_delete_what_is_gone_and_refuse_duplicate_ids(fresh: dict[str, Path], tmp_path: Path) -> None:
     zoo = read_trace(fresh["zoo"])
     assert [sorted(e["id"] for e in s.update["entities"]) for s in zoo.scenes] == [
-        ["wall"], ["lamp", "wall"], ["lamp"], ["lamp", "wall"]]
+        ["wall"],
+        ["lamp", "wall"],
+        ["lamp"],
+        ["lamp", "wall"],
+    ]
     assert [[d["id"] for d in s.update["deletions"]] for s in zoo.scenes] == [[], [], ["wall"], []]
     wall = scene.entity("wall")
     with TraceWriter(tmp_path / "dup.mcap", scenario="dup") as w, pytest.raises(ValueError, match="unique"):
@@ -275,19 +311,34 @@ def test_executed_traces_have_zstd_chunks_and_recovery_keeps_them(fresh: dict[st
 
 # ---------------------------------------------------------------- typed channel values
 
+
 def test_channel_values_read_back_exactly_and_are_plottable(fresh: dict[str, Path]) -> None:
     zoo = read_trace(fresh["zoo"])
     assert [s.value for s in zoo.samples] == VALUE_ZOO
     raw = [m.data["value"] for m in iter_messages(fresh["zoo"]) if m.topic == schemas.CHANNELS_TOPIC]
-    assert [v["kind"] for v in raw[:9]] == ["number", "number", "boolean", "boolean", "null", "text", "numbers",
-                                            "structure", "structure"]
+    assert [v["kind"] for v in raw[:9]] == [
+        "number",
+        "number",
+        "boolean",
+        "boolean",
+        "null",
+        "text",
+        "numbers",
+        "structure",
+        "structure",
+    ]
     assert raw[0]["number"] == 0.5 and raw[6]["numbers"] == [-2.6, 0.0]
     assert [(p["name"], p["numbers"]) for p in raw[7]["series"]] == [("0", [0.578]), ("1", [0.01])]
     scan = {p["name"]: p["numbers"] for p in raw[9]["series"]}
     assert scan == {"angles": [-1.571, 0.0, 1.571], "max_range": [8.0], "ranges": [1.449, 3.0, 0.8]}
     image = {p["name"]: p["numbers"] for p in raw[10]["series"]}
-    assert image == {"pippi.bearing": [-0.276], "pippi.color": [0.85, 0.25, 0.25], "pippi.range": [2.3],
-                     "door1.bearing": [0.267], "door1.orientation": [0.752]}
+    assert image == {
+        "pippi.bearing": [-0.276],
+        "pippi.color": [0.85, 0.25, 0.25],
+        "pippi.range": [2.3],
+        "door1.bearing": [0.267],
+        "door1.orientation": [0.752],
+    }
     assert [p["name"] for p in raw[11]["series"]] == ["fish.strength", "milk.strength"]
     exp8 = read_trace(fresh["exp8"])
     poses = [s for s in exp8.samples if s.dom == "planar-pose-a"]
@@ -295,7 +346,10 @@ def test_channel_values_read_back_exactly_and_are_plottable(fresh: dict[str, Pat
 
 
 _json = st.recursive(
-    st.none() | st.booleans() | st.integers(-10**6, 10**6) | st.floats(allow_nan=False, allow_infinity=False)
+    st.none()
+    | st.booleans()
+    | st.integers(-(10**6), 10**6)
+    | st.floats(allow_nan=False, allow_infinity=False)
     | st.text(max_size=8),
     lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=6), inner, max_size=4),
     max_leaves=12,
@@ -319,7 +373,9 @@ LEGACY_CHANNEL_SCHEMA = {
     "type": "object",
     "properties": {
         "t": {"type": "number", "minimum": 0, "description": "Simulated time, seconds"},
-        "from": {"type": "string"}, "to": {"type": "string"}, "desc": {"type": "string"},
+        "from": {"type": "string"},
+        "to": {"type": "string"},
+        "desc": {"type": "string"},
         "dom": {"type": "string"},
         "value": {"description": "The sampled value (any JSON)"},
     },
@@ -334,18 +390,19 @@ class _LegacyWriter(TraceWriter):
 
     def _register_channels(self) -> dict[str, int]:
         channels = super()._register_channels()
-        schema_id = self._mcap.register_schema(schemas.CHANNEL_SCHEMA_NAME, "jsonschema",
-                                               encode(LEGACY_CHANNEL_SCHEMA))
+        schema_id = self._mcap.register_schema(schemas.CHANNEL_SCHEMA_NAME, "jsonschema", encode(LEGACY_CHANNEL_SCHEMA))
         channels[schemas.CHANNELS_TOPIC] = self._mcap.register_channel(schemas.CHANNELS_TOPIC, "json", schema_id)
         return channels
 
     def channel_sample(self, t: float, *, source: str, target: str, desc: str, dom: str, value: Any) -> None:
-        self._write(schemas.CHANNELS_TOPIC, t, {"t": t, "from": source, "to": target, "desc": desc, "dom": dom,
-                                                "value": value})
+        self._write(
+            schemas.CHANNELS_TOPIC, t, {"t": t, "from": source, "to": target, "desc": desc, "dom": dom, "value": value}
+        )
 
 
 def test_traces_with_untyped_channel_values_still_read_summarise_chart_export_and_recover(
-        fresh: dict[str, Path], tmp_path: Path) -> None:
+    fresh: dict[str, Path], tmp_path: Path
+) -> None:
     legacy = tmp_path / "legacy.mcap"
     with _LegacyWriter(legacy, scenario="synthetic-exp5", metadata={"seed": 7, "step": 0.01}) as w:
         write_synthetic_run(w)
@@ -364,4 +421,3 @@ def test_traces_with_untyped_channel_values_still_read_summarise_chart_export_an
     assert [s.value for s in read_trace(recovered).samples] == [s.value for s in old.samples]
     result = CliRunner().invoke(trace_cli, ["summary", str(legacy), "--json"])
     assert result.exit_code == 0 and json.loads(result.output)["outcome"] == "success"
-

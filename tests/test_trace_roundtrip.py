@@ -31,10 +31,17 @@ def test_roundtrip_of_every_topic(tmp_path: Path) -> None:
     with TraceWriter(path, scenario="roundtrip", metadata={"seed": 3, "rooms": ["r1", "r2"]}) as w:
         w.scene(0.0, [wall])
         w.event(0.5, "action_start", action="(goto pippi r2)")
-        w.functionality(0.5, device="pippi", type="laser", id="las", status="started",
-                        label="Laser", actions=["(goto pippi r2)"])
-        w.channel_sample(0.75, source="pippi/las/out", target="pippi/loc/in",
-                         desc="(scan pippi)", dom="ranges", value={"n": 3, "r": [1.0, 2.5, 3.0]})
+        w.functionality(
+            0.5, device="pippi", type="laser", id="las", status="started", label="Laser", actions=["(goto pippi r2)"]
+        )
+        w.channel_sample(
+            0.75,
+            source="pippi/las/out",
+            target="pippi/loc/in",
+            desc="(scan pippi)",
+            dom="ranges",
+            value={"n": 3, "r": [1.0, 2.5, 3.0]},
+        )
         w.pose(1.0, "pippi", (1.0, 2.0, 0.0), scene.yaw_quaternion(math.pi / 2))
         w.log(1.25, "laser running", level="warning", name="executor", file="x.py", line=12)
     trace = read_trace(path)
@@ -42,13 +49,25 @@ def test_roundtrip_of_every_topic(tmp_path: Path) -> None:
     assert trace.complete
     assert (trace.scenario, trace.metadata) == ("roundtrip", {"seed": 3, "rooms": ["r1", "r2"]})
     assert [(e.t, e.type, dict(e.fields)) for e in trace.events] == [
-        (0.5, "action_start", {"action": "(goto pippi r2)"})]
+        (0.5, "action_start", {"action": "(goto pippi r2)"})
+    ]
     [a] = trace.activities
     assert (a.device, a.type, a.id, a.label, a.status, a.actions) == (
-        "pippi", "laser", "las", "Laser", "started", ("(goto pippi r2)",))
+        "pippi",
+        "laser",
+        "las",
+        "Laser",
+        "started",
+        ("(goto pippi r2)",),
+    )
     [s] = trace.samples
     assert (s.source, s.target, s.desc, s.dom, s.value) == (
-        "pippi/las/out", "pippi/loc/in", "(scan pippi)", "ranges", {"n": 3, "r": [1.0, 2.5, 3.0]})
+        "pippi/las/out",
+        "pippi/loc/in",
+        "(scan pippi)",
+        "ranges",
+        {"n": 3, "r": [1.0, 2.5, 3.0]},
+    )
     [p] = trace.poses
     assert (p.t, p.stamp_ns, p.parent, p.child, p.position) == (1.0, 10**9, "world", "pippi", (1.0, 2.0, 0.0))
     assert p.orientation == pytest.approx((0.0, 0.0, math.sqrt(0.5), math.sqrt(0.5)))
@@ -58,8 +77,14 @@ def test_roundtrip_of_every_topic(tmp_path: Path) -> None:
     entity = update.update["entities"][0]
     assert entity["id"] == "wall" and entity["timestamp"] == {"sec": 0, "nsec": 0}
     assert entity["cubes"][0]["size"] == {"x": 4.0, "y": 0.1, "z": 2.0}
-    assert trace.topic_counts == {"/log": 1, "/peisplan/channels": 1, "/peisplan/events": 1,
-                                  "/peisplan/functionalities": 1, "/scene": 1, "/tf": 1}
+    assert trace.topic_counts == {
+        "/log": 1,
+        "/peisplan/channels": 1,
+        "/peisplan/events": 1,
+        "/peisplan/functionalities": 1,
+        "/scene": 1,
+        "/tf": 1,
+    }
     assert (trace.start, trace.end) == (0.0, 1.25)
 
 
@@ -105,8 +130,7 @@ def _undeclared_keys(value: object, schema: dict, where: str = "") -> list[str]:
                 problems += _undeclared_keys(item, schema["properties"][key], f"{where}.{key}")
         return problems
     if isinstance(value, list) and "items" in schema:
-        return [p for i, item in enumerate(value)
-                for p in _undeclared_keys(item, schema["items"], f"{where}[{i}]")]
+        return [p for i, item in enumerate(value) for p in _undeclared_keys(item, schema["items"], f"{where}[{i}]")]
     return []
 
 
@@ -114,8 +138,7 @@ def test_foxglove_messages_use_only_schema_fields(synthetic: Path) -> None:
     trace = read_trace(synthetic)
     from peisplan.trace.reader import iter_messages
 
-    schemas = {"/tf": fox.frame_transform_schema(), "/scene": fox.scene_update_schema(),
-               "/log": fox.log_schema()}
+    schemas = {"/tf": fox.frame_transform_schema(), "/scene": fox.scene_update_schema(), "/log": fox.log_schema()}
     checked = 0
     for m in iter_messages(synthetic):
         if m.topic in schemas:
@@ -139,10 +162,15 @@ def test_identical_bytes_across_processes_and_hash_seeds(tmp_path: Path) -> None
     outputs = []
     for seed in ("1", "2"):
         out = tmp_path / f"p{seed}.mcap"
-        code = ("import sys; from peisplan.trace.synthetic import write_synthetic_trace; "
-                "write_synthetic_trace(sys.argv[1])")
-        subprocess.run([sys.executable, "-c", code, str(out)], check=True, cwd=REPO,
-                       env={"PYTHONPATH": str(REPO), "PYTHONHASHSEED": seed})
+        code = (
+            "import sys; from peisplan.trace.synthetic import write_synthetic_trace; write_synthetic_trace(sys.argv[1])"
+        )
+        subprocess.run(
+            [sys.executable, "-c", code, str(out)],
+            check=True,
+            cwd=REPO,
+            env={"PYTHONPATH": str(REPO), "PYTHONHASHSEED": seed},
+        )
         outputs.append(out.read_bytes())
     assert outputs[0] == outputs[1]
 
@@ -169,18 +197,21 @@ def test_close_is_idempotent_and_writes_after_close_fail(tmp_path: Path) -> None
         w.event(1.0, "plan")
 
 
-@pytest.mark.parametrize("call, message", [
-    (lambda w: w.event(0.0, "plannen"), "unknown event type 'plannen'"),
-    (lambda w: w.event(0.0, "action_start"), "needs field"),
-    (lambda w: w.event(0.0, "task_end", outcome="maybe"), "outcome"),
-    (lambda w: w.event(0.0, "plan", t=3), "may not be named"),
-    (lambda w: w.event(-1.0, "plan"), ">= 0"),
-    (lambda w: w.event(float("nan"), "plan"), "finite"),
-    (lambda w: w.event(0.0, "plan", cost=float("inf")), "not plain JSON"),
-    (lambda w: w.event(0.0, "plan", obj=object()), "not plain JSON"),
-    (lambda w: w.functionality(0.0, device="d", type="x", id="i", status="paused"), "status"),
-    (lambda w: w.log(0.0, "m", level="loud"), "log level"),
-])
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda w: w.event(0.0, "plannen"), "unknown event type 'plannen'"),
+        (lambda w: w.event(0.0, "action_start"), "needs field"),
+        (lambda w: w.event(0.0, "task_end", outcome="maybe"), "outcome"),
+        (lambda w: w.event(0.0, "plan", t=3), "may not be named"),
+        (lambda w: w.event(-1.0, "plan"), ">= 0"),
+        (lambda w: w.event(float("nan"), "plan"), "finite"),
+        (lambda w: w.event(0.0, "plan", cost=float("inf")), "not plain JSON"),
+        (lambda w: w.event(0.0, "plan", obj=object()), "not plain JSON"),
+        (lambda w: w.functionality(0.0, device="d", type="x", id="i", status="paused"), "status"),
+        (lambda w: w.log(0.0, "m", level="loud"), "log level"),
+    ],
+)
 def test_invalid_messages_are_refused(tmp_path: Path, call, message: str) -> None:
     with TraceWriter(tmp_path / "v.mcap", scenario="v") as w:
         with pytest.raises(ValueError, match=message):

@@ -39,8 +39,15 @@ def test_summary_content(synthetic: Path) -> None:
         {"action": DOCK, "start": 40.0, "end": 55.0, "status": "done"},
         {"action": SMELL, "start": 55.0, "end": 60.0, "status": "done"},
     ]
-    assert s["failures"] == [{"t": 10.0, "device": "tracker", "id": "trk",
-                              "functionality": "ceiling-tracker", "reason": "injected by scenario"}]
+    assert s["failures"] == [
+        {
+            "t": 10.0,
+            "device": "tracker",
+            "id": "trk",
+            "functionality": "ceiling-tracker",
+            "reason": "injected by scenario",
+        }
+    ]
     [reconf] = s["reconfigurations"]
     assert reconf["t"] == 10.0 and reconf["by"] == ["astrid/cam", "astrid/ptrk"]
     assert s["replans"] == []
@@ -92,21 +99,23 @@ def test_cli_gantt_export_recover(synthetic: Path, tmp_path: Path) -> None:
     assert read_trace(fixed).message_count == 313
 
 
-@pytest.mark.parametrize("args, problem", [
-    (["summary", "{missing}"], "{missing}: no such file"),
-    (["summary", "{garbage}", "--json"], "{garbage}: not an MCAP file"),
-    (["gantt", "{missing}", "-o", "{tmp}/x.png"], "{missing}: no such file"),
-    (["gantt", "{trace}", "-o", "{tmp}/x.pdf"], "{tmp}/x.pdf: output must end in .png or .svg"),
-    (["gantt", "{trace}", "-o", "{tmp}/no/such/dir/x.png"], "{tmp}/no/such/dir/x.png:"),
-    (["export", "{garbage}", "--rosbag", "{tmp}/bag"], "{garbage}: not an MCAP file"),
-    (["export", "{trace}", "--rosbag", "{tmp}"], "{tmp}: exists already"),
-    (["recover", "{missing}", "-o", "{tmp}/r.mcap"], "{missing}: no such file"),
-])
+@pytest.mark.parametrize(
+    "args, problem",
+    [
+        (["summary", "{missing}"], "{missing}: no such file"),
+        (["summary", "{garbage}", "--json"], "{garbage}: not an MCAP file"),
+        (["gantt", "{missing}", "-o", "{tmp}/x.png"], "{missing}: no such file"),
+        (["gantt", "{trace}", "-o", "{tmp}/x.pdf"], "{tmp}/x.pdf: output must end in .png or .svg"),
+        (["gantt", "{trace}", "-o", "{tmp}/no/such/dir/x.png"], "{tmp}/no/such/dir/x.png:"),
+        (["export", "{garbage}", "--rosbag", "{tmp}/bag"], "{garbage}: not an MCAP file"),
+        (["export", "{trace}", "--rosbag", "{tmp}"], "{tmp}: exists already"),
+        (["recover", "{missing}", "-o", "{tmp}/r.mcap"], "{missing}: no such file"),
+    ],
+)
 def test_cli_errors_are_one_line_and_exit_2(synthetic: Path, tmp_path: Path, args, problem) -> None:
     garbage = tmp_path / "garbage.mcap"
     garbage.write_text("not a trace\n")
-    names = {"missing": tmp_path / "missing.mcap", "garbage": garbage, "trace": synthetic,
-             "tmp": tmp_path}
+    names = {"missing": tmp_path / "missing.mcap", "garbage": garbage, "trace": synthetic, "tmp": tmp_path}
     result = _runner().invoke(trace_cli, [a.format(**names) for a in args])
     assert result.exit_code == 2
     lines = result.stderr.splitlines()

@@ -25,9 +25,11 @@ from conftest import ROOT, run_cli
 DOC = os.path.join(ROOT, "docs", "tutorial.md")
 EXAMPLE = os.path.join(ROOT, "examples", "warehouse")
 SHOWN_ONLY = ("mkdir", "cd")
-MACHINE = [(re.compile(r"\(\d+x real time\)"), "(Nx real time)"),
-           (re.compile(r"configuration\(s\) generated, \d+\.\d+ s"), "configuration(s) generated, T s"),
-           (re.compile(r"^peisplan: run [0-9a-f]+ on", re.M), "peisplan: run ID on")]
+MACHINE = [
+    (re.compile(r"\(\d+x real time\)"), "(Nx real time)"),
+    (re.compile(r"configuration\(s\) generated, \d+\.\d+ s"), "configuration(s) generated, T s"),
+    (re.compile(r"^peisplan: run [0-9a-f]+ on", re.M), "peisplan: run ID on"),
+]
 
 
 @dataclass
@@ -59,12 +61,14 @@ def tutorial_blocks() -> list:
         i += 1
         block = Block(start, m.group(1), m.group(2).split(), "\n".join(body) + "\n")
         if block.lang == "text" and block.words == ["output"]:
-            assert blocks and blocks[-1].lang == "sh" and blocks[-1].output is None, \
+            assert blocks and blocks[-1].lang == "sh" and blocks[-1].output is None, (
                 f"{block}: a text output block must follow an sh block"
+            )
             blocks[-1].output = block.text
         else:
-            assert block.lang in ("lisp", "toml", "sh") and (block.lang == "sh") == (not block.words), \
+            assert block.lang in ("lisp", "toml", "sh") and (block.lang == "sh") == (not block.words), (
                 f"{block}: write lisp FILE, toml FILE or sh"
+            )
             blocks.append(block)
     return blocks
 
@@ -128,6 +132,7 @@ def test_every_command_of_the_tutorial_prints_what_the_tutorial_quotes(tmp_path,
             printed.append(out if quiet else err + out)
             ran += 1
         if block.output is not None:
-            assert machine_free("".join(printed)) == machine_free(block.output), \
+            assert machine_free("".join(printed)) == machine_free(block.output), (
                 f"{block}: the output differs:\n{''.join(printed)}"
+            )
     assert ran >= 8 and all(b.output is not None for b in BLOCKS if b.lang == "sh" and "peisplan" in b.text)

@@ -1,4 +1,5 @@
 """The independent admissibility checker: one test per kind of violation (peisplan.verify.checker)."""
+
 from __future__ import annotations
 
 import copy
@@ -73,8 +74,11 @@ def test_channel_endpoint_that_is_no_member(door):
 def test_port_not_produced_and_port_not_consumed(door):
     domain, state, _, js = door
     c = copy.deepcopy(js)
-    compass, md, cam = (label(c, "(compass emil co2)"), label(c, "(measure-door emil md1 door1)"),
-                        label(c, "(camera emil ca1)"))
+    compass, md, cam = (
+        label(c, "(compass emil co2)"),
+        label(c, "(measure-door emil md1 door1)"),
+        label(c, "(camera emil ca1)"),
+    )
     c["channels"].append({"from": compass, "to": md, "desc": "(image emil)", "dom": "image"})
     c["cost"] += 1
     v = check_configuration(domain, state, c)
@@ -91,7 +95,7 @@ def test_duplicate_channel_counts_once_in_the_cost(door):
     c = copy.deepcopy(js)
     c["channels"].append(dict(c["channels"][0]))
     v = check_configuration(domain, state, c)
-    assert kinds(v) == ["duplicate-channel"]          # the listed cost (a set of channels) stays right
+    assert kinds(v) == ["duplicate-channel"]  # the listed cost (a set of channels) stays right
 
 
 def test_precondition_failing_is_named(door):
@@ -160,8 +164,9 @@ def test_unknown_functionality_and_a_method_as_member(door):
     assert "unknown-functionality" in kinds(v) and any("teleport" in x.message for x in v)
     c = copy.deepcopy(js)
     member(c, "(camera emil ca1)")["name"] = "(get-door-info emil door1)"
-    assert any(x.kind == "unknown-functionality" and "method" in x.message
-               for x in check_configuration(domain, state, c))
+    assert any(
+        x.kind == "unknown-functionality" and "method" in x.message for x in check_configuration(domain, state, c)
+    )
 
 
 def test_duplicate_label_and_duplicate_functionality(door):
@@ -200,14 +205,21 @@ CONFLICT_DOMAIN = """
 (functionality :name (dimmer ?r ?id) :output (((dark ?r) lux)) :postcond ((mode ?r = dim)) :resource ((re cpu ?r)))
 (functionality :name (sink ?r ?id) :input (((light ?r) lux) ((dark ?r) lux)) :term t :cost 1)
 """
-CONFLICT_STATE = ("(state (robot pippi) (funct pippi lamp l1) (funct pippi dimmer d1) (funct pippi sink s1) "
-                  "(re cpu pippi 1 2))")
+CONFLICT_STATE = (
+    "(state (robot pippi) (funct pippi lamp l1) (funct pippi dimmer d1) (funct pippi sink s1) (re cpu pippi 1 2))"
+)
 CONFLICT_CONFIG = {
-    "cost": 13, "robots": ["pippi"],
-    "functionalities": [{"label": "f1", "name": "(sink pippi s1)"}, {"label": "f2", "name": "(lamp pippi l1)"},
-                        {"label": "f3", "name": "(dimmer pippi d1)"}],
-    "channels": [{"from": "f2", "to": "f1", "desc": "(light pippi)", "dom": "lux"},
-                 {"from": "f3", "to": "f1", "desc": "(dark pippi)", "dom": "lux"}],
+    "cost": 13,
+    "robots": ["pippi"],
+    "functionalities": [
+        {"label": "f1", "name": "(sink pippi s1)"},
+        {"label": "f2", "name": "(lamp pippi l1)"},
+        {"label": "f3", "name": "(dimmer pippi d1)"},
+    ],
+    "channels": [
+        {"from": "f2", "to": "f1", "desc": "(light pippi)", "dom": "lux"},
+        {"from": "f3", "to": "f1", "desc": "(dark pippi)", "dom": "lux"},
+    ],
 }
 
 
@@ -222,8 +234,7 @@ def test_conflicting_postconditions_and_a_counted_resource():
 
 
 def test_action_results_and_required_terminating_functionality():
-    domain, state = peisplan.parse_domain(CONFLICT_DOMAIN), peisplan.parse_state(
-        CONFLICT_STATE.replace("1 2)", "2 2)"))
+    domain, state = peisplan.parse_domain(CONFLICT_DOMAIN), peisplan.parse_state(CONFLICT_STATE.replace("1 2)", "2 2)"))
     c = copy.deepcopy(CONFLICT_CONFIG)
     c["functionalities"] = c["functionalities"][:2]
     c["functionalities"][0]["name"] = "(lamp pippi l1)"
@@ -239,9 +250,13 @@ def test_action_results_and_required_terminating_functionality():
 
 def test_a_member_that_stands_for_one_of_several_bindings():
     """cross-door's precondition binds the room it goes to: the listed postcondition picks the binding."""
-    text = (DATA / "door.state").read_text().replace("(connects door1 room1 room2)",
-                                                     "(connects door1 room1 room2) (room room3) "
-                                                     "(connects door1 room1 room3)")
+    text = (
+        (DATA / "door.state")
+        .read_text()
+        .replace(
+            "(connects door1 room1 room2)", "(connects door1 room1 room2) (room room3) (connects door1 room1 room3)"
+        )
+    )
     domain, state = peisplan.load_domain(DATA / "door.dom"), peisplan.parse_state(text)
     configs = [peisplan.configuration_to_json(c) for c in peisplan.plan_configurations(domain, state, GOAL)]
     assert len(configs) == 2
@@ -255,9 +270,17 @@ def test_a_member_that_stands_for_one_of_several_bindings():
 
 
 def test_every_kind_is_documented():
-    assert set(KINDS) >= {"unconnected-input", "precondition", "resource", "postcondition-conflict",
-                          "channel-endpoint", "port-not-produced", "port-not-consumed", "unknown-functionality",
-                          "cost"}
+    assert set(KINDS) >= {
+        "unconnected-input",
+        "precondition",
+        "resource",
+        "postcondition-conflict",
+        "channel-endpoint",
+        "port-not-produced",
+        "port-not-consumed",
+        "unknown-functionality",
+        "cost",
+    }
 
 
 def test_malformed_configuration_is_an_input_error(door):

@@ -1,4 +1,5 @@
 """``peisplan verify`` and ``peisplan check`` on the command line."""
+
 from __future__ import annotations
 
 import json
@@ -14,8 +15,9 @@ DOOR = ["--domain", str(DATA / "door.dom"), "--state", str(DATA / "door.state")]
 
 
 def peisplan(*args, cwd=ROOT, timeout=300):
-    return subprocess.run([sys.executable, "-m", "peisplan.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "peisplan.cli", *args], cwd=cwd, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def plan_output(tmp_path, *extra):
@@ -27,10 +29,12 @@ def plan_output(tmp_path, *extra):
 
 def test_verify_prints_one_line_per_property_and_writes_the_report(tmp_path):
     report = tmp_path / "r.json"
-    proc = peisplan("verify", "--examples", "8", "--seed", "5", "--report", str(report),
-                    "--counterexamples", str(tmp_path / "cx"))
+    proc = peisplan(
+        "verify", "--examples", "8", "--seed", "5", "--report", str(report), "--counterexamples", str(tmp_path / "cx")
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     from peisplan.verify.properties import PROPERTIES
+
     lines = [line for line in proc.stdout.splitlines() if line.split(" ")[0] in PROPERTIES]
     assert [line.split(" ")[0] for line in lines] == list(PROPERTIES)
     for line in lines:
@@ -43,8 +47,21 @@ def test_verify_prints_one_line_per_property_and_writes_the_report(tmp_path):
 
 def test_verify_with_two_jobs_splits_the_examples(tmp_path):
     report = tmp_path / "r.json"
-    proc = peisplan("verify", "--examples", "6", "--jobs", "2", "--seed", "9", "--property", "theorem_4_1_soundness",
-                    "--property", "theorem_4_2_completeness", "--report", str(report))
+    proc = peisplan(
+        "verify",
+        "--examples",
+        "6",
+        "--jobs",
+        "2",
+        "--seed",
+        "9",
+        "--property",
+        "theorem_4_1_soundness",
+        "--property",
+        "theorem_4_2_completeness",
+        "--report",
+        str(report),
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     data = json.loads(report.read_text())
     assert data["jobs"] == 2 and [p["examples"] for p in data["properties"]] == [6, 6]
@@ -113,6 +130,16 @@ def test_check_input_errors_are_one_located_line_with_exit_2(tmp_path):
 
 @pytest.mark.slow
 def test_the_ci_profile_passes_on_the_planner(tmp_path):
-    proc = peisplan("verify", "--profile", "ci", "--jobs", "2", "--report", str(tmp_path / "r.json"),
-                    "--counterexamples", str(tmp_path / "cx"), timeout=600)
+    proc = peisplan(
+        "verify",
+        "--profile",
+        "ci",
+        "--jobs",
+        "2",
+        "--report",
+        str(tmp_path / "r.json"),
+        "--counterexamples",
+        str(tmp_path / "cx"),
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -1,5 +1,6 @@
 """The checks checked: every deliberately broken planner of verify/broken_planners.py is caught by the
 property it breaks (``peisplan verify --planner verify.broken_planners:NAME``)."""
+
 from __future__ import annotations
 
 import json
@@ -22,9 +23,11 @@ from verify.broken_planners import CAUGHT_BY  # noqa: E402
 from verify.broken_task_planners import CAUGHT_BY as TASK_PLANNERS_CAUGHT_BY  # noqa: E402
 
 #: (the run's keyword for the implementation under test, its module, its CAUGHT_BY)
-MUTANTS = {"planner": ("verify.broken_planners", CAUGHT_BY),
-           "task_planner": ("verify.broken_task_planners", TASK_PLANNERS_CAUGHT_BY),
-           "merger": ("verify.broken_mergers", MERGERS_CAUGHT_BY)}
+MUTANTS = {
+    "planner": ("verify.broken_planners", CAUGHT_BY),
+    "task_planner": ("verify.broken_task_planners", TASK_PLANNERS_CAUGHT_BY),
+    "merger": ("verify.broken_mergers", MERGERS_CAUGHT_BY),
+}
 #: what each kind of problem's replay.sh plans: a goal, a task, or the goals of both actions to merge
 REPLAYS = {"configuration": "--goal", "task": "--task", "merge": "--goal"}
 
@@ -38,8 +41,15 @@ def test_broken_implementation_is_caught_by_the_property_it_breaks(kind, broken,
     monkeypatch.chdir(ROOT)
     module, _ = MUTANTS[kind]
     spec = f"{module}:{broken}"
-    report = runner.run(profile="ci", seed=3, examples=1000 if kind == "planner" else 600, properties=[prop],
-                        counterexamples=str(tmp_path), shrink=False, **{kind: spec})
+    report = runner.run(
+        profile="ci",
+        seed=3,
+        examples=1000 if kind == "planner" else 600,
+        properties=[prop],
+        counterexamples=str(tmp_path),
+        shrink=False,
+        **{kind: spec},
+    )
     assert report["failed"] == [prop], f"{broken} was not caught by {prop}"
     [summary] = report["properties"]
     folder = Path(summary["failure"]["counterexample"])
@@ -50,19 +60,20 @@ def test_broken_implementation_is_caught_by_the_property_it_breaks(kind, broken,
     problem_kind = PROPERTIES[prop].kind
     assert REPLAYS[problem_kind] in script
     assert (folder / "goal2.txt").is_file() == (problem_kind == "merge")
-    assert spec in script                       # the replay re-checks the same implementation
+    assert spec in script  # the replay re-checks the same implementation
 
 
-@pytest.mark.slow      # the README's test command runs every property on 20x the examples (verify --profile ci)
+@pytest.mark.slow  # the README's test command runs every property on 20x the examples (verify --profile ci)
 def test_the_real_planner_passes_those_properties(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
-    report = runner.run(profile="ci", seed=3, examples=40, properties=sorted(set(CAUGHT_BY.values())),
-                        counterexamples=str(tmp_path))
+    report = runner.run(
+        profile="ci", seed=3, examples=40, properties=sorted(set(CAUGHT_BY.values())), counterexamples=str(tmp_path)
+    )
     assert report["ok"], report["failed"]
     assert not any(tmp_path.iterdir())
 
 
-@pytest.mark.slow      # the README's test command runs every property on 20x the examples (verify --profile ci)
+@pytest.mark.slow  # the README's test command runs every property on 20x the examples (verify --profile ci)
 def test_the_real_merger_passes_the_merge_properties(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     props = sorted(set(MERGERS_CAUGHT_BY.values()))
@@ -74,10 +85,28 @@ def test_the_real_merger_passes_the_merge_properties(tmp_path, monkeypatch):
 def test_cli_catches_drops_one_and_writes_a_replayable_shrunk_counterexample(tmp_path):
     out = tmp_path / "cx"
     report = tmp_path / "report.json"
-    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--planner",
-                           "verify.broken_planners:drops_one", "--property", "theorem_4_2_completeness", "--seed", "3",
-                           "--counterexamples", str(out), "--report", str(report)], cwd=ROOT, capture_output=True,
-                          text=True, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "peisplan.cli",
+            "verify",
+            "--planner",
+            "verify.broken_planners:drops_one",
+            "--property",
+            "theorem_4_2_completeness",
+            "--seed",
+            "3",
+            "--counterexamples",
+            str(out),
+            "--report",
+            str(report),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 1, proc.stderr
     lines = proc.stdout.splitlines()
     assert any(line.startswith("theorem_4_2_completeness") and line.endswith("FAILED") for line in lines)
@@ -94,47 +123,96 @@ def test_cli_catches_drops_one_and_writes_a_replayable_shrunk_counterexample(tmp
     script = (folder / "replay.sh").read_text()
     assert "# peisplan plan --domain domain.dom --state state.state --goal '(task pippi)' --all" in script
     env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
-    replay = subprocess.run(["sh", str(folder / "replay.sh")], cwd=ROOT, capture_output=True, text=True, env=env,
-                            timeout=120)
+    replay = subprocess.run(
+        ["sh", str(folder / "replay.sh")], cwd=ROOT, capture_output=True, text=True, env=env, timeout=120
+    )
     assert "# the answer of verify.broken_planners:drops_one\ngoal (task pippi): 0 configuration(s)" in replay.stdout
     assert replay.returncode == 1 and "FAILED" in replay.stdout
-    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--replay", str(folder),
-                           "--planner", "verify.broken_planners:drops_one"], cwd=ROOT, capture_output=True,
-                          text=True, timeout=120)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "peisplan.cli",
+            "verify",
+            "--replay",
+            str(folder),
+            "--planner",
+            "verify.broken_planners:drops_one",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 1 and "FAILED" in proc.stdout
-    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--replay", str(folder)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "peisplan.cli", "verify", "--replay", str(folder)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stdout
 
 
 def test_a_planner_that_hangs_is_reported_not_waited_for(monkeypatch):
     monkeypatch.chdir(ROOT)
-    r = runner.run_task({"property": "theorem_4_1_soundness", "profile": "ci", "seed": 1, "examples": 2,
-                         "planner": "verify.broken_planners:hangs", "time_limit": 0.05})
+    r = runner.run_task(
+        {
+            "property": "theorem_4_1_soundness",
+            "profile": "ci",
+            "seed": 1,
+            "examples": 2,
+            "planner": "verify.broken_planners:hangs",
+            "time_limit": 0.05,
+        }
+    )
     assert r["timeouts"] >= 1 and r["passed"] == 0
     assert "examples in a row ran out of time" in r["failure"]["message"]
 
 
 def test_a_merge_counterexample_replays_from_its_script(tmp_path):
     out = tmp_path / "cx"
-    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--merger",
-                           "verify.broken_mergers:drops_terminating", "--property", "theorem_6_5_merge_soundness",
-                           "--seed", "3", "--counterexamples", str(out)], cwd=ROOT, capture_output=True, text=True,
-                          timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "peisplan.cli",
+            "verify",
+            "--merger",
+            "verify.broken_mergers:drops_terminating",
+            "--property",
+            "theorem_6_5_merge_soundness",
+            "--seed",
+            "3",
+            "--counterexamples",
+            str(out),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 1, proc.stderr
     folder = out / "theorem_6_5_merge_soundness"
     assert json.loads((folder / "params.json").read_text())["kind"] == "merge"
     assert "is lost (Lemma 6.4)" in (folder / "failure.txt").read_text()
     env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
-    replay = subprocess.run(["sh", str(folder / "replay.sh")], cwd=ROOT, capture_output=True, text=True, env=env,
-                            timeout=120)
+    replay = subprocess.run(
+        ["sh", str(folder / "replay.sh")], cwd=ROOT, capture_output=True, text=True, env=env, timeout=120
+    )
     goals = [(folder / name).read_text().strip() for name in ("goal.txt", "goal2.txt")]
-    assert all(f"goal {g}: " in replay.stdout for g in goals)          # the configurations to merge
+    assert all(f"goal {g}: " in replay.stdout for g in goals)  # the configurations to merge
     assert "# the answer of verify.broken_mergers:drops_terminating" in replay.stdout
-    assert "merge of a #1 and b #1: " in replay.stdout                 # what the broken merger made of them
+    assert "merge of a #1 and b #1: " in replay.stdout  # what the broken merger made of them
     assert "theorem_6_5_merge_soundness" in replay.stdout and "FAILED" in replay.stdout
-    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "verify", "--replay", str(folder)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "peisplan.cli", "verify", "--replay", str(folder)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stdout
 
 
@@ -145,8 +223,14 @@ def test_the_schedule_property_catches_a_prediction_that_keeps_busy_resources(mo
 
     monkeypatch.chdir(ROOT)
     monkeypatch.setattr(peisplan.planning.schedule, "resources_at_max", lambda state: state)
-    report = runner.run(profile="ci", seed=1, examples=400, properties=["section_6_5_merged_schedule"],
-                        counterexamples=str(tmp_path), shrink=False)
+    report = runner.run(
+        profile="ci",
+        seed=1,
+        examples=400,
+        properties=["section_6_5_merged_schedule"],
+        counterexamples=str(tmp_path),
+        shrink=False,
+    )
     assert report["failed"] == ["section_6_5_merged_schedule"]
     assert "is exhausted" in report["properties"][0]["failure"]["message"]
 
@@ -155,8 +239,15 @@ def test_the_replay_answers_with_the_task_planner_that_failed(tmp_path, monkeypa
     """replay.sh asks the broken task planner, not peisplan's, for the plan it shows."""
     monkeypatch.chdir(ROOT)
     spec = "verify.broken_task_planners:drops_last_step"
-    report = runner.run(profile="ci", seed=3, examples=600, properties=["theorem_5_7_soundness"],
-                        counterexamples=str(tmp_path), shrink=False, task_planner=spec)
+    report = runner.run(
+        profile="ci",
+        seed=3,
+        examples=600,
+        properties=["theorem_5_7_soundness"],
+        counterexamples=str(tmp_path),
+        shrink=False,
+        task_planner=spec,
+    )
     folder = report["properties"][0]["failure"]["counterexample"]
     assert f"--task-planner {spec} --answer" in (Path(folder) / "replay.sh").read_text()
     lines = []
@@ -165,7 +256,7 @@ def test_the_replay_answers_with_the_task_planner_that_failed(tmp_path, monkeypa
     answer = lines[0].splitlines()
     assert answer[0] == f"# the answer of {spec}" and answer[1].startswith("task ")
     mine = []
-    runner.replay(folder, answer=True, progress=mine.append)           # peisplan's own: one more step
+    runner.replay(folder, answer=True, progress=mine.append)  # peisplan's own: one more step
     steps = [line for line in lines[0].splitlines() if line[:1].isdigit()]
     own = [line for line in mine[0].splitlines() if line[:1].isdigit()]
     assert len(own) == len(steps) + 1

@@ -1,4 +1,5 @@
 """The oracle (exhaustive Pi(G, D, s) of Section 4.4) against the planner, and on the cases it must get right."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -56,8 +57,8 @@ REUSE_STATE = "(state (robot pippi) (funct pippi act a1) (funct pippi camera c1)
 def test_same_id_is_reused_and_identical_channels_count_once():
     domain, state = peisplan.parse_domain(REUSE), peisplan.parse_state(REUSE_STATE)
     [c] = same(domain, state, peisplan.parse_term("(top pippi)"))
-    assert len(c.members) == 3                 # one camera for three body elements
-    assert len(c.channels) == 3                # camera->act twice is one channel
+    assert len(c.members) == 3  # one camera for three body elements
+    assert len(c.channels) == 3  # camera->act twice is one channel
     assert c.cost == 10 + 3 + 3 + 1 + 1
 
 
@@ -85,8 +86,10 @@ def test_exclusive_and_counted_resources():
 
 def test_cost_override_failed_instance_and_costs_form():
     domain = peisplan.parse_domain("(costs :robot 3 :channel 0)\n" + RESOURCES)
-    base = ("(robot pippi) (funct pippi pick p1) (funct pippi arm a1) (funct pippi arm a2) (funct pippi cam c1) "
-            "(re cpu pippi 2 2)")
+    base = (
+        "(robot pippi) (funct pippi pick p1) (funct pippi arm a1) (funct pippi arm a2) (funct pippi cam c1) "
+        "(re cpu pippi 2 2)"
+    )
     goal = peisplan.parse_term("(top pippi)")
     got = same(domain, peisplan.parse_state(f"(state {base} (cost pippi a2 7 on) (failed pippi a1))"), goal)
     assert [c.cost for c in got] == [3 + 0 + 7 + 1 + 0]
@@ -122,19 +125,22 @@ def test_recursion_through_reused_instances_ends():
     """A recursion that only reuses instances never ends by itself; the oracle sees that it comes back
     to a node it has already expanded (the planner stops at its expansion bound)."""
     domain = peisplan.parse_domain(RECURSIVE)
-    state = peisplan.parse_state("(state (robot a) (robot b) (funct a relay r1) (funct b relay r1) (funct b go g1) "
-                                 "(funct a beacon b1) (link a b) (link b a))")
+    state = peisplan.parse_state(
+        "(state (robot a) (robot b) (funct a relay r1) (funct b relay r1) (funct b go g1) "
+        "(funct a beacon b1) (link a b) (link b a))"
+    )
     goal = peisplan.parse_term("(top b)")
     result = explore(domain, state, goal, max_depth=12)
     assert not result.truncated
-    assert [c.cost for c in result.configurations] == [25, 28]     # the second one feeds a cycle of relays
+    assert [c.cost for c in result.configurations] == [25, 28]  # the second one feeds a cycle of relays
     assert set(result.configurations) == {canonical(c) for c in peisplan.plan_configurations(domain, state, goal)}
 
 
 def test_goal_list_and_unknown_goal():
     domain, state = peisplan.parse_domain(REUSE), peisplan.parse_state(REUSE_STATE)
-    got = enumerate_configurations(domain, state, [peisplan.parse_term("(camera pippi c1)"),
-                                                   peisplan.parse_term("(camera pippi ?c)")])
+    got = enumerate_configurations(
+        domain, state, [peisplan.parse_term("(camera pippi c1)"), peisplan.parse_term("(camera pippi ?c)")]
+    )
     assert [c.cost for c in got] == [13]
     try:
         enumerate_configurations(domain, state, peisplan.parse_term("(fly pippi)"))
@@ -161,8 +167,20 @@ def test_the_judges_import_none_of_the_planners():
     import ast
     import pathlib
 
-    planners = {"config_planner", "configuration", "formulas", "action_planner", "config_plans", "merge",
-                "parallel", "schedule", "search", "actions", "heuristics", "planning"}
+    planners = {
+        "config_planner",
+        "configuration",
+        "formulas",
+        "action_planner",
+        "config_plans",
+        "merge",
+        "parallel",
+        "schedule",
+        "search",
+        "actions",
+        "heuristics",
+        "planning",
+    }
     folder = pathlib.Path(__file__).resolve().parents[1] / "peisplan" / "verify"
     for name in ("semantics", "checker", "oracle", "task_oracle", "canon"):
         tree = ast.parse((folder / f"{name}.py").read_text())
@@ -173,6 +191,7 @@ def test_the_judges_import_none_of_the_planners():
             elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("peisplan."):
                 imported |= set(node.module.split(".")[1:])
             elif isinstance(node, ast.Import):
-                imported |= {part for a in node.names if a.name.startswith("peisplan.")
-                             for part in a.name.split(".")[1:]}
+                imported |= {
+                    part for a in node.names if a.name.startswith("peisplan.") for part in a.name.split(".")[1:]
+                }
         assert not imported & planners, f"peisplan/verify/{name}.py imports {sorted(imported & planners)}"

@@ -1,5 +1,6 @@
 """The strategies and the properties themselves: generated problems are valid, small when shrunk, and the
 real planner satisfies every property on them."""
+
 from __future__ import annotations
 
 import pytest
@@ -33,14 +34,15 @@ SIMPLE = Problem(
   :body ((?f (camera ?r ?s))))
 """,
     state_text="(state (robot pippi) (funct pippi work wk1) (funct pippi camera ca1))\n",
-    goal_text="(task pippi)")
+    goal_text="(task pippi)",
+)
 
 
 def test_known_issue_cases_are_only_generated_when_asked(monkeypatch):
     from peisplan.verify import strategies
 
     template = strategies.ISSUE_PRECONDITIONS["exists-constant"]
-    assert KNOWN_ISSUES == {} and template in _templates(False)     # fixed: always generated
+    assert KNOWN_ISSUES == {} and template in _templates(False)  # fixed: always generated
     monkeypatch.setitem(strategies.KNOWN_ISSUES, "exists-constant", "open again")
     assert template not in _templates(False) and template in _templates(True)
 
@@ -52,7 +54,7 @@ def test_known_issue_scale_still_gives_valid_problems(problem):
     assert not [f for f in check_domain(domain) if f.severity == "error"]
 
 
-@pytest.mark.slow      # the README's test command runs every property on 20x the examples (verify --profile ci)
+@pytest.mark.slow  # the README's test command runs every property on 20x the examples (verify --profile ci)
 def test_every_property_holds_for_the_real_planner():
     report = runner.run(profile="ci", seed=11, examples=30, counterexamples=None)
     assert report["ok"], [(p["name"], p.get("failure", {}).get("message")) for p in report["properties"]]
@@ -71,16 +73,19 @@ def test_a_property_failure_carries_expected_and_got():
         assert exc.expected == 19 and exc.got == "none" and "(work pippi wk1)" in exc.message
     else:
         raise AssertionError("a planner that finds nothing must fail optimality")
-    PROPERTIES["theorem_4_1_soundness"].check(ctx, p)       # finding nothing is sound
+    PROPERTIES["theorem_4_1_soundness"].check(ctx, p)  # finding nothing is sound
 
 
 def test_replaying_a_problem_from_files(tmp_path):
-    folder = runner.write_counterexample(str(tmp_path), "theorem_4_3_optimality",
-                                         {"problem": runner._problem_dict(SIMPLE), "message": "m"})
+    folder = runner.write_counterexample(
+        str(tmp_path), "theorem_4_3_optimality", {"problem": runner._problem_dict(SIMPLE), "message": "m"}
+    )
     report = runner.replay(folder)
     assert report["ok"] and report["properties"][0]["examples"] == 1
-    assert "peisplan plan --domain domain.dom --state state.state --goal '(task pippi)' --format text" in \
-        open(f"{folder}/replay.sh").read()
+    assert (
+        "peisplan plan --domain domain.dom --state state.state --goal '(task pippi)' --format text"
+        in open(f"{folder}/replay.sh").read()
+    )
 
 
 def test_every_stored_counterexample_replays_clean():

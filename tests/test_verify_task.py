@@ -1,6 +1,7 @@
 """The Chapter 5 checks: the brute-force task oracle on hand-written problems with known answers,
 the step-by-step plan checker, the three properties on the real planner, and each deliberately
 broken task planner of verify/broken_task_planners.py caught by the property it breaks."""
+
 from __future__ import annotations
 
 import sys
@@ -23,7 +24,7 @@ from peisplan.verify.task_oracle import cheapest_plan, check_configuration_plan 
 from peisplan.verify.task_strategies import divergent_task_problems, task_problems  # noqa: E402
 from verify.broken_task_planners import CAUGHT_BY  # noqa: E402
 
-PROPERTIES = sorted(set(CAUGHT_BY.values()))     # every Chapter 5 property has a mutant it must catch
+PROPERTIES = sorted(set(CAUGHT_BY.values()))  # every Chapter 5 property has a mutant it must catch
 
 DOMAIN = """
 (functionality :name (odo ?r ?id) :output (((pose ?r) pose)) :resource ((re odo ?r ?id)) :cost 30)
@@ -71,6 +72,7 @@ def _members(step):
 
 
 # --------------------------------------------------------------------------- the oracle
+
 
 def test_the_oracle_finds_the_cheapest_plan_step_by_step():
     domain, state, task = _problem(f"{LINE} {ROBOT} (funct r1 odo od1)", "(loc r1 = l3)")
@@ -134,6 +136,7 @@ def test_a_task_that_holds_costs_nothing_and_the_budget_is_enforced():
 
 # --------------------------------------------------------------------------- the plan checker
 
+
 def test_the_checker_accepts_the_planners_plan_and_rejects_broken_ones():
     covered = f"{LINE} {ROBOT} (funct r1 odo od1) (covers cam l1) (funct cam ceiling c1)"
     domain, state, task = _problem(covered, "(loc r1 = l3)")
@@ -156,6 +159,7 @@ def test_the_checker_accepts_the_planners_plan_and_rejects_broken_ones():
 
 def test_the_checker_reads_actions_as_text_and_configurations_as_json():
     from peisplan.cli.render import configuration_to_json
+
     domain, state, task = _problem(f"{LINE} {ROBOT} (funct r1 odo od1)", "(loc r1 = l2)")
     plan = configuration_plan(domain, state, task, max_length=1)
     as_text = [("(move r1 l2)", configuration_to_json(c)) for _, c in plan]
@@ -163,6 +167,7 @@ def test_the_checker_reads_actions_as_text_and_configurations_as_json():
 
 
 # --------------------------------------------------------------------------- the strategy
+
 
 @settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
 @given(divergent_task_problems())
@@ -189,7 +194,8 @@ def test_default_problems_do_not_diverge():
 
 # --------------------------------------------------------------------------- the properties
 
-@pytest.mark.slow      # the README's test command runs every property on 20x the examples (verify --profile ci)
+
+@pytest.mark.slow  # the README's test command runs every property on 20x the examples (verify --profile ci)
 def test_the_real_planner_passes_the_chapter_5_properties(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     report = runner.run(profile="ci", seed=3, examples=80, properties=PROPERTIES, counterexamples=str(tmp_path))

@@ -45,27 +45,39 @@ def test_the_ceiling_helps_the_rover_until_its_tracker_fails_then_the_lidar_take
     assert r["outcome"] == "success"
     goto = "(goto rover shelf-a)"
     assert helps(r, goto)[0] == [("ceiling:tracker/t1", "rover:drive/d1")]
-    assert helps(r, goto)[1:] == [[]]                                   # the rover on its own afterwards
+    assert helps(r, goto)[1:] == [[]]  # the rover on its own afterwards
     [rec] = r["reconfigurations"]
     assert (rec["t"], rec["action"]) == (1.5, goto)
     assert (rec["replaced"], rec["by"]) == (["ceiling/t1"], ["rover/l1", "rover/m1"])
     assert rec["replaced_detail"] == [{"device": "ceiling", "type": "tracker", "id": "t1"}]
-    assert rec["by_detail"] == [{"device": "rover", "type": "lidar", "id": "l1"},
-                                {"device": "rover", "type": "scan-matcher", "id": "m1"}]
+    assert rec["by_detail"] == [
+        {"device": "rover", "type": "lidar", "id": "l1"},
+        {"device": "rover", "type": "scan-matcher", "id": "m1"},
+    ]
     [drive] = [e for e in events(r, "deploy") if goto in e["actions"]][1:]
-    assert "rover/d1" in drive["instances"]                               # the drive kept running
+    assert "rover/d1" in drive["instances"]  # the drive kept running
 
 
 def test_the_pallet_forces_a_replan_the_long_way_round_and_the_ceiling_lends_the_arm_its_camera():
     r = run()
     [replan] = r["replans"]
     assert replan["t"] == 6.0 and "(not (blocked a2))" in replan["reason"]
-    assert replan["actions"] == ["(goto rover dock)", "(goto rover packing)", "(put rover box1 packing)",
-                                 "(goto rover dock)", "(pack arm box1)"]
+    assert replan["actions"] == [
+        "(goto rover dock)",
+        "(goto rover packing)",
+        "(put rover box1 packing)",
+        "(goto rover dock)",
+        "(pack arm box1)",
+    ]
     assert [(a["action"], a["start"], a["end"]) for a in r["actions"]] == [
-        ("(goto rover shelf-a)", 0.0, 4.0), ("(pick rover box1)", 4.0, 6.0), ("(goto rover dock)", 6.0, 10.0),
-        ("(goto rover packing)", 10.0, 14.0), ("(put rover box1 packing)", 14.0, 16.0),
-        ("(goto rover dock) #2", 16.0, 20.0), ("(pack arm box1)", 16.0, 19.0)]
+        ("(goto rover shelf-a)", 0.0, 4.0),
+        ("(pick rover box1)", 4.0, 6.0),
+        ("(goto rover dock)", 6.0, 10.0),
+        ("(goto rover packing)", 10.0, 14.0),
+        ("(put rover box1 packing)", 14.0, 16.0),
+        ("(goto rover dock) #2", 16.0, 20.0),
+        ("(pack arm box1)", 16.0, 19.0),
+    ]
     assert helps(r, "(pack arm box1)")[0] == [("ceiling:camera/c2", "arm:box-finder/b2")]
     assert r["makespan"] == 20.0
 
@@ -73,11 +85,16 @@ def test_the_pallet_forces_a_replan_the_long_way_round_and_the_ceiling_lends_the
 def test_one_action_at_a_time_tells_the_same_story_in_more_time():
     seq, par = run(sequential=True), run()
     assert seq["outcome"] == "success" and seq["makespan"] == 23.0 > par["makespan"]
-    assert [(x["replaced"], x["by"]) for x in seq["reconfigurations"]] == \
-        [(x["replaced"], x["by"]) for x in par["reconfigurations"]]
+    assert [(x["replaced"], x["by"]) for x in seq["reconfigurations"]] == [
+        (x["replaced"], x["by"]) for x in par["reconfigurations"]
+    ]
     assert [p["actions"] for p in seq["replans"]] == [p["actions"] for p in par["replans"]]
-    overlaps = [(a, b) for a in seq["actions"] for b in seq["actions"]
-                if a is not b and a["start"] < b["end"] and b["start"] < a["end"]]
+    overlaps = [
+        (a, b)
+        for a in seq["actions"]
+        for b in seq["actions"]
+        if a is not b and a["start"] < b["end"] and b["start"] < a["end"]
+    ]
     assert overlaps == []
 
 
@@ -87,7 +104,7 @@ def test_the_trace_is_the_same_file_every_time_and_names_the_world(tmp_path):
     assert open(first["trace"], "rb").read() == open(again["trace"], "rb").read()
     trace = read_trace(first["trace"])
     assert trace.complete and trace.metadata["world"] == "symbolic"
-    assert not trace.poses                                                 # no bodies in this world
+    assert not trace.poses  # no bodies in this world
     [rec] = trace.events_of("reconfigure")
     assert rec.get("by_detail")[1] == {"device": "rover", "type": "scan-matcher", "id": "m1"}
 
@@ -97,8 +114,10 @@ def test_the_command_line_tells_who_helps_whom(tmp_path, capsys):
     assert code == 0
     lines = err.splitlines()
     assert "[     0.0 s] deploy  (goto rover shelf-a): ceiling:tracker/t1 → rover:drive/d1" in lines
-    assert "[     1.5 s] re-configure (goto rover shelf-a): ceiling:tracker/t1 → rover:lidar/l1, " \
-           "rover:scan-matcher/m1" in lines
+    assert (
+        "[     1.5 s] re-configure (goto rover shelf-a): ceiling:tracker/t1 → rover:lidar/l1, "
+        "rover:scan-matcher/m1" in lines
+    )
     assert "[     5.0 s] event   a pallet blocks aisle a2: set (blocked a2)" in lines
     result = json.loads(out)
     assert result["reconfigurations"][0]["by_detail"][0] == {"device": "rover", "type": "lidar", "id": "l1"}
@@ -112,6 +131,9 @@ def test_one_process_per_device_gives_the_same_outcome(tmp_path):
     local = run()
     keys = ("outcome", "reason", "makespan", "actions", "reconfigurations", "replans")
     assert {k: remote[k] for k in keys} == {k: local[k] for k in keys}
-    assert sorted(child["device"] for child in remote["spawned"] if child["role"] == "agent") == \
-        ["arm", "ceiling", "rover"]
-    assert remote["events"] == local["events"]                             # event for event
+    assert sorted(child["device"] for child in remote["spawned"] if child["role"] == "agent") == [
+        "arm",
+        "ceiling",
+        "rover",
+    ]
+    assert remote["events"] == local["events"]  # event for event

@@ -3,6 +3,7 @@
 The extra is hidden, not uninstalled: a fresh interpreter whose ``import zenoh`` fails
 (``sys.modules["zenoh"] = None``) runs the command.
 """
+
 from __future__ import annotations
 
 import os
@@ -17,14 +18,18 @@ HIDE_ZENOH = "import sys; sys.modules['zenoh'] = None; from peisplan.cli import 
 
 
 def without_zenoh(*args, cwd):
-    return subprocess.run([sys.executable, "-c", HIDE_ZENOH, *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=120)
+    return subprocess.run(
+        [sys.executable, "-c", HIDE_ZENOH, *args], capture_output=True, text=True, cwd=cwd, timeout=120
+    )
 
 
-@pytest.mark.parametrize("args, what", [
-    (["bench", "fabric", "--repeat", "1"], "peisplan bench fabric"),
-    (["execute", EXP3, "--fabric", "zenoh", "--spawn"], "--fabric zenoh"),
-])
+@pytest.mark.parametrize(
+    "args, what",
+    [
+        (["bench", "fabric", "--repeat", "1"], "peisplan bench fabric"),
+        (["execute", EXP3, "--fabric", "zenoh", "--spawn"], "--fabric zenoh"),
+    ],
+)
 def test_one_line_naming_the_extra(args, what, tmp_path):
     proc = without_zenoh(*args, cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr

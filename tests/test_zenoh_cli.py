@@ -21,7 +21,7 @@ EXTRA = "needs the optional extra: pip install 'peisplan[zenoh]'"
 
 @pytest.fixture
 def no_zenoh(monkeypatch):
-    monkeypatch.setitem(sys.modules, "zenoh", None)        # `import zenoh` now raises ImportError
+    monkeypatch.setitem(sys.modules, "zenoh", None)  # `import zenoh` now raises ImportError
 
 
 def test_without_the_extra_each_command_says_which_extra_to_install(no_zenoh, capsys, tmp_path):
@@ -60,9 +60,25 @@ def test_bad_endpoints_and_a_missing_peer_are_usage_errors(capsys):
 
 def test_a_spawned_kill_run_on_the_command_line(tmp_path):
     pytest.importorskip("zenoh")
-    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "execute", KILL, "--fabric", "zenoh", "--spawn",
-                           "--json", "--trace", str(tmp_path / "kill.mcap")], capture_output=True, text=True,
-                          cwd=ROOT, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "peisplan.cli",
+            "execute",
+            KILL,
+            "--fabric",
+            "zenoh",
+            "--spawn",
+            "--json",
+            "--trace",
+            str(tmp_path / "kill.mcap"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert out["outcome"] == "success" and out["reconfigurations"][0]["by"] == ["astrid/id41", "astrid/id45"]
@@ -82,7 +98,10 @@ def test_run_options_are_checked_before_anything_starts(capsys, tmp_path):
     assert code == 2 and err.count("\n") == 1 and f"{missing}: no such Zenoh configuration file" in err
     bad = tmp_path / "bad.json5"
     bad.write_text("{ transport: { link: { tls: { root_ca_certificate: 7 } } }")
-    for command in (["execute", EXP3, "--fabric", "zenoh", "--spawn"], ["world-server", "--scenario", EXP3],
-                    ["agent", "--device", "pippi", "--scenario", EXP3]):
+    for command in (
+        ["execute", EXP3, "--fabric", "zenoh", "--spawn"],
+        ["world-server", "--scenario", EXP3],
+        ["agent", "--device", "pippi", "--scenario", EXP3],
+    ):
         code, _out, err = run_cli(capsys, *command, "--zenoh-config", str(bad))
         assert code == 2 and err.count("\n") == 1 and f"{bad}: not a Zenoh configuration" in err, command

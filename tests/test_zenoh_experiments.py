@@ -39,11 +39,12 @@ def assert_all_stopped(result):
 
 def assert_same_run(local, remote):
     assert remote["outcome"] == local["outcome"] == "success", remote["reason"]
-    assert remote["events"] == local["events"]          # types, order, simulated times and fields
+    assert remote["events"] == local["events"]  # types, order, simulated times and fields
     assert remote["actions"] == local["actions"] and remote["makespan"] == local["makespan"]
     a, b = read_trace(local["trace"]), read_trace(remote["trace"])
-    assert [(s.t, s.source, s.target, s.value) for s in a.samples] == \
-        [(s.t, s.source, s.target, s.value) for s in b.samples]
+    assert [(s.t, s.source, s.target, s.value) for s in a.samples] == [
+        (s.t, s.source, s.target, s.value) for s in b.samples
+    ]
     assert [(p.t, p.child, p.position) for p in a.poses] == [(p.t, p.child, p.position) for p in b.poses]
     assert b.metadata["fabric"] == "zenoh" and "fabric" not in a.metadata
     assert_all_stopped(remote)
@@ -53,7 +54,7 @@ def test_exp3_over_zenoh_is_the_in_process_run(tmp_path):
     local, remote = both("exp3-smell-fridge", tmp_path)
     assert_same_run(local, remote)
     devices = {c["device"] for c in remote["spawned"] if c["role"] == "agent"}
-    assert {"pippi", "astrid", "tracker", "fridge"} <= devices and "charger" not in devices   # no functionalities
+    assert {"pippi", "astrid", "tracker", "fridge"} <= devices and "charger" not in devices  # no functionalities
 
 
 def test_exp5_failure_tuple_and_reconfiguration_over_zenoh(tmp_path):
@@ -76,7 +77,7 @@ def test_killing_the_trackers_agent_is_noticed_by_liveliness_and_astrids_camera_
     remote = execute_zenoh(scenario("exp5-kill-tracker"), spawn=True, trace=str(tmp_path / "kill.mcap"))
     assert remote["outcome"] == "success", remote["reason"]
     tracker = next(c for c in remote["spawned"] if c["device"] == "tracker")
-    assert tracker["returncode"] == -9                                  # SIGKILL, not a polite exit
+    assert tracker["returncode"] == -9  # SIGKILL, not a polite exit
     assert all(c["returncode"] == 0 for c in remote["spawned"] if c is not tracker)
     assert_all_stopped(remote)
     failed = [e for e in remote["events"] if e["type"] == "functionality_failed"]
@@ -86,22 +87,25 @@ def test_killing_the_trackers_agent_is_noticed_by_liveliness_and_astrids_camera_
     assert rec["action"] == "(goto pippi kitchen)" and rec["t"] == 6.0
     assert rec["replaced"] == ["tracker/id31", "tracker/id32"] and rec["by"] == ["astrid/id41", "astrid/id45"]
     acquired = [e["instances"] for e in remote["events"] if e["type"] == "state_acquired"]
-    assert acquired[0] == 30 and acquired[-1] == 28                    # the Tracker no longer answers
+    assert acquired[0] == 30 and acquired[-1] == 28  # the Tracker no longer answers
     logs = [m.message for m in read_trace(remote["trace"]).logs]
     assert any("killed tracker's agent" in m and "liveliness tokens disappeared" in m for m in logs)
     # the same story as Experiment 5's failure tuple, in-process: same actions, times, re-configuration
     exp5 = execute(scenario("exp5-reconfigure"), trace=str(tmp_path / "exp5.mcap"))
     assert remote["actions"] == exp5["actions"] and remote["makespan"] == exp5["makespan"]
     assert _collapsed(remote["events"]) == _collapsed(exp5["events"])
-    assert [(r["replaced"], r["by"]) for r in remote["reconfigurations"]] == \
-        [(r["replaced"], r["by"]) for r in exp5["reconfigurations"]]
+    assert [(r["replaced"], r["by"]) for r in remote["reconfigurations"]] == [
+        (r["replaced"], r["by"]) for r in exp5["reconfigurations"]
+    ]
 
 
 def test_a_robot_switched_off_withdraws_from_the_ecology_as_in_process(tmp_path):
     """remove-robot: Astrid's agent withdraws its tokens while her camera localizes Pippi; her
     instances fail through liveliness and Pippi's own odometry takes over, as in-process."""
     x = scenario("exp5-reconfigure")
-    text = x.text + """
+    text = (
+        x.text
+        + """
 [[events]]
 label = "Astrid switched off"
 kind = "remove-robot"
@@ -109,6 +113,7 @@ robot = "astrid"
 when = { started = "(goto pippi kitchen)" }
 delay = 9.0
 """
+    )
     text = text.replace('"../domains/', f'"{ROOT}/domains/')
     text = re.sub(r'"([a-z0-9.-]+\.state)"', lambda m: f'"{ROOT}/scenarios/{m.group(1)}"', text)
     path = tmp_path / "exp5-astrid-off.toml"
@@ -122,10 +127,18 @@ delay = 9.0
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name,parallel", [("exp1-cross-door", True), ("exp2-carry-bar", True),
-                                           ("exp4-smell-fridge-astrid", True), ("exp6-replan", True),
-                                           ("exp7-fetch-book", True), ("exp8-get-milk", True),
-                                           ("exp8-get-milk", False)])
+@pytest.mark.parametrize(
+    "name,parallel",
+    [
+        ("exp1-cross-door", True),
+        ("exp2-carry-bar", True),
+        ("exp4-smell-fridge-astrid", True),
+        ("exp6-replan", True),
+        ("exp7-fetch-book", True),
+        ("exp8-get-milk", True),
+        ("exp8-get-milk", False),
+    ],
+)
 def test_every_other_experiment_over_zenoh_is_the_in_process_run(name, parallel, tmp_path):
     local, remote = both(name, tmp_path, parallel=parallel)
     assert_same_run(local, remote)
@@ -133,6 +146,8 @@ def test_every_other_experiment_over_zenoh_is_the_in_process_run(name, parallel,
 
 @pytest.mark.slow
 def test_the_kill_run_is_reproducible(tmp_path):
-    runs = [execute_zenoh(scenario("exp5-kill-tracker"), spawn=True, trace=str(tmp_path / f"kill{i}.mcap"))
-            for i in range(2)]
+    runs = [
+        execute_zenoh(scenario("exp5-kill-tracker"), spawn=True, trace=str(tmp_path / f"kill{i}.mcap"))
+        for i in range(2)
+    ]
     assert runs[0]["events"] == runs[1]["events"]

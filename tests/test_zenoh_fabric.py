@@ -39,7 +39,7 @@ def pair():
     b = ZenohFabric(listen="tcp/127.0.0.1:0", connect=a.endpoints(), hosts=("b",), timeout=5.0)
     a.serve("ping/a", lambda request: request)
     deadline = time.monotonic() + 10
-    while True:                                     # until the two sessions see each other
+    while True:  # until the two sessions see each other
         try:
             with Served(a):
                 b.call("ping/a", 1, timeout=1.0)
@@ -72,12 +72,12 @@ IN = "peis/b/localization/id2/in/laser-ranges,a:laser-data"
 
 def test_samples_are_delivered_in_the_reported_order_and_missing_ones_come_from_the_replay(pair):
     a, b = pair
-    for n in range(5):                              # published before b subscribed: never routed to b
+    for n in range(5):  # published before b subscribed: never routed to b
         a.publish(OUT, {"t": n, "value": n})
     early = [[a.src, key, seq] for key, seq in a.journal()]
     got = []
     b.subscribe(OUT, lambda key, value: got.append(value["value"]))
-    with Served(a):                                 # a answers the replay queries
+    with Served(a):  # a answers the replay queries
         b.deliver(early)
     assert got == [0, 1, 2, 3, 4]
     for n in range(5, 200):
@@ -86,7 +86,7 @@ def test_samples_are_delivered_in_the_reported_order_and_missing_ones_come_from_
     with Served(a):
         b.deliver(later)
     assert got == list(range(200))
-    b.deliver(early)                                # delivered once: the buffer has nothing left for them
+    b.deliver(early)  # delivered once: the buffer has nothing left for them
     assert len(got) == 200
 
 
@@ -105,18 +105,19 @@ def test_a_channel_is_deployed_at_its_consumer_and_carries_what_the_producer_pub
     b.deliver([[a.src, key, seq] for key, seq in a.journal()])
     assert got == [(IN, "scan")] and b.channels() == []
     with pytest.raises(Exception, match="no agents to ask"):
-        a.deploy_channel(OUT, IN)                   # a channel into b's device: only b's kernel can do it
+        a.deploy_channel(OUT, IN)  # a channel into b's device: only b's kernel can do it
 
 
 def test_queries_calls_and_liveliness_cross_sessions(pair):
     a, b = pair
-    a.declare_queryable("peis/a/**", lambda expr: [("peis/a/laser/id1/info", {"id": "id1"}),
-                                                   ("peis/a/laser/id1/other", 2)])
+    a.declare_queryable(
+        "peis/a/**", lambda expr: [("peis/a/laser/id1/info", {"id": "id1"}), ("peis/a/laser/id1/other", 2)]
+    )
     token = a.declare_token("peis/a/laser/id1")
     a.serve("kernel/a/cmd", lambda request: 1 / request["n"])
     changes = []
     b.watch_presence("peis/**", lambda key, alive: changes.append((key, alive)))
-    seen(b, "peis/a/laser/id1/info", "kernel/a/cmd")      # declared after the token: it has arrived too
+    seen(b, "peis/a/laser/id1/info", "kernel/a/cmd")  # declared after the token: it has arrived too
     with Served(a):
         assert b.query("peis/*/*/*/info") == [("peis/a/laser/id1/info", {"id": "id1"})]
         assert b.call("kernel/a/cmd", {"n": 4}) == 0.25

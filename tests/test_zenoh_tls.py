@@ -38,13 +38,21 @@ def _name(cn):
 
 
 def _certificate(subject, key, issuer, issuer_key, *, ca):
-    builder = (x509.CertificateBuilder().subject_name(_name(subject)).issuer_name(_name(issuer))
-               .public_key(key.public_key()).serial_number(x509.random_serial_number())
-               .not_valid_before(NOW - datetime.timedelta(minutes=5)).not_valid_after(NOW + datetime.timedelta(days=1))
-               .add_extension(x509.BasicConstraints(ca=ca, path_length=None), critical=True))
-    if not ca:           # the machine's names: what a peer connecting to tls/127.0.0.1:PORT verifies
-        builder = builder.add_extension(x509.SubjectAlternativeName(
-            [x509.DNSName("localhost"), x509.IPAddress(ipaddress.ip_address("127.0.0.1"))]), critical=False)
+    builder = (
+        x509.CertificateBuilder()
+        .subject_name(_name(subject))
+        .issuer_name(_name(issuer))
+        .public_key(key.public_key())
+        .serial_number(x509.random_serial_number())
+        .not_valid_before(NOW - datetime.timedelta(minutes=5))
+        .not_valid_after(NOW + datetime.timedelta(days=1))
+        .add_extension(x509.BasicConstraints(ca=ca, path_length=None), critical=True)
+    )
+    if not ca:  # the machine's names: what a peer connecting to tls/127.0.0.1:PORT verifies
+        builder = builder.add_extension(
+            x509.SubjectAlternativeName([x509.DNSName("localhost"), x509.IPAddress(ipaddress.ip_address("127.0.0.1"))]),
+            critical=False,
+        )
     return builder.sign(issuer_key, hashes.SHA256())
 
 
@@ -56,8 +64,9 @@ def _authority(directory, name):
     files = {"ca": directory / f"{name}-ca.pem", "cert": directory / f"{name}.pem", "key": directory / f"{name}.key"}
     files["ca"].write_bytes(ca.public_bytes(serialization.Encoding.PEM))
     files["cert"].write_bytes(cert.public_bytes(serialization.Encoding.PEM))
-    files["key"].write_bytes(key.private_bytes(serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8,
-                                               serialization.NoEncryption()))
+    files["key"].write_bytes(
+        key.private_bytes(serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8, serialization.NoEncryption())
+    )
     return {k: str(v) for k, v in files.items()}
 
 
@@ -70,26 +79,46 @@ def _config(path, *, only_tls=False, access_control=None, **tls):
 
 def _not_the_world(common_name):
     """docs/zenoh.md's access-control example: the holder of ``common_name`` may not pose as the world server."""
-    return {"enabled": True, "default_permission": "allow",
-            "rules": [{"id": "not-the-world", "permission": "deny", "flows": ["ingress"],
-                       "messages": ["declare_queryable", "reply", "put"], "key_exprs": ["world/**"]}],
-            "subjects": [{"id": "machine-b", "cert_common_names": [common_name]}],
-            "policies": [{"rules": ["not-the-world"], "subjects": ["machine-b"]}]}
+    return {
+        "enabled": True,
+        "default_permission": "allow",
+        "rules": [
+            {
+                "id": "not-the-world",
+                "permission": "deny",
+                "flows": ["ingress"],
+                "messages": ["declare_queryable", "reply", "put"],
+                "key_exprs": ["world/**"],
+            }
+        ],
+        "subjects": [{"id": "machine-b", "cert_common_names": [common_name]}],
+        "policies": [{"rules": ["not-the-world"], "subjects": ["machine-b"]}],
+    }
 
 
 @pytest.fixture(scope="module")
 def pki(tmp_path_factory):
     d = tmp_path_factory.mktemp("pki")
     lab, other = _authority(d, "lab"), _authority(d, "other")
-    mtls = {"enable_mtls": True, "root_ca_certificate": lab["ca"], "listen_certificate": lab["cert"],
-            "listen_private_key": lab["key"], "connect_certificate": lab["cert"], "connect_private_key": lab["key"]}
+    mtls = {
+        "enable_mtls": True,
+        "root_ca_certificate": lab["ca"],
+        "listen_certificate": lab["cert"],
+        "listen_private_key": lab["key"],
+        "connect_certificate": lab["cert"],
+        "connect_private_key": lab["key"],
+    }
     return {
         "lab": _config(d / "lab.json5", only_tls=True, **mtls),
         "lab-acl": _config(d / "lab-acl.json5", only_tls=True, access_control=_not_the_world("lab machine"), **mtls),
         # who must not get in: its own certificate but not the lab's CA, another CA, no certificate
         "no-ca": _config(d / "no-ca.json5", connect_certificate=other["cert"], connect_private_key=other["key"]),
-        "other-ca": _config(d / "other-ca.json5", root_ca_certificate=other["ca"],
-                            connect_certificate=other["cert"], connect_private_key=other["key"]),
+        "other-ca": _config(
+            d / "other-ca.json5",
+            root_ca_certificate=other["ca"],
+            connect_certificate=other["cert"],
+            connect_private_key=other["key"],
+        ),
         "no-cert": _config(d / "no-cert.json5", root_ca_certificate=lab["ca"]),
     }
 
@@ -164,9 +193,29 @@ def test_access_control_by_certificate_keeps_a_peer_from_posing_as_the_world_ser
 
 def test_a_distributed_run_over_tls_only_on_the_command_line(pki, tmp_path):
     trace = tmp_path / "tls.mcap"
-    proc = subprocess.run([sys.executable, "-m", "peisplan.cli", "execute", EXP1, "--fabric", "zenoh", "--spawn",
-                           "--listen", "tls/127.0.0.1:0", "--zenoh-config", pki["lab"], "--json", "--trace",
-                           str(trace)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "peisplan.cli",
+            "execute",
+            EXP1,
+            "--fabric",
+            "zenoh",
+            "--spawn",
+            "--listen",
+            "tls/127.0.0.1:0",
+            "--zenoh-config",
+            pki["lab"],
+            "--json",
+            "--trace",
+            str(trace),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["outcome"] == "success"
     local = execute(load_execution(EXP1))

@@ -6,6 +6,7 @@ guarantee of Sections 6.2-6.3; :data:`CAUGHT_BY` names the property that must
 catch it (``tests/test_verify_mutation.py`` asserts it does). Run from the
 repository root so that ``verify.broken_mergers`` is importable.
 """
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -22,9 +23,12 @@ def drops_terminating(c1, c2, state, *, share_producers=True):
     second = frozenset(c2.actions) - frozenset(c1.actions)
     keep = [i for i, (f, own) in enumerate(zip(m.functionalities, m.own)) if not (f.terminating and own <= second)]
     labels = {m.functionalities[i].label for i in keep}
-    return replace(m, functionalities=tuple(m.functionalities[i] for i in keep),
-                   own=tuple(m.own[i] for i in keep),
-                   channels=tuple(c for c in m.channels if c.source in labels and c.target in labels))
+    return replace(
+        m,
+        functionalities=tuple(m.functionalities[i] for i in keep),
+        own=tuple(m.own[i] for i in keep),
+        channels=tuple(c for c in m.channels if c.source in labels and c.target in labels),
+    )
 
 
 def _algorithm_6_1(c1, c2, state, *, conflicts=True, resources=True, redundancies=True):
@@ -66,9 +70,16 @@ def forgets_shared_marks(c1, c2, state, *, share_producers=True):
         return m
     first = m.actions[0]
     own = tuple(frozenset([first]) if len(o) > 1 else o for o in m.own)
-    return Merged(functionalities=m.functionalities, own=own, channels=m.channels,
-                  action_preconditions=m.action_preconditions, action_postconditions=m.action_postconditions,
-                  actions=m.actions, robot_cost=m.robot_cost, channel_cost=m.channel_cost)
+    return Merged(
+        functionalities=m.functionalities,
+        own=own,
+        channels=m.channels,
+        action_preconditions=m.action_preconditions,
+        action_postconditions=m.action_postconditions,
+        actions=m.actions,
+        robot_cost=m.robot_cost,
+        channel_cost=m.channel_cost,
+    )
 
 
 def refuses_exclusive(c1, c2, state, *, share_producers=True):

@@ -8,6 +8,7 @@ each and assert that this property fails.
 Run from the repository root so that ``verify.broken_planners`` is importable
 (``peisplan verify`` puts the current directory on the import path).
 """
+
 from __future__ import annotations
 
 import copy
@@ -116,8 +117,10 @@ def ignores_conflicts(domain, state, goal, *, top=None, max_functionalities=None
     configs = _real(tagged, state, goal, top=top, max_functionalities=max_functionalities)
     out = []
     for c in configs:
-        members = tuple(_replace(f, postconditions=tuple((key[1:], value) for key, value in f.postconditions))
-                        for f in c.functionalities)
+        members = tuple(
+            _replace(f, postconditions=tuple((key[1:], value) for key, value in f.postconditions))
+            for f in c.functionalities
+        )
         out.append(_replace(c, functionalities=members))
     return out
 
@@ -131,8 +134,9 @@ def wrong_cost(domain, state, goal, *, top=None, max_functionalities=None):
 def drops_channel(domain, state, goal, *, top=None, max_functionalities=None):
     """Forgets the last channel of every configuration that has one (an input is left unconnected)."""
     configs = _real(domain, state, goal, top=top, max_functionalities=max_functionalities)
-    return [_replace(c, channels=c.channels[:-1], cost=c.cost - domain.channel_cost) if c.channels else c
-            for c in configs]
+    return [
+        _replace(c, channels=c.channels[:-1], cost=c.cost - domain.channel_cost) if c.channels else c for c in configs
+    ]
 
 
 def hangs(domain, state, goal, *, top=None, max_functionalities=None):

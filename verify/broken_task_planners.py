@@ -6,6 +6,7 @@ Figure 5.2 with every configuration per action), and breaks one guarantee. :data
 names the property that must catch it (``tests/test_verify_task.py`` checks that it does). Run
 from the repository root so that ``verify.broken_task_planners`` is importable.
 """
+
 from __future__ import annotations
 
 import copy
@@ -25,15 +26,23 @@ def drops_last_step(domain, state, task, *, max_length, max_functionalities=None
 
 def plans_in_initial_state(domain, state, task, *, max_length, max_functionalities=None):
     """Every configuration is planned in the initial state, not in the state the plan predicts."""
-    result = plan_task(domain, state, task, configs_per_action=None, max_length=max_length,
-                       max_functionalities=max_functionalities)
+    result = plan_task(
+        domain, state, task, configs_per_action=None, max_length=max_length, max_functionalities=max_functionalities
+    )
     if not result.ok:
         return None
     out = []
     for step in result.steps:
         a = step.action
-        early = plan_configurations(domain, state, list(a.execute), top=1, max_functionalities=max_functionalities,
-                                    require_terminating=True, fixed_post=dict(a.effects))
+        early = plan_configurations(
+            domain,
+            state,
+            list(a.execute),
+            top=1,
+            max_functionalities=max_functionalities,
+            require_terminating=True,
+            fixed_post=dict(a.effects),
+        )
         out.append((a.head, early[0] if early else step.configuration))
     return out
 
@@ -57,7 +66,7 @@ def accepts_non_terminating(domain, state, task, *, max_length, max_functionalit
     if plan is None:
         return None
     out = []
-    for action, config in plan:               # as JSON, with the members' true flags
+    for action, config in plan:  # as JSON, with the members' true flags
         data = configuration_to_json(config)
         for f in data["functionalities"]:
             f["terminating"] = domain.functionalities[f["type"]].terminating

@@ -1,4 +1,5 @@
 """``python -m peisplan.cli``: the same as the ``peisplan`` command."""
+
 from .app import main
 
 main()

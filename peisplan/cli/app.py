@@ -5,6 +5,7 @@ commands (execute, agent, world-server, trace, verify, check) only when one runs
 here imports the modules it uses when it runs, so ``peisplan plan`` loads neither the simulator,
 the trace reader nor Zenoh, and ``peisplan --help`` none of the planners.
 """
+
 from __future__ import annotations
 
 import errno
@@ -38,11 +39,13 @@ class RegisteredChoice(click.Choice):
 
 def _modes() -> tuple:
     from ..planning.config_plans import MODES
+
     return MODES
 
 
 def _heuristics() -> tuple:
     from ..planning.heuristics import heuristic_names
+
     return heuristic_names()
 
 
@@ -131,23 +134,38 @@ def wants_task(sc, goal, tasks) -> bool:
 
 #: The adapter commands, imported when used; the summary is what ``peisplan --help`` shows for each.
 ADAPTER_COMMANDS = {
-    "agent": LazyCommand("peisplan.distributed.cli:agent_command",
-                         "Run one device's functionalities in this process (a PEIS-kernel on Zenoh)."),
-    "costs": LazyCommand("peisplan.learn.cli:costs", "Learn instance costs from execution traces, and show them "
-                         "(docs/learning.md)."),
-    "check": LazyCommand("peisplan.verify.cli:check", "Check a configuration (or each one of a plan output) for "
-                         "admissibility: exit 0 admissible, 1 not."),
-    "execute": LazyCommand("peisplan.execute.cli:execute_command", "Execute a scenario in its world (the simulated "
-                           "PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor, re-configure, re-plan."),
-    "ros2-sim": LazyCommand("peisplan.worlds.ros2.cli:ros2_sim_command", "Serve a scenario's simulated world as ROS "
-                            "2 topics (cmd_vel in; odom, scan, /tf, /clock out) over rmw_zenoh."),
+    "agent": LazyCommand(
+        "peisplan.distributed.cli:agent_command",
+        "Run one device's functionalities in this process (a PEIS-kernel on Zenoh).",
+    ),
+    "costs": LazyCommand(
+        "peisplan.learn.cli:costs", "Learn instance costs from execution traces, and show them (docs/learning.md)."
+    ),
+    "check": LazyCommand(
+        "peisplan.verify.cli:check",
+        "Check a configuration (or each one of a plan output) for admissibility: exit 0 admissible, 1 not.",
+    ),
+    "execute": LazyCommand(
+        "peisplan.execute.cli:execute_command",
+        "Execute a scenario in its world (the simulated "
+        "PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor, re-configure, re-plan.",
+    ),
+    "ros2-sim": LazyCommand(
+        "peisplan.worlds.ros2.cli:ros2_sim_command",
+        "Serve a scenario's simulated world as ROS 2 topics (cmd_vel in; odom, scan, /tf, /clock out) over rmw_zenoh.",
+    ),
     "export": LazyCommand("peisplan.interop.cli:export", "Export a scenario to other planners' formats (pddl)."),
-    "trace": LazyCommand("peisplan.trace.cli:trace", "Inspect execution traces (MCAP files written by "
-                         "`peisplan execute`)."),
-    "verify": LazyCommand("peisplan.verify.cli:verify", "Property-based verification of the planner against the "
-                          "thesis's theorems (exit 1 on a failure)."),
-    "world-server": LazyCommand("peisplan.distributed.cli:world_server_command",
-                                "Serve the scenario's simulated world (sensors, actuators, the clock) over Zenoh."),
+    "trace": LazyCommand(
+        "peisplan.trace.cli:trace", "Inspect execution traces (MCAP files written by `peisplan execute`)."
+    ),
+    "verify": LazyCommand(
+        "peisplan.verify.cli:verify",
+        "Property-based verification of the planner against the thesis's theorems (exit 1 on a failure).",
+    ),
+    "world-server": LazyCommand(
+        "peisplan.distributed.cli:world_server_command",
+        "Serve the scenario's simulated world (sensors, actuators, the clock) over Zenoh.",
+    ),
 }
 
 
@@ -159,7 +177,7 @@ def cli(ctx):
     from ..lang.reader import recording_inputs
     from .formats import register_formats
 
-    ctx.with_resource(recording_inputs())    # no output of this run may overwrite one of its inputs
+    ctx.with_resource(recording_inputs())  # no output of this run may overwrite one of its inputs
     register_formats()
 
 
@@ -170,35 +188,85 @@ def cli(ctx):
 @click.option("--goal", help="Configuration goal, e.g. '(do-cross-door pippi door1)'.")
 @click.option("--top", type=click.IntRange(min=1), help="The K cheapest configurations, in cost order.")
 @click.option("--all", "all_", is_flag=True, help="Every admissible configuration, in cost order.")
-@click.option("--max-functionalities", type=click.IntRange(min=1),
-              help="Bound on functionalities per configuration (default: none).")
+@click.option(
+    "--max-functionalities",
+    type=click.IntRange(min=1),
+    help="Bound on functionalities per configuration (default: none).",
+)
 @click.option("--format", "fmt", type=click.Choice(["json", "text", "dot"]), default="json", show_default=True)
 @click.option("--out", type=click.Path(), help="Write the output to FILE instead of stdout.")
 @force_option
 @input_options
 @click.option("--task", "tasks", multiple=True, help="Task formula (Chapter 5), e.g. '(object-smelled fridge)'.")
-@click.option("--mode", type=RegisteredChoice(_modes),
-              help="Coupling of action and configuration planning (Section 5.3; default loose).")
-@click.option("--configs-per-action", metavar="R|all", help="Configurations generated per action (default: three at "
-              "first, as in the thesis's experiments, more when the plan needs them).")
-@click.option("--max-length", type=click.IntRange(min=0), help="Bound on actions per plan (default: none; the search "
-              "is bounded by --timeout and --max-nodes).")
-@click.option("--iterative-deepening", is_flag=True, help="When the loop gives up, deepen over plan length and "
-              "configuration size (Theorem 5.8).")
-@click.option("--timeout", type=Seconds(),
-              help="Seconds planning may take, all its searches together (default 60).")
-@click.option("--max-nodes", type=click.IntRange(min=1), help="Search nodes planning may generate, all its searches "
-              "together (default 1000000; bounds memory).")
+@click.option(
+    "--mode",
+    type=RegisteredChoice(_modes),
+    help="Coupling of action and configuration planning (Section 5.3; default loose).",
+)
+@click.option(
+    "--configs-per-action",
+    metavar="R|all",
+    help="Configurations generated per action (default: three at "
+    "first, as in the thesis's experiments, more when the plan needs them).",
+)
+@click.option(
+    "--max-length",
+    type=click.IntRange(min=0),
+    help="Bound on actions per plan (default: none; the search is bounded by --timeout and --max-nodes).",
+)
+@click.option(
+    "--iterative-deepening",
+    is_flag=True,
+    help="When the loop gives up, deepen over plan length and configuration size (Theorem 5.8).",
+)
+@click.option("--timeout", type=Seconds(), help="Seconds planning may take, all its searches together (default 60).")
+@click.option(
+    "--max-nodes",
+    type=click.IntRange(min=1),
+    help="Search nodes planning may generate, all its searches together (default 1000000; bounds memory).",
+)
 @click.option("--parallel", is_flag=True, help="Also merge the plan into a parallel schedule (Chapter 6).")
-@click.option("--heuristic", type=RegisteredChoice(_heuristics),
-              help="Heuristic of the action planner, by registered name (default hmax).")
-@click.option("--costs", "costs_file", type=click.Path(), metavar="FILE",
-              help="Costs file (`peisplan costs learn`): its (cost DEVICE ID V) facts override the state's.")
-@click.option("--action-planner", metavar="NAME", help="builtin (default) or up:ENGINE, an installed "
-              "unified-planning one-shot planner such as up:fast-downward-opt (docs/interop.md).")
-def plan(scenario, domain_files, state_files, goal, top, all_, max_functionalities, fmt, out, force, tasks, mode,
-         configs_per_action, max_length, iterative_deepening, timeout, max_nodes, parallel, heuristic, costs_file,
-         action_planner):
+@click.option(
+    "--heuristic",
+    type=RegisteredChoice(_heuristics),
+    help="Heuristic of the action planner, by registered name (default hmax).",
+)
+@click.option(
+    "--costs",
+    "costs_file",
+    type=click.Path(),
+    metavar="FILE",
+    help="Costs file (`peisplan costs learn`): its (cost DEVICE ID V) facts override the state's.",
+)
+@click.option(
+    "--action-planner",
+    metavar="NAME",
+    help="builtin (default) or up:ENGINE, an installed "
+    "unified-planning one-shot planner such as up:fast-downward-opt (docs/interop.md).",
+)
+def plan(
+    scenario,
+    domain_files,
+    state_files,
+    goal,
+    top,
+    all_,
+    max_functionalities,
+    fmt,
+    out,
+    force,
+    tasks,
+    mode,
+    configs_per_action,
+    max_length,
+    iterative_deepening,
+    timeout,
+    max_nodes,
+    parallel,
+    heuristic,
+    costs_file,
+    action_planner,
+):
     """Find the optimal admissible configuration for a goal (Chapter 4), or a configuration plan for a task
     (Chapter 5)."""
     from ..lang.files import read_goal
@@ -216,12 +284,18 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     emit = _output(out, force)
     sc, domain, state = _problem(scenario, domain_files, state_files)
     if state_files and not tasks and not goal and (sc is None or (sc.goal is None and not sc.tasks)):
-        tasks = _stated_tasks(state_files)          # a PDDL problem given with --state: its goal
+        tasks = _stated_tasks(state_files)  # a PDDL problem given with --state: its goal
     if costs_file:
         state = with_costs(domain, state, costs_file)
-    task_options = {"mode": mode, "configs_per_action": configs_per_action, "max_length": max_length,
-                    "iterative_deepening": iterative_deepening or None, "parallel": parallel or None,
-                    "heuristic": heuristic, "action_planner": action_planner}
+    task_options = {
+        "mode": mode,
+        "configs_per_action": configs_per_action,
+        "max_length": max_length,
+        "iterative_deepening": iterative_deepening or None,
+        "parallel": parallel or None,
+        "heuristic": heuristic,
+        "action_planner": action_planner,
+    }
     if wants_task(sc, goal, tasks):
         from . import task as task_cli
 
@@ -229,8 +303,19 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
             raise InputError("--top and --all apply to --goal, not to a task")
         task_options["iterative_deepening"] = bool(iterative_deepening)
         task_options["parallel"] = parallel
-        return task_cli.run_task(sc, domain, state, tasks, max_functionalities=max_functionalities, fmt=fmt,
-                                 emit=emit, out=out, timeout=timeout, max_nodes=max_nodes, **task_options)
+        return task_cli.run_task(
+            sc,
+            domain,
+            state,
+            tasks,
+            max_functionalities=max_functionalities,
+            fmt=fmt,
+            emit=emit,
+            out=out,
+            timeout=timeout,
+            max_nodes=max_nodes,
+            **task_options,
+        )
     given = [k for k, v in task_options.items() if v is not None]
     if given:
         raise InputError(f"--{given[0].replace('_', '-')} applies to --task, not to a configuration goal")
@@ -247,15 +332,22 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     stopped = None
     try:
         with Watch("peisplan plan: search nodes", lambda: (budget.nodes, budget.activity)):
-            configs = plan_configurations(domain, state, goal_term, top=limit,
-                                          max_functionalities=max_functionalities, stats=stats, budget=budget)
+            configs = plan_configurations(
+                domain, state, goal_term, top=limit, max_functionalities=max_functionalities, stats=stats, budget=budget
+            )
     except BudgetExceeded as exc:
         configs, stopped = list(exc.found), exc
-    result = {"goal": term_str(goal_term), "configurations": [configuration_to_json(c) for c in configs],
-              "stats": {k: v for k, v in stats.as_dict().items() if k != "reason"}}
+    result = {
+        "goal": term_str(goal_term),
+        "configurations": [configuration_to_json(c) for c in configs],
+        "stats": {k: v for k, v in stats.as_dict().items() if k != "reason"},
+    }
     result["stats"]["nodes"] = budget.nodes
-    cut = [{"name": "max_functionalities", "value": max_functionalities}] if (
-        stats.pruned_functionalities and max_functionalities is not None) else []
+    cut = (
+        [{"name": "max_functionalities", "value": max_functionalities}]
+        if (stats.pruned_functionalities and max_functionalities is not None)
+        else []
+    )
     if stopped is not None:
         found = f"; the {len(configs)} cheapest found so far are listed" if configs else ""
         result["status"] = "timeout" if isinstance(stopped, PlanningTimeout) else "bound_exhausted"
@@ -277,8 +369,13 @@ def plan(scenario, domain_files, state_files, goal, top, all_, max_functionaliti
     elif len(configs) == 1:
         emit(configuration_dot(configs[0], "configuration 1"), out)
     elif configs:
-        emit(configurations_dot([(f"configuration {i + 1}: cost {_num(c.cost)}", c) for i, c in enumerate(configs)],
-                                 f"goal {term_str(goal_term)}"), out)
+        emit(
+            configurations_dot(
+                [(f"configuration {i + 1}: cost {_num(c.cost)}", c) for i, c in enumerate(configs)],
+                f"goal {term_str(goal_term)}",
+            ),
+            out,
+        )
     if "reason" in result:
         raise UnsolvableError(result["reason"])
 
@@ -329,27 +426,45 @@ class Benchmark(NamedTuple):
 
 #: ``peisplan bench NAME``: each imported when it runs.
 BENCHMARKS = {
-    "configurations": Benchmark("peisplan.cli.bench.configurations", "bench_configurations",
-                                "Section 4.7 and synthetic ecologies (the default)."),
-    "table-5.1": Benchmark("peisplan.cli.bench.plans", "bench_table_5_1",
-                           "Loose vs integrated coupling on Table 5.1's experiments."),
-    "parallel": Benchmark("peisplan.cli.bench.parallel", "bench_parallel",
-                          "Merged parallel schedules, the combination step (Ch. 6)."),
-    "execute": Benchmark("peisplan.execute.bench", "bench_execute",
-                         "The experiments in the simulator: real-time factor."),
-    "fabric": Benchmark("peisplan.fabrics.zenoh.bench", "bench_fabric",
-                        "Zenoh on loopback: failure detection, round trip, rate."),
-    "startup": Benchmark("peisplan.cli.bench.startup", "bench_startup",
-                         "A whole `peisplan plan` process against `import click`."),
-    "scale": Benchmark("peisplan.cli.bench.scale", "bench_scale",
-                       "Ecologies of 2-4096 robots; households vs Fast Downward.", progress="lines"),
-    "memory": Benchmark("peisplan.cli.bench.memory", "bench_memory",
-                        "Bytes per fact of a 1e6-fact state, peak memory of a plan."),
-    "learning": Benchmark("peisplan.learn.bench", "bench_learning",
-                          "Fixed vs learned costs when an instance is flaky.",
-                          ("episodes", "out_png"), progress="lines"),
-    "planners": Benchmark("peisplan.cli.bench.planners", "bench_planners",
-                          "Every task with builtin and each unified-planning engine."),
+    "configurations": Benchmark(
+        "peisplan.cli.bench.configurations",
+        "bench_configurations",
+        "Section 4.7 and synthetic ecologies (the default).",
+    ),
+    "table-5.1": Benchmark(
+        "peisplan.cli.bench.plans", "bench_table_5_1", "Loose vs integrated coupling on Table 5.1's experiments."
+    ),
+    "parallel": Benchmark(
+        "peisplan.cli.bench.parallel", "bench_parallel", "Merged parallel schedules, the combination step (Ch. 6)."
+    ),
+    "execute": Benchmark(
+        "peisplan.execute.bench", "bench_execute", "The experiments in the simulator: real-time factor."
+    ),
+    "fabric": Benchmark(
+        "peisplan.fabrics.zenoh.bench", "bench_fabric", "Zenoh on loopback: failure detection, round trip, rate."
+    ),
+    "startup": Benchmark(
+        "peisplan.cli.bench.startup", "bench_startup", "A whole `peisplan plan` process against `import click`."
+    ),
+    "scale": Benchmark(
+        "peisplan.cli.bench.scale",
+        "bench_scale",
+        "Ecologies of 2-4096 robots; households vs Fast Downward.",
+        progress="lines",
+    ),
+    "memory": Benchmark(
+        "peisplan.cli.bench.memory", "bench_memory", "Bytes per fact of a 1e6-fact state, peak memory of a plan."
+    ),
+    "learning": Benchmark(
+        "peisplan.learn.bench",
+        "bench_learning",
+        "Fixed vs learned costs when an instance is flaky.",
+        ("episodes", "out_png"),
+        progress="lines",
+    ),
+    "planners": Benchmark(
+        "peisplan.cli.bench.planners", "bench_planners", "Every task with builtin and each unified-planning engine."
+    ),
 }
 
 
@@ -364,13 +479,22 @@ class _BenchCommand(click.Command):
 
 @cli.command(cls=_BenchCommand)
 @click.argument("name", required=False, default="configurations")
-@click.option("--repeat", type=click.IntRange(min=1), default=21, show_default=True,
-              help="Runs per case; the median is reported.")
+@click.option(
+    "--repeat", type=click.IntRange(min=1), default=21, show_default=True, help="Runs per case; the median is reported."
+)
 @click.option("--out", type=click.Path(), help="Write the JSON to FILE instead of stdout.")
-@click.option("--episodes", type=click.IntRange(min=1), metavar="K",
-              help="bench learning: episodes per phase, before and after learning (default 20).")
-@click.option("--out-png", type=click.Path(), metavar="FILE",
-              help="bench learning: the bar chart to write (default: next to --out, as .png).")
+@click.option(
+    "--episodes",
+    type=click.IntRange(min=1),
+    metavar="K",
+    help="bench learning: episodes per phase, before and after learning (default 20).",
+)
+@click.option(
+    "--out-png",
+    type=click.Path(),
+    metavar="FILE",
+    help="bench learning: the bar chart to write (default: next to --out, as .png).",
+)
 @force_option
 @click.pass_context
 def bench(ctx, name, repeat, out, force, episodes, out_png):
@@ -387,8 +511,11 @@ def bench(ctx, name, repeat, out, force, episodes, out_png):
         raise InputError(f"unknown benchmark {name!r} (known: {', '.join(sorted(BENCHMARKS))})")
     benchmark = BENCHMARKS[name]
     emit = _output(out, force)
-    given = {"repeat": ctx.get_parameter_source("repeat") is not ParameterSource.DEFAULT,
-             "episodes": episodes is not None, "out_png": out_png is not None}
+    given = {
+        "repeat": ctx.get_parameter_source("repeat") is not ParameterSource.DEFAULT,
+        "episodes": episodes is not None,
+        "out_png": out_png is not None,
+    }
     for option, was_given in given.items():
         if was_given and option not in benchmark.options:
             raise InputError(f"--{option.replace('_', '-')} does not apply to bench {name}")
@@ -457,9 +584,9 @@ def _run(argv) -> int:
     except KeyboardInterrupt:
         _say("peisplan: interrupted")
         return 130
-    except SystemExit as exc:           # a command's own sys.exit(N) (lint): flush first, like the rest
+    except SystemExit as exc:  # a command's own sys.exit(N) (lint): flush first, like the rest
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else EXIT_BAD_INPUT)
-    except OSError as exc:              # the environment, not the input: a full disk, a closed pipe
+    except OSError as exc:  # the environment, not the input: a full disk, a closed pipe
         if exc.filename is None and exc.errno in (errno.ENOSPC, errno.EPIPE, errno.EIO):
             _say(f"peisplan: error: cannot write standard output: {exc.strerror or exc}")
             _drop_stdout()

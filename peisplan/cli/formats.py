@@ -3,6 +3,7 @@
 The reader lives in :mod:`peisplan.interop.pddl_import` and is imported the first time a ``.pddl``
 file is read, so ``peisplan plan`` on peisplan files never loads unified-planning.
 """
+
 from __future__ import annotations
 
 
@@ -11,6 +12,7 @@ def register_formats() -> None:
 
     def pddl_reader():
         from ..interop.pddl_import import PddlReader
+
         return PddlReader()
 
     register(".pddl", pddl_reader)

@@ -16,6 +16,7 @@ module is the one every command (built in or lazy) can import without loading an
 * ``--force``: let an output option write over an existing file (never over an input of the
   run), see :mod:`peisplan.outputs`.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -27,14 +28,14 @@ import click
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-DEFAULT_MAX_INPUT_BYTES = 64 * 1024 * 1024     # peisplan.lang.reader's (not imported: start-up)
+DEFAULT_MAX_INPUT_BYTES = 64 * 1024 * 1024  # peisplan.lang.reader's (not imported: start-up)
 
 
 class LazyCommand(NamedTuple):
     """Where a command lives and what the group's ``--help`` says about it until it is imported."""
 
-    import_path: str        # "package.module:attribute", the attribute a click.Command
-    summary: str            # the first paragraph of the command's help
+    import_path: str  # "package.module:attribute", the attribute a click.Command
+    summary: str  # the first paragraph of the command's help
 
 
 class LazyGroup(click.Group):
@@ -62,8 +63,10 @@ class LazyGroup(click.Group):
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         """Click's listing, with a stand-in carrying the declared summary for each command not imported."""
-        shown = {name: self.commands.get(name) or click.Command(name, help=self.lazy_commands[name].summary)
-                 for name in self.list_commands(ctx)}
+        shown = {
+            name: self.commands.get(name) or click.Command(name, help=self.lazy_commands[name].summary)
+            for name in self.list_commands(ctx)
+        }
         click.Group(self.name, commands=shown).format_commands(ctx, formatter)
 
 
@@ -74,7 +77,7 @@ class Seconds(click.FloatRange):
     """A positive, finite number of seconds (``--timeout``): click's FloatRange lets ``nan`` and
     ``inf`` through, which no bound can use."""
 
-    name = "float"      # as click.FloatRange: the help keeps its metavar FLOAT
+    name = "float"  # as click.FloatRange: the help keeps its metavar FLOAT
 
     def __init__(self) -> None:
         super().__init__(min=0, min_open=True)
@@ -94,13 +97,22 @@ def _set_input_limit(ctx: click.Context, _param: click.Parameter, value: int) ->
 
 def input_options(f: F) -> F:
     """``--max-input-bytes N`` on a command that reads files."""
-    return click.option("--max-input-bytes", type=click.IntRange(min=1), default=DEFAULT_MAX_INPUT_BYTES,
-                        envvar="PEISPLAN_MAX_INPUT_BYTES", show_default=True, metavar="N", expose_value=False,
-                        is_eager=True, callback=_set_input_limit,
-                        help="Refuse an input file larger than N bytes (checked before it is read).")(f)
+    return click.option(
+        "--max-input-bytes",
+        type=click.IntRange(min=1),
+        default=DEFAULT_MAX_INPUT_BYTES,
+        envvar="PEISPLAN_MAX_INPUT_BYTES",
+        show_default=True,
+        metavar="N",
+        expose_value=False,
+        is_eager=True,
+        callback=_set_input_limit,
+        help="Refuse an input file larger than N bytes (checked before it is read).",
+    )(f)
 
 
 def force_option(f: F) -> F:
     """``--force`` on a command that writes a file."""
-    return click.option("--force", is_flag=True,
-                        help="Overwrite an existing output file (never a file this run reads).")(f)
+    return click.option(
+        "--force", is_flag=True, help="Overwrite an existing output file (never a file this run reads)."
+    )(f)

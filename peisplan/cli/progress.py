@@ -16,6 +16,7 @@ has run ``after`` seconds — ``peisplan plan`` is silent when it answers within
 (``PEISPLAN_PROGRESS_AFTER=S`` sets another threshold; the test suite raises it, so that what a
 command prints on stderr does not depend on how loaded the machine is).
 """
+
 from __future__ import annotations
 
 import os
@@ -27,8 +28,9 @@ import time
 class Progress:
     """How far a long command is, on ``stream`` (stderr unless given)."""
 
-    def __init__(self, label: str, *, stream=None, interval: float = 5.0, clock=time.monotonic,
-                 terminal: bool | None = None) -> None:
+    def __init__(
+        self, label: str, *, stream=None, interval: float = 5.0, clock=time.monotonic, terminal: bool | None = None
+    ) -> None:
         self.label = label
         self.stream = stream if stream is not None else sys.stderr
         self.interval = interval
@@ -49,7 +51,7 @@ class Progress:
         if self.terminal:
             self._draw_bar()
         elif done != self.total and (self.last_line is None or self.clock() - self.last_line >= self.interval):
-            self._line()                # the end is close()'s line
+            self._line()  # the end is close()'s line
 
     def print(self, text: str, *, err: bool = False) -> None:
         """Print a line of the command's own output (stdout) without tearing the bar."""
@@ -88,14 +90,15 @@ class Progress:
         if self.bar is None:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=self.total, desc=self.label, file=self.stream, leave=True, dynamic_ncols=True,
-                            mininterval=0.2)
+            self.bar = tqdm(
+                total=self.total, desc=self.label, file=self.stream, leave=True, dynamic_ncols=True, mininterval=0.2
+            )
         if self.total is not None and self.bar.total != self.total:
             self.bar.total = self.total
         if self.item:
             self.bar.set_postfix_str(self.item, refresh=False)
         if self.done >= self.bar.n:
-            self.bar.update(self.done - self.bar.n)       # redraws at most every mininterval
+            self.bar.update(self.done - self.bar.n)  # redraws at most every mininterval
         else:
             self.bar.n = self.done
             self.bar.refresh()
@@ -114,8 +117,16 @@ class Watch:
         peisplan plan: search nodes: 30512 (searching configurations for (boom r)), 2.0 s
     """
 
-    def __init__(self, label: str, status, *, after: float | None = None, interval: float = 5.0, stream=None,
-                 terminal: bool | None = None) -> None:
+    def __init__(
+        self,
+        label: str,
+        status,
+        *,
+        after: float | None = None,
+        interval: float = 5.0,
+        stream=None,
+        terminal: bool | None = None,
+    ) -> None:
         self.status = status
         self.after = after if after is not None else float(os.environ.get(AFTER_VARIABLE) or DEFAULT_AFTER)
         self.progress = Progress(label, stream=stream, interval=interval, terminal=terminal)
@@ -140,7 +151,7 @@ class Watch:
         self.stop.set()
         self.thread.join()
         if self.progress.last_line is not None or self.progress.bar is not None:
-            self.progress.done = self.status()[0]          # the last line has the final count
+            self.progress.done = self.status()[0]  # the last line has the final count
             if self.progress.bar is not None:
                 self.progress.update(self.progress.done)
         self.progress.close()

@@ -1,4 +1,5 @@
 """Output adapters for configurations: JSON (the contract), readable text, Graphviz dot."""
+
 from __future__ import annotations
 
 import json
@@ -17,7 +18,6 @@ def _num(x, digits: int | None = None):
     if isinstance(x, float) and x.is_integer():
         return int(x)
     return round(x, digits) if digits is not None and isinstance(x, float) else x
-
 
 
 def _port(port) -> dict:
@@ -70,9 +70,11 @@ def dumps(obj, **options) -> str:
 def configuration_text(c, index: int | None = None) -> str:
     head = f"#{index} " if index is not None else ""
     fsum = _num(sum(f.cost for f in c.functionalities))
-    lines = [f"{head}cost {_num(c.cost)} = {len(c.robots)} robots x {_num(c.robot_cost)} + "
-             f"{len(c.channels)} channels x {_num(c.channel_cost)} + {fsum} functionalities",
-             "  robots: " + " ".join(term_str(r) for r in c.robots)]
+    lines = [
+        f"{head}cost {_num(c.cost)} = {len(c.robots)} robots x {_num(c.robot_cost)} + "
+        f"{len(c.channels)} channels x {_num(c.channel_cost)} + {fsum} functionalities",
+        "  robots: " + " ".join(term_str(r) for r in c.robots),
+    ]
     for f in c.functionalities:
         mark = "  [terminating]" if f.terminating else ""
         lines.append(f"  {f.label:>4}  {term_str(f.name)}  cost {_num(f.cost)}{mark}")
@@ -114,14 +116,17 @@ def configurations_dot(parts, name: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-_DOT_STYLE = ("  rankdir=LR;", '  node [shape=box, fontname="Helvetica"];',
-              '  edge [fontname="Helvetica", fontsize=10];')
+_DOT_STYLE = (
+    "  rankdir=LR;",
+    '  node [shape=box, fontname="Helvetica"];',
+    '  edge [fontname="Helvetica", fontsize=10];',
+)
 
 
 def _configuration_body(c, prefix: str, indent: str) -> list:
     """The robot clusters, nodes and channels of one configuration, node ids prefixed by ``prefix``."""
     marks = {}
-    if hasattr(c, "as_configuration"):           # a Merged configuration
+    if hasattr(c, "as_configuration"):  # a Merged configuration
         if len(c.actions) > 1:
             marks = {f.label: [k for k in c.actions if k in c.marks_of(f.label)] for f in c.functionalities}
         c = c.as_configuration()
@@ -173,11 +178,18 @@ def merged_to_json(m: Merged) -> dict:
 def schedule_to_json(s: Schedule) -> dict:
     """The ``"schedule"`` object of ``peisplan plan --task F --parallel``."""
     out = {
-        "phases": [{
-            "start": _sec(p.start), "end": _sec(p.end), "running": list(p.running), "started": list(p.started),
-            "finished": list(p.finished), "configuration": merged_to_json(p.configuration),
-            "deferred": [{"action": k, "reason": r} for k, r in p.deferred],
-        } for p in s.phases],
+        "phases": [
+            {
+                "start": _sec(p.start),
+                "end": _sec(p.end),
+                "running": list(p.running),
+                "started": list(p.started),
+                "finished": list(p.finished),
+                "configuration": merged_to_json(p.configuration),
+                "deferred": [{"action": k, "reason": r} for k, r in p.deferred],
+            }
+            for p in s.phases
+        ],
         "makespan": _sec(s.makespan),
         "sequential_makespan": _sec(s.sequential_makespan),
         "order": list(s.order),
@@ -194,8 +206,10 @@ def schedule_to_json(s: Schedule) -> dict:
 def gantt_text(s: Schedule, width: int = 60) -> str:
     """The schedule as a text Gantt chart: one row per action, then the phases."""
     ratio = s.makespan / s.sequential_makespan if s.sequential_makespan else 1.0
-    lines = [f"parallel schedule: makespan {_sec(s.makespan)} s, sequential {_sec(s.sequential_makespan)} s "
-             f"(ratio {ratio:.2f})"]
+    lines = [
+        f"parallel schedule: makespan {_sec(s.makespan)} s, sequential {_sec(s.sequential_makespan)} s "
+        f"(ratio {ratio:.2f})"
+    ]
     if not s.intervals:
         lines.append("  (no actions)")
     else:
@@ -209,8 +223,10 @@ def gantt_text(s: Schedule, width: int = 60) -> str:
         axis = "0 s".ljust(width - len(f"{_sec(s.makespan)} s")) + f"{_sec(s.makespan)} s"
         lines.append(f"  {'':<{name_w}}  {axis}")
     for i, p in enumerate(s.phases, 1):
-        lines.append(f"  phase {i}: {_sec(p.start)}-{_sec(p.end)} s, cost {_sec(p.configuration.cost)}, "
-                     f"running {', '.join(p.running)}")
+        lines.append(
+            f"  phase {i}: {_sec(p.start)}-{_sec(p.end)} s, cost {_sec(p.configuration.cost)}, "
+            f"running {', '.join(p.running)}"
+        )
         if p.started:
             lines.append(f"    started: {', '.join(p.started)}")
         if p.finished:

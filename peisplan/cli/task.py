@@ -30,6 +30,7 @@ sum of the chosen configurations' costs. ``state`` is the state the step's confi
 generated for: after the first step, resources are at their maximum (footnote 3 of Algorithm 5.2).
 Everything except ``stats.seconds`` is byte-for-byte deterministic.
 """
+
 from __future__ import annotations
 
 import math
@@ -85,9 +86,26 @@ def read_tasks(sc, tasks) -> list:
     return list(zip(sc.tasks, sc.task_texts))
 
 
-def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, max_length=None,
-             max_functionalities=None, iterative_deepening=False, timeout=None, parallel=False, heuristic=None,
-             action_planner=None, fmt="json", emit, out=None, max_nodes=None) -> None:
+def run_task(
+    sc,
+    domain,
+    state,
+    tasks,
+    *,
+    mode=None,
+    configs_per_action=None,
+    max_length=None,
+    max_functionalities=None,
+    iterative_deepening=False,
+    timeout=None,
+    parallel=False,
+    heuristic=None,
+    action_planner=None,
+    fmt="json",
+    emit,
+    out=None,
+    max_nodes=None,
+) -> None:
     """Plan the task(s) and print the result; raise :class:`UnsolvableError` when there is no plan.
 
     Several tasks are planned one after the other, each from the state the previous plans reach,
@@ -106,8 +124,10 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     mode = Mode(mode)
     parallel = parallel or len(found) > 1
     if parallel and mode is Mode.INDEPENDENT:
-        raise InputError("a parallel schedule merges configurations: --mode independent leaves them to "
-                         "execution time (use loose or integrated)")
+        raise InputError(
+            "a parallel schedule merges configurations: --mode independent leaves them to "
+            "execution time (use loose or integrated)"
+        )
     r = parse_configs_per_action(configs_per_action)
     if r is None and max_functionalities is None and _recursive(domain):
         raise InputError("the domain's methods recurse: --configs-per-action all needs --max-functionalities N")
@@ -123,10 +143,19 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
     with Watch("peisplan plan: search nodes", lambda: (budget.nodes, budget.activity)):
         results, current = [], state
         for task, _ in found:
-            result = plan_task(domain, current, task, mode=mode, configs_per_action=r, max_length=m,
-                               max_functionalities=max_functionalities, iterative_deepening=iterative_deepening,
-                               heuristic=heuristic or DEFAULT_HEURISTIC, budget=budget,
-                               action_planner=factory)
+            result = plan_task(
+                domain,
+                current,
+                task,
+                mode=mode,
+                configs_per_action=r,
+                max_length=m,
+                max_functionalities=max_functionalities,
+                iterative_deepening=iterative_deepening,
+                heuristic=heuristic or DEFAULT_HEURISTIC,
+                budget=budget,
+                action_planner=factory,
+            )
             results.append(result)
             if not result.ok:
                 break
@@ -142,9 +171,13 @@ def run_task(sc, domain, state, tasks, *, mode=None, configs_per_action=None, ma
             goal = conjunction(t for t, _ in found)
             budget.doing = "merging the plan into a parallel schedule"
             try:
-                schedule = merged_schedule(actions_from_steps(steps), state, task=goal,
-                                           max_alternatives=r if isinstance(r, int) else DEFAULT_MAX_ALTERNATIVES,
-                                           limits=budget)
+                schedule = merged_schedule(
+                    actions_from_steps(steps),
+                    state,
+                    task=goal,
+                    max_alternatives=r if isinstance(r, int) else DEFAULT_MAX_ALTERNATIVES,
+                    limits=budget,
+                )
             except BudgetExceeded as exc:
                 schedule, ok, reason = None, False, str(exc)
                 status = Status.TIMEOUT if isinstance(exc, PlanningTimeout) else Status.BOUND_EXHAUSTED
@@ -173,12 +206,19 @@ def _action_planner(name, mode, iterative_deepening):
         return None
     where = Pos("--action-planner", 1, 1)
     if mode is Mode.INTEGRATED:
-        raise InputError("--mode integrated searches configuration plans itself: --action-planner applies to the "
-                         "loose and independent couplings", where)
+        raise InputError(
+            "--mode integrated searches configuration plans itself: --action-planner applies to the "
+            "loose and independent couplings",
+            where,
+        )
     if iterative_deepening:
-        raise InputError("--iterative-deepening enumerates plans with the built-in planner: it does not combine "
-                         "with --action-planner", where)
+        raise InputError(
+            "--iterative-deepening enumerates plans with the built-in planner: it does not combine "
+            "with --action-planner",
+            where,
+        )
     from ..interop.engines import action_planner_factory
+
     return action_planner_factory(name, where)
 
 
@@ -219,6 +259,7 @@ def _combined_status(statuses) -> Status:
 
 def _recursive(domain) -> bool:
     from ..lang.lint import is_recursive
+
     return is_recursive(domain)
 
 
@@ -228,12 +269,15 @@ def task_text(task) -> str:
 
 def result_to_json(result) -> dict:
     """The JSON object of a :class:`peisplan.planning.config_plans.TaskResult`."""
-    steps = [{
-        "action": str(s.action),
-        "configuration": configuration_to_json(s.configuration) if s.configuration is not None else None,
-        "alternatives": [configuration_to_json(c) for c in s.alternatives],
-        "state": [str(f) for f in s.state.facts],
-    } for s in result.steps]
+    steps = [
+        {
+            "action": str(s.action),
+            "configuration": configuration_to_json(s.configuration) if s.configuration is not None else None,
+            "alternatives": [configuration_to_json(c) for c in s.alternatives],
+            "state": [str(f) for f in s.state.facts],
+        }
+        for s in result.steps
+    ]
     st = result.stats
     stats = {
         "action_plans": st.action_plans,
@@ -256,8 +300,16 @@ def result_to_json(result) -> dict:
         "steps": steps,
         "cost": _num(result.cost) if result.cost is not None else None,
         "configuration_cost": _num(result.configuration_cost) if result.configuration_cost is not None else None,
-        "failures": [{"action": str(f.action), "position": f.position, "plan": [str(a) for a in f.plan],
-                      "reason": f.reason, "kind": f.kind.value} for f in result.failures],
+        "failures": [
+            {
+                "action": str(f.action),
+                "position": f.position,
+                "plan": [str(a) for a in f.plan],
+                "reason": f.reason,
+                "kind": f.kind.value,
+            }
+            for f in result.failures
+        ],
         "stats": stats,
         "status": result.status.value,
     }
@@ -270,16 +322,21 @@ def result_to_json(result) -> dict:
 def result_text(result) -> str:
     st = result.stats
     head = f"task {task_text(result.task)} ({result.mode}): "
-    summary = (f"{st.action_plans} action plan(s) tried, {st.configurations_generated} configuration(s) generated, "
-               f"{st.seconds:.3f} s")
+    summary = (
+        f"{st.action_plans} action plan(s) tried, {st.configurations_generated} configuration(s) generated, "
+        f"{st.seconds:.3f} s"
+    )
     if not result.ok:
         lines = [head + "no configuration plan", "  " + result.reason]
         lines += _failure_lines(result.failures, "failed")
         lines.append("  " + summary)
         return "\n".join(lines) + "\n"
     cc = result.configuration_cost
-    lines = [head + f"{len(result.steps)} action(s), cost {_num(result.cost)}"
-             + (f", configuration cost {_num(cc)}" if cc is not None else "")]
+    lines = [
+        head
+        + f"{len(result.steps)} action(s), cost {_num(result.cost)}"
+        + (f", configuration cost {_num(cc)}" if cc is not None else "")
+    ]
     lines.append("  " + summary)
     lines += _failure_lines(result.failures, "re-planned after")
     for i, s in enumerate(result.steps, 1):
@@ -305,12 +362,20 @@ def _failure_lines(failures, what, limit: int = 5) -> list:
 def plan_dot(results, schedule=None) -> str:
     """One Graphviz graph of the plan: a cluster per step's configuration, then (``--parallel``) one per
     phase's merged configuration (Figure 7.26); a plan of one configuration is that configuration's graph."""
-    parts = [(f"step {i}: {s.action}, cost {_num(s.configuration.cost)}", s.configuration)
-             for i, s in enumerate((s for res in results for s in res.steps), 1) if s.configuration is not None]
+    parts = [
+        (f"step {i}: {s.action}, cost {_num(s.configuration.cost)}", s.configuration)
+        for i, s in enumerate((s for res in results for s in res.steps), 1)
+        if s.configuration is not None
+    ]
     for i, p in enumerate(schedule.phases if schedule else (), 1):
         if p.running:
-            parts.append((f"phase {i}, {_num(p.start, 6)}-{_num(p.end, 6)} s: {' '.join(p.running)}, merged cost "
-                          f"{_num(p.configuration.cost)}", p.configuration))
+            parts.append(
+                (
+                    f"phase {i}, {_num(p.start, 6)}-{_num(p.end, 6)} s: {' '.join(p.running)}, merged cost "
+                    f"{_num(p.configuration.cost)}",
+                    p.configuration,
+                )
+            )
     if not parts:
         return ""
     if len(parts) == 1:

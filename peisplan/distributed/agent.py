@@ -35,7 +35,7 @@ from .ownership import Ownership
 from .protocol import COMMANDS, OPEN, WORLD_CLOCK, decode_instance, device_token, kernel_key, spec_digest
 from .worldclient import RemoteWorld
 
-CLOCK_WAIT = 0.05    # s a command waits for the world's clock to show its tick before asking the world
+CLOCK_WAIT = 0.05  # s a command waits for the world's clock to show its tick before asking the world
 
 
 class LockStepError(RuntimeError):
@@ -57,7 +57,7 @@ class Agent:
     it and keeps a journal)."""
 
     def __init__(self, execution, device: str, fabric) -> None:
-        self.spec = execution.world            # validated by its world kind
+        self.spec = execution.world  # validated by its world kind
         self.kind = execution.kind
         if device not in self.spec["robots"] and device not in self.spec["devices"]:
             raise InputError(f"the scenario's world has no robot or device named {device!r}")
@@ -70,7 +70,7 @@ class Agent:
         self.instances: dict = {}
         self.running = True
         self.ownership = Ownership(fabric, f"{device}'s agent")
-        self.refused = collections.Counter()     # op -> commands from outside the run, for its configurator
+        self.refused = collections.Counter()  # op -> commands from outside the run, for its configurator
         self._announced = None
         self._clock = None
         self.announce()
@@ -107,9 +107,10 @@ class Agent:
 
     def _at(self, tick: int) -> None:
         """Wait for the world's clock to show ``tick``: the agents step on the world server's ticks."""
-        if self.clock != tick and not (self._clock is not None and
-                                       self.fabric.until(lambda: self.clock == tick, CLOCK_WAIT)):
-            self.clock = self.world.info()["tick"]      # not listening, or the tick still on its way
+        if self.clock != tick and not (
+            self._clock is not None and self.fabric.until(lambda: self.clock == tick, CLOCK_WAIT)
+        ):
+            self.clock = self.world.info()["tick"]  # not listening, or the tick still on its way
         if self.clock != tick:
             raise LockStepError(f"{self.device}: a command for tick {tick} but the world's clock shows {self.clock}")
         self.ctx.tick = tick
@@ -133,14 +134,21 @@ class Agent:
         return result
 
     def _hello(self, _request) -> dict:
-        return {"device": self.device, "pid": os.getpid(), "host": socket.gethostname(), "src": self.fabric.src,
-                "digest": self.digest, "busy": self.ownership.run is not None}
+        return {
+            "device": self.device,
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "src": self.fabric.src,
+            "digest": self.digest,
+            "busy": self.ownership.run is not None,
+        }
 
     def _claim(self, request) -> None:
         """A run takes this agent: nothing running, no channels, tick 0 with the run's step."""
         if request["digest"] != self.digest:
-            raise InputError(f"{self.device}'s agent runs another world than the configurator's "
-                             "(give both the same scenario file)")
+            raise InputError(
+                f"{self.device}'s agent runs another world than the configurator's (give both the same scenario file)"
+            )
         self.ownership.claim(request)
         self.refused.clear()
         self._clear()

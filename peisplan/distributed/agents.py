@@ -26,7 +26,7 @@ from ..fabrics.base import NoReply, RemoteError
 from ..fabrics.keys import device_of
 from .protocol import device_token, kernel_key
 
-FLUSH = 256          # queued samples after which an agent is given them without waiting for its next run
+FLUSH = 256  # queued samples after which an agent is given them without waiting for its next run
 READY_TIMEOUT = 60.0
 GONE_TIMEOUT = 15.0  # s for a withdrawn or killed device's tokens to disappear (a frozen one: the lease)
 
@@ -50,8 +50,8 @@ class Agents:
         self.gone: set = set()
         self.withdrawn: set = set()
         self.claimed: list = []
-        self.on_status = None          # callback(statuses) of the deployment
-        self.on_lost = None            # callback(device) of the deployment
+        self.on_status = None  # callback(statuses) of the deployment
+        self.on_lost = None  # callback(device) of the deployment
         self._lost: list = []
         fabric.channel_deployer = self
         self._watch = None
@@ -66,22 +66,26 @@ class Agents:
         while missing:
             for device in sorted(missing):
                 try:
-                    self.hello[device] = self.fabric.call(kernel_key(device), {"op": "hello", "run": self.run},
-                                                          timeout=2.0)
+                    self.hello[device] = self.fabric.call(
+                        kernel_key(device), {"op": "hello", "run": self.run}, timeout=2.0
+                    )
                     missing.discard(device)
                 except NoReply:
                     pass
             if missing and time.monotonic() > deadline:
-                raise PeisplanError(f"no agent answers for {', '.join(sorted(missing))} after {timeout:g} s "
-                                    "(start `peisplan agent --device NAME` for each, or use --spawn)")
+                raise PeisplanError(
+                    f"no agent answers for {', '.join(sorted(missing))} after {timeout:g} s "
+                    "(start `peisplan agent --device NAME` for each, or use --spawn)"
+                )
             if missing:
                 if check is not None:
                     check()
                 time.sleep(0.05)
         self._watch = self.fabric.watch_presence("peis/*", self._device_presence)
         tokens = [device_token(d) for d in self.devices]
-        if not self.fabric.until(lambda: all(t in self.fabric.mirror("peis/*") for t in tokens),
-                                 max(1.0, deadline - time.monotonic())):
+        if not self.fabric.until(
+            lambda: all(t in self.fabric.mirror("peis/*") for t in tokens), max(1.0, deadline - time.monotonic())
+        ):
             raise PeisplanError("the agents answer but their liveliness tokens are not seen")
 
     def claim(self, *, step: float, digest: str, owner: dict) -> None:
@@ -126,10 +130,13 @@ class Agents:
         return reply
 
     def _absorb(self, device: str, reply: dict) -> None:
-        if reply.get("refused"):                 # {op: count} since its last reply to the run
+        if reply.get("refused"):  # {op: count} since its last reply to the run
             refused = reply["refused"]
-            self.log(f"{device}'s agent refused {sum(refused.values())} command(s) from outside the run: "
-                     + ", ".join(op if n == 1 else f"{op} x{n}" for op, n in refused.items()), level="warning")
+            self.log(
+                f"{device}'s agent refused {sum(refused.values())} command(s) from outside the run: "
+                + ", ".join(op if n == 1 else f"{op} x{n}" for op, n in refused.items()),
+                level="warning",
+            )
         if self.on_status is not None and reply.get("statuses"):
             self.on_status(reply["statuses"])
         src = self.hello[device]["src"]
@@ -211,8 +218,11 @@ class Agents:
         if not self.fabric.until(lambda: not self._tokens_of(device), GONE_TIMEOUT):
             raise PeisplanError(f"{device}'s liveliness tokens did not disappear within {GONE_TIMEOUT:g} s")
         latency = time.perf_counter() - started
-        self.log(f"killed {device}'s agent (pid {info['pid']}); its liveliness tokens disappeared after "
-                 f"{latency * 1000:.1f} ms", level="warning")
+        self.log(
+            f"killed {device}'s agent (pid {info['pid']}); its liveliness tokens disappeared after "
+            f"{latency * 1000:.1f} ms",
+            level="warning",
+        )
         self._lose(device)
         self.settle()
         return latency

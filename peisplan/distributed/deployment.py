@@ -40,7 +40,7 @@ class RemoteInstance:
         self.name = term_str(instance.name)
         self.status = "idle"
         self.reason = ""
-        self.settings: dict = {}      # what the world kind tells the instance: it goes with the start command
+        self.settings: dict = {}  # what the world kind tells the instance: it goes with the start command
 
     def _command(self, op: str, **fields) -> bool:
         try:
@@ -70,8 +70,10 @@ class RemoteInstance:
         """Its agent is gone: the configurator sets the fail tuple in its stead."""
         if self.status == "running":
             self.status, self.reason = "failed", reason
-            self.ctx.fabric.publish(keys.status_key(self.device, self.type, self.id),
-                                    {"t": self.ctx.time, "status": "failed", "reason": reason, "name": self.name})
+            self.ctx.fabric.publish(
+                keys.status_key(self.device, self.type, self.id),
+                {"t": self.ctx.time, "status": "failed", "reason": reason, "name": self.name},
+            )
 
 
 class RemoteDeployment(Deployment):
@@ -99,6 +101,7 @@ class RemoteDeployment(Deployment):
         def receive(key, alive):
             if not alive:
                 self.agents.lost(key.split("/")[1])
+
         return receive
 
     def _device_lost(self, device: str) -> None:

@@ -43,9 +43,11 @@ class Ownership:
             return False
         if self.run is not None and self.owner_alive():
             by = self.owner
-            raise RunConflict(f"{self.what} is in use by another run (its configurator is pid {by.get('pid', '?')} "
-                              f"on {by.get('host', '?')}): wait until that run ends, or start another "
-                              f"world server and agents")
+            raise RunConflict(
+                f"{self.what} is in use by another run (its configurator is pid {by.get('pid', '?')} "
+                f"on {by.get('host', '?')}): wait until that run ends, or start another "
+                f"world server and agents"
+            )
         self.run = run
         owner = request.get("owner")
         self.owner = dict(owner) if isinstance(owner, dict) else {}

@@ -34,10 +34,22 @@ from ..planning.configuration import Instance
 
 WORLD_CALL = "world/call"
 WORLD_CLOCK = "world/clock"
-COMMANDS = ("hello", "claim", "release", "start", "stop", "fail", "connect", "disconnect", "run", "sync", "withdraw",
-            "exit")
-OPEN = ("hello", "info", "claim")      # what an agent or the world server answers without the run's id
-RUN_ID_BYTES = 8                        # 64 random bits: 16 hex digits, one key chunk
+COMMANDS = (
+    "hello",
+    "claim",
+    "release",
+    "start",
+    "stop",
+    "fail",
+    "connect",
+    "disconnect",
+    "run",
+    "sync",
+    "withdraw",
+    "exit",
+)
+OPEN = ("hello", "info", "claim")  # what an agent or the world server answers without the run's id
+RUN_ID_BYTES = 8  # 64 random bits: 16 hex digits, one key chunk
 
 
 def new_run_id() -> str:
@@ -65,12 +77,13 @@ def spec_digest(spec: dict) -> str:
 
 # --------------------------------------------------------------------------- terms and instances
 
+
 def encode_term(term):
     if isinstance(term, tuple):
         return [encode_term(t) for t in term]
     if isinstance(term, Str):
         return {"str": term.text}
-    if isinstance(term, Var):               # bound by a quantifier of a precondition
+    if isinstance(term, Var):  # bound by a quantifier of a precondition
         return {"var": term.name}
     if isinstance(term, bool) or not isinstance(term, (str, int, float)):
         raise TypeError(f"not a term: {term!r}")
@@ -97,5 +110,9 @@ def encode_instance(instance: Instance) -> dict:
 
 
 def decode_instance(data: dict) -> Instance:
-    return Instance(label=data["label"], cost=data["cost"], terminating=bool(data["terminating"]),
-                    **{name: decode_term(data[name]) for name in _TERM_FIELDS})
+    return Instance(
+        label=data["label"],
+        cost=data["cost"],
+        terminating=bool(data["terminating"]),
+        **{name: decode_term(data[name]) for name in _TERM_FIELDS},
+    )

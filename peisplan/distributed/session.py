@@ -35,15 +35,16 @@ class Network:
     connect: tuple = field(default_factory=tuple)
     lease_ms: int = DEFAULT_LEASE_MS
     ready_timeout: float = READY_TIMEOUT
-    check: object = None          # called while waiting for the others: raises if one cannot come
-    config: str | None = None     # the fabric's configuration file (--zenoh-config)
+    check: object = None  # called while waiting for the others: raises if one cannot come
+    config: str | None = None  # the fabric's configuration file (--zenoh-config)
 
 
 def devices_of(spec: dict) -> list:
     """The robots and devices of a world that have functionalities: one agent each (the others have
     nothing to announce)."""
-    return [name for kind in ("robots", "devices") for name in sorted(spec[kind])
-            if spec[kind][name]["functionalities"]]
+    return [
+        name for kind in ("robots", "devices") for name in sorted(spec[kind]) if spec[kind][name]["functionalities"]
+    ]
 
 
 class DistributedSession(Session):
@@ -52,12 +53,21 @@ class DistributedSession(Session):
     for the run ``run_id`` (a fresh one unless given); ``allow_external``: the world server applies
     changes from outside the run (it must allow them too)."""
 
-    def __init__(self, execution, *, fabric, network: Network, writer=None, progress=None, run_id: str | None = None,
-                 allow_external: bool = False) -> None:
+    def __init__(
+        self,
+        execution,
+        *,
+        fabric,
+        network: Network,
+        writer=None,
+        progress=None,
+        run_id: str | None = None,
+        allow_external: bool = False,
+    ) -> None:
         self.network = network
         self.run_id = run_id or new_run_id()
         self.allow_external = allow_external
-        self.spec = execution.world            # validated by its world kind
+        self.spec = execution.world  # validated by its world kind
         try:
             super().__init__(execution, writer=writer, progress=progress, fabric=fabric)
         except BaseException:
@@ -82,13 +92,24 @@ class DistributedSession(Session):
 
     def _external(self, records: list) -> None:
         """World calls from outside the run, as the world server reports them: events of the trace."""
-        if "recorder" not in self.__dict__:      # none can come before the session is complete
+        if "recorder" not in self.__dict__:  # none can come before the session is complete
             return
         for r in records:
-            self.recorder.event(r["t"], "external-change", method=r["method"], args=r["args"], kwargs=r["kwargs"],
-                                applied=r["applied"], reason=r["reason"])
-            self.recorder.log(r["t"], f"external change {r['method']} {r['args']}: "
-                                      f"{'applied' if r['applied'] else 'refused: ' + r['reason']}", level="warning")
+            self.recorder.event(
+                r["t"],
+                "external-change",
+                method=r["method"],
+                args=r["args"],
+                kwargs=r["kwargs"],
+                applied=r["applied"],
+                reason=r["reason"],
+            )
+            self.recorder.log(
+                r["t"],
+                f"external change {r['method']} {r['args']}: "
+                f"{'applied' if r['applied'] else 'refused: ' + r['reason']}",
+                level="warning",
+            )
 
     def open_world(self):
         world = RemoteWorld(self.fabric, self.spec, run=self.run_id, on_external=self._external)
@@ -101,14 +122,21 @@ class DistributedSession(Session):
                 if self.network.check is not None:
                     self.network.check()
                 if time.monotonic() > deadline:
-                    raise PeisplanError(f"no world server answers after {self.network.ready_timeout:g} s "
-                                        "(start `peisplan world-server`, or use --spawn)") from None
+                    raise PeisplanError(
+                        f"no world server answers after {self.network.ready_timeout:g} s "
+                        "(start `peisplan world-server`, or use --spawn)"
+                    ) from None
                 time.sleep(0.05)
         self.agents.wait_ready(max(1.0, deadline - time.monotonic()), check=self.network.check)
         digest = spec_digest(self.spec)
         owner = {"pid": os.getpid(), "host": socket.gethostname()}
-        world.claim(step=self.execution.step, seed=self.execution.seed, digest=digest, owner=owner,
-                    allow_external=self.allow_external)
+        world.claim(
+            step=self.execution.step,
+            seed=self.execution.seed,
+            digest=digest,
+            owner=owner,
+            allow_external=self.allow_external,
+        )
         self._claimed = world
         self.agents.claim(step=self.execution.step, digest=digest, owner=owner)
         return world
@@ -118,7 +146,7 @@ class DistributedSession(Session):
         agents for the next run, and leave the network."""
         try:
             self.deployment.clear()
-        except (PeisplanError, TraceError):     # an agent gone, or the trace closed by a signal
+        except (PeisplanError, TraceError):  # an agent gone, or the trace closed by a signal
             pass
         finally:
             try:
@@ -132,7 +160,7 @@ class DistributedSession(Session):
             world = self.__dict__.get("_claimed")
             if world is not None:
                 world.release()
-        except (PeisplanError, NoReply, RemoteError, TraceError):     # gone already, or the trace closed
+        except (PeisplanError, NoReply, RemoteError, TraceError):  # gone already, or the trace closed
             pass
 
     def open_deployment(self):

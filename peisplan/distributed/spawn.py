@@ -29,16 +29,16 @@ from ..errors import PeisplanError
 from ..fabrics.base import DEFAULT_LEASE_MS
 from ..lang.reader import max_input_bytes
 
-STOP_GRACE = 3.0     # s between SIGTERM and SIGKILL
+STOP_GRACE = 3.0  # s between SIGTERM and SIGKILL
 REPORT_TIMEOUT = 60.0  # s a child may take to report where it listens
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.pardir))   # holds peisplan/
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.pardir))  # holds peisplan/
 
 
 @dataclass
 class Child:
-    role: str            # "world-server" or "agent"
+    role: str  # "world-server" or "agent"
     device: str | None
-    endpoint: str        # where it listens: as asked until it reports the port it got
+    endpoint: str  # where it listens: as asked until it reports the port it got
     process: subprocess.Popen
     log: str
 
@@ -51,8 +51,13 @@ class Child:
         return self.role + (f" of {self.device}" if self.device else "")
 
     def record(self) -> dict:
-        return {"role": self.role, "device": self.device, "pid": self.pid, "endpoint": self.endpoint,
-                "returncode": self.process.returncode}
+        return {
+            "role": self.role,
+            "device": self.device,
+            "pid": self.pid,
+            "endpoint": self.endpoint,
+            "returncode": self.process.returncode,
+        }
 
 
 class Spawner:
@@ -62,8 +67,17 @@ class Spawner:
     unless told); ``config``: the fabric's configuration file (``--zenoh-config``);
     ``allow_external``: the world server applies external changes a run allows."""
 
-    def __init__(self, scenario_path: str, devices, *, fabric, lease_ms: int = DEFAULT_LEASE_MS,
-                 listen: str | None = None, config: str | None = None, allow_external: bool = False) -> None:
+    def __init__(
+        self,
+        scenario_path: str,
+        devices,
+        *,
+        fabric,
+        lease_ms: int = DEFAULT_LEASE_MS,
+        listen: str | None = None,
+        config: str | None = None,
+        allow_external: bool = False,
+    ) -> None:
         self.scenario_path = os.path.abspath(scenario_path)
         self.devices = list(devices)
         self.fabric = fabric
@@ -79,7 +93,7 @@ class Spawner:
         env = dict(os.environ)
         env["PYTHONPATH"] = ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         env.pop("PEISPLAN_DEBUG", None)
-        env["PEISPLAN_MAX_INPUT_BYTES"] = str(max_input_bytes())    # the configurator's --max-input-bytes
+        env["PEISPLAN_MAX_INPUT_BYTES"] = str(max_input_bytes())  # the configurator's --max-input-bytes
         return env
 
     def _start(self, role: str, device: str | None, *args: str, stdin=subprocess.DEVNULL) -> Child:
@@ -88,11 +102,30 @@ class Spawner:
         options = ["--zenoh-config", self.config] if self.config else []
         with open(log, "wb") as handle:
             process = subprocess.Popen(
-                [sys.executable, "-m", "peisplan.cli", role, "--scenario", self.scenario_path, "--fabric",
-                 self.fabric.name, "--listen", self.listen, "--lease", str(self.lease_ms), "--exit-with-parent",
-                 "--report-endpoint", *options, *args],
-                stdin=stdin, stdout=subprocess.PIPE, stderr=handle, env=self._env(),
-                start_new_session=True)
+                [
+                    sys.executable,
+                    "-m",
+                    "peisplan.cli",
+                    role,
+                    "--scenario",
+                    self.scenario_path,
+                    "--fabric",
+                    self.fabric.name,
+                    "--listen",
+                    self.listen,
+                    "--lease",
+                    str(self.lease_ms),
+                    "--exit-with-parent",
+                    "--report-endpoint",
+                    *options,
+                    *args,
+                ],
+                stdin=stdin,
+                stdout=subprocess.PIPE,
+                stderr=handle,
+                env=self._env(),
+                start_new_session=True,
+            )
         child = Child(role, device, self.listen, process, log)
         self.children.append(child)
         return child
@@ -104,16 +137,16 @@ class Spawner:
         while not line.endswith(b"\n"):
             left = deadline - time.monotonic()
             if left <= 0:
-                raise PeisplanError(f"the spawned {child.name} did not tell where it listens within "
-                                    f"{REPORT_TIMEOUT:g} s")
+                raise PeisplanError(
+                    f"the spawned {child.name} did not tell where it listens within {REPORT_TIMEOUT:g} s"
+                )
             ready, _, _ = select.select([stream], [], [], min(left, 0.2))
             if ready:
                 chunk = os.read(stream.fileno(), 4096)
-                if not chunk:                        # it exited before reporting
+                if not chunk:  # it exited before reporting
                     child.process.wait()
                     self.check()
-                    raise PeisplanError(f"the spawned {child.name} closed its output without telling where it "
-                                        "listens")
+                    raise PeisplanError(f"the spawned {child.name} closed its output without telling where it listens")
                 line += chunk
         try:
             endpoints = json.loads(line.decode())["endpoints"]
@@ -125,15 +158,17 @@ class Spawner:
     def start(self) -> None:
         deadline = time.monotonic() + REPORT_TIMEOUT
         world = self._start("world-server", None, *(["--allow-external"] if self.allow_external else []))
-        agents = [self._start("agent", device, "--device", device, "--connect-stdin", stdin=subprocess.PIPE)
-                  for device in self.devices]
+        agents = [
+            self._start("agent", device, "--device", device, "--connect-stdin", stdin=subprocess.PIPE)
+            for device in self.devices
+        ]
         self.world_endpoint = self._reported(world, deadline)
         line = (json.dumps({"connect": [self.world_endpoint]}) + "\n").encode()
         for child in agents:
             try:
                 child.process.stdin.write(line)
                 child.process.stdin.close()
-            except OSError:                   # it exited already: _reported says how
+            except OSError:  # it exited already: _reported says how
                 pass
         for child in agents:
             self._reported(child, deadline)
@@ -148,8 +183,10 @@ class Spawner:
         for child in self.children:
             if child.process.poll() is not None:
                 tail = open(child.log, encoding="utf-8", errors="replace").read().strip().splitlines()[-3:]
-                raise PeisplanError(f"the spawned {child.name} exited with status {child.process.returncode}: "
-                                    f"{' | '.join(tail) or 'no output'}")
+                raise PeisplanError(
+                    f"the spawned {child.name} exited with status {child.process.returncode}: "
+                    f"{' | '.join(tail) or 'no output'}"
+                )
 
     def stop(self) -> list:
         """End every child and reap it; their records (pid, return code)."""

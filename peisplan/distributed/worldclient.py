@@ -37,8 +37,9 @@ class RemoteWorld(WorldClient):
         try:
             return self.fabric.call(WORLD_CALL, request, timeout=timeout)
         except NoReply:
-            raise WorldGone("the world server does not answer (start `peisplan world-server`, or use --spawn)") \
-                from None
+            raise WorldGone(
+                "the world server does not answer (start `peisplan world-server`, or use --spawn)"
+            ) from None
         except RemoteError as exc:
             if exc.kind == "WorldError":
                 raise WorldError(exc.message) from None

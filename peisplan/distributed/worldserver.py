@@ -28,7 +28,7 @@ from ..errors import PeisplanError
 from .ownership import Ownership
 from .protocol import WORLD_CALL, WORLD_CLOCK, spec_digest
 
-ALWAYS_EXTERNAL = frozenset({"sense", "facts"})   # with the world's methods: what an external call may do
+ALWAYS_EXTERNAL = frozenset({"sense", "facts"})  # with the world's methods: what an external call may do
 
 
 class ExternalRefused(PeisplanError):
@@ -47,7 +47,7 @@ class WorldServer:
         self.digest = spec_digest(execution.world)
         self.ownership = Ownership(fabric, "the world server")
         self.run_allows_external = False
-        self.external: list = []            # records for the run's configurator, not handed over yet
+        self.external: list = []  # records for the run's configurator, not handed over yet
         self.world = None
         self.tick = 0
         self.running = True
@@ -62,9 +62,18 @@ class WorldServer:
 
     def info(self) -> dict:
         w = self.world
-        return {"tick": self.tick, "t": w.time, "step": w.step_size, "seed": w.seed, "digest": self.digest,
-                "pid": os.getpid(), "host": socket.gethostname(), "src": self.fabric.src,
-                "busy": self.ownership.run is not None, "allow_external": self.allow_external}
+        return {
+            "tick": self.tick,
+            "t": w.time,
+            "step": w.step_size,
+            "seed": w.seed,
+            "digest": self.digest,
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "src": self.fabric.src,
+            "busy": self.ownership.run is not None,
+            "allow_external": self.allow_external,
+        }
 
     # -- requests ---------------------------------------------------------------------------
 
@@ -112,16 +121,21 @@ class WorldServer:
     def _claim(self, request: dict) -> dict:
         """``{run, step, seed, digest, owner, allow_external}``: the run takes the world, fresh at tick 0."""
         if request.get("digest") != self.digest:
-            raise ValueError("the world server's scenario describes another world than the configurator's "
-                             "(give both the same scenario file)")
+            raise ValueError(
+                "the world server's scenario describes another world than the configurator's "
+                "(give both the same scenario file)"
+            )
         wants_external = bool(request.get("allow_external"))
         if wants_external and not self.allow_external:
-            raise ExternalRefused("the run allows external changes but the world server does not "
-                                  "(start it with --allow-external)")
+            raise ExternalRefused(
+                "the run allows external changes but the world server does not (start it with --allow-external)"
+            )
         self.ownership.claim(request)
         owner = self.ownership.owner
-        self.log(f"claimed by run {self.ownership.run} (configurator pid {owner.get('pid', '?')} on "
-                 f"{owner.get('host', '?')}){'; external changes allowed' if wants_external else ''}")
+        self.log(
+            f"claimed by run {self.ownership.run} (configurator pid {owner.get('pid', '?')} on "
+            f"{owner.get('host', '?')}){'; external changes allowed' if wants_external else ''}"
+        )
         self.run_allows_external = wants_external
         self.external = []
         self._open(request["step"], request["seed"])
@@ -145,7 +159,7 @@ class WorldServer:
         else:
             try:
                 result = self._apply(method, args, kwargs)
-            except Exception as exc:           # the caller's mistake, or a WorldError: recorded, not applied
+            except Exception as exc:  # the caller's mistake, or a WorldError: recorded, not applied
                 self._note(record, applied=False, reason=f"{type(exc).__name__}: {exc}")
                 raise
             self._note(record, applied=True, reason="")
@@ -155,8 +169,10 @@ class WorldServer:
 
     def _note(self, record: dict, *, applied: bool, reason: str) -> None:
         record.update(applied=applied, reason=reason)
-        self.log(f"external call {record['method']} at tick {record['tick']}: "
-                 f"{'applied' if applied else 'refused: ' + reason}")
+        self.log(
+            f"external call {record['method']} at tick {record['tick']}: "
+            f"{'applied' if applied else 'refused: ' + reason}"
+        )
         if self.ownership.run is not None:
             self.external.append(record)
 

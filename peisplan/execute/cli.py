@@ -36,26 +36,36 @@ def _deployed(f: dict) -> str:
         return "; ".join(f"{h['from']} → {h['to']}" for h in helps)
     devices = sorted({label.split("/", 1)[0] for label in f.get("instances", [])})
     n = len(f.get("instances", []))
-    return (f"{', '.join(devices) or 'nothing'} on {'its' if len(devices) == 1 else 'their'} own "
-            f"({n} instance{'' if n == 1 else 's'})")
+    return (
+        f"{', '.join(devices) or 'nothing'} on {'its' if len(devices) == 1 else 'their'} own "
+        f"({n} instance{'' if n == 1 else 's'})"
+    )
 
 
 LINE_EVENTS = {
     "action_start": lambda f: f"start   {f['action']}",
     "action_done": lambda f: f"done    {f['action']}",
     "action_failed": lambda f: f"FAILED  {f['action']}: {f.get('reason', '')}",
-    "functionality_failed": lambda f: f"failure {f['device']}/{f['id']} ({f.get('functionality', '')}): "
-                                      f"{f.get('reason', '')}",
-    "reconfigure": lambda f: f"re-configure {f.get('action', '')}: " + (
-        f"{_instances(f['replaced'], f.get('replaced_detail'))} → {_instances(f['by'], f.get('by_detail'))}"
-        if f.get("replaced") or f.get("by") else "the same instances, started again"),
+    "functionality_failed": lambda f: (
+        f"failure {f['device']}/{f['id']} ({f.get('functionality', '')}): {f.get('reason', '')}"
+    ),
+    "reconfigure": lambda f: (
+        f"re-configure {f.get('action', '')}: "
+        + (
+            f"{_instances(f['replaced'], f.get('replaced_detail'))} → {_instances(f['by'], f.get('by_detail'))}"
+            if f.get("replaced") or f.get("by")
+            else "the same instances, started again"
+        )
+    ),
     "deploy": lambda f: f"deploy  {', '.join(f.get('actions', []))}: {_deployed(f)}",
     "replan": lambda f: f"re-plan: {' '.join(f.get('actions', []))}",
     "plan": lambda f: f"plan    {' '.join(f.get('actions', []))}",
     "scenario_event": lambda f: f"event   {f['label']}" + (f": {f['kind']} {f['fact']}" if "fact" in f else ""),
     "task_end": lambda f: f"task    {f['outcome']}: {f.get('reason', '')}",
-    "external-change": lambda f: f"EXTERNAL {f['method']} {'applied' if f['applied'] else 'refused'}"
-                                 f"{': ' + f['reason'] if f.get('reason') else ''}",
+    "external-change": lambda f: (
+        f"EXTERNAL {f['method']} {'applied' if f['applied'] else 'refused'}"
+        f"{': ' + f['reason'] if f.get('reason') else ''}"
+    ),
 }
 
 
@@ -164,10 +174,22 @@ def _runner(fabric: str, spawn: bool, connect, listen, given=None, allow_externa
 
     def run(execution, **options):
         run_id = new_run_id()
-        click.echo(f"peisplan: run {run_id} on --fabric {spec.name}"
-                   f"{' (external changes allowed)' if allow_external else ''}", err=True)
-        return execute_distributed(execution, fabric=spec, spawn=spawn, connect=connect, listen=listen, run_id=run_id,
-                                   allow_external=allow_external, fabric_config=config, **options)
+        click.echo(
+            f"peisplan: run {run_id} on --fabric {spec.name}{' (external changes allowed)' if allow_external else ''}",
+            err=True,
+        )
+        return execute_distributed(
+            execution,
+            fabric=spec,
+            spawn=spawn,
+            connect=connect,
+            listen=listen,
+            run_id=run_id,
+            allow_external=allow_external,
+            fabric_config=config,
+            **options,
+        )
+
     return run
 
 
@@ -183,11 +205,20 @@ class FabricOptionsCommand(click.Command):
         for flag, (option, declaring) in fabrics.options().items():
             if flag in taken:
                 continue
-            kwargs = {"is_flag": True, "default": bool(option.default)} if option.is_flag else \
-                {"type": option.type, "default": option.default, "metavar": option.metavar}
-            extra.append(click.Option([flag, option.name], help=f"With --fabric {' or '.join(declaring)}: "
-                                      f"{option.help}", envvar=option.envvar, show_envvar=option.envvar is not None,
-                                      **kwargs))
+            kwargs = (
+                {"is_flag": True, "default": bool(option.default)}
+                if option.is_flag
+                else {"type": option.type, "default": option.default, "metavar": option.metavar}
+            )
+            extra.append(
+                click.Option(
+                    [flag, option.name],
+                    help=f"With --fabric {' or '.join(declaring)}: {option.help}",
+                    envvar=option.envvar,
+                    show_envvar=option.envvar is not None,
+                    **kwargs,
+                )
+            )
         help_option = [p for p in params if p.name == "help"]
         return [p for p in params if p.name != "help"] + extra + help_option
 
@@ -204,37 +235,95 @@ def fabric_options_given(ctx) -> dict:
 
 @click.command("execute", cls=FabricOptionsCommand)
 @click.argument("scenario", type=click.Path())
-@click.option("--trace", "trace_path", type=click.Path(), metavar="FILE",
-              help="Trace file to write (default traces/<scenario>-<time>.mcap).")
+@click.option(
+    "--trace",
+    "trace_path",
+    type=click.Path(),
+    metavar="FILE",
+    help="Trace file to write (default traces/<scenario>-<time>.mcap).",
+)
 @force_option
 @input_options
 @click.option("--sequential", is_flag=True, help="One action at a time (Figure 5.8), no merged configurations.")
 @click.option("--seed", type=click.IntRange(min=0), help="Seed of the sensor noise (overrides [simulation] seed).")
 @click.option("--json", "as_json", is_flag=True, help="Print the outcome as JSON on stdout.")
-@click.option("--fabric", type=FabricChoice(), default=fabrics.DEFAULT, show_default=True,
-              help="Channel fabric: everything in this process, or device agents and a world server over Zenoh.")
-@click.option("--spawn", is_flag=True, help="With --fabric zenoh: start the world server and one agent per device "
-                                            "here, on loopback, and stop them afterwards.")
-@click.option("--connect", multiple=True, metavar="ENDPOINT",
-              help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable); with --fabric "
-                   "ros2: the Zenoh router (default tcp/127.0.0.1:7447).")
+@click.option(
+    "--fabric",
+    type=FabricChoice(),
+    default=fabrics.DEFAULT,
+    show_default=True,
+    help="Channel fabric: everything in this process, or device agents and a world server over Zenoh.",
+)
+@click.option(
+    "--spawn",
+    is_flag=True,
+    help="With --fabric zenoh: start the world server and one agent per device "
+    "here, on loopback, and stop them afterwards.",
+)
+@click.option(
+    "--connect",
+    multiple=True,
+    metavar="ENDPOINT",
+    help="With --fabric zenoh: a peer to connect to, e.g. tcp/127.0.0.1:7447 (repeatable); with --fabric "
+    "ros2: the Zenoh router (default tcp/127.0.0.1:7447).",
+)
 @click.option("--listen", metavar="ENDPOINT", help="With --fabric zenoh: where this process listens.")
-@click.option("--allow-external", is_flag=True, help="With --fabric zenoh: apply world changes from outside the run "
-                                                     "(refused otherwise); the trace records them either way.")
-@click.option("--zenoh-config", type=click.Path(dir_okay=False), metavar="FILE",
-              help="With --fabric zenoh: a Zenoh configuration file (JSON5) for every process of the run: TLS, "
-                   "access control (docs/zenoh.md).")
-@click.option("--timeout", type=Seconds(),
-              help="Seconds each planning call (plan, re-plan, re-configuration) may take (default 60).")
-@click.option("--max-nodes", type=click.IntRange(min=1),
-              help="Search nodes each planning call may generate (default 1000000).")
-@click.option("--costs", "costs_file", type=click.Path(), metavar="FILE",
-              help="Costs file (`peisplan costs learn`): its (cost DEVICE ID V) facts override the announced costs.")
-@click.option("--learn", "learn_file", type=click.Path(), metavar="FILE",
-              help="After the run, add its statistics to the costs file FILE (created if missing).")
+@click.option(
+    "--allow-external",
+    is_flag=True,
+    help="With --fabric zenoh: apply world changes from outside the run "
+    "(refused otherwise); the trace records them either way.",
+)
+@click.option(
+    "--zenoh-config",
+    type=click.Path(dir_okay=False),
+    metavar="FILE",
+    help="With --fabric zenoh: a Zenoh configuration file (JSON5) for every process of the run: TLS, "
+    "access control (docs/zenoh.md).",
+)
+@click.option(
+    "--timeout",
+    type=Seconds(),
+    help="Seconds each planning call (plan, re-plan, re-configuration) may take (default 60).",
+)
+@click.option(
+    "--max-nodes", type=click.IntRange(min=1), help="Search nodes each planning call may generate (default 1000000)."
+)
+@click.option(
+    "--costs",
+    "costs_file",
+    type=click.Path(),
+    metavar="FILE",
+    help="Costs file (`peisplan costs learn`): its (cost DEVICE ID V) facts override the announced costs.",
+)
+@click.option(
+    "--learn",
+    "learn_file",
+    type=click.Path(),
+    metavar="FILE",
+    help="After the run, add its statistics to the costs file FILE (created if missing).",
+)
 @click.pass_context
-def execute_command(ctx, scenario, trace_path, force, sequential, seed, as_json, fabric, spawn, connect, listen,
-                    allow_external, zenoh_config, timeout, max_nodes, costs_file, learn_file, **_fabric_options):
+def execute_command(
+    ctx,
+    scenario,
+    trace_path,
+    force,
+    sequential,
+    seed,
+    as_json,
+    fabric,
+    spawn,
+    connect,
+    listen,
+    allow_external,
+    zenoh_config,
+    timeout,
+    max_nodes,
+    costs_file,
+    learn_file,
+    **_fabric_options,
+):
     """Execute a scenario in its world (the simulated PEIS-Home, or a symbolic one): acquire, plan, deploy, monitor,
     re-configure, re-plan."""
     import dataclasses
@@ -249,9 +338,13 @@ def execute_command(ctx, scenario, trace_path, force, sequential, seed, as_json,
     run = _runner(fabric, spawn, connect, listen, fabric_options_given(ctx), allow_external, zenoh_config)
     execution = load_execution(scenario)
     defaults = PlanningLimits()
-    execution = dataclasses.replace(execution, planning=PlanningLimits(
-        timeout=defaults.timeout if timeout is None else timeout,
-        max_nodes=defaults.max_nodes if max_nodes is None else max_nodes))
+    execution = dataclasses.replace(
+        execution,
+        planning=PlanningLimits(
+            timeout=defaults.timeout if timeout is None else timeout,
+            max_nodes=defaults.max_nodes if max_nodes is None else max_nodes,
+        ),
+    )
     if costs_file:
         execution = with_costs(execution, costs_file)
     if trace_path:
@@ -266,8 +359,11 @@ def execute_command(ctx, scenario, trace_path, force, sequential, seed, as_json,
         raise InputError(f"cannot write the trace {trace}: {exc.strerror or exc}") from None
     finally:
         progress.finish()
-    click.echo(f"peisplan: {result['outcome']} in {result['makespan']:.1f} s simulated "
-               f"({result['sim_time'] / max(result['wall_time'], 1e-9):.0f}x real time); trace {trace}", err=True)
+    click.echo(
+        f"peisplan: {result['outcome']} in {result['makespan']:.1f} s simulated "
+        f"({result['sim_time'] / max(result['wall_time'], 1e-9):.0f}x real time); trace {trace}",
+        err=True,
+    )
     if as_json:
         keys = ("outcome", "reason", "makespan", "actions", "reconfigurations", "replans", "trace", "run_id")
         click.echo(dumps({k: result[k] for k in keys if k in result}), nl=False)
@@ -275,7 +371,10 @@ def execute_command(ctx, scenario, trace_path, force, sequential, seed, as_json,
         from ..learn.cli import learn_file as learn_into
 
         learning = learn_into([trace], learn_file, update=True)
-        click.echo(f"peisplan: learned costs of {len(learning.learned)} instance(s) from {learning.traces} "
-                   f"trace(s); updated {learn_file}", err=True)
+        click.echo(
+            f"peisplan: learned costs of {len(learning.learned)} instance(s) from {learning.traces} "
+            f"trace(s); updated {learn_file}",
+            err=True,
+        )
     if result["outcome"] != "success":
         raise UnsolvableError(f"execution failed: {result['reason']}")

@@ -35,7 +35,7 @@ class Running:
     start_tick: int
     period: int
     depth: int = 0
-    alarms: frozenset = frozenset()     # ticks it steps at besides its period (Functionality.alarms)
+    alarms: frozenset = frozenset()  # ticks it steps at besides its period (Functionality.alarms)
 
     def due(self, tick: int) -> bool:
         return (tick - self.start_tick - 1) % self.period == 0 or tick in self.alarms
@@ -54,7 +54,7 @@ class Runtime:
 
     def __init__(self, kind=None, spec=None, *, seed: int = 0, durations: dict | None = None) -> None:
         self.kind, self.spec, self.seed = kind, spec, seed
-        self.durations = {} if durations is None else durations     # action key -> :duration (or None)
+        self.durations = {} if durations is None else durations  # action key -> :duration (or None)
 
     def implementation(self, ftype: str):
         if self.kind is None:
@@ -64,8 +64,9 @@ class Runtime:
     def settings(self, instance, actions: tuple, tick: int) -> dict:
         if self.kind is None:
             return {}
-        return self.kind.settings(self.spec, instance, actions=actions, durations=self.durations, seed=self.seed,
-                                  tick=tick)
+        return self.kind.settings(
+            self.spec, instance, actions=actions, durations=self.durations, seed=self.seed, tick=tick
+        )
 
 
 @dataclass(frozen=True)
@@ -112,14 +113,14 @@ class Deployment:
         self.recorder = recorder
         self.running: dict[str, Running] = {}
         self.signals: list[Signal] = []
-        self._channels: dict[tuple, tuple] = {}      # (out key, in key) -> (source name, target name, port)
-        self._samplers: dict[str, int] = {}          # out key -> fabric handle
+        self._channels: dict[tuple, tuple] = {}  # (out key, in key) -> (source name, target name, port)
+        self._samplers: dict[str, int] = {}  # out key -> fabric handle
         self._last_sample: dict[tuple, float] = {}
         self._status_handles: dict[str, int] = {}
         self._presence_handles: dict[str, int] = {}
         self._order: list[str] = []
         self.runtime = Runtime()
-        self.deployed: tuple = ((), ())             # (functionalities, channels) of the configuration applied last
+        self.deployed: tuple = ((), ())  # (functionalities, channels) of the configuration applied last
 
     # -- applying a configuration -----------------------------------------------------------
 
@@ -148,16 +149,26 @@ class Deployment:
             func = self.create(cls, f)
             func.settings = settings
             period = max(1, round(1.0 / (func.rate * self.ctx.step)))
-            alarms = frozenset(self.ctx.tick + max(1, math.ceil(a / self.ctx.step - 1e-6))
-                               for a in cls.alarms(f, settings))
+            alarms = frozenset(
+                self.ctx.tick + max(1, math.ceil(a / self.ctx.step - 1e-6)) for a in cls.alarms(f, settings)
+            )
             self.running[name] = Running(func, f, acts, self.ctx.tick, period, alarms=alarms)
             self._status_handles[name] = self.ctx.fabric.subscribe(
-                keys.status_key(func.device, func.type, func.id), self._status_receiver(name))
+                keys.status_key(func.device, func.type, func.id), self._status_receiver(name)
+            )
             self._presence_handles[name] = self.ctx.fabric.watch_presence(
-                keys.instance_key(func.device, func.type, func.id), self._presence_receiver(name))
+                keys.instance_key(func.device, func.type, func.id), self._presence_receiver(name)
+            )
             func.start()
-            self.recorder.activity(self.ctx.time, device=func.device, ftype=func.type, fid=func.id,
-                                   status="started", label=func.type, actions=acts)
+            self.recorder.activity(
+                self.ctx.time,
+                device=func.device,
+                ftype=func.type,
+                fid=func.id,
+                status="started",
+                label=func.type,
+                actions=acts,
+            )
             diff.started.append(name)
         self._connect(functionalities, channels)
         self._sort()
@@ -179,8 +190,7 @@ class Deployment:
                 used[r] = used.get(r, 0) + 1
                 avail = state.resource(r)[0]
                 if used[r] > avail:
-                    raise DeployError(f"resource {term_str(r)} of {term_str(f.name)} is not free "
-                                      f"({avail} available)")
+                    raise DeployError(f"resource {term_str(r)} of {term_str(f.name)} is not free ({avail} available)")
 
     def _connect(self, functionalities, channels) -> None:
         by_label = {f.label: f for f in functionalities}
@@ -189,8 +199,11 @@ class Deployment:
             src, dst = by_label[ch.source], by_label[ch.target]
             s = self.running[term_str(src.name)].functionality
             d = self.running[term_str(dst.name)].functionality
-            wanted[(keys.out_key(s.device, s.type, s.id, ch.port), keys.in_key(d.device, d.type, d.id, ch.port))] = \
-                (s, d, ch.port)
+            wanted[(keys.out_key(s.device, s.type, s.id, ch.port), keys.in_key(d.device, d.type, d.id, ch.port))] = (
+                s,
+                d,
+                ch.port,
+            )
         fabric = self.ctx.fabric
         for pair in list(self._channels):
             if pair not in wanted:
@@ -218,8 +231,14 @@ class Deployment:
                 continue
             self._last_sample[(source, target)] = t
             desc, dom = port
-            self.recorder.channel_sample(t, source=f"{s.device}/{s.id}/out", target=f"{d.device}/{d.id}/in",
-                                         desc=term_str(desc), dom=term_str(dom), value=message["value"])
+            self.recorder.channel_sample(
+                t,
+                source=f"{s.device}/{s.id}/out",
+                target=f"{d.device}/{d.id}/in",
+                desc=term_str(desc),
+                dom=term_str(dom),
+                value=message["value"],
+            )
 
     def _sort(self) -> None:
         """Data-flow order: an instance runs after the instances that feed it."""
@@ -231,8 +250,9 @@ class Deployment:
 
         def level(name, seen=()):
             if name not in depth:
-                depth[name] = 1 + max((level(p, seen + (name,)) for p in sorted(feeds[name]) if p not in seen),
-                                      default=-1)
+                depth[name] = 1 + max(
+                    (level(p, seen + (name,)) for p in sorted(feeds[name]) if p not in seen), default=-1
+                )
             return depth[name]
 
         for name in sorted(self.running):
@@ -246,10 +266,23 @@ class Deployment:
             if run is None or status not in ("done", "failed"):
                 return
             f = run.functionality
-            self.signals.append(Signal(message["t"], name, f.device, f.type, f.id, status, message["reason"],
-                                       run.instance.terminating, run.actions))
-            self.recorder.activity(message["t"], device=f.device, ftype=f.type, fid=f.id, status=status,
-                                   label=f.type, actions=run.actions)
+            self.signals.append(
+                Signal(
+                    message["t"],
+                    name,
+                    f.device,
+                    f.type,
+                    f.id,
+                    status,
+                    message["reason"],
+                    run.instance.terminating,
+                    run.actions,
+                )
+            )
+            self.recorder.activity(
+                message["t"], device=f.device, ftype=f.type, fid=f.id, status=status, label=f.type, actions=run.actions
+            )
+
         return receive
 
     def _presence_receiver(self, name: str):
@@ -257,6 +290,7 @@ class Deployment:
             run = self.running.get(name)
             if run is not None and not alive:
                 run.functionality.fail(f"{run.functionality.device} left the ecology (its PEIS-init is gone)")
+
         return receive
 
     def _stop(self, name: str) -> None:
@@ -269,8 +303,15 @@ class Deployment:
             if handle is not None:
                 self.ctx.fabric.undeclare(handle)
         if was_running:
-            self.recorder.activity(self.ctx.time, device=f.device, ftype=f.type, fid=f.id, status="stopped",
-                                   label=f.type, actions=run.actions)
+            self.recorder.activity(
+                self.ctx.time,
+                device=f.device,
+                ftype=f.type,
+                fid=f.id,
+                status="stopped",
+                label=f.type,
+                actions=run.actions,
+            )
 
     def clear(self) -> None:
         """Undeploy everything."""

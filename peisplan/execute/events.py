@@ -22,21 +22,21 @@ from ..lang.terms import Str, Var, term_str
 from ..planning.config_planner import check_goal
 
 KINDS = {
-    "fail": ("device", "id"),            # set the failure tuple of a functionality instance
-    "light-off": ("lamp",),              # switch a lamp off
-    "light-on": ("lamp",),               # switch it on again
-    "remove-robot": ("robot",),          # take a robot out of the ecology (switched off)
-    "block-door": ("door",),             # put an obstacle in a door
+    "fail": ("device", "id"),  # set the failure tuple of a functionality instance
+    "light-off": ("lamp",),  # switch a lamp off
+    "light-on": ("lamp",),  # switch it on again
+    "remove-robot": ("robot",),  # take a robot out of the ecology (switched off)
+    "block-door": ("door",),  # put an obstacle in a door
     "unblock-door": ("door",),
-    "place-robot": ("robot", "pose"),    # the experimenter carries a robot to a pose [x, y, heading°]
-    "kill-agent": ("device",),           # SIGKILL the device's agent process (a fabric with kill_agent)
-    "goal": ("goal",),                   # assign a configuration goal (Chapter 4)
-    "task": ("task",),                   # assign a task (Chapter 5)
-    "set": ("fact",),                    # the environment changes: a fact becomes true (or takes a value)
-    "unset": ("fact",),                  # a fact no longer holds
+    "place-robot": ("robot", "pose"),  # the experimenter carries a robot to a pose [x, y, heading°]
+    "kill-agent": ("device",),  # SIGKILL the device's agent process (a fabric with kill_agent)
+    "goal": ("goal",),  # assign a configuration goal (Chapter 4)
+    "task": ("task",),  # assign a task (Chapter 5)
+    "set": ("fact",),  # the environment changes: a fact becomes true (or takes a value)
+    "unset": ("fact",),  # a fact no longer holds
 }
 CONDITIONS = ("started", "done", "failed")
-NEEDS = {"kill-agent": "kill_agent"}    # events only some fabrics can run -> the FabricSpec capability
+NEEDS = {"kill-agent": "kill_agent"}  # events only some fabrics can run -> the FabricSpec capability
 KEYS = {"label", "kind", "at", "when", "delay", "reason"} | {k for ks in KINDS.values() for k in ks}
 
 
@@ -47,14 +47,14 @@ class ScenarioEvent:
     index: int
     label: str
     kind: str
-    at: float | None = None               # absolute simulated time
-    when: tuple | None = None             # (condition, action text)
+    at: float | None = None  # absolute simulated time
+    when: tuple | None = None  # (condition, action text)
     delay: float = 0.0
-    fields: dict = field(default_factory=dict)   # kind-specific: device, id, lamp, robot, door, pose, reason
+    fields: dict = field(default_factory=dict)  # kind-specific: device, id, lamp, robot, door, pose, reason
     goal: tuple | None = None
     task: tuple | None = None
-    text: str = ""                        # the goal or task as written; the fact of set and unset, canonical
-    fact: tuple | None = None             # set, unset: (key, value)
+    text: str = ""  # the goal or task as written; the fact of set and unset, canonical
+    fact: tuple | None = None  # set, unset: (key, value)
 
     def record(self) -> dict:
         """The fields of its ``scenario_event`` trace record."""
@@ -87,7 +87,7 @@ def event_pos(path: str, text: str, index: int, key: str | None = None, *, value
             offset = m.start() + len(m.group(1))
             if value:
                 q = re.compile(r"[\"']").search(text, m.end(), end)
-                offset = q.end() if q and "\n" not in text[m.end():q.start()] else m.end()
+                offset = q.end() if q and "\n" not in text[m.end() : q.start()] else m.end()
     line = text.count("\n", 0, offset) + 1
     col = offset - (text.rfind("\n", 0, offset) + 1) + 1
     return Pos(path, line, col)
@@ -100,9 +100,11 @@ def check_fabric(execution, fabric) -> None:
         capability = NEEDS.get(event.kind)
         if capability is not None and not getattr(fabric, capability):
             able = [spec.name for spec in fabrics.registry().values() if getattr(spec, capability)]
-            raise InputError(f"event {event.index + 1}: a '{event.kind}' event needs device agents in processes "
-                             f"of their own: run it with --fabric {' or '.join(able)}",
-                             event_pos(execution.scenario.path, execution.text, event.index, "kind"))
+            raise InputError(
+                f"event {event.index + 1}: a '{event.kind}' event needs device agents in processes "
+                f"of their own: run it with --fabric {' or '.join(able)}",
+                event_pos(execution.scenario.path, execution.text, event.index, "kind"),
+            )
 
 
 def parse_events(raw, path: str, text: str, domain) -> list:
@@ -134,14 +136,21 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
         bad("'at' must be a number of seconds >= 0, and finite", "at")
     cond = None
     if when is not None:
-        if not isinstance(when, dict) or len(when) != 1 or next(iter(when)) not in CONDITIONS \
-                or not isinstance(next(iter(when.values())), str):
+        if (
+            not isinstance(when, dict)
+            or len(when) != 1
+            or next(iter(when)) not in CONDITIONS
+            or not isinstance(next(iter(when.values())), str)
+        ):
             bad("'when' must be one of {started = ACTION}, {done = ACTION}, {failed = ACTION}", "when")
-        (c, action), = when.items()
+        ((c, action),) = when.items()
         watched = read_goal(action, path, _value_start(path, text, i, "when"))
         if domain.kind_of(watched[0]) is None:
-            raise InputError(f"event {i + 1}: 'when' watches {quote(term_str(watched))}, but the domain has no action, "
-                             "method or functionality of that name", event_pos(path, text, i, "when", value=True))
+            raise InputError(
+                f"event {i + 1}: 'when' watches {quote(term_str(watched))}, but the domain has no action, "
+                "method or functionality of that name",
+                event_pos(path, text, i, "when", value=True),
+            )
         cond = (c, term_str(watched))
     delay = e.get("delay", 0.0)
     if not _seconds(delay):
@@ -152,8 +161,11 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
             bad(f"a '{kind}' event needs '{key}'")
         value = e[key]
         if key == "pose":
-            if not (isinstance(value, list) and len(value) == 3 and
-                    all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
+            if not (
+                isinstance(value, list)
+                and len(value) == 3
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+            ):
                 bad("'pose' must be [x, y, heading in degrees], three finite numbers", key)
             fields[key] = [float(v) for v in value]
         elif key == "fact":
@@ -178,8 +190,10 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
             bad("'goal' must be a string such as \"(do-cross-door emil door1)\"", "goal")
         goal = read_goal(e["goal"], path, _value_start(path, text, i, "goal"))
         if domain.kind_of(goal[0]) not in ("method", "functionality"):
-            raise InputError(f"goal {quote(term_str(goal))} names no method or functionality of the domain",
-                             event_pos(path, text, i, "goal"))
+            raise InputError(
+                f"goal {quote(term_str(goal))} names no method or functionality of the domain",
+                event_pos(path, text, i, "goal"),
+            )
         try:
             check_goal(goal, domain)
         except InputError as exc:
@@ -190,13 +204,24 @@ def _parse_event(i: int, e: dict, path: str, text: str, domain) -> ScenarioEvent
             bad("'task' must be a formula string", "task")
         task = read_task(e["task"], path, _value_start(path, text, i, "task"))
         written = e["task"]
-    return ScenarioEvent(index=i, label=label, kind=kind, at=None if at is None else float(at), when=cond,
-                         delay=float(delay), fields=fields, goal=goal, task=task, text=written, fact=fact)
+    return ScenarioEvent(
+        index=i,
+        label=label,
+        kind=kind,
+        at=None if at is None else float(at),
+        when=cond,
+        delay=float(delay),
+        fields=fields,
+        goal=goal,
+        task=task,
+        text=written,
+        fact=fact,
+    )
 
 
 # --------------------------------------------------------------------------- the facts set and unset
 
-DEVICE_FACTS = ("funct", "cost", "re", "failed")      # the devices announce these; failures are 'fail' events
+DEVICE_FACTS = ("funct", "cost", "re", "failed")  # the devices announce these; failures are 'fail' events
 
 
 def fact_problem(fact: tuple, scenario, spec: dict) -> str | None:
@@ -209,14 +234,17 @@ def fact_problem(fact: tuple, scenario, spec: dict) -> str | None:
     text = str(Fact(key, value))
     predicate = key[0]
     if predicate in DEVICE_FACTS:
-        return (f"{text}: {predicate} facts are the devices' (what they announce, what failed): "
-                "use a 'fail' event for a failure")
+        return (
+            f"{text}: {predicate} facts are the devices' (what they announce, what failed): "
+            "use a 'fail' event for a failure"
+        )
     arities: dict = {}
     names: set = set()
     _vocabulary(scenario, arities, names)
     if predicate not in arities:
-        return (f"{text}: no operator reads or writes {predicate}, no task reads it and the state has no "
-                f"{predicate} fact")
+        return (
+            f"{text}: no operator reads or writes {predicate}, no task reads it and the state has no {predicate} fact"
+        )
     if len(key) - 1 not in arities[predicate]:
         counts = " or ".join(str(n) for n in sorted(arities[predicate]))
         return f"{text}: {predicate} takes {counts} argument(s) in the domain and the state, not {len(key) - 1}"
@@ -293,8 +321,7 @@ def _vocabulary(scenario, arities: dict, names: set) -> None:
 
 def _seconds(value) -> bool:
     """A finite number of seconds >= 0 (TOML also has inf and nan)."""
-    return (not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
-            and value >= 0)
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value) and value >= 0
 
 
 def _value_start(path: str, text: str, index: int, key: str) -> tuple:

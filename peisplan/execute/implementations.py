@@ -19,7 +19,7 @@ from .runtime import REGISTRY
 GROUP = "peisplan.functionalities"
 GUIDE = "docs/extending.md"
 
-_loaded: set = set()       # the entry points loaded so far, as "name = value"
+_loaded: set = set()  # the entry points loaded so far, as "name = value"
 _scanned = False
 
 
@@ -45,16 +45,21 @@ def _load(ep, text: str) -> None:
     origin = f"the functionality plug-in {text} ({GROUP})"
     try:
         loaded = ep.load()
-    except Exception as exc:           # its module is missing, broken, or registers a type twice
+    except Exception as exc:  # its module is missing, broken, or registers a type twice
         raise PeisplanError(f"{origin} cannot be loaded: {type(exc).__name__}: {exc}") from None
     if inspect.ismodule(loaded):
-        mine = [cls for cls in REGISTRY.values()
-                if cls.__module__ == loaded.__name__ or cls.__module__.startswith(loaded.__name__ + ".")]
+        mine = [
+            cls
+            for cls in REGISTRY.values()
+            if cls.__module__ == loaded.__name__ or cls.__module__.startswith(loaded.__name__ + ".")
+        ]
         if not mine:
-            raise PeisplanError(f"{origin}: module {loaded.__name__} registers no implementation "
-                                "(decorate a Functionality subclass with @implements(\"TYPE\"))")
+            raise PeisplanError(
+                f"{origin}: module {loaded.__name__} registers no implementation "
+                '(decorate a Functionality subclass with @implements("TYPE"))'
+            )
     elif not (inspect.isclass(loaded) and loaded in REGISTRY.values()):
-        raise PeisplanError(f"{origin} names {loaded!r}, which no @implements(\"TYPE\") registers")
+        raise PeisplanError(f'{origin} names {loaded!r}, which no @implements("TYPE") registers')
 
 
 def registry() -> dict[str, type]:
@@ -80,7 +85,10 @@ def check_domain_implemented(domain, execution=None) -> None:
     missing = missing_types(domain, execution)
     if missing:
         op = domain.functionalities[missing[0]]
-        raise InputError(f"no implementation for functionality type(s) {', '.join(missing)}: execution needs "
-                         f"one per type ({len(registry())} implemented); add one with @implements(\"{missing[0]}\") "
-                         f"on a Functionality subclass in a module of the entry-point group {GROUP} "
-                         f"(see {GUIDE})", op.pos)
+        raise InputError(
+            f"no implementation for functionality type(s) {', '.join(missing)}: execution needs "
+            f'one per type ({len(registry())} implemented); add one with @implements("{missing[0]}") '
+            f"on a Functionality subclass in a module of the entry-point group {GROUP} "
+            f"(see {GUIDE})",
+            op.pos,
+        )

@@ -36,7 +36,7 @@ def interrupts(writer=None) -> Iterator[None]:
 
     def handler(signum, _frame) -> None:
         if received:
-            return                          # already unwinding: let the cleanup finish
+            return  # already unwinding: let the cleanup finish
         received.append(signum)
         if writer is not None:
             writer.when_idle(lambda: stop(signum))

@@ -32,9 +32,20 @@ class PeisInit:
         carrier = self.world.carrier(device)
         out = []
         for fid, f in carrier["functionalities"].items():
-            out.append((keys.info_key(device, f["type"], fid),
-                        {"device": device, "type": f["type"], "id": fid, "cost": f["cost"], "active": f["active"],
-                         "units": f["units"], "free": f["free"]}))
+            out.append(
+                (
+                    keys.info_key(device, f["type"], fid),
+                    {
+                        "device": device,
+                        "type": f["type"],
+                        "id": fid,
+                        "cost": f["cost"],
+                        "active": f["active"],
+                        "units": f["units"],
+                        "free": f["free"],
+                    },
+                )
+            )
         return out
 
     def announce(self, device: str) -> None:

@@ -71,34 +71,54 @@ class ExcludingGenerator(ConfigurationGenerator):
         return super().__call__(action, state, key=key, **options)
 
 
-def plan_task(domain, state, task, exclusions: Exclusions, *, timeout: float | None = PLANNING_TIMEOUT,
-              limits: PlanningLimits | None = None) -> TaskResult:
+def plan_task(
+    domain,
+    state,
+    task,
+    exclusions: Exclusions,
+    *,
+    timeout: float | None = PLANNING_TIMEOUT,
+    limits: PlanningLimits | None = None,
+) -> TaskResult:
     """The loop of Figure 5.2 from ``state`` (:func:`peisplan.planning.config_plans.plan_task`), with the
     exclusions applied when configurations are generated; where an exclusion caused a failure,
     only that edge is removed. ``limits`` (default: ``timeout`` seconds, the default node limit)
     bound it."""
     limits = limits if limits is not None else PlanningLimits(timeout=timeout)
-    return core_plan_task(domain, state, task, budget=limits.budget(),
-                          generator=partial(ExcludingGenerator, exclusions=exclusions),
-                          edge_only=lambda s: exclusions.apply(s) is not s)
+    return core_plan_task(
+        domain,
+        state,
+        task,
+        budget=limits.budget(),
+        generator=partial(ExcludingGenerator, exclusions=exclusions),
+        edge_only=lambda s: exclusions.apply(s) is not s,
+    )
 
 
 def configurations_for(domain, action, state, exclusions: Exclusions, limits: PlanningLimits | None = None) -> tuple:
     """Configurations for one ground action in the current state, cheapest first, and why there are
     none (Algorithm 5.3, step 3)."""
-    generate = ExcludingGenerator(domain, exclusions, r=DEFAULT_CONFIGS_PER_ACTION,
-                                  budget=(limits or PlanningLimits()).budget())
+    generate = ExcludingGenerator(
+        domain, exclusions, r=DEFAULT_CONFIGS_PER_ACTION, budget=(limits or PlanningLimits()).budget()
+    )
     return generate(action, state)
 
 
-def continuing_configurations(domain, action, state, exclusions: Exclusions,
-                              limits: PlanningLimits | None = None) -> list:
+def continuing_configurations(
+    domain, action, state, exclusions: Exclusions, limits: PlanningLimits | None = None
+) -> list:
     """Configurations that can take over a *running* action (a re-configuration, Section 5.5.6): its
     start preconditions are not checked again — the goto that is half-way into the bedroom may go on
     — but it still needs a terminating functionality and must not contradict its results."""
-    configs = plan_configurations(domain, exclusions.apply(state), list(action.execute), top=DEFAULT_CONFIGS_PER_ACTION,
-                                  require_terminating=True, fixed_post=dict(action.effects),
-                                  budget=(limits or PlanningLimits()).budget())
+    configs = plan_configurations(
+        domain,
+        exclusions.apply(state),
+        list(action.execute),
+        top=DEFAULT_CONFIGS_PER_ACTION,
+        require_terminating=True,
+        fixed_post=dict(action.effects),
+        budget=(limits or PlanningLimits()).budget(),
+    )
     return [replace(c, extra_postconditions=tuple(action.effects)) for c in configs]
 
 
@@ -111,8 +131,9 @@ def goal_configurations(domain, goal, state, exclusions: Exclusions, limits: Pla
     """Configurations for a configuration goal (Chapter 4) in the current state, cheapest first."""
     budget = (limits or PlanningLimits()).budget()
     budget.doing = "searching configurations for the goal"
-    return plan_configurations(domain, exclusions.apply(state), goal, top=DEFAULT_CONFIGS_PER_ACTION,
-                               require_terminating=True, budget=budget)
+    return plan_configurations(
+        domain, exclusions.apply(state), goal, top=DEFAULT_CONFIGS_PER_ACTION, require_terminating=True, budget=budget
+    )
 
 
 def inadmissible(config, key: str, state) -> str | None:

@@ -46,7 +46,7 @@ from .runtime import atom
 from .session import TimeUp
 
 MAX_REPLANS = 6
-MAX_RECONFIGURATIONS = 6     # per action
+MAX_RECONFIGURATIONS = 6  # per action
 
 
 @dataclass
@@ -61,8 +61,14 @@ class Outcome:
     replans: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
-        return {"outcome": self.outcome, "reason": self.reason, "makespan": self.makespan, "actions": self.actions,
-                "reconfigurations": self.reconfigurations, "replans": self.replans}
+        return {
+            "outcome": self.outcome,
+            "reason": self.reason,
+            "makespan": self.makespan,
+            "actions": self.actions,
+            "reconfigurations": self.reconfigurations,
+            "replans": self.replans,
+        }
 
 
 class TaskFailed(Exception):
@@ -87,8 +93,11 @@ def helpers_of(functionalities, channels) -> list:
     for ch in channels:
         src, dst = by_label[ch.source], by_label[ch.target]
         if atom(src.robot) != atom(dst.robot):
-            entry = {"from": detail_label(instance_detail(src)), "to": detail_label(instance_detail(dst)),
-                     "data": term_str(ch.port[0])}
+            entry = {
+                "from": detail_label(instance_detail(src)),
+                "to": detail_label(instance_detail(dst)),
+                "data": term_str(ch.port[0]),
+            }
             if entry not in out:
                 out.append(entry)
     return out
@@ -147,24 +156,38 @@ class TopLevel:
             self.event("action_done", action=action)
         else:
             self.event("action_failed", action=action, reason=reason)
-        self.s.recorder.log(self.t, f"{status} {action}" + (f": {reason}" if reason else ""),
-                            level="info" if status == "done" else "warning")
+        self.s.recorder.log(
+            self.t,
+            f"{status} {action}" + (f": {reason}" if reason else ""),
+            level="info" if status == "done" else "warning",
+        )
 
     def deploy(self, functionalities, channels, actions_of, actions, state) -> None:
         self.s.deployment.apply(functionalities, channels, actions_of, state)
-        self.event("deploy", actions=list(actions), instances=instances_of(functionalities), channels=len(channels),
-                   helps=helpers_of(functionalities, channels))
+        self.event(
+            "deploy",
+            actions=list(actions),
+            instances=instances_of(functionalities),
+            channels=len(channels),
+            helps=helpers_of(functionalities, channels),
+        )
 
     def reconfigure(self, action: str, reason: str, old, new) -> None:
         before, after = set(instances_of(old)), set(instances_of(new))
         self._reconfigured[action] = self._reconfigured.get(action, 0) + 1
         replaced, by = sorted(before - after), sorted(after - before)
-        self.event("reconfigure", action=action, reason=reason, replaced=replaced, by=by,
-                   replaced_detail=details_of(old, replaced), by_detail=details_of(new, by))
+        self.event(
+            "reconfigure",
+            action=action,
+            reason=reason,
+            replaced=replaced,
+            by=by,
+            replaced_detail=details_of(old, replaced),
+            by_detail=details_of(new, by),
+        )
 
     def functionality_failed(self, sig) -> None:
-        self.event("functionality_failed", device=sig.device, id=sig.fid, functionality=sig.ftype,
-                   reason=sig.reason)
+        self.event("functionality_failed", device=sig.device, id=sig.fid, functionality=sig.ftype, reason=sig.reason)
         self.s.recorder.log(self.t, f"{sig.device}/{sig.fid} ({sig.ftype}) failed: {sig.reason}", level="warning")
 
     def failure_state(self, signals):
@@ -196,10 +219,13 @@ class TopLevel:
                         break
                 kind, obj, text = queue.pop(0)
                 try:
-                    done = self.goal(obj) if kind == "goal" else (self.task_parallel(obj) if self.parallel
-                                                                   else self.task_sequential(obj))
+                    done = (
+                        self.goal(obj)
+                        if kind == "goal"
+                        else (self.task_parallel(obj) if self.parallel else self.task_sequential(obj))
+                    )
                     self.task_end("success", done, **{kind: text})
-                except (TaskFailed, BudgetExceeded) as exc:     # a planning call over its limits fails the task
+                except (TaskFailed, BudgetExceeded) as exc:  # a planning call over its limits fails the task
                     outcome, reason = "failure", str(exc)
                     self._abandon(reason)
                     self.task_end("failure", reason, **{kind: text})
@@ -210,10 +236,14 @@ class TopLevel:
             self.task_end("failure", reason)
         self.s.deployment.clear()
         events = self.s.recorder.events
-        return Outcome(outcome=outcome, reason=reason, makespan=self.makespan,
-                       actions=[dict(r) for r in self.intervals],
-                       reconfigurations=[_brief(e) for e in events if e["type"] == "reconfigure"],
-                       replans=[_brief(e) for e in events if e["type"] == "replan"])
+        return Outcome(
+            outcome=outcome,
+            reason=reason,
+            makespan=self.makespan,
+            actions=[dict(r) for r in self.intervals],
+            reconfigurations=[_brief(e) for e in events if e["type"] == "reconfigure"],
+            replans=[_brief(e) for e in events if e["type"] == "replan"],
+        )
 
     def task_end(self, outcome: str, reason: str, **what) -> None:
         self.makespan = self.t
@@ -231,8 +261,9 @@ class TopLevel:
         text = term_str(goal)
         state = self.acquire()
         configs = goal_configurations(self.domain, goal, state, self.exclusions, self.limits)
-        self.event("plan", goal=text, actions=[text], configurations=len(configs),
-                   cost=configs[0].cost if configs else None)
+        self.event(
+            "plan", goal=text, actions=[text], configurations=len(configs), cost=configs[0].cost if configs else None
+        )
         if not configs:
             raise TaskFailed(f"no admissible configuration for {text}")
         config = configs[0]
@@ -271,8 +302,13 @@ class TopLevel:
         if replanning is not None:
             self.event("replan", reason=replanning, actions=actions)
             self.s.recorder.log(self.t, f"re-plan ({replanning}): {' '.join(actions) or 'no plan'}", level="warning")
-        self.event("plan", actions=actions, configurations=len(result.steps), cost=result.cost,
-                   configuration_cost=result.configuration_cost if result.ok else None)
+        self.event(
+            "plan",
+            actions=actions,
+            configurations=len(result.steps),
+            cost=result.cost,
+            configuration_cost=result.configuration_cost if result.ok else None,
+        )
         if not result.ok:
             raise TaskFailed(f"no configuration plan: {result.reason}")
         return result
@@ -293,7 +329,7 @@ class TopLevel:
         why = inadmissible(step.configuration, key, excluded)
         if why is None:
             return step.configuration, None
-        why = inadmissible(step.configuration, key, state) or why     # the world's reason comes first
+        why = inadmissible(step.configuration, key, state) or why  # the world's reason comes first
         for alt in step.alternatives:
             if inadmissible(alt, key, excluded) is None:
                 return alt, why
@@ -325,13 +361,14 @@ class TopLevel:
                 self.reconfigure(key, why, step.configuration.functionalities, config.functionalities)
                 if frozenset(config.postconditions) != frozenset(step.configuration.postconditions):
                     generate = ExcludingGenerator(self.domain, self.exclusions, budget=self.limits.budget())
-                    rest, _failure = generate_configuration_plan([s.action for s in steps[i + 1:]],
-                                                                 advance(state, config.postconditions), task, generate)
+                    rest, _failure = generate_configuration_plan(
+                        [s.action for s in steps[i + 1 :]], advance(state, config.postconditions), task, generate
+                    )
                     if rest is None:
                         replanned = self.replan(task, state, f"{key} must change its plan: {why}")
                         steps, i, fresh = list(replanned.steps), 0, True
                         continue
-                    steps[i + 1:] = list(rest)
+                    steps[i + 1 :] = list(rest)
                 steps[i] = Step(step.action, config, step.alternatives, state)
                 step = steps[i]
             self.deploy(config.functionalities, config.channels, lambda f, key=key: (key,), [key], state)
@@ -401,8 +438,11 @@ class TopLevel:
             if step.done or step.stuck:
                 if step.done and holds(task, {}, state):
                     return "the task holds"
-                reason = self._stuck_reason(step.stuck, progress, interrupted, state) if step.stuck else \
-                    "the task does not hold after the plan"
+                reason = (
+                    self._stuck_reason(step.stuck, progress, interrupted, state)
+                    if step.stuck
+                    else "the task does not hold after the plan"
+                )
                 for k in list(interrupted):
                     self.action_end(k, "failed", reason)
                 interrupted.clear()
@@ -417,8 +457,9 @@ class TopLevel:
                 for k in step.started:
                     if k in interrupted:
                         old = interrupted.pop(k)
-                        self.reconfigure(k, old[1], old[0], [f for f, o in zip(merged.functionalities, merged.marks)
-                                                             if k in o])
+                        self.reconfigure(
+                            k, old[1], old[0], [f for f, o in zip(merged.functionalities, merged.marks) if k in o]
+                        )
                     self.action_start(k)
             progress, failed_key, state, fresh = self._monitor(progress, interrupted, state)
 
@@ -446,8 +487,10 @@ class TopLevel:
 
     def _deploy_merged(self, merged, state, progress) -> None:
         order = {a.key: i for i, a in enumerate(progress.seq)}
-        marks = {term_str(f.name): sorted(m, key=lambda k: order.get(k, len(order)))
-                 for f, m in zip(merged.functionalities, merged.marks)}
+        marks = {
+            term_str(f.name): sorted(m, key=lambda k: order.get(k, len(order)))
+            for f, m in zip(merged.functionalities, merged.marks)
+        }
         self.deploy(merged.functionalities, merged.channels, lambda f: marks[term_str(f.name)], merged.actions, state)
 
     def _monitor(self, progress, interrupted, state):
@@ -463,9 +506,13 @@ class TopLevel:
                 if s.status == "done" and s.terminating and s.name in names:
                     for k in names[s.name][1]:
                         done.setdefault(k, set()).add(s.name)
-            finished = [k for k in progress.running
-                        if done.get(k) and _own_terminating(merged, k) <= done[k] and k not in
-                        {a for s in failures for a in dependent_actions(merged, names[s.name][0].name)}]
+            finished = [
+                k
+                for k in progress.running
+                if done.get(k)
+                and _own_terminating(merged, k) <= done[k]
+                and k not in {a for s in failures for a in dependent_actions(merged, names[s.name][0].name)}
+            ]
             if finished:
                 progress, effects = sched.complete(progress, finished)
                 self.s.believe(effects)
@@ -477,11 +524,20 @@ class TopLevel:
             if failures:
                 state = self.failure_state(failures)
                 order = {a.key: i for i, a in enumerate(progress.seq)}
-                keys = sorted({k for s in failures for k in dependent_actions(progress.merged, names[s.name][0].name)
-                               if k in progress.running}, key=order.get)
+                keys = sorted(
+                    {
+                        k
+                        for s in failures
+                        for k in dependent_actions(progress.merged, names[s.name][0].name)
+                        if k in progress.running
+                    },
+                    key=order.get,
+                )
                 why = "; ".join(f"{s.device}/{s.fid} failed: {s.reason}" for s in failures)
-                before = {k: [f for f, o in zip(progress.merged.functionalities, progress.merged.marks) if k in o]
-                          for k in keys}
+                before = {
+                    k: [f for f, o in zip(progress.merged.functionalities, progress.merged.marks) if k in o]
+                    for k in keys
+                }
                 progress, lost = self._repair(progress, keys, state, why, before)
                 if not lost:
                     self._deploy_merged(progress.merged, state, progress)
@@ -508,8 +564,9 @@ class TopLevel:
             if self._reconfigured.get(k, 0) >= MAX_RECONFIGURATIONS:
                 lost.append(k)
                 continue
-            candidates = [without_start_conditions(c) for c in a.configurations] + \
-                continuing_configurations(self.domain, self._grounds[k], state, self.exclusions, self.limits)
+            candidates = [without_start_conditions(c) for c in a.configurations] + continuing_configurations(
+                self.domain, self._grounds[k], state, self.exclusions, self.limits
+            )
             for c in candidates:
                 m = mark(c, k, results=a.results)
                 if admissibility_reason(m, excluded) is not None:
@@ -517,8 +574,9 @@ class TopLevel:
                 joined = merge(merged, m, excluded)
                 if not isinstance(joined, MergeFailure):
                     merged = joined
-                    self.reconfigure(k, why, before[k], [f for f, o in zip(merged.functionalities, merged.marks)
-                                                         if k in o])
+                    self.reconfigure(
+                        k, why, before[k], [f for f, o in zip(merged.functionalities, merged.marks) if k in o]
+                    )
                     break
             else:
                 lost.append(k)

@@ -13,9 +13,9 @@ from typing import Any
 
 from ..trace import scene as fx
 
-POSE_PERIOD = 0.2        # s between /tf samples
-SCENE_PERIOD = 1.0       # s between complete scene snapshots (one in every period of simulated time)
-SAMPLE_PERIOD = 1.0      # s between samples of one channel
+POSE_PERIOD = 0.2  # s between /tf samples
+SCENE_PERIOD = 1.0  # s between complete scene snapshots (one in every period of simulated time)
+SAMPLE_PERIOD = 1.0  # s between samples of one channel
 
 
 def _rounded(value: Any, digits: int = 4) -> Any:
@@ -35,7 +35,7 @@ class Recorder:
     def __init__(self, writer=None, *, progress=None) -> None:
         self.writer = writer
         self.progress = progress
-        self.observers: list = []     # also told every event and world step: objects with event() and world()
+        self.observers: list = []  # also told every event and world step: objects with event() and world()
         self.events: list[dict] = []
         self.messages = 0
         self._next_pose = 0.0
@@ -54,17 +54,16 @@ class Recorder:
         for observer in self.observers:
             observer.event(t, event_type, fields)
 
-    def activity(self, t: float, *, device: str, ftype: str, fid: str, status: str, label: str,
-                 actions) -> None:
+    def activity(self, t: float, *, device: str, ftype: str, fid: str, status: str, label: str, actions) -> None:
         if self.writer is not None:
-            self.writer.functionality(t, device=device, type=ftype, id=fid, status=status, label=label,
-                                      actions=list(actions))
+            self.writer.functionality(
+                t, device=device, type=ftype, id=fid, status=status, label=label, actions=list(actions)
+            )
             self.messages += 1
 
     def channel_sample(self, t: float, *, source: str, target: str, desc: str, dom: str, value: Any) -> None:
         if self.writer is not None:
-            self.writer.channel_sample(t, source=source, target=target, desc=desc, dom=dom,
-                                       value=_rounded(value, 3))
+            self.writer.channel_sample(t, source=source, target=target, desc=desc, dom=dom, value=_rounded(value, 3))
             self.messages += 1
 
     def log(self, t: float, message: str, level: str = "info") -> None:
@@ -115,16 +114,18 @@ def scene_entities(world) -> dict[str, dict]:
         elif body["shape"] == "cylinder":
             prims["cylinders"].append(fx.cylinder(body["position"], size[0], size[2], color, orientation))
         else:
-            prims["spheres"].append({"pose": fx.pose(body["position"], orientation),
-                                     "size": fx.vector(size), "color": fx.color(color)})
+            prims["spheres"].append(
+                {"pose": fx.pose(body["position"], orientation), "size": fx.vector(size), "color": fx.color(color)}
+            )
         if kind in ("device", "person", "furniture") and not prims["texts"]:
             x, y, z = body["position"]
             prims["texts"].append(fx.text((x, y, z + size[2] / 2 + 0.25), name, font_size=0.18))
     spec = world.spec
     for room, info in sorted(spec["rooms"].items()):
         x0, y0, x1, y1 = info["rect"]
-        groups[f"room/{room}"] = {"texts": [fx.text(((x0 + x1) / 2, (y0 + y1) / 2, 0.05), room,
-                                                    (0.6, 0.6, 0.6, 1.0), 0.3)]}
+        groups[f"room/{room}"] = {
+            "texts": [fx.text(((x0 + x1) / 2, (y0 + y1) / 2, 0.05), room, (0.6, 0.6, 0.6, 1.0), 0.3)]
+        }
     out = {}
     for key, prims in sorted(groups.items()):
         if key.startswith("robot/"):
@@ -133,4 +134,3 @@ def scene_entities(world) -> dict[str, dict]:
         else:
             out[key] = fx.entity(key, **prims)
     return _rounded(out, 4)
-

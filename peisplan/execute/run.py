@@ -35,14 +35,24 @@ def check_world_fabric(execution, spec: FabricSpec) -> None:
     """A world kind that talks over its fabric (``ros2``) runs on the fabrics it names only."""
     kind = execution.kind
     if kind.fabrics is not None and spec.name not in kind.fabrics:
-        raise InputError(f"a [world] kind = \"{kind.name}\" world runs on --fabric {' or '.join(kind.fabrics)} "
-                         f"(its robots are reached through it), not on --fabric {spec.name}",
-                         key_path_pos(execution.scenario.path, execution.text, "world.kind"))
+        raise InputError(
+            f'a [world] kind = "{kind.name}" world runs on --fabric {" or ".join(kind.fabrics)} '
+            f"(its robots are reached through it), not on --fabric {spec.name}",
+            key_path_pos(execution.scenario.path, execution.text, "world.kind"),
+        )
 
 
-def execute(execution, *, parallel: bool = True, seed: int | None = None, trace: str | None = None,
-            progress=None, fabric: FabricSpec | str = fabrics.DEFAULT, open_session=None,
-            trace_metadata: dict | None = None) -> dict:
+def execute(
+    execution,
+    *,
+    parallel: bool = True,
+    seed: int | None = None,
+    trace: str | None = None,
+    progress=None,
+    fabric: FabricSpec | str = fabrics.DEFAULT,
+    open_session=None,
+    trace_metadata: dict | None = None,
+) -> dict:
     """Run a loaded scenario (:func:`peisplan.execute.scenario.load_execution`); the ``--json`` result
     plus ``sim_time``, ``wall_time``, ``messages`` and the run's ``events``. ``fabric`` is a registered
     fabric (its name or spec); ``open_session(execution, writer=, progress=)`` makes the session (a
@@ -59,19 +69,24 @@ def execute(execution, *, parallel: bool = True, seed: int | None = None, trace:
     writer = None
     if trace is not None:
         os.makedirs(os.path.dirname(os.path.abspath(trace)), exist_ok=True)
-        metadata = {"seed": execution.seed, "step": execution.step, "mode": "parallel" if parallel else "sequential",
-                    "scenario": execution.name}
+        metadata = {
+            "seed": execution.seed,
+            "step": execution.step,
+            "mode": "parallel" if parallel else "sequential",
+            "scenario": execution.name,
+        }
         if spec.name != fabrics.DEFAULT:
             metadata["fabric"] = spec.name
         if execution.world_kind != worlds.DEFAULT:
             metadata["world"] = execution.world_kind
-        if execution.scenario.domain.failure_cost != DEFAULT_FAILURE_COST:   # (costs :failure W), for costs learn
+        if execution.scenario.domain.failure_cost != DEFAULT_FAILURE_COST:  # (costs :failure W), for costs learn
             metadata["failure_weight"] = execution.scenario.domain.failure_cost
         metadata.update(trace_metadata or {})
         # zstd: a run writes a complete scene snapshot every simulated second (docs/traces.md)
         # the run's signal handler (below) closes the trace, not the writer's own
-        writer = TraceWriter(trace, scenario=execution.name, metadata=metadata, compression="zstd",
-                             handle_signals=False)
+        writer = TraceWriter(
+            trace, scenario=execution.name, metadata=metadata, compression="zstd", handle_signals=False
+        )
     started = time.perf_counter()
     session = None
     try:

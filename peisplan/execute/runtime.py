@@ -24,7 +24,7 @@ from ..lang.terms import term_str
 from ..sim.errors import WorldError
 from .worldclient import world_client
 
-REGISTRY: dict[str, type] = {}     # type name -> implementation, as registered so far (see implementations.registry)
+REGISTRY: dict[str, type] = {}  # type name -> implementation, as registered so far (see implementations.registry)
 RANDOM_FAILURE = "random failure"  # in the reason of every failure drawn from a fail_rate
 EPS = 1e-9
 
@@ -72,10 +72,10 @@ class Functionality:
     :meth:`on_start` / :meth:`on_stop`); they read inputs with :meth:`get` and write outputs with
     :meth:`put`, then call :meth:`done` or :meth:`fail`."""
 
-    rate = 5.0          # Hz at which step() runs
-    timeout = 2.0       # seconds an input may stay silent before this instance fails
+    rate = 5.0  # Hz at which step() runs
+    timeout = 2.0  # seconds an input may stay silent before this instance fails
     first_timeout = 10.0  # seconds the first value of an input may take (producers may need to find things)
-    worlds: tuple | None = None   # the world kinds it runs in (peisplan.worlds); None: any
+    worlds: tuple | None = None  # the world kinds it runs in (peisplan.worlds); None: any
 
     def __init__(self, instance, ctx: Context) -> None:
         self.instance = instance
@@ -90,7 +90,7 @@ class Functionality:
         self.status = "idle"
         self.reason = ""
         self.started_at = 0.0
-        self.settings: dict = {}      # what the world kind tells this instance (WorldKind.settings), JSON data
+        self.settings: dict = {}  # what the world kind tells this instance (WorldKind.settings), JSON data
         self._values: dict = {}
         self._received: dict = {}
         self._handles: list = []
@@ -107,8 +107,9 @@ class Functionality:
     def start(self) -> None:
         self.started_at = self.ctx.time
         for port in self.inputs:
-            self._handles.append(self.ctx.fabric.subscribe(
-                keys.in_key(self.device, self.type, self.id, port), self._receiver(port)))
+            self._handles.append(
+                self.ctx.fabric.subscribe(keys.in_key(self.device, self.type, self.id, port), self._receiver(port))
+            )
         self.status = "running"
         self._announce()
         self.on_start()
@@ -117,6 +118,7 @@ class Functionality:
         def receive(_key, message):
             self._values[port] = message["value"]
             self._received[port] = message["t"]
+
         return receive
 
     def stop(self) -> None:
@@ -134,8 +136,10 @@ class Functionality:
         now = self.ctx.time
         fail_after = self.settings.get("fail_after")
         if fail_after is not None and now - self.started_at >= fail_after - EPS:
-            self.fail(f"failed by itself after {fail_after:.2f} s: {RANDOM_FAILURE} "
-                      f"(fail_rate {self.settings.get('fail_rate', 0):g}/s)")
+            self.fail(
+                f"failed by itself after {fail_after:.2f} s: {RANDOM_FAILURE} "
+                f"(fail_rate {self.settings.get('fail_rate', 0):g}/s)"
+            )
             return
         for port in self.inputs:
             if port in self._received:
@@ -147,7 +151,7 @@ class Functionality:
                 return
         try:
             self.step()
-        except WorldError as exc:      # the world refused: a device gone, an object out of reach
+        except WorldError as exc:  # the world refused: a device gone, an object out of reach
             self.fail(str(exc))
 
     def on_start(self) -> None:
@@ -185,8 +189,7 @@ class Functionality:
         """Publish a value on an output port (and so on every channel deployed from it)."""
         if port is None:
             return
-        self.ctx.fabric.publish(keys.out_key(self.device, self.type, self.id, port),
-                                {"t": self.now, "value": value})
+        self.ctx.fabric.publish(keys.out_key(self.device, self.type, self.id, port), {"t": self.now, "value": value})
 
     def put_all(self, head: str, value) -> None:
         """Publish the same value on every output port with this descriptor head."""
@@ -207,8 +210,10 @@ class Functionality:
             self._announce()
 
     def _announce(self) -> None:
-        self.ctx.fabric.publish(keys.status_key(self.device, self.type, self.id),
-                                {"t": self.now, "status": self.status, "reason": self.reason, "name": self.name})
+        self.ctx.fabric.publish(
+            keys.status_key(self.device, self.type, self.id),
+            {"t": self.now, "status": self.status, "reason": self.reason, "name": self.name},
+        )
 
     def postcondition_value(self, predicate: str):
         """The value this instance's postconditions give a ``predicate`` variable (or None)."""
@@ -231,4 +236,3 @@ def _find(ports, head, args):
         if all(a is None or atom(d) == a for a, d in zip(args, desc[1:])):
             return port
     return None
-

@@ -32,16 +32,16 @@ class Execution:
     """A scenario ready to run: the planning problem, the world, the clock, the events."""
 
     scenario: Scenario
-    world: dict                 # validated world spec (of its kind)
+    world: dict  # validated world spec (of its kind)
     step: float
     seed: int
     max_time: float
-    static: object              # State: facts the world does not report (merged under the acquired ones)
-    events: list                # ScenarioEvent
+    static: object  # State: facts the world does not report (merged under the acquired ones)
+    events: list  # ScenarioEvent
     text: str
     world_kind: str = worlds.DEFAULT
-    planning: PlanningLimits = field(default_factory=PlanningLimits)   # each planning call's limits (--timeout …)
-    costs: tuple = ()           # Fact: (cost DEVICE ID V) of a costs file, over the announced costs
+    planning: PlanningLimits = field(default_factory=PlanningLimits)  # each planning call's limits (--timeout …)
+    costs: tuple = ()  # Fact: (cost DEVICE ID V) of a costs file, over the announced costs
 
     @property
     def name(self) -> str:
@@ -54,10 +54,17 @@ class Execution:
 
     def instances(self) -> list:
         """``(device, id)`` of every functionality instance the devices announce or the static state has."""
-        out = [(device, fid) for carriers in (self.world["robots"], self.world["devices"])
-               for device, carrier in carriers.items() for fid in carrier["functionalities"]]
-        out += [(term_str(f.key[1]), term_str(f.key[3])) for f in self.static.facts
-                if f.key[0] == "funct" and len(f.key) == 4]
+        out = [
+            (device, fid)
+            for carriers in (self.world["robots"], self.world["devices"])
+            for device, carrier in carriers.items()
+            for fid in carrier["functionalities"]
+        ]
+        out += [
+            (term_str(f.key[1]), term_str(f.key[3]))
+            for f in self.static.facts
+            if f.key[0] == "funct" and len(f.key) == 4
+        ]
         return list(dict.fromkeys(out))
 
 
@@ -76,8 +83,8 @@ def key_path_pos(path: str, text: str, key_path: str) -> Pos:
                     return _pos(path, text, key.start())
             return _pos(path, text, header.start())
         if k >= 2:
-            dotted = re.compile(rf"^[ \t]*{re.escape('.'.join(parts[k - 1:]))}[ \t]*=", re.M)
-            parent = re.compile(rf"^[ \t]*\[{re.escape('.'.join(parts[:k - 1]))}\]", re.M).search(text)
+            dotted = re.compile(rf"^[ \t]*{re.escape('.'.join(parts[k - 1 :]))}[ \t]*=", re.M)
+            parent = re.compile(rf"^[ \t]*\[{re.escape('.'.join(parts[: k - 1]))}\]", re.M).search(text)
             if parent:
                 m = dotted.search(text, parent.end())
                 if m:
@@ -97,8 +104,9 @@ def load_execution(path: str) -> Execution:
     sc = load_scenario(path)
     table, text = read_scenario_table(path)
     if "world" not in table:
-        raise InputError("this scenario has no [world] table; peisplan execute needs one (docs/scenarios.md)",
-                         Pos(path, 1, 1))
+        raise InputError(
+            "this scenario has no [world] table; peisplan execute needs one (docs/scenarios.md)", Pos(path, 1, 1)
+        )
     kind, world = _world(table["world"], sc, path, text)
     simulation = table.get("simulation", {})
     if not isinstance(simulation, dict):
@@ -107,16 +115,26 @@ def load_execution(path: str) -> Execution:
     try:
         sim = parse_simulation({k: v for k, v in simulation.items() if k not in STATIC_KEYS})
     except WorldSpecError as exc:
-        raise InputError(f"{exc} (also allowed: {', '.join(STATIC_KEYS)})",
-                         key_path_pos(path, text, exc.key_path)) from None
+        raise InputError(
+            f"{exc} (also allowed: {', '.join(STATIC_KEYS)})", key_path_pos(path, text, exc.key_path)
+        ) from None
     events = parse_events(table.get("events"), path, text, sc.domain)
     for event in events:
         _check_event(event, kind, world, sc, path, text)
     check_finite(table, path, text)
     if sc.goal is None and not sc.tasks and not any(e.kind in ("goal", "task") for e in events):
         raise InputError("nothing to execute: give a goal or a task (or an event that assigns one)", Pos(path, 1, 1))
-    return Execution(scenario=sc, world=world, step=sim["step"], seed=sim["seed"], max_time=sim["max_time"],
-                     static=static, events=events, text=text, world_kind=kind.name)
+    return Execution(
+        scenario=sc,
+        world=world,
+        step=sim["step"],
+        seed=sim["seed"],
+        max_time=sim["max_time"],
+        static=static,
+        events=events,
+        text=text,
+        world_kind=kind.name,
+    )
 
 
 def _world(table, scenario, path: str, text: str) -> tuple:
@@ -142,14 +160,17 @@ def _static_state(simulation: dict, path: str, text: str):
     if isinstance(files, str):
         files = [files]
     if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
-        raise InputError("'simulation.static' must be a state file or a list of them",
-                         key_path_pos(path, text, "simulation.static"))
+        raise InputError(
+            "'simulation.static' must be a state file or a list of them", key_path_pos(path, text, "simulation.static")
+        )
     facts = simulation.get("facts", [])
     if isinstance(facts, str):
         facts = [facts]
     if not isinstance(facts, list) or not all(isinstance(f, str) for f in facts):
-        raise InputError("'simulation.facts' must be a list of facts such as \"(object fridge)\"",
-                         key_path_pos(path, text, "simulation.facts"))
+        raise InputError(
+            "'simulation.facts' must be a list of facts such as \"(object fridge)\"",
+            key_path_pos(path, text, "simulation.facts"),
+        )
     state = load_state([scenario_relative(path, f) for f in files]) if files else parse_state("(state)")
     if facts:
         where = key_path_pos(path, text, "simulation.facts")
@@ -168,16 +189,20 @@ def _check_event(event, kind, spec: dict, scenario, path: str, text: str) -> Non
     if event.kind not in runs:
         able = [k.name for k in worlds.registry().values() if event.kind in k.events] or ["another"]
         also = f" (the {' and the '.join(able[1:])} world runs it too)" if len(able) > 1 else ""
-        raise InputError(f"event {event.index + 1}: a '{event.kind}' event needs the {able[0]} world; "
-                         f"the {kind.name} world runs {', '.join(sorted(runs))}{also}",
-                         event_pos(path, text, event.index, "kind"))
+        raise InputError(
+            f"event {event.index + 1}: a '{event.kind}' event needs the {able[0]} world; "
+            f"the {kind.name} world runs {', '.join(sorted(runs))}{also}",
+            event_pos(path, text, event.index, "kind"),
+        )
     if event.fact is not None:
         problem = fact_problem(event.fact, scenario, spec)
         if problem is not None:
-            raise InputError(f"event {event.index + 1}: {problem}", event_pos(path, text, event.index, "fact",
-                                                                               value=True))
+            raise InputError(
+                f"event {event.index + 1}: {problem}", event_pos(path, text, event.index, "fact", value=True)
+            )
     found = kind.check_event(event, spec, scenario)
     if found is not None:
         key, message = found
-        raise InputError(f"event {event.index + 1}: {message}",
-                         event_pos(path, text, event.index, key, value=key == "fact"))
+        raise InputError(
+            f"event {event.index + 1}: {message}", event_pos(path, text, event.index, key, value=key == "fact")
+        )

@@ -49,21 +49,20 @@ class Session:
             self.world = self.open_world()
             self.ctx = Context(self.world, self.fabric, step=execution.step)
             self.recorder = Recorder(writer, progress=progress)
-            self.durations: dict = {}            # action key -> its :duration (None if it gives none), as planned
+            self.durations: dict = {}  # action key -> its :duration (None if it gives none), as planned
             self.deployment = self.open_deployment()
-            self.deployment.runtime = Runtime(self.kind, execution.world, seed=execution.seed,
-                                              durations=self.durations)
+            self.deployment.runtime = Runtime(self.kind, execution.world, seed=execution.seed, durations=self.durations)
             self.devices = self.open_devices()
             self.events = EventQueue(execution.events)
-            self.failed: dict[tuple, str] = {}    # (device, id) -> reason: failure tuples that stay set
-            self.assignments: list = []           # goals and tasks given by events, not yet started
-            self.beliefs: dict = {}               # results of finished actions the world cannot show
-            self.retracted: set = set()           # variables unset by events that the world does not report
+            self.failed: dict[tuple, str] = {}  # (device, id) -> reason: failure tuples that stay set
+            self.assignments: list = []  # goals and tasks given by events, not yet started
+            self.beliefs: dict = {}  # results of finished actions the world cannot show
+            self.retracted: set = set()  # variables unset by events that the world does not report
             self.fact_key = self.kind.fact_key(execution.world)
             self.fabric.attach(self)
             if self.kind.geometry:
                 self.recorder.world(0.0, self.world)
-        except BaseException:           # a part that fails to open: what is open closes (a ros2 fabric's
+        except BaseException:  # a part that fails to open: what is open closes (a ros2 fabric's
             if self.world is not None:  # session would keep the process alive)
                 self.world.close()
             self.fabric.close()
@@ -74,14 +73,17 @@ class Session:
     def open_fabric(self):
         spec = self.fabric_spec
         if spec.separate_processes:
-            raise PeisplanError(f"the {spec.name} fabric runs the devices in processes of their own: "
-                                "run it with peisplan.distributed.run.execute_distributed")
+            raise PeisplanError(
+                f"the {spec.name} fabric runs the devices in processes of their own: "
+                "run it with peisplan.distributed.run.execute_distributed"
+            )
         return spec.open()
 
     def open_world(self):
-        if self.kind.fabrics is not None:        # its world talks over the run's fabric (ros2: topics)
-            return self.kind.open(self.execution.world, step=self.execution.step, seed=self.execution.seed,
-                                  fabric=self.fabric)
+        if self.kind.fabrics is not None:  # its world talks over the run's fabric (ros2: topics)
+            return self.kind.open(
+                self.execution.world, step=self.execution.step, seed=self.execution.seed, fabric=self.fabric
+            )
         return self.kind.open(self.execution.world, step=self.execution.step, seed=self.execution.seed)
 
     def open_deployment(self):
@@ -114,19 +116,32 @@ class Session:
             state = state.updated(list(self.beliefs.items()))
         if self.retracted:
             state = State([f for f in state.facts if f.key not in self.retracted])
-        costs = {f"{term_str(d)}/{term_str(i)}": cost
-                 for (d, i), (_type, cost) in instance_costs(self.execution.scenario.domain, state).items()}
+        costs = {
+            f"{term_str(d)}/{term_str(i)}": cost
+            for (d, i), (_type, cost) in instance_costs(self.execution.scenario.domain, state).items()
+        }
         learned = {}
         if self.execution.costs:
             state = override_costs(state, self.execution.costs)
-            learned = {label: cost for label, cost in
-                       ((f"{term_str(f.key[1])}/{term_str(f.key[2])}", f.key[3]) for f in self.execution.costs)
-                       if label in costs}
+            learned = {
+                label: cost
+                for label, cost in (
+                    (f"{term_str(f.key[1])}/{term_str(f.key[2])}", f.key[3]) for f in self.execution.costs
+                )
+                if label in costs
+            }
         if record:
             instances = sum(1 for f in facts if f.startswith("(funct "))
             extra = {"learned": learned} if learned else {}
-            self.recorder.event(self.time, "state_acquired", facts=len(state), instances=instances,
-                                failed=[f[8:-1].replace(" ", "/") for f in failed], costs=costs, **extra)
+            self.recorder.event(
+                self.time,
+                "state_acquired",
+                facts=len(state),
+                instances=instances,
+                failed=[f[8:-1].replace(" ", "/") for f in failed],
+                costs=costs,
+                **extra,
+            )
         return state
 
     # -- running ---------------------------------------------------------------------------
@@ -187,9 +202,9 @@ class Session:
         elif kind in ("light-off", "light-on"):
             world.set_lamp(f["lamp"], kind == "light-on")
         elif kind == "remove-robot":
-            self.devices.withdraw(f["robot"])     # its deployed instances fail through the fabric's presence
+            self.devices.withdraw(f["robot"])  # its deployed instances fail through the fabric's presence
             world.remove_robot(f["robot"])
-        elif kind == "kill-agent":                # a distributed run only (events.check_fabric)
+        elif kind == "kill-agent":  # a distributed run only (events.check_fabric)
             self.devices.kill(f["device"])
         elif kind == "block-door":
             world.block_door(f["door"])
@@ -230,8 +245,11 @@ class Session:
             return {"ok": True}
         now = None if key in self.retracted else self.beliefs.get(key, self.execution.static.value(key))
         if now != value:
-            return {"ok": False, "reason": f"{text} was not unset: " +
-                    ("it does not hold" if value == TRUE else "the variable has another value or none")}
+            return {
+                "ok": False,
+                "reason": f"{text} was not unset: "
+                + ("it does not hold" if value == TRUE else "the variable has another value or none"),
+            }
         self.beliefs.pop(key, None)
         self.retracted.add(key)
         return {"ok": True}

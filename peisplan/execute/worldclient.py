@@ -16,10 +16,30 @@ from typing import Any
 
 # The World methods a client forwards (queries and commands, all taking and giving plain data).
 METHODS = (
-    "robots", "objects", "carrier", "pose", "position", "docked_at", "container_of", "held_by",
-    "lamp_on", "set_lamp", "fridge_door", "door_angle", "is_open", "pick", "give",
-    "set_wheel_command", "stop", "plan_path", "set_pose", "remove_robot", "block_door", "unblock_door",
-    "blocked_doors", "scene",
+    "robots",
+    "objects",
+    "carrier",
+    "pose",
+    "position",
+    "docked_at",
+    "container_of",
+    "held_by",
+    "lamp_on",
+    "set_lamp",
+    "fridge_door",
+    "door_angle",
+    "is_open",
+    "pick",
+    "give",
+    "set_wheel_command",
+    "stop",
+    "plan_path",
+    "set_pose",
+    "remove_robot",
+    "block_door",
+    "unblock_door",
+    "blocked_doors",
+    "scene",
 )
 
 SENSORS = ("odometry", "laser", "sonars", "vision", "tracker", "compass", "nose", "rfid")

@@ -23,11 +23,23 @@ from ..errors import PeisplanError
 from .base import Fabric, FabricOption, FabricSpec, NetworkFabric
 
 GROUP = "peisplan.fabrics"
-DEFAULT = "inprocess"               # execute's --fabric
-DEFAULT_DISTRIBUTED = "zenoh"       # the fabric of `peisplan agent` and `peisplan world-server`
+DEFAULT = "inprocess"  # execute's --fabric
+DEFAULT_DISTRIBUTED = "zenoh"  # the fabric of `peisplan agent` and `peisplan world-server`
 
-__all__ = ["DEFAULT", "DEFAULT_DISTRIBUTED", "GROUP", "Fabric", "FabricOption", "FabricSpec", "NetworkFabric", "get",
-           "names", "options", "register", "registry"]
+__all__ = [
+    "DEFAULT",
+    "DEFAULT_DISTRIBUTED",
+    "GROUP",
+    "Fabric",
+    "FabricOption",
+    "FabricSpec",
+    "NetworkFabric",
+    "get",
+    "names",
+    "options",
+    "register",
+    "registry",
+]
 
 _added: dict[str, FabricSpec] = {}
 
@@ -72,8 +84,11 @@ def registry() -> dict[str, FabricSpec]:
 
 def names(*, separate_processes: bool | None = None) -> list[str]:
     """The registered names (only those whose devices do or do not run in processes of their own)."""
-    return [name for name, spec in registry().items()
-            if separate_processes is None or spec.separate_processes == separate_processes]
+    return [
+        name
+        for name, spec in registry().items()
+        if separate_processes is None or spec.separate_processes == separate_processes
+    ]
 
 
 def options() -> dict:

@@ -39,10 +39,11 @@ Callback = Callable[[str, Any], None]
 QueryHandler = Callable[[str], list]
 PresenceCallback = Callable[[str, bool], None]
 
-DEFAULT_LEASE_MS = 1000    # how long a frozen peer of a network fabric still looks alive
+DEFAULT_LEASE_MS = 1000  # how long a frozen peer of a network fabric still looks alive
 
 
 # --------------------------------------------------------------------------- the interface
+
 
 class Fabric(abc.ABC):
     """Publish/subscribe, query, presence and channel deployment on keys (see the module text)."""
@@ -181,6 +182,7 @@ class NetworkFabric(Fabric):
 
 # --------------------------------------------------------------------------- what the registry knows
 
+
 def any_endpoint(endpoint: str) -> str:
     return endpoint
 
@@ -203,13 +205,13 @@ class FabricOption:
     N`` of ``ros2``): the value goes to the fabric's ``open`` as the keyword :attr:`name`; given with
     another ``--fabric`` it is refused."""
 
-    flag: str                        # "--ros-domain-id"
+    flag: str  # "--ros-domain-id"
     help: str
-    type: Any = str                  # a Python or click type (ignored for a flag)
+    type: Any = str  # a Python or click type (ignored for a flag)
     is_flag: bool = False
     default: Any = None
     metavar: str | None = None
-    envvar: str | None = None        # its default is read from this environment variable
+    envvar: str | None = None  # its default is read from this environment variable
 
     def __post_init__(self) -> None:
         if not self.flag.startswith("--") or len(self.flag) < 3 or any(c.isspace() for c in self.flag):
@@ -231,18 +233,18 @@ class FabricSpec:
     and with ``config=FILE`` when the run names a configuration file of the fabric (``--zenoh-config``).
     """
 
-    name: str                                  # the value of --fabric
-    summary: str                               # one line: what runs where
+    name: str  # the value of --fabric
+    summary: str  # one line: what runs where
     open: Callable[..., Fabric]
-    separate_processes: bool = False           # device agents and a world server, each a process of its own
-    kill_agent: bool = False                   # kill-agent events: it can SIGKILL a device's agent
-    requires: tuple = ()                       # modules it imports when used (an optional dependency)
-    extra: str = ""                            # how to install them: "pip install 'peisplan[zenoh]'"
-    check_endpoint: Callable[[str], str] = any_endpoint   # a ValueError names a bad --connect/--listen
-    free_endpoint: Callable[[], str] | None = None        # where a --spawn child listens: loopback, any port
-    check_config: Callable[[str], str] = no_config        # a ValueError says what is wrong with a config file
-    connects: bool = False                     # in this process, but it connects to what --connect names (a router)
-    options: tuple = ()                        # FabricOption: command-line options of its own, given to open()
+    separate_processes: bool = False  # device agents and a world server, each a process of its own
+    kill_agent: bool = False  # kill-agent events: it can SIGKILL a device's agent
+    requires: tuple = ()  # modules it imports when used (an optional dependency)
+    extra: str = ""  # how to install them: "pip install 'peisplan[zenoh]'"
+    check_endpoint: Callable[[str], str] = any_endpoint  # a ValueError names a bad --connect/--listen
+    free_endpoint: Callable[[], str] | None = None  # where a --spawn child listens: loopback, any port
+    check_config: Callable[[str], str] = no_config  # a ValueError says what is wrong with a config file
+    connects: bool = False  # in this process, but it connects to what --connect names (a router)
+    options: tuple = ()  # FabricOption: command-line options of its own, given to open()
 
     def __post_init__(self) -> None:
         if not self.name or any(c.isspace() or c in "/,|" for c in self.name):

@@ -16,6 +16,7 @@ _RESERVED = re.compile(r"[*$?#\s]")
 
 # --------------------------------------------------------------------------- syntax and matching
 
+
 def check_key(key: str) -> str:
     if not key or key.startswith("/") or key.endswith("/") or "//" in key or _RESERVED.search(key):
         raise ValueError(f"not a valid fabric key: {key!r}")
@@ -60,6 +61,7 @@ def _intersect(p: list, q: list) -> bool:
 
 
 # --------------------------------------------------------------------------- the PEIS layer's keys
+
 
 def port_slug(port) -> str:
     """A port ``(desc, dom)`` as one key chunk: ``pose,world,pippi:planar-pose-a``."""

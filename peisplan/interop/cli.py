@@ -1,4 +1,5 @@
 """``peisplan export pddl SCENARIO.toml [--out DIR]``: the action layer and the task as PDDL files."""
+
 from __future__ import annotations
 
 import os
@@ -17,8 +18,14 @@ def export():
 
 @export.command("pddl")
 @click.argument("scenario", type=click.Path())
-@click.option("--out", "out_dir", type=click.Path(), default=".", show_default=True,
-              help="Directory for domain.pddl and problem.pddl.")
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(),
+    default=".",
+    show_default=True,
+    help="Directory for domain.pddl and problem.pddl.",
+)
 @click.option("--task", "tasks", multiple=True, help="Task formula instead of the scenario's (repeatable: and).")
 @click.option("--untyped", is_flag=True, help="No :typing (every object of type object).")
 @force_option
@@ -32,12 +39,16 @@ def pddl(scenario, out_dir, tasks, untyped, force):
     sc = load_scenario(scenario)
     formulas = [read_task(t, "--task") for t in tasks] if tasks else list(sc.tasks)
     if not formulas:
-        raise InputError("the scenario has no task (a goal is a configuration goal, not a task): give --task FORMULA",
-                         Pos(scenario, 1, 1))
+        raise InputError(
+            "the scenario has no task (a goal is a configuration goal, not a task): give --task FORMULA",
+            Pos(scenario, 1, 1),
+        )
     exported = export_task(sc.domain, sc.state, conjunction(formulas), name=sc.name, typing=not untyped)
-    files = [(os.path.join(out_dir, name), text)
-             for name, text in (("domain.pddl", exported.domain_text()), ("problem.pddl", exported.problem_text()))]
-    for path, _ in files:           # both checked before either is written (peisplan.outputs)
+    files = [
+        (os.path.join(out_dir, name), text)
+        for name, text in (("domain.pddl", exported.domain_text()), ("problem.pddl", exported.problem_text()))
+    ]
+    for path, _ in files:  # both checked before either is written (peisplan.outputs)
         check_output(path, force=force)
     try:
         os.makedirs(out_dir, exist_ok=True)

@@ -1,5 +1,6 @@
 """``--action-planner NAME``: ``builtin`` (peisplan's A*) or ``up:ENGINE``, an installed
 unified-planning one-shot planner (``up:fast-downward-opt``, ``up:fast-downward``, ``up:pyperplan``, …)."""
+
 from __future__ import annotations
 
 from ..errors import InputError, Pos
@@ -9,6 +10,7 @@ BUILTIN = "builtin"
 
 def action_planner_names() -> list:
     from .up_planner import engine_names
+
     return [BUILTIN] + engine_names()
 
 
@@ -23,8 +25,10 @@ def action_planner_factory(name: str | None, where: Pos | None = None):
         listed = ", ".join([BUILTIN] + known)
         hint = "" if known else " (no unified-planning engine is installed: pip install 'peisplan[interop]')"
         if not name.startswith(PREFIX):
-            raise InputError(f"unknown action planner {name!r}: give builtin or up:ENGINE (installed: {listed})"
-                             f"{hint}", where)
-        raise InputError(f"the unified-planning engine {name[len(PREFIX):]!r} is not installed "
-                         f"(installed: {listed}){hint}", where)
-    return factory(name[len(PREFIX):])
+            raise InputError(
+                f"unknown action planner {name!r}: give builtin or up:ENGINE (installed: {listed}){hint}", where
+            )
+        raise InputError(
+            f"the unified-planning engine {name[len(PREFIX) :]!r} is not installed (installed: {listed}){hint}", where
+        )
+    return factory(name[len(PREFIX) :])

@@ -27,6 +27,7 @@ What carries over, and how:
 What does not: compound terms as arguments, actions that read or write the resource facts
 (``re``, footnote 3 of Algorithm 5.2, rewrites them between steps) — an :class:`InputError` says so.
 """
+
 from __future__ import annotations
 
 import re
@@ -39,8 +40,27 @@ from ..lang.terms import Str, Var, term_str, variables
 from ..planning.actions import precondition_reads
 from .pddl_task import FALSE, ROOT_TYPE, Action, Task, conj, disj, negate
 
-RESERVED = {"and", "or", "not", "imply", "exists", "forall", "when", "either", "object", "define", "domain",
-            "problem", "number", "increase", "decrease", "minimize", "maximize", "total-cost", "-"}
+RESERVED = {
+    "and",
+    "or",
+    "not",
+    "imply",
+    "exists",
+    "forall",
+    "when",
+    "either",
+    "object",
+    "define",
+    "domain",
+    "problem",
+    "number",
+    "increase",
+    "decrease",
+    "minimize",
+    "maximize",
+    "total-cost",
+    "-",
+}
 _VALID = re.compile(r"[a-z][a-z0-9_-]*\Z")
 
 
@@ -48,8 +68,8 @@ class Names:
     """Unique valid PDDL names for peisplan terms, one table per kind, with the way back."""
 
     def __init__(self) -> None:
-        self.to_pddl: dict = {}        # (kind, term) -> name
-        self.to_term: dict = {}        # (kind, name) -> term
+        self.to_pddl: dict = {}  # (kind, term) -> name
+        self.to_term: dict = {}  # (kind, name) -> term
 
     def name(self, kind: str, term, hint: str | None = None) -> str:
         key = (kind, term)
@@ -106,8 +126,11 @@ class _Exporter:
             self.read |= preds
             self.universe |= whole
         if "re" in self.read | self.written:
-            raise _err("an action reads or writes resource facts (re …), which footnote 3 of Algorithm 5.2 "
-                       "resets between steps", ops[0].pos)
+            raise _err(
+                "an action reads or writes resource facts (re …), which footnote 3 of Algorithm 5.2 "
+                "resets between steps",
+                ops[0].pos,
+            )
         self.relevant = self.read | self.written
         self.valued = self._valued_signatures()
         self.sig_names: dict = {}
@@ -175,8 +198,13 @@ class _Exporter:
         chosen, covered = {}, set()
         for p in sorted(uses, key=lambda p: (-uses[p], p)):
             ext = extension.get(p)
-            if (p in self.written or (p, 1) in self.valued or not ext or ext & covered
-                    or any(isinstance(x, tuple) for x in ext)):
+            if (
+                p in self.written
+                or (p, 1) in self.valued
+                or not ext
+                or ext & covered
+                or any(isinstance(x, tuple) for x in ext)
+            ):
                 continue
             chosen[p] = self.names.name("type", p, p if p != ROOT_TYPE else p + "-type")
             covered |= ext
@@ -270,11 +298,14 @@ class _Exporter:
             return name
 
         steps = list(precondition_steps(op.precond))
-        identity_vars = list(dict.fromkeys(
-            [v for v in op.params if isinstance(v, Var)]
-            + [v for k, val in op.results for v in sorted(variables(k) | variables(val), key=lambda v: v.name)]
-            + [v for g in op.execute for v in sorted(variables(g), key=lambda v: v.name)]))
-        generators = {}                              # key -> the variable holding its old value
+        identity_vars = list(
+            dict.fromkeys(
+                [v for v in op.params if isinstance(v, Var)]
+                + [v for k, val in op.results for v in sorted(variables(k) | variables(val), key=lambda v: v.name)]
+                + [v for g in op.execute for v in sorted(variables(g), key=lambda v: v.name)]
+            )
+        )
+        generators = {}  # key -> the variable holding its old value
         for gen, _ in steps:
             if gen is not None and isinstance(gen[2], Var) and (gen[1][0], len(gen[1]) - 1) in self.valued:
                 generators.setdefault(gen[1], gen[2])
@@ -282,7 +313,7 @@ class _Exporter:
         param_vars = identity_vars + [v for v in dict.fromkeys(olds)]
         vm = {v: fresh(v.name) for v in param_vars}
         types = {v: ROOT_TYPE for v in param_vars}
-        parts = []                                   # the conjuncts, in order
+        parts = []  # the conjuncts, in order
         for gen, test in steps:
             parts += [g for f in (gen, test) if f is not None for g in _conjuncts(f)]
         kept = []
@@ -311,7 +342,7 @@ class _Exporter:
         results = {}
         for k, v in op.results:
             results[k] = v
-        variants = [((), pre, [], [])]             # (extra params, precondition, deletes, adds)
+        variants = [((), pre, [], [])]  # (extra params, precondition, deletes, adds)
         for key, value in results.items():
             p = self.pred(key)
             args = tuple(self.arg(t, vm) for t in key[1:])
@@ -346,8 +377,17 @@ class _Exporter:
         for i, (extra, cond, dels, adds) in enumerate(variants):
             suffix = alt + (f"-case{i + 1}" if len(variants) > 1 else "")
             name = self.names.name("action", (op.name, op.alternative, i), _sanitize(op.name) + suffix)
-            out.append(Action(name=name, params=params + extra, pre=cond, effects=tuple(dels + adds),
-                              cost=op.cost, op=op, identity=identity))
+            out.append(
+                Action(
+                    name=name,
+                    params=params + extra,
+                    pre=cond,
+                    effects=tuple(dels + adds),
+                    cost=op.cost,
+                    op=op,
+                    identity=identity,
+                )
+            )
         return out
 
     def _type_literal(self, f):
@@ -400,11 +440,24 @@ class _Exporter:
         if with_costs and any(not float(c).is_integer() for c in costs):
             raise _err("action costs must be whole numbers for PDDL's :action-costs")
         predicates = {n: p for n, p in self.predicates.items() if n in used}
-        types = {t: ROOT_TYPE for t in self.types.values() if t in objects.values()
-                 or any(pt == t for a in actions for _, pt in a.params)}
-        return Task(domain_name=self.name, problem_name=self.name + "-task", types=types, predicates=predicates,
-                    actions=actions, objects=objects, init=init, goal=goal, costs=with_costs, names=self.names,
-                    constants=tuple(sorted(o for o in domain_constants)))
+        types = {
+            t: ROOT_TYPE
+            for t in self.types.values()
+            if t in objects.values() or any(pt == t for a in actions for _, pt in a.params)
+        }
+        return Task(
+            domain_name=self.name,
+            problem_name=self.name + "-task",
+            types=types,
+            predicates=predicates,
+            actions=actions,
+            objects=objects,
+            init=init,
+            goal=goal,
+            costs=with_costs,
+            names=self.names,
+            constants=tuple(sorted(o for o in domain_constants)),
+        )
 
 
 def _nodes(f):

@@ -21,6 +21,7 @@ translated into the task model of :mod:`peisplan.lang.model` and the formula nod
 * **Problems** give facts (the ``:init`` atoms and the type facts of every object and constant) and
   a task (the ``:goal``), used when the scenario names no task.
 """
+
 from __future__ import annotations
 
 import re
@@ -33,13 +34,34 @@ from ..lang.model import TRUE, ActionOp, Fact
 from ..lang.reader import read_bytes
 from ..lang.terms import Var
 
-SUPPORTED = (":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions", ":equality",
-             ":existential-preconditions", ":universal-preconditions", ":quantified-preconditions",
-             ":conditional-effects", ":adl", ":action-costs")
-ALLOWED_FEATURES = {"ACTION_BASED", "FLAT_TYPING", "HIERARCHICAL_TYPING", "NEGATIVE_CONDITIONS",
-                    "DISJUNCTIVE_CONDITIONS", "EQUALITIES", "EXISTENTIAL_CONDITIONS", "UNIVERSAL_CONDITIONS",
-                    "CONDITIONAL_EFFECTS", "ACTIONS_COST", "INT_NUMBERS_IN_ACTIONS_COST",
-                    "STATIC_FLUENTS_IN_BOOLEAN_ASSIGNMENTS", "PLAN_LENGTH"}
+SUPPORTED = (
+    ":strips",
+    ":typing",
+    ":negative-preconditions",
+    ":disjunctive-preconditions",
+    ":equality",
+    ":existential-preconditions",
+    ":universal-preconditions",
+    ":quantified-preconditions",
+    ":conditional-effects",
+    ":adl",
+    ":action-costs",
+)
+ALLOWED_FEATURES = {
+    "ACTION_BASED",
+    "FLAT_TYPING",
+    "HIERARCHICAL_TYPING",
+    "NEGATIVE_CONDITIONS",
+    "DISJUNCTIVE_CONDITIONS",
+    "EQUALITIES",
+    "EXISTENTIAL_CONDITIONS",
+    "UNIVERSAL_CONDITIONS",
+    "CONDITIONAL_EFFECTS",
+    "ACTIONS_COST",
+    "INT_NUMBERS_IN_ACTIONS_COST",
+    "STATIC_FLUENTS_IN_BOOLEAN_ASSIGNMENTS",
+    "PLAN_LENGTH",
+}
 #: unified-planning features we do not read: what to call them, and a pattern for where they are
 UNSUPPORTED = {
     "FORALL_EFFECTS": ("universal effects (forall in :effect)", r"\(\s*forall\b"),
@@ -82,8 +104,10 @@ def check_requirements(path: str, text: str) -> None:
     for m in re.finditer(r"\(\s*:requirements\b([^)]*)\)", text, re.I):
         for req in re.finditer(r"\S+", m.group(1)):
             if req.group(0).lower() not in SUPPORTED:
-                raise InputError(f"unsupported PDDL requirement {req.group(0).lower()} (peisplan reads "
-                                 f"{', '.join(SUPPORTED)})", _pos_at(path, text, m.start(1) + req.start()))
+                raise InputError(
+                    f"unsupported PDDL requirement {req.group(0).lower()} (peisplan reads {', '.join(SUPPORTED)})",
+                    _pos_at(path, text, m.start(1) + req.start()),
+                )
 
 
 def _parse_error(exc: Exception, path: str, text: str) -> InputError:
@@ -115,7 +139,7 @@ class PddlReader:
         self.env.credits_stream = None
         self.env.error_used_name = False
         self.PDDLReader = PDDLReader
-        self.domains: dict = {}            # domain name -> (path, text)
+        self.domains: dict = {}  # domain name -> (path, text)
 
     # ------------------------------------------------------------------ parsing
     def _parse(self, domain_path: str, domain_text: str, problem_path: str | None = None, problem_text: str = ""):
@@ -176,8 +200,10 @@ class PddlReader:
             raise InputError("not a PDDL problem: expected (define (problem NAME) (:domain NAME) …)", Pos(path, 1, 1))
         dname = m.group(1).lower()
         if dname not in self.domains:
-            raise InputError(f"the problem's domain {dname} was not read: give its .pddl domain file among the "
-                             "domain files", _pos_at(path, text, m.start(1)))
+            raise InputError(
+                f"the problem's domain {dname} was not read: give its .pddl domain file among the domain files",
+                _pos_at(path, text, m.start(1)),
+            )
         dpath, dtext = self.domains[dname]
         problem = self._parse(dpath, dtext, path, text)
         self._check_kind(problem, path, text)
@@ -287,7 +313,7 @@ def _action_ops(action, types, cost, pos) -> list:
     for p, v in zip(action.parameters, params):
         t = Lit((types.name(p.type), v), TRUE)
         if v not in bound or types.name(p.type) != types.root:
-            precond.append(t)                   # binds the parameter over its type, or tests the type
+            precond.append(t)  # binds the parameter over its type, or tests the type
     precond += [f for f in parts if type(f) is not Lit]
     plain, conditional = [], {}
     for e in action.effects:
@@ -303,16 +329,29 @@ def _action_ops(action, types, cost, pos) -> list:
             plain.append(effect)
     conditions = list(conditional)
     if len(conditions) > MAX_CONDITIONS:
-        raise InputError(f"action {action.name.lower()} has {len(conditions)} conditional effects; peisplan compiles "
-                         f"at most {MAX_CONDITIONS} (2^{MAX_CONDITIONS} alternatives)", pos)
+        raise InputError(
+            f"action {action.name.lower()} has {len(conditions)} conditional effects; peisplan compiles "
+            f"at most {MAX_CONDITIONS} (2^{MAX_CONDITIONS} alternatives)",
+            pos,
+        )
     ops = []
     for i, truth in enumerate(product((True, False), repeat=len(conditions))):
         extra = [(_formula(c, {}, types) if t else Not(_formula(c, {}, types))) for c, t in zip(conditions, truth)]
         effects = list(plain) + [eff for c, t in zip(conditions, truth) if t for eff in conditional[c]]
         # PDDL deletes before it adds; peisplan applies results in order, the later winning
         results = [x for x in effects if x[1] != TRUE] + [x for x in effects if x[1] == TRUE]
-        ops.append(ActionOp(name=action.name.lower(), params=params, precond=tuple(precond + extra),
-                            results=tuple(results), execute=(), cost=cost, alternative=i, pos=pos))
+        ops.append(
+            ActionOp(
+                name=action.name.lower(),
+                params=params,
+                precond=tuple(precond + extra),
+                results=tuple(results),
+                execute=(),
+                cost=cost,
+                alternative=i,
+                pos=pos,
+            )
+        )
     return ops
 
 

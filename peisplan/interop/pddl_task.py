@@ -12,6 +12,7 @@ plan read back names peisplan actions.
 
 The writer puts in ``:requirements`` exactly what the task uses.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -24,29 +25,29 @@ ROOT_TYPE = "object"
 @dataclass
 class Action:
     name: str
-    params: tuple                       # ((var, type), …)
-    pre: tuple                          # formula
-    effects: tuple                      # effects
+    params: tuple  # ((var, type), …)
+    pre: tuple  # formula
+    effects: tuple  # effects
     cost: int | float = 1
-    op: object = None                   # the peisplan ActionOp
-    identity: dict = field(default_factory=dict)   # PDDL var -> peisplan Var
-    goal_action: bool = False           # the action that reaches a compiled goal (not a peisplan action)
-    fixed: dict = field(default_factory=dict)      # peisplan Var -> term fixed in this copy of the action
+    op: object = None  # the peisplan ActionOp
+    identity: dict = field(default_factory=dict)  # PDDL var -> peisplan Var
+    goal_action: bool = False  # the action that reaches a compiled goal (not a peisplan action)
+    fixed: dict = field(default_factory=dict)  # peisplan Var -> term fixed in this copy of the action
 
 
 @dataclass
 class Task:
     domain_name: str
     problem_name: str
-    types: dict                         # type -> parent (ROOT_TYPE at the top)
-    predicates: dict                    # name -> ((var, type), …)
+    types: dict  # type -> parent (ROOT_TYPE at the top)
+    predicates: dict  # name -> ((var, type), …)
     actions: list
-    objects: dict                       # name -> type
-    init: list                          # atoms
-    goal: tuple                         # formula
-    costs: bool                         # action costs (:action-costs) or unit costs
-    names: object = None                # the Names table (PDDL name <-> peisplan term)
-    constants: tuple = ()               # objects the actions name (declared in the domain)
+    objects: dict  # name -> type
+    init: list  # atoms
+    goal: tuple  # formula
+    costs: bool  # action costs (:action-costs) or unit costs
+    names: object = None  # the Names table (PDDL name <-> peisplan term)
+    constants: tuple = ()  # objects the actions name (declared in the domain)
 
     @property
     def requirements(self) -> list:
@@ -59,8 +60,17 @@ class Task:
             used.add(":typing")
         if self.costs:
             used.add(":action-costs")
-        order = [":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions", ":equality",
-                 ":existential-preconditions", ":universal-preconditions", ":conditional-effects", ":action-costs"]
+        order = [
+            ":strips",
+            ":typing",
+            ":negative-preconditions",
+            ":disjunctive-preconditions",
+            ":equality",
+            ":existential-preconditions",
+            ":universal-preconditions",
+            ":conditional-effects",
+            ":action-costs",
+        ]
         return [":strips"] + [r for r in order[1:] if r in used]
 
     def domain_text(self) -> str:
@@ -68,10 +78,15 @@ class Task:
         if self.types:
             lines.append("  (:types " + " ".join(f"{t} - {p}" for t, p in sorted(self.types.items())) + ")")
         if self.constants:
-            lines.append("  (:constants " + " ".join(f"{o} - {self.objects[o]}" if self.types else o
-                                                     for o in self.constants) + ")")
-        preds = " ".join("(" + " ".join([name] + _typed(params, self.types)) + ")"
-                         for name, params in sorted(self.predicates.items()))
+            lines.append(
+                "  (:constants "
+                + " ".join(f"{o} - {self.objects[o]}" if self.types else o for o in self.constants)
+                + ")"
+            )
+        preds = " ".join(
+            "(" + " ".join([name] + _typed(params, self.types)) + ")"
+            for name, params in sorted(self.predicates.items())
+        )
         lines.append(f"  (:predicates {preds})")
         if self.costs:
             lines.append("  (:functions (total-cost) - number)")
@@ -88,8 +103,7 @@ class Task:
 
     def problem_text(self) -> str:
         lines = [f"(define (problem {self.problem_name})", f"  (:domain {self.domain_name})"]
-        objs = " ".join(f"{o} - {t}" if self.types else o for o, t in self.objects.items()
-                        if o not in self.constants)
+        objs = " ".join(f"{o} - {t}" if self.types else o for o, t in self.objects.items() if o not in self.constants)
         lines.append(f"  (:objects {objs})")
         init = [atom_text(a) for a in self.init]
         if self.costs:
@@ -127,8 +141,9 @@ def formula_text(f, types=None) -> str:
     if tag == "eqv":
         (p, a), (q, b), v = f[1], f[2], f[3]
         t = f" - {ROOT_TYPE}" if types else ""
-        return (f"(exists ({v}{t}) (and " + atom_text(("atom", p, a + (v,))) + " "
-                + atom_text(("atom", q, b + (v,))) + "))")
+        return (
+            f"(exists ({v}{t}) (and " + atom_text(("atom", p, a + (v,))) + " " + atom_text(("atom", q, b + (v,))) + "))"
+        )
     if tag == "not":
         return f"(not {formula_text(f[1], types)})"
     if tag in ("and", "or"):
@@ -223,8 +238,12 @@ def substitute(f, sigma: dict) -> tuple:
     if tag == "atom":
         return ("atom", f[1], tuple(sigma.get(x, x) for x in f[2]))
     if tag == "eqv":
-        return ("eqv", (f[1][0], tuple(sigma.get(x, x) for x in f[1][1])),
-                (f[2][0], tuple(sigma.get(x, x) for x in f[2][1])), f[3])
+        return (
+            "eqv",
+            (f[1][0], tuple(sigma.get(x, x) for x in f[1][1])),
+            (f[2][0], tuple(sigma.get(x, x) for x in f[2][1])),
+            f[3],
+        )
     if tag == "=":
         a, b = sigma.get(f[1], f[1]), sigma.get(f[2], f[2])
         if not a.startswith("?") and not b.startswith("?"):

@@ -8,6 +8,7 @@ language's, not the translation's), states follow with :func:`peisplan.planning.
 (footnote 3), and the task must hold at the end. That is the plan validator the tests and
 ``peisplan bench planners`` use: it shares nothing with the PDDL side but the names.
 """
+
 from __future__ import annotations
 
 import re

@@ -12,6 +12,7 @@ Bounds. An optimal engine's plan longer than ``max_length`` means no plan within
 all actions cost the same; otherwise (or with a satisficing engine) the problem is solved again
 with a step counter (:meth:`Compiler.compile` ``max_length``), which is exact.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -65,6 +66,7 @@ def engine_names() -> list:
 
 def optimal_engine(name: str) -> bool:
     from unified_planning.engines import OptimalityGuarantee
+
     _, env = _up()
     return bool(env.factory.engine(name).satisfies(OptimalityGuarantee.SOLVED_OPTIMALLY))
 
@@ -86,8 +88,18 @@ class UPPlannerStats(PlannerStats):
 class UPActionPlanner:
     """The action planner protocol over a unified-planning one-shot engine (see the module docstring)."""
 
-    def __init__(self, domain, state, task, *, engine: str, max_length: int | None, heuristic: str | None = None,
-                 deadline: Budget | float | None = None, normalise: bool = True) -> None:
+    def __init__(
+        self,
+        domain,
+        state,
+        task,
+        *,
+        engine: str,
+        max_length: int | None,
+        heuristic: str | None = None,
+        deadline: Budget | float | None = None,
+        normalise: bool = True,
+    ) -> None:
         check_bounds(domain, max_length)
         self.shortcuts, self.env = _up()
         if engine not in self.env.factory.engines:
@@ -96,7 +108,7 @@ class UPActionPlanner:
         self.normalise = normalise
         self.domain, self.root, self.task = domain, state, task
         self.max_length = max_length
-        self.budget = Budget.of(deadline)       # the run's time (the engine's own nodes are not counted)
+        self.budget = Budget.of(deadline)  # the run's time (the engine's own nodes are not counted)
         self.stats = UPPlannerStats()
         self.optimal = optimal_engine(engine)
         self.exported = export_task(domain, state, task, engine=True)
@@ -105,7 +117,7 @@ class UPActionPlanner:
         self.removals: list = []
         self._unreachable = False
         self._last_proven = False
-        self.last_status, self.last_log = None, ""          # of the last engine call (for diagnosis)
+        self.last_status, self.last_log = None, ""  # of the last engine call (for diagnosis)
         self.successors = Successors(domain, state)
 
     @property
@@ -129,7 +141,7 @@ class UPActionPlanner:
         if self.max_length is None or len(found.actions) <= self.max_length:
             return found
         if self.optimal and self.unit:
-            return None                   # the shortest plan is too long: none within the bound
+            return None  # the shortest plan is too long: none within the bound
         return self._solve(self.max_length)
 
     # ------------------------------------------------------------------ one engine call
@@ -163,7 +175,7 @@ class UPActionPlanner:
         self._last_proven = result.status == S.UNSOLVABLE_PROVEN
         self.last_status, self.last_log = result.status.name.lower(), log.getvalue()
         if result.status in (S.UNSOLVABLE_PROVEN, S.UNSOLVABLE_INCOMPLETELY):
-            if "Traceback (most recent call last)" in log.getvalue():      # a crash the wrapper took for "no plan"
+            if "Traceback (most recent call last)" in log.getvalue():  # a crash the wrapper took for "no plan"
                 raise PeisplanError(f"the engine {self.engine} failed" + _log_tail(result, log))
             return None
         if result.status == S.TIMEOUT:
@@ -171,8 +183,9 @@ class UPActionPlanner:
             limit = f" after {t:g} s (--timeout {t:g})" if t else ""
             raise PlanningTimeout(f"timed out{limit} in the engine {self.engine}", self.budget.timeout)
         if result.status not in (S.SOLVED_OPTIMALLY, S.SOLVED_SATISFICING) or result.plan is None:
-            raise PeisplanError(f"the engine {self.engine} gave no plan: {result.status.name.lower()}"
-                                + _log_tail(result, log))
+            raise PeisplanError(
+                f"the engine {self.engine} gave no plan: {result.status.name.lower()}" + _log_tail(result, log)
+            )
         pddl_steps = []
         for inst in result.plan.actions:
             action = actions[inst.action.name]
@@ -180,16 +193,18 @@ class UPActionPlanner:
             pddl_steps.append((action, {v: a for (v, _), a in zip(action.params, args)}))
         check = replay(self.domain, self.root, self.task, steps_of(task, pddl_steps), successors=self.successors)
         if not check.valid:
-            raise PeisplanError(f"the engine {self.engine} returned a plan that is not valid in peisplan's semantics: "
-                                f"{check.reason}")
+            raise PeisplanError(
+                f"the engine {self.engine} returned a plan that is not valid in peisplan's semantics: {check.reason}"
+            )
         self.stats.states = max(self.stats.states, len(check.plan.states))
         if not self.normalise:
             return check.plan
         return normalise(self.domain, check.plan, self.successors, self._removed)
 
     def _removed(self, state, action) -> bool:
-        return any(action == a and self.compiler.agree(state, s, None if p is None else set(p))
-                   for a, s, p in self.removals)
+        return any(
+            action == a and self.compiler.agree(state, s, None if p is None else set(p)) for a, s, p in self.removals
+        )
 
 
 def _log_tail(result, log) -> str:
@@ -231,6 +246,7 @@ def build_problem(task, shortcuts, env) -> tuple:
     problem.add_goal(_expr(task.goal, {}, fluents, objects, sc, thing) if task.goal != TRUE else sc.TRUE())
     if task.costs:
         from unified_planning.model.metrics import MinimizeActionCosts
+
         problem.add_quality_metric(MinimizeActionCosts(costs))
     return problem, by_name
 
@@ -249,10 +265,13 @@ def _end_process(planner) -> None:
 
 
 #: unified-planning compilers that remove what an engine cannot read, tried in this order
-_COMPILATIONS = (("EQUALITIES", "GROUNDING"), ("EXISTENTIAL_CONDITIONS", "QUANTIFIERS_REMOVING"),
-                 ("UNIVERSAL_CONDITIONS", "QUANTIFIERS_REMOVING"),
-                 ("DISJUNCTIVE_CONDITIONS", "DISJUNCTIVE_CONDITIONS_REMOVING"),
-                 ("NEGATIVE_CONDITIONS", "NEGATIVE_CONDITIONS_REMOVING"))
+_COMPILATIONS = (
+    ("EQUALITIES", "GROUNDING"),
+    ("EXISTENTIAL_CONDITIONS", "QUANTIFIERS_REMOVING"),
+    ("UNIVERSAL_CONDITIONS", "QUANTIFIERS_REMOVING"),
+    ("DISJUNCTIVE_CONDITIONS", "DISJUNCTIVE_CONDITIONS_REMOVING"),
+    ("NEGATIVE_CONDITIONS", "NEGATIVE_CONDITIONS_REMOVING"),
+)
 
 
 def _compiled_for(env, engine: str, problem) -> tuple:
@@ -272,20 +291,24 @@ def _compiled_for(env, engine: str, problem) -> tuple:
         try:
             with Compiler(problem_kind=problem.kind, compilation_kind=CompilationKind[kind]) as compiler:
                 compiled = compiler.compile(problem, CompilationKind[kind])
-        except (UPException, ValueError, AssertionError) as exc:     # a compiler's own failure, not peisplan's
-            raise PeisplanError(f"the engine {engine} cannot take this problem: unified-planning's "
-                                f"{kind.lower().replace('_', ' ')} failed ({type(exc).__name__}: {exc})") from None
+        except (UPException, ValueError, AssertionError) as exc:  # a compiler's own failure, not peisplan's
+            raise PeisplanError(
+                f"the engine {engine} cannot take this problem: unified-planning's "
+                f"{kind.lower().replace('_', ' ')} failed ({type(exc).__name__}: {exc})"
+            ) from None
         problem = compiled.problem
         back.append(compiled.map_back_action_instance)
     if not cls.supports(problem.kind):
         missing = sorted(set(problem.kind.features) - set(cls.supported_kind().features))
-        raise PeisplanError(f"the engine {engine} does not read this problem: it has "
-                            f"{', '.join(m.lower() for m in missing)}")
+        raise PeisplanError(
+            f"the engine {engine} does not read this problem: it has {', '.join(m.lower() for m in missing)}"
+        )
     return problem, back
 
 
 def _with_plan(result, plan):
     from dataclasses import replace as dc_replace
+
     return dc_replace(result, plan=plan)
 
 
@@ -360,8 +383,9 @@ def factory(engine: str):
     """The action-planner factory of ``plan_task`` for one unified-planning engine."""
 
     def make(domain, state, task, *, max_length, heuristic=None, deadline=None):
-        return UPActionPlanner(domain, state, task, engine=engine, max_length=max_length, heuristic=heuristic,
-                               deadline=deadline)
+        return UPActionPlanner(
+            domain, state, task, engine=engine, max_length=max_length, heuristic=heuristic, deadline=deadline
+        )
 
     make.engine = engine
     return make

@@ -25,6 +25,7 @@ with ``engine=True``) and returns a new :class:`peisplan.interop.pddl_task.Task`
 * optionally a **step counter** bounds plan length (``max_length``), for when the cheapest plan
   is longer than the bound and a costlier shorter one may exist.
 """
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -49,7 +50,7 @@ class Compiler:
         self.task = task
         self.domain = domain
         self.written = {k[0] for alts in domain.actions.values() for op in alts for k, _ in op.results}
-        self.sigs = {}                 # pddl predicate -> (peisplan predicate, key length, valued)
+        self.sigs = {}  # pddl predicate -> (peisplan predicate, key length, valued)
         names = task.names
         for (kind, term), name in names.to_pddl.items():
             if kind == "pred":
@@ -81,7 +82,7 @@ class Compiler:
             try:
                 out.append(tuple(names.to_pddl[("obj", t)] for t in args))
             except KeyError:
-                continue               # a term the problem does not have: no action reads it
+                continue  # a term the problem does not have: no action reads it
         return out
 
     def exclusion_cases(self, states, predicates, statics: dict, init: list) -> list:
@@ -152,14 +153,15 @@ class Compiler:
 
     def _initial(self, state) -> bool:
         return frozenset(state.values.items()) == self.root_key or any(
-            _re_short(f) for f in state.by_pred.get("re", ()))
+            _re_short(f) for f in state.by_pred.get("re", ())
+        )
 
     # ------------------------------------------------------------------ the task for one call
     def compile(self, removals, *, max_length: int | None = None) -> Task:
         t = self.task
         statics: dict = {}
         init = list(t.init)
-        groups: dict = {}             # (action name, identity values) -> {predicates: [states]}
+        groups: dict = {}  # (action name, identity values) -> {predicates: [states]}
         by_op: dict = {}
         for a in t.actions:
             by_op.setdefault(id(a.op), []).append(a)
@@ -193,18 +195,33 @@ class Compiler:
                 for preds, states in sorted(by_preds.items(), key=lambda kv: (kv[0] is not None, kv[0] or ())):
                     cases = self.exclusion_cases(states, None if preds is None else set(preds), statics, init)
                     combos = [c + case for c in combos for case in cases]
-                actions.append(replace(a, name=f"{a.name}-removed-{k}",
-                                       params=tuple(p for p in a.params if p[0] not in sigma),
-                                       pre=conj([base, disj(conj(case) for case in combos)]),
-                                       effects=substitute_effects(a.effects, sigma), identity={}, fixed=fixed))
+                actions.append(
+                    replace(
+                        a,
+                        name=f"{a.name}-removed-{k}",
+                        params=tuple(p for p in a.params if p[0] not in sigma),
+                        pre=conj([base, disj(conj(case) for case in combos)]),
+                        effects=substitute_effects(a.effects, sigma),
+                        identity={},
+                        fixed=fixed,
+                    )
+                )
         predicates = dict(t.predicates)
         predicates.update(statics)
         static = self.static | set(statics)
         goal = t.goal
         if not _literals(goal):
             predicates[GOAL] = ()
-            actions.append(Action(name=GOAL, params=(), pre=goal, effects=(("add", ("atom", GOAL, ())),),
-                                  cost=0 if t.costs else 1, goal_action=True))
+            actions.append(
+                Action(
+                    name=GOAL,
+                    params=(),
+                    pre=goal,
+                    effects=(("add", ("atom", GOAL, ())),),
+                    cost=0 if t.costs else 1,
+                    goal_action=True,
+                )
+            )
             goal = ("atom", GOAL, ())
         objects = dict(t.objects)
         if self.marker:
@@ -226,18 +243,30 @@ class Compiler:
                     counted.append(a)
                     continue
                 s1, s2 = "?peisplan-s1", "?peisplan-s2"
-                counted.append(replace(a, params=a.params + ((s1, ROOT_TYPE), (s2, ROOT_TYPE)),
-                                       pre=conj([a.pre, ("atom", "peisplan-at-step", (s1,)),
-                                                 ("atom", "peisplan-next", (s1, s2))]),
-                                       effects=a.effects + (("del", ("atom", "peisplan-at-step", (s1,))),
-                                                            ("add", ("atom", "peisplan-at-step", (s2,))))))
+                counted.append(
+                    replace(
+                        a,
+                        params=a.params + ((s1, ROOT_TYPE), (s2, ROOT_TYPE)),
+                        pre=conj([a.pre, ("atom", "peisplan-at-step", (s1,)), ("atom", "peisplan-next", (s1, s2))]),
+                        effects=a.effects
+                        + (("del", ("atom", "peisplan-at-step", (s1,))), ("add", ("atom", "peisplan-at-step", (s2,)))),
+                    )
+                )
             actions = counted
         truth = {(a[1], a[2]) for a in init}
         expander = _Expander(list(objects), static, truth, position_domains(actions, init, list(objects)))
         actions = [replace(a, pre=expander(a.pre)) for a in actions]
         actions = [a for a in actions if a.pre != FALSE]
-        return replace(t, actions=actions, predicates=predicates, objects=objects, init=init,
-                       goal=expander(goal), types={}, constants=tuple(objects))
+        return replace(
+            t,
+            actions=actions,
+            predicates=predicates,
+            objects=objects,
+            init=init,
+            goal=expander(goal),
+            types={},
+            constants=tuple(objects),
+        )
 
 
 def _literals(f) -> bool:
@@ -261,8 +290,9 @@ class _Expander:
     def _count(self) -> None:
         self.size += 1
         if self.size > EXPANSION_LIMIT:
-            raise CompileError("a negated quantifier expands to more than "
-                               f"{EXPANSION_LIMIT} conditions over the objects")
+            raise CompileError(
+                f"a negated quantifier expands to more than {EXPANSION_LIMIT} conditions over the objects"
+            )
 
     def nnf(self, f, positive: bool) -> tuple:
         tag = f[0]
@@ -282,7 +312,7 @@ class _Expander:
             conjunctive = (tag == "and") == positive
             absorbing = FALSE if conjunctive else TRUE
             parts = []
-            for g in sorted(f[1], key=lambda g: g[0] not in ("atom", "=")):    # cheap static tests first
+            for g in sorted(f[1], key=lambda g: g[0] not in ("atom", "=")):  # cheap static tests first
                 h = self.nnf(g, positive)
                 if h == absorbing:
                     return absorbing
@@ -295,11 +325,15 @@ class _Expander:
         if tag == "eqv":
             (p, a), (q, b), v = f[1], f[2], f[3]
             if positive:
-                return self.nnf(("exists", ((v, ROOT_TYPE),), conj([("atom", p, a + (v,)), ("atom", q, b + (v,))])),
-                                True)
+                return self.nnf(
+                    ("exists", ((v, ROOT_TYPE),), conj([("atom", p, a + (v,)), ("atom", q, b + (v,))])), True
+                )
             w = v + "-2"
-            differ = ("exists", ((v, ROOT_TYPE), (w, ROOT_TYPE)),
-                      conj([("atom", p, a + (v,)), ("atom", q, b + (w,)), ("not", ("=", v, w))]))
+            differ = (
+                "exists",
+                ((v, ROOT_TYPE), (w, ROOT_TYPE)),
+                conj([("atom", p, a + (v,)), ("atom", q, b + (w,)), ("not", ("=", v, w))]),
+            )
             unset_p = ("not", ("exists", ((v, ROOT_TYPE),), ("atom", p, a + (v,))))
             unset_q = ("not", ("exists", ((v, ROOT_TYPE),), ("atom", q, b + (v,))))
             return disj([self.nnf(differ, True), self.nnf(unset_p, True), self.nnf(unset_q, True)])

@@ -7,6 +7,7 @@ properties — soundness, completeness and optimality within the bounds, against
 over action sequences — with Fast Downward (A* + LM-cut) planning the actions, which exercises the
 removed edges compiled into the problem (:mod:`peisplan.interop.up_problem`).
 """
+
 from __future__ import annotations
 
 from ..planning.config_plans import plan_task
@@ -17,8 +18,16 @@ def _with_engine(engine: str):
     make = factory(engine)
 
     def configuration_plan(domain, state, task, *, max_length, max_functionalities=None):
-        result = plan_task(domain, state, task, configs_per_action=None, max_length=max_length,
-                           max_functionalities=max_functionalities, timeout=None, action_planner=make)
+        result = plan_task(
+            domain,
+            state,
+            task,
+            configs_per_action=None,
+            max_length=max_length,
+            max_functionalities=max_functionalities,
+            timeout=None,
+            action_planner=make,
+        )
         if not result.ok:
             return None
         return [(step.action.head, step.configuration) for step in result.steps]

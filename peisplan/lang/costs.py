@@ -7,6 +7,7 @@ cost like any other). A fact naming no instance of the state changes nothing and
 :class:`CostWarning`, not refused: a costs file learned in one ecology stays usable in another that
 lacks some of its devices.
 """
+
 from __future__ import annotations
 
 from collections.abc import Collection, Iterable
@@ -56,8 +57,9 @@ def cost_facts(state: State) -> tuple[list[Fact], list[CostWarning]]:
         if fact.key[0] == "cost" and fact.value == TRUE:
             facts.append(fact)
         else:
-            warnings.append(CostWarning(f"a costs file holds (cost DEVICE ID VALUE) facts; {fact} is ignored",
-                                        fact.pos))
+            warnings.append(
+                CostWarning(f"a costs file holds (cost DEVICE ID VALUE) facts; {fact} is ignored", fact.pos)
+            )
     return facts, warnings
 
 
@@ -65,17 +67,26 @@ def unknown_instances(costs: Iterable[Fact], known: Collection[Instance]) -> lis
     """A warning for each cost fact whose instance is not among ``known`` (``(device, id)`` pairs
     compared as text)."""
     names = {(term_str(d), term_str(i)) for d, i in known}
-    return [CostWarning(f"no instance {term_str(f.key[1])} {term_str(f.key[2])} here (no (funct "
-                        f"{term_str(f.key[1])} TYPE {term_str(f.key[2])}) fact): its cost is not used", f.pos)
-            for f in costs if (term_str(f.key[1]), term_str(f.key[2])) not in names]
+    return [
+        CostWarning(
+            f"no instance {term_str(f.key[1])} {term_str(f.key[2])} here (no (funct "
+            f"{term_str(f.key[1])} TYPE {term_str(f.key[2])}) fact): its cost is not used",
+            f.pos,
+        )
+        for f in costs
+        if (term_str(f.key[1]), term_str(f.key[2])) not in names
+    ]
 
 
 def override_costs(state: State, costs: Iterable[Fact]) -> State:
     """``state`` with the cost facts of the instances ``costs`` names replaced by those facts (a
     fact's ``on``/``off`` flag kept from the state's when the costs file gives none); costs of
     instances the state does not have are left out. The state itself is unchanged."""
-    instances = {(term_str(f.key[1]), term_str(f.key[3])) for f in state.by_pred.get("funct", ())
-                 if f.value == TRUE and len(f.key) == 4}
+    instances = {
+        (term_str(f.key[1]), term_str(f.key[3]))
+        for f in state.by_pred.get("funct", ())
+        if f.value == TRUE and len(f.key) == 4
+    }
     given: dict[tuple[str, str], Fact] = {}
     for fact in costs:
         name = (term_str(fact.key[1]), term_str(fact.key[2]))

@@ -2,6 +2,7 @@
 
 This is the file-reading adapter around :mod:`peisplan.lang.parser` (which is pure).
 """
+
 from __future__ import annotations
 
 import os
@@ -49,8 +50,9 @@ def load_domain(paths: Paths, *, check: bool = True) -> Domain:
             continue
         forms = read_file(path)
         if not forms:
-            raise InputError("empty domain file: expected (functionality …), (method …) or (action …) forms",
-                             Pos(path, 1, 1))
+            raise InputError(
+                "empty domain file: expected (functionality …), (method …) or (action …) forms", Pos(path, 1, 1)
+            )
         add_domain_forms(domain, forms, path)
     apply_execute_ties(domain, foreign)
     if check:
@@ -85,8 +87,9 @@ def load_state_and_tasks(paths: Paths) -> tuple[State, list[Formula]]:
             continue
         text = read_file_text(path)
         if not add_state_text(builder, text, path, intern) and not _has_state_form(text, path):
-            raise InputError("empty state file: expected (state FACT …); write (state) for an empty state",
-                             Pos(path, 1, 1))
+            raise InputError(
+                "empty state file: expected (state FACT …); write (state) for an empty state", Pos(path, 1, 1)
+            )
         del text
     return builder.finish(), tasks
 
@@ -102,25 +105,29 @@ def apply_execute_ties(domain: Domain, foreign: Iterable[str]) -> None:
     for name, (goals, pos) in domain.ties.items():
         alternatives = domain.actions.get(name)
         if not alternatives:
-            raise InputError(f"(execute {name} …) names no action (actions: {', '.join(sorted(domain.actions))})",
-                             pos)
+            raise InputError(f"(execute {name} …) names no action (actions: {', '.join(sorted(domain.actions))})", pos)
         params = {v.name for v in alternatives[0].params if isinstance(v, Var)}
         for op in alternatives:
             if op.execute:
-                raise InputError(f"action {name} already has :execute (at {op.pos}); (execute {name} …) would "
-                                 "replace it", pos)
+                raise InputError(
+                    f"action {name} already has :execute (at {op.pos}); (execute {name} …) would replace it", pos
+                )
         unbound = sorted({v.name for g in goals for v in variables(g)} - params)
         if unbound:
             listed = " ".join(str(v) for v in alternatives[0].params) or "none"
-            raise InputError(f"(execute {name} …) uses {', '.join(unbound)}, which is no parameter of {name} "
-                             f"({listed})", pos)
+            raise InputError(
+                f"(execute {name} …) uses {', '.join(unbound)}, which is no parameter of {name} ({listed})", pos
+            )
         domain.actions[name] = [replace(op, execute=goals) for op in alternatives]
     for name in foreign:
         if name not in domain.ties:
             op = domain.actions[name][0]
             listed = " ".join(str(v) for v in op.params)
-            raise InputError(f"the PDDL action {name} has no configuration goal: tie it with (execute {name} "
-                             f"(GOAL {listed}…)) in a peisplan file", op.pos)
+            raise InputError(
+                f"the PDDL action {name} has no configuration goal: tie it with (execute {name} "
+                f"(GOAL {listed}…)) in a peisplan file",
+                op.pos,
+            )
 
 
 def load_costs(path: PathName) -> tuple[list[Fact], list[CostWarning]]:
@@ -143,5 +150,4 @@ def read_task(text: str, source: str = "--task", start: tuple[int, int] = (1, 1)
 
 
 __all__ = ["load_costs", "load_domain", "load_state", "read_goal", "read_task", "plain"]
-__all__ = ["apply_execute_ties", "load_domain", "load_state", "load_state_and_tasks", "read_goal", "read_task",
-           "plain"]
+__all__ = ["apply_execute_ties", "load_domain", "load_state", "load_state_and_tasks", "read_goal", "read_task", "plain"]

@@ -10,6 +10,7 @@ An adapter registers ``register(".pddl", loader)``; ``loader()`` returns (and is
 :func:`peisplan.lang.files.load_domain` and :func:`peisplan.lang.files.load_state` ask
 :func:`reader_for` before reading a file as s-expressions.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable

@@ -18,6 +18,7 @@ and tests alike.
 :func:`solve` yields every substitution extending ``sigma`` under which a formula holds, in
 state-fact order; :func:`precondition_bindings` does the same for a precondition list.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -42,7 +43,7 @@ class Formula(tuple[object, ...]):
 
     __slots__ = ()
     tag: ClassVar[str]
-    method: ClassVar[str]          # the FormulaVisitor method for this kind
+    method: ClassVar[str]  # the FormulaVisitor method for this kind
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}{tuple(self[1:])!r}"
@@ -243,7 +244,8 @@ class FormulaVisitor(Generic[R]):
 
     def __init__(self) -> None:
         self._table: dict[type[Formula], Callable[..., R]] = {
-            cls: getattr(self, cls.method, self.default) for cls in NODE_TYPES}
+            cls: getattr(self, cls.method, self.default) for cls in NODE_TYPES
+        }
 
     def visit(self, f: Formula, *args: Any) -> R:
         return self._table[type(f)](f, *args)
@@ -374,7 +376,7 @@ def term_formula(term: Term) -> Formula:
         return TRUE_F
     if term == "nil":
         return FALSE_F
-    term = cast(Compound, term)   # trusted: what formula_term made, so every other term is a list
+    term = cast(Compound, term)  # trusted: what formula_term made, so every other term is a list
     head = term[0]
     if head in ("and", "or"):
         return (And if head == "and" else Or)(term_formula(t) for t in term[1:])

@@ -4,6 +4,7 @@ Each check yields :class:`Finding` objects naming a place. Findings of
 severity ``error`` make a domain unusable (the loader refuses it); ``warning``
 findings point at something that is probably a mistake.
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
@@ -20,7 +21,7 @@ RESERVED_READ = {"funct", "failed", "cost", "re", "robot", "peis"}
 
 @dataclass(frozen=True)
 class Finding:
-    severity: str          # "error" | "warning"
+    severity: str  # "error" | "warning"
     code: str
     message: str
     pos: Pos | None
@@ -63,8 +64,11 @@ def check_state(domain: Domain, state: State) -> list[Finding]:
         pred = fact.key[0]
         if pred not in read and pred not in reported:
             reported.add(pred)
-            out.append(Finding("warning", "unread-fact",
-                               f"no operator reads facts of predicate {pred} (first: {fact})", fact.pos))
+            out.append(
+                Finding(
+                    "warning", "unread-fact", f"no operator reads facts of predicate {pred} (first: {fact})", fact.pos
+                )
+            )
     return out
 
 
@@ -111,8 +115,9 @@ def can_bind(domain: Domain) -> dict[str, set[int]]:
         for name, alts in domain.methods.items():
             for m in alts:
                 generated = precondition_vars(m.precond)
-                handed = {v for _, t in m.body for j in out.get(t[0], ()) if j + 1 < len(t)
-                          for v in variables(t[j + 1])}
+                handed = {
+                    v for _, t in m.body for j in out.get(t[0], ()) if j + 1 < len(t) for v in variables(t[j + 1])
+                }
                 for i, p in enumerate(m.params):
                     if isinstance(p, Var) and (p in generated or p in handed) and i not in out[name]:
                         out[name].add(i)
@@ -126,21 +131,28 @@ def goal_binding_problem(domain: Domain, goal: Goal, positions: Mapping[str, set
     loose = [i for i in sorted(needed) if i + 1 < len(goal) and not is_ground(goal[i + 1])]
     if not loose:
         return None
-    params = (domain.functionalities[goal[0]].params if goal[0] in domain.functionalities
-              else domain.methods[goal[0]][0].params)
+    params = (
+        domain.functionalities[goal[0]].params
+        if goal[0] in domain.functionalities
+        else domain.methods[goal[0]][0].params
+    )
     which = ", ".join(f"{term_str(goal[i + 1])} (for {term_str(params[i])})" for i in loose)
-    return (f"goal {term_str(goal)} leaves {which} unbound, but the preconditions of {goal[0]} test it before "
-            "anything binds it: give it a value")
+    return (
+        f"goal {term_str(goal)} leaves {which} unbound, but the preconditions of {goal[0]} test it before "
+        "anything binds it: give it a value"
+    )
 
 
 def is_recursive(domain: Domain) -> bool:
     """Whether some method can (directly or indirectly) expand to itself."""
-    graph = {name: {t[0] for m in alts for _, t in m.body if t[0] in domain.methods}
-             for name, alts in domain.methods.items()}
+    graph = {
+        name: {t[0] for m in alts for _, t in m.body if t[0] in domain.methods} for name, alts in domain.methods.items()
+    }
     return _cycle(graph) is not None
 
 
 # --------------------------------------------------------------------------- helpers
+
 
 def _predicates(precond: Precondition) -> set[Term]:
     preds: set[Term] = set()
@@ -164,31 +176,57 @@ def _unknown_names(domain: Domain) -> list[Finding]:
             for label, t in m.body:
                 where = m.label_pos.get(label, m.pos)
                 if t[0] not in domain.functionalities and t[0] not in domain.methods:
-                    out.append(Finding("error", "unknown-name",
-                                       f"method {m.name}: body element {term_str(label)} names {t[0]}, "
-                                       "which is no functionality or method", where))
+                    out.append(
+                        Finding(
+                            "error",
+                            "unknown-name",
+                            f"method {m.name}: body element {term_str(label)} names {t[0]}, "
+                            "which is no functionality or method",
+                            where,
+                        )
+                    )
                 elif len(t) - 1 != _arity(domain, t[0]):
-                    out.append(Finding("error", "arity",
-                                       f"method {m.name}: {term_str(t)} has {len(t) - 1} arguments; "
-                                       f"{t[0]} takes {_arity(domain, t[0])}", where))
+                    out.append(
+                        Finding(
+                            "error",
+                            "arity",
+                            f"method {m.name}: {term_str(t)} has {len(t) - 1} arguments; "
+                            f"{t[0]} takes {_arity(domain, t[0])}",
+                            where,
+                        )
+                    )
     for actions in domain.actions.values():
         for a in actions:
             for goal in a.execute:
                 if goal[0] not in domain.functionalities and goal[0] not in domain.methods:
-                    out.append(Finding("error", "unknown-name",
-                                       f"action {a.name}: :execute names {goal[0]}, which is no functionality "
-                                       "or method", a.pos))
+                    out.append(
+                        Finding(
+                            "error",
+                            "unknown-name",
+                            f"action {a.name}: :execute names {goal[0]}, which is no functionality or method",
+                            a.pos,
+                        )
+                    )
                 elif len(goal) - 1 != _arity(domain, goal[0]):
-                    out.append(Finding("error", "arity", f"action {a.name}: {term_str(goal)} has {len(goal) - 1} "
-                                       f"arguments; {goal[0]} takes {_arity(domain, goal[0])}", a.pos))
+                    out.append(
+                        Finding(
+                            "error",
+                            "arity",
+                            f"action {a.name}: {term_str(goal)} has {len(goal) - 1} "
+                            f"arguments; {goal[0]} takes {_arity(domain, goal[0])}",
+                            a.pos,
+                        )
+                    )
     return out
 
 
 def _positional(m: Method) -> tuple[list[str], list[str]]:
     """A method's ports with its parameters replaced by their positions, to compare alternatives."""
     sigma = {p: f"#{i}" for i, p in enumerate(m.params) if isinstance(p, Var)}
-    return (sorted({term_str(subst(p, sigma)) for _, p in m.inputs}),
-            sorted({term_str(subst(p, sigma)) for _, p in m.outputs}))
+    return (
+        sorted({term_str(subst(p, sigma)) for _, p in m.inputs}),
+        sorted({term_str(subst(p, sigma)) for _, p in m.outputs}),
+    )
 
 
 def _alternatives(domain: Domain) -> list[Finding]:
@@ -197,13 +235,25 @@ def _alternatives(domain: Domain) -> list[Finding]:
         first = alts[0]
         for m in alts[1:]:
             if len(m.params) != len(first.params):
-                out.append(Finding("error", "alternative-arity",
-                                   f"method {name} alternative {m.alternative + 1} takes {len(m.params)} parameters, "
-                                   f"the first (at {first.pos}) takes {len(first.params)}", m.pos))
+                out.append(
+                    Finding(
+                        "error",
+                        "alternative-arity",
+                        f"method {name} alternative {m.alternative + 1} takes {len(m.params)} parameters, "
+                        f"the first (at {first.pos}) takes {len(first.params)}",
+                        m.pos,
+                    )
+                )
             elif _positional(m) != _positional(first):
-                out.append(Finding("error", "alternative-ports",
-                                   f"method {name} alternative {m.alternative + 1} has other ports than the first "
-                                   f"(at {first.pos}): alternatives must have the same :in and :out ports", m.pos))
+                out.append(
+                    Finding(
+                        "error",
+                        "alternative-ports",
+                        f"method {name} alternative {m.alternative + 1} has other ports than the first "
+                        f"(at {first.pos}): alternatives must have the same :in and :out ports",
+                        m.pos,
+                    )
+                )
     return out
 
 
@@ -217,7 +267,7 @@ def _cycle(graph: Mapping[str, Iterable[str]]) -> list[str] | None:
         stack.append(n)
         for nxt in sorted(graph.get(n, ())):
             if state.get(nxt) == 1:
-                return stack[stack.index(nxt):] + [nxt]
+                return stack[stack.index(nxt) :] + [nxt]
             if nxt not in state:
                 found = visit(nxt)
                 if found:
@@ -235,15 +285,24 @@ def _cycle(graph: Mapping[str, Iterable[str]]) -> list[str] | None:
 
 
 def _front_recursion(domain: Domain) -> list[Finding]:
-    graph = {name: {m.body[0][1][0] for m in alts if m.body[0][1][0] in domain.methods}
-             for name, alts in domain.methods.items()}
+    graph = {
+        name: {m.body[0][1][0] for m in alts if m.body[0][1][0] in domain.methods}
+        for name, alts in domain.methods.items()
+    }
     cycle = _cycle(graph)
     if cycle is None:
         return []
     m = domain.methods[cycle[0]][0]
-    return [Finding("error", "front-recursion",
-                    "front-recursive methods (Figure 4.7): " + " -> ".join(cycle)
-                    + "; each expands to the next as its first body element and never adds a functionality", m.pos)]
+    return [
+        Finding(
+            "error",
+            "front-recursion",
+            "front-recursive methods (Figure 4.7): "
+            + " -> ".join(cycle)
+            + "; each expands to the next as its first body element and never adds a functionality",
+            m.pos,
+        )
+    ]
 
 
 def _method_variables(domain: Domain) -> list[Finding]:
@@ -253,26 +312,44 @@ def _method_variables(domain: Domain) -> list[Finding]:
         for m in alts:
             bound = precondition_vars(m.precond, variables(m.params))
             port_vars = variables(tuple(p for _, p in m.inputs + m.outputs)) | variables(
-                tuple(p for _, _, p in m.channels))
+                tuple(p for _, _, p in m.channels)
+            )
             loose_ports = sorted(v.name for v in port_vars - bound)
             if loose_ports:
-                out.append(Finding("error", "unbound-variable",
-                                   f"method {m.name}: ports use {', '.join(loose_ports)}, which neither the :name "
-                                   "nor the :precond binds", m.pos))
+                out.append(
+                    Finding(
+                        "error",
+                        "unbound-variable",
+                        f"method {m.name}: ports use {', '.join(loose_ports)}, which neither the :name "
+                        "nor the :precond binds",
+                        m.pos,
+                    )
+                )
             owners: dict[Var, list[Label]] = {}
             for label, t in m.body:
                 for v in variables(t) - bound:
                     owners.setdefault(v, []).append(label)
                     if t[0] in domain.methods:
-                        out.append(Finding("error", "unbound-variable",
-                                           f"method {m.name}: {v.name} in method element {term_str(t)} is not bound "
-                                           "by the :name or :precond", m.label_pos.get(label, m.pos)))
+                        out.append(
+                            Finding(
+                                "error",
+                                "unbound-variable",
+                                f"method {m.name}: {v.name} in method element {term_str(t)} is not bound "
+                                "by the :name or :precond",
+                                m.label_pos.get(label, m.pos),
+                            )
+                        )
             for v, labels in owners.items():
                 if len(labels) > 1:
-                    out.append(Finding("error", "unbound-variable",
-                                       f"method {m.name}: {v.name} is left free in several body elements "
-                                       f"({', '.join(term_str(lb) for lb in labels)}); bind it in :precond",
-                                       m.pos))
+                    out.append(
+                        Finding(
+                            "error",
+                            "unbound-variable",
+                            f"method {m.name}: {v.name} is left free in several body elements "
+                            f"({', '.join(term_str(lb) for lb in labels)}); bind it in :precond",
+                            m.pos,
+                        )
+                    )
     return out
 
 
@@ -284,13 +361,20 @@ def _caller_bound(domain: Domain) -> list[Finding]:
         for m in alts:
             bound = precondition_vars(m.precond, variables(m.params))
             for label, t in m.body:
-                loose = sorted({v.name for i in positions.get(t[0], ()) if i + 1 < len(t)
-                                for v in variables(t[i + 1]) - bound})
+                loose = sorted(
+                    {v.name for i in positions.get(t[0], ()) if i + 1 < len(t) for v in variables(t[i + 1]) - bound}
+                )
                 if loose:
-                    out.append(Finding("error", "unbound-variable",
-                                       f"method {m.name}: body element {term_str(label)} {term_str(t)} leaves "
-                                       f"{', '.join(loose)} free, but the preconditions of {t[0]} test it before "
-                                       "anything binds it", m.label_pos.get(label, m.pos)))
+                    out.append(
+                        Finding(
+                            "error",
+                            "unbound-variable",
+                            f"method {m.name}: body element {term_str(label)} {term_str(t)} leaves "
+                            f"{', '.join(loose)} free, but the preconditions of {t[0]} test it before "
+                            "anything binds it",
+                            m.label_pos.get(label, m.pos),
+                        )
+                    )
     return out
 
 
@@ -304,21 +388,35 @@ def _execute_variables(domain: Domain) -> list[Finding]:
             bound = precondition_vars(a.precond)
             for goal in a.execute:
                 left = [i for i, arg in enumerate(goal[1:]) if not variables(arg) <= bound]
-                never = sorted({v.name for i in left if i not in binds.get(goal[0], set())
-                                for v in variables(goal[i + 1]) - bound})
+                never = sorted(
+                    {v.name for i in left if i not in binds.get(goal[0], set()) for v in variables(goal[i + 1]) - bound}
+                )
                 if never:
-                    out.append(Finding("error", "unbound-variable",
-                                       f"action {a.name}: :execute {term_str(goal)} leaves {', '.join(never)} "
-                                       f"unbound, and neither the action's :precond nor the preconditions of "
-                                       f"{goal[0]} bind it", a.pos))
+                    out.append(
+                        Finding(
+                            "error",
+                            "unbound-variable",
+                            f"action {a.name}: :execute {term_str(goal)} leaves {', '.join(never)} "
+                            f"unbound, and neither the action's :precond nor the preconditions of "
+                            f"{goal[0]} bind it",
+                            a.pos,
+                        )
+                    )
                     continue
-                tested = sorted({v.name for i in left if i in needs.get(goal[0], set())
-                                 for v in variables(goal[i + 1]) - bound})
+                tested = sorted(
+                    {v.name for i in left if i in needs.get(goal[0], set()) for v in variables(goal[i + 1]) - bound}
+                )
                 if tested:
-                    out.append(Finding("error", "unbound-variable",
-                                       f"action {a.name}: :execute {term_str(goal)} leaves {', '.join(tested)} "
-                                       f"unbound, but the preconditions of {goal[0]} test it before anything "
-                                       "binds it", a.pos))
+                    out.append(
+                        Finding(
+                            "error",
+                            "unbound-variable",
+                            f"action {a.name}: :execute {term_str(goal)} leaves {', '.join(tested)} "
+                            f"unbound, but the preconditions of {goal[0]} test it before anything "
+                            "binds it",
+                            a.pos,
+                        )
+                    )
     return out
 
 
@@ -402,33 +500,61 @@ def method_port_findings(domain: Domain, m: Method) -> list[Finding]:
     io = {label: element_ports(domain, t) for label, t in m.body}
     for src, dst, port in m.channels:
         if not _has(io[src][1], port):
-            out.append(Finding("warning", "port-missing",
-                               f"method {m.name}: channel {term_str(src)} -> {term_str(dst)} carries "
-                               f"{term_str(port)}, which {term_str(src)} does not output", m.pos))
+            out.append(
+                Finding(
+                    "warning",
+                    "port-missing",
+                    f"method {m.name}: channel {term_str(src)} -> {term_str(dst)} carries "
+                    f"{term_str(port)}, which {term_str(src)} does not output",
+                    m.pos,
+                )
+            )
         if not _has(io[dst][0], port):
-            out.append(Finding("warning", "port-missing",
-                               f"method {m.name}: channel {term_str(src)} -> {term_str(dst)} carries "
-                               f"{term_str(port)}, which {term_str(dst)} has no input for", m.pos))
+            out.append(
+                Finding(
+                    "warning",
+                    "port-missing",
+                    f"method {m.name}: channel {term_str(src)} -> {term_str(dst)} carries "
+                    f"{term_str(port)}, which {term_str(dst)} has no input for",
+                    m.pos,
+                )
+            )
     for label, port in m.inputs:
         if not _has(io[label][0], port):
-            out.append(Finding("warning", "port-missing",
-                               f"method {m.name}: :in feeds {term_str(port)} to {term_str(label)}, "
-                               "which has no such input", m.pos))
+            out.append(
+                Finding(
+                    "warning",
+                    "port-missing",
+                    f"method {m.name}: :in feeds {term_str(port)} to {term_str(label)}, which has no such input",
+                    m.pos,
+                )
+            )
     for label, port in m.outputs:
         if not _has(io[label][1], port):
-            out.append(Finding("warning", "not-information-admissible",
-                               f"method {m.name}: :out takes {term_str(port)} from {term_str(label)}, "
-                               "which does not produce it (Section 4.8, condition 1)", m.pos))
+            out.append(
+                Finding(
+                    "warning",
+                    "not-information-admissible",
+                    f"method {m.name}: :out takes {term_str(port)} from {term_str(label)}, "
+                    "which does not produce it (Section 4.8, condition 1)",
+                    m.pos,
+                )
+            )
     for label, _ in m.body:
         for needed in io[label][0]:
-            fed = any(dst == label and _unify(p, needed, {}) is not None and _has(io[src][1], p)
-                      for src, dst, p in m.channels) or any(
-                lb == label and _unify(p, needed, {}) is not None for lb, p in m.inputs)
+            fed = any(
+                dst == label and _unify(p, needed, {}) is not None and _has(io[src][1], p) for src, dst, p in m.channels
+            ) or any(lb == label and _unify(p, needed, {}) is not None for lb, p in m.inputs)
             if not fed:
-                out.append(Finding("warning", "not-information-admissible",
-                                   f"method {m.name}: input {term_str(needed)} of {term_str(label)} comes "
-                                   "from no channel and no :in entry (Section 4.8, condition 2)",
-                                   m.label_pos.get(label, m.pos)))
+                out.append(
+                    Finding(
+                        "warning",
+                        "not-information-admissible",
+                        f"method {m.name}: input {term_str(needed)} of {term_str(label)} comes "
+                        "from no channel and no :in entry (Section 4.8, condition 2)",
+                        m.label_pos.get(label, m.pos),
+                    )
+                )
     return out
 
 

@@ -4,6 +4,7 @@ Everything here is plain, immutable data built by :mod:`peisplan.lang.parser`. O
 frozen and compare by identity (one operator per form read), so planners may key caches on them;
 formulas are the nodes of :mod:`peisplan.lang.formulas`. Nothing in this module does I/O.
 """
+
 from __future__ import annotations
 
 from array import array
@@ -38,10 +39,10 @@ class FunctionalityOp:
     """A functionality operator schema (LANGUAGE.md Section 7)."""
 
     name: str
-    params: Compound                # (robot, id, p …) terms, usually variables
+    params: Compound  # (robot, id, p …) terms, usually variables
     inputs: tuple[Port, ...]
     outputs: tuple[Port, ...]
-    precond: Precondition           # implicit ones first
+    precond: Precondition  # implicit ones first
     postcond: tuple[Effect, ...]
     resources: tuple[Compound, ...]  # resource terms (RTYPE a …), one unit each
     cost: Number | None
@@ -66,7 +67,7 @@ class Method:
     outputs: tuple[tuple[Label, Port], ...]
     channels: tuple[tuple[Label, Label, Port], ...]  # (from_label, to_label, port)
     body: tuple[tuple[Label, Goal], ...]
-    alternative: int = 0            # index among the methods of this name, file order
+    alternative: int = 0  # index among the methods of this name, file order
     pos: Pos | None = None
     label_pos: dict[Label, Pos | None] = field(default_factory=dict)
     must_bind: tuple[int, ...] = ()  # name positions a test reads before binding: the caller gives them
@@ -84,7 +85,7 @@ class ActionOp:
     params: Compound
     precond: Precondition
     results: tuple[Effect, ...]
-    execute: tuple[Goal, ...]       # configuration goals
+    execute: tuple[Goal, ...]  # configuration goals
     cost: Number = 1
     duration: Number | None = None
     alternative: int = 0
@@ -106,7 +107,7 @@ class Domain:
     weight of a failure in learned costs (``failure_cost``, read by ``peisplan costs learn``)."""
 
     functionalities: dict[str, FunctionalityOp] = field(default_factory=dict)
-    methods: dict[str, list[Method]] = field(default_factory=dict)    # alternatives in file order
+    methods: dict[str, list[Method]] = field(default_factory=dict)  # alternatives in file order
     actions: dict[str, list[ActionOp]] = field(default_factory=dict)
     robot_cost: Number = 10
     channel_cost: Number = 1
@@ -149,7 +150,7 @@ class Positions:
 
     __slots__ = ("sources", "_source_index", "packed")
 
-    _LINE = 1 << 20             # columns below 2**20, files below 2**11, lines below 2**32
+    _LINE = 1 << 20  # columns below 2**20, files below 2**11, lines below 2**32
     _FILE = 1 << 52
 
     def __init__(self) -> None:
@@ -205,7 +206,7 @@ class State:
     values: dict[Key, Term]
     _positions: Positions
     _keys: dict[Term, list[Key]] | None
-    _ordinals: dict[Term, list[int]] | None       # each key's place in fact order (-1: added by updated)
+    _ordinals: dict[Term, list[int]] | None  # each key's place in fact order (-1: added by updated)
     _fact_lists: dict[Term, list[Fact]]
     _by_pred: dict[Term, list[Fact]] | None
     _by_first: dict[Term, dict[Term, list[Fact]]]
@@ -235,8 +236,11 @@ class State:
             if old != value:
                 first = self.position(key)
                 where = f" (first given at {first})" if first else ""
-                raise InputError(f"state variable {term_str(key)} given two values, "
-                                 f"{term_str(cast(Term, old))} and {term_str(value)}{where}", pos)
+                raise InputError(
+                    f"state variable {term_str(key)} given two values, "
+                    f"{term_str(cast(Term, old))} and {term_str(value)}{where}",
+                    pos,
+                )
             return
         self.values[key] = value
         self._positions.append(pos)
@@ -248,8 +252,8 @@ class State:
         self._ordinals = None
         self._fact_lists = {}
         self._by_pred = None
-        self._by_first = {}   # predicate -> first argument -> facts, filled by candidates()
-        self._by_arg = {}     # (predicate, argument position) -> argument -> facts
+        self._by_first = {}  # predicate -> first argument -> facts, filled by candidates()
+        self._by_arg = {}  # (predicate, argument position) -> argument -> facts
         self._universe = None
         self._universe_set = None
         self._costs = None
@@ -419,8 +423,12 @@ class State:
             self._resources = {}
             values = self.values
             for k in self.keys_of("re"):
-                if (values[k] == TRUE and len(k) >= 4 and isinstance(k[-1], (int, float))
-                        and isinstance(k[-2], (int, float))):
+                if (
+                    values[k] == TRUE
+                    and len(k) >= 4
+                    and isinstance(k[-1], (int, float))
+                    and isinstance(k[-2], (int, float))
+                ):
                     self._resources.setdefault(k[1:-2], (k[-2], k[-1]))
         return self._resources.get(rkey, (1, 1))
 
@@ -428,7 +436,7 @@ class State:
         """A new state with ``(key, value)`` effects applied (later ones win)."""
         new = State.__new__(State)
         values = dict(self.values)
-        changed: dict[Term, list[Key]] = {}            # predicate -> its keys new to the state
+        changed: dict[Term, list[Key]] = {}  # predicate -> its keys new to the state
         for key, value in effects:
             if key not in values:
                 changed.setdefault(key[0], []).append(key)
@@ -498,17 +506,21 @@ class StateBuilder:
             if key[0] == "cost":
                 prev = self._costs.setdefault(key[1:3], (key, pos))
                 if prev[0] is not key and prev[0][3] != key[3]:
-                    raise InputError(f"instance {term_str(key[1])} {term_str(key[2])} given two costs, "
-                                     f"{prev[0][3]} (at {prev[1]}) and {key[3]}", pos)
+                    raise InputError(
+                        f"instance {term_str(key[1])} {term_str(key[2])} given two costs, "
+                        f"{prev[0][3]} (at {prev[1]}) and {key[3]}",
+                        pos,
+                    )
             elif key[0] == "re":
                 prev = self._resources.setdefault(key[1:-2], (key, pos))
                 if prev[0] is not key and prev[0][-2:] != key[-2:]:
-                    raise InputError(f"resource {term_str(key[1:-2])} given twice with different units "
-                                     f"(first at {prev[1]})", pos)
+                    raise InputError(
+                        f"resource {term_str(key[1:-2])} given twice with different units (first at {prev[1]})", pos
+                    )
         if self._conflict is None:
             try:
                 self.state._add(key, value, pos)
-            except InputError as exc:       # reported after the checks above have seen every fact
+            except InputError as exc:  # reported after the checks above have seen every fact
                 self._conflict = exc
 
     def finish(self) -> State:

@@ -5,6 +5,7 @@ returns model objects or raises :class:`InputError` at the offending place.
 Checks that need the whole domain (unknown names, recursion, ports) live in
 :mod:`peisplan.lang.lint`.
 """
+
 from __future__ import annotations
 
 import math
@@ -89,6 +90,7 @@ def _as_list(value: Term, what: str, where: object) -> tuple[Term, ...]:
 
 # --------------------------------------------------------------------------- terms
 
+
 def parse_term(text: str, source: str = "<term>", start: tuple[int, int] = (1, 1)) -> Term:
     """Read one term from text (a goal such as ``(do-cross-door pippi door1)``)."""
     return plain(read_one(text, source, start))
@@ -101,6 +103,7 @@ def _symbol(item: Term, what: str, where: object = None) -> str:
 
 
 # --------------------------------------------------------------------------- formulas
+
 
 def parse_formula(item: Term, where: object = None) -> Formula:
     """A formula (LANGUAGE.md Section 3) as a node of :mod:`peisplan.lang.formulas`."""
@@ -166,8 +169,9 @@ def parse_preconditions(value: Term, where: object, bound: set[Var], context: st
             _check_distinct(item[0], "binding group", pos)
             gen = parse_formula(item[1], item)
             if type(gen) is not Lit:
-                raise InputError("the generator of a binding group must be a literal such as (room ?r)",
-                                 pos_of(item[1], pos))
+                raise InputError(
+                    "the generator of a binding group must be a literal such as (room ?r)", pos_of(item[1], pos)
+                )
             bound |= variables(gen[1]) | variables(gen[2])
             missing = [v.name for v in item[0] if v not in bound]
             if missing:
@@ -200,15 +204,21 @@ def _check_distinct(names: tuple[Var, ...], what: str, pos: Pos | None) -> None:
 
 def _is_formula_head(value: tuple[Term, ...]) -> bool:
     head = value[0] if value else None
-    return (isinstance(head, str) and not isinstance(head, Var)
-            or (isinstance(head, Var) and len(value) == 3 and value[1] == "="))
+    return (
+        isinstance(head, str)
+        and not isinstance(head, Var)
+        or (isinstance(head, Var) and len(value) == 3 and value[1] == "=")
+    )
 
 
 def _check_bound(f: Formula, bound: set[Var], pos: Pos | None, context: str) -> None:
     unbound = sorted(v.name for v in free_vars(f) if v not in bound)
     if unbound:
-        raise InputError(f"unbound variable {', '.join(unbound)} in a test of {context} "
-                         "(bind it first with a generator or a binding group)", pos)
+        raise InputError(
+            f"unbound variable {', '.join(unbound)} in a test of {context} "
+            "(bind it first with a generator or a binding group)",
+            pos,
+        )
 
 
 def parse_effects(value: Term, where: object) -> tuple[Effect, ...]:
@@ -244,6 +254,7 @@ def parse_effects(value: Term, where: object) -> tuple[Effect, ...]:
 
 # --------------------------------------------------------------------------- ports
 
+
 def parse_port(item: Term, where: object) -> Port:
     """``(DESC DOM)`` or the flat ``(DOM DESCNAME a …)`` of Appendix A, as ``(desc, dom)``."""
     pos = pos_of(item, pos_of(where))
@@ -267,6 +278,7 @@ def _ports(value: Term, where: object, what: str) -> tuple[Port, ...]:
 
 
 # --------------------------------------------------------------------------- forms
+
 
 def _fields(form: tuple[Term, ...], allowed: dict[str, str], kind: str) -> dict[str, Term]:
     """The ``:keyword value`` pairs of a form, with aliases resolved."""
@@ -296,8 +308,11 @@ def _head(value: Term, kind: str, form: tuple[Term, ...], min_params: int = 0) -
     if not isinstance(value, tuple) or not value or not isinstance(value[0], str) or isinstance(value[0], Var):
         raise _err(f"the :name of a {kind} must be a list (NAME args …)", value, pos_of(form))
     if len(value) - 1 < min_params:
-        raise _err(f"{kind} {_shown(value[0])} needs at least {min_params} parameters "
-                   "(the device it runs on and the instance id)", value)
+        raise _err(
+            f"{kind} {_shown(value[0])} needs at least {min_params} parameters "
+            "(the device it runs on and the instance id)",
+            value,
+        )
     return plain(value[0]), plain(tuple(value[1:]))
 
 
@@ -319,9 +334,20 @@ def _flag(value: Term, what: str, where: object) -> bool:
     raise _err(f"{what} must be t or nil, got {_shown(value)}", value, pos_of(where))
 
 
-_FUNCT_FIELDS = {":name": "name", ":input": "input", ":in": "input", ":output": "output", ":out": "output",
-                 ":precond": "precond", ":postcond": "postcond", ":resource": "resource",
-                 ":resources": "resource", ":cost": "cost", ":term": "term", ":duration": "duration"}
+_FUNCT_FIELDS = {
+    ":name": "name",
+    ":input": "input",
+    ":in": "input",
+    ":output": "output",
+    ":out": "output",
+    ":precond": "precond",
+    ":postcond": "postcond",
+    ":resource": "resource",
+    ":resources": "resource",
+    ":cost": "cost",
+    ":term": "term",
+    ":duration": "duration",
+}
 
 
 def parse_functionality(form: tuple[Term, ...]) -> FunctionalityOp:
@@ -332,8 +358,9 @@ def parse_functionality(form: tuple[Term, ...]) -> FunctionalityOp:
     robot, ident = params[0], params[1]
     implicit = (Lit(("funct", robot, name, ident), TRUE), Not(Lit(("failed", robot, ident), TRUE)))
     bound = variables(params)
-    precond = implicit + parse_preconditions(f.get("precond", "-"), f.get("precond", form), bound,
-                                             f"functionality {name}")
+    precond = implicit + parse_preconditions(
+        f.get("precond", "-"), f.get("precond", form), bound, f"functionality {name}"
+    )
     inputs = _ports(f.get("input", "-"), form, ":input")
     outputs = _ports(f.get("output", "-"), form, ":output")
     resources: list[Compound] = []
@@ -347,10 +374,19 @@ def parse_functionality(form: tuple[Term, ...]) -> FunctionalityOp:
     cost = _number(f["cost"], ":cost", form, minimum=0) if "cost" in f else None
     duration = _number(f["duration"], ":duration", form, minimum=0) if "duration" in f else None
     op = FunctionalityOp(
-        name=name, params=params, inputs=inputs, outputs=outputs, precond=precond,
-        postcond=parse_effects(f.get("postcond", "-"), form), resources=tuple(resources), cost=cost,
-        terminating=_flag(f.get("term", "-"), ":term", form), duration=duration, pos=pos_of(form),
-        must_bind=_must_bind(params, precond))
+        name=name,
+        params=params,
+        inputs=inputs,
+        outputs=outputs,
+        precond=precond,
+        postcond=parse_effects(f.get("postcond", "-"), form),
+        resources=tuple(resources),
+        cost=cost,
+        terminating=_flag(f.get("term", "-"), ":term", form),
+        duration=duration,
+        pos=pos_of(form),
+        must_bind=_must_bind(params, precond),
+    )
     _check_determined(op, form)
     return op
 
@@ -365,16 +401,31 @@ def _must_bind(params: Compound, precond: Precondition) -> tuple[int, ...]:
 def _check_determined(op: FunctionalityOp, form: tuple[Term, ...]) -> None:
     """Ports, effects and resources may only use variables the name or the preconditions bind."""
     bound = precondition_vars(op.precond, variables(op.params))
-    for what, terms in ((":input", op.inputs), (":output", op.outputs), (":postcond", op.postcond),
-                        (":resource", op.resources)):
+    for what, terms in (
+        (":input", op.inputs),
+        (":output", op.outputs),
+        (":postcond", op.postcond),
+        (":resource", op.resources),
+    ):
         loose = sorted(v.name for v in variables(terms) - bound)
         if loose:
-            raise _err(f"{what} of functionality {op.name} uses {', '.join(loose)}, "
-                       "which neither the :name nor the :precond binds", form)
+            raise _err(
+                f"{what} of functionality {op.name} uses {', '.join(loose)}, "
+                "which neither the :name nor the :precond binds",
+                form,
+            )
 
 
-_METHOD_FIELDS = {":name": "name", ":precond": "precond", ":in": "in", ":input": "in", ":out": "out",
-                  ":output": "out", ":channels": "channels", ":body": "body"}
+_METHOD_FIELDS = {
+    ":name": "name",
+    ":precond": "precond",
+    ":in": "in",
+    ":input": "in",
+    ":out": "out",
+    ":output": "out",
+    ":channels": "channels",
+    ":body": "body",
+}
 
 
 def _label(item: Term, what: str, form: tuple[Term, ...]) -> Label:
@@ -422,15 +473,36 @@ def parse_method(form: tuple[Term, ...]) -> Method:
     for entry in _as_list(f.get("channels", "-"), ":channels", form):
         if not isinstance(entry, tuple) or len(entry) != 3:
             raise _err("a channel is (?from ?to PORT)", entry, pos_of(form))
-        channels.append((known(_label(entry[0], "a label", form), entry),
-                         known(_label(entry[1], "a label", form), entry), parse_port(entry[2], entry)))
-    return Method(name=name, params=params, precond=precond, inputs=tuple(inputs), outputs=tuple(outputs),
-                  channels=tuple(channels), body=tuple(body), pos=pos_of(form), label_pos=label_pos,
-                  must_bind=_must_bind(params, precond))
+        channels.append(
+            (
+                known(_label(entry[0], "a label", form), entry),
+                known(_label(entry[1], "a label", form), entry),
+                parse_port(entry[2], entry),
+            )
+        )
+    return Method(
+        name=name,
+        params=params,
+        precond=precond,
+        inputs=tuple(inputs),
+        outputs=tuple(outputs),
+        channels=tuple(channels),
+        body=tuple(body),
+        pos=pos_of(form),
+        label_pos=label_pos,
+        must_bind=_must_bind(params, precond),
+    )
 
 
-_ACTION_FIELDS = {":name": "name", ":precond": "precond", ":results": "results", ":effects": "results",
-                  ":execute": "execute", ":cost": "cost", ":duration": "duration"}
+_ACTION_FIELDS = {
+    ":name": "name",
+    ":precond": "precond",
+    ":results": "results",
+    ":effects": "results",
+    ":execute": "execute",
+    ":cost": "cost",
+    ":duration": "duration",
+}
 
 
 def parse_action(form: tuple[Term, ...]) -> ActionOp:
@@ -453,19 +525,31 @@ def parse_action(form: tuple[Term, ...]) -> ActionOp:
         goals.append(plain(goal))
     _check_action_vars(name, ":name", params, bound, pos_of(f["name"], pos_of(form)))
     results = parse_effects(f.get("results", "-"), form)
-    _check_action_vars(name, ":results", tuple(t for effect in results for t in effect), bound,
-                       pos_of(f.get("results"), pos_of(form)))
+    _check_action_vars(
+        name, ":results", tuple(t for effect in results for t in effect), bound, pos_of(f.get("results"), pos_of(form))
+    )
     cost = _number(f["cost"], ":cost", form, minimum=0) if "cost" in f else 1
     duration = _number(f["duration"], ":duration", form, minimum=0) if "duration" in f else None
-    return ActionOp(name=name, params=params, precond=precond, results=results,
-                    execute=tuple(goals), cost=cost, duration=duration, pos=pos_of(form))
+    return ActionOp(
+        name=name,
+        params=params,
+        precond=precond,
+        results=results,
+        execute=tuple(goals),
+        cost=cost,
+        duration=duration,
+        pos=pos_of(form),
+    )
 
 
 def _check_action_vars(name: str, what: str, terms: Term, bound: set[Var], pos: Pos | None) -> None:
     loose = sorted(v.name for v in variables(terms) - bound)
     if loose:
-        raise InputError(f"{what} of action {name} uses {', '.join(loose)}, which no precondition binds "
-                         "(an action's variables are bound by its :precond alone)", pos)
+        raise InputError(
+            f"{what} of action {name} uses {', '.join(loose)}, which no precondition binds "
+            "(an action's variables are bound by its :precond alone)",
+            pos,
+        )
 
 
 def _weight(value: Term, what: str, form: tuple[Term, ...]) -> Number:
@@ -486,9 +570,15 @@ def parse_costs(form: tuple[Term, ...], domain: Domain) -> None:
 
 
 _DOMAIN_FORMS = {
-    "functionality": "functionality", "cfg-functionality": "functionality",
-    "method": "method", "config-method": "method", "cfg-method": "method",
-    "action": "action", "ptl-action": "action", "costs": "costs", "execute": "execute",
+    "functionality": "functionality",
+    "cfg-functionality": "functionality",
+    "method": "method",
+    "config-method": "method",
+    "cfg-method": "method",
+    "action": "action",
+    "ptl-action": "action",
+    "costs": "costs",
+    "execute": "execute",
 }
 
 
@@ -505,33 +595,43 @@ def add_domain_forms(domain: Domain, forms: Sequence[Term], source: str) -> None
     _not_peisplan(forms, "domain", source)
     for form in forms:
         if not isinstance(form, tuple) or not form or not isinstance(form[0], str):
-            raise _err("expected (functionality …), (method …), (action …), (execute …) or (costs …)", form,
-                       Pos(source, 1, 1))
+            raise _err(
+                "expected (functionality …), (method …), (action …), (execute …) or (costs …)", form, Pos(source, 1, 1)
+            )
         kind = _DOMAIN_FORMS.get(str(form[0]))
         if kind is None:
-            raise _err(f"unknown form ({_shown(form[0])} …); expected functionality, method, action, execute or costs",
-                       form)
+            raise _err(
+                f"unknown form ({_shown(form[0])} …); expected functionality, method, action, execute or costs", form
+            )
         if kind == "functionality":
             op = parse_functionality(form)
             if op.name in domain.functionalities:
-                raise _err(f"functionality {op.name} defined twice "
-                           f"(first at {domain.functionalities[op.name].pos})", form)
+                raise _err(
+                    f"functionality {op.name} defined twice (first at {domain.functionalities[op.name].pos})", form
+                )
             if op.name in domain.methods:
-                raise _err(f"{op.name} is already a method (at {domain.methods[op.name][0].pos}); "
-                           "a name may not be both", form)
+                raise _err(
+                    f"{op.name} is already a method (at {domain.methods[op.name][0].pos}); a name may not be both", form
+                )
             domain.functionalities[op.name] = op
         elif kind == "method":
             m = parse_method(form)
             if m.name in domain.functionalities:
-                raise _err(f"{m.name} is already a functionality (at {domain.functionalities[m.name].pos}); "
-                           "a name may not be both", form)
+                raise _err(
+                    f"{m.name} is already a functionality (at {domain.functionalities[m.name].pos}); "
+                    "a name may not be both",
+                    form,
+                )
             methods = domain.methods.setdefault(m.name, [])
             methods.append(replace(m, alternative=len(methods)))
         elif kind == "action":
             a = parse_action(form)
             if a.name in domain.actions:
-                raise _err(f"action {a.name} defined twice (first at {domain.actions[a.name][0].pos}); "
-                           "a plan names its steps by action, so two actions may not share a name", form)
+                raise _err(
+                    f"action {a.name} defined twice (first at {domain.actions[a.name][0].pos}); "
+                    "a plan names its steps by action, so two actions may not share a name",
+                    form,
+                )
             domain.actions[a.name] = [a]
         elif kind == "execute":
             parse_execute_tie(form, domain)
@@ -564,6 +664,7 @@ def parse_domain(text: str, source: str = "<domain>") -> Domain:
 
 
 # --------------------------------------------------------------------------- states
+
 
 def state_facts(forms: Sequence[Term], source: str) -> list[Fact]:
     """The facts of one state file: ``(state FACT …)`` or a plain sequence of facts."""
@@ -664,13 +765,17 @@ def check_state_facts(facts: Iterable[Fact]) -> None:
         if key[0] == "cost" and fact.value == TRUE:
             prev = costs.setdefault(key[1:3], fact)
             if prev is not fact and prev.key[3] != key[3]:
-                raise InputError(f"instance {_shown(key[1])} {_shown(key[2])} given two costs, "
-                                 f"{prev.key[3]} (at {prev.pos}) and {key[3]}", fact.pos)
+                raise InputError(
+                    f"instance {_shown(key[1])} {_shown(key[2])} given two costs, "
+                    f"{prev.key[3]} (at {prev.pos}) and {key[3]}",
+                    fact.pos,
+                )
         if key[0] == "re" and fact.value == TRUE:
             prev = resources.setdefault(key[1:-2], fact)
             if prev is not fact and prev.key[-2:] != key[-2:]:
-                raise InputError(f"resource {_shown(key[1:-2])} given twice with different units "
-                                 f"(first at {prev.pos})", fact.pos)
+                raise InputError(
+                    f"resource {_shown(key[1:-2])} given twice with different units (first at {prev.pos})", fact.pos
+                )
 
 
 def parse_state(text: str, source: str = "<state>") -> State:
@@ -684,7 +789,7 @@ def add_state_text(builder: StateBuilder, text: str, source: str, intern: Intern
     """Feed the facts of one state text to ``builder``, one item at a time (see
     :func:`peisplan.lang.reader.read_state_items`); the number of items read."""
     if not starts_with_list(text):
-        raise InputError(f"not a peisplan state file: {source}")      # quote nothing of it (/etc/shadow …)
+        raise InputError(f"not a peisplan state file: {source}")  # quote nothing of it (/etc/shadow …)
     intern = intern or Interner()
     n = 0
     for item in read_state_items(text, source):

@@ -11,6 +11,7 @@ every file of every command: only regular files, at most :func:`max_input_bytes`
 before reading), lists nested at most :data:`MAX_DEPTH` deep (the same bound for TOML and JSON
 data, :func:`data_problem`), only finite numbers.
 """
+
 from __future__ import annotations
 
 import math
@@ -63,7 +64,7 @@ class Sym(str):
 
 
 _NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
-_DELIMS = set("()\";|") | set(" \t\r\n\f\v")
+_DELIMS = set('()";|') | set(" \t\r\n\f\v")
 _PACKAGE_PREFIX = "cl-user::"
 
 
@@ -106,8 +107,12 @@ def input_files() -> Mapping[tuple[int, int], str]:
     return _inputs.get() or {}
 
 
-_KINDS = ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
-          (stat.S_ISSOCK, "a socket"))
+_KINDS = (
+    (stat.S_ISFIFO, "a FIFO"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
 
 
 def _size(n: int) -> str:
@@ -218,8 +223,9 @@ def read_file_text(path: str) -> str:
     """A file's text; missing, binary or undecodable files are input errors."""
     data = read_bytes(path)
     if b"\x00" in data:
-        raise InputError("binary file (contains NUL bytes), expected s-expression text",
-                         _byte_pos(path, data, data.index(b"\x00")))
+        raise InputError(
+            "binary file (contains NUL bytes), expected s-expression text", _byte_pos(path, data, data.index(b"\x00"))
+        )
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -262,7 +268,7 @@ def read_state_items(text: str, source: str = "<state>") -> Iterator[Term]:
             start = reader.pos()
             reader.advance()
             reader.skip_space()
-            reader.read()                               # the head: state
+            reader.read()  # the head: state
             while True:
                 reader.skip_space()
                 if reader.i >= len(reader.text):
@@ -270,7 +276,7 @@ def read_state_items(text: str, source: str = "<state>") -> Iterator[Term]:
                 if reader.text[reader.i] == ")":
                     reader.advance()
                     break
-                yield reader.read(depth=1)      # inside (state …)
+                yield reader.read(depth=1)  # inside (state …)
             reader.skip_space()
             if reader.i < len(reader.text):
                 if reader.text[reader.i] == ")":
@@ -404,7 +410,7 @@ class _Reader:
         end = self.text.find("|", self.i)
         if end < 0:
             raise InputError("unterminated |quoted symbol|", start)
-        name = self.text[self.i:end]
+        name = self.text[self.i : end]
         self.advance(end - self.i + 1)
         if not name:
             raise InputError("empty |quoted symbol|", start)
@@ -415,7 +421,7 @@ class _Reader:
         text = self.text
         while j < len(text) and text[j] not in _DELIMS:
             j += 1
-        raw = text[self.i:j]
+        raw = text[self.i : j]
         if not raw:
             raise InputError(f"unexpected character {text[self.i]!r}", start)
         self.advance(j - self.i)
@@ -423,7 +429,7 @@ class _Reader:
             return self.number(raw, start)
         name = raw.lower()
         if name.startswith(_PACKAGE_PREFIX):
-            name = name[len(_PACKAGE_PREFIX):]
+            name = name[len(_PACKAGE_PREFIX) :]
             if not name:
                 raise InputError(f"empty name after {_PACKAGE_PREFIX!r}", start)
         if name.startswith("?"):

@@ -5,6 +5,7 @@ Paths are relative to the scenario file. Later issues add ``[world]``,
 ``Scenario.extra`` for the components that read them, so a scenario file stays
 one format for ``plan`` and ``execute``.
 """
+
 from __future__ import annotations
 
 import os
@@ -20,8 +21,19 @@ from .model import Domain, State
 from .reader import MAX_DEPTH, MAX_INT_DIGITS, data_problem, nesting_offset, read_bytes
 from .terms import Goal, term_str
 
-KNOWN_KEYS = {"name", "description", "domain", "state", "goal", "task", "world", "simulation", "events",
-              "planner", "expect"}
+KNOWN_KEYS = {
+    "name",
+    "description",
+    "domain",
+    "state",
+    "goal",
+    "task",
+    "world",
+    "simulation",
+    "events",
+    "planner",
+    "expect",
+}
 
 
 @dataclass
@@ -38,7 +50,7 @@ class Scenario:
     tasks: list[Formula] = field(default_factory=list)
     task_pos: Pos | None = None
     task_texts: list[str] = field(default_factory=list)
-    extra: dict[str, Any] = field(default_factory=dict)   # the other tables, as TOML values
+    extra: dict[str, Any] = field(default_factory=dict)  # the other tables, as TOML values
 
 
 def _key_pos(path: str, text: str, key: str) -> Pos:
@@ -83,13 +95,14 @@ def read_scenario_table(path: str) -> tuple[dict[str, Any], str]:
         m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
         pos = Pos(path, int(m.group(1)), int(m.group(2))) if m else Pos(path, 1, 1)
         raise InputError("TOML syntax: " + re.sub(r"\s*\(at line \d+, column \d+\)", "", msg), pos) from None
-    except RecursionError:              # tomllib reads nested arrays and inline tables recursively
+    except RecursionError:  # tomllib reads nested arrays and inline tables recursively
         at = nesting_offset(text, comments="#") or 0
         raise InputError(f"nested too deeply (more than {MAX_DEPTH} levels)", _offset_pos(path, text, at)) from None
-    except ValueError:                  # an integer of more digits than Python converts
+    except ValueError:  # an integer of more digits than Python converts
         long = re.search(rf"\d{{{MAX_INT_DIGITS + 1},}}", text)
-        raise InputError(f"an integer of more than {MAX_INT_DIGITS} digits",
-                         _offset_pos(path, text, long.start() if long else 0)) from None
+        raise InputError(
+            f"an integer of more than {MAX_INT_DIGITS} digits", _offset_pos(path, text, long.start() if long else 0)
+        ) from None
     _refuse(data_problem(table, finite=False), path, text)
     _refuse(data_problem({k: v for k, v in table.items() if k not in EXECUTE_TABLES}), path, text)
     return table, text
@@ -153,21 +166,25 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     table, text = read_scenario_table(path)
     for key in table:
         if key not in KNOWN_KEYS:
-            raise InputError(f"unknown scenario key '{key}' (known: {', '.join(sorted(KNOWN_KEYS))})",
-                             _key_pos(path, text, key))
+            raise InputError(
+                f"unknown scenario key '{key}' (known: {', '.join(sorted(KNOWN_KEYS))})", _key_pos(path, text, key)
+            )
     domain_files = _file_list(table, "domain", path, text)
     state_files = _file_list(table, "state", path, text)
     domain = load_domain(domain_files)
     state, stated_tasks = load_state_and_tasks(state_files)
     if "goal" in table and "task" in table:
-        raise InputError(f"a scenario gives a goal or tasks, not both (the goal is at {_key_pos(path, text, 'goal')})",
-                         _key_pos(path, text, "task"))
+        raise InputError(
+            f"a scenario gives a goal or tasks, not both (the goal is at {_key_pos(path, text, 'goal')})",
+            _key_pos(path, text, "task"),
+        )
     goal, goal_pos = None, None
     if "goal" in table:
         goal_pos = Pos(path, *_value_start(path, text, "goal"))
         if not isinstance(table["goal"], str):
-            raise InputError("'goal' must be a string such as \"(do-cross-door pippi door1)\"",
-                             _key_pos(path, text, "goal"))
+            raise InputError(
+                "'goal' must be a string such as \"(do-cross-door pippi door1)\"", _key_pos(path, text, "goal")
+            )
         goal = read_goal(table["goal"], path, _value_start(path, text, "goal"))
     task_texts = table.get("task", [])
     if isinstance(task_texts, str):
@@ -176,12 +193,23 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         raise InputError("'task' must be a formula string or a list of them", _key_pos(path, text, "task"))
     task_pos = Pos(path, *_value_start(path, text, "task")) if "task" in table else None
     tasks = [read_task(t, path, _value_start(path, text, "task")) for t in task_texts]
-    if not tasks and "goal" not in table and stated_tasks:      # a PDDL problem's goal
+    if not tasks and "goal" not in table and stated_tasks:  # a PDDL problem's goal
         tasks = list(stated_tasks)
         task_texts = [term_str(formula_term(t)) for t in tasks]
     name = table.get("name", os.path.splitext(os.path.basename(path))[0])
     extra = {k: v for k, v in table.items() if k in ("world", "simulation", "events", "planner", "expect")}
-    return Scenario(path=path, name=str(name), description=str(table.get("description", "")),
-                    domain_files=domain_files, state_files=state_files, domain=domain, state=state,
-                    goal=goal, goal_pos=goal_pos, tasks=tasks, task_pos=task_pos, task_texts=list(task_texts),
-                    extra=extra)
+    return Scenario(
+        path=path,
+        name=str(name),
+        description=str(table.get("description", "")),
+        domain_files=domain_files,
+        state_files=state_files,
+        domain=domain,
+        state=state,
+        goal=goal,
+        goal_pos=goal_pos,
+        tasks=tasks,
+        task_pos=task_pos,
+        task_texts=list(task_texts),
+        extra=extra,
+    )

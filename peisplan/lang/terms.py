@@ -4,6 +4,7 @@ Variables (:class:`Var`) and strings (:class:`Str`) have classes of their own so
 that a symbol can never be mistaken for either. ``term_str`` gives the canonical
 s-expression text used in every output: lower case, single spaces.
 """
+
 from __future__ import annotations
 
 import re

@@ -9,8 +9,12 @@ import os
 
 from ..errors import InputError
 
-TITLES = {"reconfigurations_per_run": "re-configurations per run", "failures_per_run": "failures per run",
-          "makespan": "makespan (s, successful runs)", "success_rate": "success rate"}
+TITLES = {
+    "reconfigurations_per_run": "re-configurations per run",
+    "failures_per_run": "failures per run",
+    "makespan": "makespan (s, successful runs)",
+    "success_rate": "success rate",
+}
 COLOURS = {"before": "tab:red", "after": "tab:green"}
 LABELS = {"before": "fixed costs", "after": "learned costs"}
 
@@ -33,12 +37,23 @@ def learning_chart(result: dict, out_path: str | os.PathLike[str]) -> None:
             for j, phase in enumerate(("before", "after")):
                 values = [s[phase][metric] for s in scenarios]
                 xs = [i + (j - 0.5) * width for i in range(len(names))]
-                bars = ax.bar(xs, [v if v is not None else 0.0 for v in values], width, color=COLOURS[phase],
-                              label=f"{LABELS[phase]}")
+                bars = ax.bar(
+                    xs,
+                    [v if v is not None else 0.0 for v in values],
+                    width,
+                    color=COLOURS[phase],
+                    label=f"{LABELS[phase]}",
+                )
                 for bar, v in zip(bars, values):
-                    ax.annotate("n/a" if v is None else f"{v:.2f}", (bar.get_x() + bar.get_width() / 2,
-                                                                     bar.get_height()),
-                                ha="center", va="bottom", fontsize=6.5, xytext=(0, 1), textcoords="offset points")
+                    ax.annotate(
+                        "n/a" if v is None else f"{v:.2f}",
+                        (bar.get_x() + bar.get_width() / 2, bar.get_height()),
+                        ha="center",
+                        va="bottom",
+                        fontsize=6.5,
+                        xytext=(0, 1),
+                        textcoords="offset points",
+                    )
             ax.set_title(title)
             ax.set_xticks(range(len(names)), [n.replace("-flaky-", "\nflaky ") for n in names], fontsize=7)
             ax.margins(y=0.15)

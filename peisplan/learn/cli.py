@@ -26,8 +26,15 @@ def _warn(message: str) -> None:
     click.echo(f"peisplan: warning: {message}", err=True)
 
 
-def learn_file(traces, out: str, *, prior_runs: float | None = None, weight: float | None = None,
-               update: bool = False, force: bool = False):
+def learn_file(
+    traces,
+    out: str,
+    *,
+    prior_runs: float | None = None,
+    weight: float | None = None,
+    update: bool = False,
+    force: bool = False,
+):
     """Learn from ``traces`` and write ``out`` (adding to the statistics ``out`` holds if ``update``
     and it exists); warnings go to stderr. Returns the :class:`~peisplan.learn.learner.Learning`.
     Without ``update``, ``out`` follows :mod:`peisplan.outputs` (an existing file needs ``force``)."""
@@ -45,7 +52,7 @@ def learn_file(traces, out: str, *, prior_runs: float | None = None, weight: flo
     learning = learn_costs(parts, prior_runs=prior_runs, weight=weight, previous=previous)
     for w in warnings + learning.warnings:
         _warn(w)
-    if update:          # execute --learn FILE: the file is updated in place, by design
+    if update:  # execute --learn FILE: the file is updated in place, by design
         try:
             with open(out, "w", encoding="utf-8") as handle:
                 handle.write(learning.text())
@@ -65,13 +72,28 @@ def costs() -> None:
 
 @costs.command("learn")
 @click.argument("traces", nargs=-1, required=True, type=click.Path())
-@click.option("--out", required=True, type=click.Path(), metavar="FILE",
-              help="Costs file to write: (cost DEVICE ID V) facts, each with its statistics.")
+@click.option(
+    "--out",
+    required=True,
+    type=click.Path(),
+    metavar="FILE",
+    help="Costs file to write: (cost DEVICE ID V) facts, each with its statistics.",
+)
 @force_option
-@click.option("--prior-runs", type=float, default=None, metavar="N",
-              help="Weight of the prior, in runs at the pooled rate of all instances (default 1).")
-@click.option("--failure-weight", type=float, default=None, metavar="W",
-              help="Cost of one failure, instead of the (costs :failure W) the traces recorded (default 10).")
+@click.option(
+    "--prior-runs",
+    type=float,
+    default=None,
+    metavar="N",
+    help="Weight of the prior, in runs at the pooled rate of all instances (default 1).",
+)
+@click.option(
+    "--failure-weight",
+    type=float,
+    default=None,
+    metavar="W",
+    help="Cost of one failure, instead of the (costs :failure W) the traces recorded (default 10).",
+)
 def learn_command(traces, out, force, prior_runs, failure_weight) -> None:
     """Learn (cost DEVICE ID V) facts from traces: each instance's base cost plus the failure weight times
     the chance that it fails while it runs (a Gamma-Poisson estimate of its failure rate)."""
@@ -81,14 +103,17 @@ def learn_command(traces, out, force, prior_runs, failure_weight) -> None:
 
     from ..outputs import check_output
 
-    check_output(out, force=force)      # before reading the traces; and never over one of them
+    check_output(out, force=force)  # before reading the traces; and never over one of them
     for trace in traces:
         if os.path.exists(trace) and os.path.exists(out) and os.path.samefile(trace, out):
             raise InputError(f"{out}: is the trace {trace} this command reads; refusing to write over it")
     learning = learn_file(traces, out, prior_runs=prior_runs, weight=failure_weight, force=force)
     costs_written = sum(1 for item in learning.learned if item.cost is not None)
-    click.echo(f"peisplan: {costs_written} learned cost(s) of {len(learning.learned)} instance(s) from "
-               f"{learning.traces} trace(s); wrote {out}", err=True)
+    click.echo(
+        f"peisplan: {costs_written} learned cost(s) of {len(learning.learned)} instance(s) from "
+        f"{learning.traces} trace(s); wrote {out}",
+        err=True,
+    )
 
 
 @costs.command("show")

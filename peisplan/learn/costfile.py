@@ -35,9 +35,8 @@ from .estimate import DEFAULT_PRIOR_RUNS, Learned, Prior
 from .stats import InstanceStats
 
 HEADER = "; Instance costs learned from execution traces by `peisplan costs learn` (docs/learning.md)."
-FORMULA = ("; cost = base + weight * p_fail; p_fail = 1 - exp(-rate * use); "
-           "rate = (alpha + failures) / (beta + running)")
-COST_DECIMALS = 4          # a learned cost is written to 1/10000 of a cost unit
+FORMULA = "; cost = base + weight * p_fail; p_fail = 1 - exp(-rate * use); rate = (alpha + failures) / (beta + running)"
+COST_DECIMALS = 4  # a learned cost is written to 1/10000 of a cost unit
 STAT_FIELDS = ("runs", "running", "failures", "done", "done_time", "uses", "use_time", "base", "weight", "traces")
 _INTS = ("runs", "failures", "done", "uses", "traces")
 _STATS = re.compile(r"^\s*;\s*(?P<device>\S+) (?P<id>\S+) (?P<type>\S+): (?P<fields>[^|]*?)\s*(\|.*)?$")
@@ -62,26 +61,31 @@ class CostFile:
     prior_runs: float = DEFAULT_PRIOR_RUNS
     traces: int = 0
     scenarios: dict[str, int] = field(default_factory=dict)
-    stats: list[InstanceStats] = field(default_factory=list)      # the instances with a statistics comment
-    facts: list[Fact] = field(default_factory=list)               # every cost fact, in file order
+    stats: list[InstanceStats] = field(default_factory=list)  # the instances with a statistics comment
+    facts: list[Fact] = field(default_factory=list)  # every cost fact, in file order
 
 
-def format_cost_file(learned: Iterable[Learned], prior: Prior, *, traces: int, scenarios: dict[str, int],
-                     kept: Iterable[Fact] = ()) -> str:
+def format_cost_file(
+    learned: Iterable[Learned], prior: Prior, *, traces: int, scenarios: dict[str, int], kept: Iterable[Fact] = ()
+) -> str:
     """The text of a costs file: header, then per instance its statistics and its learned cost fact
     (an instance whose base cost no trace recorded gets the statistics only); ``kept`` facts (of an
     earlier file, without statistics) at the end."""
     names = ", ".join(f"{_one_line(name)} {count}" for name, count in sorted(scenarios.items()))
-    lines = [HEADER, FORMULA,
-             f"; prior: prior_runs={number(prior.runs)} alpha={number(prior.alpha)} beta={number(prior.beta)} "
-             f"(pooled rate {prior.rate:.6g}/s over {prior.run_time:.6g} s per run)",
-             f"; traces: {traces}" + (f" ({names})" if names else ""),
-             "(state"]
+    lines = [
+        HEADER,
+        FORMULA,
+        f"; prior: prior_runs={number(prior.runs)} alpha={number(prior.alpha)} beta={number(prior.beta)} "
+        f"(pooled rate {prior.rate:.6g}/s over {prior.run_time:.6g} s per run)",
+        f"; traces: {traces}" + (f" ({names})" if names else ""),
+        "(state",
+    ]
     for item in learned:
         s = item.stats
         record = " ".join(f"{k}={number(getattr(s, k))}" for k in STAT_FIELDS)
-        derived = (f"rate={item.rate:.6g}/s use={number(item.use)}s p_fail={item.p_fail:.4f}"
-                   + ("" if item.cost is not None else " (no cost: no trace recorded its base cost)"))
+        derived = f"rate={item.rate:.6g}/s use={number(item.use)}s p_fail={item.p_fail:.4f}" + (
+            "" if item.cost is not None else " (no cost: no trace recorded its base cost)"
+        )
         lines.append(f"  ; {s.device} {s.id} {s.type}: {record} | {derived}")
         if item.cost is not None:
             lines.append(f"  (cost {s.device} {s.id} {number(round(item.cost, COST_DECIMALS))})")
@@ -136,8 +140,9 @@ def _stats(m: re.Match, pos: Pos) -> InstanceStats:
     for item in m["fields"].split():
         key, sep, raw = item.partition("=")
         if not sep or key not in STAT_FIELDS:
-            raise InputError(f"statistics of {m['device']} {m['id']}: unknown field {item!r} "
-                             f"(known: {', '.join(STAT_FIELDS)})", pos)
+            raise InputError(
+                f"statistics of {m['device']} {m['id']}: unknown field {item!r} (known: {', '.join(STAT_FIELDS)})", pos
+            )
         if key == "base" and raw == "-":
             values[key] = None
             continue

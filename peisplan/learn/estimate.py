@@ -38,11 +38,11 @@ DEFAULT_PRIOR_RUNS = 1.0
 class Prior:
     """Gamma(α, β) on the failure rate, and the pooled figures it was made from."""
 
-    alpha: float            # pseudo-failures
-    beta: float             # pseudo-seconds of running
-    runs: float             # N, the runs it is worth
-    rate: float             # λ₀, failures per second over every instance
-    run_time: float         # τ₀, seconds per run over every instance
+    alpha: float  # pseudo-failures
+    beta: float  # pseudo-seconds of running
+    runs: float  # N, the runs it is worth
+    rate: float  # λ₀, failures per second over every instance
+    run_time: float  # τ₀, seconds per run over every instance
 
     @property
     def mean(self) -> float | None:
@@ -68,7 +68,7 @@ def failure_rate(s: InstanceStats, prior: Prior) -> float:
     exposure = prior.beta + s.running
     if exposure > 0:
         return (prior.alpha + s.failures) / exposure
-    return prior.rate            # no running time and no prior weight: the pooled rate
+    return prior.rate  # no running time and no prior weight: the pooled rate
 
 
 def failure_probability(rate: float, use: float | None) -> float:
@@ -86,7 +86,7 @@ class Learned:
     rate: float
     use: float | None
     p_fail: float
-    cost: float | None           # None when no trace recorded its base cost
+    cost: float | None  # None when no trace recorded its base cost
 
     @property
     def penalty(self) -> float:

@@ -25,13 +25,12 @@ class Learning:
     learned: list[Learned]
     traces: int
     scenarios: dict[str, int]
-    kept: list = field(default_factory=list)          # facts of the earlier file without statistics
+    kept: list = field(default_factory=list)  # facts of the earlier file without statistics
     warnings: list[str] = field(default_factory=list)
 
     def text(self) -> str:
         """The costs file."""
-        return format_cost_file(self.learned, self.prior, traces=self.traces, scenarios=self.scenarios,
-                                kept=self.kept)
+        return format_cost_file(self.learned, self.prior, traces=self.traces, scenarios=self.scenarios, kept=self.kept)
 
 
 def read_traces(paths: Iterable[str | os.PathLike[str]]) -> tuple[list[TraceStats], list[str]]:
@@ -44,16 +43,27 @@ def read_traces(paths: Iterable[str | os.PathLike[str]]) -> tuple[list[TraceStat
         part = trace_stats(read_trace(path))
         parts.append(part)
         if not part.complete:
-            warnings.append(f"{part.path}: the trace is cut off (no footer): learning from what is readable, "
-                            f"up to {part.end:.2f} s" + (f"; {part.open_runs} run(s) still open there count as "
-                                                         "running up to that time" if part.open_runs else ""))
+            warnings.append(
+                f"{part.path}: the trace is cut off (no footer): learning from what is readable, "
+                f"up to {part.end:.2f} s"
+                + (
+                    f"; {part.open_runs} run(s) still open there count as running up to that time"
+                    if part.open_runs
+                    else ""
+                )
+            )
         if not part.instances:
             warnings.append(f"{part.path}: no functionality instance ran in this trace")
     return parts, warnings
 
 
-def learn_costs(parts: Sequence[TraceStats], *, prior_runs: float | None = None, weight: float | None = None,
-                previous: CostFile | None = None) -> Learning:
+def learn_costs(
+    parts: Sequence[TraceStats],
+    *,
+    prior_runs: float | None = None,
+    weight: float | None = None,
+    previous: CostFile | None = None,
+) -> Learning:
     """Learned costs from the statistics of traces, added to those of an earlier costs file (whose
     prior runs are kept unless ``prior_runs`` is given). ``weight`` overrides every instance's
     failure weight."""
@@ -69,8 +79,10 @@ def learn_costs(parts: Sequence[TraceStats], *, prior_runs: float | None = None,
                 if value is None:
                     continue
                 if what in seen and seen[what][0] != value:
-                    warnings.append(f"{s.device} {s.id}: {what} {_n(seen[what][0])} in {seen[what][1]} but "
-                                    f"{_n(value)} in {source}; using {_n(value)}")
+                    warnings.append(
+                        f"{s.device} {s.id}: {what} {_n(seen[what][0])} in {seen[what][1]} but "
+                        f"{_n(value)} in {source}; using {_n(value)}"
+                    )
                 seen[what] = (value, source)
             combined[s.key] = combined[s.key].plus(s) if s.key in combined else s
     if prior_runs is None:
@@ -80,8 +92,10 @@ def learn_costs(parts: Sequence[TraceStats], *, prior_runs: float | None = None,
     learned = [learn(s, prior, weight) for s in stats]
     for item in learned:
         if item.cost is None:
-            warnings.append(f"{item.stats.device} {item.stats.id}: no trace recorded its base cost (traces of "
-                            "an older peisplan): statistics kept, no cost written")
+            warnings.append(
+                f"{item.stats.device} {item.stats.id}: no trace recorded its base cost (traces of "
+                "an older peisplan): statistics kept, no cost written"
+            )
     scenarios = dict(previous.scenarios) if previous else {}
     for p in parts:
         scenarios[p.scenario] = scenarios.get(p.scenario, 0) + 1
@@ -89,8 +103,14 @@ def learn_costs(parts: Sequence[TraceStats], *, prior_runs: float | None = None,
     if previous:
         learned_keys = {item.stats.key for item in learned}
         kept = [f for f in previous.facts if fact_instance(f) not in learned_keys]
-    return Learning(prior=prior, learned=learned, traces=(previous.traces if previous else 0) + len(parts),
-                    scenarios=scenarios, kept=kept, warnings=warnings)
+    return Learning(
+        prior=prior,
+        learned=learned,
+        traces=(previous.traces if previous else 0) + len(parts),
+        scenarios=scenarios,
+        kept=kept,
+        warnings=warnings,
+    )
 
 
 def _n(value: float) -> str:

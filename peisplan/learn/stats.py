@@ -32,15 +32,15 @@ class InstanceStats:
     id: str
     type: str
     runs: int = 0
-    running: float = 0.0         # s, over all runs (the exposure to failure)
-    failures: int = 0            # runs that ended failed
-    done: int = 0                # runs that ended done
-    done_time: float = 0.0       # s, over the runs that ended done
-    uses: int = 0                # runs that ended done or stopped (not cut short by a failure)
-    use_time: float = 0.0        # s, over those runs
-    base: float | None = None    # the cost the planner gave it before learning (None: no trace recorded one)
-    weight: float = DEFAULT_FAILURE_COST   # the failure weight of the domain that ran it (the last trace's)
-    traces: int = 0              # traces it ran in
+    running: float = 0.0  # s, over all runs (the exposure to failure)
+    failures: int = 0  # runs that ended failed
+    done: int = 0  # runs that ended done
+    done_time: float = 0.0  # s, over the runs that ended done
+    uses: int = 0  # runs that ended done or stopped (not cut short by a failure)
+    use_time: float = 0.0  # s, over those runs
+    base: float | None = None  # the cost the planner gave it before learning (None: no trace recorded one)
+    weight: float = DEFAULT_FAILURE_COST  # the failure weight of the domain that ran it (the last trace's)
+    traces: int = 0  # traces it ran in
 
     @property
     def key(self) -> tuple[str, str]:
@@ -60,12 +60,20 @@ class InstanceStats:
 
     def plus(self, other: InstanceStats) -> InstanceStats:
         """Both sets of runs; the cost and weight of ``other`` (the later evidence)."""
-        return replace(self, type=other.type or self.type, runs=self.runs + other.runs,
-                       running=self.running + other.running, failures=self.failures + other.failures,
-                       done=self.done + other.done, done_time=self.done_time + other.done_time,
-                       uses=self.uses + other.uses, use_time=self.use_time + other.use_time,
-                       base=other.base if other.base is not None else self.base, weight=other.weight,
-                       traces=self.traces + other.traces)
+        return replace(
+            self,
+            type=other.type or self.type,
+            runs=self.runs + other.runs,
+            running=self.running + other.running,
+            failures=self.failures + other.failures,
+            done=self.done + other.done,
+            done_time=self.done_time + other.done_time,
+            uses=self.uses + other.uses,
+            use_time=self.use_time + other.use_time,
+            base=other.base if other.base is not None else self.base,
+            weight=other.weight,
+            traces=self.traces + other.traces,
+        )
 
 
 @dataclass(frozen=True)
@@ -77,7 +85,7 @@ class TraceStats:
     seed: int | None
     complete: bool
     end: float
-    open_runs: int                          # runs still open at the end (a cut trace)
+    open_runs: int  # runs still open at the end (a cut trace)
     instances: dict[tuple[str, str], InstanceStats] = field(default_factory=dict)
 
 
@@ -85,9 +93,12 @@ def trace_stats(trace: Trace) -> TraceStats:
     """The per-instance statistics of one trace read with :func:`peisplan.trace.read_trace`
     (complete or cut off). Refuses a file that is not a peisplan trace."""
     if trace.format != FORMAT:
-        raise TraceError(trace.path, "not a peisplan trace (no peisplan metadata record with format "
-                                     f"{FORMAT})" if not trace.format else
-                         f"not a peisplan trace (format {trace.format!r}, expected {FORMAT})")
+        raise TraceError(
+            trace.path,
+            f"not a peisplan trace (no peisplan metadata record with format {FORMAT})"
+            if not trace.format
+            else f"not a peisplan trace (format {trace.format!r}, expected {FORMAT})",
+        )
     weight = trace.metadata.get("failure_weight", DEFAULT_FAILURE_COST)
     if isinstance(weight, bool) or not isinstance(weight, (int, float)):
         raise TraceError(trace.path, f"metadata failure_weight is not a number: {weight!r}")
@@ -95,18 +106,30 @@ def trace_stats(trace: Trace) -> TraceStats:
     for event in trace.events_of("state_acquired"):
         costs = event.get("costs")
         if isinstance(costs, dict):
-            base.update({k: float(v) for k, v in costs.items()
-                         if isinstance(v, (int, float)) and not isinstance(v, bool)})
+            base.update(
+                {k: float(v) for k, v in costs.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+            )
     runs: dict[tuple[str, str], dict] = {}
     opened: dict[tuple[str, str], float] = {}
     for a in trace.activities:
         key = (a.device, a.id)
-        acc = runs.setdefault(key, {"type": a.type, "runs": 0, "running": 0.0, "failures": 0, "done": 0,
-                                    "done_time": 0.0, "uses": 0, "use_time": 0.0})
+        acc = runs.setdefault(
+            key,
+            {
+                "type": a.type,
+                "runs": 0,
+                "running": 0.0,
+                "failures": 0,
+                "done": 0,
+                "done_time": 0.0,
+                "uses": 0,
+                "use_time": 0.0,
+            },
+        )
         if a.status == "started":
             opened.setdefault(key, a.t)
             continue
-        if key not in opened:              # a close without a start: nothing ran
+        if key not in opened:  # a close without a start: nothing ran
             continue
         length = max(0.0, a.t - opened.pop(key))
         acc["runs"] += 1
@@ -119,18 +142,32 @@ def trace_stats(trace: Trace) -> TraceStats:
             if a.status == "done":
                 acc["done"] += 1
                 acc["done_time"] += length
-    for key, start in opened.items():      # cut off while running: exposure up to the last message
+    for key, start in opened.items():  # cut off while running: exposure up to the last message
         runs[key]["runs"] += 1
         runs[key]["running"] += max(0.0, trace.end - start)
     instances = {}
     for key, acc in sorted(runs.items()):
         if not acc["runs"]:
             continue
-        instances[key] = InstanceStats(device=key[0], id=key[1], type=acc.pop("type"), **acc,
-                                       base=base.get(f"{key[0]}/{key[1]}"), weight=float(weight), traces=1)
+        instances[key] = InstanceStats(
+            device=key[0],
+            id=key[1],
+            type=acc.pop("type"),
+            **acc,
+            base=base.get(f"{key[0]}/{key[1]}"),
+            weight=float(weight),
+            traces=1,
+        )
     seed = trace.metadata.get("seed")
-    return TraceStats(path=trace.path, scenario=trace.scenario, seed=seed if isinstance(seed, int) else None,
-                      complete=trace.complete, end=trace.end, open_runs=len(opened), instances=instances)
+    return TraceStats(
+        path=trace.path,
+        scenario=trace.scenario,
+        seed=seed if isinstance(seed, int) else None,
+        complete=trace.complete,
+        end=trace.end,
+        open_runs=len(opened),
+        instances=instances,
+    )
 
 
 def combine(parts: Iterable[Iterable[InstanceStats]]) -> dict[tuple[str, str], InstanceStats]:

@@ -32,6 +32,7 @@ Where configurations enter
 The planner knows nothing of configurations; :mod:`peisplan.planning.config_plans` turns plans into
 configuration plans and calls :meth:`ActionPlanner.remove` when an action has no configuration.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Iterator, Sequence
@@ -47,7 +48,7 @@ from .heuristics import DEFAULT_HEURISTIC, make_heuristic
 from .search import INF, Found, astar, astar_up_to
 from .symmetry import state_canon
 
-_Found: TypeAlias = Found[Hashable, GroundAction, float]   # a goal state found, the path of actions to it
+_Found: TypeAlias = Found[Hashable, GroundAction, float]  # a goal state found, the path of actions to it
 
 #: No bound on plan length unless one is given: the run's budget bounds the search (issue 20).
 DEFAULT_MAX_LENGTH = None
@@ -73,11 +74,11 @@ class ActionPlan:
 class PlannerStats:
     """What ``plan --task`` reports of the action planner (``as_dict`` keys; others may add more)."""
 
-    expanded: int = 0                 # states expanded, over all searches
-    states: int = 0                   # states in the transition graph
-    removed_edges: int = 0            # one per edge removed, one per state pattern removed
+    expanded: int = 0  # states expanded, over all searches
+    states: int = 0  # states in the transition graph
+    removed_edges: int = 0  # one per edge removed, one per state pattern removed
     heuristic_evaluations: int = 0
-    deepest: int = 0                  # the most actions of a state taken from the queue, over all searches
+    deepest: int = 0  # the most actions of a state taken from the queue, over all searches
 
     def as_dict(self) -> dict[str, int]:
         return dict(self.__dict__)
@@ -170,9 +171,17 @@ class ActionPlanner:
     plans stay cheapest); ``symmetry=False`` expands every state (for checking).
     """
 
-    def __init__(self, domain: Domain, state: State, task: Formula, *, max_length: int | None = DEFAULT_MAX_LENGTH,
-                 heuristic: str = DEFAULT_HEURISTIC, deadline: Budget | float | None = None,
-                 symmetry: bool = True) -> None:
+    def __init__(
+        self,
+        domain: Domain,
+        state: State,
+        task: Formula,
+        *,
+        max_length: int | None = DEFAULT_MAX_LENGTH,
+        heuristic: str = DEFAULT_HEURISTIC,
+        deadline: Budget | float | None = None,
+        symmetry: bool = True,
+    ) -> None:
         check_bounds(domain, max_length)
         self.domain = domain
         self.task = task
@@ -246,13 +255,29 @@ class ActionPlanner:
                 return c
 
             def lazy(key: Any) -> Iterator[tuple[GroundAction, Any, Any, Callable[[], float]]]:
-                for a, child_key in graph.edges(nodes[key]):       # no edge is removed here
+                for a, child_key in graph.edges(nodes[key]):  # no edge is removed here
                     yield a, child_key, a.cost, _value_of(nodes[child_key])
 
-            return astar_up_to(self.root.key, self.root.h, lazy, lambda key: nodes[key].goal, identity,
-                               max_depth=bound, budget=self.budget, counts=self.stats)
-        return astar(self.root.key, self.root.h, successors, lambda key: nodes[key].goal, max_depth=bound,
-                     closed=closed, budget=self.budget, counts=self.stats)
+            return astar_up_to(
+                self.root.key,
+                self.root.h,
+                lazy,
+                lambda key: nodes[key].goal,
+                identity,
+                max_depth=bound,
+                budget=self.budget,
+                counts=self.stats,
+            )
+        return astar(
+            self.root.key,
+            self.root.h,
+            successors,
+            lambda key: nodes[key].goal,
+            max_depth=bound,
+            closed=closed,
+            budget=self.budget,
+            counts=self.stats,
+        )
 
     def _plan_of(self, found: _Found) -> ActionPlan:
         nodes = self.graph.nodes

@@ -20,6 +20,7 @@ deletes one edge — action *a* in state *s*, as in Section 5.4.4 and Figures 5.
 on the facts of some predicates (the loop of Figure 5.2 uses it for the facts configuration
 planning reads).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Iterable, Sequence
@@ -51,16 +52,17 @@ StateKey = frozenset[tuple[Key, Term]]
 
 # --------------------------------------------------------------------------- ground actions
 
+
 @dataclass(frozen=True)
 class GroundAction:
     """One ground action instance: the edge label of the transition graph."""
 
-    head: Goal                                      # (name, args …), ground
-    effects: tuple[Effect, ...]                     # ground (key, value) results
-    execute: tuple[Goal, ...]                       # configuration goal terms
+    head: Goal  # (name, args …), ground
+    effects: tuple[Effect, ...]  # ground (key, value) results
+    execute: tuple[Goal, ...]  # configuration goal terms
     cost: float | int = 1
-    preconditions: tuple[Term, ...] = field(default=(), compare=False)   # ground formula terms (carried)
-    sigma: tuple[tuple[Var, Term], ...] = field(default=(), compare=False)   # the binding, as sorted items
+    preconditions: tuple[Term, ...] = field(default=(), compare=False)  # ground formula terms (carried)
+    sigma: tuple[tuple[Var, Term], ...] = field(default=(), compare=False)  # the binding, as sorted items
     op: ActionOp | None = field(default=None, compare=False, repr=False)
     _hash: int = field(default=0, init=False, compare=False, repr=False)
 
@@ -95,9 +97,17 @@ def ground_action(op: ActionOp, sigma: Substitution) -> GroundAction | None:
     if not is_ground(head) or not is_ground(effects):
         return None
     items = tuple(sorted(sigma.items(), key=lambda kv: kv[0].name))
-    execute = cast(tuple[Goal, ...], subst(op.execute, sigma))         # substitution keeps their shapes
-    return GroundAction(head=head, effects=effects, execute=execute, cost=op.cost,
-                        preconditions=ground_precondition_terms(op.precond, sigma), sigma=items, op=op)
+    execute = cast(tuple[Goal, ...], subst(op.execute, sigma))  # substitution keeps their shapes
+    return GroundAction(
+        head=head,
+        effects=effects,
+        execute=execute,
+        cost=op.cost,
+        preconditions=ground_precondition_terms(op.precond, sigma),
+        sigma=items,
+        op=op,
+    )
+
 
 def applicable_actions(domain: Domain, state: State, key: Hashable | None = None) -> list[GroundAction]:
     """Ground actions applicable in ``state``: operator file order, then binding order, no repeats.
@@ -135,10 +145,11 @@ class Successors:
     def __init__(self, domain: Domain, state: State) -> None:
         self.domain = domain
         self.dynamic: set[str] = dynamic_predicates(domain) | {
-            str(k[0]) for op in domain.functionalities.values() for k, _ in op.postcond}
+            str(k[0]) for op in domain.functionalities.values() for k, _ in op.postcond
+        }
         self.ops = [op for alternatives in domain.actions.values() for op in alternatives]
-        self._first: dict[Hashable, _Node] = {}     # op index -> the tree of its first element's solutions
-        self._rest: dict[Hashable, _Node] = {}      # (op index, first solution) -> the tree of its actions
+        self._first: dict[Hashable, _Node] = {}  # op index -> the tree of its first element's solutions
+        self._rest: dict[Hashable, _Node] = {}  # (op index, first solution) -> the tree of its actions
         self._ground: dict[tuple[int, tuple[tuple[Var, Term], ...]], GroundAction | None] = {}
 
     def __call__(self, domain: Domain, state: State, key: Hashable | None = None) -> list[GroundAction]:
@@ -156,8 +167,9 @@ class Successors:
         return out
 
     @staticmethod
-    def _kept(memo: dict[Hashable, _Node], key: Hashable, view: _Reading, compute: Callable[..., list[Any]],
-              *args: Any) -> list[Any]:
+    def _kept(
+        memo: dict[Hashable, _Node], key: Hashable, view: _Reading, compute: Callable[..., list[Any]], *args: Any
+    ) -> list[Any]:
         """The result kept under ``key`` for what its reads give in ``view``'s state, or a new one.
 
         The results of one key form a tree: the computation is deterministic, so it starts with
@@ -176,7 +188,7 @@ class Successors:
         view.log = reads
         result = compute(*args)
         view.log = None
-        rest = reads[len(path):]            # the reads already made on the way down come first
+        rest = reads[len(path) :]  # the reads already made on the way down come first
         child: _Node = _Leaf(result)
         for kind, arg, seen in reversed(rest):
             read = _Read(kind, arg)
@@ -189,8 +201,9 @@ class Successors:
             memo[key] = child
         return result
 
-    def _actions(self, i: int, op: ActionOp, tail: Precondition, s1: Substitution,
-                 view: _Reading) -> list[GroundAction]:
+    def _actions(
+        self, i: int, op: ActionOp, tail: Precondition, s1: Substitution, view: _Reading
+    ) -> list[GroundAction]:
         found: list[GroundAction] = []
         for sigma in precondition_bindings(tail, s1, view):
             gk = (i, tuple(sorted(sigma.items(), key=lambda kv: kv[0].name)))
@@ -393,8 +406,14 @@ def _has_short_resources(state: State) -> bool:
 
 
 def _re_short(k: Key, value: Term) -> bool:
-    return (k[0] == "re" and value == "t" and len(k) >= 4 and isinstance(k[-1], (int, float))
-            and isinstance(k[-2], (int, float)) and k[-2] < k[-1])
+    return (
+        k[0] == "re"
+        and value == "t"
+        and len(k) >= 4
+        and isinstance(k[-1], (int, float))
+        and isinstance(k[-2], (int, float))
+        and k[-2] < k[-1]
+    )
 
 
 def advance(state: State, effects: Iterable[Effect]) -> State:
@@ -406,7 +425,7 @@ def state_key(state: State) -> StateKey:
     return frozenset(state.values.items())
 
 
-UNIVERSE = "?universe"          # in a predicate list: the state's universe of terms (no predicate is named so)
+UNIVERSE = "?universe"  # in a predicate list: the state's universe of terms (no predicate is named so)
 
 
 def _project(state: State, predicates: Sequence[Term]) -> tuple[Any, ...]:
@@ -419,6 +438,7 @@ def _project(state: State, predicates: Sequence[Term]) -> tuple[Any, ...]:
 
 # --------------------------------------------------------------------------- the transition graph
 
+
 class Node:
     """A state of the transition graph: its key, heuristic value, whether the task holds, its edges.
 
@@ -428,10 +448,11 @@ class Node:
 
     __slots__ = ("key", "state", "_h", "goal", "edges", "_graph")
 
-    def __init__(self, key: StateKey, state: State, h: float | None, goal: bool,
-                 graph: TransitionGraph | None = None) -> None:
+    def __init__(
+        self, key: StateKey, state: State, h: float | None, goal: bool, graph: TransitionGraph | None = None
+    ) -> None:
         self.key, self.state, self._h, self.goal, self._graph = key, state, h, goal, graph
-        self.edges: list[tuple[GroundAction, StateKey]] | None = None     # once expanded
+        self.edges: list[tuple[GroundAction, StateKey]] | None = None  # once expanded
 
     @property
     def h(self) -> float:
@@ -450,8 +471,14 @@ class TransitionGraph:
     planner's) counts the states, heuristic evaluations and removed edges.
     """
 
-    def __init__(self, domain: Domain, successors: Callable[[Domain, State, StateKey], list[GroundAction]],
-                 heuristic: Callable[[State], float], task: Formula, stats: Any) -> None:
+    def __init__(
+        self,
+        domain: Domain,
+        successors: Callable[[Domain, State, StateKey], list[GroundAction]],
+        heuristic: Callable[[State], float],
+        task: Formula,
+        stats: Any,
+    ) -> None:
         self.domain, self.successors, self.heuristic, self.task, self.stats = domain, successors, heuristic, task, stats
         self.nodes: dict[Hashable, Node] = {}
         self.removed: set[tuple[StateKey, GroundAction]] = set()
@@ -481,12 +508,12 @@ class TransitionGraph:
             state, nodes = node.state, self.nodes
             plain = not _has_short_resources(state)
             for a in self.successors(self.domain, state, node.key):
-                if plain:                         # the key first: most successors are known
+                if plain:  # the key first: most successors are known
                     values = dict(state.values)
                     values.update(a.effects)
                     key = frozenset(values.items())
                     if key == node.key:
-                        continue                  # changes nothing
+                        continue  # changes nothing
                     child = nodes.get(key)
                     if child is None:
                         child = self.node(state.updated(a.effects))
@@ -520,7 +547,8 @@ class TransitionGraph:
 
     def _count_removed(self) -> None:
         self.stats.removed_edges = len(self.removed) + sum(
-            len(projections) for patterns in self._removed_like.values() for projections in patterns.values())
+            len(projections) for patterns in self._removed_like.values() for projections in patterns.values()
+        )
 
     @property
     def has_removals(self) -> bool:

@@ -12,6 +12,7 @@ and its value: :class:`PlanningTimeout` (status ``timeout``) or :class:`NodeLimi
 The clock is read only every ``every`` nodes (reading it is not free), so a time limit is
 overrun by at most that many nodes' work; the node limit is exact.
 """
+
 from __future__ import annotations
 
 import math
@@ -88,8 +89,15 @@ class Budget:
 
     doing: str | tuple[object, ...]
 
-    def __init__(self, timeout: float | None = None, max_nodes: int | None = None, *, start: float | None = None,
-                 at: float | None = None, every: int = 64) -> None:
+    def __init__(
+        self,
+        timeout: float | None = None,
+        max_nodes: int | None = None,
+        *,
+        start: float | None = None,
+        at: float | None = None,
+        every: int = 64,
+    ) -> None:
         if timeout is not None and not (timeout > 0 and math.isfinite(timeout)):
             raise ValueError(f"a time limit is a positive number of seconds, got {timeout!r}")
         if max_nodes is not None and (not isinstance(max_nodes, int) or max_nodes < 1):
@@ -129,8 +137,11 @@ class Budget:
         """Raise if a limit is passed (the searches call it through :meth:`spend`; callers between
         searches may call it directly)."""
         if self.max_nodes is not None and self.nodes > self.max_nodes:
-            raise NodeLimitReached(f"stopped at the limit of {self.max_nodes} search nodes "
-                                   f"(--max-nodes {self.max_nodes}) while {self._doing()}", self.max_nodes)
+            raise NodeLimitReached(
+                f"stopped at the limit of {self.max_nodes} search nodes "
+                f"(--max-nodes {self.max_nodes}) while {self._doing()}",
+                self.max_nodes,
+            )
         if self.at is not None and time.monotonic() > self.at:
             what = f"{self.timeout:g} s (--timeout {self.timeout:g})" if self.timeout is not None else "its deadline"
             raise PlanningTimeout(f"timed out after {what} while {self._doing()}", self.timeout)
@@ -151,6 +162,8 @@ class Budget:
         return nxt
 
     def describe(self) -> str:
-        parts = [f"--timeout {self.timeout:g}" if self.timeout is not None else None,
-                 f"--max-nodes {self.max_nodes}" if self.max_nodes is not None else None]
+        parts = [
+            f"--timeout {self.timeout:g}" if self.timeout is not None else None,
+            f"--max-nodes {self.max_nodes}" if self.max_nodes is not None else None,
+        ]
         return ", ".join(p for p in parts if p) or "no limits"

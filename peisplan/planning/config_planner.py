@@ -42,6 +42,7 @@ with more method expansions (methods may recurse); the statistics count what eac
 the search stopped at ``top`` with nodes left (``stopped_at_top``: more configurations may
 exist), so a caller can name the bound that cut its search.
 """
+
 from __future__ import annotations
 
 import heapq
@@ -87,11 +88,11 @@ class SearchStats:
     duplicates: int = 0
     configurations: int = 0
     reason: str | None = None
-    mirrors_parked: int = 0         # alternatives not built: mirrors of a representative (symmetry)
-    mirrors_built: int = 0          # of those, built after all (their entry came up in the queue)
-    pruned_functionalities: int = 0   # partial configurations over max_functionalities
-    pruned_expansions: int = 0        # derivations over max_expansions method expansions
-    stopped_at_top: bool = False      # ``top`` configurations found with the queue not empty
+    mirrors_parked: int = 0  # alternatives not built: mirrors of a representative (symmetry)
+    mirrors_built: int = 0  # of those, built after all (their entry came up in the queue)
+    pruned_functionalities: int = 0  # partial configurations over max_functionalities
+    pruned_expansions: int = 0  # derivations over max_expansions method expansions
+    stopped_at_top: bool = False  # ``top`` configurations found with the queue not empty
 
     def as_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -99,20 +100,20 @@ class SearchStats:
 
 @dataclass
 class _Node:
-    stack: tuple[Frame, ...]          # ((label, term), …), top first
-    members: tuple[Instance, ...]     # in the order added
-    ids: dict[Any, str]               # ground name -> label
-    channels: frozenset[Link]         # (from_label, port, to_label)
-    post: dict[Key, Term]             # state variable -> value set by members
-    used: dict[Term, int]             # resource -> units taken
+    stack: tuple[Frame, ...]  # ((label, term), …), top first
+    members: tuple[Instance, ...]  # in the order added
+    ids: dict[Any, str]  # ground name -> label
+    channels: frozenset[Link]  # (from_label, port, to_label)
+    post: dict[Key, Term]  # state variable -> value set by members
+    used: dict[Term, int]  # resource -> units taken
     next_label: int
     path: tuple[tuple[int, ...], ...]
     expansions: int
     bound: float = 0
     seq: int = 0
     extras: dict[str, Any] = field(default_factory=dict)
-    mentions: frozenset[Term] = frozenset()   # interchangeable devices the node names (symmetry)
-    watch: tuple[_Mirrors, ...] = ()          # the mirror groups whose representative's subtree holds it
+    mentions: frozenset[Term] = frozenset()  # interchangeable devices the node names (symmetry)
+    watch: tuple[_Mirrors, ...] = ()  # the mirror groups whose representative's subtree holds it
 
     def key(self) -> tuple[float, tuple[tuple[int, ...], ...], int]:
         return (self.bound, self.path, self.seq)
@@ -128,15 +129,15 @@ class _Mirrors:
     __slots__ = ("outer", "specs", "path", "bound", "seq", "found", "frozen", "reps", "_open", "_bounds")
 
     def __init__(self, outer: tuple[_Mirrors, ...], specs: list[_Spec]) -> None:
-        self.outer = outer          # the groups whose representatives' subtrees hold these mirrors
-        self.specs = specs          # (path, bindings, Mirror, build) of each parked block, in choice order
-        self.path = specs[0][0]     # the first parked alternative's path
+        self.outer = outer  # the groups whose representatives' subtrees hold these mirrors
+        self.specs = specs  # (path, bindings, Mirror, build) of each parked block, in choice order
+        self.path = specs[0][0]  # the first parked alternative's path
         self.bound = 0.0
         self.seq = 0
-        self.found = INF            # least cost of a completion taken from the queue below the representatives
-        self.frozen = INF           # least bound of a node below them not expanded as a duplicate
-        self.reps: list[_Node] = []         # the representatives, until the group is queued
-        self._open: dict[float, int] = {}    # bound -> entries in the queue below the representatives
+        self.found = INF  # least cost of a completion taken from the queue below the representatives
+        self.frozen = INF  # least bound of a node below them not expanded as a duplicate
+        self.reps: list[_Node] = []  # the representatives, until the group is queued
+        self._open: dict[float, int] = {}  # bound -> entries in the queue below the representatives
         self._bounds: list[float] = []
 
     def key(self) -> tuple[float, tuple[tuple[int, ...], ...], int]:
@@ -161,9 +162,16 @@ class _Mirrors:
 class ConfigurationPlanner:
     """Plans configurations for goals in one domain and state (pure: no I/O)."""
 
-    def __init__(self, domain: Domain, state: State, *, fixed_post: dict[Key, Term] | None = None,
-                 max_expansions: int = DEFAULT_MAX_EXPANSIONS, budget: Budget | None = None,
-                 use_symmetry: bool = True) -> None:
+    def __init__(
+        self,
+        domain: Domain,
+        state: State,
+        *,
+        fixed_post: dict[Key, Term] | None = None,
+        max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+        budget: Budget | None = None,
+        use_symmetry: bool = True,
+    ) -> None:
         self.domain = domain
         self.use_symmetry = use_symmetry
         self.state = state
@@ -174,11 +182,17 @@ class ConfigurationPlanner:
         self.failures: dict[str, int] = {}
         self._seq = 0
         self.sym: Symmetry = NO_SYMMETRY
-        self._groups: list[_Mirrors] = []    # the mirror groups the last expansion made
+        self._groups: list[_Mirrors] = []  # the mirror groups the last expansion made
 
     # ------------------------------------------------------------------ API
-    def plan(self, goals: Any, *, top: int | None = None, max_functionalities: int | None = None,
-             require_terminating: bool = False) -> list[Configuration]:
+    def plan(
+        self,
+        goals: Any,
+        *,
+        top: int | None = None,
+        max_functionalities: int | None = None,
+        require_terminating: bool = False,
+    ) -> list[Configuration]:
         """Configurations for ``goals`` in cost order (all of them when ``top`` is None).
 
         Raises :class:`~peisplan.planning.budget.BudgetExceeded` when the budget is spent, with the
@@ -191,22 +205,37 @@ class ConfigurationPlanner:
             exc.found = tuple(results)
             raise
 
-    def _plan(self, goals: Any, results: list[Configuration], top: int | None, max_functionalities: int | None,
-              require_terminating: bool) -> list[Configuration]:
+    def _plan(
+        self,
+        goals: Any,
+        results: list[Configuration],
+        top: int | None,
+        max_functionalities: int | None,
+        require_terminating: bool,
+    ) -> list[Configuration]:
         goals = tuple(check_goal(g, self.domain) for g in goals)
         fixed = set(domain_constants(self.domain))
         constants((goals, tuple(self.fixed_post.items())), fixed)
         self.sym = symmetry(self.state, fixed) if self.use_symmetry else NO_SYMMETRY
         budget = self.budget
         stack = tuple((f"g{i}", g) for i, g in enumerate(goals))
-        root = _Node(stack=stack, members=(), ids={}, channels=frozenset(), post=dict(self.fixed_post),
-                     used={}, next_label=0, path=(), expansions=0)
+        root = _Node(
+            stack=stack,
+            members=(),
+            ids={},
+            channels=frozenset(),
+            post=dict(self.fixed_post),
+            used={},
+            next_label=0,
+            path=(),
+            expansions=0,
+        )
         root.bound = self._bound(root)
         heap: _Queue = [(root.key(), root)]
-        incumbents: list[float] = []   # max-heap (negated) of the best complete costs seen
+        incumbents: list[float] = []  # max-heap (negated) of the best complete costs seen
         seen: set[Any] = set()
         incumbent_sigs: set[Any] = set()
-        expanded: dict[Any, tuple[float, Any]] = {}   # canonical partial configuration -> (bound, path) expanded at
+        expanded: dict[Any, tuple[float, Any]] = {}  # canonical partial configuration -> (bound, path) expanded at
         limits: _Limits = (top, max_functionalities, require_terminating, goals)
         while heap:
             _, node = heapq.heappop(heap)
@@ -251,12 +280,14 @@ class ConfigurationPlanner:
             for group in self._groups:
                 self._park(group, heap)
         # nodes left in the queue, or pruned as costlier than the top ones, may hold more configurations
-        self.stats.stopped_at_top = (top is not None and len(results) >= top
-                                     and (bool(heap) or self.stats.pruned_bound > 0))
+        self.stats.stopped_at_top = (
+            top is not None and len(results) >= top and (bool(heap) or self.stats.pruned_bound > 0)
+        )
         return results
 
-    def _admit(self, children: list[_Node], heap: _Queue, incumbents: list[float], incumbent_sigs: set[Any],
-               limits: _Limits) -> None:
+    def _admit(
+        self, children: list[_Node], heap: _Queue, incumbents: list[float], incumbent_sigs: set[Any], limits: _Limits
+    ) -> None:
         """Bound, check and queue the children of an expansion (or the mirrors of a group)."""
         top, max_functionalities, require_terminating, goals = limits
         for child in children:
@@ -301,8 +332,9 @@ class ConfigurationPlanner:
             outer.opened(group.bound)
         heapq.heappush(heap, (group.key(), group))
 
-    def _take_mirrors(self, group: _Mirrors, heap: _Queue, incumbents: list[float], incumbent_sigs: set[Any],
-                      limits: _Limits) -> None:
+    def _take_mirrors(
+        self, group: _Mirrors, heap: _Queue, incumbents: list[float], incumbent_sigs: set[Any], limits: _Limits
+    ) -> None:
         """A group's entry came up: build its first parked block, or raise the entry to the bound now
         known below the representatives, or drop it when nothing is left there."""
         top = limits[0]
@@ -313,7 +345,7 @@ class ConfigurationPlanner:
             return
         below = min(group.found, group.frozen, group.least_open())
         if below == INF:
-            return                      # the representatives' subtrees are spent without completions
+            return  # the representatives' subtrees are spent without completions
         if below > group.bound:
             group.bound = below
             self._seq += 1
@@ -340,8 +372,9 @@ class ConfigurationPlanner:
         if rest is not None:
             self._park(rest, heap)
 
-    def _choices(self, node: _Node, precond: Any,
-                 sigma0: Substitution) -> tuple[SymmetricBindings | None, Iterator[Binding]]:
+    def _choices(
+        self, node: _Node, precond: Any, sigma0: Substitution
+    ) -> tuple[SymmetricBindings | None, Iterator[Binding]]:
         """``(number, binding, blocks)`` of a precondition list: every binding, or, with
         interchangeable devices, up to symmetry (:class:`~peisplan.planning.symmetry.SymmetricBindings`);
         returns the binding enumerator too, for the mirrors."""
@@ -350,8 +383,13 @@ class ConfigurationPlanner:
         bindings = SymmetricBindings(precond, self.state, self.sym, node.mentions)
         return bindings, bindings(sigma0)
 
-    def _group_mirrors(self, made: list[tuple[_Node | None, tuple[Block, ...]]], bindings: SymmetricBindings,
-                       build: _Build, outer: tuple[_Mirrors, ...]) -> list[_Mirrors]:
+    def _group_mirrors(
+        self,
+        made: list[tuple[_Node | None, tuple[Block, ...]]],
+        bindings: SymmetricBindings,
+        build: _Build,
+        outer: tuple[_Mirrors, ...],
+    ) -> list[_Mirrors]:
         """Make a group for each block of ``made`` (``(child, blocks)`` in choice order) that has
         mirrors, and give every child the groups it lies below; the new groups, outermost first."""
         groups: dict[Block, _Mirrors] = {}
@@ -386,8 +424,9 @@ class ConfigurationPlanner:
     def _fail(self, reason: str) -> None:
         self.failures[reason] = self.failures.get(reason, 0) + 1
 
-    def failure_reason(self, limit: int = 3, *, max_functionalities: int | None = None,
-                       max_expansions: int | None = None) -> str:
+    def failure_reason(
+        self, limit: int = 3, *, max_functionalities: int | None = None, max_expansions: int | None = None
+    ) -> str:
         """The most frequent reasons the search hit dead ends, for the user, and the bounds that
         pruned it (given their values)."""
         if not self.failures:
@@ -433,16 +472,33 @@ class ConfigurationPlanner:
         if not found:
             self._fail(f"no instance of {term_str(term)} exists whose preconditions hold")
 
-    def _reuse(self, node: _Node, label: str, existing: str, rest: tuple[Frame, ...],
-               choice: tuple[int, ...]) -> _Node:
+    def _reuse(self, node: _Node, label: str, existing: str, rest: tuple[Frame, ...], choice: tuple[int, ...]) -> _Node:
         channels = frozenset(_rename(c, label, existing) for c in node.channels)
-        return _Node(stack=rest, members=node.members, ids=node.ids, channels=channels, post=node.post,
-                     used=node.used, next_label=node.next_label, path=node.path + (choice,),
-                     expansions=node.expansions, mentions=node.mentions, watch=node.watch)
+        return _Node(
+            stack=rest,
+            members=node.members,
+            ids=node.ids,
+            channels=channels,
+            post=node.post,
+            used=node.used,
+            next_label=node.next_label,
+            path=node.path + (choice,),
+            expansions=node.expansions,
+            mentions=node.mentions,
+            watch=node.watch,
+        )
 
-    def _add(self, node: _Node, label: str, op: FunctionalityOp, head: Any, sigma: Substitution,
-             rest: tuple[Frame, ...], choice: tuple[int, ...]) -> _Node | None:
-        inputs = cast(tuple[Port, ...], subst(op.inputs, sigma))        # substitution keeps their shapes
+    def _add(
+        self,
+        node: _Node,
+        label: str,
+        op: FunctionalityOp,
+        head: Any,
+        sigma: Substitution,
+        rest: tuple[Frame, ...],
+        choice: tuple[int, ...],
+    ) -> _Node | None:
+        inputs = cast(tuple[Port, ...], subst(op.inputs, sigma))  # substitution keeps their shapes
         outputs = cast(tuple[Port, ...], subst(op.outputs, sigma))
         resources = cast(tuple[Key, ...], subst(op.resources, sigma))
         effects = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.postcond)
@@ -466,17 +522,36 @@ class ConfigurationPlanner:
         cost = self.state.cost_of(robot, ident)
         if cost is None:
             cost = op.cost if op.cost is not None else 0
-        inst = Instance(label=label, name=head, cost=cost, terminating=op.terminating, inputs=inputs,
-                        outputs=outputs, preconditions=ground_precondition_terms(op.precond, sigma),
-                        postconditions=effects, resources=resources)
+        inst = Instance(
+            label=label,
+            name=head,
+            cost=cost,
+            terminating=op.terminating,
+            inputs=inputs,
+            outputs=outputs,
+            preconditions=ground_precondition_terms(op.precond, sigma),
+            postconditions=effects,
+            resources=resources,
+        )
         ids = dict(node.ids)
         ids[head] = label
-        child = _Node(stack=rest, members=node.members + (inst,), ids=ids, channels=node.channels, post=post,
-                      used=used, next_label=node.next_label, path=node.path + (choice,),
-                      expansions=node.expansions, mentions=node.mentions, watch=node.watch)
+        child = _Node(
+            stack=rest,
+            members=node.members + (inst,),
+            ids=ids,
+            channels=node.channels,
+            post=post,
+            used=used,
+            next_label=node.next_label,
+            path=node.path + (choice,),
+            expansions=node.expansions,
+            mentions=node.mentions,
+            watch=node.watch,
+        )
         if self.sym:
-            child.mentions = self._mentions_of(node, (head, inst.inputs, inst.outputs, inst.preconditions,
-                                                      effects, resources))
+            child.mentions = self._mentions_of(
+                node, (head, inst.inputs, inst.outputs, inst.preconditions, effects, resources)
+            )
         return child
 
     def _expand_method(self, node: _Node, label: str, term: Any, rest: tuple[Frame, ...]) -> Iterator[_Node]:
@@ -503,8 +578,15 @@ class ConfigurationPlanner:
         if not applicable:
             self._fail(f"no method for {term_str(term)} has preconditions that hold")
 
-    def _apply_method(self, node: _Node, label: str, method: Method, sigma: Substitution, rest: tuple[Frame, ...],
-                      choice: tuple[int, ...]) -> _Node | None:
+    def _apply_method(
+        self,
+        node: _Node,
+        label: str,
+        method: Method,
+        sigma: Substitution,
+        rest: tuple[Frame, ...],
+        choice: tuple[int, ...],
+    ) -> _Node | None:
         n = node.next_label
         fresh: dict[Label, str] = {}
         for body_label, _ in method.body:
@@ -531,9 +613,19 @@ class ConfigurationPlanner:
             if not is_ground(port):
                 return None
             channels.add((fresh[src_label], port, fresh[dst_label]))
-        child = _Node(stack=tuple(body) + rest, members=node.members, ids=node.ids, channels=frozenset(channels),
-                      post=node.post, used=node.used, next_label=n, path=node.path + (choice,),
-                      expansions=node.expansions + 1, mentions=node.mentions, watch=node.watch)
+        child = _Node(
+            stack=tuple(body) + rest,
+            members=node.members,
+            ids=node.ids,
+            channels=frozenset(channels),
+            post=node.post,
+            used=node.used,
+            next_label=n,
+            path=node.path + (choice,),
+            expansions=node.expansions + 1,
+            mentions=node.mentions,
+            watch=node.watch,
+        )
         if self.sym:
             child.mentions = self._mentions_of(node, (tuple(body), tuple(channels)))
         return child
@@ -577,19 +669,30 @@ class ConfigurationPlanner:
             return None
         relabel = {f.label: f"f{i + 1}" for i, f in enumerate(node.members)}
         instances = tuple(relabel_instance(f, relabel[f.label]) for f in node.members)
-        channels = tuple(sorted((Channel(relabel[s], relabel[d], p) for s, p, d in node.channels),
-                                key=lambda c: (_label_order(c.source), _label_order(c.target), term_str(c.port))))
+        channels = tuple(
+            sorted(
+                (Channel(relabel[s], relabel[d], p) for s, p, d in node.channels),
+                key=lambda c: (_label_order(c.source), _label_order(c.target), term_str(c.port)),
+            )
+        )
         cost = configuration_cost(instances, channels, self.domain.robot_cost, self.domain.channel_cost)
-        return Configuration(functionalities=instances, channels=channels, cost=cost,
-                             robot_cost=self.domain.robot_cost, channel_cost=self.domain.channel_cost,
-                             goals=goals, choices=node.path)
+        return Configuration(
+            functionalities=instances,
+            channels=channels,
+            cost=cost,
+            robot_cost=self.domain.robot_cost,
+            channel_cost=self.domain.channel_cost,
+            goals=goals,
+            choices=node.path,
+        )
 
 
 class _BuildInstance:
     """The child of a functionality goal for binding number ``k``: a reuse or a new instance."""
 
-    def __init__(self, planner: ConfigurationPlanner, node: _Node, label: str, op: FunctionalityOp,
-                 rest: tuple[Frame, ...]) -> None:
+    def __init__(
+        self, planner: ConfigurationPlanner, node: _Node, label: str, op: FunctionalityOp, rest: tuple[Frame, ...]
+    ) -> None:
         self.planner, self.node, self.label, self.op, self.rest = planner, node, label, op, rest
         self.reused: set[Any] = set()
 
@@ -613,16 +716,18 @@ class _BuildInstance:
 class _BuildExpansion:
     """The child of a method goal for binding number ``k`` of one alternative."""
 
-    def __init__(self, planner: ConfigurationPlanner, node: _Node, label: str, method: Method,
-                 rest: tuple[Frame, ...]) -> None:
+    def __init__(
+        self, planner: ConfigurationPlanner, node: _Node, label: str, method: Method, rest: tuple[Frame, ...]
+    ) -> None:
         self.planner, self.node, self.label, self.method, self.rest = planner, node, label, method, rest
 
     def path(self, k: int) -> tuple[tuple[int, ...], ...]:
         return self.node.path + ((self.method.alternative, k),)
 
     def __call__(self, k: int, sigma: Substitution) -> _Node | None:
-        return self.planner._apply_method(self.node, self.label, self.method, sigma, self.rest,
-                                          (self.method.alternative, k))
+        return self.planner._apply_method(
+            self.node, self.label, self.method, sigma, self.rest, (self.method.alternative, k)
+        )
 
 
 _Queue = list[tuple[tuple[float, Any, int], "_Node | _Mirrors"]]
@@ -644,9 +749,11 @@ def _canonical(node: _Node) -> tuple[Any, ...]:
     names: dict[str, tuple[str, Any]] = {f.label: ("f", f.name) for f in node.members}
     for i, (label, _) in enumerate(node.stack):
         names[label] = ("g", i)
-    return (frozenset((f.name, f.postconditions) for f in node.members),
-            tuple(term for _, term in node.stack),
-            frozenset((names[s], p, names[d]) for s, p, d in node.channels))
+    return (
+        frozenset((f.name, f.postconditions) for f in node.members),
+        tuple(term for _, term in node.stack),
+        frozenset((names[s], p, names[d]) for s, p, d in node.channels),
+    )
 
 
 def _information_reason(problem: tuple[Any, ...]) -> str:
@@ -684,17 +791,22 @@ def _unify_params(params: tuple[Term, ...], args: tuple[Term, ...]) -> Substitut
     return sigma
 
 
-def bounds_note(stats: SearchStats, max_functionalities: int | None = None,
-                max_expansions: int | None = None) -> list[str]:
+def bounds_note(
+    stats: SearchStats, max_functionalities: int | None = None, max_expansions: int | None = None
+) -> list[str]:
     """What the functionality and derivation bounds pruned, as clauses for a reason (empty: nothing)."""
     notes = []
     if stats.pruned_functionalities and max_functionalities is not None:
-        notes.append(f"; the bound of {max_functionalities} functionalities per configuration "
-                     f"(--max-functionalities {max_functionalities}) pruned {stats.pruned_functionalities} "
-                     "partial configuration(s)")
+        notes.append(
+            f"; the bound of {max_functionalities} functionalities per configuration "
+            f"(--max-functionalities {max_functionalities}) pruned {stats.pruned_functionalities} "
+            "partial configuration(s)"
+        )
     if stats.pruned_expansions and max_expansions is not None:
-        notes.append(f"; the bound of {max_expansions} method expansions per derivation pruned "
-                     f"{stats.pruned_expansions} partial configuration(s) (recursive methods)")
+        notes.append(
+            f"; the bound of {max_expansions} method expansions per derivation pruned "
+            f"{stats.pruned_expansions} partial configuration(s) (recursive methods)"
+        )
     return notes
 
 
@@ -716,11 +828,20 @@ def check_goal(goal: Any, domain: Domain) -> Any:
     return goal
 
 
-def plan_configurations(domain: Domain, state: State, goal: Any, *, top: int | None = None,
-                        max_functionalities: int | None = None, require_terminating: bool = False,
-                        fixed_post: dict[Key, Term] | None = None, stats: SearchStats | None = None,
-                        max_depth: int = DEFAULT_MAX_EXPANSIONS,
-                        budget: Budget | None = None, use_symmetry: bool = True) -> list[Configuration]:
+def plan_configurations(
+    domain: Domain,
+    state: State,
+    goal: Any,
+    *,
+    top: int | None = None,
+    max_functionalities: int | None = None,
+    require_terminating: bool = False,
+    fixed_post: dict[Key, Term] | None = None,
+    stats: SearchStats | None = None,
+    max_depth: int = DEFAULT_MAX_EXPANSIONS,
+    budget: Budget | None = None,
+    use_symmetry: bool = True,
+) -> list[Configuration]:
     """The admissible configurations for ``goal`` (a term or list of terms) in cost order.
 
     ``top=None`` returns all of them (bounded by ``max_functionalities`` when methods recurse);
@@ -730,15 +851,20 @@ def plan_configurations(domain: Domain, state: State, goal: Any, *, top: int | N
     expands every alternative (the same configurations in the same order, more slowly: for checking).
     """
     goals = [goal] if goal and isinstance(goal[0], str) else list(goal)
-    planner = ConfigurationPlanner(domain, state, fixed_post=fixed_post, max_expansions=max_depth, budget=budget,
-                                   use_symmetry=use_symmetry)
+    planner = ConfigurationPlanner(
+        domain, state, fixed_post=fixed_post, max_expansions=max_depth, budget=budget, use_symmetry=use_symmetry
+    )
     result: list[Configuration] = []
     try:
-        result = planner.plan(goals, top=top, max_functionalities=max_functionalities,
-                              require_terminating=require_terminating)
+        result = planner.plan(
+            goals, top=top, max_functionalities=max_functionalities, require_terminating=require_terminating
+        )
     finally:
         if stats is not None:
             stats.__dict__.update(planner.stats.__dict__)
-            stats.reason = planner.failure_reason(max_functionalities=max_functionalities,
-                                                  max_expansions=max_depth) if not result else None
+            stats.reason = (
+                planner.failure_reason(max_functionalities=max_functionalities, max_expansions=max_depth)
+                if not result
+                else None
+            )
     return result

@@ -79,6 +79,7 @@ generation stopped at ``r`` configurations with more possible, ``n`` when it pru
 Without a length bound, an action planner that finds no plan has searched every reachable state,
 so the status is ``unsolvable``.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -132,8 +133,8 @@ class Mode(StrEnum):
 class Removal(StrEnum):
     """What step A of the loop removes when an action has no configuration."""
 
-    EDGE = "edge"                        # that action in that state (Section 5.4.4)
-    CONFIGURATION = "configuration"      # that action in every state configuration planning cannot tell apart
+    EDGE = "edge"  # that action in that state (Section 5.4.4)
+    CONFIGURATION = "configuration"  # that action in every state configuration planning cannot tell apart
 
 
 MODES = tuple(m.value for m in Mode)
@@ -155,8 +156,8 @@ _Default: TypeAlias = Literal["default"]
 Generation: TypeAlias = tuple[tuple[Configuration, ...], str | None]
 """What GENERATE-CONFIGURATIONS gives: the configurations (cost order), and why there are none."""
 
-_GenerationKey: TypeAlias = tuple[Hashable, GroundAction, int | None, int | None]   # (state key, action, n, r)
-_EveryKey: TypeAlias = tuple[Hashable, GroundAction, int | None]                   # (state key, action, n)
+_GenerationKey: TypeAlias = tuple[Hashable, GroundAction, int | None, int | None]  # (state key, action, n, r)
+_EveryKey: TypeAlias = tuple[Hashable, GroundAction, int | None]  # (state key, action, n)
 
 _E = TypeVar("_E", bound=StrEnum)
 
@@ -168,25 +169,29 @@ where no action is left to blame, which only an empty action plan whose task doe
 class _More(Protocol):
     """:meth:`ConfigurationGenerator.more`: the configurations after the first ``have``."""
 
-    def __call__(self, action: GroundAction, state: State, have: int, *,
-                 max_functionalities: int | None = None) -> tuple[Configuration, ...]: ...
+    def __call__(
+        self, action: GroundAction, state: State, have: int, *, max_functionalities: int | None = None
+    ) -> tuple[Configuration, ...]: ...
 
 
 class GeneratorFactory(Protocol):
     """Builds the configuration generator of a run (:class:`ConfigurationGenerator` is one)."""
 
-    def __call__(self, domain: Domain, *, r: ConfigsPerAction, max_functionalities: int | None, stats: TaskStats,
-                 budget: Budget) -> ConfigurationGenerator: ...
+    def __call__(
+        self, domain: Domain, *, r: ConfigsPerAction, max_functionalities: int | None, stats: TaskStats, budget: Budget
+    ) -> ConfigurationGenerator: ...
 
 
 class ActionPlannerFactory(Protocol):
     """Builds the action planner of a run (:class:`~peisplan.planning.action_planner.ActionPlanner` is one)."""
 
-    def __call__(self, domain: Domain, state: State, task: Formula, *, max_length: int | None, heuristic: str,
-                 deadline: Budget) -> ActionPlannerProtocol: ...
+    def __call__(
+        self, domain: Domain, state: State, task: Formula, *, max_length: int | None, heuristic: str, deadline: Budget
+    ) -> ActionPlannerProtocol: ...
 
 
 # --------------------------------------------------------------------------- configurations per action
+
 
 class ConfigurationGenerator:
     """GENERATE-CONFIGURATIONS(a, s, D, r): cached, counted calls of the configuration planner.
@@ -199,8 +204,16 @@ class ConfigurationGenerator:
     functionality bound.
     """
 
-    def __init__(self, domain: Domain, *, r: ConfigsPerAction = AS_NEEDED, max_functionalities: int | None = None,
-                 stats: TaskStats | None = None, deadline: float | None = None, budget: Budget | None = None) -> None:
+    def __init__(
+        self,
+        domain: Domain,
+        *,
+        r: ConfigsPerAction = AS_NEEDED,
+        max_functionalities: int | None = None,
+        stats: TaskStats | None = None,
+        deadline: float | None = None,
+        budget: Budget | None = None,
+    ) -> None:
         self.domain = domain
         self.r = r
         self.max_functionalities = max_functionalities
@@ -208,15 +221,22 @@ class ConfigurationGenerator:
         self.budget = budget if budget is not None else Budget.of(deadline)
         self.pruned = False
         self._cache: dict[_GenerationKey, Generation] = {}
-        self._pruned: set[_GenerationKey] = set()     # cache keys of the calls the functionality bound pruned
+        self._pruned: set[_GenerationKey] = set()  # cache keys of the calls the functionality bound pruned
         self._every: dict[_EveryKey, Generation] = {}  # (state key, action, n) -> every configuration there is
 
-    def __call__(self, action: GroundAction, state: State, *, key: Hashable | None = None,
-                 max_functionalities: int | None = None, r: ConfigsPerAction | _Default = "default") -> Generation:
+    def __call__(
+        self,
+        action: GroundAction,
+        state: State,
+        *,
+        key: Hashable | None = None,
+        max_functionalities: int | None = None,
+        r: ConfigsPerAction | _Default = "default",
+    ) -> Generation:
         """``(configurations, reason)``; reason says why there are none."""
         n = self.max_functionalities if max_functionalities is None else max_functionalities
         r = self.r if r == "default" else r
-        fixed = r is not None and r != AS_NEEDED          # a bound the user gave
+        fixed = r is not None and r != AS_NEEDED  # a bound the user gave
         if r == AS_NEEDED:
             r = DEFAULT_CONFIGS_PER_ACTION
         sk = key if key is not None else state_key(state)
@@ -225,7 +245,7 @@ class ConfigurationGenerator:
         if hit is None:
             every = self._every.get((sk, action, n))
             if every is not None and (r is None or len(every[0]) < r):
-                hit = every                                   # fewer than asked exist: all of them
+                hit = every  # fewer than asked exist: all of them
         if hit is not None:
             self.stats.configuration_reuses += 1
             if ck in self._pruned:
@@ -241,9 +261,19 @@ class ConfigurationGenerator:
         else:
             self.stats.configuration_calls += 1
             s = SearchStats()
-            configs = tuple(plan_configurations(self.domain, state, list(action.execute), top=r,
-                                                max_functionalities=n, require_terminating=True,
-                                                fixed_post=dict(action.effects), stats=s, budget=self.budget))
+            configs = tuple(
+                plan_configurations(
+                    self.domain,
+                    state,
+                    list(action.execute),
+                    top=r,
+                    max_functionalities=n,
+                    require_terminating=True,
+                    fixed_post=dict(action.effects),
+                    stats=s,
+                    budget=self.budget,
+                )
+            )
             self.stats.configurations_generated += len(configs)
             complete = not s.stopped_at_top
             self.stats.configurations_cut += fixed and not complete
@@ -252,9 +282,12 @@ class ConfigurationGenerator:
             self.stats.expansions_pruned += bool(s.pruned_expansions)
             predicted = state.updated(action.effects)
             self.stats.diverging_configurations += sum(
-                any(not _same_value(predicted.value(k), v) for k, v in c.postconditions) for c in configs)
-            configs = tuple(replace(c, extra_preconditions=action.preconditions,
-                                    extra_postconditions=tuple(action.effects)) for c in configs)
+                any(not _same_value(predicted.value(k), v) for k, v in c.postconditions) for c in configs
+            )
+            configs = tuple(
+                replace(c, extra_preconditions=action.preconditions, extra_postconditions=tuple(action.effects))
+                for c in configs
+            )
             goal = " ".join(term_str(g) for g in action.execute)
             out = (configs, None if configs else f"no admissible configuration for {goal}: {s.reason}")
         if pruned:
@@ -265,8 +298,15 @@ class ConfigurationGenerator:
         self._cache[ck] = out
         return out
 
-    def more(self, action: GroundAction, state: State, have: int, *, key: Hashable | None = None,
-             max_functionalities: int | None = None) -> tuple[Configuration, ...]:
+    def more(
+        self,
+        action: GroundAction,
+        state: State,
+        have: int,
+        *,
+        key: Hashable | None = None,
+        max_functionalities: int | None = None,
+    ) -> tuple[Configuration, ...]:
         """With ``r`` as needed: the configurations after the first ``have`` (cost order), generating
         twice as many (the configuration planner's order does not depend on how many it is asked
         for); () when there are no more, or when ``r`` is fixed."""
@@ -276,8 +316,9 @@ class ConfigurationGenerator:
         every = self._every.get((key if key is not None else state_key(state), action, n))
         if every is not None:
             return every[0][have:]
-        configs, _ = self(action, state, key=key, max_functionalities=max_functionalities,
-                          r=max(2 * have, DEFAULT_CONFIGS_PER_ACTION))
+        configs, _ = self(
+            action, state, key=key, max_functionalities=max_functionalities, r=max(2 * have, DEFAULT_CONFIGS_PER_ACTION)
+        )
         return configs[have:]
 
 
@@ -293,10 +334,17 @@ def _posts(c: Configuration) -> frozenset[Effect]:
 
 # --------------------------------------------------------------------------- Algorithm 5.2
 
-def generate_configuration_plan(actions: Iterable[GroundAction], state: State, task: Formula,
-                                generate: ConfigurationGenerator, *, max_functionalities: int | None = None,
-                                r: ConfigsPerAction | _Default = "default",
-                                budget: Budget | None = None) -> StepsOrFailure:
+
+def generate_configuration_plan(
+    actions: Iterable[GroundAction],
+    state: State,
+    task: Formula,
+    generate: ConfigurationGenerator,
+    *,
+    max_functionalities: int | None = None,
+    r: ConfigsPerAction | _Default = "default",
+    budget: Budget | None = None,
+) -> StepsOrFailure:
     """Algorithm 5.2 on an action plan: ``(steps, None)`` on success, ``(None, Failure)`` otherwise
     (``(None, None)`` when ``actions`` is empty and the task does not hold in ``state``).
 
@@ -313,11 +361,24 @@ def generate_configuration_plan(actions: Iterable[GroundAction], state: State, t
         if i == len(plan):
             return (() if holds(task, {}, s) else None), None
         a = plan[i]
-        pmax = Failure(a, i + 1, TASK_FAILS + " in the state the configurations' postconditions predict",
-                       plan, s, FailureKind.TASK_FAILS)
+        pmax = Failure(
+            a,
+            i + 1,
+            TASK_FAILS + " in the state the configurations' postconditions predict",
+            plan,
+            s,
+            FailureKind.TASK_FAILS,
+        )
         if budget is not None:
-            budget.doing = ("generating configurations for", a, "at position", i + 1, "of a plan of",
-                            len(plan), "actions")
+            budget.doing = (
+                "generating configurations for",
+                a,
+                "at position",
+                i + 1,
+                "of a plan of",
+                len(plan),
+                "actions",
+            )
         configs, reason = generate(a, s, max_functionalities=max_functionalities, r=r)
         if not configs:
             assert reason is not None, "a generator says why there are no configurations"
@@ -336,7 +397,7 @@ def generate_configuration_plan(actions: Iterable[GroundAction], state: State, t
             pending = [x for x in pending if _posts(x) != _posts(c)]
             if failure is not None and failure.position > pmax.position:
                 pmax = failure
-            if not pending and more is not None:        # r as needed: the next configurations, if any
+            if not pending and more is not None:  # r as needed: the next configurations, if any
                 extra = more(a, s, len(generated), max_functionalities=max_functionalities)
                 generated += extra
                 pending = [x for x in extra if _posts(x) not in failed]
@@ -347,13 +408,26 @@ def generate_configuration_plan(actions: Iterable[GroundAction], state: State, t
 
 # --------------------------------------------------------------------------- the couplings
 
-def plan_task(domain: Domain, state: State, task: Formula, *, mode: Mode | str = Mode.LOOSE,
-              configs_per_action: ConfigsPerAction = AS_NEEDED, max_length: int | None = DEFAULT_MAX_LENGTH,
-              max_functionalities: int | None = None, iterative_deepening: bool = False,
-              timeout: float | None = None, heuristic: str = DEFAULT_HEURISTIC,
-              removal: Removal | str = Removal.CONFIGURATION, generator: GeneratorFactory | None = None,
-              edge_only: Callable[[State], bool] | None = None, action_planner: ActionPlannerFactory | None = None,
-              max_nodes: int | None = None, budget: Budget | None = None) -> TaskResult:
+
+def plan_task(
+    domain: Domain,
+    state: State,
+    task: Formula,
+    *,
+    mode: Mode | str = Mode.LOOSE,
+    configs_per_action: ConfigsPerAction = AS_NEEDED,
+    max_length: int | None = DEFAULT_MAX_LENGTH,
+    max_functionalities: int | None = None,
+    iterative_deepening: bool = False,
+    timeout: float | None = None,
+    heuristic: str = DEFAULT_HEURISTIC,
+    removal: Removal | str = Removal.CONFIGURATION,
+    generator: GeneratorFactory | None = None,
+    edge_only: Callable[[State], bool] | None = None,
+    action_planner: ActionPlannerFactory | None = None,
+    max_nodes: int | None = None,
+    budget: Budget | None = None,
+) -> TaskResult:
     """A configuration plan for ``task`` (a formula) from ``state`` (Figure 5.2 and Section 5.3).
 
     ``configs_per_action`` is ``r``: a number, None (all, bounded by ``max_functionalities``) or
@@ -383,8 +457,10 @@ def plan_task(domain: Domain, state: State, task: Formula, *, mode: Mode | str =
     """
     mode, removal = _option(Mode, mode, "mode"), _option(Removal, removal, "removal")
     if action_planner is not None and mode is Mode.INTEGRATED:
-        raise ValueError("the integrated coupling searches configuration plans itself: an action planner plugs "
-                         "into the loose and independent couplings")
+        raise ValueError(
+            "the integrated coupling searches configuration plans itself: an action planner plugs "
+            "into the loose and independent couplings"
+        )
     start = time.monotonic()
     if budget is None:
         budget = Budget(timeout, max_nodes, start=start)
@@ -394,15 +470,16 @@ def plan_task(domain: Domain, state: State, task: Formula, *, mode: Mode | str =
     planner_stats: PlannerCounters | None = None
     bounds = _Bounds(configs_per_action, max_length, max_functionalities)
     try:
-        generate = (generator or ConfigurationGenerator)(domain, r=configs_per_action,
-                                                         max_functionalities=max_functionalities, stats=stats,
-                                                         budget=budget)
+        generate = (generator or ConfigurationGenerator)(
+            domain, r=configs_per_action, max_functionalities=max_functionalities, stats=stats, budget=budget
+        )
         if mode is Mode.INTEGRATED:
             planner_stats = PlannerStats()
             _integrated(domain, state, generate, result, max_length, heuristic, budget, planner_stats)
         else:
-            planner = (action_planner or ActionPlanner)(domain, state, task, max_length=max_length,
-                                                        heuristic=heuristic, deadline=budget)
+            planner = (action_planner or ActionPlanner)(
+                domain, state, task, max_length=max_length, heuristic=heuristic, deadline=budget
+            )
             planner_stats = planner.stats
             if mode is Mode.INDEPENDENT:
                 _independent(planner, result, max_length)
@@ -413,9 +490,11 @@ def plan_task(domain: Domain, state: State, task: Formula, *, mode: Mode | str =
                     _deepening(planner, generate, result, max_length, max_functionalities, budget)
                 elif not result.ok and stats.diverging_configurations and result.failures:
                     assert result.reason is not None, "a failed run has a reason"
-                    result.reason += ("; note: some configurations set state variables their actions do not "
-                                      "predict, so removing an action in the planner's state may have lost a plan "
-                                      "(--iterative-deepening searches without that assumption)")
+                    result.reason += (
+                        "; note: some configurations set state variables their actions do not "
+                        "predict, so removing an action in the planner's state may have lost a plan "
+                        "(--iterative-deepening searches without that assumption)"
+                    )
         if not result.ok:
             bounds.name_cuts(result)
     except BudgetExceeded as exc:
@@ -442,13 +521,17 @@ class _Bounds:
             limits.append(Limit("max_length", self.max_length))
         if st.configurations_cut and self.r is not None:
             limits.append(Limit("configs_per_action", self.r))
-            notes.append(f"the bound of {self.r} configuration(s) per action (--configs-per-action {self.r}) "
-                         f"stopped {st.configurations_cut} generation(s) with more configurations possible "
-                         "(--configs-per-action all generates every one)")
+            notes.append(
+                f"the bound of {self.r} configuration(s) per action (--configs-per-action {self.r}) "
+                f"stopped {st.configurations_cut} generation(s) with more configurations possible "
+                "(--configs-per-action all generates every one)"
+            )
         if st.functionalities_pruned and self.n is not None:
             limits.append(Limit("max_functionalities", self.n))
-            notes.append(f"the bound of {self.n} functionalities per configuration (--max-functionalities {self.n}) "
-                         f"pruned partial configurations in {st.functionalities_pruned} generation(s)")
+            notes.append(
+                f"the bound of {self.n} functionalities per configuration (--max-functionalities {self.n}) "
+                f"pruned partial configurations in {st.functionalities_pruned} generation(s)"
+            )
         return limits, notes
 
     def name_cuts(self, result: TaskResult) -> None:
@@ -466,16 +549,21 @@ class _Bounds:
         deepest = getattr(planner_stats, "deepest", None) if planner_stats is not None else None
         if deepest is not None:
             expanded = getattr(planner_stats, "expanded", 0)
-            parts.append(f"the action planner had searched plans of up to {deepest} action(s) "
-                         f"({expanded} state(s) expanded)")
+            parts.append(
+                f"the action planner had searched plans of up to {deepest} action(s) ({expanded} state(s) expanded)"
+            )
         if result.stats.deepening is not None:
             d = result.stats.deepening
-            parts.append(f"iterative deepening had reached m = {d['m']} action(s), n = {d['n']} functionalities "
-                         f"({d['action_plans']} action plan(s) tried)")
+            parts.append(
+                f"iterative deepening had reached m = {d['m']} action(s), n = {d['n']} functionalities "
+                f"({d['action_plans']} action plan(s) tried)"
+            )
         if result.failures:
             furthest = max(result.failures, key=lambda f: f.position)
-            parts.append(f"the furthest action the configuration plans reached: {furthest.action} at position "
-                         f"{furthest.position} of {len(furthest.plan)}")
+            parts.append(
+                f"the furthest action the configuration plans reached: {furthest.action} at position "
+                f"{furthest.position} of {len(furthest.plan)}"
+            )
             parts.append(f"the last failure: {result.failures[-1].describe()}")
         limits, notes = self.cuts(result)
         status = Status.TIMEOUT if isinstance(exc, PlanningTimeout) else Status.BOUND_EXHAUSTED
@@ -509,7 +597,7 @@ class ConfigurationReads:
         self._cache: dict[tuple[Precondition, tuple[str, ...]], tuple[str, ...] | None] = {}
 
     def __call__(self, action: GroundAction) -> tuple[str, ...] | None:
-        key = (_operator(action).precond, tuple(g[0] for g in action.execute))   # all that _compute reads of it
+        key = (_operator(action).precond, tuple(g[0] for g in action.execute))  # all that _compute reads of it
         if key not in self._cache:
             self._cache[key] = self._compute(action)
         return self._cache[key]
@@ -545,22 +633,27 @@ def _operator(action: GroundAction) -> ActionOp:
     return cast(ActionOp, action.op)
 
 
-def _no_plan(unreachable: bool, max_length: int | None, failures: Sequence[Failure],
-             states: int | None = None) -> tuple[Status, str]:
+def _no_plan(
+    unreachable: bool, max_length: int | None, failures: Sequence[Failure], states: int | None = None
+) -> tuple[Status, str]:
     """``(status, reason)`` when the action planner has no (more) plans."""
     if unreachable:
-        return Status.UNSOLVABLE, ("the task is unreachable: no sequence of actions can make it true, even ignoring "
-                                   "what actions undo")
+        return Status.UNSOLVABLE, (
+            "the task is unreachable: no sequence of actions can make it true, even ignoring what actions undo"
+        )
     within = "" if max_length is None else f" of at most {max_length} actions"
     if not failures:
         if max_length is None:
             searched = f" (the action planner searched all {states} reachable states)" if states else ""
             return Status.UNSOLVABLE, f"no sequence of actions achieves the task{searched}"
-        return Status.BOUND_EXHAUSTED, (f"no action plan{within} achieves the task (--max-length {max_length}; "
-                                        f"without it the search is bounded by time and nodes only)")
+        return Status.BOUND_EXHAUSTED, (
+            f"no action plan{within} achieves the task (--max-length {max_length}; "
+            f"without it the search is bounded by time and nodes only)"
+        )
     return Status.NO_CONFIGURATION, (
         f"no configuration plan: {len(failures)} action plan(s) had an action without configurations and the "
-        f"action planner has no other plan{within}; the last failure: {failures[-1].describe()}")
+        f"action planner has no other plan{within}; the last failure: {failures[-1].describe()}"
+    )
 
 
 def _states(planner: object) -> int | None:
@@ -581,9 +674,15 @@ def _independent(planner: ActionPlannerProtocol, result: TaskResult, max_length:
     result.succeed((Step(a, None, (), s) for a, s in zip(plan.actions, plan.states)), plan.cost, _found(planner))
 
 
-def _loose(planner: ActionPlannerProtocol, generate: ConfigurationGenerator, result: TaskResult,
-           max_length: int | None, reads: ConfigurationReads | None = None,
-           edge_only: Callable[[State], bool] | None = None, budget: Budget | None = None) -> None:
+def _loose(
+    planner: ActionPlannerProtocol,
+    generate: ConfigurationGenerator,
+    result: TaskResult,
+    max_length: int | None,
+    reads: ConfigurationReads | None = None,
+    edge_only: Callable[[State], bool] | None = None,
+    budget: Budget | None = None,
+) -> None:
     """The loop of Figure 5.2 (steps 1, 2, A)."""
     while True:
         plan = planner.plan()
@@ -591,8 +690,7 @@ def _loose(planner: ActionPlannerProtocol, generate: ConfigurationGenerator, res
             result.fail(*_no_plan(planner.unreachable, max_length, result.failures, _states(planner)))
             return
         result.stats.action_plans += 1
-        steps, failure = generate_configuration_plan(plan.actions, plan.states[0], result.task, generate,
-                                                     budget=budget)
+        steps, failure = generate_configuration_plan(plan.actions, plan.states[0], result.task, generate, budget=budget)
         if steps is not None:
             result.succeed(steps, plan.cost, _found(planner))
             return
@@ -600,15 +698,26 @@ def _loose(planner: ActionPlannerProtocol, generate: ConfigurationGenerator, res
         result.failures.append(failure)
         k = failure.position - 1
         s, a = plan.states[k], plan.actions[k]
-        if (reads is not None and failure.state is not None and failure.kind is FailureKind.NO_CONFIGURATION
-                and state_key(failure.state) == state_key(s) and not (edge_only and edge_only(s))):
+        if (
+            reads is not None
+            and failure.state is not None
+            and failure.kind is FailureKind.NO_CONFIGURATION
+            and state_key(failure.state) == state_key(s)
+            and not (edge_only and edge_only(s))
+        ):
             planner.remove_where(s, a, reads(a))
         else:
             planner.remove(s, a)
 
 
-def _deepening(planner: ActionPlannerProtocol, generate: ConfigurationGenerator, result: TaskResult,
-               max_length: int | None, max_functionalities: int | None, budget: Budget | None = None) -> None:
+def _deepening(
+    planner: ActionPlannerProtocol,
+    generate: ConfigurationGenerator,
+    result: TaskResult,
+    max_length: int | None,
+    max_functionalities: int | None,
+    budget: Budget | None = None,
+) -> None:
     """Theorem 5.8: every plan of at most m actions with configurations of at most n functionalities,
     for m + n = 1, 2, … (all configurations per action, no edge removal).
 
@@ -620,7 +729,7 @@ def _deepening(planner: ActionPlannerProtocol, generate: ConfigurationGenerator,
         raise ValueError("iterative deepening needs an action planner that enumerates plans (iter_plans)")
     m_max = INF if max_length is None else max_length
     n_max = INF if max_functionalities is None else max_functionalities
-    saturated: dict[int, float] = {}      # m -> the n beyond which configurations do not grow
+    saturated: dict[int, float] = {}  # m -> the n beyond which configurations do not grow
     tracks = max_functionalities is None and hasattr(generate, "pruned")
     tried, m_hi, n_hi = 0, 0, 0
     for total in itertools.count(1):
@@ -640,22 +749,26 @@ def _deepening(planner: ActionPlannerProtocol, generate: ConfigurationGenerator,
                 tried += 1
                 result.stats.action_plans += 1
                 result.stats.deepening["action_plans"] = tried
-                steps, failure = generate_configuration_plan(plan.actions, plan.states[0], result.task, generate,
-                                                             max_functionalities=n, r=None, budget=budget)
+                steps, failure = generate_configuration_plan(
+                    plan.actions, plan.states[0], result.task, generate, max_functionalities=n, r=None, budget=budget
+                )
                 if steps is not None:
                     result.succeed(steps, plan.cost, _found(planner))
                     return
             if tracks and not generate.pruned:
                 saturated[m] = n
         if rounds == 0:
-            break                         # every m up to the bound is saturated: nothing more to try
+            break  # every m up to the bound is saturated: nothing more to try
     m_text = "any number of" if max_length is None else f"at most {max_length}"
-    n_text = (f"{max_functionalities} functionalities per configuration" if max_functionalities is not None
-              else f"configurations of any size (none has more than {max(saturated.values(), default=0)} "
-                   "functionalities)")
+    n_text = (
+        f"{max_functionalities} functionalities per configuration"
+        if max_functionalities is not None
+        else f"configurations of any size (none has more than {max(saturated.values(), default=0)} functionalities)"
+    )
     result.stats.deepening = {"m": m_hi, "n": n_hi, "action_plans": tried}
-    result.reason = (f"{result.reason}; iterative deepening found no configuration plan with {m_text} actions "
-                     f"and {n_text}")
+    result.reason = (
+        f"{result.reason}; iterative deepening found no configuration plan with {m_text} actions and {n_text}"
+    )
 
 
 def _configurations_write_what_actions_read(domain: Domain, task: Formula) -> bool:
@@ -670,8 +783,16 @@ def _configurations_write_what_actions_read(domain: Domain, task: Formula) -> bo
     return bool(written & read)
 
 
-def _integrated(domain: Domain, state: State, generate: ConfigurationGenerator, result: TaskResult,
-                max_length: int | None, heuristic: str, budget: Budget, stats: PlannerStats) -> None:
+def _integrated(
+    domain: Domain,
+    state: State,
+    generate: ConfigurationGenerator,
+    result: TaskResult,
+    max_length: int | None,
+    heuristic: str,
+    budget: Budget,
+    stats: PlannerStats,
+) -> None:
     """Section 5.3.2: A* directly over configuration plans, lexicographic in (action cost, configuration
     cost); ``stats`` are the search's :class:`PlannerStats`."""
     check_bounds(domain, max_length)
@@ -679,7 +800,7 @@ def _integrated(domain: Domain, state: State, generate: ConfigurationGenerator, 
     h_actions = make_heuristic(heuristic, domain, state, task)
     h = h_actions
     if _configurations_write_what_actions_read(domain, task):
-        h = Blind(domain, state, task)            # the action-only relaxation would not be a bound
+        h = Blind(domain, state, task)  # the action-only relaxation would not be a bound
     successors_of = Successors(domain, state)
     root: Hashable = state_key(state)
     h0 = h(state)
@@ -688,9 +809,9 @@ def _integrated(domain: Domain, state: State, generate: ConfigurationGenerator, 
     if h0 == INF:
         result.fail(*_no_plan(True, max_length, []))
         return
-    first_without: list[tuple[GroundAction, str | None]] = []   # an action without configurations, and why
+    first_without: list[tuple[GroundAction, str | None]] = []  # an action without configurations, and why
 
-    r: None | _Default = None if getattr(generate, "r", None) == AS_NEEDED else "default"   # as needed: every one
+    r: None | _Default = None if getattr(generate, "r", None) == AS_NEEDED else "default"  # as needed: every one
 
     def successors(key: Hashable) -> Iterator[tuple[_Edge, Hashable, Lexicographic, Lexicographic]]:
         s = nodes[key][0]
@@ -719,15 +840,28 @@ def _integrated(domain: Domain, state: State, generate: ConfigurationGenerator, 
                     yield (a, c, configs), skey, Lexicographic((a.cost, c.cost)), Lexicographic((sh, 0))
 
     def is_goal(key: Hashable) -> bool:
-        stats.states = len(nodes)                 # the states known when the last one was taken
+        stats.states = len(nodes)  # the states known when the last one was taken
         return nodes[key][2]
 
-    found = next(astar(root, Lexicographic((h0, 0)), successors, is_goal, max_depth=max_length,
-                       zero=Lexicographic((0, 0)), budget=budget, counts=stats), None)
+    found = next(
+        astar(
+            root,
+            Lexicographic((h0, 0)),
+            successors,
+            is_goal,
+            max_depth=max_length,
+            zero=Lexicographic((0, 0)),
+            budget=budget,
+            counts=stats,
+        ),
+        None,
+    )
     if found is not None:
-        stats.expanded += 1                       # the goal state, taken from the queue
-        steps = [Step(a, c, tuple(x for x in configs if x is not c), nodes[k][0])
-                 for k, (a, c, configs) in zip(found.keys, found.labels)]
+        stats.expanded += 1  # the goal state, taken from the queue
+        steps = [
+            Step(a, c, tuple(x for x in configs if x is not c), nodes[k][0])
+            for k, (a, c, configs) in zip(found.keys, found.labels)
+        ]
         result.succeed(steps, found.cost[0], Status.OPTIMAL if h.admissible else Status.SOLVED)
         result.stats.action_plans = 1
         return
@@ -737,5 +871,8 @@ def _integrated(domain: Domain, state: State, generate: ConfigurationGenerator, 
     else:
         a, reason = first_without[0]
         within = "" if max_length is None else f" of at most {max_length} actions"
-        result.fail(Status.NO_CONFIGURATION, f"no configuration plan{within} achieves the task (the integrated "
-                    f"search dropped every action without configurations, e.g. {a}: {reason})")
+        result.fail(
+            Status.NO_CONFIGURATION,
+            f"no configuration plan{within} achieves the task (the integrated "
+            f"search dropped every action without configurations, e.g. {a}: {reason})",
+        )

@@ -1,4 +1,5 @@
 """Configurations (Sections 3.4 and 4.3.4): functionality instances joined by channels."""
+
 from __future__ import annotations
 
 from collections.abc import Collection, Iterable
@@ -14,8 +15,9 @@ InstanceId: TypeAlias = tuple[str, Term, Term, *tuple[Term, ...]]
 ChannelTriple: TypeAlias = tuple[str, Port, str]
 """A channel as the configuration planner keeps it: ``(source label, port, target label)``."""
 
-Signature: TypeAlias = tuple[frozenset[tuple[InstanceId, tuple[Effect, ...]]],
-                          frozenset[tuple[InstanceId, Port, InstanceId]]]
+Signature: TypeAlias = tuple[
+    frozenset[tuple[InstanceId, tuple[Effect, ...]]], frozenset[tuple[InstanceId, Port, InstanceId]]
+]
 """A configuration up to labels: (instances with their postconditions, channels between instances)."""
 
 InformationProblem: TypeAlias = tuple[str, ChannelTriple] | tuple[str, "Instance", Port]
@@ -27,10 +29,10 @@ class Instance:
     """A ground functionality instance as the planner added it to a configuration."""
 
     label: str
-    name: InstanceId                 # ground Id: (type, robot, id, params …)
+    name: InstanceId  # ground Id: (type, robot, id, params …)
     cost: Number
     terminating: bool
-    inputs: tuple[Port, ...]         # ground ports (desc, dom)
+    inputs: tuple[Port, ...]  # ground ports (desc, dom)
     outputs: tuple[Port, ...]
     preconditions: tuple[Term, ...]  # ground formula terms
     postconditions: tuple[Effect, ...]  # ground (key, value) effects
@@ -53,9 +55,9 @@ class Instance:
 class Channel:
     """Data from ``source``'s output to ``target``'s input of the same port."""
 
-    source: str                      # label
-    target: str                      # label
-    port: Port                       # (desc, dom)
+    source: str  # label
+    target: str  # label
+    port: Port  # (desc, dom)
 
     @property
     def desc(self) -> Term:
@@ -75,7 +77,7 @@ class Configuration:
     """
 
     functionalities: tuple[Instance, ...]  # in the order they were added
-    channels: tuple[Channel, ...]    # sorted by (source, target, port text)
+    channels: tuple[Channel, ...]  # sorted by (source, target, port text)
     cost: Number
     robot_cost: Number = 10
     channel_cost: Number = 1
@@ -125,12 +127,18 @@ class Configuration:
     def signature(self) -> Signature:
         """Identity up to labels: which instances, and which channels between them."""
         name = {f.label: f.name for f in self.functionalities}
-        return (frozenset((f.name, f.postconditions) for f in self.functionalities),
-                frozenset((name[c.source], c.port, name[c.target]) for c in self.channels))
+        return (
+            frozenset((f.name, f.postconditions) for f in self.functionalities),
+            frozenset((name[c.source], c.port, name[c.target]) for c in self.channels),
+        )
 
 
-def configuration_cost(functionalities: Collection[Instance], channels: Collection[object],
-                       robot_cost: Number = 10, channel_cost: Number = 1) -> Number:
+def configuration_cost(
+    functionalities: Collection[Instance],
+    channels: Collection[object],
+    robot_cost: Number = 10,
+    channel_cost: Number = 1,
+) -> Number:
     """Equation 3.2: robots, channels and the functionalities' own costs."""
     robots = {f.robot for f in functionalities}
     return robot_cost * len(robots) + channel_cost * len(channels) + sum(f.cost for f in functionalities)
@@ -140,9 +148,17 @@ def relabel_instance(f: Instance, label: str) -> Instance:
     """``f`` under another label (itself if the label is the same)."""
     if f.label == label:
         return f
-    return Instance(label=label, name=f.name, cost=f.cost, terminating=f.terminating, inputs=f.inputs,
-                    outputs=f.outputs, preconditions=f.preconditions, postconditions=f.postconditions,
-                    resources=f.resources)
+    return Instance(
+        label=label,
+        name=f.name,
+        cost=f.cost,
+        terminating=f.terminating,
+        inputs=f.inputs,
+        outputs=f.outputs,
+        preconditions=f.preconditions,
+        postconditions=f.postconditions,
+        resources=f.resources,
+    )
 
 
 def resource_units(functionalities: Iterable[Instance]) -> dict[Compound, int]:
@@ -154,8 +170,9 @@ def resource_units(functionalities: Iterable[Instance]) -> dict[Compound, int]:
     return units
 
 
-def information_problem(functionalities: Collection[Instance],
-                        channels: Iterable[ChannelTriple]) -> InformationProblem | None:
+def information_problem(
+    functionalities: Collection[Instance], channels: Iterable[ChannelTriple]
+) -> InformationProblem | None:
     """The first violation of information admissibility (Section 4.3.4), or None.
 
     ``channels`` are ``(source label, port, target label)`` triples. The answer says what is wrong,

@@ -20,6 +20,7 @@ Only functionalities that are neither terminating nor change the world
 the result is admissible and keeps every terminating functionality. The search
 starts from Algorithm 6.1's result and only drops parts, so it never costs more.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -34,7 +35,7 @@ from ..lang.terms import Compound, Key, Term, term_str
 from .configuration import Channel, Configuration, Instance, InstanceId, Signature, configuration_cost
 from .configuration import relabel_instance as _relabel
 
-DEFAULT_SHARING_BUDGET = 256          # producer substitutions scored per merge
+DEFAULT_SHARING_BUDGET = 256  # producer substitutions scored per merge
 
 ActionKey: TypeAlias = str
 """An action of the plan, by its key (:attr:`peisplan.planning.parallel.PlanAction.key`)."""
@@ -61,20 +62,21 @@ class MergeFailure:
 class Merger(Protocol):
     """MERGE-CONFIGURATIONS as the combination step calls it (:func:`merge`, or another one under verification)."""
 
-    def __call__(self, c1: Merged, c2: Merged, state: State, *,
-                 share_producers: bool = ...) -> Merged | MergeFailure: ...
+    def __call__(
+        self, c1: Merged, c2: Merged, state: State, *, share_producers: bool = ...
+    ) -> Merged | MergeFailure: ...
 
 
 @dataclass(frozen=True)
 class Merged:
     """A configuration whose parts carry the actions they belong to (Section 6.2)."""
 
-    functionalities: tuple[Instance, ...] = ()    # labelled f1..fn
-    own: tuple[Marks, ...] = ()                   # one per functionality
+    functionalities: tuple[Instance, ...] = ()  # labelled f1..fn
+    own: tuple[Marks, ...] = ()  # one per functionality
     channels: tuple[Channel, ...] = ()
-    action_preconditions: tuple[tuple[Term, Marks], ...] = ()    # (formula term, actions)
+    action_preconditions: tuple[tuple[Term, Marks], ...] = ()  # (formula term, actions)
     action_postconditions: tuple[tuple[Effect, Marks], ...] = ()  # ((key, value), actions)
-    actions: tuple[ActionKey, ...] = ()           # in the order they joined
+    actions: tuple[ActionKey, ...] = ()  # in the order they joined
     robot_cost: Number = 10
     channel_cost: Number = 1
 
@@ -101,14 +103,18 @@ class Merged:
     @property
     def preconditions(self) -> list[tuple[Term, Marks]]:
         """``(term, actions)``: the action preconditions, then those of the functionalities."""
-        return _collect(self.action_preconditions,
-                        ((p, m) for f, m in zip(self.functionalities, self.marks) for p in f.preconditions))
+        return _collect(
+            self.action_preconditions,
+            ((p, m) for f, m in zip(self.functionalities, self.marks) for p in f.preconditions),
+        )
 
     @property
     def postconditions(self) -> list[tuple[Effect, Marks]]:
         """``((key, value), actions)``: the action results, then the functionalities' postconditions."""
-        return _collect(self.action_postconditions,
-                        ((p, m) for f, m in zip(self.functionalities, self.own) for p in f.postconditions))
+        return _collect(
+            self.action_postconditions,
+            ((p, m) for f, m in zip(self.functionalities, self.own) for p in f.postconditions),
+        )
 
     @property
     def resources(self) -> list[tuple[Compound, int, Marks]]:
@@ -135,10 +141,15 @@ class Merged:
 
     def as_configuration(self) -> Configuration:
         """The plain configuration (Section 3.4) this merged configuration deploys."""
-        return Configuration(functionalities=self.functionalities, channels=self.channels, cost=self.cost,
-                             robot_cost=self.robot_cost, channel_cost=self.channel_cost,
-                             extra_preconditions=tuple(p for p, _ in self.action_preconditions),
-                             extra_postconditions=tuple(e for e, _ in self.action_postconditions))
+        return Configuration(
+            functionalities=self.functionalities,
+            channels=self.channels,
+            cost=self.cost,
+            robot_cost=self.robot_cost,
+            channel_cost=self.channel_cost,
+            extra_preconditions=tuple(p for p, _ in self.action_preconditions),
+            extra_postconditions=tuple(e for e, _ in self.action_postconditions),
+        )
 
     def signature(self) -> Signature:
         """Identity up to labels and marks."""
@@ -157,8 +168,9 @@ def _collect(first: Iterable[tuple[_T, Marks]], rest: Iterable[tuple[_T, Marks]]
     return list(out.items())
 
 
-def _close_marks(functionalities: Iterable[Instance], own: Iterable[Marks],
-                 channels: Iterable[Channel]) -> tuple[Marks, ...]:
+def _close_marks(
+    functionalities: Iterable[Instance], own: Iterable[Marks], channels: Iterable[Channel]
+) -> tuple[Marks, ...]:
     index = {f.label: i for i, f in enumerate(functionalities)}
     marks = list(own)
     changed = True
@@ -175,8 +187,9 @@ def _close_marks(functionalities: Iterable[Instance], own: Iterable[Marks],
 # --------------------------------------------------------------------------- marking
 
 
-def mark(config: Configuration, key: ActionKey, *, preconditions: Iterable[Term] = (),
-         results: Iterable[Effect] = ()) -> Merged:
+def mark(
+    config: Configuration, key: ActionKey, *, preconditions: Iterable[Term] = (), results: Iterable[Effect] = ()
+) -> Merged:
     """Algorithm 6.1's input: ``config`` with every part marked as belonging to action ``key``.
 
     ``preconditions`` (formula terms) and ``results`` (effects) are the action's
@@ -185,22 +198,43 @@ def mark(config: Configuration, key: ActionKey, *, preconditions: Iterable[Term]
     keys = frozenset([key])
     pre = dict.fromkeys(tuple(config.extra_preconditions) + tuple(preconditions))
     post = dict.fromkeys(tuple(config.extra_postconditions) + tuple(results))
-    return _build(config.functionalities, [keys] * len(config.functionalities), config.channels,
-                  tuple((p, keys) for p in pre), tuple((e, keys) for e in post), (key,),
-                  config.robot_cost, config.channel_cost)
+    return _build(
+        config.functionalities,
+        [keys] * len(config.functionalities),
+        config.channels,
+        tuple((p, keys) for p in pre),
+        tuple((e, keys) for e in post),
+        (key,),
+        config.robot_cost,
+        config.channel_cost,
+    )
 
 
-def _build(functionalities: Sequence[Instance], own: Iterable[Marks], channels: Iterable[Channel],
-           pre: Iterable[tuple[Term, Marks]], post: Iterable[tuple[Effect, Marks]], actions: Iterable[ActionKey],
-           robot_cost: Number, channel_cost: Number) -> Merged:
+def _build(
+    functionalities: Sequence[Instance],
+    own: Iterable[Marks],
+    channels: Iterable[Channel],
+    pre: Iterable[tuple[Term, Marks]],
+    post: Iterable[tuple[Effect, Marks]],
+    actions: Iterable[ActionKey],
+    robot_cost: Number,
+    channel_cost: Number,
+) -> Merged:
     """A Merged with labels f1..fn in member order and channels in the planner's order."""
     relabel = {f.label: f"f{i + 1}" for i, f in enumerate(functionalities)}
     instances = tuple(_relabel(f, relabel[f.label]) for f in functionalities)
     relabelled = {Channel(relabel[c.source], relabel[c.target], c.port) for c in channels}
     chans = tuple(sorted(relabelled, key=lambda c: (int(c.source[1:]), int(c.target[1:]), _port_text(c.port))))
-    return Merged(functionalities=instances, own=tuple(own), channels=chans, action_preconditions=tuple(pre),
-                  action_postconditions=tuple(post), actions=tuple(actions), robot_cost=robot_cost,
-                  channel_cost=channel_cost)
+    return Merged(
+        functionalities=instances,
+        own=tuple(own),
+        channels=chans,
+        action_preconditions=tuple(pre),
+        action_postconditions=tuple(post),
+        actions=tuple(actions),
+        robot_cost=robot_cost,
+        channel_cost=channel_cost,
+    )
 
 
 @lru_cache(maxsize=8192)
@@ -227,13 +261,16 @@ def postcondition_conflict(first: Iterable[tuple[Effect, Marks]], second: Iterab
     for (key, value), m in second:
         if key in seen and _norm(seen[key][0]) != _norm(value):
             v1, m1 = seen[key]
-            return (f"postconditions conflict: {effect_str((key, v1))} for {_keys_text(m1)} but "
-                    f"{effect_str((key, value))} for {_keys_text(m)}")
+            return (
+                f"postconditions conflict: {effect_str((key, v1))} for {_keys_text(m1)} but "
+                f"{effect_str((key, value))} for {_keys_text(m)}"
+            )
     return None
 
 
-def merge(c1: Merged, c2: Merged, state: State, *, share_producers: bool = True,
-          budget: int = DEFAULT_SHARING_BUDGET) -> Merged | MergeFailure:
+def merge(
+    c1: Merged, c2: Merged, state: State, *, share_producers: bool = True, budget: int = DEFAULT_SHARING_BUDGET
+) -> Merged | MergeFailure:
     """MERGE-CONFIGURATIONS(c1, c2, s): one admissible configuration running both, or why not.
 
     Both inputs must be admissible in ``state``. Without ``share_producers`` this
@@ -273,10 +310,17 @@ def _union(c1: Merged, c2: Merged) -> Merged | MergeFailure:
         i = by_name.get(f.name)
         if i is not None:
             g = funcs[i]
-            if (g.inputs, g.outputs, g.postconditions, g.resources, g.terminating) != \
-                    (f.inputs, f.outputs, f.postconditions, f.resources, f.terminating):
-                return MergeFailure(f"{term_str(f.name)} is used differently by {_keys_text(own[i])} and "
-                                    f"{_keys_text(m)} (other ports, effects or resources)")
+            if (g.inputs, g.outputs, g.postconditions, g.resources, g.terminating) != (
+                f.inputs,
+                f.outputs,
+                f.postconditions,
+                f.resources,
+                f.terminating,
+            ):
+                return MergeFailure(
+                    f"{term_str(f.name)} is used differently by {_keys_text(own[i])} and "
+                    f"{_keys_text(m)} (other ports, effects or resources)"
+                )
             rename[f.label] = g.label
             own[i] = own[i] | m
         else:
@@ -305,8 +349,12 @@ def resource_shortage(m: Merged, state: State) -> str | None:
             users = [(f, o) for f, o in zip(m.functionalities, m.own) if r in f.resources]
             who = "; ".join(f"{term_str(f.name)} for {_keys_text(o)}" for f, o in users)
             same = {f.name[:3] for f, _ in users}
-            hint = (f"; one {term_str(users[0][0].name[0])} instance {term_str(users[0][0].name[2])} cannot "
-                    "serve two different parameter sets at once" if len(same) == 1 and len(users) > 1 else "")
+            hint = (
+                f"; one {term_str(users[0][0].name[0])} instance {term_str(users[0][0].name[2])} cannot "
+                "serve two different parameter sets at once"
+                if len(same) == 1 and len(users) > 1
+                else ""
+            )
             return f"resource {term_str(r)} is exhausted: {avail} available, {units} needed by {who}{hint}"
     return None
 
@@ -316,8 +364,9 @@ def _removable(f: Instance) -> bool:
     return not f.terminating and not f.postconditions
 
 
-def _dropped(functionalities: Iterable[Instance], channels: Iterable[Channel],
-             lost_output: set[str]) -> tuple[set[str], set[Channel]]:
+def _dropped(
+    functionalities: Iterable[Instance], channels: Iterable[Channel], lost_output: set[str]
+) -> tuple[set[str], set[Channel]]:
     """Steps 3-4 of REMOVE-REDUNDANCIES on labels: (labels dropped, channels left).
 
     What lost an output channel, feeds nothing now and is removable goes, with
@@ -344,8 +393,9 @@ def _dropped(functionalities: Iterable[Instance], channels: Iterable[Channel],
     return gone, left
 
 
-def _drop(functionalities: Iterable[Instance], own: Iterable[Marks], channels: Iterable[Channel],
-          lost_output: set[str]) -> tuple[list[Instance], list[Marks], set[Channel]]:
+def _drop(
+    functionalities: Iterable[Instance], own: Iterable[Marks], channels: Iterable[Channel], lost_output: set[str]
+) -> tuple[list[Instance], list[Marks], set[Channel]]:
     gone, left = _dropped(functionalities, channels, lost_output)
     kept = [(f, o) for f, o in zip(functionalities, own) if f.label not in gone]
     return [f for f, _ in kept], [o for _, o in kept], left
@@ -370,8 +420,9 @@ def remove_redundancies(m: Merged) -> Merged:
     if not lost:
         return m
     funcs, own, channels = _drop(m.functionalities, m.own, channels, lost)
-    return _build(funcs, own, channels, m.action_preconditions, m.action_postconditions, m.actions,
-                  m.robot_cost, m.channel_cost)
+    return _build(
+        funcs, own, channels, m.action_preconditions, m.action_postconditions, m.actions, m.robot_cost, m.channel_cost
+    )
 
 
 # --------------------------------------------------------------------------- producer sharing
@@ -430,12 +481,25 @@ def substitute_producer(m: Merged, p: str, q: str) -> Merged:
     """q takes over every consumer of p; p and the producers only it needed are dropped."""
     gone, channels = _substituted(m, p, q)
     kept = [(f, o) for f, o in zip(m.functionalities, m.own) if f.label not in gone]
-    return _build([f for f, _ in kept], [o for _, o in kept], channels, m.action_preconditions,
-                  m.action_postconditions, m.actions, m.robot_cost, m.channel_cost)
+    return _build(
+        [f for f, _ in kept],
+        [o for _, o in kept],
+        channels,
+        m.action_preconditions,
+        m.action_postconditions,
+        m.actions,
+        m.robot_cost,
+        m.channel_cost,
+    )
 
 
-def _score(functionalities: Collection[Instance], channels: Collection[Channel], state: State,
-           robot_cost: Number, channel_cost: Number) -> Score:
+def _score(
+    functionalities: Collection[Instance],
+    channels: Collection[Channel],
+    state: State,
+    robot_cost: Number,
+    channel_cost: Number,
+) -> Score:
     """(missing resource units, cost): what the search minimises, in that order."""
     units: dict[Compound, int] = {}
     for f in functionalities:
@@ -445,8 +509,9 @@ def _score(functionalities: Collection[Instance], channels: Collection[Channel],
     return excess, configuration_cost(functionalities, channels, robot_cost, channel_cost)
 
 
-def share_producers_search(root: Merged, state: State, *, budget: int = DEFAULT_SHARING_BUDGET,
-                           involving: Marks | None = None) -> Merged | None:
+def share_producers_search(
+    root: Merged, state: State, *, budget: int = DEFAULT_SHARING_BUDGET, involving: Marks | None = None
+) -> Merged | None:
     """The cheapest resource-admissible configuration found from ``root`` by producer substitutions.
 
     A greedy descent: every substitution is scored (missing resource units, then
@@ -553,10 +618,12 @@ def admissibility_reason(m: Merged, state: State) -> str | None:
             return f"precondition {term_str(term)} of {_keys_text(keys)} does not hold"
     posts = m.postconditions
     for i, (e1, k1) in enumerate(posts):
-        for e2, k2 in posts[i + 1:]:
+        for e2, k2 in posts[i + 1 :]:
             if e1[0] == e2[0] and _norm(e1[1]) != _norm(e2[1]):
-                return (f"postconditions {effect_str(e1)} ({_keys_text(k1)}) and {effect_str(e2)} "
-                        f"({_keys_text(k2)}) conflict")
+                return (
+                    f"postconditions {effect_str(e1)} ({_keys_text(k1)}) and {effect_str(e2)} "
+                    f"({_keys_text(k2)}) conflict"
+                )
     return resource_shortage(m, state)
 
 
@@ -572,5 +639,8 @@ def cost_lower_bound(m: Merged) -> Number:
     robots), and each of their inputs keeps at least one channel.
     """
     kept = [f for f in m.functionalities if not _removable(f)]
-    return (m.robot_cost * len({f.robot for f in kept}) + sum(f.cost for f in kept)
-            + m.channel_cost * sum(len(set(f.inputs)) for f in kept))
+    return (
+        m.robot_cost * len({f.robot for f in kept})
+        + sum(f.cost for f in kept)
+        + m.channel_cost * sum(len(set(f.inputs)) for f in kept)
+    )

@@ -24,6 +24,7 @@ before leaving an action out, prunes by the number of actions still
 reachable and by :func:`peisplan.planning.merge.cost_lower_bound`, caps alternatives
 per action and stops after a budget of merges.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
@@ -52,8 +53,8 @@ from .merge import (
 )
 from .results import Step
 
-DEFAULT_MAX_ALTERNATIVES = 3     # configurations per action considered when combining
-DEFAULT_COMBINATION_BUDGET = 500   # merges per combination step
+DEFAULT_MAX_ALTERNATIVES = 3  # configurations per action considered when combining
+DEFAULT_COMBINATION_BUDGET = 500  # merges per combination step
 
 EffectsByKey: TypeAlias = Mapping[ActionKey, tuple[Effect, ...]]
 """The effects an action is taken to have, by key, where they differ from :attr:`PlanAction.effects`."""
@@ -66,12 +67,12 @@ Alternatives: TypeAlias = tuple["PlanAction", Sequence[Merged]]
 class PlanAction:
     """One step of a configuration plan as plain data: a ground action and its configurations."""
 
-    key: ActionKey              # unique within the plan (the term text; "#2" on repeats)
-    term: Goal                  # ground action term
-    preconditions: tuple[Formula, ...] = ()   # ground formulas (see peisplan.lang.formulas)
-    results: tuple[Effect, ...] = ()          # ground (key, value) effects
+    key: ActionKey  # unique within the plan (the term text; "#2" on repeats)
+    term: Goal  # ground action term
+    preconditions: tuple[Formula, ...] = ()  # ground formulas (see peisplan.lang.formulas)
+    results: tuple[Effect, ...] = ()  # ground (key, value) effects
     configurations: tuple[Configuration, ...] = ()  # alternatives, the plan's choice first
-    duration: float = 1.0       # estimate, seconds
+    duration: float = 1.0  # estimate, seconds
 
     @property
     def precondition_terms(self) -> tuple[Term, ...]:
@@ -98,10 +99,16 @@ def actions_from_steps(steps: Iterable[Step]) -> list[PlanAction]:
         a = step.action
         configs = ((step.configuration,) if step.configuration is not None else ()) + tuple(step.alternatives)
         duration = getattr(a.op, "duration", None)
-        out.append(PlanAction(key=term_str(a.head), term=a.head,
-                              preconditions=tuple(term_formula(t) for t in a.preconditions),
-                              results=tuple(a.effects), configurations=configs,
-                              duration=float(duration) if duration is not None else 1.0))
+        out.append(
+            PlanAction(
+                key=term_str(a.head),
+                term=a.head,
+                preconditions=tuple(term_formula(t) for t in a.preconditions),
+                results=tuple(a.effects),
+                configurations=configs,
+                duration=float(duration) if duration is not None else 1.0,
+            )
+        )
     return unique_keys(out)
 
 
@@ -112,8 +119,11 @@ def unique_keys(actions: Iterable[PlanAction]) -> list[PlanAction]:
     for a in actions:
         n = seen.get(a.key, 0) + 1
         seen[a.key] = n
-        out.append(a if n == 1 else PlanAction(f"{a.key} #{n}", a.term, a.preconditions, a.results,
-                                               a.configurations, a.duration))
+        out.append(
+            a
+            if n == 1
+            else PlanAction(f"{a.key} #{n}", a.term, a.preconditions, a.results, a.configurations, a.duration)
+        )
     return out
 
 
@@ -130,8 +140,14 @@ def _effects_of(effects: EffectsByKey | None) -> Callable[[PlanAction], tuple[Ef
 # --------------------------------------------------------------------------- Algorithm 6.2
 
 
-def prev_preconds_hold(finished: Collection[ActionKey], seq: Iterable[PlanAction], stop: PlanAction, state: State,
-                       *, effects: EffectsByKey | None = None) -> bool:
+def prev_preconds_hold(
+    finished: Collection[ActionKey],
+    seq: Iterable[PlanAction],
+    stop: PlanAction,
+    state: State,
+    *,
+    effects: EffectsByKey | None = None,
+) -> bool:
     """PREV-PRECONDS-HOLD: the unfinished actions before ``stop`` still run, in order, from ``state``.
 
     Finished actions are skipped entirely: their effects are already in the state
@@ -149,9 +165,15 @@ def prev_preconds_hold(finished: Collection[ActionKey], seq: Iterable[PlanAction
     return True
 
 
-def keeps_plan_valid(new: Iterable[PlanAction], seq: Sequence[PlanAction], started: Collection[ActionKey],
-                     started_state: State, *, effects: EffectsByKey | None = None,
-                     task: Formula | None = None) -> str | None:
+def keeps_plan_valid(
+    new: Iterable[PlanAction],
+    seq: Sequence[PlanAction],
+    started: Collection[ActionKey],
+    started_state: State,
+    *,
+    effects: EffectsByKey | None = None,
+    task: Formula | None = None,
+) -> str | None:
     """Why starting ``new`` now would break the plan, or None.
 
     ``started_state`` is the state after every started action in start order (the
@@ -193,10 +215,17 @@ def _still_admissible(config: Configuration, state: StateView, dynamic: set[Key]
     return True
 
 
-def find_parallel_actions(current: Iterable[PlanAction], finished: Iterable[ActionKey], seq: Sequence[PlanAction],
-                          state: State, *, effects: EffectsByKey | None = None,
-                          started: Collection[ActionKey] | None = None, started_state: State | None = None,
-                          task: Formula | None = None) -> list[PlanAction]:
+def find_parallel_actions(
+    current: Iterable[PlanAction],
+    finished: Iterable[ActionKey],
+    seq: Sequence[PlanAction],
+    state: State,
+    *,
+    effects: EffectsByKey | None = None,
+    started: Collection[ActionKey] | None = None,
+    started_state: State | None = None,
+    task: Formula | None = None,
+) -> list[PlanAction]:
     """FIND-PARALLEL-ACTIONS(A_current, A_finished, A_seq, s0): ``current`` and the actions that may join it.
 
     Without ``started_state`` this is Algorithm 6.2. With it (and ``started``,
@@ -231,8 +260,9 @@ def find_parallel_actions(current: Iterable[PlanAction], finished: Iterable[Acti
 # --------------------------------------------------------------------------- Algorithm 6.3
 
 
-def associated_configurations(action: PlanAction, state: State, *,
-                              limit: int | None = None) -> tuple[list[Merged], str | None]:
+def associated_configurations(
+    action: PlanAction, state: State, *, limit: int | None = None
+) -> tuple[list[Merged], str | None]:
     """GET-ASSOCIATED-CONFIGURATIONS: (the action's configurations admissible in ``state``, marked;
     the reason the first inadmissible one fails, if any)."""
     out: list[Merged] = []
@@ -249,8 +279,13 @@ def associated_configurations(action: PlanAction, state: State, *,
     return out, reason
 
 
-def interference(m: Merged, state: State, cache: dict[tuple[ActionKey, tuple[Effect, ...]], State] | None = None, *,
-                 new: ActionKey | None = None) -> str | None:
+def interference(
+    m: Merged,
+    state: State,
+    cache: dict[tuple[ActionKey, tuple[Effect, ...]], State] | None = None,
+    *,
+    new: ActionKey | None = None,
+) -> str | None:
     """Why one of ``m``'s actions finishing would falsify a precondition another still needs, or None.
 
     Checked for each action's effects alone; for preconditions that are
@@ -272,19 +307,24 @@ def interference(m: Merged, state: State, cache: dict[tuple[ActionKey, tuple[Eff
                 continue
             reads = keys_read(term)
             if reads is not None and not reads & written:
-                continue             # it holds in ``state`` (m is admissible there) and nothing it reads changes
+                continue  # it holds in ``state`` (m is admissible there) and nothing it reads changes
             if after is None:
                 after = cache.get((key, eff))
                 if after is None:
                     after = cache[(key, eff)] = state.updated(eff)
             if not term_holds(term, after):
-                return (f"when {key} finishes, {term_str(term)} no longer holds for "
-                        f"{', '.join(sorted(rest))}")
+                return f"when {key} finishes, {term_str(term)} no longer holds for {', '.join(sorted(rest))}"
     return None
 
 
-def combine_actions(base: Iterable[Merged], others: Iterable[Alternatives], state: State, *,
-                    share_producers: bool = True, merger: Merger = merge) -> list[Merged]:
+def combine_actions(
+    base: Iterable[Merged],
+    others: Iterable[Alternatives],
+    state: State,
+    *,
+    share_producers: bool = True,
+    merger: Merger = merge,
+) -> list[Merged]:
     """COMBINE-ACTIONS (Algorithm 6.3): every merged configuration of ``base`` with each other
     action's configurations or its nil-configuration, in the algorithm's order (``merger``: the
     MERGE-CONFIGURATIONS to use, :func:`peisplan.planning.merge.merge` unless verifying another one)."""
@@ -311,15 +351,23 @@ class Combination:
     """The selected merged configuration and why the other parallel actions were left out."""
 
     merged: Merged | None
-    deferred: tuple[tuple[ActionKey, str], ...]   # (action key, reason), in the order of ``others``
-    merges: int              # MERGE-CONFIGURATIONS calls made
-    exhausted: bool          # the budget ran out before the search was complete
+    deferred: tuple[tuple[ActionKey, str], ...]  # (action key, reason), in the order of ``others``
+    merges: int  # MERGE-CONFIGURATIONS calls made
+    exhausted: bool  # the budget ran out before the search was complete
 
 
-def best_combination(base: Sequence[Merged], others: Sequence[Alternatives], state: State, *,
-                     accept: Callable[[Merged], str | None] | None = None, share_producers: bool = True,
-                     check_interference: bool = True, budget: int = DEFAULT_COMBINATION_BUDGET,
-                     merger: Merger = merge, limits: Budget | None = None) -> Combination:
+def best_combination(
+    base: Sequence[Merged],
+    others: Sequence[Alternatives],
+    state: State,
+    *,
+    accept: Callable[[Merged], str | None] | None = None,
+    share_producers: bool = True,
+    check_interference: bool = True,
+    budget: int = DEFAULT_COMBINATION_BUDGET,
+    merger: Merger = merge,
+    limits: Budget | None = None,
+) -> Combination:
     """The configuration :func:`select_merged` would pick from :func:`combine_actions`, found by
     branch and bound.
 
@@ -332,7 +380,7 @@ def best_combination(base: Sequence[Merged], others: Sequence[Alternatives], sta
     """
     reasons: dict[ActionKey, str] = {}
     best: Merged | None = None
-    best_key: tuple[int, Number] | None = None      # (-actions, cost) of ``best``
+    best_key: tuple[int, Number] | None = None  # (-actions, cost) of ``best``
     merges, exhausted = 0, False
     cache: dict[tuple[ActionKey, tuple[Effect, ...]], State] = {}
     n = len(others)
@@ -370,7 +418,7 @@ def best_combination(base: Sequence[Merged], others: Sequence[Alternatives], sta
             return
         action, alternatives = others[i]
         for c in alternatives:
-            if merges >= budget:       # out of merges: leaving actions out costs none
+            if merges >= budget:  # out of merges: leaving actions out costs none
                 exhausted = True
                 break
             merges += 1
@@ -398,8 +446,12 @@ def best_combination(base: Sequence[Merged], others: Sequence[Alternatives], sta
         if not alternatives:
             why = "no configuration is admissible in the current state"
         else:
-            why = reasons.get(a.key, "the combination budget ran out before it was tried" if exhausted
-                              else "a combination without it ranked first")
+            why = reasons.get(
+                a.key,
+                "the combination budget ran out before it was tried"
+                if exhausted
+                else "a combination without it ranked first",
+            )
         deferred.append((a.key, why))
     return Combination(chosen, tuple(deferred), merges, exhausted)
 
@@ -426,8 +478,9 @@ def _remaining_floor(base: Sequence[Merged], others: Sequence[Alternatives]) -> 
     for i in range(len(others) - 1, -1, -1):
         alts = parts[i]
         channel_cost = base[0].channel_cost if base else 1
-        least = min((sum(c + channel_cost * k for name, (c, k) in kp.items() if len(seen[name]) == 1)
-                     for kp in alts), default=0)
+        least = min(
+            (sum(c + channel_cost * k for name, (c, k) in kp.items() if len(seen[name]) == 1) for kp in alts), default=0
+        )
         floor[i] = floor[i + 1] + least
     return floor
 
@@ -435,8 +488,13 @@ def _remaining_floor(base: Sequence[Merged], others: Sequence[Alternatives]) -> 
 # --------------------------------------------------------------------------- Algorithm 6.4
 
 
-def next_action(seq: Iterable[PlanAction], running: Iterable[PlanAction], finished: Collection[ActionKey], *,
-                failed: PlanAction | None = None) -> list[PlanAction] | None:
+def next_action(
+    seq: Iterable[PlanAction],
+    running: Iterable[PlanAction],
+    finished: Collection[ActionKey],
+    *,
+    failed: PlanAction | None = None,
+) -> list[PlanAction] | None:
     """GET-NEXT-ACTION: the actions to find parallel actions for, or None when the task has finished.
 
     After a completion (or at the start), the running actions if any, else the

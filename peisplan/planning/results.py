@@ -3,6 +3,7 @@
 Pure data. Callers branch on :class:`Status` and :class:`FailureKind`, never on the text of a
 reason: the reasons are for people and may be reworded.
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterable
@@ -27,11 +28,11 @@ class Status(StrEnum):
 
     OPTIMAL = "optimal"
     SOLVED = "solved"
-    UNSOLVABLE = "unsolvable"                 # no sequence of actions can make the task true
-    BOUND_EXHAUSTED = "bound_exhausted"       # a bound stopped the search: plan length (no plan within it) or nodes
-    NO_CONFIGURATION = "no_configuration"     # action plans exist, none has a configuration plan
-    TIMEOUT = "timeout"                       # the time limit stopped the search
-    SCHEDULE_INCOMPLETE = "schedule_incomplete"   # the plan's merged schedule does not finish (--parallel)
+    UNSOLVABLE = "unsolvable"  # no sequence of actions can make the task true
+    BOUND_EXHAUSTED = "bound_exhausted"  # a bound stopped the search: plan length (no plan within it) or nodes
+    NO_CONFIGURATION = "no_configuration"  # action plans exist, none has a configuration plan
+    TIMEOUT = "timeout"  # the time limit stopped the search
+    SCHEDULE_INCOMPLETE = "schedule_incomplete"  # the plan's merged schedule does not finish (--parallel)
 
     @property
     def solved(self) -> bool:
@@ -41,8 +42,8 @@ class Status(StrEnum):
 class FailureKind(StrEnum):
     """Why an action plan has no configuration plan (JSON ``"kind"`` of a failure)."""
 
-    NO_CONFIGURATION = "no_configuration"     # the action has no admissible configuration in the predicted state
-    TASK_FAILS = "task_fails"                 # every action has one, but the task does not hold at the end
+    NO_CONFIGURATION = "no_configuration"  # the action has no admissible configuration in the predicted state
+    TASK_FAILS = "task_fails"  # every action has one, but the task does not hold at the end
 
 
 TASK_FAILS = "the task does not hold"
@@ -54,8 +55,8 @@ class Step:
 
     action: GroundAction
     configuration: Configuration | None  # None in independent mode
-    alternatives: tuple[Configuration, ...]   # the other configurations generated for it, cost order
-    state: State                         # the state the configuration was generated for
+    alternatives: tuple[Configuration, ...]  # the other configurations generated for it, cost order
+    state: State  # the state the configuration was generated for
 
 
 @dataclass(frozen=True)
@@ -65,17 +66,17 @@ class Failure:
     action: GroundAction
     position: int
     reason: str
-    plan: tuple[GroundAction, ...]       # the action plan's actions
-    state: State | None = field(default=None, compare=False)   # the predicted state it failed in
+    plan: tuple[GroundAction, ...]  # the action plan's actions
+    state: State | None = field(default=None, compare=False)  # the predicted state it failed in
     kind: FailureKind = FailureKind.NO_CONFIGURATION
 
     def describe(self) -> str:
         plan = " ".join(str(a) for a in self.plan)
         if self.kind is FailureKind.TASK_FAILS:
-            return (f"after {self.action} at position {self.position} of the action plan [{plan}], "
-                    f"{self.reason}")
-        return (f"no configuration for {self.action} at position {self.position} of the action plan "
-                f"[{plan}]: {self.reason}")
+            return f"after {self.action} at position {self.position} of the action plan [{plan}], {self.reason}"
+        return (
+            f"no configuration for {self.action} at position {self.position} of the action plan [{plan}]: {self.reason}"
+        )
 
 
 @dataclass(frozen=True)
@@ -98,14 +99,14 @@ class TaskStats:
     configurations_generated: int = 0
     configuration_calls: int = 0
     configuration_reuses: int = 0
-    diverging_configurations: int = 0     # set state variables their action does not predict
+    diverging_configurations: int = 0  # set state variables their action does not predict
     seconds: float = 0.0
     planner: dict[str, Any] = field(default_factory=dict)
     deepening: dict[str, int] | None = None
-    nodes: int = 0                        # search nodes generated, all searches (what --max-nodes bounds)
-    configurations_cut: int = 0           # generations stopped at r configurations with more possible
-    functionalities_pruned: int = 0       # generations where max_functionalities pruned partial configurations
-    expansions_pruned: int = 0            # generations where the method-expansion bound pruned derivations
+    nodes: int = 0  # search nodes generated, all searches (what --max-nodes bounds)
+    configurations_cut: int = 0  # generations stopped at r configurations with more possible
+    functionalities_pruned: int = 0  # generations where max_functionalities pruned partial configurations
+    expansions_pruned: int = 0  # generations where the method-expansion bound pruned derivations
 
 
 @dataclass
@@ -120,8 +121,8 @@ class TaskResult:
     stats: TaskStats
     failures: list[Failure] = field(default_factory=list)
     reason: str | None = None
-    status: Status | None = None         # None only while planning
-    limits: tuple[Limit, ...] = ()       # the bounds that cut a failed search; the first one stopped it
+    status: Status | None = None  # None only while planning
+    limits: tuple[Limit, ...] = ()  # the bounds that cut a failed search; the first one stopped it
 
     @property
     def ok(self) -> bool:

@@ -18,6 +18,7 @@ therefore a valid sequential plan that reaches the task, and because running
 actions never set a variable differently, it ends in the same state as the
 parallel run.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
@@ -51,24 +52,24 @@ Configure: TypeAlias = Callable[[PlanAction, State], Iterable[Configuration] | N
 class Options:
     """Bounds and switches of the combination step."""
 
-    task: Formula | None = None           # formula the plan must reach
+    task: Formula | None = None  # formula the plan must reach
     share_producers: bool = True
     max_alternatives: int | None = DEFAULT_MAX_ALTERNATIVES
     budget: int = DEFAULT_COMBINATION_BUDGET
-    configure: Configure | None = None    # (action, state) -> [Configuration], when none stored is admissible
-    merger: Merger = merge                # MERGE-CONFIGURATIONS (another one only when verifying it)
-    limits: Budget | None = None          # a planning Budget charged one node per merge (None: none)
+    configure: Configure | None = None  # (action, state) -> [Configuration], when none stored is admissible
+    merger: Merger = merge  # MERGE-CONFIGURATIONS (another one only when verifying it)
+    limits: Budget | None = None  # a planning Budget charged one node per merge (None: none)
 
 
 @dataclass(frozen=True)
 class Progress:
     """Where the process stands: which actions run, which finished, and the running configuration."""
 
-    seq: tuple[PlanAction, ...]           # plan order
-    running: tuple[ActionKey, ...] = ()   # start order
+    seq: tuple[PlanAction, ...]  # plan order
+    running: tuple[ActionKey, ...] = ()  # start order
     finished: tuple[ActionKey, ...] = ()  # finish order
-    started: tuple[ActionKey, ...] = ()   # start order (running and finished)
-    started_state: State | None = None    # state after every started action in start order (initial sets it)
+    started: tuple[ActionKey, ...] = ()  # start order (running and finished)
+    started_state: State | None = None  # state after every started action in start order (initial sets it)
     merged: Merged = NIL
 
 
@@ -78,7 +79,7 @@ class Step:
 
     started: tuple[ActionKey, ...] = ()
     merged: Merged = NIL
-    deferred: tuple[tuple[ActionKey, str], ...] = ()   # (key, reason): parallel actions left for later
+    deferred: tuple[tuple[ActionKey, str], ...] = ()  # (key, reason): parallel actions left for later
     merges: int = 0
     exhausted: bool = False
     done: bool = False
@@ -96,14 +97,16 @@ def _started_state(progress: Progress) -> State:
     return progress.started_state
 
 
-def advance(progress: Progress, state: State, options: Options = Options(), *,
-            failed: ActionKey | None = None) -> tuple[Progress, Step]:
+def advance(
+    progress: Progress, state: State, options: Options = Options(), *, failed: ActionKey | None = None
+) -> tuple[Progress, Step]:
     """Steps 4-9 of Figure 6.7 in ``state``: returns the new progress and the :class:`Step` taken."""
     seq = progress.seq
     by_key = {a.key: a for a in seq}
     running = [by_key[k] for k in progress.running]
-    current = next_action(seq, running, set(progress.finished),
-                          failed=by_key.get(failed) if failed is not None else None)
+    current = next_action(
+        seq, running, set(progress.finished), failed=by_key.get(failed) if failed is not None else None
+    )
     if current is None:
         return progress, Step(done=True)
     if running:
@@ -112,31 +115,58 @@ def advance(progress: Progress, state: State, options: Options = Options(), *,
         base, why = associated_configurations(current[0], state, limit=options.max_alternatives)
         if not base and options.configure is not None:
             extra = options.configure(current[0], state) or ()
-            marked = [mark(c, current[0].key, preconditions=current[0].precondition_terms,
-                           results=current[0].results) for c in extra]
-            base = [m for m in marked if admissibility_reason(m, state) is None][:options.max_alternatives]
+            marked = [
+                mark(c, current[0].key, preconditions=current[0].precondition_terms, results=current[0].results)
+                for c in extra
+            ]
+            base = [m for m in marked if admissibility_reason(m, state) is None][: options.max_alternatives]
         if not base:
             why = why or "it has no configurations"
             return progress, Step(stuck=f"no configuration of {current[0].key} is admissible: {why}")
     started = set(progress.started)
     running_effects = {a.key: progress.merged.effects(a.key) for a in running}
-    par = find_parallel_actions(current, progress.finished, seq, state, effects=running_effects,
-                                started=started, started_state=progress.started_state, task=options.task)
+    par = find_parallel_actions(
+        current,
+        progress.finished,
+        seq,
+        state,
+        effects=running_effects,
+        started=started,
+        started_state=progress.started_state,
+        task=options.task,
+    )
     current_keys = {a.key for a in current}
-    others = [(a, associated_configurations(a, state, limit=options.max_alternatives)[0])
-              for a in par if a.key not in current_keys]
+    others = [
+        (a, associated_configurations(a, state, limit=options.max_alternatives)[0])
+        for a in par
+        if a.key not in current_keys
+    ]
 
     def accept(m: Merged) -> str | None:
         new = [a for a in seq if a.key in m.actions and a.key not in progress.running]
         if not new:
             return None
-        return keeps_plan_valid(new, seq, started, _started_state(progress),
-                                effects={a.key: m.effects(a.key) for a in new}, task=options.task)
+        return keeps_plan_valid(
+            new,
+            seq,
+            started,
+            _started_state(progress),
+            effects={a.key: m.effects(a.key) for a in new},
+            task=options.task,
+        )
 
-    combo = best_combination(base, others, state, accept=accept, share_producers=options.share_producers,
-                             budget=options.budget, merger=options.merger, limits=options.limits)
+    combo = best_combination(
+        base,
+        others,
+        state,
+        accept=accept,
+        share_producers=options.share_producers,
+        budget=options.budget,
+        merger=options.merger,
+        limits=options.limits,
+    )
     merged = combo.merged
-    if merged is None:                     # only when idle and the plan itself is not valid from here
+    if merged is None:  # only when idle and the plan itself is not valid from here
         merged = base[0]
     new = [a for a in seq if a.key in merged.actions and a.key not in progress.running]
     s_hat = progress.started_state
@@ -145,10 +175,17 @@ def advance(progress: Progress, state: State, options: Options = Options(), *,
         for a in new:
             s_hat = s_hat.updated(merged.effects(a.key))
     keys = tuple(a.key for a in new)
-    nxt = Progress(seq=seq, running=progress.running + keys, finished=progress.finished,
-                   started=progress.started + keys, started_state=s_hat, merged=merged)
-    return nxt, Step(started=keys, merged=merged, deferred=combo.deferred, merges=combo.merges,
-                     exhausted=combo.exhausted)
+    nxt = Progress(
+        seq=seq,
+        running=progress.running + keys,
+        finished=progress.finished,
+        started=progress.started + keys,
+        started_state=s_hat,
+        merged=merged,
+    )
+    return nxt, Step(
+        started=keys, merged=merged, deferred=combo.deferred, merges=combo.merges, exhausted=combo.exhausted
+    )
 
 
 def complete(progress: Progress, keys: Iterable[ActionKey]) -> tuple[Progress, tuple[Effect, ...]]:
@@ -158,9 +195,14 @@ def complete(progress: Progress, keys: Iterable[ActionKey]) -> tuple[Progress, t
     effects: list[Effect] = []
     for k in done:
         effects.extend(progress.merged.effects(k))
-    nxt = Progress(seq=progress.seq, running=tuple(k for k in progress.running if k not in done),
-                   finished=progress.finished + tuple(done), started=progress.started,
-                   started_state=progress.started_state, merged=reduce(progress.merged, done))
+    nxt = Progress(
+        seq=progress.seq,
+        running=tuple(k for k in progress.running if k not in done),
+        finished=progress.finished + tuple(done),
+        started=progress.started,
+        started_state=progress.started_state,
+        merged=reduce(progress.merged, done),
+    )
     return nxt, tuple(effects)
 
 
@@ -173,9 +215,14 @@ def fail(progress: Progress, keys: Iterable[ActionKey], state: State) -> Progres
     s_hat = state
     for k in running:
         s_hat = s_hat.updated(merged.effects(k))
-    return Progress(seq=progress.seq, running=running, finished=progress.finished,
-                    started=tuple(k for k in progress.started if k not in failed), started_state=s_hat,
-                    merged=merged)
+    return Progress(
+        seq=progress.seq,
+        running=running,
+        finished=progress.finished,
+        started=tuple(k for k in progress.started if k not in failed),
+        started_state=s_hat,
+        merged=merged,
+    )
 
 
 # --------------------------------------------------------------------------- planning-time schedule
@@ -191,7 +238,7 @@ class Phase:
     started: tuple[ActionKey, ...]
     finished: tuple[ActionKey, ...]
     configuration: Merged
-    state: State                          # the predicted state while the phase runs
+    state: State  # the predicted state while the phase runs
     deferred: tuple[tuple[ActionKey, str], ...] = ()
 
 
@@ -200,30 +247,45 @@ class Schedule:
     phases: tuple[Phase, ...]
     makespan: float
     sequential_makespan: float
-    order: tuple[ActionKey, ...]          # keys in start order: the sequential linearisation
-    intervals: tuple[tuple[ActionKey, float, float], ...]   # (key, start, end)
+    order: tuple[ActionKey, ...]  # keys in start order: the sequential linearisation
+    intervals: tuple[tuple[ActionKey, float, float], ...]  # (key, start, end)
     complete: bool
     reason: str | None = None
     task_reached: bool | None = None
     final_state: State | None = None
     merges: int = 0
     exhausted: bool = False
-    effects: dict[ActionKey, tuple[Effect, ...]] = field(default_factory=dict)   # predicted at its finish
+    effects: dict[ActionKey, tuple[Effect, ...]] = field(default_factory=dict)  # predicted at its finish
 
 
-def merged_schedule(actions: Iterable[PlanAction], state: State, *, task: Formula | None = None,
-                    share_producers: bool = True, max_alternatives: int | None = DEFAULT_MAX_ALTERNATIVES,
-                    budget: int = DEFAULT_COMBINATION_BUDGET, configure: Configure | None = None,
-                    durations: Mapping[ActionKey, float] | None = None, merger: Merger = merge,
-                    limits: Budget | None = None) -> Schedule:
+def merged_schedule(
+    actions: Iterable[PlanAction],
+    state: State,
+    *,
+    task: Formula | None = None,
+    share_producers: bool = True,
+    max_alternatives: int | None = DEFAULT_MAX_ALTERNATIVES,
+    budget: int = DEFAULT_COMBINATION_BUDGET,
+    configure: Configure | None = None,
+    durations: Mapping[ActionKey, float] | None = None,
+    merger: Merger = merge,
+    limits: Budget | None = None,
+) -> Schedule:
     """Run the process of Section 6.5 on duration estimates (``durations`` overrides by key).
 
     ``budget`` is the merges per combination step; ``limits`` a planning
     :class:`~peisplan.planning.budget.Budget` (time, nodes) that bounds the whole schedule and raises
     :class:`~peisplan.planning.budget.BudgetExceeded` when spent.
     """
-    options = Options(task=task, share_producers=share_producers, max_alternatives=max_alternatives,
-                      budget=budget, configure=configure, merger=merger, limits=limits)
+    options = Options(
+        task=task,
+        share_producers=share_producers,
+        max_alternatives=max_alternatives,
+        budget=budget,
+        configure=configure,
+        merger=merger,
+        limits=limits,
+    )
     estimates = dict(durations or {})
     progress = initial(actions, state)
     order_of = {a.key: i for i, a in enumerate(progress.seq)}
@@ -247,17 +309,35 @@ def merged_schedule(actions: Iterable[PlanAction], state: State, *, task: Formul
             starts[k], ends[k] = t, t + dur[k]
         end = min(ends[k] for k in progress.running)
         done = sorted((k for k in progress.running if ends[k] <= end + EPS), key=order_of.__getitem__)
-        phases.append(Phase(start=t, end=end, running=tuple(sorted(progress.running, key=order_of.__getitem__)),
-                            started=step.started, finished=tuple(done), configuration=step.merged,
-                            state=state, deferred=step.deferred))
+        phases.append(
+            Phase(
+                start=t,
+                end=end,
+                running=tuple(sorted(progress.running, key=order_of.__getitem__)),
+                started=step.started,
+                finished=tuple(done),
+                configuration=step.merged,
+                state=state,
+                deferred=step.deferred,
+            )
+        )
         for k in done:
             predicted[k] = progress.merged.effects(k)
         progress, effects = complete(progress, done)
         state = resources_at_max(state.updated(effects))
         t = end
     complete_run = reason is None and len(progress.finished) == len(progress.seq)
-    return Schedule(phases=tuple(phases), makespan=t, sequential_makespan=sum(dur.values()),
-                    order=progress.started, intervals=tuple((k, starts[k], ends[k]) for k in progress.started),
-                    complete=complete_run, reason=reason,
-                    task_reached=None if task is None else holds(task, {}, state), final_state=state,
-                    merges=merges, exhausted=exhausted, effects=predicted)
+    return Schedule(
+        phases=tuple(phases),
+        makespan=t,
+        sequential_makespan=sum(dur.values()),
+        order=progress.started,
+        intervals=tuple((k, starts[k], ends[k]) for k in progress.started),
+        complete=complete_run,
+        reason=reason,
+        task_reached=None if task is None else holds(task, {}, state),
+        final_state=state,
+        merges=merges,
+        exhausted=exhausted,
+        effects=predicted,
+    )

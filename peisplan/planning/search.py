@@ -23,6 +23,7 @@ The rules, shared by all of them:
 Costs are anything that adds and compares: numbers, or :class:`Lexicographic` pairs for the
 integrated coupling (action cost first, configuration cost second).
 """
+
 from __future__ import annotations
 
 import heapq
@@ -35,8 +36,18 @@ from .budget import Budget, Deadline, PlanningTimeout
 
 INF = float("inf")
 
-__all__ = ["INF", "Budget", "Cost", "Deadline", "Found", "Lexicographic", "PlanningTimeout", "SearchCounts",
-           "Successors", "astar"]
+__all__ = [
+    "INF",
+    "Budget",
+    "Cost",
+    "Deadline",
+    "Found",
+    "Lexicographic",
+    "PlanningTimeout",
+    "SearchCounts",
+    "Successors",
+    "astar",
+]
 
 
 class Cost(Protocol):
@@ -55,9 +66,9 @@ class SearchCounts(Protocol):
     deepest: int
 
 
-K = TypeVar("K", bound=Hashable)     # a node's key
-L = TypeVar("L")                     # an edge's label
-C = TypeVar("C", bound=Cost)         # a cost
+K = TypeVar("K", bound=Hashable)  # a node's key
+L = TypeVar("L")  # an edge's label
+C = TypeVar("C", bound=Cost)  # a cost
 
 
 class Lexicographic(tuple[Any, ...]):
@@ -83,20 +94,50 @@ Successors: TypeAlias = Callable[[K], Iterable[tuple[L, K, C, C]]]
 
 
 @overload
-def astar(root: K, h_root: float, successors: Successors[K, L, float], is_goal: Callable[[K], bool], *,
-          max_depth: int | None, closed: bool = True, zero: float = 0, deadline: Deadline | None = None,
-          budget: Budget | None = None, counts: SearchCounts | None = None) -> Iterator[Found[K, L, float]]: ...
+def astar(
+    root: K,
+    h_root: float,
+    successors: Successors[K, L, float],
+    is_goal: Callable[[K], bool],
+    *,
+    max_depth: int | None,
+    closed: bool = True,
+    zero: float = 0,
+    deadline: Deadline | None = None,
+    budget: Budget | None = None,
+    counts: SearchCounts | None = None,
+) -> Iterator[Found[K, L, float]]: ...
 
 
 @overload
-def astar(root: K, h_root: C, successors: Successors[K, L, C], is_goal: Callable[[K], bool], *,
-          max_depth: int | None, closed: bool = True, zero: C, deadline: Deadline | None = None,
-          budget: Budget | None = None, counts: SearchCounts | None = None) -> Iterator[Found[K, L, C]]: ...
+def astar(
+    root: K,
+    h_root: C,
+    successors: Successors[K, L, C],
+    is_goal: Callable[[K], bool],
+    *,
+    max_depth: int | None,
+    closed: bool = True,
+    zero: C,
+    deadline: Deadline | None = None,
+    budget: Budget | None = None,
+    counts: SearchCounts | None = None,
+) -> Iterator[Found[K, L, C]]: ...
 
 
-def astar(root: Hashable, h_root: Any, successors: Successors[Any, Any, Any], is_goal: Callable[[Any], bool], *,
-          max_depth: int | None, closed: bool = True, zero: Any = 0, deadline: Deadline | None = None,
-          budget: Budget | None = None, counts: SearchCounts | None = None) -> Iterator[Found[Any, Any, Any]]:
+def astar(
+    root: Hashable,
+    h_root: Any,
+    successors: Successors[Any, Any, Any],
+    is_goal: Callable[[Any], bool],
+    *,
+    max_depth: int | None,
+    closed: bool = True,
+    zero: Any = 0,
+    deadline: Deadline | None = None,
+    budget: Budget | None = None,
+    counts: SearchCounts | None = None,
+) -> Iterator[Found[Any, Any, Any]]:
     """Yield the goal nodes in the order A* takes them from the queue (see the module docstring).
 
     ``successors(key)`` gives the edges out of a node that lead to live children (a child whose
@@ -110,7 +151,7 @@ def astar(root: Hashable, h_root: Any, successors: Successors[Any, Any, Any], is
     heap: list[tuple[Any, ...]] = [(zero + h_root, h_root, 0, zero, 0, root, None)]
     seq = 0
     deepest = -1
-    done: dict[Hashable, int] | None = {} if closed else None     # key -> fewest edges it was expanded with
+    done: dict[Hashable, int] | None = {} if closed else None  # key -> fewest edges it was expanded with
     push, pop = heapq.heappush, heapq.heappop
     while heap:
         _, _, _, g, depth, key, path = pop(heap)
@@ -160,9 +201,18 @@ def _found(root: Hashable, path: Any, cost: Any) -> Found[Any, Any, Any]:
 LazySuccessors = Callable[[Any], Iterable[tuple[Any, Hashable, Any, Callable[[], Any]]]]
 
 
-def astar_up_to(root: Hashable, h_root: Any, successors: LazySuccessors, is_goal: Callable[[Any], bool],
-                identity: Callable[[Hashable], Hashable], *, max_depth: int | None, zero: Any = 0,
-                budget: Budget | None = None, counts: Any = None) -> Iterator[Found[Any, Any, Any]]:
+def astar_up_to(
+    root: Hashable,
+    h_root: Any,
+    successors: LazySuccessors,
+    is_goal: Callable[[Any], bool],
+    identity: Callable[[Hashable], Hashable],
+    *,
+    max_depth: int | None,
+    zero: Any = 0,
+    budget: Budget | None = None,
+    counts: Any = None,
+) -> Iterator[Found[Any, Any, Any]]:
     """:func:`astar` with ``closed=True`` over nodes *up to* ``identity``: nodes of the same identity
     (states equal up to a symmetry of the problem: the same cost to go, and the same actions up to
     the renaming) are expanded once — again only when reached cheaper (or, under ``max_depth``,
@@ -181,12 +231,13 @@ def astar_up_to(root: Hashable, h_root: Any, successors: LazySuccessors, is_goal
     heap: list[tuple[Any, ...]] = [(zero + h_root, h_root, 0, zero, 0, root, None)]
     seq = 0
     deepest = -1
-    done: dict[Hashable, list[tuple[Any, int]]] = {}     # identity -> (cost, edges) of its expansions
-    queued: dict[Hashable, list[tuple[Any, int]]] = {}   # identity -> (cost, edges) of its entries
+    done: dict[Hashable, list[tuple[Any, int]]] = {}  # identity -> (cost, edges) of its expansions
+    queued: dict[Hashable, list[tuple[Any, int]]] = {}  # identity -> (cost, edges) of its entries
 
     def covered(ident: Hashable, g: Any, depth: int) -> bool:
-        return (any(g0 <= g and (max_depth is None or d0 <= depth) for g0, d0 in done.get(ident, ()))
-                or any(g0 <= g and (max_depth is None or d0 <= depth) for g0, d0 in queued.get(ident, ())))
+        return any(g0 <= g and (max_depth is None or d0 <= depth) for g0, d0 in done.get(ident, ())) or any(
+            g0 <= g and (max_depth is None or d0 <= depth) for g0, d0 in queued.get(ident, ())
+        )
 
     push, pop = heapq.heappush, heapq.heappop
     while heap:

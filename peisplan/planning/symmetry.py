@@ -24,6 +24,7 @@ Devices of equal signature are interchangeable when no fact names two of them (t
 exchange maps each one's facts onto the other's by construction); otherwise the exchange is
 checked fact by fact.
 """
+
 from __future__ import annotations
 
 from collections import Counter
@@ -56,9 +57,9 @@ class _Mark:
         return f"<{self.i}>"
 
 
-_SELF = _Mark(-1)                   # the device itself
-_OTHER = _Mark(-2)                  # another private constant, in a private constant's own signature
-_THIS = _Mark(-3)                   # the private constant whose signature it is
+_SELF = _Mark(-1)  # the device itself
+_OTHER = _Mark(-2)  # another private constant, in a private constant's own signature
+_THIS = _Mark(-3)  # the private constant whose signature it is
 _MISSING = object()
 
 Item: TypeAlias = tuple[Key, Term]
@@ -164,6 +165,7 @@ def _collect(part: object, acc: set[Term]) -> None:
 
 # --------------------------------------------------------------------------- finding the classes
 
+
 def _atoms_of(term: Term, out: list[Term]) -> None:
     if isinstance(term, tuple):
         for t in term:
@@ -195,8 +197,10 @@ def _mark(term: Term, marks: dict[Term, _Mark]) -> Any:
 
 def _pattern(key: Key, value: Term, marks: dict[Term, _Mark]) -> Pattern:
     get = marks.get
-    return (tuple([_mark(t, marks) if type(t) is tuple else get(t, t) for t in key]),
-            _mark(value, marks) if type(value) is tuple else get(value, value))
+    return (
+        tuple([_mark(t, marks) if type(t) is tuple else get(t, t) for t in key]),
+        _mark(value, marks) if type(value) is tuple else get(value, value),
+    )
 
 
 def _scan(state: State) -> tuple[dict[Term, list[Item]], dict[Term, Term], list[list[Term]]]:
@@ -215,7 +219,7 @@ def _scan(state: State) -> tuple[dict[Term, list[Item]], dict[Term, Term], list[
         head: Term | None = key[1] if len(key) > 1 else None
         named = 0
         seen = _flat(key, value)
-        for t in (set(seen) if len(seen) > 2 else seen):
+        for t in set(seen) if len(seen) > 2 else seen:
             facts = devices.get(t)
             if facts is not None:
                 facts.append((key, value))
@@ -232,8 +236,9 @@ def _scan(state: State) -> tuple[dict[Term, list[Item]], dict[Term, Term], list[
     return devices, private, shared
 
 
-def _signatures(devices: dict[Term, list[Item]],
-                private: dict[Term, Term]) -> dict[Term, tuple[Signature, tuple[Term, ...], bool]]:
+def _signatures(
+    devices: dict[Term, list[Item]], private: dict[Term, Term]
+) -> dict[Term, tuple[Signature, tuple[Term, ...], bool]]:
     """device -> (signature, its private constants in mark order, whether marks were tied)."""
     mine: dict[Term, list[Term]] = {}
     for c, d in private.items():
@@ -275,7 +280,7 @@ def _device_classes(state: State) -> tuple[DeviceClass, ...]:
         groups.setdefault(sig, []).append(d)
     group_of = {d: i for i, members in enumerate(groups.values()) if len(members) > 1 for d in members}
     unclean = set()
-    for atoms in shared:                     # a fact naming two members of one group
+    for atoms in shared:  # a fact naming two members of one group
         found: dict[int, Term] = {}
         for t in atoms:
             g = group_of.get(t)
@@ -301,8 +306,13 @@ def _device_classes(state: State) -> tuple[DeviceClass, ...]:
     return tuple(out)
 
 
-def _exchange_holds(state: State, devices: dict[Term, list[Item]], a: Term, b: Term,
-                    sigs: dict[Term, tuple[Signature, tuple[Term, ...], bool]]) -> bool:
+def _exchange_holds(
+    state: State,
+    devices: dict[Term, list[Item]],
+    a: Term,
+    b: Term,
+    sigs: dict[Term, tuple[Signature, tuple[Term, ...], bool]],
+) -> bool:
     """Does exchanging ``a`` and ``b`` (with their private constants) map the facts onto themselves?"""
     pa, pb = sigs[a][1], sigs[b][1]
     if len(pa) != len(pb):
@@ -335,6 +345,7 @@ def symmetry(state: State, fixed: Iterable[Term] = ()) -> Symmetry:
 
 # --------------------------------------------------------------------------- bindings up to symmetry
 
+
 class Block:
     """The bindings a precondition list gives below one generator solution (a *representative*),
     and the solutions whose bindings are the same up to interchangeable devices (its mirrors,
@@ -343,8 +354,8 @@ class Block:
     __slots__ = ("parents", "size", "mirrors")
 
     def __init__(self, parents: tuple[Block, ...]) -> None:
-        self.parents = parents          # the blocks this one lies in
-        self.size = 0                   # how many bindings it holds
+        self.parents = parents  # the blocks this one lies in
+        self.size = 0  # how many bindings it holds
         self.mirrors: list[Mirror] = []
 
 
@@ -467,6 +478,7 @@ class _Run:
 
 # --------------------------------------------------------------------------- states up to symmetry
 
+
 class StateCanon:
     """A canonical form of the states of one planning problem up to its interchangeable devices,
     for the action planner's duplicate detection (issue 15: robots that are copies of each other).
@@ -523,9 +535,11 @@ class StateCanon:
             if not devices:
                 info = ()
             elif len(devices) == 1:
+
                 def mark(t: Term) -> Term:
                     o = owner.get(t)
                     return t if o is None else ("?self", klass[o], index[t])
+
                 info = (devices[0], (_map(item[0], mark), _map(item[1], mark)))
             else:
                 info = tuple(devices)
@@ -542,16 +556,17 @@ class StateCanon:
             found: set[Term] = set()
             constants((key, value), found)
             for d in {owner[c] for c in found if c in owner}:
+
                 def mark(t: Term, d: Term = d) -> Term:
                     o = owner.get(t)
                     if o is None:
                         return t
                     return ("?self" if o == d else "?class", klass[o], index[t])
+
                 profiles.setdefault(d, []).append(repr((_map(key, mark), _map(value, mark))))
         pairs: list[tuple[Term, Term]] = []
         for cls in sym.classes:
-            order = sorted(range(len(cls.members)),
-                           key=lambda i: (sorted(profiles.get(cls.members[i], ())), i))
+            order = sorted(range(len(cls.members)), key=lambda i: (sorted(profiles.get(cls.members[i], ())), i))
             pairs.extend((cls.members[j], cls.members[i]) for i, j in enumerate(order) if i != j)
         if not pairs:
             return frozenset(items)

@@ -13,7 +13,18 @@ from .spec import load_world_spec, parse_simulation, validate_world
 from .world import World
 
 __all__ = [
-    "World", "WorldError", "WorldSpecError", "acquire_facts", "fact_key", "PathFollower", "plan_path",
-    "steer_to", "turn_to", "undock_path", "default_world", "load_world_spec", "parse_simulation",
+    "World",
+    "WorldError",
+    "WorldSpecError",
+    "acquire_facts",
+    "fact_key",
+    "PathFollower",
+    "plan_path",
+    "steer_to",
+    "turn_to",
+    "undock_path",
+    "default_world",
+    "load_world_spec",
+    "parse_simulation",
     "validate_world",
 ]

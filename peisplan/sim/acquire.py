@@ -14,10 +14,31 @@ from .geometry import rect_center
 from .sensors import CAMERA_KINDS
 from .world import World
 
-PREDICATE_ORDER = ("robot", "peis", "room", "door", "connects", "conn", "place", "dockable", "object", "person",
-                   "has-door", "covers",
-                   "funct", "cost", "re", "in", "at", "docked", "open", "light", "blocked", "have-object",
-                   "visible")
+PREDICATE_ORDER = (
+    "robot",
+    "peis",
+    "room",
+    "door",
+    "connects",
+    "conn",
+    "place",
+    "dockable",
+    "object",
+    "person",
+    "has-door",
+    "covers",
+    "funct",
+    "cost",
+    "re",
+    "in",
+    "at",
+    "docked",
+    "open",
+    "light",
+    "blocked",
+    "have-object",
+    "visible",
+)
 _RANK = {p: i for i, p in enumerate(PREDICATE_ORDER)}
 
 
@@ -128,8 +149,9 @@ def visibility_facts(world: World) -> list[str]:
     body) and ceiling trackers (robots, persons and objects in the rooms they cover).
     """
     spec = world.spec
-    bodied = [d for d, info in sorted(spec["devices"].items())
-              if info["kind"] == "fridge" or info.get("rect") is not None]
+    bodied = [
+        d for d, info in sorted(spec["devices"].items()) if info["kind"] == "fridge" or info.get("rect") is not None
+    ]
     queries = []
     for observer, eye, reach, nearest in _observers(world):
         targets = sorted(spec["doors"]) + [r for r in world.robots() if r != observer]
@@ -148,8 +170,9 @@ def visibility_facts(world: World) -> list[str]:
             for target in world.robots() + world.objects() + sorted(spec["persons"]):
                 if world.room_of(target) == room:
                     queries.append((tracker, eye, target))
-    seen = {f"(visible {obs} {target})" for (obs, _eye, target), ok in zip(queries, world.lines_of_sight(queries))
-            if ok}
+    seen = {
+        f"(visible {obs} {target})" for (obs, _eye, target), ok in zip(queries, world.lines_of_sight(queries)) if ok
+    }
     return sorted(seen)
 
 

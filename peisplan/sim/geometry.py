@@ -118,8 +118,12 @@ def wall_boxes(rooms: dict[str, Sequence[float]], doors: dict[str, dict], thickn
 
 def box_footprint(center: Sequence[float], size: Sequence[float], yaw: float = 0.0) -> dict:
     """An oriented rectangle obstacle: centre, half extents and yaw (radians)."""
-    return {"shape": "box", "center": (float(center[0]), float(center[1])),
-            "half": (float(size[0]) / 2.0, float(size[1]) / 2.0), "yaw": float(yaw)}
+    return {
+        "shape": "box",
+        "center": (float(center[0]), float(center[1])),
+        "half": (float(size[0]) / 2.0, float(size[1]) / 2.0),
+        "yaw": float(yaw),
+    }
 
 
 def circle_footprint(center: Sequence[float], radius: float) -> dict:
@@ -146,8 +150,9 @@ def points_free(points: np.ndarray, footprints: Sequence[dict], clearance: float
     return free
 
 
-def segment_free(a: Sequence[float], b: Sequence[float], footprints: Sequence[dict], clearance: float,
-                 resolution: float = 0.02) -> bool:
+def segment_free(
+    a: Sequence[float], b: Sequence[float], footprints: Sequence[dict], clearance: float, resolution: float = 0.02
+) -> bool:
     """True when a disc of radius ``clearance`` swept from a to b touches no footprint."""
     length = math.hypot(b[0] - a[0], b[1] - a[1])
     n = max(2, int(math.ceil(length / resolution)) + 1)

@@ -23,6 +23,7 @@ Waypoint = list  # [x, y, heading | None]
 
 # --------------------------------------------------------------------------- planning
 
+
 def _goal(spec: dict, target: str | Sequence[float], radius: float, clearance: float) -> list[Waypoint]:
     """The final waypoints for a target: a place (via its approach point when dockable), a room, a door or a point."""
     if isinstance(target, str):
@@ -35,8 +36,9 @@ def _goal(spec: dict, target: str | Sequence[float], radius: float, clearance: f
             a = place["approach"]
             return [[x - a * math.cos(heading), y - a * math.sin(heading), heading], [x, y, heading]]
         if target in spec["rooms"]:
-            return [[*_free_point_near(spec, target, rect_center(spec["rooms"][target]["rect"]), radius, clearance),
-                     None]]
+            return [
+                [*_free_point_near(spec, target, rect_center(spec["rooms"][target]["rect"]), radius, clearance), None]
+            ]
         if target in spec["doors"]:
             x, y = spec["doors"][target]["at"]
             return [[x, y, None]]
@@ -57,8 +59,9 @@ def _room_grid(spec: dict, room: str, radius: float, clearance: float, cell: flo
     return xs, ys, free
 
 
-def _free_point_near(spec: dict, room: str, point: Sequence[float], radius: float,
-                     clearance: float) -> tuple[float, float]:
+def _free_point_near(
+    spec: dict, room: str, point: Sequence[float], radius: float, clearance: float
+) -> tuple[float, float]:
     xs, ys, free = _room_grid(spec, room, radius, clearance)
     if not free.any():
         raise WorldError(f"no free space for a robot of radius {radius} in {room!r}")
@@ -68,8 +71,9 @@ def _free_point_near(spec: dict, room: str, point: Sequence[float], radius: floa
     return (float(xs[ii[k]]), float(ys[jj[k]]))
 
 
-def _door_route(spec: dict, start: Sequence[float], start_room: str, goal: Sequence[float], goal_room: str,
-                blocked: set[str]) -> list[tuple[str, str, str]]:
+def _door_route(
+    spec: dict, start: Sequence[float], start_room: str, goal: Sequence[float], goal_room: str, blocked: set[str]
+) -> list[tuple[str, str, str]]:
     """Doors to pass, as (door, from-room, to-room): Dijkstra over (door, room entered) by straight distances."""
     doors = {d: info for d, info in sorted(spec["doors"].items()) if d not in blocked}
     points = {d: tuple(info["at"]) for d, info in doors.items()}
@@ -88,8 +92,11 @@ def _door_route(spec: dict, start: Sequence[float], start_room: str, goal: Seque
         if state == end:
             break
         node, room = state
-        successors = [((d, next(r for r in info["between"] if r != room)), points[d])
-                      for d, info in doors.items() if room in info["between"] and d != node]
+        successors = [
+            ((d, next(r for r in info["between"] if r != room)), points[d])
+            for d, info in doors.items()
+            if room in info["between"] and d != node
+        ]
         if room == goal_room:
             successors.append((end, points["<goal>"]))
         for nxt, point in successors:
@@ -114,8 +121,9 @@ def _door_route(spec: dict, start: Sequence[float], start_room: str, goal: Seque
     return out
 
 
-def _astar(spec: dict, room: str, a: Sequence[float], b: Sequence[float], radius: float,
-           clearance: float) -> list[list[float]]:
+def _astar(
+    spec: dict, room: str, a: Sequence[float], b: Sequence[float], radius: float, clearance: float
+) -> list[list[float]]:
     """Grid A* inside one room around furniture, then shortcut to the fewest straight segments."""
     xs, ys, free = _room_grid(spec, room, radius, clearance)
     fps = static_footprints(spec)
@@ -172,8 +180,16 @@ def _astar(spec: dict, room: str, a: Sequence[float], b: Sequence[float], radius
     return out[1:-1]
 
 
-def plan_path(spec: dict, start: Sequence[float], target: str | Sequence[float], *, radius: float,
-              blocked: Sequence[str] = (), clearance: float = 0.06, door_offset: float = 0.5) -> list[Waypoint]:
+def plan_path(
+    spec: dict,
+    start: Sequence[float],
+    target: str | Sequence[float],
+    *,
+    radius: float,
+    blocked: Sequence[str] = (),
+    clearance: float = 0.06,
+    door_offset: float = 0.5,
+) -> list[Waypoint]:
     """Waypoints from ``start`` to ``target`` (place, room, door or [x, y(, heading)]).
 
     Rooms are joined through door centres, each door passed straight: a point ``door_offset`` before
@@ -209,8 +225,7 @@ def plan_path(spec: dict, start: Sequence[float], target: str | Sequence[float],
         if room_a is not None and room_a == room_b and not segment_free(a, b, fps, radius + clearance):
             path.extend([x, y, None] for x, y in _astar(spec, room_a, a, b, radius, clearance))
         path.append(b)
-    return [wp for k, wp in enumerate(path[1:], 1)
-            if k == len(path) - 1 or math.dist(wp[:2], path[k - 1][:2]) > 1e-6]
+    return [wp for k, wp in enumerate(path[1:], 1) if k == len(path) - 1 or math.dist(wp[:2], path[k - 1][:2]) > 1e-6]
 
 
 def undock_path(spec: dict, place: str) -> list[Waypoint]:
@@ -225,9 +240,18 @@ def undock_path(spec: dict, place: str) -> list[Waypoint]:
 
 # --------------------------------------------------------------------------- control
 
-def steer_to(pose: Sequence[float], point: Sequence[float], *, max_speed: float, max_turn: float,
-             reverse: bool = False, slow_radius: float = 0.3, min_speed: float = 0.03,
-             gain: float = 2.0) -> tuple[float, float]:
+
+def steer_to(
+    pose: Sequence[float],
+    point: Sequence[float],
+    *,
+    max_speed: float,
+    max_turn: float,
+    reverse: bool = False,
+    slow_radius: float = 0.3,
+    min_speed: float = 0.03,
+    gain: float = 2.0,
+) -> tuple[float, float]:
     """(v, omega) that drives a unicycle at ``pose`` toward ``point``: turn on the spot first when far off."""
     x, y, theta = pose
     dx, dy = point[0] - x, point[1] - y
@@ -252,9 +276,18 @@ class PathFollower:
     Its state is the waypoint index and whether it is turning on the spot at a stop.
     """
 
-    def __init__(self, waypoints: Sequence[Sequence[float | None]], *, max_speed: float = 0.3,
-                 max_turn: float = math.radians(90), tolerance: float = 0.04, pass_tolerance: float = 0.15,
-                 heading_tolerance: float = math.radians(3), reverse: bool = False, index: int = 0) -> None:
+    def __init__(
+        self,
+        waypoints: Sequence[Sequence[float | None]],
+        *,
+        max_speed: float = 0.3,
+        max_turn: float = math.radians(90),
+        tolerance: float = 0.04,
+        pass_tolerance: float = 0.15,
+        heading_tolerance: float = math.radians(3),
+        reverse: bool = False,
+        index: int = 0,
+    ) -> None:
         if not waypoints:
             raise ValueError("a path needs at least one waypoint")
         self.waypoints = [list(w) + [None] * (3 - len(w)) for w in waypoints]
@@ -289,5 +322,11 @@ class PathFollower:
                 self.done = True
                 return (0.0, 0.0)
             self.index += 1
-        return steer_to(pose, (x, y), max_speed=self.max_speed, max_turn=self.max_turn, reverse=self.reverse,
-                        slow_radius=0.3 if stop else 0.05)
+        return steer_to(
+            pose,
+            (x, y),
+            max_speed=self.max_speed,
+            max_turn=self.max_turn,
+            reverse=self.reverse,
+            slow_radius=0.3 if stop else 0.05,
+        )

@@ -50,7 +50,11 @@ PEIS_HOME: dict = {
     },
     "devices": {
         "fridge": {
-            "kind": "fridge", "at": [5.6, 3.865], "facing": -90.0, "hinge": "left", "place": "fridge",
+            "kind": "fridge",
+            "at": [5.6, 3.865],
+            "facing": -90.0,
+            "hinge": "left",
+            "place": "fridge",
             "sensors": {"rfid": {}},
             "actuators": {"manipulator": {}},
             "functionalities": {
@@ -60,7 +64,8 @@ PEIS_HOME: dict = {
             },
         },
         "tracker": {
-            "kind": "tracker", "rooms": ["kitchen", "living-room"],
+            "kind": "tracker",
+            "rooms": ["kitchen", "living-room"],
             "functionalities": {
                 "id31": {"type": "cameras", "cost": 20},
                 "id32": {"type": "tracking-system", "cost": 20},
@@ -70,24 +75,40 @@ PEIS_HOME: dict = {
         "lamp-living-room": {"kind": "lamp", "room": "living-room", "functionalities": {"id52": "lamp"}},
         "lamp-bedroom": {"kind": "lamp", "room": "bedroom", "functionalities": {"id53": "lamp"}},
         "charger": {"kind": "charger", "place": "charger", "rect": [0.05, 3.45, 0.15, 3.75], "height": 0.2},
-        "table": {"kind": "peis", "place": "table", "sensors": {"rfid": {"range": 0.8}},
-                  "functionalities": {"id61": "rfid-reader"}},
-        "als": {"kind": "peis", "room": "living-room", "sensors": {"light": {}},
-                "functionalities": {"id71": "light-sensor"}},
+        "table": {
+            "kind": "peis",
+            "place": "table",
+            "sensors": {"rfid": {"range": 0.8}},
+            "functionalities": {"id61": "rfid-reader"},
+        },
+        "als": {
+            "kind": "peis",
+            "room": "living-room",
+            "sensors": {"light": {}},
+            "functionalities": {"id71": "light-sensor"},
+        },
         "hsm": {"kind": "peis", "room": "living-room"},
     },
     "objects": {
         "milk": {"inside": "fridge", "size": [0.07, 0.07, 0.2], "odour": "fresh", "tag": {"item": "milk"}},
         "fish": {"inside": "fridge", "size": [0.15, 0.08, 0.06], "odour": "rotten", "tag": {"item": "fish"}},
-        "book1": {"at": [4.4, 3.7], "on": "table", "size": [0.15, 0.21, 0.03], "color": [0.8, 0.1, 0.1],
-                  "tag": {"item": "book", "color": "red"}},
+        "book1": {
+            "at": [4.4, 3.7],
+            "on": "table",
+            "size": [0.15, 0.21, 0.03],
+            "color": [0.8, 0.1, 0.1],
+            "tag": {"item": "book", "color": "red"},
+        },
     },
     "persons": {
         "alex": {"at": [2.1, 0.45], "yaw": 90.0, "place": "sofa"},
     },
     "robots": {
         "pippi": {
-            "pose": [0.7, 0.7, 45.0], "radius": 0.2, "height": 0.25, "max_speed": 0.3,
+            "pose": [0.7, 0.7, 45.0],
+            "radius": 0.2,
+            "height": 0.25,
+            "max_speed": 0.3,
             "color": [0.85, 0.25, 0.25],
             "sensors": {**copy.deepcopy(_MAGELLAN_SENSORS), "nose": {}, "rfid": {}},
             "actuators": {"wheels": {}},
@@ -104,7 +125,10 @@ PEIS_HOME: dict = {
             },
         },
         "emil": {
-            "pose": [1.5, 2.4, 0.0], "radius": 0.2, "height": 0.25, "max_speed": 0.3,
+            "pose": [1.5, 2.4, 0.0],
+            "radius": 0.2,
+            "height": 0.25,
+            "max_speed": 0.3,
             "color": [0.25, 0.6, 0.3],
             "sensors": {**copy.deepcopy(_MAGELLAN_SENSORS), "laser": {"beams": 181, "fov": 180.0, "range": 8.0}},
             "actuators": {"wheels": {}},
@@ -120,7 +144,10 @@ PEIS_HOME: dict = {
             },
         },
         "astrid": {
-            "pose": [0.45, 3.6, 180.0], "radius": 0.25, "height": 1.12, "max_speed": 0.3,
+            "pose": [0.45, 3.6, 180.0],
+            "radius": 0.25,
+            "height": 1.12,
+            "max_speed": 0.3,
             "color": [0.3, 0.3, 0.35],
             "sensors": {
                 "sonars": {"beams": 24, "range": 3.0},

@@ -46,10 +46,13 @@ def laser(world: World, robot: str, *, stream: str | None = None) -> dict:
     params = _sensor(world, robot, "laser")
     fov = math.radians(params["fov"])
     full = params["fov"] >= 360.0
-    angles = np.linspace(-fov / 2, fov / 2, params["beams"], endpoint=not full) if params["beams"] > 1 \
-        else np.zeros(1)
-    return {"time": world.time, "angles": [float(a) for a in angles],
-            "ranges": _ranges(world, robot, params, angles, stream or f"{robot}/laser"), "max_range": params["range"]}
+    angles = np.linspace(-fov / 2, fov / 2, params["beams"], endpoint=not full) if params["beams"] > 1 else np.zeros(1)
+    return {
+        "time": world.time,
+        "angles": [float(a) for a in angles],
+        "ranges": _ranges(world, robot, params, angles, stream or f"{robot}/laser"),
+        "max_range": params["range"],
+    }
 
 
 def sonars(world: World, robot: str) -> dict:
@@ -57,8 +60,12 @@ def sonars(world: World, robot: str) -> dict:
     params = _sensor(world, robot, "sonars")
     angles = np.arange(params["beams"]) * (2.0 * math.pi / params["beams"])
     angles = np.array([wrap(a) for a in angles])
-    return {"time": world.time, "angles": [float(a) for a in angles],
-            "ranges": _ranges(world, robot, params, angles, f"{robot}/sonars"), "max_range": params["range"]}
+    return {
+        "time": world.time,
+        "angles": [float(a) for a in angles],
+        "ranges": _ranges(world, robot, params, angles, f"{robot}/sonars"),
+        "max_range": params["range"],
+    }
 
 
 def bumpers(world: World, robot: str) -> dict:
@@ -69,8 +76,7 @@ def bumpers(world: World, robot: str) -> dict:
     contacts = [False] * n
     for bearing in world.contact_bearings(robot, params["margin"]):
         contacts[int(round(wrap(bearing - th) / (2.0 * math.pi / n))) % n] = True
-    return {"time": world.time, "contacts": contacts,
-            "angles": [float(wrap(i * 2.0 * math.pi / n)) for i in range(n)]}
+    return {"time": world.time, "contacts": contacts, "angles": [float(wrap(i * 2.0 * math.pi / n)) for i in range(n)]}
 
 
 def odometry(world: World, robot: str) -> dict:
@@ -104,8 +110,11 @@ def _candidates(world: World, observer: str) -> list[tuple[str, str]]:
     out += [(d, "door") for d in sorted(spec["doors"])]
     out += [(o, "object") for o in world.objects() if world.holder_of(o) != observer]
     out += [(p, "person") for p in sorted(spec["persons"])]
-    out += [(d, "device") for d, info in sorted(spec["devices"].items())
-            if (info["kind"] == "fridge" or info.get("rect") is not None) and d != observer]
+    out += [
+        (d, "device")
+        for d, info in sorted(spec["devices"].items())
+        if (info["kind"] == "fridge" or info.get("rect") is not None) and d != observer
+    ]
     out += [(p, "place") for p in sorted(spec["places"]) if p not in spec["devices"]]
     return out
 
@@ -184,9 +193,16 @@ def tracker(world: World, device: str) -> dict:
             else:
                 person = world.spec["persons"][name]
                 x, y, th = person["at"][0], person["at"][1], math.radians(person["yaw"])
-            tracks.append({"name": name, "kind": kind, "room": room,
-                           "x": x + rng.normal(0.0, info["noise"]), "y": y + rng.normal(0.0, info["noise"]),
-                           "theta": wrap(th + rng.normal(0.0, math.radians(info["heading_noise"])))})
+            tracks.append(
+                {
+                    "name": name,
+                    "kind": kind,
+                    "room": room,
+                    "x": x + rng.normal(0.0, info["noise"]),
+                    "y": y + rng.normal(0.0, info["noise"]),
+                    "theta": wrap(th + rng.normal(0.0, math.radians(info["heading_noise"]))),
+                }
+            )
     return {"time": world.time, "tracks": tracks}
 
 
@@ -241,9 +257,16 @@ def light(world: World, device: str) -> dict:
 
 
 READERS = {
-    "laser": laser, "sonars": sonars, "bumpers": bumpers, "odometer": odometry, "compass": compass,
-    "camera": camera, "stereocamera": lambda world, name: camera(world, name, "stereocamera"),
-    "nose": nose, "rfid": rfid, "light": light,
+    "laser": laser,
+    "sonars": sonars,
+    "bumpers": bumpers,
+    "odometer": odometry,
+    "compass": compass,
+    "camera": camera,
+    "stereocamera": lambda world, name: camera(world, name, "stereocamera"),
+    "nose": nose,
+    "rfid": rfid,
+    "light": light,
 }
 
 

@@ -41,10 +41,24 @@ SENSOR_DEFAULTS: dict[str, dict[str, Any]] = {
     "bumpers": {"segments": 16, "margin": 0.01},
     "odometer": {"trans_noise": 0.02, "rot_noise": 0.02, "drift": 0.01},
     "compass": {"noise": 2.0, "bias": 0.0},
-    "camera": {"fov": 60.0, "range": 5.0, "min_range": 0.0, "noise": 0.02, "bearing_noise": 1.0,
-               "needs_light": True, "height": None},
-    "stereocamera": {"fov": 60.0, "range": 4.0, "min_range": 0.0, "noise": 0.03, "bearing_noise": 1.0,
-                     "needs_light": True, "height": None},
+    "camera": {
+        "fov": 60.0,
+        "range": 5.0,
+        "min_range": 0.0,
+        "noise": 0.02,
+        "bearing_noise": 1.0,
+        "needs_light": True,
+        "height": None,
+    },
+    "stereocamera": {
+        "fov": 60.0,
+        "range": 4.0,
+        "min_range": 0.0,
+        "noise": 0.03,
+        "bearing_noise": 1.0,
+        "needs_light": True,
+        "height": None,
+    },
     "nose": {"range": 0.8, "noise": 0.05},
     "rfid": {"range": 0.5},
     "light": {"noise": 0.0},
@@ -65,13 +79,14 @@ WORLD_DEFAULTS: dict[str, Any] = {
     "at_room": False,
 }
 SIMULATION_DEFAULTS: dict[str, Any] = {"step": 0.05, "seed": 0, "max_time": 600.0}
-MIN_STEP = 1e-4          # s: below it a run takes millions of steps per simulated minute
-MAX_STEP = 1.0           # s: above it motion and sensing are meaningless
-MAX_TIME = 86400.0       # s: one simulated day bounds every run
+MIN_STEP = 1e-4  # s: below it a run takes millions of steps per simulated minute
+MAX_STEP = 1.0  # s: above it motion and sensing are meaningless
+MAX_TIME = 86400.0  # s: one simulated day bounds every run
 FRIDGE_WALL = 0.03  # cabinet wall and door thickness (m)
 
 
 # --------------------------------------------------------------------------- scalar checks
+
 
 def _fail(message: str, path: str) -> None:
     raise WorldSpecError(message, path)
@@ -158,6 +173,7 @@ def _names(value: Any, path: str) -> list[str]:
 
 # --------------------------------------------------------------------------- merging
 
+
 def merge(base: dict, override: dict) -> dict:
     """Deep merge of plain tables: tables merge key by key, any other value replaces."""
     out = copy.deepcopy(base)
@@ -221,6 +237,7 @@ def parse_simulation(table: dict | None, *, path: str = "simulation") -> dict:
 
 # --------------------------------------------------------------------------- validation
 
+
 def validate_world(spec: dict, *, path: str = "world") -> dict:
     """Check a world spec and return a normalised deep copy with every default explicit."""
     spec = _table(spec, path)
@@ -271,14 +288,16 @@ def _room(room: Any, path: str) -> dict:
     _known(room, {"rect", "ambient"}, path)
     if "rect" not in room:
         _fail("missing key 'rect'", f"{path}.rect")
-    return {"rect": _rect(room["rect"], f"{path}.rect"),
-            "ambient": _number(room.get("ambient", 0.0), f"{path}.ambient", minimum=0.0)}
+    return {
+        "rect": _rect(room["rect"], f"{path}.rect"),
+        "ambient": _number(room.get("ambient", 0.0), f"{path}.ambient", minimum=0.0),
+    }
 
 
 def _check_rooms_disjoint(rects: dict[str, list[float]], path: str) -> None:
     names = sorted(rects)
     for i, a in enumerate(names):
-        for b in names[i + 1:]:
+        for b in names[i + 1 :]:
             ra, rb = rects[a], rects[b]
             if min(ra[2], rb[2]) - max(ra[0], rb[0]) > 1e-6 and min(ra[3], rb[3]) - max(ra[1], rb[1]) > 1e-6:
                 _fail(f"overlaps room {a!r}", f"{path}.{b}.rect")
@@ -296,12 +315,16 @@ def _door(door: Any, rects: dict, path: str) -> dict:
     for i, room in enumerate(between):
         if room not in rects:
             _fail(f"unknown room {room!r}", f"{path}.between[{i}]")
-    out = {"between": between, "at": _vector(door["at"], f"{path}.at", 2),
-           "width": _number(door.get("width", 0.8), f"{path}.width", positive=True),
-           "blocked": _bool(door.get("blocked", False), f"{path}.blocked")}
+    out = {
+        "between": between,
+        "at": _vector(door["at"], f"{path}.at", 2),
+        "width": _number(door.get("width", 0.8), f"{path}.width", positive=True),
+        "blocked": _bool(door.get("blocked", False), f"{path}.blocked"),
+    }
     if door_frame(out, rects) is None:
-        _fail(f"not on a wall shared by {between[0]!r} and {between[1]!r} (or the gap does not fit on it)",
-              f"{path}.at")
+        _fail(
+            f"not on a wall shared by {between[0]!r} and {between[1]!r} (or the gap does not fit on it)", f"{path}.at"
+        )
     return out
 
 
@@ -329,12 +352,13 @@ def _place(place: Any, rects: dict, path: str) -> dict:
     if "pose" not in place:
         _fail("missing key 'pose'", f"{path}.pose")
     pose = _pose(place["pose"], f"{path}.pose")
-    return {"pose": pose,
-            "room": _room_of(pose, rects, f"{path}.pose", place.get("room"), f"{path}.room"),
-            "dockable": _bool(place.get("dockable", False), f"{path}.dockable"),
-            "approach": _number(place.get("approach", 0.6), f"{path}.approach", positive=True),
-            "radius": (None if place.get("radius") is None
-                       else _number(place["radius"], f"{path}.radius", positive=True))}
+    return {
+        "pose": pose,
+        "room": _room_of(pose, rects, f"{path}.pose", place.get("room"), f"{path}.room"),
+        "dockable": _bool(place.get("dockable", False), f"{path}.dockable"),
+        "approach": _number(place.get("approach", 0.6), f"{path}.approach", positive=True),
+        "radius": (None if place.get("radius") is None else _number(place["radius"], f"{path}.radius", positive=True)),
+    }
 
 
 def _furniture(item: Any, rects: dict, path: str) -> dict:
@@ -344,9 +368,12 @@ def _furniture(item: Any, rects: dict, path: str) -> dict:
         _fail("missing key 'rect'", f"{path}.rect")
     rect = _rect(item["rect"], f"{path}.rect")
     cx, cy = rect_center(rect)
-    return {"rect": rect, "room": _room_of([cx, cy], rects, f"{path}.rect", item.get("room"), f"{path}.room"),
-            "height": _number(item.get("height", 0.5), f"{path}.height", positive=True),
-            "color": _color(item.get("color", [0.55, 0.4, 0.25]), f"{path}.color")}
+    return {
+        "rect": rect,
+        "room": _room_of([cx, cy], rects, f"{path}.rect", item.get("room"), f"{path}.room"),
+        "height": _number(item.get("height", 0.5), f"{path}.height", positive=True),
+        "color": _color(item.get("color", [0.55, 0.4, 0.25]), f"{path}.color"),
+    }
 
 
 def _sensors(value: Any, path: str) -> dict:
@@ -411,11 +438,14 @@ def _functionalities(value: Any, path: str) -> dict:
         free = _integer(entry.get("free", units), f"{where}.free")
         if free > units:
             _fail(f"more units free ({free}) than there are ({units})", f"{where}.free")
-        out[fid] = {"type": _name(entry["type"], f"{where}.type"),
-                    "cost": None if "cost" not in entry else _number(entry["cost"], f"{where}.cost", minimum=0.0),
-                    "active": _bool(entry.get("active", True), f"{where}.active"),
-                    "units": units, "free": free,
-                    "fail_rate": _number(entry.get("fail_rate", 0.0), f"{where}.fail_rate", minimum=0.0)}
+        out[fid] = {
+            "type": _name(entry["type"], f"{where}.type"),
+            "cost": None if "cost" not in entry else _number(entry["cost"], f"{where}.cost", minimum=0.0),
+            "active": _bool(entry.get("active", True), f"{where}.active"),
+            "units": units,
+            "free": free,
+            "fail_rate": _number(entry.get("fail_rate", 0.0), f"{where}.fail_rate", minimum=0.0),
+        }
     return out
 
 
@@ -444,12 +474,15 @@ def _device(device: Any, world: dict, path: str) -> dict:
         _fail(f"unknown device kind (known: {', '.join(DEVICE_KINDS)})", f"{path}.kind")
     _known(device, DEVICE_KEYS["common"] | DEVICE_KEYS[kind], path)
     rects = {n: r["rect"] for n, r in world["rooms"].items()}
-    out: dict[str, Any] = {"kind": kind, "place": None, "room": None,
-                           "sensors": _sensors(device.get("sensors", {}), f"{path}.sensors"),
-                           "actuators": _actuators(device.get("actuators", {}), f"{path}.actuators"),
-                           "functionalities": _functionalities(device.get("functionalities", {}),
-                                                               f"{path}.functionalities"),
-                           "color": _color(device.get("color", [0.85, 0.85, 0.9]), f"{path}.color")}
+    out: dict[str, Any] = {
+        "kind": kind,
+        "place": None,
+        "room": None,
+        "sensors": _sensors(device.get("sensors", {}), f"{path}.sensors"),
+        "actuators": _actuators(device.get("actuators", {}), f"{path}.actuators"),
+        "functionalities": _functionalities(device.get("functionalities", {}), f"{path}.functionalities"),
+        "color": _color(device.get("color", [0.85, 0.85, 0.9]), f"{path}.color"),
+    }
     if "place" in device:
         place = _name(device["place"], f"{path}.place")
         if place not in world["places"]:
@@ -504,8 +537,7 @@ def _device(device: Any, world: dict, path: str) -> dict:
         out["rect"] = None if "rect" not in device else _rect(device["rect"], f"{path}.rect")
         out["height"] = _number(device.get("height", 0.3), f"{path}.height", positive=True)
         if out["rect"] is not None:
-            out["room"] = _room_of(list(rect_center(out["rect"])), rects, f"{path}.rect", out["room"],
-                                   f"{path}.room")
+            out["room"] = _room_of(list(rect_center(out["rect"])), rects, f"{path}.rect", out["room"], f"{path}.room")
     if out["sensors"] and out["room"] is None:
         _fail("a device with sensors needs a location (place, room or rect)", f"{path}.sensors")
     _fill_heights(out["sensors"], out["size"][2] if kind == "fridge" else out.get("height", 1.0))
@@ -519,11 +551,15 @@ def _person(person: Any, world: dict, path: str) -> dict:
         _fail("missing key 'at'", f"{path}.at")
     at = _vector(person["at"], f"{path}.at", 2)
     rects = {n: r["rect"] for n, r in world["rooms"].items()}
-    out = {"at": at, "room": _room_of(at, rects, f"{path}.at", person.get("room"), f"{path}.room"),
-           "yaw": _number(person.get("yaw", 0.0), f"{path}.yaw"),
-           "radius": _number(person.get("radius", 0.25), f"{path}.radius", positive=True),
-           "height": _number(person.get("height", 1.2), f"{path}.height", positive=True),
-           "place": None, "color": _color(person.get("color", [0.9, 0.7, 0.55]), f"{path}.color")}
+    out = {
+        "at": at,
+        "room": _room_of(at, rects, f"{path}.at", person.get("room"), f"{path}.room"),
+        "yaw": _number(person.get("yaw", 0.0), f"{path}.yaw"),
+        "radius": _number(person.get("radius", 0.25), f"{path}.radius", positive=True),
+        "height": _number(person.get("height", 1.2), f"{path}.height", positive=True),
+        "place": None,
+        "color": _color(person.get("color", [0.9, 0.7, 0.55]), f"{path}.color"),
+    }
     if "place" in person:
         place = _name(person["place"], f"{path}.place")
         if place not in world["places"]:
@@ -534,21 +570,26 @@ def _person(person: Any, world: dict, path: str) -> dict:
 
 def _robot(robot: Any, rects: dict, path: str) -> dict:
     robot = _table(robot, path)
-    _known(robot, {"pose", "radius", "height", "max_speed", "max_turn", "color", "sensors", "actuators",
-                   "functionalities"}, path)
+    _known(
+        robot,
+        {"pose", "radius", "height", "max_speed", "max_turn", "color", "sensors", "actuators", "functionalities"},
+        path,
+    )
     if "pose" not in robot:
         _fail("missing key 'pose'", f"{path}.pose")
     pose = _pose(robot["pose"], f"{path}.pose")
     _room_of(pose, rects, f"{path}.pose")
-    out = {"pose": pose,
-           "radius": _number(robot.get("radius", 0.2), f"{path}.radius", positive=True),
-           "height": _number(robot.get("height", 0.3), f"{path}.height", positive=True),
-           "max_speed": _number(robot.get("max_speed", 0.3), f"{path}.max_speed", positive=True),
-           "max_turn": _number(robot.get("max_turn", 90.0), f"{path}.max_turn", positive=True),
-           "color": _color(robot.get("color", [0.2, 0.3, 0.8]), f"{path}.color"),
-           "sensors": _sensors(robot.get("sensors", {}), f"{path}.sensors"),
-           "actuators": _actuators(robot.get("actuators", {"wheels": {}}), f"{path}.actuators"),
-           "functionalities": _functionalities(robot.get("functionalities", {}), f"{path}.functionalities")}
+    out = {
+        "pose": pose,
+        "radius": _number(robot.get("radius", 0.2), f"{path}.radius", positive=True),
+        "height": _number(robot.get("height", 0.3), f"{path}.height", positive=True),
+        "max_speed": _number(robot.get("max_speed", 0.3), f"{path}.max_speed", positive=True),
+        "max_turn": _number(robot.get("max_turn", 90.0), f"{path}.max_turn", positive=True),
+        "color": _color(robot.get("color", [0.2, 0.3, 0.8]), f"{path}.color"),
+        "sensors": _sensors(robot.get("sensors", {}), f"{path}.sensors"),
+        "actuators": _actuators(robot.get("actuators", {"wheels": {}}), f"{path}.actuators"),
+        "functionalities": _functionalities(robot.get("functionalities", {}), f"{path}.functionalities"),
+    }
     out["actuators"].setdefault("wheels", {})
     _fill_heights(out["sensors"], out["height"])
     return out
@@ -560,10 +601,16 @@ def _object(obj: Any, world: dict, path: str) -> dict:
     where = [k for k in ("at", "inside", "held_by") if k in obj]
     if len(where) != 1:
         _fail("give exactly one of 'at' (with optional 'on'), 'inside' or 'held_by'", path)
-    out: dict[str, Any] = {"at": None, "on": None, "inside": None, "held_by": None,
-                           "size": _vector(obj.get("size", [0.08, 0.08, 0.2]), f"{path}.size", 3),
-                           "odour": None if "odour" not in obj else _name(obj["odour"], f"{path}.odour"),
-                           "tag": {}, "color": _color(obj.get("color", [0.95, 0.95, 0.95]), f"{path}.color")}
+    out: dict[str, Any] = {
+        "at": None,
+        "on": None,
+        "inside": None,
+        "held_by": None,
+        "size": _vector(obj.get("size", [0.08, 0.08, 0.2]), f"{path}.size", 3),
+        "odour": None if "odour" not in obj else _name(obj["odour"], f"{path}.odour"),
+        "tag": {},
+        "color": _color(obj.get("color", [0.95, 0.95, 0.95]), f"{path}.color"),
+    }
     if min(out["size"]) <= 0:
         _fail("sizes must be > 0", f"{path}.size")
     for key, value in _table(obj.get("tag", {}), f"{path}.tag").items():

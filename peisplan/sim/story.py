@@ -40,8 +40,9 @@ def _drive(world: World, robot: str, follower: PathFollower, tick, limit: float)
     return False
 
 
-def run_get_milk(*, step: float = 0.1, seed: int = 0, sensor_hz: float = 5.0, speed: float = 0.06,
-                 world_table: dict | None = None) -> dict:
+def run_get_milk(
+    *, step: float = 0.1, seed: int = 0, sensor_hz: float = 5.0, speed: float = 0.06, world_table: dict | None = None
+) -> dict:
     """Run the story; return timings, phase end times, the final facts and a trajectory digest."""
     spec = load_world_spec(world_table or {"base": "peis-home"})
     robot = "astrid"
@@ -98,11 +99,20 @@ def run_get_milk(*, step: float = 0.1, seed: int = 0, sensor_hz: float = 5.0, sp
     finally:
         world.close()
     wall = time.perf_counter() - started
-    return {"ok": bool(ok), "step": step, "seed": seed, "sensor_hz": sensor_hz, "sim_time": phases["deliver"],
-            "wall_time": wall, "real_time_factor": phases["deliver"] / wall, "sensor_reads": reads["n"],
-            "phases": phases, "facts": facts,
-            "trajectory_digest": hashlib.sha256(repr(trajectory).encode()).hexdigest()[:16],
-            "final_pose": list(trajectory[-1])}
+    return {
+        "ok": bool(ok),
+        "step": step,
+        "seed": seed,
+        "sensor_hz": sensor_hz,
+        "sim_time": phases["deliver"],
+        "wall_time": wall,
+        "real_time_factor": phases["deliver"] / wall,
+        "sensor_reads": reads["n"],
+        "phases": phases,
+        "facts": facts,
+        "trajectory_digest": hashlib.sha256(repr(trajectory).encode()).hexdigest()[:16],
+        "final_pose": list(trajectory[-1]),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:

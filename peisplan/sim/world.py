@@ -131,25 +131,48 @@ class World:
 
     # ------------------------------------------------------------------ building
 
-    def _add_body(self, kind: str, name: str, shape: str, size: Sequence[float], position: Sequence[float],
-                  yaw: float = 0.0, color: Sequence[float] = (0.8, 0.8, 0.8, 1.0), collide: bool = True) -> int:
+    def _add_body(
+        self,
+        kind: str,
+        name: str,
+        shape: str,
+        size: Sequence[float],
+        position: Sequence[float],
+        yaw: float = 0.0,
+        color: Sequence[float] = (0.8, 0.8, 0.8, 1.0),
+        collide: bool = True,
+    ) -> int:
         p, cid = self._p, self._cid
         sx, sy, sz = (float(v) for v in size)
         if shape == "box":
-            col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[sx / 2, sy / 2, sz / 2], physicsClientId=cid) \
-                if collide else -1
-            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=[sx / 2, sy / 2, sz / 2], rgbaColor=list(color),
-                                      physicsClientId=cid)
+            col = (
+                p.createCollisionShape(p.GEOM_BOX, halfExtents=[sx / 2, sy / 2, sz / 2], physicsClientId=cid)
+                if collide
+                else -1
+            )
+            vis = p.createVisualShape(
+                p.GEOM_BOX, halfExtents=[sx / 2, sy / 2, sz / 2], rgbaColor=list(color), physicsClientId=cid
+            )
         elif shape == "cylinder":
-            col = p.createCollisionShape(p.GEOM_CYLINDER, radius=sx / 2, height=sz, physicsClientId=cid) \
-                if collide else -1
-            vis = p.createVisualShape(p.GEOM_CYLINDER, radius=sx / 2, length=sz, rgbaColor=list(color),
-                                      physicsClientId=cid)
+            col = (
+                p.createCollisionShape(p.GEOM_CYLINDER, radius=sx / 2, height=sz, physicsClientId=cid)
+                if collide
+                else -1
+            )
+            vis = p.createVisualShape(
+                p.GEOM_CYLINDER, radius=sx / 2, length=sz, rgbaColor=list(color), physicsClientId=cid
+            )
         else:
             col = -1
             vis = p.createVisualShape(p.GEOM_SPHERE, radius=sx / 2, rgbaColor=list(color), physicsClientId=cid)
-        body = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
-                                 basePosition=list(position), baseOrientation=_quat(yaw), physicsClientId=cid)
+        body = p.createMultiBody(
+            baseMass=0,
+            baseCollisionShapeIndex=col,
+            baseVisualShapeIndex=vis,
+            basePosition=list(position),
+            baseOrientation=_quat(yaw),
+            physicsClientId=cid,
+        )
         self._bodies[body] = _Body(kind, name, shape, (sx, sy, sz), list(color))
         return body
 
@@ -161,40 +184,73 @@ class World:
             self._add_body("wall", f"wall{i}", "box", (sx, sy, h), (cx, cy, h / 2), color=(0.9, 0.9, 0.85, 1.0))
         for name, item in sorted(spec["furniture"].items()):
             x0, y0, x1, y1 = item["rect"]
-            self._add_body("furniture", name, "box", (x1 - x0, y1 - y0, item["height"]),
-                           ((x0 + x1) / 2, (y0 + y1) / 2, item["height"] / 2), color=item["color"])
+            self._add_body(
+                "furniture",
+                name,
+                "box",
+                (x1 - x0, y1 - y0, item["height"]),
+                ((x0 + x1) / 2, (y0 + y1) / 2, item["height"] / 2),
+                color=item["color"],
+            )
         for name, device in sorted(spec["devices"].items()):
             if device["kind"] == "fridge":
                 self._build_fridge(name, device)
             elif device["kind"] == "lamp":
                 x, y = device["at"]
-                self._add_body("lamp", name, "sphere", (0.2, 0.2, 0.2), (x, y, h - 0.15),
-                               color=LAMP_ON if device["on"] else LAMP_OFF, collide=False)
+                self._add_body(
+                    "lamp",
+                    name,
+                    "sphere",
+                    (0.2, 0.2, 0.2),
+                    (x, y, h - 0.15),
+                    color=LAMP_ON if device["on"] else LAMP_OFF,
+                    collide=False,
+                )
             elif device.get("rect") is not None:
                 x0, y0, x1, y1 = device["rect"]
-                self._add_body("device", name, "box", (x1 - x0, y1 - y0, device["height"]),
-                               ((x0 + x1) / 2, (y0 + y1) / 2, device["height"] / 2), color=device["color"])
+                self._add_body(
+                    "device",
+                    name,
+                    "box",
+                    (x1 - x0, y1 - y0, device["height"]),
+                    ((x0 + x1) / 2, (y0 + y1) / 2, device["height"] / 2),
+                    color=device["color"],
+                )
         for name, door in sorted(spec["doors"].items()):
             if door["blocked"]:
                 self.block_door(name)
         for name, person in sorted(spec["persons"].items()):
             x, y = person["at"]
-            self._add_body("person", name, "cylinder", (2 * person["radius"], 2 * person["radius"], person["height"]),
-                           (x, y, person["height"] / 2), math.radians(person["yaw"]), person["color"])
+            self._add_body(
+                "person",
+                name,
+                "cylinder",
+                (2 * person["radius"], 2 * person["radius"], person["height"]),
+                (x, y, person["height"] / 2),
+                math.radians(person["yaw"]),
+                person["color"],
+            )
         for name, robot in sorted(spec["robots"].items()):
             x, y, yaw = robot["pose"]
             th = wrap(math.radians(yaw))
-            body = self._add_body("robot", name, "cylinder", (2 * robot["radius"], 2 * robot["radius"],
-                                                             robot["height"]),
-                                  (x, y, robot["height"] / 2), th, robot["color"])
+            body = self._add_body(
+                "robot",
+                name,
+                "cylinder",
+                (2 * robot["radius"], 2 * robot["radius"], robot["height"]),
+                (x, y, robot["height"] / 2),
+                th,
+                robot["color"],
+            )
             odom = [x, y, th] if "odometer" in robot["sensors"] else None
             self._robots[name] = _Robot(x, y, th, body, odom=odom)
         for name, obj in sorted(spec["objects"].items()):
             sx, sy, sz = obj["size"]
             position = list(obj["at"]) if obj["at"] is not None else [0.0, 0.0, sz / 2]
             body = self._add_body("object", name, "box", (sx, sy, sz), position, color=obj["color"])
-            self._objects[name] = _Object(position, 0.0, body, holder=obj["held_by"], inside=obj["inside"],
-                                          on=obj["on"])
+            self._objects[name] = _Object(
+                position, 0.0, body, holder=obj["held_by"], inside=obj["inside"], on=obj["on"]
+            )
         for name in self._fridges:
             self._arrange_fridge(name)
         self._follow_holders()
@@ -206,11 +262,13 @@ class World:
         c, u, s = fridge_frame(device)
         yaw = math.radians(device["facing"])
         color = device["color"]
-        plates = [((-d / 2 + t / 2) * u, (t, w, h), h / 2),  # back
-                  ((-w / 2 + t / 2) * s, (d, t, h), h / 2),  # side
-                  ((w / 2 - t / 2) * s, (d, t, h), h / 2),  # side
-                  (0 * u, (d, w, t), t / 2),  # bottom
-                  (0 * u, (d, w, t), h - t / 2)]  # top
+        plates = [
+            ((-d / 2 + t / 2) * u, (t, w, h), h / 2),  # back
+            ((-w / 2 + t / 2) * s, (d, t, h), h / 2),  # side
+            ((w / 2 - t / 2) * s, (d, t, h), h / 2),  # side
+            (0 * u, (d, w, t), t / 2),  # bottom
+            (0 * u, (d, w, t), h - t / 2),
+        ]  # top
         for offset, size, z in plates:
             x, y = c + offset
             self._add_body("device", name, "box", size, (x, y, z), yaw, color)
@@ -223,8 +281,7 @@ class World:
         fridge = self._fridges[name]
         x, y, yaw = fridge_door_pose(self.spec["devices"][name], fridge.angle, FRIDGE_WALL)
         h = self.spec["devices"][name]["size"][2]
-        self._p.resetBasePositionAndOrientation(fridge.door_body, (x, y, h / 2), _quat(yaw),
-                                                physicsClientId=self._cid)
+        self._p.resetBasePositionAndOrientation(fridge.door_body, (x, y, h / 2), _quat(yaw), physicsClientId=self._cid)
 
     def _arrange_fridge(self, name: str) -> None:
         """Objects inside a fridge stand on its floor, spread across its width in name order."""
@@ -427,18 +484,22 @@ class World:
     def _put_robot(self, state: _Robot, x: float, y: float, theta: float) -> None:
         state.x, state.y, state.theta = x, y, theta
         height = self._bodies[state.body].size[2]
-        self._p.resetBasePositionAndOrientation(state.body, (x, y, height / 2), _quat(theta),
-                                                physicsClientId=self._cid)
+        self._p.resetBasePositionAndOrientation(state.body, (x, y, height / 2), _quat(theta), physicsClientId=self._cid)
 
     def _collides(self, robot: str, x: float, y: float) -> bool:
         """Would the robot's cylinder at (x, y) penetrate a wall, furniture, device, person or robot?"""
         state = self._robots[robot]
         body = self._bodies[state.body]
         r, height = body.size[0] / 2, body.size[2]
-        self._p.resetBasePositionAndOrientation(state.body, (x, y, height / 2), _quat(state.theta),
-                                                physicsClientId=self._cid)
-        found = self._p.getOverlappingObjects([x - r - 0.01, y - r - 0.01, 0.0], [x + r + 0.01, y + r + 0.01, height],
-                                              physicsClientId=self._cid) or ()
+        self._p.resetBasePositionAndOrientation(
+            state.body, (x, y, height / 2), _quat(state.theta), physicsClientId=self._cid
+        )
+        found = (
+            self._p.getOverlappingObjects(
+                [x - r - 0.01, y - r - 0.01, 0.0], [x + r + 0.01, y + r + 0.01, height], physicsClientId=self._cid
+            )
+            or ()
+        )
         for other, _link in found:
             info = self._bodies.get(other)
             if other == state.body or info is None or info.kind not in OBSTACLE_KINDS:
@@ -454,9 +515,14 @@ class World:
         body = self._bodies[state.body]
         r, height = body.size[0] / 2, body.size[2]
         x, y = state.x, state.y
-        found = self._p.getOverlappingObjects([x - r - margin, y - r - margin, 0.0],
-                                              [x + r + margin, y + r + margin, height],
-                                              physicsClientId=self._cid) or ()
+        found = (
+            self._p.getOverlappingObjects(
+                [x - r - margin, y - r - margin, 0.0],
+                [x + r + margin, y + r + margin, height],
+                physicsClientId=self._cid,
+            )
+            or ()
+        )
         bearings = []
         for other, _link in sorted(set(found)):
             info = self._bodies.get(other)
@@ -495,8 +561,7 @@ class World:
             state.blocked = True
         x0, y0 = state.x, state.y
         self._put_robot(state, state.x + fraction * dx, state.y + fraction * dy, wrap(th1))
-        self._integrate_odometry(name, state, math.hypot(state.x - x0, state.y - y0) * (1 if v >= 0 else -1),
-                                 w * dt)
+        self._integrate_odometry(name, state, math.hypot(state.x - x0, state.y - y0) * (1 if v >= 0 else -1), w * dt)
 
     def _integrate_odometry(self, name: str, state: _Robot, dd: float, dth: float) -> None:
         """Dead reckoning from the motion actually made, with noise that grows with distance and turning."""
@@ -517,8 +582,13 @@ class World:
         state = self._robot(robot)
         if state.odom is None:
             raise WorldError(f"robot {robot!r} has no odometer")
-        return {"x": state.odom[0], "y": state.odom[1], "theta": state.odom[2],
-                "v": state.odom_vel[0], "omega": state.odom_vel[1]}
+        return {
+            "x": state.odom[0],
+            "y": state.odom[1],
+            "theta": state.odom[2],
+            "v": state.odom_vel[0],
+            "omega": state.odom_vel[1],
+        }
 
     def _follow_holders(self) -> None:
         """Carried objects ride on top of their robot, in front of a fridge or in a person's hands."""
@@ -558,8 +628,10 @@ class World:
         fridge.angle = fridge.target if abs(fridge.target - fridge.angle) <= speed else fridge.angle + delta
         self._place_fridge_door(name)
         for robot in self._robots.values():
-            if any(pt[8] < -1e-5 for pt in self._p.getClosestPoints(fridge.door_body, robot.body, 0.0,
-                                                                     physicsClientId=self._cid)):
+            if any(
+                pt[8] < -1e-5
+                for pt in self._p.getClosestPoints(fridge.door_body, robot.body, 0.0, physicsClientId=self._cid)
+            ):
                 fridge.angle = previous
                 self._place_fridge_door(name)
                 return
@@ -704,16 +776,23 @@ class World:
         state = self._object(obj)
         if state.holder != holder:
             return _refused(f"{holder} does not hold {obj}")
-        if receiver not in self._robots and receiver not in self.spec["persons"] and \
-                receiver not in self.spec["devices"]:
+        if (
+            receiver not in self._robots
+            and receiver not in self.spec["persons"]
+            and receiver not in self.spec["devices"]
+        ):
             raise WorldError(f"no robot, person or device named {receiver!r}")
         if holder in self._fridges and not self.is_open(holder):
             return _refused(f"{holder} is closed")
         reach = self._reach_of(holder) or 0.0
-        near = self._distance(holder, receiver) <= self._holder_body_radius(holder) + reach + \
-            self._holder_body_radius(receiver)
-        docked = receiver in self._robots and self.docked_at(receiver) is not None and \
-            self.docked_at(receiver) == self.spec["devices"].get(holder, {}).get("place")
+        near = self._distance(holder, receiver) <= self._holder_body_radius(holder) + reach + self._holder_body_radius(
+            receiver
+        )
+        docked = (
+            receiver in self._robots
+            and self.docked_at(receiver) is not None
+            and self.docked_at(receiver) == self.spec["devices"].get(holder, {}).get("place")
+        )
         if not (near or docked):
             return _refused(f"{receiver} is out of reach of {holder}")
         state.holder = receiver
@@ -760,15 +839,17 @@ class World:
 
     # ------------------------------------------------------------------ rays and line of sight
 
-    def cast_rays(self, starts: Sequence[Sequence[float]],
-                  ends: Sequence[Sequence[float]]) -> list[tuple[str | None, str | None, float]]:
+    def cast_rays(
+        self, starts: Sequence[Sequence[float]], ends: Sequence[Sequence[float]]
+    ) -> list[tuple[str | None, str | None, float]]:
         """Batched ray test: for each ray (kind, name, fraction) of the first body hit, or (None, None, 1.0)."""
         out: list[tuple[str | None, str | None, float]] = []
         if not starts:
             return out
         for chunk in range(0, len(starts), 16000):
-            results = self._p.rayTestBatch(list(starts[chunk:chunk + 16000]), list(ends[chunk:chunk + 16000]),
-                                           physicsClientId=self._cid)
+            results = self._p.rayTestBatch(
+                list(starts[chunk : chunk + 16000]), list(ends[chunk : chunk + 16000]), physicsClientId=self._cid
+            )
             for hit in results:
                 info = self._bodies.get(hit[0])
                 if info is None:
@@ -821,10 +902,14 @@ class World:
         """The changing state as plain data: time, robot poses, objects, devices, doors."""
         return {
             "time": self.time,
-            "robots": {n: {"pose": [r.x, r.y, r.theta], "v": r.v, "omega": r.omega, "blocked": r.blocked}
-                       for n, r in sorted(self._robots.items())},
-            "objects": {n: {"position": list(o.position), "holder": o.holder, "inside": o.inside, "on": o.on}
-                        for n, o in sorted(self._objects.items())},
+            "robots": {
+                n: {"pose": [r.x, r.y, r.theta], "v": r.v, "omega": r.omega, "blocked": r.blocked}
+                for n, r in sorted(self._robots.items())
+            },
+            "objects": {
+                n: {"position": list(o.position), "holder": o.holder, "inside": o.inside, "on": o.on}
+                for n, o in sorted(self._objects.items())
+            },
             "fridges": {n: {"door_angle": f.angle, "open": self.is_open(n)} for n, f in sorted(self._fridges.items())},
             "lamps": dict(sorted(self._lamps.items())),
             "doors": {n: {"blocked": b is not None} for n, b in sorted(self._blocked.items())},
@@ -837,17 +922,29 @@ class World:
             info = self._bodies[body]
             pos, orn = self._p.getBasePositionAndOrientation(body, physicsClientId=self._cid)
             yaw = 2.0 * math.atan2(orn[2], orn[3])
-            out.append({"id": body, "kind": info.kind, "name": info.name, "shape": info.shape,
-                        "position": list(pos), "yaw": yaw, "size": list(info.size), "color": list(info.color)})
+            out.append(
+                {
+                    "id": body,
+                    "kind": info.kind,
+                    "name": info.name,
+                    "shape": info.shape,
+                    "position": list(pos),
+                    "yaw": yaw,
+                    "size": list(info.size),
+                    "color": list(info.color),
+                }
+            )
         return out
 
     # ------------------------------------------------------------------ navigation
 
-    def plan_path(self, robot: str, target: str | Sequence[float], *,
-                  start: Sequence[float] | None = None) -> list[list[float | None]]:
+    def plan_path(
+        self, robot: str, target: str | Sequence[float], *, start: Sequence[float] | None = None
+    ) -> list[list[float | None]]:
         """Waypoints from the robot (or ``start``) to a place, room or [x, y]; see navigation.plan_path."""
         from .navigation import plan_path
 
         x, y, _ = self.pose(robot) if start is None else start
-        return plan_path(self.spec, (x, y), target, radius=self.spec["robots"][robot]["radius"],
-                         blocked=self.blocked_doors())
+        return plan_path(
+            self.spec, (x, y), target, radius=self.spec["robots"][robot]["radius"], blocked=self.blocked_doors()
+        )

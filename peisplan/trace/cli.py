@@ -68,8 +68,14 @@ def summary_command(file: str, as_json: bool) -> None:
 
 @trace.command("gantt")
 @click.argument("file")
-@click.option("-o", "--output", "output", required=True, metavar="OUT.png|OUT.svg",
-              help="Image to write; the format follows the extension.")
+@click.option(
+    "-o",
+    "--output",
+    "output",
+    required=True,
+    metavar="OUT.png|OUT.svg",
+    help="Image to write; the format follows the extension.",
+)
 @force_option
 @_reporting_errors
 def gantt_command(file: str, output: str, force: bool) -> None:
@@ -84,8 +90,7 @@ def gantt_command(file: str, output: str, force: bool) -> None:
 
 @trace.command("export")
 @click.argument("file")
-@click.option("--rosbag", "rosbag_dir", required=True, metavar="DIR",
-              help="New directory for a ROS 2 (Humble) bag.")
+@click.option("--rosbag", "rosbag_dir", required=True, metavar="DIR", help="New directory for a ROS 2 (Humble) bag.")
 @_reporting_errors
 def export_command(file: str, rosbag_dir: str) -> None:
     """Export poses, transforms, logs and events as a ROS 2 bag."""
@@ -99,8 +104,7 @@ def export_command(file: str, rosbag_dir: str) -> None:
 
 @trace.command("recover")
 @click.argument("file")
-@click.option("-o", "--output", "output", required=True, metavar="OUT",
-              help="New MCAP file to write.")
+@click.option("-o", "--output", "output", required=True, metavar="OUT", help="New MCAP file to write.")
 @force_option
 @_reporting_errors
 def recover_command(file: str, output: str, force: bool) -> None:
@@ -110,8 +114,11 @@ def recover_command(file: str, output: str, force: bool) -> None:
 
     _check_output(check_output, file, output, force)
     report = recover(file, output)
-    state = "was complete" if report.was_complete else \
-        f"was truncated; {report.discarded_bytes} trailing bytes discarded"
+    state = (
+        "was complete" if report.was_complete else f"was truncated; {report.discarded_bytes} trailing bytes discarded"
+    )
     last = f", last at t={report.last_time:.3f} s" if report.last_time is not None else ""
-    click.echo(f"wrote {report.destination}: kept {report.messages} messages on "
-               f"{report.channels} channels{last} (source {state})")
+    click.echo(
+        f"wrote {report.destination}: kept {report.messages} messages on "
+        f"{report.channels} channels{last} (source {state})"
+    )

@@ -34,8 +34,11 @@ EVENT_TYPES: dict[str, EventType] = {
         EventType("replan", (), "no configuration was left, so a new plan was generated"),
         EventType("task_end", ("outcome",), "the task ended with outcome success or failure"),
         EventType("scenario_event", ("label",), "the scenario changed the world (the experimenter's action)"),
-        EventType("external-change", ("method", "applied"),
-                  "a world call from outside the run reached the world server (applied only with --allow-external)"),
+        EventType(
+            "external-change",
+            ("method", "applied"),
+            "a world call from outside the run reached the world server (applied only with --allow-external)",
+        ),
     )
 }
 

@@ -105,8 +105,7 @@ def _functionality_rows(trace: Trace) -> list[Row]:
         labels.setdefault((a.device, a.id), a.label)
     for f in failures(trace):
         labels.setdefault((f.device, f.id), f.functionality or f.id)
-    clashes = {k for k in labels
-               if sum(1 for o in labels if o[0] == k[0] and labels[o] == labels[k]) > 1}
+    clashes = {k for k in labels if sum(1 for o in labels if o[0] == k[0] and labels[o] == labels[k]) > 1}
     order: dict[str, list[tuple[str, str]]] = {}
     for key in labels:
         order.setdefault(key[0], []).append(key)
@@ -115,8 +114,7 @@ def _functionality_rows(trace: Trace) -> list[Row]:
             label = f"{labels[key]} [{key[1]}]" if key in clashes else labels[key]
             rows[key] = Row(device, label)
     for a in activity_intervals(trace):
-        rows[(a.device, a.id)].bars.append(
-            Bar(a.start, a.end, a.status, a.actions[0] if a.actions else None))
+        rows[(a.device, a.id)].bars.append(Bar(a.start, a.end, a.status, a.actions[0] if a.actions else None))
     for f in failures(trace):
         rows[(f.device, f.id)].marks.append(Mark(f.t, "failure", f.reason))
     return list(rows.values())
@@ -124,14 +122,17 @@ def _functionality_rows(trace: Trace) -> list[Row]:
 
 def gantt_model(trace: Trace) -> GanttModel:
     """The rows, marks and vertical lines of the temporal diagram of ``trace``."""
-    scenario = Row(SCENARIO_GROUP, "scenario events",
-                   marks=[Mark(e.t, e.type, str(e.get("label"))) for e in trace.events_of("scenario_event")])
-    top = Row(TOP_LEVEL_GROUP, "top-level process",
-              marks=[Mark(e.t, e.type, e.type) for e in trace.events_of(*TOP_LEVEL_EVENTS)])
-    lines = tuple(
-        Mark(e.t, e.type, VERTICAL_LINE_EVENTS[e.type])
-        for e in trace.events_of(*VERTICAL_LINE_EVENTS)
+    scenario = Row(
+        SCENARIO_GROUP,
+        "scenario events",
+        marks=[Mark(e.t, e.type, str(e.get("label"))) for e in trace.events_of("scenario_event")],
     )
+    top = Row(
+        TOP_LEVEL_GROUP,
+        "top-level process",
+        marks=[Mark(e.t, e.type, e.type) for e in trace.events_of(*TOP_LEVEL_EVENTS)],
+    )
+    lines = tuple(Mark(e.t, e.type, VERTICAL_LINE_EVENTS[e.type]) for e in trace.events_of(*VERTICAL_LINE_EVENTS))
     actions = tuple(dict.fromkeys(a.action for a in action_intervals(trace)))
     title = trace.scenario or os.path.basename(trace.path)
     if not trace.complete:
@@ -150,12 +151,11 @@ _RC = {
     "font.family": "DejaVu Sans",
     "font.size": 8,
 }
-_TOP_LEVEL_MARKERS = {"state_acquired": "o", "plan": "^", "deploy": "s", "reduce": "D",
-                      "task_end": "*"}
+_TOP_LEVEL_MARKERS = {"state_acquired": "o", "plan": "^", "deploy": "s", "reduce": "D", "task_end": "*"}
 _LINE_COLOURS = {"reconfigure": "tab:orange", "replan": "tab:purple"}
 _IDLE_COLOUR = "0.6"
-_ROW = 1.0                # height of a row in data units (a bar is 0.6 of it)
-_LANE = 0.5               # height of a top-level sub-lane, and of a level of event labels
+_ROW = 1.0  # height of a row in data units (a bar is 0.6 of it)
+_LANE = 0.5  # height of a top-level sub-lane, and of a level of event labels
 _INCH_PER_UNIT = 0.28
 _EVENT_FONT = 7
 _BAR_FONT = 6.5
@@ -168,8 +168,8 @@ class _Slot:
     centre: float
     top: float
     bottom: float
-    lanes: dict                  # event kind -> y of its lane (top-level row only)
-    levels: tuple = ()           # y of each level of event labels (scenario row only)
+    lanes: dict  # event kind -> y of its lane (top-level row only)
+    levels: tuple = ()  # y of each level of event labels (scenario row only)
 
 
 def _label_levels(marks, width_of, gap: float) -> list[int]:
@@ -211,9 +211,9 @@ class Drawing:
 
     slots: list
     height: float
-    events: list                 # the scenario events, in time order
-    levels: list                 # the level of each one's label
-    scenario: int | None         # the index of the scenario row
+    events: list  # the scenario events, in time order
+    levels: list  # the level of each one's label
+    scenario: int | None  # the index of the scenario row
     right: float
 
 
@@ -224,10 +224,16 @@ def plan_drawing(model: GanttModel, seconds) -> Drawing:
     events = sorted(model.rows[scenario].marks, key=lambda m: m.t) if scenario is not None else []
     levels = _label_levels(events, lambda m: seconds(f" {m.label}", _EVENT_FONT), 0.01 * span)
     slots, height = _layout(model, max(levels, default=0) + 1)
-    right = max([model.start + span * 1.02]
-                + [m.t + seconds(f" {m.label}", _EVENT_FONT) * 1.05 for m in events]
-                + [b.start + 0.005 * span + seconds(b.text, _BAR_FONT) * 1.05       # a row's last label
-                   for r in model.rows for b in r.bars if b.text and not any(o.start > b.start for o in r.bars)])
+    right = max(
+        [model.start + span * 1.02]
+        + [m.t + seconds(f" {m.label}", _EVENT_FONT) * 1.05 for m in events]
+        + [
+            b.start + 0.005 * span + seconds(b.text, _BAR_FONT) * 1.05  # a row's last label
+            for r in model.rows
+            for b in r.bars
+            if b.text and not any(o.start > b.start for o in r.bars)
+        ]
+    )
     return Drawing(slots, height, events, levels, scenario, right)
 
 
@@ -270,8 +276,14 @@ def render(model: GanttModel, out_path: str | os.PathLike[str]) -> None:
             _draw_bars(ax, row, slot.centre, colours, span)
             for mark in row.marks:
                 if row.group == TOP_LEVEL_GROUP:
-                    ax.plot([mark.t], [slot.lanes[mark.kind]], marker=_TOP_LEVEL_MARKERS.get(mark.kind, "|"),
-                            color="black", markersize=5, linestyle="")
+                    ax.plot(
+                        [mark.t],
+                        [slot.lanes[mark.kind]],
+                        marker=_TOP_LEVEL_MARKERS.get(mark.kind, "|"),
+                        color="black",
+                        markersize=5,
+                        linestyle="",
+                    )
                 elif mark.kind == "failure":
                     ax.plot([mark.t], [slot.centre], marker="x", color="red", markersize=8, markeredgewidth=2)
         for mark, level in zip(events, levels):
@@ -308,10 +320,13 @@ def _axes(fig, model: GanttModel, span: float, slots: list, right: float):
     ax.grid(axis="x", linewidth=0.3, color="0.85")
     ax.set_axisbelow(True)
     handles = [Line2D([], [], color="red", marker="x", linestyle="", label="failure")]
-    handles += [Line2D([], [], color=c, linestyle="--", label=VERTICAL_LINE_EVENTS[k])
-                for k, c in _LINE_COLOURS.items()]
-    handles += [Line2D([], [], color="black", marker=m, linestyle="", label=k.replace("_", " "))
-                for k, m in _TOP_LEVEL_MARKERS.items()]
+    handles += [
+        Line2D([], [], color=c, linestyle="--", label=VERTICAL_LINE_EVENTS[k]) for k, c in _LINE_COLOURS.items()
+    ]
+    handles += [
+        Line2D([], [], color="black", marker=m, linestyle="", label=k.replace("_", " "))
+        for k, m in _TOP_LEVEL_MARKERS.items()
+    ]
     fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=7, frameon=False)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     return ax
@@ -323,16 +338,25 @@ def _draw_bars(ax, row: Row, y: float, colours: dict, span: float) -> None:
     starts = sorted(b.start for b in row.bars)
     for bar in row.bars:
         colour = colours.get(bar.action, _IDLE_COLOUR)
-        ax.barh(y, max(bar.end - bar.start, span * 0.002), left=bar.start, height=0.6 * _ROW,
-                color=colour, edgecolor="black" if bar.status == "failed" else colour,
-                linewidth=0.8, hatch="//" if bar.status == "running" else None)
+        ax.barh(
+            y,
+            max(bar.end - bar.start, span * 0.002),
+            left=bar.start,
+            height=0.6 * _ROW,
+            color=colour,
+            edgecolor="black" if bar.status == "failed" else colour,
+            linewidth=0.8,
+            hatch="//" if bar.status == "running" else None,
+        )
         if bar.text:
-            label = ax.text(bar.start + 0.005 * span, y, bar.text, va="center", ha="left",
-                            fontsize=_BAR_FONT, clip_on=True)
+            label = ax.text(
+                bar.start + 0.005 * span, y, bar.text, va="center", ha="left", fontsize=_BAR_FONT, clip_on=True
+            )
             later = [t for t in starts if t > bar.start]
-            if later:       # a label runs on until the next bar of its row, not over it
-                label.set_clip_path(Rectangle((bar.start, y - 0.5 * _ROW), later[0] - bar.start, _ROW,
-                                              transform=ax.transData))
+            if later:  # a label runs on until the next bar of its row, not over it
+                label.set_clip_path(
+                    Rectangle((bar.start, y - 0.5 * _ROW), later[0] - bar.start, _ROW, transform=ax.transData)
+                )
 
 
 def _draw_lines(ax, lines: tuple[Mark, ...], span: float) -> None:
@@ -343,8 +367,16 @@ def _draw_lines(ax, lines: tuple[Mark, ...], span: float) -> None:
         ax.axvline(line.t, color=colour, linestyle="--", linewidth=1.0)
         crowded = previous is not None and line.t - previous < 0.12 * span
         level = (level + 1) % 2 if crowded else 0
-        ax.text(line.t, 1.01 + 0.05 * level, line.label, transform=ax.get_xaxis_transform(),
-                va="bottom", ha="center", fontsize=7, color=colour)
+        ax.text(
+            line.t,
+            1.01 + 0.05 * level,
+            line.label,
+            transform=ax.get_xaxis_transform(),
+            va="bottom",
+            ha="center",
+            fontsize=7,
+            color=colour,
+        )
         previous = line.t
 
 
@@ -358,8 +390,16 @@ def _draw_groups(ax, rows: tuple[Row, ...], slots: list) -> None:
                 ax.axhline(slot.top, color="0.4", linewidth=0.6)
             if row.group not in (SCENARIO_GROUP, ACTIONS_GROUP):
                 name = row.label if row.group == TOP_LEVEL_GROUP else row.group
-                ax.text(1.003, slot.top, name, transform=ax.get_yaxis_transform(),
-                        va="top", ha="left", fontsize=8, fontweight="bold")
+                ax.text(
+                    1.003,
+                    slot.top,
+                    name,
+                    transform=ax.get_yaxis_transform(),
+                    va="top",
+                    ha="left",
+                    fontsize=8,
+                    fontweight="bold",
+                )
             previous = row.group
 
 

@@ -37,7 +37,7 @@ COMPRESSIONS = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD, "lz4
 """Chunk compression by name; MCAP records ``""`` for ``none``."""
 
 _FRAME = struct.Struct("<BQ")
-_CHUNK_FIXED = struct.Struct("<QQQI")       # start, end, uncompressed size, uncompressed CRC
+_CHUNK_FIXED = struct.Struct("<QQQI")  # start, end, uncompressed size, uncompressed CRC
 
 
 class DurableStream:
@@ -65,8 +65,14 @@ class DurableStream:
         self._file.close()
 
 
-def make_writer(stream: DurableStream, chunk_size: int = DEFAULT_CHUNK_SIZE, *,
-                profile: str = PROFILE, library: str = LIBRARY, compression: str = "none") -> Writer:
+def make_writer(
+    stream: DurableStream,
+    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    *,
+    profile: str = PROFILE,
+    library: str = LIBRARY,
+    compression: str = "none",
+) -> Writer:
     """An mcap ``Writer`` with peisplan's fixed settings, already started."""
     if compression not in COMPRESSIONS:
         raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}, got {compression!r}")
@@ -99,7 +105,7 @@ def measure(path: str | os.PathLike[str]) -> Extent:
     try:
         st = os.stat(path)
         why = not_regular(st.st_mode)
-        if why is not None:         # a FIFO would block, /dev/zero never end
+        if why is not None:  # a FIFO would block, /dev/zero never end
             raise TraceError(path, why)
         size = st.st_size
         if size == 0:

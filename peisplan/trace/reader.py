@@ -202,8 +202,14 @@ def iter_messages(path: str | os.PathLike[str]) -> Iterator[TraceMessage]:
                 data = json.loads(record.data)
             except (json.JSONDecodeError, UnicodeDecodeError):
                 raise TraceError(path, f"undecodable JSON message on {channel.topic}") from None
-            yield TraceMessage(channel.topic, schema_names.get(channel.schema_id, ""),
-                               record.log_time, record.publish_time, record.sequence, data)
+            yield TraceMessage(
+                channel.topic,
+                schema_names.get(channel.schema_id, ""),
+                record.log_time,
+                record.publish_time,
+                record.sequence,
+                data,
+            )
 
 
 def _event(m: TraceMessage) -> Event:
@@ -213,8 +219,9 @@ def _event(m: TraceMessage) -> Event:
 
 def _activity(m: TraceMessage) -> Activity:
     d = m.data
-    return Activity(m.t, d["device"], d["type"], d["id"], d.get("label") or d["type"],
-                    d["status"], tuple(d.get("actions", ())))
+    return Activity(
+        m.t, d["device"], d["type"], d["id"], d.get("label") or d["type"], d["status"], tuple(d.get("actions", ()))
+    )
 
 
 def _sample(m: TraceMessage) -> ChannelSample:
@@ -229,17 +236,28 @@ def _xyz(v: Mapping[str, float]) -> tuple[float, float, float]:
 def _pose(m: TraceMessage) -> PoseSample:
     d = m.data
     r = d.get("rotation", {})
-    orientation = (float(r.get("x", 0.0)), float(r.get("y", 0.0)), float(r.get("z", 0.0)),
-                   float(r.get("w", 1.0)))
-    return PoseSample(m.t, from_stamp(d.get("timestamp", {})), d.get("parent_frame_id", ""),
-                      d.get("child_frame_id", ""), _xyz(d.get("translation", {})), orientation)
+    orientation = (float(r.get("x", 0.0)), float(r.get("y", 0.0)), float(r.get("z", 0.0)), float(r.get("w", 1.0)))
+    return PoseSample(
+        m.t,
+        from_stamp(d.get("timestamp", {})),
+        d.get("parent_frame_id", ""),
+        d.get("child_frame_id", ""),
+        _xyz(d.get("translation", {})),
+        orientation,
+    )
 
 
 def _log(m: TraceMessage) -> LogEntry:
     d = m.data
-    return LogEntry(m.t, from_stamp(d.get("timestamp", {})), int(d.get("level", 0)),
-                    d.get("message", ""), d.get("name", ""), d.get("file", ""),
-                    int(d.get("line", 0)))
+    return LogEntry(
+        m.t,
+        from_stamp(d.get("timestamp", {})),
+        int(d.get("level", 0)),
+        d.get("message", ""),
+        d.get("name", ""),
+        d.get("file", ""),
+        int(d.get("line", 0)),
+    )
 
 
 _DECODERS = {
@@ -269,13 +287,16 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
         try:
             lists[name].append(decode(message))
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
-            raise TraceError(path, f"malformed message on {message.topic} at "
-                                   f"t={message.t:g}: {exc!r}") from None
+            raise TraceError(path, f"malformed message on {message.topic} at t={message.t:g}: {exc!r}") from None
     for items in lists.values():
         items.sort(key=lambda item: item.t)
     return Trace(
-        path=path, scenario=meta.scenario, metadata=meta.metadata, format=meta.format,
-        library=meta.library, complete=meta.complete,
+        path=path,
+        scenario=meta.scenario,
+        metadata=meta.metadata,
+        format=meta.format,
+        library=meta.library,
+        complete=meta.complete,
         topic_counts=dict(sorted(counts.items())),
         start=to_seconds(min(times)) if times else 0.0,
         end=to_seconds(max(times)) if times else 0.0,

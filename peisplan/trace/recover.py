@@ -48,9 +48,15 @@ def recover(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Recover
         stream.close()
         os.unlink(dst)
         raise
-    return RecoveryReport(src, dst, messages, channels,
-                          to_seconds(last) if last is not None else None,
-                          extent.complete, extent.file_bytes - extent.usable_bytes)
+    return RecoveryReport(
+        src,
+        dst,
+        messages,
+        channels,
+        to_seconds(last) if last is not None else None,
+        extent.complete,
+        extent.file_bytes - extent.usable_bytes,
+    )
 
 
 def _copy(src: str, extent: Extent, stream: DurableStream) -> tuple[int, int, int | None]:
@@ -58,8 +64,9 @@ def _copy(src: str, extent: Extent, stream: DurableStream) -> tuple[int, int, in
     header = next(records, None)
     if not isinstance(header, Header):
         raise TraceError(src, "no MCAP header record, nothing to recover")
-    writer = make_writer(stream, profile=header.profile, library=header.library,
-                         compression=chunk_compression(src, extent))
+    writer = make_writer(
+        stream, profile=header.profile, library=header.library, compression=chunk_compression(src, extent)
+    )
     schema_ids: dict[int, int] = {0: 0}
     channel_ids: dict[int, int] = {}
     messages, last = 0, None
@@ -70,21 +77,24 @@ def _copy(src: str, extent: Extent, stream: DurableStream) -> tuple[int, int, in
             if record.schema_id not in schema_ids:
                 raise TraceError(src, f"channel {record.topic} refers to unknown schema {record.schema_id}")
             channel_ids[record.id] = writer.register_channel(
-                record.topic, record.message_encoding, schema_ids[record.schema_id],
-                dict(record.metadata))
+                record.topic, record.message_encoding, schema_ids[record.schema_id], dict(record.metadata)
+            )
         elif isinstance(record, Message):
             if record.channel_id not in channel_ids:
                 raise TraceError(src, f"message on unknown channel {record.channel_id}")
-            writer.add_message(channel_ids[record.channel_id], log_time=record.log_time,
-                               data=record.data, publish_time=record.publish_time,
-                               sequence=record.sequence)
+            writer.add_message(
+                channel_ids[record.channel_id],
+                log_time=record.log_time,
+                data=record.data,
+                publish_time=record.publish_time,
+                sequence=record.sequence,
+            )
             messages += 1
             last = record.log_time if last is None else max(last, record.log_time)
         elif isinstance(record, Metadata):
             writer.add_metadata(record.name, dict(record.metadata))
         elif isinstance(record, Attachment):
-            writer.add_attachment(record.create_time, record.log_time, record.name,
-                                  record.media_type, record.data)
+            writer.add_attachment(record.create_time, record.log_time, record.name, record.media_type, record.data)
         # Chunk and message indexes, statistics and any old summary are rebuilt by the writer.
     writer.finish()
     stream.close()

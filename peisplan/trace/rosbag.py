@@ -67,13 +67,12 @@ class _Mapper:
         return self.types["std_msgs/msg/Header"](stamp=self.time(ns), frame_id=frame_id)
 
     def _vector(self, name: str, v: dict[str, float]) -> Any:
-        return self.types[name](x=float(v.get("x", 0.0)), y=float(v.get("y", 0.0)),
-                                z=float(v.get("z", 0.0)))
+        return self.types[name](x=float(v.get("x", 0.0)), y=float(v.get("y", 0.0)), z=float(v.get("z", 0.0)))
 
     def _quaternion(self, q: dict[str, float]) -> Any:
         return self.types["geometry_msgs/msg/Quaternion"](
-            x=float(q.get("x", 0.0)), y=float(q.get("y", 0.0)), z=float(q.get("z", 0.0)),
-            w=float(q.get("w", 1.0)))
+            x=float(q.get("x", 0.0)), y=float(q.get("y", 0.0)), z=float(q.get("z", 0.0)), w=float(q.get("w", 1.0))
+        )
 
     def stamp_of(self, m: TraceMessage) -> int:
         ts = m.data.get("timestamp")
@@ -83,26 +82,36 @@ class _Mapper:
         d = m.data
         pose = self.types["geometry_msgs/msg/Pose"](
             position=self._vector("geometry_msgs/msg/Point", d.get("translation", {})),
-            orientation=self._quaternion(d.get("rotation", {})))
+            orientation=self._quaternion(d.get("rotation", {})),
+        )
         return self.types[POSE_STAMPED](
-            header=self.header(self.stamp_of(m), d.get("parent_frame_id", "world")), pose=pose)
+            header=self.header(self.stamp_of(m), d.get("parent_frame_id", "world")), pose=pose
+        )
 
     def tf_message(self, m: TraceMessage) -> Any:
         d = m.data
         transform = self.types["geometry_msgs/msg/Transform"](
             translation=self._vector("geometry_msgs/msg/Vector3", d.get("translation", {})),
-            rotation=self._quaternion(d.get("rotation", {})))
+            rotation=self._quaternion(d.get("rotation", {})),
+        )
         stamped = self.types["geometry_msgs/msg/TransformStamped"](
             header=self.header(self.stamp_of(m), d.get("parent_frame_id", "world")),
-            child_frame_id=d.get("child_frame_id", ""), transform=transform)
+            child_frame_id=d.get("child_frame_id", ""),
+            transform=transform,
+        )
         return self.types[TF_MESSAGE](transforms=[stamped])
 
     def log(self, m: TraceMessage) -> Any:
         d = m.data
         return self.types[LOG](
-            stamp=self.time(self.stamp_of(m)), level=_ROS_LEVELS.get(int(d.get("level", 0)), 0),
-            name=d.get("name", ""), msg=d.get("message", ""), file=d.get("file", ""),
-            function="", line=int(d.get("line", 0)))
+            stamp=self.time(self.stamp_of(m)),
+            level=_ROS_LEVELS.get(int(d.get("level", 0)), 0),
+            name=d.get("name", ""),
+            msg=d.get("message", ""),
+            file=d.get("file", ""),
+            function="",
+            line=int(d.get("line", 0)),
+        )
 
     def string(self, m: TraceMessage) -> Any:
         return self.types[STRING](data=encode(m.data).decode("utf-8"))
@@ -124,8 +133,10 @@ def _conversions(mapper: _Mapper, m: TraceMessage) -> list[tuple[str, str, Any]]
     """(topic, ROS type, message) for every bag message one trace message becomes."""
     if m.topic == schemas.TF_TOPIC:
         robot = m.data.get("child_frame_id", "")
-        return [(schemas.TF_TOPIC, TF_MESSAGE, mapper.tf_message(m)),
-                (POSE_TOPIC_PREFIX + robot, POSE_STAMPED, mapper.pose_stamped(m))]
+        return [
+            (schemas.TF_TOPIC, TF_MESSAGE, mapper.tf_message(m)),
+            (POSE_TOPIC_PREFIX + robot, POSE_STAMPED, mapper.pose_stamped(m)),
+        ]
     if m.topic == schemas.LOG_TOPIC:
         return [(ROSOUT_TOPIC, LOG, mapper.log(m))]
     if m.topic in STRING_TOPICS:
@@ -152,8 +163,7 @@ def export_rosbag(trace_path: str | os.PathLike[str], out_dir: str | os.PathLike
             for m in iter_messages(trace_path):
                 for topic, msgtype, message in _conversions(mapper, m):
                     if topic not in connections:
-                        connections[topic] = writer.add_connection(topic, msgtype,
-                                                                   typestore=mapper.store)
+                        connections[topic] = writer.add_connection(topic, msgtype, typestore=mapper.store)
                     writer.write(connections[topic], m.log_time, mapper.serialize(message, msgtype))
                     counts[topic] = counts.get(topic, 0) + 1
     except BaseException as exc:

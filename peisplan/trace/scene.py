@@ -47,8 +47,9 @@ def cube(position: Vec3, size: Vec3, rgba: RGBA, orientation: Quat = IDENTITY) -
     return {"pose": pose(position, orientation), "size": vector(size), "color": color(rgba)}
 
 
-def cylinder(position: Vec3, diameter: float, height: float, rgba: RGBA,
-             orientation: Quat = IDENTITY) -> dict[str, Any]:
+def cylinder(
+    position: Vec3, diameter: float, height: float, rgba: RGBA, orientation: Quat = IDENTITY
+) -> dict[str, Any]:
     """``foxglove.CylinderPrimitive`` standing on its flat face (robot bodies, lamps)."""
     return {
         "pose": pose(position, orientation),
@@ -59,8 +60,7 @@ def cylinder(position: Vec3, diameter: float, height: float, rgba: RGBA,
     }
 
 
-def text(position: Vec3, label: str, rgba: RGBA = (1.0, 1.0, 1.0, 1.0),
-         font_size: float = 0.25) -> dict[str, Any]:
+def text(position: Vec3, label: str, rgba: RGBA = (1.0, 1.0, 1.0, 1.0), font_size: float = 0.25) -> dict[str, Any]:
     """``foxglove.TextPrimitive`` facing the camera (names of rooms and robots)."""
     return {
         "pose": pose(position),
@@ -72,9 +72,14 @@ def text(position: Vec3, label: str, rgba: RGBA = (1.0, 1.0, 1.0, 1.0),
     }
 
 
-def entity(entity_id: str, *, frame_id: str = "world", frame_locked: bool = False,
-           metadata: Mapping[str, str] | None = None,
-           **primitives: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+def entity(
+    entity_id: str,
+    *,
+    frame_id: str = "world",
+    frame_locked: bool = False,
+    metadata: Mapping[str, str] | None = None,
+    **primitives: Sequence[Mapping[str, Any]],
+) -> dict[str, Any]:
     """``foxglove.SceneEntity`` without its timestamp (the trace writer stamps it).
 
     ``primitives`` are lists by Foxglove kind: ``cubes=[...]``, ``cylinders=[...]``, ``texts=[...]``.
@@ -83,8 +88,7 @@ def entity(entity_id: str, *, frame_id: str = "world", frame_locked: bool = Fals
     """
     unknown = sorted(set(primitives) - set(SCENE_PRIMITIVE_KINDS))
     if unknown:
-        raise ValueError(f"unknown primitive kind(s) {', '.join(unknown)}; "
-                         f"use {', '.join(SCENE_PRIMITIVE_KINDS)}")
+        raise ValueError(f"unknown primitive kind(s) {', '.join(unknown)}; use {', '.join(SCENE_PRIMITIVE_KINDS)}")
     result: dict[str, Any] = {
         "frame_id": frame_id,
         "id": entity_id,

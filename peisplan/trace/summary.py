@@ -35,14 +35,12 @@ def summarize(trace: Trace) -> dict[str, Any]:
         "reason": end.get("reason") if end else None,
         "makespan": end.get("makespan", end.t) if end else None,
         "actions": [
-            {"action": a.action, "start": a.start, "end": a.end, "status": a.status}
-            for a in action_intervals(trace)
+            {"action": a.action, "start": a.start, "end": a.end, "status": a.status} for a in action_intervals(trace)
         ],
         "reconfigurations": [_event_record(e) for e in trace.events_of("reconfigure")],
         "replans": [_event_record(e) for e in trace.events_of("replan")],
         "failures": [
-            {"t": f.t, "device": f.device, "id": f.id, "functionality": f.functionality,
-             "reason": f.reason}
+            {"t": f.t, "device": f.device, "id": f.id, "functionality": f.functionality, "reason": f.reason}
             for f in failures(trace)
         ],
         "scenario_events": [_event_record(e) for e in trace.events_of("scenario_event")],
@@ -53,11 +51,13 @@ def _detail(record: dict[str, Any]) -> str:
     """``key=value`` pairs of an event record other than its time; a re-configuration that names
     its instances' devices and types reads ``ACTION: replaced → by (reason)``."""
     if "replaced_detail" in record and "by_detail" in record:
+
         def labels(details: list) -> str:
             return ", ".join(f"{d['device']}:{d['type']}/{d['id']}" for d in details) or "nothing"
 
-        return (f"{record.get('action', '')}: {labels(record['replaced_detail'])} → {labels(record['by_detail'])}"
-                + (f" ({record['reason']})" if record.get("reason") else ""))
+        return f"{record.get('action', '')}: {labels(record['replaced_detail'])} → {labels(record['by_detail'])}" + (
+            f" ({record['reason']})" if record.get("reason") else ""
+        )
     return ", ".join(f"{k}={v}" for k, v in record.items() if k != "t")
 
 
@@ -69,10 +69,9 @@ def format_summary(summary: dict[str, Any]) -> str:
     """The summary as aligned text lines."""
     lines = [
         f"scenario:  {summary['scenario'] or '(unnamed)'}",
-        f"file:      {summary['path']}" + ("" if summary["complete"] else
-                                           "  (truncated; run `peisplan trace recover`)"),
-        f"time:      {summary['start']:.2f} s to {summary['end']:.2f} s "
-        f"(duration {summary['duration']:.2f} s)",
+        f"file:      {summary['path']}"
+        + ("" if summary["complete"] else "  (truncated; run `peisplan trace recover`)"),
+        f"time:      {summary['start']:.2f} s to {summary['end']:.2f} s (duration {summary['duration']:.2f} s)",
     ]
     if summary["metadata"]:
         lines.append("metadata:  " + ", ".join(f"{k}={v}" for k, v in summary["metadata"].items()))
@@ -88,11 +87,14 @@ def format_summary(summary: dict[str, Any]) -> str:
     lines.append(f"actions ({len(summary['actions'])}):")
     width = max((len(a["action"]) for a in summary["actions"]), default=0)
     lines += [
-        f"  {a['action']:<{width}}  {a['start']:8.2f} -> {a['end']:8.2f}  {a['status']}"
-        for a in summary["actions"]
+        f"  {a['action']:<{width}}  {a['start']:8.2f} -> {a['end']:8.2f}  {a['status']}" for a in summary["actions"]
     ]
-    for title, key in (("failures", "failures"), ("reconfigurations", "reconfigurations"),
-                       ("replans", "replans"), ("scenario events", "scenario_events")):
+    for title, key in (
+        ("failures", "failures"),
+        ("reconfigurations", "reconfigurations"),
+        ("replans", "replans"),
+        ("scenario events", "scenario_events"),
+    ):
         records = summary[key]
         lines.append(f"{title} ({len(records)}):")
         lines += [f"  {r['t']:8.2f}  {_detail(r)}" for r in records]

@@ -27,19 +27,36 @@ def write_scene(w: TraceWriter, t: float = 0.0) -> None:
     never changes here (the robots follow ``/tf``), so one snapshot serves a viewer seeking anywhere.
     The executor, whose scene does change, writes a snapshot every simulated second."""
     grey, white = (0.75, 0.75, 0.75, 1.0), (0.95, 0.95, 0.95, 1.0)
-    w.scene_snapshot(t, [
-        scene.entity("walls", cubes=[
-            scene.cube((0.0, 2.5, 1.0), (8.0, 0.1, 2.0), grey),
-            scene.cube((0.0, -2.5, 1.0), (8.0, 0.1, 2.0), grey),
-            scene.cube((0.0, 1.5, 1.0), (0.1, 2.0, 2.0), grey),
-        ]),
-        scene.entity("fridge", cubes=[scene.cube((3.5, 2.0, 0.9), (0.7, 0.7, 1.8), white)],
-                     texts=[scene.text((3.5, 2.0, 2.0), "fridge")]),
-        scene.entity("pippi", frame_id="pippi", frame_locked=True,
-                     cylinders=[scene.cylinder((0.0, 0.0, 0.2), 0.45, 0.4, (0.9, 0.3, 0.3, 1.0))]),
-        scene.entity("astrid", frame_id="astrid", frame_locked=True,
-                     cylinders=[scene.cylinder((0.0, 0.0, 0.2), 0.45, 0.4, (0.3, 0.3, 0.9, 1.0))]),
-    ])
+    w.scene_snapshot(
+        t,
+        [
+            scene.entity(
+                "walls",
+                cubes=[
+                    scene.cube((0.0, 2.5, 1.0), (8.0, 0.1, 2.0), grey),
+                    scene.cube((0.0, -2.5, 1.0), (8.0, 0.1, 2.0), grey),
+                    scene.cube((0.0, 1.5, 1.0), (0.1, 2.0, 2.0), grey),
+                ],
+            ),
+            scene.entity(
+                "fridge",
+                cubes=[scene.cube((3.5, 2.0, 0.9), (0.7, 0.7, 1.8), white)],
+                texts=[scene.text((3.5, 2.0, 2.0), "fridge")],
+            ),
+            scene.entity(
+                "pippi",
+                frame_id="pippi",
+                frame_locked=True,
+                cylinders=[scene.cylinder((0.0, 0.0, 0.2), 0.45, 0.4, (0.9, 0.3, 0.3, 1.0))],
+            ),
+            scene.entity(
+                "astrid",
+                frame_id="astrid",
+                frame_locked=True,
+                cylinders=[scene.cylinder((0.0, 0.0, 0.2), 0.45, 0.4, (0.3, 0.3, 0.9, 1.0))],
+            ),
+        ],
+    )
 
 
 def _pippi_pose(t: float) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
@@ -47,8 +64,9 @@ def _pippi_pose(t: float) -> tuple[tuple[float, float, float], tuple[float, floa
     return (x, 0.0, 0.0), scene.yaw_quaternion(0.05 * math.sin(t))
 
 
-def _activity(w: TraceWriter, t: float, device: str, ftype: str, fid: str, status: str,
-              actions: tuple[str, ...]) -> None:
+def _activity(
+    w: TraceWriter, t: float, device: str, ftype: str, fid: str, status: str, actions: tuple[str, ...]
+) -> None:
     w.functionality(t, device=device, type=ftype, id=fid, status=status, actions=actions)
 
 
@@ -78,21 +96,38 @@ def write_synthetic_run(w: TraceWriter) -> None:
         w.pose(t, "astrid", (2.0, -1.5, 0.0), scene.yaw_quaternion(math.pi / 2))
         if i % 2 == 0 and t < 30.0:
             tracker = "tracker/trk" if t < FAILURE_TIME else "astrid/ptrk"
-            w.channel_sample(t, source=f"{tracker}/out", target="pippi/tc/in",
-                             desc="(pos pippi)", dom="real-coordinates",
-                             value=[round(position[0], 3), position[1]])
+            w.channel_sample(
+                t,
+                source=f"{tracker}/out",
+                target="pippi/tc/in",
+                desc="(pos pippi)",
+                dom="real-coordinates",
+                value=[round(position[0], 3), position[1]],
+            )
         if t in schedule:
             schedule[t](w, t)
 
 
 def _tracker_fails(w: TraceWriter, t: float) -> None:
     w.event(t, "scenario_event", label="Tracker fails", kind="fail", device="tracker", id="trk")
-    w.event(t, "functionality_failed", device="tracker", id="trk",
-            functionality="ceiling-tracker", reason="injected by scenario")
+    w.event(
+        t,
+        "functionality_failed",
+        device="tracker",
+        id="trk",
+        functionality="ceiling-tracker",
+        reason="injected by scenario",
+    )
     _activity(w, t, "tracker", "ceiling-tracker", "trk", "failed", (GOTO,))
     w.log(t, "ceiling-tracker on tracker failed", level="warning")
-    w.event(t, "reconfigure", action=GOTO, reason="tracker/trk failed",
-            replaced=["tracker/trk"], by=["astrid/cam", "astrid/ptrk"])
+    w.event(
+        t,
+        "reconfigure",
+        action=GOTO,
+        reason="tracker/trk failed",
+        replaced=["tracker/trk"],
+        by=["astrid/cam", "astrid/ptrk"],
+    )
     w.event(t, "deploy", actions=[GOTO], instances=["astrid/cam", "astrid/ptrk", "pippi/tc"])
     _activity(w, t, "astrid", "camera", "cam", "started", (GOTO,))
     _activity(w, t, "astrid", "pippi-tracker", "ptrk", "started", (GOTO,))
@@ -100,8 +135,11 @@ def _tracker_fails(w: TraceWriter, t: float) -> None:
 
 def _goto_done(w: TraceWriter, t: float) -> None:
     w.event(t, "action_done", action=GOTO)
-    for device, ftype, fid in (("pippi", "thinking-cap", "tc"), ("astrid", "camera", "cam"),
-                               ("astrid", "pippi-tracker", "ptrk")):
+    for device, ftype, fid in (
+        ("pippi", "thinking-cap", "tc"),
+        ("astrid", "camera", "cam"),
+        ("astrid", "pippi-tracker", "ptrk"),
+    ):
         _activity(w, t, device, ftype, fid, "stopped", (GOTO,))
     w.event(t, "deploy", actions=[OPEN], instances=["fridge/door"])
     w.event(t, "action_start", action=OPEN)
@@ -135,6 +173,5 @@ def _smell_done(w: TraceWriter, t: float) -> None:
 
 def write_synthetic_trace(path: str, **writer_options: object) -> None:
     """Write the synthetic run to a new trace file at ``path``."""
-    with TraceWriter(path, scenario="synthetic-exp5", metadata={"seed": 7, "step": 0.01},
-                     **writer_options) as w:
+    with TraceWriter(path, scenario="synthetic-exp5", metadata={"seed": 7, "step": 0.01}, **writer_options) as w:
         write_synthetic_run(w)

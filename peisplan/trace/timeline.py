@@ -56,8 +56,9 @@ def action_intervals(trace: Trace) -> list[ActionInterval]:
             open_starts.setdefault(str(action), event.t)
         elif event.type in ("action_done", "action_failed"):
             start = open_starts.pop(str(action), event.t)
-            result.append(ActionInterval(str(action), start, event.t,
-                                         "done" if event.type == "action_done" else "failed"))
+            result.append(
+                ActionInterval(str(action), start, event.t, "done" if event.type == "action_done" else "failed")
+            )
     for action, start in open_starts.items():
         result.append(ActionInterval(action, start, max(trace.end, start), "running"))
     result.sort(key=lambda a: (a.start, a.end))
@@ -70,8 +71,11 @@ def activity_intervals(trace: Trace) -> list[ActivityInterval]:
     result: list[ActivityInterval] = []
 
     def close(started: Activity, end: float, status: str) -> None:
-        result.append(ActivityInterval(started.device, started.id, started.type, started.label,
-                                       started.t, end, status, started.actions))
+        result.append(
+            ActivityInterval(
+                started.device, started.id, started.type, started.label, started.t, end, status, started.actions
+            )
+        )
 
     for activity in trace.activities:
         key = (activity.device, activity.id)
@@ -104,12 +108,15 @@ def failures(trace: Trace) -> list[Failure]:
     for event in trace.events_of("functionality_failed"):
         device, fid = str(event.get("device")), str(event.get("id"))
         functionality = str(event.get("functionality", types.get((device, fid), "")))
-        found.setdefault((device, fid, event.t),
-                         Failure(event.t, device, fid, functionality, str(event.get("reason", ""))))
+        found.setdefault(
+            (device, fid, event.t), Failure(event.t, device, fid, functionality, str(event.get("reason", "")))
+        )
     for activity in trace.activities:
         if activity.status == "failed":
-            found.setdefault((activity.device, activity.id, activity.t),
-                             Failure(activity.t, activity.device, activity.id, activity.type, ""))
+            found.setdefault(
+                (activity.device, activity.id, activity.t),
+                Failure(activity.t, activity.device, activity.id, activity.type, ""),
+            )
     return sorted(found.values(), key=lambda f: (f.t, f.device, f.id))
 
 

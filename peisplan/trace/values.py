@@ -31,11 +31,17 @@ SCHEMA = {
     "description": "The sampled value: `kind` says which one of the other fields holds it",
     "type": "object",
     "properties": {
-        "kind": {"type": "string", "enum": list(KINDS),
-                 "description": "Shape of the value: number, numbers, text, boolean, null or structure"},
+        "kind": {
+            "type": "string",
+            "enum": list(KINDS),
+            "description": "Shape of the value: number, numbers, text, boolean, null or structure",
+        },
         "number": {"type": "number", "description": "A scalar value (kind number), e.g. radians or meters"},
-        "numbers": {"type": "array", "items": {"type": "number"},
-                    "description": "A flat list of numbers (kind numbers), e.g. [x, y] or [x, y, theta]"},
+        "numbers": {
+            "type": "array",
+            "items": {"type": "number"},
+            "description": "A flat list of numbers (kind numbers), e.g. [x, y] or [x, y, theta]",
+        },
         "text": {"type": "string", "description": "A string value (kind text)"},
         "boolean": {"type": "boolean", "description": "A truth value (kind boolean)"},
         "json": {"type": "string", "description": "Any other value (kind structure) as canonical JSON text"},
@@ -45,10 +51,12 @@ SCHEMA = {
             "items": {
                 "type": "object",
                 "properties": {
-                    "name": {"type": "string", "description": "Path of the part: keys and list entries, "
-                                                             "joined by '.'"},
-                    "numbers": {"type": "array", "items": {"type": "number"},
-                                "description": "The part's number, or its list of numbers"},
+                    "name": {"type": "string", "description": "Path of the part: keys and list entries, joined by '.'"},
+                    "numbers": {
+                        "type": "array",
+                        "items": {"type": "number"},
+                        "description": "The part's number, or its list of numbers",
+                    },
                 },
                 "required": ["name", "numbers"],
                 "additionalProperties": False,

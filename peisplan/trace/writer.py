@@ -30,8 +30,9 @@ _HANDLED_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 def encode(message: Mapping[str, Any]) -> bytes:
     """Canonical JSON: sorted keys, no spaces, no NaN, so equal messages give equal bytes."""
     try:
-        return json.dumps(message, sort_keys=True, separators=(",", ":"),
-                          ensure_ascii=False, allow_nan=False).encode("utf-8")
+        return json.dumps(message, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False).encode(
+            "utf-8"
+        )
     except (TypeError, ValueError) as exc:
         raise ValueError(f"trace message is not plain JSON: {exc}") from None
 
@@ -53,10 +54,17 @@ class TraceWriter:
     A writer is used from one thread (the executor's loop); it is not locked.
     """
 
-    def __init__(self, path: str | os.PathLike[str], *, scenario: str,
-                 metadata: Mapping[str, Any] | None = None,
-                 chunk_size: int = DEFAULT_CHUNK_SIZE, flush_every: float = 1.0,
-                 handle_signals: bool = True, compression: str = "none") -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        scenario: str,
+        metadata: Mapping[str, Any] | None = None,
+        chunk_size: int = DEFAULT_CHUNK_SIZE,
+        flush_every: float = 1.0,
+        handle_signals: bool = True,
+        compression: str = "none",
+    ) -> None:
         if compression not in COMPRESSIONS:
             raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}, got {compression!r}")
         self.path = os.fspath(path)
@@ -75,11 +83,14 @@ class TraceWriter:
             raise TraceError(self.path, exc.strerror or str(exc)) from None
         try:
             self._mcap = make_writer(self._stream, chunk_size, compression=compression)
-            self._mcap.add_metadata(METADATA_NAME, {
-                "format": FORMAT,
-                "scenario": scenario,
-                "metadata": encode(dict(metadata or {})).decode("utf-8"),
-            })
+            self._mcap.add_metadata(
+                METADATA_NAME,
+                {
+                    "format": FORMAT,
+                    "scenario": scenario,
+                    "metadata": encode(dict(metadata or {})).decode("utf-8"),
+                },
+            )
             self._channels = self._register_channels()
         except BaseException:
             self._stream.close()
@@ -117,50 +128,92 @@ class TraceWriter:
         validate_event(type, fields)
         self._write(schemas.EVENTS_TOPIC, t, {"t": t, "type": type, **fields})
 
-    def functionality(self, t: float, *, device: str, type: str, id: str, status: str,
-                      label: str | None = None, actions: Iterable[str] = ()) -> None:
+    def functionality(
+        self,
+        t: float,
+        *,
+        device: str,
+        type: str,
+        id: str,
+        status: str,
+        label: str | None = None,
+        actions: Iterable[str] = (),
+    ) -> None:
         """A change in a functionality instance's activity (``/peisplan/functionalities``)."""
         if status not in schemas.FUNCTIONALITY_STATUSES:
-            raise ValueError(f"functionality status must be one of "
-                             f"{', '.join(schemas.FUNCTIONALITY_STATUSES)}, got {status!r}")
-        self._write(schemas.FUNCTIONALITIES_TOPIC, t, {
-            "t": t, "device": device, "type": type, "id": id,
-            "label": label if label is not None else type,
-            "status": status, "actions": list(actions),
-        })
+            raise ValueError(
+                f"functionality status must be one of {', '.join(schemas.FUNCTIONALITY_STATUSES)}, got {status!r}"
+            )
+        self._write(
+            schemas.FUNCTIONALITIES_TOPIC,
+            t,
+            {
+                "t": t,
+                "device": device,
+                "type": type,
+                "id": id,
+                "label": label if label is not None else type,
+                "status": status,
+                "actions": list(actions),
+            },
+        )
 
-    def channel_sample(self, t: float, *, source: str, target: str, desc: str, dom: str,
-                       value: Any) -> None:
+    def channel_sample(self, t: float, *, source: str, target: str, desc: str, dom: str, value: Any) -> None:
         """A sample of the data on a channel (``/peisplan/channels``, fields ``from``/``to``).
 
         ``value`` is any JSON value; it is written in its typed form (``peisplan.trace.values``).
         """
-        self._write(schemas.CHANNELS_TOPIC, t, {
-            "t": t, "from": source, "to": target, "desc": desc, "dom": dom, "value": values.encode(value),
-        })
+        self._write(
+            schemas.CHANNELS_TOPIC,
+            t,
+            {
+                "t": t,
+                "from": source,
+                "to": target,
+                "desc": desc,
+                "dom": dom,
+                "value": values.encode(value),
+            },
+        )
 
-    def pose(self, t: float, robot: str, position: Sequence[float],
-             orientation: Sequence[float] = IDENTITY, *, parent: str = "world") -> None:
+    def pose(
+        self,
+        t: float,
+        robot: str,
+        position: Sequence[float],
+        orientation: Sequence[float] = IDENTITY,
+        *,
+        parent: str = "world",
+    ) -> None:
         """A robot's pose as ``foxglove.FrameTransform`` on ``/tf`` (child frame = robot name).
 
         ``orientation`` is an ``(x, y, z, w)`` quaternion, as pybullet returns it.
         """
-        self._write(schemas.TF_TOPIC, t, {
-            "timestamp": stamp(to_ns(t)),
-            "parent_frame_id": parent,
-            "child_frame_id": robot,
-            "translation": vector(position),
-            "rotation": quaternion(orientation),
-        })
+        self._write(
+            schemas.TF_TOPIC,
+            t,
+            {
+                "timestamp": stamp(to_ns(t)),
+                "parent_frame_id": parent,
+                "child_frame_id": robot,
+                "translation": vector(position),
+                "rotation": quaternion(orientation),
+            },
+        )
 
-    def scene(self, t: float, entities: Iterable[Mapping[str, Any]],
-              deletions: Iterable[Mapping[str, Any]] = ()) -> None:
+    def scene(
+        self, t: float, entities: Iterable[Mapping[str, Any]], deletions: Iterable[Mapping[str, Any]] = ()
+    ) -> None:
         """A ``foxglove.SceneUpdate`` on ``/scene``; build entities with ``peisplan.trace.scene``."""
         ts = stamp(to_ns(t))
-        self._write(schemas.SCENE_TOPIC, t, {
-            "deletions": [{"timestamp": ts, **d} for d in deletions],
-            "entities": [{"timestamp": ts, **e} for e in entities],
-        })
+        self._write(
+            schemas.SCENE_TOPIC,
+            t,
+            {
+                "deletions": [{"timestamp": ts, **d} for d in deletions],
+                "entities": [{"timestamp": ts, **e} for e in entities],
+            },
+        )
 
     def scene_snapshot(self, t: float, entities: Iterable[Mapping[str, Any]]) -> None:
         """The complete scene on ``/scene``: every entity that exists at ``t``.
@@ -178,15 +231,24 @@ class TraceWriter:
         self.scene(t, entities, gone)
         self._snapshot_ids = ids
 
-    def log(self, t: float, message: str, *, level: str = "info", name: str = "peisplan",
-            file: str = "", line: int = 0) -> None:
+    def log(
+        self, t: float, message: str, *, level: str = "info", name: str = "peisplan", file: str = "", line: int = 0
+    ) -> None:
         """A ``foxglove.Log`` line on ``/log``; ``level`` is debug, info, warning, error or fatal."""
         if level not in fox.LOG_LEVELS:
             raise ValueError(f"log level must be one of {', '.join(fox.LOG_LEVELS)}, got {level!r}")
-        self._write(schemas.LOG_TOPIC, t, {
-            "timestamp": stamp(to_ns(t)), "level": fox.LOG_LEVELS[level],
-            "message": message, "name": name, "file": file, "line": line,
-        })
+        self._write(
+            schemas.LOG_TOPIC,
+            t,
+            {
+                "timestamp": stamp(to_ns(t)),
+                "level": fox.LOG_LEVELS[level],
+                "message": message,
+                "name": name,
+                "file": file,
+                "line": line,
+            },
+        )
 
     def flush(self) -> None:
         """Close the chunk in progress and hand it to the OS."""
@@ -201,8 +263,9 @@ class TraceWriter:
             self._require_open()
             sequence = self._sequence.get(topic, 0)
             self._sequence[topic] = sequence + 1
-            self._mcap.add_message(self._channels[topic], log_time=log_time, data=data,
-                                   publish_time=log_time, sequence=sequence)
+            self._mcap.add_message(
+                self._channels[topic], log_time=log_time, data=data, publish_time=log_time, sequence=sequence
+            )
             if log_time - self._last_flush_ns >= self._flush_every_ns:
                 self._mcap.flush()
                 self._last_flush_ns = log_time

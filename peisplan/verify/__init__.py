@@ -20,6 +20,7 @@ The judges (semantics, checker, oracle, task_oracle) import none of the planners
 (``config_planner``, ``configuration``, ``formula``, ``action_planner``, ``config_plans``):
 they are written from the definitions, so that they can judge them.
 """
+
 from .canon import CanonicalConfiguration, canonical
 from .oracle import enumerate_configurations, explore
 

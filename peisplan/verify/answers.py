@@ -13,6 +13,7 @@ with the call its property makes, and print it as ``peisplan plan --format text`
 
 A property that uses no implementation (only the oracle and the checker) shows peisplan's planner.
 """
+
 from __future__ import annotations
 
 import json
@@ -43,7 +44,7 @@ def answer_text(prop, problem, implementation, spec: str) -> str:
             body = _schedule(problem, implementation)
         else:
             body = _configurations(problem, implementation, top_of(prop.name, problem))
-    except Exception as exc:             # the implementation under test crashed: that is its answer
+    except Exception as exc:  # the implementation under test crashed: that is its answer
         body = f"it raised {type(exc).__name__}: {exc}\n"
     return head + "\n" + body
 
@@ -66,8 +67,9 @@ def _configurations(problem, planner, top) -> str:
 
 def _task_plan(problem, task_planner) -> str:
     domain, state, task = load_task(problem)
-    plan = task_planner(domain, state, task, max_length=problem.max_length,
-                        max_functionalities=problem.max_functionalities)
+    plan = task_planner(
+        domain, state, task, max_length=problem.max_length, max_functionalities=problem.max_functionalities
+    )
     if plan is None:
         return f"task {problem.goal_text}: no configuration plan within the bounds (None)\n"
     plan = list(plan)
@@ -86,8 +88,9 @@ def _merges(problem, merger) -> str:
     lines = []
     for side, goal in (("a", problem.goal_text), ("b", problem.other_goal_text)):
         inputs = list(dict.fromkeys(p[0 if side == "a" else 1] for p in pairs))
-        lines.append(f"goal {goal}: {len(inputs)} configuration(s) to merge, as action {side} "
-                     "(from peisplan's planner)")
+        lines.append(
+            f"goal {goal}: {len(inputs)} configuration(s) to merge, as action {side} (from peisplan's planner)"
+        )
         lines += [_config_text(m.as_configuration(), i) for i, m in enumerate(inputs, 1)]
     for c1, c2 in pairs:
         result = merger(c1, c2, state)
@@ -111,8 +114,14 @@ def _schedule(problem, merger) -> str:
     from ..planning.schedule import merged_schedule
 
     domain, state, task = load_task(problem)
-    result = plan_task(domain, state, task, configs_per_action=None, max_length=problem.max_length,
-                       max_functionalities=problem.max_functionalities)
+    result = plan_task(
+        domain,
+        state,
+        task,
+        configs_per_action=None,
+        max_length=problem.max_length,
+        max_functionalities=problem.max_functionalities,
+    )
     text = "# peisplan's configuration plan, merged by the merger under test\n" + result_text(result)
     if result.ok and result.steps:
         schedule = merged_schedule(actions_from_steps(result.steps), state, task=task, merger=merger)

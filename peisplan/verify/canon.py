@@ -14,6 +14,7 @@ prints inside ``"configurations"``) or any object with ``functionalities``
 (each with ``label``, ``name``, ``postconditions``) and ``channels`` (each with
 ``source``, ``target``, ``port`` or ``desc``/``dom``) and ``cost``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -63,10 +64,10 @@ def _text(term) -> str:
 class CanonicalConfiguration:
     """A configuration up to labels, with its cost (Equation 3.2)."""
 
-    members: frozenset                      # (name text, frozenset of effect pairs)
-    channels: frozenset                     # (sender name, desc text, dom text, receiver name)
+    members: frozenset  # (name text, frozenset of effect pairs)
+    channels: frozenset  # (sender name, desc text, dom text, receiver name)
     cost: float | int = field(compare=False, default=0)
-    details: tuple = field(compare=False, default=(), repr=False)   # per-member info, sorted by name
+    details: tuple = field(compare=False, default=(), repr=False)  # per-member info, sorted by name
 
     @property
     def signature(self) -> tuple:
@@ -103,16 +104,24 @@ class CanonicalConfiguration:
         by_name = {d["name"]: d for d in self.details}
         for i, (name, effects) in enumerate(sorted(self.members, key=lambda m: (m[0], sorted(m[1])))):
             labels[name] = f"f{i + 1}"
-            entry = {"label": f"f{i + 1}", "name": name,
-                     "postconditions": [effect_pair_text(e) for e in sorted(effects)]}
+            entry = {
+                "label": f"f{i + 1}",
+                "name": name,
+                "postconditions": [effect_pair_text(e) for e in sorted(effects)],
+            }
             extra = by_name.get(name)
             if extra:
                 entry.update({k: v for k, v in extra.items() if k not in entry})
             functionalities.append(entry)
-        channels = [{"from": labels[s], "to": labels[d], "desc": desc, "dom": dom}
-                    for s, desc, dom, d in sorted(self.channels)]
-        return {"cost": _num(self.cost), "robots": self.robots, "functionalities": functionalities,
-                "channels": channels}
+        channels = [
+            {"from": labels[s], "to": labels[d], "desc": desc, "dom": dom} for s, desc, dom, d in sorted(self.channels)
+        ]
+        return {
+            "cost": _num(self.cost),
+            "robots": self.robots,
+            "functionalities": functionalities,
+            "channels": channels,
+        }
 
 
 def _num(x):
@@ -138,7 +147,7 @@ def canonical(config) -> CanonicalConfiguration:
         return config
     functionalities = _get(config, "functionalities", default=None)
     if functionalities is None:
-        raise InputError("a configuration needs \"functionalities\"")
+        raise InputError('a configuration needs "functionalities"')
     names, members = {}, []
     for f in functionalities:
         label = _get(f, "label")

@@ -24,6 +24,7 @@ definitions depend on is then re-derived from that binding:
 
 Written from the definitions; it imports nothing from the planner.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -79,7 +80,7 @@ class Violation:
 
     kind: str
     message: str
-    member: str | None = None          # label of the member concerned, if any
+    member: str | None = None  # label of the member concerned, if any
     details: dict = field(default_factory=dict, compare=False, hash=False)
 
     def __str__(self) -> str:
@@ -95,13 +96,14 @@ class Violation:
 
 # --------------------------------------------------------------------------- reading the configuration
 
+
 def _term(x, what):
     if isinstance(x, str):
         try:
             return parse_term(x, what)
         except InputError as exc:
             err = InputError(f"{what}: cannot read {x!r}: {exc.message}")
-            err.text = x          # lets the command line point at the string in the file
+            err.text = x  # lets the command line point at the string in the file
             raise err from None
     return x
 
@@ -137,11 +139,11 @@ class _Member:
     name: tuple
     listed_cost: object = None
     listed_terminating: object = None
-    listed_post: object = None          # frozenset of effects, or None when not listed
-    listed_inputs: object = None        # frozenset of ports or None
+    listed_post: object = None  # frozenset of effects, or None when not listed
+    listed_inputs: object = None  # frozenset of ports or None
     listed_outputs: object = None
-    listed_resources: object = None     # sorted tuple or None
-    listed_pre: tuple = ()              # formula terms
+    listed_resources: object = None  # sorted tuple or None
+    listed_pre: tuple = ()  # formula terms
     op: object = None
     outcomes: list = field(default_factory=list)
 
@@ -149,16 +151,16 @@ class _Member:
 def _read(config):
     """The configuration as members, channels and the listed totals."""
     if not (isinstance(config, dict) or hasattr(config, "functionalities")):
-        raise InputError("a configuration is an object with \"functionalities\" and \"channels\"")
+        raise InputError('a configuration is an object with "functionalities" and "channels"')
     raw_members = _get(config, "functionalities", default=None)
     if raw_members is None:
-        raise InputError("a configuration needs \"functionalities\"")
+        raise InputError('a configuration needs "functionalities"')
     members = []
     for i, f in enumerate(raw_members):
         label = _get(f, "label")
         name = _get(f, "name")
         if label is None or name is None:
-            raise InputError(f"functionality {i + 1} needs a \"label\" and a \"name\"")
+            raise InputError(f'functionality {i + 1} needs a "label" and a "name"')
         what = f"functionality {label}"
         m = _Member(label=str(label), name=_term(name, what))
         if not isinstance(m.name, tuple) or len(m.name) < 1 or not isinstance(m.name[0], str):
@@ -187,7 +189,7 @@ def _read(config):
         if port is None:
             port = (_get(ch, "desc"), _get(ch, "dom"))
         if src is None or dst is None or port[0] is None or port[1] is None:
-            raise InputError("a channel needs \"from\", \"to\", \"desc\" and \"dom\"")
+            raise InputError('a channel needs "from", "to", "desc" and "dom"')
         channels.append((str(src), _port(port, "channel"), str(dst)))
     listed = {
         "cost": _get(config, "cost"),
@@ -202,6 +204,7 @@ def _read(config):
 
 
 # --------------------------------------------------------------------------- the check
+
 
 def _who(m) -> str:
     return f"{m.label} {term_str(m.name)}"
@@ -223,7 +226,7 @@ def check_configuration(domain, state, config, *, require_terminating=False, ext
     Raises :class:`~peisplan.errors.InputError` if the configuration is not well formed."""
     world = state if isinstance(state, World) else World(state)
     members, channels, listed = _read(config)
-    carried = _get(config, "extra_postconditions", default=()) or ()     # an action's results (Chapter 5)
+    carried = _get(config, "extra_postconditions", default=()) or ()  # an action's results (Chapter 5)
     extra_postconditions = tuple(extra_postconditions) + tuple(_effect(e, "extra_postconditions") for e in carried)
     out: list = []
 
@@ -237,9 +240,14 @@ def check_configuration(domain, state, config, *, require_terminating=False, ext
     for m in members:
         key = m.name
         if key in seen_names and seen_names[key] is not m:
-            out.append(Violation("duplicate-functionality",
-                                 f"{term_str(m.name)} is a member twice ({seen_names[key].label} and {m.label}); "
-                                 "an instance with the same Id is reused, not added again", m.label))
+            out.append(
+                Violation(
+                    "duplicate-functionality",
+                    f"{term_str(m.name)} is a member twice ({seen_names[key].label} and {m.label}); "
+                    "an instance with the same Id is reused, not added again",
+                    m.label,
+                )
+            )
         seen_names.setdefault(key, m)
 
     # each member: its operator, its bindings
@@ -254,8 +262,14 @@ def check_configuration(domain, state, config, *, require_terminating=False, ext
         for p in m.listed_pre:
             v = _listed_precondition(world, p)
             if v is not None:
-                out.append(Violation("precondition", f"{_who(m)}: listed precondition {v} does not hold in the state",
-                                     m.label, {"precondition": v}))
+                out.append(
+                    Violation(
+                        "precondition",
+                        f"{_who(m)}: listed precondition {v} does not hold in the state",
+                        m.label,
+                        {"precondition": v},
+                    )
+                )
 
     # choose one binding per member (there is normally exactly one)
     usable = [m for m in members if m.outcomes]
@@ -304,19 +318,27 @@ def _derive(domain, world, m) -> list:
         kind = "a method, not a functionality" if m.name[0] in domain.methods else "not in the domain"
         return [Violation("unknown-functionality", f"{_who(m)}: {m.name[0]} is {kind}", m.label)]
     if len(m.name) - 1 != len(op.params) or has_vars(m.name):
-        return [Violation("unknown-functionality",
-                          f"{_who(m)}: {op.name} takes {len(op.params)} ground parameters, got {len(m.name) - 1}",
-                          m.label)]
+        return [
+            Violation(
+                "unknown-functionality",
+                f"{_who(m)}: {op.name} takes {len(op.params)} ground parameters, got {len(m.name) - 1}",
+                m.label,
+            )
+        ]
     m.op = op
     env0 = bind_params(op.params, m.name[1:])
     if env0 is None:
-        return [Violation("unknown-functionality", f"{_who(m)} does not fit the operator's name "
-                          f"{term_str((op.name,) + tuple(op.params))}", m.label)]
+        return [
+            Violation(
+                "unknown-functionality",
+                f"{_who(m)} does not fit the operator's name {term_str((op.name,) + tuple(op.params))}",
+                m.label,
+            )
+        ]
     try:
         solutions, failing = world.trace(op.precond, env0)
     except NotGround as exc:
-        return [Violation("precondition", f"{_who(m)}: a precondition test has an unbound variable: {exc}",
-                          m.label)]
+        return [Violation("precondition", f"{_who(m)}: a precondition test has an unbound variable: {exc}", m.label)]
     if not solutions:
         # judge the rest of the configuration with the ports the Id alone determines, if it does
         fallback = _outcome(op, env0)
@@ -331,8 +353,7 @@ def _derive(domain, world, m) -> list:
             why = f"the instance has failed: {shown} does not hold"
         else:
             why = _explain(world, element, partial or [env0])
-        return [Violation("precondition", f"{_who(m)}: {why}", m.label,
-                          {"precondition": shown, "index": index})]
+        return [Violation("precondition", f"{_who(m)}: {why}", m.label, {"precondition": shown, "index": index})]
     out = []
     head_pattern = (op.name,) + tuple(op.params)
     outcomes = []
@@ -343,11 +364,18 @@ def _derive(domain, world, m) -> list:
         if o is not None and o not in outcomes:
             outcomes.append(o)
     if not outcomes:
-        return [Violation("precondition", f"{_who(m)}: no binding of the preconditions grounds its ports, "
-                          "effects and resources", m.label)]
-    for attr, kind, index, show in (("listed_post", "postcondition-mismatch", 0, _effects_text),
-                                    ("listed_inputs", "port-mismatch", 1, _ports_text),
-                                    ("listed_outputs", "port-mismatch", 2, _ports_text)):
+        return [
+            Violation(
+                "precondition",
+                f"{_who(m)}: no binding of the preconditions grounds its ports, effects and resources",
+                m.label,
+            )
+        ]
+    for attr, kind, index, show in (
+        ("listed_post", "postcondition-mismatch", 0, _effects_text),
+        ("listed_inputs", "port-mismatch", 1, _ports_text),
+        ("listed_outputs", "port-mismatch", 2, _ports_text),
+    ):
         want = getattr(m, attr)
         if want is None:
             continue
@@ -355,8 +383,9 @@ def _derive(domain, world, m) -> list:
         if not keep:
             options = "; ".join(sorted({show(o[index]) for o in outcomes}))
             what = {"listed_post": "postconditions", "listed_inputs": "inputs", "listed_outputs": "outputs"}[attr]
-            out.append(Violation(kind, f"{_who(m)} lists {what} {show(want)}, but its operator gives {options}",
-                                 m.label))
+            out.append(
+                Violation(kind, f"{_who(m)} lists {what} {show(want)}, but its operator gives {options}", m.label)
+            )
             break
         outcomes = keep
     if m.listed_resources is not None:
@@ -364,22 +393,42 @@ def _derive(domain, world, m) -> list:
         if not keep:
             listed = " ".join(m.listed_resources) or "none"
             required = " ".join(term_str(r) for r in outcomes[0][3]) or "none"
-            out.append(Violation("resource-mismatch",
-                                 f"{_who(m)} lists resources {listed}, but its operator requires {required}", m.label))
+            out.append(
+                Violation(
+                    "resource-mismatch",
+                    f"{_who(m)} lists resources {listed}, but its operator requires {required}",
+                    m.label,
+                )
+            )
         else:
             outcomes = keep
     m.outcomes = outcomes
     # the member's own cost and flag
     derived = world.instance_cost(m.name[1], m.name[2], op.cost)
     if m.listed_cost is not None and not _same_number(m.listed_cost, derived):
-        source = "the state's cost fact" if (m.name[1], m.name[2]) in world.costs else (
-            "the operator's :cost" if op.cost is not None else "the default 0")
-        out.append(Violation("cost", f"{_who(m)} is listed at cost {m.listed_cost}, but {source} gives {derived}",
-                             m.label, {"listed": m.listed_cost, "expected": derived}))
+        source = (
+            "the state's cost fact"
+            if (m.name[1], m.name[2]) in world.costs
+            else ("the operator's :cost" if op.cost is not None else "the default 0")
+        )
+        out.append(
+            Violation(
+                "cost",
+                f"{_who(m)} is listed at cost {m.listed_cost}, but {source} gives {derived}",
+                m.label,
+                {"listed": m.listed_cost, "expected": derived},
+            )
+        )
     if m.listed_terminating is not None and bool(m.listed_terminating) != bool(op.terminating):
-        out.append(Violation("terminating-mismatch", f"{_who(m)} is listed as "
-                             f"{'terminating' if m.listed_terminating else 'not terminating'}, its operator is "
-                             f"{'terminating' if op.terminating else 'not terminating'}", m.label))
+        out.append(
+            Violation(
+                "terminating-mismatch",
+                f"{_who(m)} is listed as "
+                f"{'terminating' if m.listed_terminating else 'not terminating'}, its operator is "
+                f"{'terminating' if op.terminating else 'not terminating'}",
+                m.label,
+            )
+        )
     return out
 
 
@@ -403,8 +452,9 @@ def _explain(world, element, partial) -> str:
         matched = [e for p in partial for e in world.matches(element.gen, p)]
         if not matched:
             return f"no fact of the state matches {gen}"
-        return (f"{gen} matches, but {formula_text(element.test, matched[0])} does not hold"
-                + (f" (nor for the {len(matched) - 1} other match(es))" if len(matched) > 1 else ""))
+        return f"{gen} matches, but {formula_text(element.test, matched[0])} does not hold" + (
+            f" (nor for the {len(matched) - 1} other match(es))" if len(matched) > 1 else ""
+        )
     if element[0] == "lit" and (has_vars(instantiate(element[1], env)) or has_vars(instantiate(element[2], env))):
         return f"no fact of the state matches {formula_text(element, env)}"
     return f"precondition {formula_text(element, env)} does not hold"
@@ -438,8 +488,12 @@ def _structural(domain, world, members, channels, listed, chosen, extra_postcond
         text = f"channel {src} -> {dst} {_ports_text([port])}"
         missing = [x for x in (src, dst) if x not in by_label]
         if missing:
-            out.append(Violation("channel-endpoint", f"{text}: {' and '.join(missing)} "
-                                 f"{'is no member' if len(missing) == 1 else 'are no members'}"))
+            out.append(
+                Violation(
+                    "channel-endpoint",
+                    f"{text}: {' and '.join(missing)} {'is no member' if len(missing) == 1 else 'are no members'}",
+                )
+            )
             continue
         s_ok = src in outcome and port in outcome[src][2]
         d_ok = dst in outcome and port in outcome[dst][1]
@@ -454,8 +508,14 @@ def _structural(domain, world, members, channels, listed, chosen, extra_postcond
             continue
         for port in outcome[m.label][1]:
             if (m.label, port) not in fed:
-                out.append(Violation("unconnected-input", f"{_who(m)}: input {_ports_text([port])} has no channel "
-                                     "from a member's output", m.label, {"port": _ports_text([port])}))
+                out.append(
+                    Violation(
+                        "unconnected-input",
+                        f"{_who(m)}: input {_ports_text([port])} has no channel from a member's output",
+                        m.label,
+                        {"port": _ports_text([port])},
+                    )
+                )
 
     # postcondition conflicts
     setters: dict = {}
@@ -471,8 +531,13 @@ def _structural(domain, world, members, channels, listed, chosen, extra_postcond
             values.setdefault(value, who)
         if len(values) > 1:
             parts = [f"{who} sets it to {term_str(v)}" for v, who in values.items()]
-            out.append(Violation("postcondition-conflict", f"{term_str(key)}: " + ", ".join(parts),
-                                 details={"variable": term_str(key)}))
+            out.append(
+                Violation(
+                    "postcondition-conflict",
+                    f"{term_str(key)}: " + ", ".join(parts),
+                    details={"variable": term_str(key)},
+                )
+            )
 
     # resources
     units: dict = {}
@@ -484,9 +549,14 @@ def _structural(domain, world, members, channels, listed, chosen, extra_postcond
         avail, maximum = world.available(r)
         if need > avail:
             users = [m.label for m in members if m.label in outcome and r in outcome[m.label][3]]
-            out.append(Violation("resource", f"resource {term_str(r)}: needs {need} unit(s), {avail} available "
-                                 f"(of {maximum}); used by {' '.join(users)}",
-                                 details={"resource": term_str(r), "needed": need, "available": avail}))
+            out.append(
+                Violation(
+                    "resource",
+                    f"resource {term_str(r)}: needs {need} unit(s), {avail} available "
+                    f"(of {maximum}); used by {' '.join(users)}",
+                    details={"resource": term_str(r), "needed": need, "available": avail},
+                )
+            )
     if listed["resources"] is not None:
         try:
             got = {}
@@ -497,8 +567,12 @@ def _structural(domain, world, members, channels, listed, chosen, extra_postcond
             got = None
         want = {term_str(r): n for r, n in units.items()}
         if got is not None and got != want:
-            out.append(Violation("resource-mismatch", f"the configuration lists resources {_res_text(got)}, "
-                                 f"its members require {_res_text(want)}"))
+            out.append(
+                Violation(
+                    "resource-mismatch",
+                    f"the configuration lists resources {_res_text(got)}, its members require {_res_text(want)}",
+                )
+            )
 
     # the configuration's own lists
     if listed["postconditions"] is not None:
@@ -509,8 +583,13 @@ def _structural(domain, world, members, channels, listed, chosen, extra_postcond
         want = {e for m in members if m.label in outcome for e in outcome[m.label][0]}
         want |= {(k, _norm_value(v)) for k, v in extra_postconditions}
         if got is not None and got != want:
-            out.append(Violation("postcondition-mismatch", f"the configuration lists postconditions "
-                                 f"{_effects_text(got)}, its members set {_effects_text(want)}"))
+            out.append(
+                Violation(
+                    "postcondition-mismatch",
+                    f"the configuration lists postconditions "
+                    f"{_effects_text(got)}, its members set {_effects_text(want)}",
+                )
+            )
     if listed["preconditions"] is not None:
         for p in listed["preconditions"]:
             try:
@@ -528,8 +607,13 @@ def _structural(domain, world, members, channels, listed, chosen, extra_postcond
         except InputError:
             got = None
         if got is not None and got != robots:
-            out.append(Violation("robots-mismatch", f"the configuration lists robots {' '.join(got) or 'none'}, "
-                                 f"its members run on {' '.join(robots) or 'none'}"))
+            out.append(
+                Violation(
+                    "robots-mismatch",
+                    f"the configuration lists robots {' '.join(got) or 'none'}, "
+                    f"its members run on {' '.join(robots) or 'none'}",
+                )
+            )
     if listed["cost"] is not None:
         fcost = 0
         for m in members:
@@ -540,10 +624,15 @@ def _structural(domain, world, members, channels, listed, chosen, extra_postcond
         n_channels = len(unique)
         expected = domain.robot_cost * len(robots) + domain.channel_cost * n_channels + fcost
         if not _same_number(listed["cost"], expected):
-            out.append(Violation("cost", f"the configuration's cost is {listed['cost']}, Equation 3.2 gives "
-                                 f"{_num(expected)} = {_num(domain.robot_cost)} x {len(robots)} robots + "
-                                 f"{_num(domain.channel_cost)} x {n_channels} channels + {_num(fcost)}",
-                                 details={"listed": listed["cost"], "expected": _num(expected)}))
+            out.append(
+                Violation(
+                    "cost",
+                    f"the configuration's cost is {listed['cost']}, Equation 3.2 gives "
+                    f"{_num(expected)} = {_num(domain.robot_cost)} x {len(robots)} robots + "
+                    f"{_num(domain.channel_cost)} x {n_channels} channels + {_num(fcost)}",
+                    details={"listed": listed["cost"], "expected": _num(expected)},
+                )
+            )
     return out
 
 
@@ -564,7 +653,7 @@ def check_plan_output(domain, state, obj, **kwargs) -> list:
     if isinstance(obj, dict) and "configurations" in obj and "functionalities" not in obj:
         configs = obj["configurations"]
         if not isinstance(configs, list):
-            raise InputError("\"configurations\" must be a list")
+            raise InputError('"configurations" must be a list')
     elif isinstance(obj, list):
         configs = obj
     else:

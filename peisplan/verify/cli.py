@@ -3,6 +3,7 @@
 Only click is imported at module level; hypothesis is loaded when ``verify`` runs. The main
 group loads this module only when one of the two commands runs (``peisplan.cli.app``).
 """
+
 from __future__ import annotations
 
 import json
@@ -17,40 +18,94 @@ DEFAULT_PLANNER = "peisplan:plan_configurations"
 
 
 @click.command()
-@click.option("--profile", type=click.Choice(["ci", "thorough"]), default="ci", show_default=True,
-              help="Hypothesis profile: ci (fast, small ecologies) or thorough (many, larger ones).")
+@click.option(
+    "--profile",
+    type=click.Choice(["ci", "thorough"]),
+    default="ci",
+    show_default=True,
+    help="Hypothesis profile: ci (fast, small ecologies) or thorough (many, larger ones).",
+)
 @click.option("--seed", type=int, help="Seed of the run (printed when not given), for reproduction.")
 @click.option("--examples", type=click.IntRange(min=1), help="Examples per property (default: the profile's).")
-@click.option("--jobs", type=click.IntRange(min=1), default=1, show_default=True,
-              help="Worker processes to spread the examples over.")
-@click.option("--planner", default=DEFAULT_PLANNER, show_default=True,
-              help="The planner under test, MODULE:CALLABLE with the signature of "
-                   "peisplan.plan_configurations(domain, state, goal, *, top=None, max_functionalities=None).")
-@click.option("--task-planner", default="peisplan.verify.planners:configuration_plan", show_default=True,
-              help="The configuration-plan planner under test (Chapter 5 properties), MODULE:CALLABLE "
-                   "(domain, state, task, *, max_length, max_functionalities) -> [(action, configuration)] or None.")
-@click.option("--merger", default="peisplan.planning.merge:merge", show_default=True,
-              help="The merge under test (Chapter 6 properties), MODULE:CALLABLE with the signature of "
-                   "peisplan.planning.merge.merge(c1, c2, state, *, share_producers=True).")
+@click.option(
+    "--jobs",
+    type=click.IntRange(min=1),
+    default=1,
+    show_default=True,
+    help="Worker processes to spread the examples over.",
+)
+@click.option(
+    "--planner",
+    default=DEFAULT_PLANNER,
+    show_default=True,
+    help="The planner under test, MODULE:CALLABLE with the signature of "
+    "peisplan.plan_configurations(domain, state, goal, *, top=None, max_functionalities=None).",
+)
+@click.option(
+    "--task-planner",
+    default="peisplan.verify.planners:configuration_plan",
+    show_default=True,
+    help="The configuration-plan planner under test (Chapter 5 properties), MODULE:CALLABLE "
+    "(domain, state, task, *, max_length, max_functionalities) -> [(action, configuration)] or None.",
+)
+@click.option(
+    "--merger",
+    default="peisplan.planning.merge:merge",
+    show_default=True,
+    help="The merge under test (Chapter 6 properties), MODULE:CALLABLE with the signature of "
+    "peisplan.planning.merge.merge(c1, c2, state, *, share_producers=True).",
+)
 @click.option("--report", "report_file", type=click.Path(dir_okay=False), help="Write the JSON report to FILE.")
 @force_option
-@click.option("--counterexamples", type=click.Path(file_okay=False), default="verify-counterexamples",
-              show_default=True, help="Folder for shrunk counterexamples (DIR/<property>/…).")
-@click.option("--property", "properties", multiple=True, metavar="NAME",
-              help="Check only this property (repeatable; see --list).")
-@click.option("--known-issues", is_flag=True,
-              help="Also generate, and fail on, the known divergences (see verify/README.md).")
+@click.option(
+    "--counterexamples",
+    type=click.Path(file_okay=False),
+    default="verify-counterexamples",
+    show_default=True,
+    help="Folder for shrunk counterexamples (DIR/<property>/…).",
+)
+@click.option(
+    "--property", "properties", multiple=True, metavar="NAME", help="Check only this property (repeatable; see --list)."
+)
+@click.option(
+    "--known-issues", is_flag=True, help="Also generate, and fail on, the known divergences (see verify/README.md)."
+)
 @click.option("--no-shrink", is_flag=True, help="Report the first failing example as found (faster, larger).")
 @click.option("--replay", type=click.Path(), help="Re-check a stored counterexample folder instead of generating.")
-@click.option("--answer", is_flag=True, help="With --replay: first print the answer of the implementation under "
-              "test on each stored problem (what its replay.sh shows).")
+@click.option(
+    "--answer",
+    is_flag=True,
+    help="With --replay: first print the answer of the implementation under "
+    "test on each stored problem (what its replay.sh shows).",
+)
 @click.option("--list", "list_", is_flag=True, help="List the properties and exit.")
-@click.option("--time-limit", type=Seconds(), metavar="SECONDS",
-              help="Seconds per example before it is discarded (default: the profile's; more for an implementation "
-              "that starts a process per call, such as a unified-planning engine).")
+@click.option(
+    "--time-limit",
+    type=Seconds(),
+    metavar="SECONDS",
+    help="Seconds per example before it is discarded (default: the profile's; more for an implementation "
+    "that starts a process per call, such as a unified-planning engine).",
+)
 @input_options
-def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_file, force, counterexamples,
-           properties, known_issues, no_shrink, replay, answer, list_, time_limit):
+def verify(
+    profile,
+    seed,
+    examples,
+    jobs,
+    planner,
+    task_planner,
+    merger,
+    report_file,
+    force,
+    counterexamples,
+    properties,
+    known_issues,
+    no_shrink,
+    replay,
+    answer,
+    list_,
+    time_limit,
+):
     """Property-based verification of the planner against the thesis's theorems (exit 1 on a failure)."""
     from ..cli.progress import Progress
     from . import runner
@@ -63,22 +118,47 @@ def verify(profile, seed, examples, jobs, planner, task_planner, merger, report_
     if report_file:
         from ..outputs import check_output
 
-        check_output(report_file, force=force)      # before the run, not after it
+        check_output(report_file, force=force)  # before the run, not after it
     if replay:
-        report = runner.replay(replay, planner=planner, task_planner=task_planner, merger=merger,
-                               properties=properties or None, progress=click.echo, answer=answer)
+        report = runner.replay(
+            replay,
+            planner=planner,
+            task_planner=task_planner,
+            merger=merger,
+            properties=properties or None,
+            progress=click.echo,
+            answer=answer,
+        )
     else:
-        under_test = [f"planner {planner}"] + [f"{what} {spec}" for what, spec, default in (
-            ("task planner", task_planner, runner.DEFAULT_TASK_PLANNER), ("merger", merger, runner.DEFAULT_MERGER))
-            if spec != default]
-        click.echo(f"peisplan verify: profile {profile}, {', '.join(under_test)}, {jobs} job(s)"
-                   + (f", seed {seed}" if seed is not None else ""))
-        with Progress("peisplan verify: examples") as bar:       # on stderr; the result lines on stdout
-            report = runner.run(profile=profile, seed=seed, examples=examples, jobs=jobs, planner=planner,
-                                task_planner=task_planner, merger=merger,
-                                properties=properties or None, counterexamples=counterexamples,
-                                known_issues=known_issues, shrink=not no_shrink, progress=bar.print, tick=bar.update,
-                                time_limit=time_limit)
+        under_test = [f"planner {planner}"] + [
+            f"{what} {spec}"
+            for what, spec, default in (
+                ("task planner", task_planner, runner.DEFAULT_TASK_PLANNER),
+                ("merger", merger, runner.DEFAULT_MERGER),
+            )
+            if spec != default
+        ]
+        click.echo(
+            f"peisplan verify: profile {profile}, {', '.join(under_test)}, {jobs} job(s)"
+            + (f", seed {seed}" if seed is not None else "")
+        )
+        with Progress("peisplan verify: examples") as bar:  # on stderr; the result lines on stdout
+            report = runner.run(
+                profile=profile,
+                seed=seed,
+                examples=examples,
+                jobs=jobs,
+                planner=planner,
+                task_planner=task_planner,
+                merger=merger,
+                properties=properties or None,
+                counterexamples=counterexamples,
+                known_issues=known_issues,
+                shrink=not no_shrink,
+                progress=bar.print,
+                tick=bar.update,
+                time_limit=time_limit,
+            )
     click.echo(runner.report_text(report))
     if report_file:
         from ..cli.render import dumps
@@ -104,12 +184,17 @@ def _locate(text: str, needle) -> tuple:
 
 @click.command()
 @click.argument("config", type=click.Path())
-@click.option("--domain", "domain_files", multiple=True, type=click.Path(), required=True,
-              help="Domain file (repeatable).")
-@click.option("--state", "state_files", multiple=True, type=click.Path(), required=True,
-              help="State file (repeatable).")
-@click.option("--require-terminating", is_flag=True,
-              help="Also require a terminating functionality (as for an action's configuration).")
+@click.option(
+    "--domain", "domain_files", multiple=True, type=click.Path(), required=True, help="Domain file (repeatable)."
+)
+@click.option(
+    "--state", "state_files", multiple=True, type=click.Path(), required=True, help="State file (repeatable)."
+)
+@click.option(
+    "--require-terminating",
+    is_flag=True,
+    help="Also require a terminating functionality (as for an action's configuration).",
+)
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
 @input_options
 def check(config, domain_files, state_files, require_terminating, fmt):
@@ -135,16 +220,26 @@ def check(config, domain_files, state_files, require_terminating, fmt):
     single = isinstance(obj, dict) and "functionalities" in obj
     bad = sum(1 for _, v in results if v)
     if fmt == "json":
-        click.echo(dumps({"admissible": not bad, "configurations": [
-            {"index": i, "admissible": not v, "violations": [x.as_dict() for x in v]} for i, v in results]}),
-            nl=False)
+        click.echo(
+            dumps(
+                {
+                    "admissible": not bad,
+                    "configurations": [
+                        {"index": i, "admissible": not v, "violations": [x.as_dict() for x in v]} for i, v in results
+                    ],
+                }
+            ),
+            nl=False,
+        )
     else:
         for i, violations in results:
             if single:
                 click.echo("admissible" if not violations else "\n".join(str(v) for v in violations))
             else:
-                click.echo(f"configuration {i}: " + ("admissible" if not violations else
-                                                     f"not admissible ({len(violations)} violation(s))"))
+                click.echo(
+                    f"configuration {i}: "
+                    + ("admissible" if not violations else f"not admissible ({len(violations)} violation(s))")
+                )
                 for v in violations:
                     click.echo(f"  {v}")
     if bad:

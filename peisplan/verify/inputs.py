@@ -8,6 +8,7 @@ or an integer of more than 4300 digits is refused, and so is data nested deeper 
 shape is one error naming the key (``functionalities[2].postconditions: expected a list …``),
 located at that key in the file, never a crash inside the checker.
 """
+
 from __future__ import annotations
 
 import json
@@ -75,18 +76,21 @@ def read_json(path: str, what: str):
     except _Refused as exc:
         raise InputError(exc.why, _offset_pos(path, text, text.find(exc.token))) from None
     except RecursionError:
-        raise InputError(f"nested too deeply (more than {MAX_DEPTH} levels)",
-                         _offset_pos(path, text, nesting_offset(text) or 0)) from None
+        raise InputError(
+            f"nested too deeply (more than {MAX_DEPTH} levels)", _offset_pos(path, text, nesting_offset(text) or 0)
+        ) from None
     problem = data_problem(obj)
     if problem is not None:
         where, why = problem
         at = nesting_offset(text) if why.startswith("nested") else None
-        raise InputError(f"{where or 'the data'}: {why}",
-                         key_pos(path, text, where) if at is None else _offset_pos(path, text, at))
+        raise InputError(
+            f"{where or 'the data'}: {why}", key_pos(path, text, where) if at is None else _offset_pos(path, text, at)
+        )
     return obj, text
 
 
 # --------------------------------------------------------------------------- shapes
+
 
 class ShapeError(ValueError):
     """Data of the wrong shape: ``where`` is its key path, ``message`` what was expected."""
@@ -131,12 +135,14 @@ def _list_of(item: Callable[[object, str], None]) -> Callable[[object, str], Non
         _expect(isinstance(value, list), where, "a list", value)
         for i, x in enumerate(value):
             item(x, f"{where}[{i}]")
+
     return check
 
 
 def _object(required: dict, optional: dict, *, one_of: tuple = ()) -> Callable[[object, str], None]:
     """An object with the ``required`` keys and perhaps the ``optional`` ones (others are ignored:
     a plan output carries more); ``one_of``: groups of alternative names of one key."""
+
     def check(value, where: str) -> None:
         _expect(isinstance(value, dict), where, "an object", value)
         for key, item in required.items():
@@ -148,13 +154,13 @@ def _object(required: dict, optional: dict, *, one_of: tuple = ()) -> Callable[[
         for key, item in optional.items():
             if key in value:
                 item(value[key], f"{where}.{key}" if where else key)
+
     return check
 
 
 def _port(value, where: str) -> None:
     if isinstance(value, list):
-        _expect(len(value) == 2 and all(isinstance(v, str) for v in value), where, "[DESC, DOM] (two strings)",
-                value)
+        _expect(len(value) == 2 and all(isinstance(v, str) for v in value), where, "[DESC, DOM] (two strings)", value)
         return
     _object({"desc": _string, "dom": _string}, {})(value, where)
 
@@ -167,23 +173,45 @@ _strings = _list_of(_string)
 
 _FUNCTIONALITY = _object(
     {"label": _string, "name": _string},
-    {"cost": _number, "terminating": _boolean, "type": _string, "robot": _string, "id": _string,
-     "inputs": _list_of(_port), "outputs": _list_of(_port), "preconditions": _strings, "postconditions": _strings,
-     "resources": _strings, "actions": _strings})
+    {
+        "cost": _number,
+        "terminating": _boolean,
+        "type": _string,
+        "robot": _string,
+        "id": _string,
+        "inputs": _list_of(_port),
+        "outputs": _list_of(_port),
+        "preconditions": _strings,
+        "postconditions": _strings,
+        "resources": _strings,
+        "actions": _strings,
+    },
+)
 
 
 def _channel(value, where: str) -> None:
-    _object({"from": _string, "to": _string}, {"desc": _string, "dom": _string, "port": _port},
-            one_of=(("from", "source"), ("to", "target")))(value, where)
+    _object(
+        {"from": _string, "to": _string},
+        {"desc": _string, "dom": _string, "port": _port},
+        one_of=(("from", "source"), ("to", "target")),
+    )(value, where)
     if "port" not in value:
         _object({"desc": _string, "dom": _string}, {})(value, where)
 
 
 _CONFIGURATION = _object(
     {"functionalities": _list_of(_FUNCTIONALITY)},
-    {"channels": _list_of(_channel), "cost": _number, "robots": _strings, "preconditions": _strings,
-     "postconditions": _strings, "terminating": _strings, "extra_postconditions": _strings,
-     "resources": _list_of(_object({"resource": _string, "units": _units}, {"actions": _strings}))})
+    {
+        "channels": _list_of(_channel),
+        "cost": _number,
+        "robots": _strings,
+        "preconditions": _strings,
+        "postconditions": _strings,
+        "terminating": _strings,
+        "extra_postconditions": _strings,
+        "resources": _list_of(_object({"resource": _string, "units": _units}, {"actions": _strings})),
+    },
+)
 
 
 def check_configurations(obj) -> None:
@@ -207,25 +235,45 @@ def check_configurations(obj) -> None:
 
 def _optional_count(minimum: int) -> Callable[[object, str], None]:
     def check(value, where: str) -> None:
-        _expect(value is None or (isinstance(value, int) and not isinstance(value, bool) and value >= minimum),
-                where, f"null or an integer >= {minimum}", value)
+        _expect(
+            value is None or (isinstance(value, int) and not isinstance(value, bool) and value >= minimum),
+            where,
+            f"null or an integer >= {minimum}",
+            value,
+        )
+
     return check
 
 
 def _count(minimum: int) -> Callable[[object, str], None]:
     def check(value, where: str) -> None:
-        _expect(isinstance(value, int) and not isinstance(value, bool) and value >= minimum, where,
-                f"an integer >= {minimum}", value)
+        _expect(
+            isinstance(value, int) and not isinstance(value, bool) and value >= minimum,
+            where,
+            f"an integer >= {minimum}",
+            value,
+        )
+
     return check
 
 
 def check_params(obj, kinds, properties) -> None:
     """The ``params.json`` of a stored counterexample: its keys have their types, ``kind`` is one of
     ``kinds`` and ``property`` (if given) one of ``properties``."""
-    _object({}, {"property": _string, "kind": _string, "max_functionalities": _optional_count(1),
-                 "top_k": _count(1), "features": _strings, "max_length": _optional_count(0)})(obj, "")
+    _object(
+        {},
+        {
+            "property": _string,
+            "kind": _string,
+            "max_functionalities": _optional_count(1),
+            "top_k": _count(1),
+            "features": _strings,
+            "max_length": _optional_count(0),
+        },
+    )(obj, "")
     if "kind" in obj and obj["kind"] not in kinds:
         raise ShapeError("kind", f"unknown kind {json.dumps(quote(obj['kind']))} (known: {', '.join(kinds)})")
     if "property" in obj and obj["property"] not in properties:
-        raise ShapeError("property", f"unknown property {json.dumps(quote(obj['property']))} "
-                                     "(see peisplan verify --list)")
+        raise ShapeError(
+            "property", f"unknown property {json.dumps(quote(obj['property']))} (see peisplan verify --list)"
+        )

@@ -33,6 +33,7 @@ actions ``a`` and ``b``.
   costs more; a configuration merged with itself merges, costs no more, and
   is itself when no input of it has two channels.
 """
+
 from __future__ import annotations
 
 import re
@@ -60,18 +61,19 @@ PAIRS_PER_GOAL = 3
 def merge_problems(draw, scale=SMALL):
     """A configuration problem plus a second goal ``(task R)``, R drawn among the robots with work."""
     p = draw(problems(scale))
-    first = p.goal_text[len("(task "):-1]
+    first = p.goal_text[len("(task ") : -1]
     others = sorted(set(re.findall(r"\(robot (\S+)\)", p.state_text)) - {first})
     if not others or draw(st.booleans()):
         return replace(p, kind="merge", other_goal_text=f"(task {first})")
     other = draw(st.sampled_from(others))
     state_text = p.state_text
-    if f"(funct {other} work " not in state_text:      # give the second robot something to work with
+    if f"(funct {other} work " not in state_text:  # give the second robot something to work with
         state_text = state_text.replace(f"  (robot {other})\n", f"  (robot {other})\n  (funct {other} work wk1)\n")
     return replace(p, kind="merge", state_text=state_text, other_goal_text=f"(task {other})")
 
 
 # --------------------------------------------------------------------------- inputs
+
 
 def _inputs(ctx, problem):
     """(domain, state, [(c_a, c_b)]) -- the marked configuration pairs to merge, cached per problem."""
@@ -82,11 +84,17 @@ def _inputs(ctx, problem):
         other = parse_term(problem.other_goal_text, "goal2.txt")
         lists = []
         for g in (goal, other):
-            configs = plan_configurations(domain, state, [g], top=PAIRS_PER_GOAL,
-                                          max_functionalities=problem.max_functionalities, require_terminating=True)
+            configs = plan_configurations(
+                domain,
+                state,
+                [g],
+                top=PAIRS_PER_GOAL,
+                max_functionalities=problem.max_functionalities,
+                require_terminating=True,
+            )
             for c in configs:
                 found = check_configuration(domain, state, c, require_terminating=True)
-                if found:      # the Chapter 4 properties catch this; a merge cannot be judged on it
+                if found:  # the Chapter 4 properties catch this; a merge cannot be judged on it
                     raise Unverifiable(f"an input configuration is not admissible: {found[0]}")
             lists.append(configs)
         if not lists[0] or not lists[1]:
@@ -100,11 +108,17 @@ def _merge(ctx, c1, c2, state, **kwargs):
     try:
         result = ctx.merger(c1, c2, state, **kwargs)
     except Exception as exc:
-        raise PropertyFailure(f"the merger raised {type(exc).__name__}: {exc}",
-                              expected="a Merged or a MergeFailure", got=f"{type(exc).__name__}: {exc}") from None
+        raise PropertyFailure(
+            f"the merger raised {type(exc).__name__}: {exc}",
+            expected="a Merged or a MergeFailure",
+            got=f"{type(exc).__name__}: {exc}",
+        ) from None
     if not isinstance(result, (Merged, MergeFailure)):
-        raise PropertyFailure(f"the merger returned {type(result).__name__}",
-                              expected="a Merged or a MergeFailure", got=repr(result)[:200])
+        raise PropertyFailure(
+            f"the merger returned {type(result).__name__}",
+            expected="a Merged or a MergeFailure",
+            got=repr(result)[:200],
+        )
     if isinstance(result, MergeFailure) and not (isinstance(result.reason, str) and result.reason.strip()):
         raise PropertyFailure("the merger refused without a reason", expected="a reason", got=repr(result))
     return result
@@ -119,8 +133,12 @@ def _terminating(c, key=None) -> set:
 
 
 def _text(m) -> str:
-    lines = [f"  {f.label} {term_str(f.name)}" + (" [terminating]" if f.terminating else "")
-             + f"  actions {{{', '.join(sorted(mk))}}}" for f, mk in zip(m.functionalities, m.marks)]
+    lines = [
+        f"  {f.label} {term_str(f.name)}"
+        + (" [terminating]" if f.terminating else "")
+        + f"  actions {{{', '.join(sorted(mk))}}}"
+        for f, mk in zip(m.functionalities, m.marks)
+    ]
     lines += [f"  {c.source} -> {c.target} {term_str(c.port)}" for c in m.channels]
     return "\n".join(lines) or "  (nil)"
 
@@ -143,9 +161,16 @@ def _violations(domain, state, m) -> list:
 
 # --------------------------------------------------------------------------- properties
 
-@register("theorem_6_5_merge_soundness", "Theorem 6.5 (Soundness of merging; Lemmas 6.1-6.4)",
-          "a merge of two admissible configurations is admissible and keeps every terminating functionality",
-          strategy=merge_problems, uses="merger", kind="merge", share=0.5)
+
+@register(
+    "theorem_6_5_merge_soundness",
+    "Theorem 6.5 (Soundness of merging; Lemmas 6.1-6.4)",
+    "a merge of two admissible configurations is admissible and keeps every terminating functionality",
+    strategy=merge_problems,
+    uses="merger",
+    kind="merge",
+    share=0.5,
+)
 def theorem_6_5_merge_soundness(ctx, problem):
     domain, state, pairs = _inputs(ctx, problem)
     for c1, c2 in pairs:
@@ -163,17 +188,27 @@ def theorem_6_5_merge_soundness(ctx, problem):
                 + [f"terminating functionality {n} is lost (Lemma 6.4)" for n in sorted(missing)]
                 + [f"{n} is in neither configuration" for n in sorted(alien)]
                 + [f"input {d} has more than one channel (REMOVE-REDUNDANCIES)" for d in doubled]
-                + ([f"it belongs to actions {list(m.actions)}, not a and b"] if set(m.actions) != {"a", "b"} else []))
+                + ([f"it belongs to actions {list(m.actions)}, not a and b"] if set(m.actions) != {"a", "b"} else [])
+            )
             if problems_found:
-                raise PropertyFailure(f"the merge {how} is wrong:\n" + "\n".join(f"  {p}" for p in problems_found)
-                                      + f"\n{_pair_text(c1, c2)}\nmerged:\n{_text(m)}",
-                                      expected="an admissible merge holding both terminating functionalities",
-                                      got=problems_found)
+                raise PropertyFailure(
+                    f"the merge {how} is wrong:\n"
+                    + "\n".join(f"  {p}" for p in problems_found)
+                    + f"\n{_pair_text(c1, c2)}\nmerged:\n{_text(m)}",
+                    expected="an admissible merge holding both terminating functionalities",
+                    got=problems_found,
+                )
 
 
-@register("section_6_3_reduce_soundness", "Section 6.3 (reduction keeps the rest admissible)",
-          "removing one action from a merge leaves an admissible configuration of the other action",
-          strategy=merge_problems, uses="merger", kind="merge", share=0.5)
+@register(
+    "section_6_3_reduce_soundness",
+    "Section 6.3 (reduction keeps the rest admissible)",
+    "removing one action from a merge leaves an admissible configuration of the other action",
+    strategy=merge_problems,
+    uses="merger",
+    kind="merge",
+    share=0.5,
+)
 def section_6_3_reduce_soundness(ctx, problem):
     domain, state, pairs = _inputs(ctx, problem)
     for c1, c2 in pairs:
@@ -188,32 +223,48 @@ def section_6_3_reduce_soundness(ctx, problem):
             lost = _terminating(original) - _terminating(left, stays)
             problems_found += [f"terminating functionality {n} of {stays} is lost" for n in sorted(lost)]
             if problems_found:
-                raise PropertyFailure(f"reducing the merge by action {gone} is wrong:\n"
-                                      + "\n".join(f"  {p}" for p in problems_found)
-                                      + f"\n{_pair_text(c1, c2)}\nmerged:\n{_text(m)}\nreduced:\n{_text(left)}",
-                                      expected=f"an admissible configuration of {stays}", got=problems_found)
+                raise PropertyFailure(
+                    f"reducing the merge by action {gone} is wrong:\n"
+                    + "\n".join(f"  {p}" for p in problems_found)
+                    + f"\n{_pair_text(c1, c2)}\nmerged:\n{_text(m)}\nreduced:\n{_text(left)}",
+                    expected=f"an admissible configuration of {stays}",
+                    got=problems_found,
+                )
         if not reduce(m, ["a", "b"]).is_nil:
             rest = _text(reduce(m, ["a", "b"]))
-            raise PropertyFailure("reducing the merge by both actions leaves something:\n" + rest,
-                                  expected="nil", got=rest)
+            raise PropertyFailure(
+                "reducing the merge by both actions leaves something:\n" + rest, expected="nil", got=rest
+            )
 
 
-@register("section_6_2_producer_sharing", "Section 6.2 and Figure 6.4 (producer sharing)",
-          "sharing producers merges whenever Algorithm 6.1 does and never costs more",
-          strategy=merge_problems, uses="merger", kind="merge", share=0.5)
+@register(
+    "section_6_2_producer_sharing",
+    "Section 6.2 and Figure 6.4 (producer sharing)",
+    "sharing producers merges whenever Algorithm 6.1 does and never costs more",
+    strategy=merge_problems,
+    uses="merger",
+    kind="merge",
+    share=0.5,
+)
 def section_6_2_producer_sharing(ctx, problem):
     domain, state, pairs = _inputs(ctx, problem)
     for c1, c2 in pairs:
         plain = _merge(ctx, c1, c2, state, share_producers=False)
         shared = _merge(ctx, c1, c2, state)
         if isinstance(plain, Merged) and isinstance(shared, MergeFailure):
-            raise PropertyFailure(f"Algorithm 6.1 merges but sharing refuses: {shared.reason}\n"
-                                  f"{_pair_text(c1, c2)}", expected=f"a merge costing <= {plain.cost}",
-                                  got=shared.reason)
+            raise PropertyFailure(
+                f"Algorithm 6.1 merges but sharing refuses: {shared.reason}\n{_pair_text(c1, c2)}",
+                expected=f"a merge costing <= {plain.cost}",
+                got=shared.reason,
+            )
         if isinstance(plain, Merged) and shared.cost > plain.cost + 1e-9:
-            raise PropertyFailure(f"the merge with sharing costs {shared.cost}, Algorithm 6.1's {plain.cost}\n"
-                                  f"{_pair_text(c1, c2)}\nwith sharing:\n{_text(shared)}\nAlgorithm 6.1:\n"
-                                  f"{_text(plain)}", expected=f"<= {plain.cost}", got=shared.cost)
+            raise PropertyFailure(
+                f"the merge with sharing costs {shared.cost}, Algorithm 6.1's {plain.cost}\n"
+                f"{_pair_text(c1, c2)}\nwith sharing:\n{_text(shared)}\nAlgorithm 6.1:\n"
+                f"{_text(plain)}",
+                expected=f"<= {plain.cost}",
+                got=shared.cost,
+            )
     for c1, _ in pairs[::PAIRS_PER_GOAL]:
         again = mark(c1.as_configuration(), "b")
         plain = _merge(ctx, c1, again, state, share_producers=False)
@@ -221,65 +272,102 @@ def section_6_2_producer_sharing(ctx, problem):
         # an input c1 already feeds twice (an instance reused by two branches) is cleaned up by
         # REMOVE-REDUNDANCIES, so only a configuration without one must come back unchanged
         unchanged = not _doubled(c1)
-        if any(isinstance(m, MergeFailure) or m.cost > c1.cost + 1e-9 for m in (plain, shared)) or \
-                (unchanged and plain.signature() != c1.signature()):
+        if any(isinstance(m, MergeFailure) or m.cost > c1.cost + 1e-9 for m in (plain, shared)) or (
+            unchanged and plain.signature() != c1.signature()
+        ):
             got = "\n".join(m.reason if isinstance(m, MergeFailure) else _text(m) for m in (plain, shared))
-            raise PropertyFailure("a configuration merged with itself is not itself (Algorithm 6.1) or costs more:\n"
-                                  f"{_text(c1)}\ngot (Algorithm 6.1, then with sharing):\n{got}",
-                                  expected=_text(c1), got=got)
+            raise PropertyFailure(
+                "a configuration merged with itself is not itself (Algorithm 6.1) or costs more:\n"
+                f"{_text(c1)}\ngot (Algorithm 6.1, then with sharing):\n{got}",
+                expected=_text(c1),
+                got=got,
+            )
 
 
 def _task_schedule_problems(scale=SMALL):
     return task_problems(scale)
 
 
-@register("section_6_5_merged_schedule", "Section 6.5 (parallel execution of a configuration plan)",
-          "the merged schedule runs every action, each phase admissible, and its order reaches the task",
-          strategy=_task_schedule_problems, uses="merger", kind="task", replay_flags=("--parallel",), share=0.25)
+@register(
+    "section_6_5_merged_schedule",
+    "Section 6.5 (parallel execution of a configuration plan)",
+    "the merged schedule runs every action, each phase admissible, and its order reaches the task",
+    strategy=_task_schedule_problems,
+    uses="merger",
+    kind="task",
+    replay_flags=("--parallel",),
+    share=0.25,
+)
 def section_6_5_merged_schedule(ctx, problem):
     domain, state, task = load_task(problem)
-    result = plan_task(domain, state, task, configs_per_action=None, max_length=problem.max_length,
-                       max_functionalities=problem.max_functionalities)
+    result = plan_task(
+        domain,
+        state,
+        task,
+        configs_per_action=None,
+        max_length=problem.max_length,
+        max_functionalities=problem.max_functionalities,
+    )
     if not result.ok or not result.steps:
         raise Unverifiable("no configuration plan of at least one action to schedule")
     actions = actions_from_steps(result.steps)
     try:
         schedule = merged_schedule(actions, state, task=task, merger=ctx.merger)
-    except Exception as exc:     # the merger under test crashed inside the schedule
-        raise PropertyFailure(f"the schedule raised {type(exc).__name__}: {exc}", expected="a schedule",
-                              got=f"{type(exc).__name__}: {exc}") from None
+    except Exception as exc:  # the merger under test crashed inside the schedule
+        raise PropertyFailure(
+            f"the schedule raised {type(exc).__name__}: {exc}",
+            expected="a schedule",
+            got=f"{type(exc).__name__}: {exc}",
+        ) from None
     plan = " ".join(a.key for a in actions)
     if not schedule.complete or not schedule.task_reached:
-        raise PropertyFailure(f"the merged schedule of [{plan}] does not run to the task: "
-                              f"{schedule.reason or 'the task does not hold at the end'}",
-                              expected="every action run, the task reached", got=schedule.reason)
+        raise PropertyFailure(
+            f"the merged schedule of [{plan}] does not run to the task: "
+            f"{schedule.reason or 'the task does not hold at the end'}",
+            expected="every action run, the task reached",
+            got=schedule.reason,
+        )
     if sorted(schedule.order) != sorted(a.key for a in actions):
-        raise PropertyFailure(f"the schedule runs {list(schedule.order)}, the plan is [{plan}]",
-                              expected=sorted(a.key for a in actions), got=sorted(schedule.order))
+        raise PropertyFailure(
+            f"the schedule runs {list(schedule.order)}, the plan is [{plan}]",
+            expected=sorted(a.key for a in actions),
+            got=sorted(schedule.order),
+        )
     for i, phase in enumerate(schedule.phases):
         m = phase.configuration
         found = [f"not admissible: {v}" for v in _violations(domain, phase.state, m)]
-        found += [f"{key} runs without a terminating functionality" for key in phase.running
-                  if not m.terminating(key)]
+        found += [f"{key} runs without a terminating functionality" for key in phase.running if not m.terminating(key)]
         if set(m.actions) != set(phase.running):
             found.append(f"the configuration belongs to {sorted(m.actions)}, the phase runs {list(phase.running)}")
         if found:
-            raise PropertyFailure(f"phase {i + 1} of the schedule of [{plan}] (running {', '.join(phase.running)}) "
-                                  "is wrong:\n" + "\n".join(f"  {x}" for x in found) + f"\nmerged:\n{_text(m)}",
-                                  expected="an admissible merged configuration", got=found)
+            raise PropertyFailure(
+                f"phase {i + 1} of the schedule of [{plan}] (running {', '.join(phase.running)}) "
+                "is wrong:\n" + "\n".join(f"  {x}" for x in found) + f"\nmerged:\n{_text(m)}",
+                expected="an admissible merged configuration",
+                got=found,
+            )
     world, by_key = state, {a.key: a for a in actions}
     for key in schedule.order:
         a = by_key[key]
         failing = [t for t in a.precondition_terms if not World(world).holds(parse_formula(t), {})]
         if failing:
-            raise PropertyFailure(f"run one at a time in the schedule's order {list(schedule.order)}, {key} cannot "
-                                  f"start: {term_str(failing[0])} does not hold",
-                                  expected="every action executable in turn", got=term_str(failing[0]))
+            raise PropertyFailure(
+                f"run one at a time in the schedule's order {list(schedule.order)}, {key} cannot "
+                f"start: {term_str(failing[0])} does not hold",
+                expected="every action executable in turn",
+                got=term_str(failing[0]),
+            )
         world = world.updated(schedule.effects[key])
     if not World(world).holds(task, {}):
-        raise PropertyFailure(f"the schedule's order {list(schedule.order)}, run one at a time, does not reach "
-                              "the task", expected="the task holds", got="it does not")
+        raise PropertyFailure(
+            f"the schedule's order {list(schedule.order)}, run one at a time, does not reach the task",
+            expected="the task holds",
+            got="it does not",
+        )
     if schedule.makespan > schedule.sequential_makespan + 1e-9:
-        raise PropertyFailure(f"the schedule takes {schedule.makespan} s, the actions one after the other "
-                              f"{schedule.sequential_makespan} s", expected=f"<= {schedule.sequential_makespan}",
-                              got=schedule.makespan)
+        raise PropertyFailure(
+            f"the schedule takes {schedule.makespan} s, the actions one after the other "
+            f"{schedule.sequential_makespan} s",
+            expected=f"<= {schedule.sequential_makespan}",
+            got=schedule.makespan,
+        )

@@ -23,6 +23,7 @@ expansions along one branch; :attr:`OracleResult.truncated` says whether it
 cut anything). The planner is not used: nothing here imports
 ``peisplan.planning.config_planner``, ``peisplan.planning.configuration`` or ``peisplan.lang.formulas``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -42,11 +43,11 @@ class OracleLimit(Exception):
 
 @dataclass
 class OracleResult:
-    configurations: list            # CanonicalConfiguration, sorted by (cost, text)
-    truncated: bool = False         # max_depth cut some branch
-    size_limited: bool = False      # max_functionalities cut some branch
+    configurations: list  # CanonicalConfiguration, sorted by (cost, text)
+    truncated: bool = False  # max_depth cut some branch
+    size_limited: bool = False  # max_functionalities cut some branch
     nodes: int = 0
-    expansions: dict = field(default_factory=dict)   # method name -> set of ground expansions seen
+    expansions: dict = field(default_factory=dict)  # method name -> set of ground expansions seen
 
     @property
     def min_cost(self):
@@ -75,12 +76,19 @@ def enumerate_configurations(domain, state, goal, *, max_functionalities=None, m
     as :class:`~peisplan.verify.canon.CanonicalConfiguration` objects (each with ``cost``),
     sorted by cost then text. Compare them with planner output through
     :func:`peisplan.verify.canon.canonical`."""
-    return explore(domain, state, goal, max_functionalities=max_functionalities,
-                   max_depth=max_depth).configurations
+    return explore(domain, state, goal, max_functionalities=max_functionalities, max_depth=max_depth).configurations
 
 
-def explore(domain, state, goal, *, max_functionalities=None, max_depth=DEFAULT_MAX_DEPTH,
-            max_nodes=DEFAULT_MAX_NODES, record_expansions=False) -> OracleResult:
+def explore(
+    domain,
+    state,
+    goal,
+    *,
+    max_functionalities=None,
+    max_depth=DEFAULT_MAX_DEPTH,
+    max_nodes=DEFAULT_MAX_NODES,
+    record_expansions=False,
+) -> OracleResult:
     """Enumerate Pi(G, D, s) and report how the bounds acted (see :class:`OracleResult`)."""
     world = World(state)
     goals = _goals_of(goal)
@@ -120,8 +128,7 @@ def explore(domain, state, goal, *, max_functionalities=None, max_depth=DEFAULT_
         (ref, term), rest = goals_left[0], goals_left[1:]
         name = term[0]
         if name in domain.functionalities:
-            for child in _functionality_children(domain, world, ref, term, rest, members, channels, used, post,
-                                                 depth):
+            for child in _functionality_children(domain, world, ref, term, rest, members, channels, used, post, depth):
                 if max_functionalities is not None and len(child[1]) > max_functionalities:
                     result.size_limited = True
                     continue
@@ -130,8 +137,9 @@ def explore(domain, state, goal, *, max_functionalities=None, max_depth=DEFAULT_
             if depth >= max_depth:
                 result.truncated = True
                 continue
-            for child, expansion in _method_children(domain, world, ref, term, rest, members, channels, used,
-                                                     post, depth, fresh):
+            for child, expansion in _method_children(
+                domain, world, ref, term, rest, members, channels, used, post, depth, fresh
+            ):
                 if record_expansions:
                     result.expansions.setdefault(name, set()).add(expansion)
                 stack.append(child)
@@ -148,8 +156,11 @@ def _node_key(node):
     def r(x):
         return ("goal", names.get(x, -x - 1)) if isinstance(x, int) else x
 
-    return (tuple(t for _, t in goals_left), frozenset(members.values()),
-            frozenset((r(a), p, r(b)) for a, p, b in channels))
+    return (
+        tuple(t for _, t in goals_left),
+        frozenset(members.values()),
+        frozenset((r(a), p, r(b)) for a, p, b in channels),
+    )
 
 
 def _check_goal(domain, g) -> None:
@@ -218,8 +229,15 @@ def _functionality_children(domain, world, ref, term, rest, members, channels, u
             new_post[k] = v
         if not ok:
             continue
-        member = _Member(name=head, cost=world.instance_cost(head[1], head[2], op.cost), terminating=op.terminating,
-                         inputs=inputs, outputs=outputs, effects=effects, resources=resources)
+        member = _Member(
+            name=head,
+            cost=world.instance_cost(head[1], head[2], op.cost),
+            terminating=op.terminating,
+            inputs=inputs,
+            outputs=outputs,
+            effects=effects,
+            resources=resources,
+        )
         new_members = dict(members)
         new_members[head] = member
         yield (rest, new_members, _rename(channels, ref, head), new_used, new_post, depth)
@@ -256,7 +274,7 @@ def _method_children(domain, world, ref, term, rest, members, channels, used, po
                 sources = [refs[label] for label, q in outs if q == p] if s == ref else [s]
                 targets = [refs[label] for label, q in ins if q == p] if d == ref else [d]
                 if not sources or not targets:
-                    dead = True          # the channel could never join members
+                    dead = True  # the channel could never join members
                     break
                 new_channels.update((a, p, b) for a in sources for b in targets)
             if dead:
@@ -281,14 +299,25 @@ def _close(domain, members, channels):
             if (m.name, p) not in fed:
                 return None
     robots = {m.name[1] for m in members.values()}
-    cost = domain.robot_cost * len(robots) + domain.channel_cost * len(channels) + sum(
-        m.cost for m in members.values())
-    sig_members = frozenset((term_str(m.name), frozenset(effect_pair(k, v) for k, v in m.effects))
-                            for m in members.values())
+    cost = domain.robot_cost * len(robots) + domain.channel_cost * len(channels) + sum(m.cost for m in members.values())
+    sig_members = frozenset(
+        (term_str(m.name), frozenset(effect_pair(k, v) for k, v in m.effects)) for m in members.values()
+    )
     sig_channels = frozenset((term_str(s), term_str(p[0]), term_str(p[1]), term_str(d)) for s, p, d in channels)
-    details = tuple(sorted(({"name": term_str(m.name), "cost": m.cost, "terminating": m.terminating,
-                             "inputs": [{"desc": term_str(p[0]), "dom": term_str(p[1])} for p in m.inputs],
-                             "outputs": [{"desc": term_str(p[0]), "dom": term_str(p[1])} for p in m.outputs],
-                             "resources": [term_str(r) for r in m.resources]}
-                            for m in members.values()), key=lambda d: d["name"]))
+    details = tuple(
+        sorted(
+            (
+                {
+                    "name": term_str(m.name),
+                    "cost": m.cost,
+                    "terminating": m.terminating,
+                    "inputs": [{"desc": term_str(p[0]), "dom": term_str(p[1])} for p in m.inputs],
+                    "outputs": [{"desc": term_str(p[0]), "dom": term_str(p[1])} for p in m.outputs],
+                    "resources": [term_str(r) for r in m.resources],
+                }
+                for m in members.values()
+            ),
+            key=lambda d: d["name"],
+        )
+    )
     return CanonicalConfiguration(sig_members, sig_channels, cost, details)

@@ -10,6 +10,7 @@
   cheaper admissible configuration plan exists within the bounds (config_plans: the loop's plan
   is a cheapest one when ``r`` is unbounded and configurations follow their actions' results).
 """
+
 from __future__ import annotations
 
 from ..errors import InputError
@@ -33,8 +34,11 @@ def run_task_planner(ctx, domain, state, task, problem):
     try:
         plan = ctx.task_planner(domain, state, task, **_bounds(problem))
     except Exception as exc:  # the planner under test crashed: that is a failure of every property
-        raise PropertyFailure(f"the task planner raised {type(exc).__name__}: {exc}",
-                              expected="a configuration plan or None", got=f"{type(exc).__name__}: {exc}") from None
+        raise PropertyFailure(
+            f"the task planner raised {type(exc).__name__}: {exc}",
+            expected="a configuration plan or None",
+            got=f"{type(exc).__name__}: {exc}",
+        ) from None
     return None if plan is None else list(plan)
 
 
@@ -43,8 +47,9 @@ def brute_force(ctx, problem, domain, state, task):
     if key not in ctx.cache:
         try:
             ctx.cache.clear()
-            ctx.cache[key] = cheapest_plan(domain, state, task, max_depth=ctx.max_depth, max_nodes=ctx.max_nodes,
-                                           **_bounds(problem))
+            ctx.cache[key] = cheapest_plan(
+                domain, state, task, max_depth=ctx.max_depth, max_nodes=ctx.max_nodes, **_bounds(problem)
+            )
         except OracleLimit as exc:
             raise Unverifiable(str(exc)) from None
     return ctx.cache[key]
@@ -52,26 +57,37 @@ def brute_force(ctx, problem, domain, state, task):
 
 def _check(ctx, domain, state, task, plan, problem):
     try:
-        return replay_plan(domain, state, task, plan, max_depth=ctx.max_depth, max_nodes=ctx.max_nodes,
-                           **_bounds(problem))
+        return replay_plan(
+            domain, state, task, plan, max_depth=ctx.max_depth, max_nodes=ctx.max_nodes, **_bounds(problem)
+        )
     except OracleLimit as exc:
         raise Unverifiable(str(exc)) from None
     except InputError as exc:
-        raise PropertyFailure(f"the plan cannot be read: {exc}", expected="(action, configuration) pairs",
-                              got=repr(plan)[:200]) from None
+        raise PropertyFailure(
+            f"the plan cannot be read: {exc}", expected="(action, configuration) pairs", got=repr(plan)[:200]
+        ) from None
 
 
 def _fail_if_inadmissible(check, plan, problem):
     if check.violations:
         text = "\n".join(f"  {v}" for v in check.violations)
-        raise PropertyFailure(f"the plan for {problem.goal_text} is not an admissible configuration plan "
-                              f"achieving the task:\n{text}\nplan:\n{plan_text(plan)}",
-                              expected="no violation", got=check.violations)
+        raise PropertyFailure(
+            f"the plan for {problem.goal_text} is not an admissible configuration plan "
+            f"achieving the task:\n{text}\nplan:\n{plan_text(plan)}",
+            expected="no violation",
+            got=check.violations,
+        )
 
 
-@register("theorem_5_7_soundness", "Theorem 5.7 (Soundness)",
-          "every returned plan is admissible step by step (Definition 5.2) and achieves the task",
-          strategy=divergent_task_problems, uses="task_planner", kind="task", share=1.0)
+@register(
+    "theorem_5_7_soundness",
+    "Theorem 5.7 (Soundness)",
+    "every returned plan is admissible step by step (Definition 5.2) and achieves the task",
+    strategy=divergent_task_problems,
+    uses="task_planner",
+    kind="task",
+    share=1.0,
+)
 def theorem_5_7_soundness(ctx, problem):
     domain, state, task = load_task(problem)
     plan = run_task_planner(ctx, domain, state, task, problem)
@@ -79,42 +95,70 @@ def theorem_5_7_soundness(ctx, problem):
         _fail_if_inadmissible(_check(ctx, domain, state, task, plan, problem), plan, problem)
 
 
-@register("theorem_5_8_completeness", "Theorem 5.8 (Completeness)",
-          "a plan is returned iff the brute force finds an admissible configuration plan within m and n",
-          strategy=task_problems, uses="task_planner", kind="task", share=1.0)
+@register(
+    "theorem_5_8_completeness",
+    "Theorem 5.8 (Completeness)",
+    "a plan is returned iff the brute force finds an admissible configuration plan within m and n",
+    strategy=task_problems,
+    uses="task_planner",
+    kind="task",
+    share=1.0,
+)
 def theorem_5_8_completeness(ctx, problem):
     domain, state, task = load_task(problem)
     best = brute_force(ctx, problem, domain, state, task)
     plan = run_task_planner(ctx, domain, state, task, problem)
     if best.found and plan is None:
-        raise PropertyFailure(f"the planner found no plan for {problem.goal_text} with {_bounds_text(problem)}; "
-                              f"the brute force finds one of cost {_num(best.cost)}:\n{plan_text(best.plan)}",
-                              expected=f"a plan (cost {_num(best.cost)})", got="None")
+        raise PropertyFailure(
+            f"the planner found no plan for {problem.goal_text} with {_bounds_text(problem)}; "
+            f"the brute force finds one of cost {_num(best.cost)}:\n{plan_text(best.plan)}",
+            expected=f"a plan (cost {_num(best.cost)})",
+            got="None",
+        )
     if not best.found and plan is not None:
         check = _check(ctx, domain, state, task, plan, problem)
-        why = "\n".join(f"  {v}" for v in check.violations) or "  (the checker finds no violation: the oracle "\
-            "or the checker is wrong)"
-        raise PropertyFailure(f"the planner returned a plan for {problem.goal_text} where the brute force finds "
-                              f"no admissible configuration plan with {_bounds_text(problem)}:\n{plan_text(plan)}\n"
-                              f"{why}", expected="None", got=f"a plan of {len(plan)} step(s)")
+        why = (
+            "\n".join(f"  {v}" for v in check.violations)
+            or "  (the checker finds no violation: the oracle or the checker is wrong)"
+        )
+        raise PropertyFailure(
+            f"the planner returned a plan for {problem.goal_text} where the brute force finds "
+            f"no admissible configuration plan with {_bounds_text(problem)}:\n{plan_text(plan)}\n"
+            f"{why}",
+            expected="None",
+            got=f"a plan of {len(plan)} step(s)",
+        )
 
 
-@register("theorem_5_8_cheapest", "Theorem 5.8 (Completeness: a cheapest plan)",
-          "a returned plan's action cost is the brute-force minimum within m and n",
-          strategy=task_problems, uses="task_planner", kind="task", share=1.0)
+@register(
+    "theorem_5_8_cheapest",
+    "Theorem 5.8 (Completeness: a cheapest plan)",
+    "a returned plan's action cost is the brute-force minimum within m and n",
+    strategy=task_problems,
+    uses="task_planner",
+    kind="task",
+    share=1.0,
+)
 def theorem_5_8_cheapest(ctx, problem):
     domain, state, task = load_task(problem)
     plan = run_task_planner(ctx, domain, state, task, problem)
     if plan is None:
-        return                                    # nothing returned, nothing too expensive
+        return  # nothing returned, nothing too expensive
     check = _check(ctx, domain, state, task, plan, problem)
     _fail_if_inadmissible(check, plan, problem)
     best = brute_force(ctx, problem, domain, state, task)
     if not best.found:
-        raise PropertyFailure(f"the plan is admissible but the brute force finds none with {_bounds_text(problem)} "
-                              f"(the oracle is wrong):\n{plan_text(plan)}", expected="None", got=_num(check.cost))
+        raise PropertyFailure(
+            f"the plan is admissible but the brute force finds none with {_bounds_text(problem)} "
+            f"(the oracle is wrong):\n{plan_text(plan)}",
+            expected="None",
+            got=_num(check.cost),
+        )
     if abs(check.cost - best.cost) > 1e-9:
-        raise PropertyFailure(f"the plan for {problem.goal_text} costs {_num(check.cost)}; the cheapest admissible "
-                              f"configuration plan with {_bounds_text(problem)} costs {_num(best.cost)}\n"
-                              f"planner:\n{plan_text(plan)}\ncheapest:\n{plan_text(best.plan)}",
-                              expected=_num(best.cost), got=_num(check.cost))
+        raise PropertyFailure(
+            f"the plan for {problem.goal_text} costs {_num(check.cost)}; the cheapest admissible "
+            f"configuration plan with {_bounds_text(problem)} costs {_num(best.cost)}\n"
+            f"planner:\n{plan_text(plan)}\ncheapest:\n{plan_text(best.plan)}",
+            expected=_num(best.cost),
+            got=_num(check.cost),
+        )

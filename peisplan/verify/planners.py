@@ -10,6 +10,7 @@
 * ``--merger`` (Chapter 6): ``peisplan.planning.merge.merge(c1, c2, state, *, share_producers=True)`` on
   :class:`peisplan.planning.merge.Merged` configurations -> ``Merged`` or ``MergeFailure``.
 """
+
 from __future__ import annotations
 
 from ..planning.config_plans import plan_task
@@ -18,8 +19,15 @@ from ..planning.config_plans import plan_task
 def configuration_plan(domain, state, task, *, max_length, max_functionalities=None):
     """The loosely coupled planner of Figure 5.2 with every configuration per action (``r`` = all,
     the condition of Theorem 5.8), as ``peisplan plan --task … --configs-per-action all``."""
-    result = plan_task(domain, state, task, configs_per_action=None, max_length=max_length,
-                       max_functionalities=max_functionalities, timeout=None)
+    result = plan_task(
+        domain,
+        state,
+        task,
+        configs_per_action=None,
+        max_length=max_length,
+        max_functionalities=max_functionalities,
+        timeout=None,
+    )
     if not result.ok:
         return None
     return [(step.action.head, step.configuration) for step in result.steps]

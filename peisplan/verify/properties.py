@@ -32,6 +32,7 @@ The configuration properties (Chapter 4):
   oracle's Pi passes the checker (the checker and the oracle, written
   separately, agree with each other: Lemmas 4.4-4.6).
 """
+
 from __future__ import annotations
 
 from ..lang import lint
@@ -59,9 +60,15 @@ def oracle(ctx, problem, domain, state, goal, *, record_expansions=False):
     if key not in ctx.cache:
         try:
             ctx.cache.clear()
-            ctx.cache[key] = explore(domain, state, goal, max_functionalities=problem.max_functionalities,
-                                     max_depth=ctx.max_depth, max_nodes=ctx.max_nodes,
-                                     record_expansions=record_expansions)
+            ctx.cache[key] = explore(
+                domain,
+                state,
+                goal,
+                max_functionalities=problem.max_functionalities,
+                max_depth=ctx.max_depth,
+                max_nodes=ctx.max_nodes,
+                record_expansions=record_expansions,
+            )
         except OracleLimit as exc:
             raise Unverifiable(str(exc)) from None
     return ctx.cache[key]
@@ -71,8 +78,11 @@ def run_planner(ctx, domain, state, goal, *, top, max_functionalities):
     try:
         result = ctx.planner(domain, state, goal, top=top, max_functionalities=max_functionalities)
     except Exception as exc:  # the planner under test crashed: that is a failure of every property
-        raise PropertyFailure(f"the planner raised {type(exc).__name__}: {exc}",
-                              expected="a list of configurations", got=f"{type(exc).__name__}: {exc}") from None
+        raise PropertyFailure(
+            f"the planner raised {type(exc).__name__}: {exc}",
+            expected="a list of configurations",
+            got=f"{type(exc).__name__}: {exc}",
+        ) from None
     if result is None:
         raise PropertyFailure("the planner returned None", expected="a list of configurations", got="None")
     return list(result)
@@ -82,8 +92,11 @@ def _canon(configs):
     try:
         return [canonical(c) for c in configs]
     except Exception as exc:
-        raise PropertyFailure(f"the planner returned something that is not a configuration: {exc}",
-                              expected="configuration objects or JSON", got=repr(configs)[:200]) from None
+        raise PropertyFailure(
+            f"the planner returned something that is not a configuration: {exc}",
+            expected="configuration objects or JSON",
+            got=repr(configs)[:200],
+        ) from None
 
 
 def _show(configs, limit=3) -> str:
@@ -102,8 +115,12 @@ def _nondecreasing(costs) -> bool:
 
 # --------------------------------------------------------------------------- configuration properties
 
-@register("theorem_4_1_soundness", "Theorem 4.1 (Soundness)",
-          "every configuration the planner returns is admissible (independent checker)")
+
+@register(
+    "theorem_4_1_soundness",
+    "Theorem 4.1 (Soundness)",
+    "every configuration the planner returns is admissible (independent checker)",
+)
 def theorem_4_1_soundness(ctx, problem):
     domain, state, goal = load(problem)
     configs = run_planner(ctx, domain, state, goal, top=None, max_functionalities=problem.max_functionalities)
@@ -114,24 +131,32 @@ def theorem_4_1_soundness(ctx, problem):
             raise PropertyFailure(f"configuration {i + 1} cannot be read: {exc}") from None
         if violations:
             text = "\n".join(f"  {v}" for v in violations)
-            raise PropertyFailure(f"configuration {i + 1} of {len(configs)} is not admissible:\n{text}\n"
-                                  f"configuration:\n{canonical(c).text()}",
-                                  expected="no violation", got=[str(v) for v in violations])
+            raise PropertyFailure(
+                f"configuration {i + 1} of {len(configs)} is not admissible:\n{text}\n"
+                f"configuration:\n{canonical(c).text()}",
+                expected="no violation",
+                got=[str(v) for v in violations],
+            )
     mf = problem.max_functionalities
     if mf is not None:
         for i, c in enumerate(_canon(configs)):
             if len(c.members) > mf:
-                raise PropertyFailure(f"configuration {i + 1} has {len(c.members)} functionalities, more than "
-                                      f"--max-functionalities {mf}", expected=f"<= {mf}", got=len(c.members))
+                raise PropertyFailure(
+                    f"configuration {i + 1} has {len(c.members)} functionalities, more than --max-functionalities {mf}",
+                    expected=f"<= {mf}",
+                    got=len(c.members),
+                )
 
 
-@register("theorem_4_2_completeness", "Theorem 4.2 (Completeness)",
-          "--all returns exactly the oracle's set Pi(G,D,s), up to labels, without duplicates")
+@register(
+    "theorem_4_2_completeness",
+    "Theorem 4.2 (Completeness)",
+    "--all returns exactly the oracle's set Pi(G,D,s), up to labels, without duplicates",
+)
 def theorem_4_2_completeness(ctx, problem):
     domain, state, goal = load(problem)
     result = oracle(ctx, problem, domain, state, goal)
-    configs = _canon(run_planner(ctx, domain, state, goal, top=None,
-                                 max_functionalities=problem.max_functionalities))
+    configs = _canon(run_planner(ctx, domain, state, goal, top=None, max_functionalities=problem.max_functionalities))
     seen, duplicates = set(), []
     for c in configs:
         if c in seen:
@@ -146,19 +171,23 @@ def theorem_4_2_completeness(ctx, problem):
     if missing or extra or duplicates:
         parts = []
         if missing:
-            parts.append(f"{len(missing)} configuration(s) of Pi missing from the planner's --all:\n"
-                         + _show(missing))
+            parts.append(f"{len(missing)} configuration(s) of Pi missing from the planner's --all:\n" + _show(missing))
         if extra:
             parts.append(f"{len(extra)} configuration(s) the planner returned that are not in Pi:\n" + _show(extra))
         if duplicates:
             parts.append(f"{len(duplicates)} configuration(s) returned twice:\n" + _show(duplicates))
-        raise PropertyFailure("\n".join(parts),
-                              expected=f"{len(expected)} configuration(s), costs {_costs(result.configurations)}",
-                              got=f"{len(configs)} configuration(s), costs {_costs(configs)}")
+        raise PropertyFailure(
+            "\n".join(parts),
+            expected=f"{len(expected)} configuration(s), costs {_costs(result.configurations)}",
+            got=f"{len(configs)} configuration(s), costs {_costs(configs)}",
+        )
 
 
-@register("theorem_4_3_optimality", "Theorem 4.3 (Optimality)",
-          "the first configuration has the oracle's minimum cost; --all is in cost order")
+@register(
+    "theorem_4_3_optimality",
+    "Theorem 4.3 (Optimality)",
+    "the first configuration has the oracle's minimum cost; --all is in cost order",
+)
 def theorem_4_3_optimality(ctx, problem):
     domain, state, goal = load(problem)
     result = oracle(ctx, problem, domain, state, goal)
@@ -170,28 +199,43 @@ def theorem_4_3_optimality(ctx, problem):
     first = _canon(run_planner(ctx, domain, state, goal, top=1, max_functionalities=mf))
     if not result.configurations:
         if first:
-            raise PropertyFailure("the planner returned a configuration where Pi is empty:\n" + _show(first),
-                                  expected="no configuration", got=_costs(first))
+            raise PropertyFailure(
+                "the planner returned a configuration where Pi is empty:\n" + _show(first),
+                expected="no configuration",
+                got=_costs(first),
+            )
         return
     best = result.min_cost
     if not first:
-        raise PropertyFailure(f"the planner found no configuration; the oracle's optimum costs {_num(best)}:\n"
-                              + _show([c for c in result.configurations if c.cost == best]),
-                              expected=_num(best), got="none")
+        raise PropertyFailure(
+            f"the planner found no configuration; the oracle's optimum costs {_num(best)}:\n"
+            + _show([c for c in result.configurations if c.cost == best]),
+            expected=_num(best),
+            got="none",
+        )
     if len(first) != 1:
         raise PropertyFailure(f"top=1 returned {len(first)} configurations", expected=1, got=len(first))
     if abs(first[0].cost - best) > 1e-9:
-        raise PropertyFailure(f"the first configuration costs {_num(first[0].cost)}, the oracle's optimum "
-                              f"{_num(best)}:\nplanner:\n{first[0].text()}\noptimum:\n"
-                              + _show([c for c in result.configurations if c.cost == best], 1),
-                              expected=_num(best), got=_num(first[0].cost))
+        raise PropertyFailure(
+            f"the first configuration costs {_num(first[0].cost)}, the oracle's optimum "
+            f"{_num(best)}:\nplanner:\n{first[0].text()}\noptimum:\n"
+            + _show([c for c in result.configurations if c.cost == best], 1),
+            expected=_num(best),
+            got=_num(first[0].cost),
+        )
     if first[0] not in set(result.configurations) and not result.truncated:
-        raise PropertyFailure("the first configuration is not in Pi:\n" + first[0].text(),
-                              expected="an optimal configuration of Pi", got=first[0].text())
+        raise PropertyFailure(
+            "the first configuration is not in Pi:\n" + first[0].text(),
+            expected="an optimal configuration of Pi",
+            got=first[0].text(),
+        )
 
 
-@register("theorem_4_3_top_k", "Theorem 4.3 (Optimality, --top K)",
-          "--top K returns the K cheapest distinct configurations of Pi, in cost order")
+@register(
+    "theorem_4_3_top_k",
+    "Theorem 4.3 (Optimality, --top K)",
+    "--top K returns the K cheapest distinct configurations of Pi, in cost order",
+)
 def theorem_4_3_top_k(ctx, problem):
     domain, state, goal = load(problem)
     result = oracle(ctx, problem, domain, state, goal)
@@ -201,40 +245,61 @@ def theorem_4_3_top_k(ctx, problem):
     costs = _costs(got)
     want_costs = _costs(result.configurations[:k])
     if len(got) != want_n or len(set(got)) != len(got):
-        raise PropertyFailure(f"--top {k} returned {len(got)} configuration(s) ({len(set(got))} distinct); Pi has "
-                              f"{len(result.configurations)}", expected=want_costs, got=costs)
+        raise PropertyFailure(
+            f"--top {k} returned {len(got)} configuration(s) ({len(set(got))} distinct); Pi has "
+            f"{len(result.configurations)}",
+            expected=want_costs,
+            got=costs,
+        )
     if not _nondecreasing(costs):
         raise PropertyFailure(f"--top {k} is not in cost order: {costs}", expected=want_costs, got=costs)
     if any(abs(a - b) > 1e-9 for a, b in zip(costs, want_costs)):
-        raise PropertyFailure(f"--top {k} costs {costs}, the {k} cheapest of Pi cost {want_costs}",
-                              expected=want_costs, got=costs)
+        raise PropertyFailure(
+            f"--top {k} costs {costs}, the {k} cheapest of Pi cost {want_costs}", expected=want_costs, got=costs
+        )
     if not result.truncated:
         outside = [c for c in got if c not in set(result.configurations)]
         if outside:
-            raise PropertyFailure(f"--top {k} returned configuration(s) not in Pi:\n" + _show(outside),
-                                  expected="configurations of Pi", got=_show(outside))
+            raise PropertyFailure(
+                f"--top {k} returned configuration(s) not in Pi:\n" + _show(outside),
+                expected="configurations of Pi",
+                got=_show(outside),
+            )
 
 
-@register("section_10_deterministic_order", "LANGUAGE.md Section 10 (deterministic order)",
-          "two runs give the same list; --top K is the first K of --all")
+@register(
+    "section_10_deterministic_order",
+    "LANGUAGE.md Section 10 (deterministic order)",
+    "two runs give the same list; --top K is the first K of --all",
+)
 def section_10_deterministic_order(ctx, problem):
     domain, state, goal = load(problem)
     mf = problem.max_functionalities
     first = [c.signature for c in _canon(run_planner(ctx, domain, state, goal, top=None, max_functionalities=mf))]
     again = [c.signature for c in _canon(run_planner(ctx, domain, state, goal, top=None, max_functionalities=mf))]
     if first != again:
-        raise PropertyFailure("two runs of --all on the same problem gave different lists",
-                              expected=f"{len(first)} configurations in one order", got=f"{len(again)}, reordered")
+        raise PropertyFailure(
+            "two runs of --all on the same problem gave different lists",
+            expected=f"{len(first)} configurations in one order",
+            got=f"{len(again)}, reordered",
+        )
     k = problem.top_k
     top = [c.signature for c in _canon(run_planner(ctx, domain, state, goal, top=k, max_functionalities=mf))]
     if top != first[:k]:
         at = next((i for i, (a, b) in enumerate(zip(top, first)) if a != b), min(len(top), len(first)))
-        raise PropertyFailure(f"--top {k} is not the first {k} of --all (they differ at position {at + 1})",
-                              expected=f"the first {min(k, len(first))} of --all", got=f"{len(top)} configurations")
+        raise PropertyFailure(
+            f"--top {k} is not the first {k} of --all (they differ at position {at + 1})",
+            expected=f"the first {min(k, len(first))} of --all",
+            got=f"{len(top)} configurations",
+        )
 
 
-@register("lemma_4_4_information_admissible_methods", "Lemma 4.4 / Section 4.8 (information admissible methods)",
-          "the lint's information-admissibility verdict agrees with the definition", uses_planner=False)
+@register(
+    "lemma_4_4_information_admissible_methods",
+    "Lemma 4.4 / Section 4.8 (information admissible methods)",
+    "the lint's information-admissibility verdict agrees with the definition",
+    uses_planner=False,
+)
 def lemma_4_4_information_admissible_methods(ctx, problem):
     domain, state, goal = load(problem)
     result = oracle(ctx, problem, domain, state, goal, record_expansions=True)
@@ -255,31 +320,47 @@ def lemma_4_4_information_admissible_methods(ctx, problem):
                         continue
                     raise PropertyFailure(
                         f"the lint says {where} is information admissible, but its expansion "
-                        f"{term_str(exp[1])} is not (Section 4.8): " + "; ".join(problems_found)
+                        f"{term_str(exp[1])} is not (Section 4.8): "
+                        + "; ".join(problems_found)
                         + (f" [known issue {issue}]" if issue in KNOWN_ISSUES else ""),
-                        expected="not information admissible", got="information admissible (lint)")
+                        expected="not information admissible",
+                        got="information admissible (lint)",
+                    )
             else:
                 schema_problems = schema_information_problems(domain, m)
                 if not schema_problems:
-                    raise PropertyFailure(f"the lint says {where} is not information admissible, but every output "
-                                          "and every body input is bound (Section 4.8)",
-                                          expected="information admissible", got="not information admissible (lint)")
+                    raise PropertyFailure(
+                        f"the lint says {where} is not information admissible, but every output "
+                        "and every body input is bound (Section 4.8)",
+                        expected="information admissible",
+                        got="not information admissible (lint)",
+                    )
 
 
-@register("lemmas_4_4_to_4_6_oracle_admissible", "Lemmas 4.4-4.6 (Pi contains only admissible configurations)",
-          "every configuration of the oracle's Pi passes the independent checker", uses_planner=False)
+@register(
+    "lemmas_4_4_to_4_6_oracle_admissible",
+    "Lemmas 4.4-4.6 (Pi contains only admissible configurations)",
+    "every configuration of the oracle's Pi passes the independent checker",
+    uses_planner=False,
+)
 def lemmas_4_4_to_4_6_oracle_admissible(ctx, problem):
     domain, state, goal = load(problem)
     result = oracle(ctx, problem, domain, state, goal)
     for c in result.configurations:
         violations = check_configuration(domain, state, c.to_json())
         if violations:
-            raise PropertyFailure("the checker rejects a configuration of Pi:\n" + c.text() + "\n"
-                                  + "\n".join(f"  {v}" for v in violations),
-                                  expected="no violation", got=[str(v) for v in violations])
+            raise PropertyFailure(
+                "the checker rejects a configuration of Pi:\n"
+                + c.text()
+                + "\n"
+                + "\n".join(f"  {v}" for v in violations),
+                expected="no violation",
+                got=[str(v) for v in violations],
+            )
 
 
 # --------------------------------------------------------------------------- Section 4.8, from the definition
+
 
 def _apart(term, tag):
     if isinstance(term, Var):
@@ -314,16 +395,20 @@ def _information_problems(domain, body, ins, outs, channels, check_sender=True) 
     found = []
     for label, port in outs:
         if port not in io[label][1]:
-            found.append(f"output {term_str(port)} is taken from {term_str(label)}, which does not produce "
-                         "it (condition 1)")
+            found.append(
+                f"output {term_str(port)} is taken from {term_str(label)}, which does not produce it (condition 1)"
+            )
     for label, _ in body:
         for port in io[label][0]:
-            by_channel = any(dst == label and p == port and (port in io[src][1] or not check_sender)
-                             for src, dst, p in channels)
+            by_channel = any(
+                dst == label and p == port and (port in io[src][1] or not check_sender) for src, dst, p in channels
+            )
             by_input = any(lb == label and p == port for lb, p in ins)
             if not (by_channel or by_input):
-                found.append(f"input {term_str(port)} of {term_str(label)} comes from no body element's output "
-                             "and no :in entry (condition 2)")
+                found.append(
+                    f"input {term_str(port)} of {term_str(label)} comes from no body element's output "
+                    "and no :in entry (condition 2)"
+                )
     return found
 
 
@@ -333,7 +418,7 @@ def ground_information_problems(domain, expansion) -> list:
     io_terms = [element_ports(domain, t) for _, t in body]
     ports = (tuple(p for _, p in ins), tuple(p for _, p in outs), tuple(p for _, _, p in internal))
     if has_vars(io_terms) or has_vars(ports):
-        return []     # a port that depends on a free variable: not judged on this expansion
+        return []  # a port that depends on a free variable: not judged on this expansion
     return _information_problems(domain, body, ins, outs, internal)
 
 

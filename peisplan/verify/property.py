@@ -7,6 +7,7 @@ adds a property to :data:`PROPERTIES`; :func:`load` and :func:`load_task` read a
 :mod:`.merge_properties`) build on this one; read the registry from :mod:`.properties`, which imports
 them all.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -39,12 +40,12 @@ class Context:
 
     planner: Callable | None
     planner_name: str = "peisplan:plan_configurations"
-    task_planner: Callable | None = None      # Chapter 5 properties (``--task-planner``)
-    merger: Callable | None = None            # Chapter 6 properties (``--merger``)
+    task_planner: Callable | None = None  # Chapter 5 properties (``--task-planner``)
+    merger: Callable | None = None  # Chapter 6 properties (``--merger``)
     max_depth: int = DEFAULT_MAX_DEPTH
     max_nodes: int = 200_000
-    known_issues: bool = False        # fail on the divergences listed in strategies.KNOWN_ISSUES too
-    known: set = field(default_factory=set)   # known issues met (and tolerated) so far
+    known_issues: bool = False  # fail on the divergences listed in strategies.KNOWN_ISSUES too
+    known: set = field(default_factory=set)  # known issues met (and tolerated) so far
     cache: dict = field(default_factory=dict)
 
 
@@ -54,11 +55,11 @@ class Property:
     theorem: str
     summary: str
     check: Callable
-    strategy: Callable = problems          # scale -> hypothesis strategy
-    uses: str | None = "planner"           # which implementation under test: planner, task_planner, merger
+    strategy: Callable = problems  # scale -> hypothesis strategy
+    uses: str | None = "planner"  # which implementation under test: planner, task_planner, merger
     kind: str = "configuration"
-    replay_flags: tuple = ()               # extra ``peisplan plan`` flags of the replay command
-    share: float = 1.0                     # its examples: this share of the profile's (when not --examples)
+    replay_flags: tuple = ()  # extra ``peisplan plan`` flags of the replay command
+    share: float = 1.0  # its examples: this share of the profile's (when not --examples)
 
     @property
     def uses_planner(self) -> bool:
@@ -71,22 +72,41 @@ PROPERTIES: dict = {}
 _PLANNER_UNLESS_SAID = object()
 
 
-def register(name: str, theorem: str, summary: str, *, strategy=problems, uses_planner=True,
-             uses=_PLANNER_UNLESS_SAID,
-             kind="configuration", replay_flags=(), share=1.0):
+def register(
+    name: str,
+    theorem: str,
+    summary: str,
+    *,
+    strategy=problems,
+    uses_planner=True,
+    uses=_PLANNER_UNLESS_SAID,
+    kind="configuration",
+    replay_flags=(),
+    share=1.0,
+):
     """Add a property to :data:`PROPERTIES` (decorator). ``uses`` names the implementation under test
     the check calls (``"planner"``, ``"task_planner"`` or ``"merger"``; None: only the oracle and the
     checker); ``uses_planner=False`` is short for ``uses=None``."""
+
     def deco(fn):
-        PROPERTIES[name] = Property(name, theorem, summary, fn, strategy,
-                                    ("planner" if uses_planner else None) if uses is _PLANNER_UNLESS_SAID else uses,
-                                    kind,
-                                    tuple(replay_flags), share)
+        PROPERTIES[name] = Property(
+            name,
+            theorem,
+            summary,
+            fn,
+            strategy,
+            ("planner" if uses_planner else None) if uses is _PLANNER_UNLESS_SAID else uses,
+            kind,
+            tuple(replay_flags),
+            share,
+        )
         return fn
+
     return deco
 
 
 # --------------------------------------------------------------------------- helpers
+
 
 def _domain(problem):
     domain = parse_domain(problem.domain_text, "domain.dom")

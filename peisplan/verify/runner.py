@@ -14,6 +14,7 @@ the implementation that failed (``--planner``, ``--task-planner`` or ``--merger`
 it) and re-checks the property on it; the ``peisplan plan`` command of peisplan's own planner on the
 same files follows as a comment, for comparison.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -42,27 +43,37 @@ DEFAULT_PLANNER = "peisplan:plan_configurations"
 DEFAULT_TASK_PLANNER = "peisplan.verify.planners:configuration_plan"
 DEFAULT_MERGER = "peisplan.planning.merge:merge"
 #: what each kind of implementation under test is given by: its option and its default
-IMPLEMENTATIONS = {"planner": ("--planner", DEFAULT_PLANNER),
-                   "task_planner": ("--task-planner", DEFAULT_TASK_PLANNER),
-                   "merger": ("--merger", DEFAULT_MERGER)}
+IMPLEMENTATIONS = {
+    "planner": ("--planner", DEFAULT_PLANNER),
+    "task_planner": ("--task-planner", DEFAULT_TASK_PLANNER),
+    "merger": ("--merger", DEFAULT_MERGER),
+}
 
 
 @dataclass(frozen=True)
 class Profile:
     name: str
-    examples: int            # per property
+    examples: int  # per property
     scale: Scale
-    max_depth: int           # the oracle's bound on method expansions along a branch
-    max_nodes: int           # the oracle gives up (the example is discarded) beyond this
-    time_limit: float        # seconds per example; a slower example is discarded
+    max_depth: int  # the oracle's bound on method expansions along a branch
+    max_nodes: int  # the oracle gives up (the example is discarded) beyond this
+    time_limit: float  # seconds per example; a slower example is discarded
     description: str
 
 
 PROFILES = {
-    "ci": Profile("ci", 600, SMALL, 40, 100_000, 10.0,
-                  "small ecologies (1-3 robots, 1-3 data kinds, up to 2 instances of a type)"),
-    "thorough": Profile("thorough", 2000, LARGE, 60, 200_000, 20.0,
-                        "larger ecologies (1-4 robots, 1-3 data kinds, up to 3 instances of a type)"),
+    "ci": Profile(
+        "ci", 600, SMALL, 40, 100_000, 10.0, "small ecologies (1-3 robots, 1-3 data kinds, up to 2 instances of a type)"
+    ),
+    "thorough": Profile(
+        "thorough",
+        2000,
+        LARGE,
+        60,
+        200_000,
+        20.0,
+        "larger ecologies (1-4 robots, 1-3 data kinds, up to 3 instances of a type)",
+    ),
 }
 
 
@@ -112,14 +123,23 @@ class _time_limit:
             sys.unraisablehook = self.hook
         return False
 
+
 _HEALTH = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large]
 for _p in PROFILES.values():
-    settings.register_profile(_p.name, max_examples=_p.examples, deadline=None, database=None,
-                              suppress_health_check=_HEALTH, report_multiple_bugs=False, print_blob=False,
-                              verbosity=Verbosity.quiet)
+    settings.register_profile(
+        _p.name,
+        max_examples=_p.examples,
+        deadline=None,
+        database=None,
+        suppress_health_check=_HEALTH,
+        report_multiple_bugs=False,
+        print_blob=False,
+        verbosity=Verbosity.quiet,
+    )
 
 
 # --------------------------------------------------------------------------- planners
+
 
 def resolve_planner(spec: str, option: str = "--planner"):
     """``MODULE:CALLABLE`` (the current directory is importable, like ``python -m``)."""
@@ -152,16 +172,19 @@ def _context(prop, task: dict, **bounds) -> Context:
     """The context of one property: the implementation it tests, resolved in this process."""
     specs = _specs(task)
     impl = resolve_planner(specs[prop.uses], IMPLEMENTATIONS[prop.uses][0]) if prop.uses else None
-    return Context(planner=impl if prop.uses == "planner" else None,
-                   task_planner=impl if prop.uses == "task_planner" else None,
-                   merger=impl if prop.uses == "merger" else None,
-                   planner_name=specs[prop.uses] if prop.uses else specs["planner"], **bounds)
+    return Context(
+        planner=impl if prop.uses == "planner" else None,
+        task_planner=impl if prop.uses == "task_planner" else None,
+        merger=impl if prop.uses == "merger" else None,
+        planner_name=specs[prop.uses] if prop.uses else specs["planner"],
+        **bounds,
+    )
 
 
 # --------------------------------------------------------------------------- how far a run is
 
-_judged = None          # examples judged so far in this run: a multiprocessing.Value the workers share
-_on_judged = None       # in a one-process run: told the count after each example
+_judged = None  # examples judged so far in this run: a multiprocessing.Value the workers share
+_on_judged = None  # in a one-process run: told the count after each example
 
 
 def _count_example() -> None:
@@ -180,6 +203,7 @@ def _share_count(counter) -> None:
 
 # --------------------------------------------------------------------------- one property, one worker
 
+
 def run_task(task: dict) -> dict:
     """Run one property on ``task['examples']`` examples with ``task['seed']`` (in any process)."""
     prop = PROPERTIES[task["property"]]
@@ -187,8 +211,13 @@ def run_task(task: dict) -> dict:
     scale = profile.scale
     if task.get("known_issues"):
         scale = Scale(**{**scale.__dict__, "known_issues": True})
-    ctx = _context(prop, task, max_depth=profile.max_depth, max_nodes=profile.max_nodes,
-                   known_issues=bool(task.get("known_issues")))
+    ctx = _context(
+        prop,
+        task,
+        max_depth=profile.max_depth,
+        max_nodes=profile.max_nodes,
+        known_issues=bool(task.get("known_issues")),
+    )
     counts = {"examples": 0, "passed": 0, "discarded": 0, "timeouts": 0}
     streak = [0]
     limit = task.get("time_limit", profile.time_limit)
@@ -205,9 +234,14 @@ def run_task(task: dict) -> dict:
                 counts["timeouts"] += 1
                 streak[0] += 1
                 if streak[0] >= MAX_TIMEOUTS_IN_A_ROW:
-                    failure.update(problem=problem, message=f"{streak[0]} examples in a row ran out of time "
-                                   f"({limit} s each): the planner under test (or the oracle) does not finish",
-                                   expected=f"an answer within {limit} s", got="no answer", error=True)
+                    failure.update(
+                        problem=problem,
+                        message=f"{streak[0]} examples in a row ran out of time "
+                        f"({limit} s each): the planner under test (or the oracle) does not finish",
+                        expected=f"an answer within {limit} s",
+                        got="no answer",
+                        error=True,
+                    )
                     raise _GiveUp() from None
             reject()
         except Unverifiable:
@@ -222,8 +256,13 @@ def run_task(task: dict) -> dict:
         except Exception as exc:
             if first:
                 counts["examples"] += 1
-            failure.update(problem=problem, message=f"error while checking: {type(exc).__name__}: {exc}",
-                           expected=None, got=None, error=True)
+            failure.update(
+                problem=problem,
+                message=f"error while checking: {type(exc).__name__}: {exc}",
+                expected=None,
+                got=None,
+                error=True,
+            )
             raise
         else:
             if first:
@@ -234,20 +273,32 @@ def run_task(task: dict) -> dict:
 
     extra = {} if task.get("shrink", True) else {"phases": [Phase.explicit, Phase.reuse, Phase.generate]}
     wrapped = settings(settings.get_profile(task["profile"]), max_examples=task["examples"], **extra)(
-        hyp_seed(task["seed"])(given(prop.strategy(scale))(test)))
+        hyp_seed(task["seed"])(given(prop.strategy(scale))(test))
+    )
     start = time.perf_counter()
     try:
         wrapped()
     except _GiveUp:
         pass
     except Unsatisfiable:
-        failure.update(problem=None, message="no generated example could be judged (all discarded: the oracle "
-                       "gave up or the example ran out of time)", expected=None, got=None, error=True)
+        failure.update(
+            problem=None,
+            message="no generated example could be judged (all discarded: the oracle "
+            "gave up or the example ran out of time)",
+            expected=None,
+            got=None,
+            error=True,
+        )
     except Exception:
         if not failure:
             raise
-    out = {"property": prop.name, "seed": task["seed"], "seconds": time.perf_counter() - start, **counts,
-           "known_issues_met": sorted(ctx.known)}
+    out = {
+        "property": prop.name,
+        "seed": task["seed"],
+        "seconds": time.perf_counter() - start,
+        **counts,
+        "known_issues_met": sorted(ctx.known),
+    }
     if failure:
         out["failure"] = {k: (v if k != "problem" or v is None else _problem_dict(v)) for k, v in failure.items()}
     return out
@@ -259,30 +310,56 @@ def replay_task(task: dict) -> dict:
     ctx = _context(prop, task, known_issues=True)
     problem = Problem(**task["problem"])
     start = time.perf_counter()
-    out = {"property": prop.name, "seed": None, "examples": 1, "passed": 0, "discarded": 0, "timeouts": 0,
-           "known_issues_met": []}
+    out = {
+        "property": prop.name,
+        "seed": None,
+        "examples": 1,
+        "passed": 0,
+        "discarded": 0,
+        "timeouts": 0,
+        "known_issues_met": [],
+    }
     try:
         prop.check(ctx, problem)
         out["passed"] = 1
     except Unverifiable:
         out.update(examples=0, discarded=1)
     except PropertyFailure as exc:
-        out["failure"] = {"problem": task["problem"], "message": exc.message, "expected": exc.expected,
-                          "got": exc.got, "error": False}
+        out["failure"] = {
+            "problem": task["problem"],
+            "message": exc.message,
+            "expected": exc.expected,
+            "got": exc.got,
+            "error": False,
+        }
     except Exception as exc:
-        out["failure"] = {"problem": task["problem"], "message": f"error while checking: {type(exc).__name__}: "
-                          f"{exc}", "expected": None, "got": None, "error": True}
+        out["failure"] = {
+            "problem": task["problem"],
+            "message": f"error while checking: {type(exc).__name__}: {exc}",
+            "expected": None,
+            "got": None,
+            "error": True,
+        }
     out["seconds"] = time.perf_counter() - start
     return out
 
 
 def _problem_dict(p: Problem) -> dict:
-    return {"domain_text": p.domain_text, "state_text": p.state_text, "goal_text": p.goal_text,
-            "max_functionalities": p.max_functionalities, "top_k": p.top_k, "features": list(p.features),
-            "kind": p.kind, "max_length": p.max_length, "other_goal_text": p.other_goal_text}
+    return {
+        "domain_text": p.domain_text,
+        "state_text": p.state_text,
+        "goal_text": p.goal_text,
+        "max_functionalities": p.max_functionalities,
+        "top_k": p.top_k,
+        "features": list(p.features),
+        "kind": p.kind,
+        "max_length": p.max_length,
+        "other_goal_text": p.other_goal_text,
+    }
 
 
 # --------------------------------------------------------------------------- the run
+
 
 def _name_seed(name: str) -> int:
     """A number of the property's own, so that its examples do not depend on which others run."""
@@ -294,9 +371,23 @@ def _split(total: int, parts: int) -> list:
     return [base + (1 if i < extra else 0) for i in range(parts)]
 
 
-def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANNER, properties=None,
-        counterexamples="verify-counterexamples", known_issues=False, shrink=True, progress=None,
-        task_planner=DEFAULT_TASK_PLANNER, merger=DEFAULT_MERGER, tick=None, time_limit=None) -> dict:
+def run(
+    *,
+    profile="ci",
+    seed=None,
+    examples=None,
+    jobs=1,
+    planner=DEFAULT_PLANNER,
+    properties=None,
+    counterexamples="verify-counterexamples",
+    known_issues=False,
+    shrink=True,
+    progress=None,
+    task_planner=DEFAULT_TASK_PLANNER,
+    merger=DEFAULT_MERGER,
+    tick=None,
+    time_limit=None,
+) -> dict:
     """Run the properties and return the report; ``progress(line)`` is called per finished property,
     ``tick(done, total, property)`` with the examples passed so far (as they pass, or every half
     second with worker processes). ``time_limit`` replaces the profile's seconds per example."""
@@ -309,7 +400,7 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
             raise InputError(f"unknown property {n!r} (known: {', '.join(PROPERTIES)})")
     specs = {"planner": planner, "task_planner": task_planner, "merger": merger}
     for kind in sorted({PROPERTIES[n].uses for n in names} - {None}):
-        resolve_planner(specs[kind], IMPLEMENTATIONS[kind][0])     # fail early, in this process, on a bad spec
+        resolve_planner(specs[kind], IMPLEMENTATIONS[kind][0])  # fail early, in this process, on a bad spec
     prof = PROFILES[profile]
     if seed is None:
         seed = random.SystemRandom().randrange(1, 2**31)
@@ -320,9 +411,19 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
         wanted = examples if examples is not None else max(1, round(prof.examples * PROPERTIES[n].share))
         for j, count in enumerate(_split(wanted, jobs)):
             if count:
-                tasks.append({"property": n, "profile": profile, "seed": seed * 1009 + _name_seed(n) + j,
-                              "examples": count, **specs, "known_issues": known_issues, "job": j,
-                              "shrink": shrink, **({"time_limit": time_limit} if time_limit else {})})
+                tasks.append(
+                    {
+                        "property": n,
+                        "profile": profile,
+                        "seed": seed * 1009 + _name_seed(n) + j,
+                        "examples": count,
+                        **specs,
+                        "known_issues": known_issues,
+                        "job": j,
+                        "shrink": shrink,
+                        **({"time_limit": time_limit} if time_limit else {}),
+                    }
+                )
     start = time.perf_counter()
     results: dict = {n: [] for n in names}
     total = sum(t["examples"] for t in tasks)
@@ -364,9 +465,14 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
         tick(total, total, None)
     summaries = [_merge(n, results[n], counterexamples, specs) for n in names]
     report = {
-        "profile": profile, "seed": seed, "jobs": jobs, "planner": planner, "task_planner": task_planner,
+        "profile": profile,
+        "seed": seed,
+        "jobs": jobs,
+        "planner": planner,
+        "task_planner": task_planner,
         "merger": merger,
-        "examples_per_property": n_examples, "known_issues": known_issues,
+        "examples_per_property": n_examples,
+        "known_issues": known_issues,
         "seconds": round(time.perf_counter() - start, 3),
         "properties": summaries,
         "failed": [s["name"] for s in summaries if s["status"] == "failed"],
@@ -376,8 +482,17 @@ def run(*, profile="ci", seed=None, examples=None, jobs=1, planner=DEFAULT_PLANN
     return report
 
 
-def replay(directory: str, *, planner=DEFAULT_PLANNER, properties=None, counterexamples=None,
-           progress=None, task_planner=DEFAULT_TASK_PLANNER, merger=DEFAULT_MERGER, answer=False) -> dict:
+def replay(
+    directory: str,
+    *,
+    planner=DEFAULT_PLANNER,
+    properties=None,
+    counterexamples=None,
+    progress=None,
+    task_planner=DEFAULT_TASK_PLANNER,
+    merger=DEFAULT_MERGER,
+    answer=False,
+) -> dict:
     """Re-check stored counterexamples: ``directory`` holds one (domain.dom …) or several in subfolders;
     with ``answer``, ``progress`` is first given the answer of the implementation under test."""
     problems = _read_problem_dirs(directory)
@@ -385,14 +500,18 @@ def replay(directory: str, *, planner=DEFAULT_PLANNER, properties=None, countere
     start = time.perf_counter()
     summaries = []
     for path, name, problem in problems:
-        names = list(properties or ([name] if name in PROPERTIES else
-                                    [n for n, p in PROPERTIES.items() if p.kind == problem.kind]))
+        names = list(
+            properties
+            or ([name] if name in PROPERTIES else [n for n, p in PROPERTIES.items() if p.kind == problem.kind])
+        )
         if not names:
             raise InputError(f"no property checks {problem.kind} problems: nothing to replay", _pos(path))
         for n in names:
             if PROPERTIES[n].kind != problem.kind:
-                raise InputError(f"property {n} checks {PROPERTIES[n].kind} problems; {path} holds a "
-                                 f"{problem.kind} problem", _pos(path))
+                raise InputError(
+                    f"property {n} checks {PROPERTIES[n].kind} problems; {path} holds a {problem.kind} problem",
+                    _pos(path),
+                )
             if answer and progress:
                 progress(_answer(PROPERTIES[n], problem, specs))
             r = replay_task({"property": n, **specs, "problem": _problem_dict(problem)})
@@ -401,11 +520,19 @@ def replay(directory: str, *, planner=DEFAULT_PLANNER, properties=None, countere
             summaries.append(s)
             if progress:
                 progress(_line(s))
-    return {"profile": "replay", "seed": None, "jobs": 1, "planner": planner, "task_planner": task_planner,
-            "merger": merger, "seconds":
-            round(time.perf_counter() - start, 3), "properties": summaries,
-            "failed": [s["name"] for s in summaries if s["status"] == "failed"],
-            "ok": all(s["status"] != "failed" for s in summaries), "known_issues_met": []}
+    return {
+        "profile": "replay",
+        "seed": None,
+        "jobs": 1,
+        "planner": planner,
+        "task_planner": task_planner,
+        "merger": merger,
+        "seconds": round(time.perf_counter() - start, 3),
+        "properties": summaries,
+        "failed": [s["name"] for s in summaries if s["status"] == "failed"],
+        "ok": all(s["status"] != "failed" for s in summaries),
+        "known_issues_met": [],
+    }
 
 
 def _answer(prop, problem, specs) -> str:
@@ -433,27 +560,40 @@ def _read_problem_dirs(directory: str) -> list:
                 return read_bytes(full).decode("utf-8")
             except UnicodeDecodeError:
                 raise InputError("file is not UTF-8 text", _pos(full)) from None
+
         params_file = os.path.join(path, "params.json")
-        params, text = read_json(params_file, "the parameters of a stored counterexample (a JSON object)") \
-            if os.path.exists(params_file) else ({}, "{}")
+        params, text = (
+            read_json(params_file, "the parameters of a stored counterexample (a JSON object)")
+            if os.path.exists(params_file)
+            else ({}, "{}")
+        )
         try:
             check_params(params, kinds, PROPERTIES)
         except ShapeError as exc:
             raise InputError(str(exc), key_pos(params_file, text, exc.where)) from None
         kind = params.get("kind", "configuration")
-        problem = Problem(domain_text=read("domain.dom"), state_text=read("state.state"),
-                          goal_text=read("goal.txt").strip(), max_functionalities=params.get("max_functionalities"),
-                          top_k=params.get("top_k", 1), features=tuple(params.get("features", ())), kind=kind,
-                          max_length=params.get("max_length"),
-                          other_goal_text=read("goal2.txt").strip() if kind == "merge" else None)
+        problem = Problem(
+            domain_text=read("domain.dom"),
+            state_text=read("state.state"),
+            goal_text=read("goal.txt").strip(),
+            max_functionalities=params.get("max_functionalities"),
+            top_k=params.get("top_k", 1),
+            features=tuple(params.get("features", ())),
+            kind=kind,
+            max_length=params.get("max_length"),
+            other_goal_text=read("goal2.txt").strip() if kind == "merge" else None,
+        )
         return (path, params.get("property", os.path.basename(os.path.normpath(path))), problem)
 
     if not os.path.isdir(directory):
         raise InputError("--replay needs a directory", _pos(directory))
     if os.path.exists(os.path.join(directory, "domain.dom")):
         return [one(directory)]
-    found = [one(os.path.join(directory, d)) for d in sorted(os.listdir(directory))
-             if os.path.exists(os.path.join(directory, d, "domain.dom"))]
+    found = [
+        one(os.path.join(directory, d))
+        for d in sorted(os.listdir(directory))
+        if os.path.exists(os.path.join(directory, d, "domain.dom"))
+    ]
     if not found:
         raise InputError("no counterexample (domain.dom, state.state, goal.txt) in this directory", _pos(directory))
     return found
@@ -461,6 +601,7 @@ def _read_problem_dirs(directory: str) -> list:
 
 def _pos(path):
     from ..errors import Pos
+
     return Pos(path, 1, 1)
 
 
@@ -468,8 +609,13 @@ def _merge(name: str, parts: list, counterexamples, specs=None) -> dict:
     prop = PROPERTIES[name]
     failure = next((p["failure"] for p in sorted(parts, key=lambda p: p["seed"] or 0) if "failure" in p), None)
     summary = {
-        "name": name, "theorem": prop.theorem, "summary": prop.summary, "kind": prop.kind, "uses": prop.uses,
-        "examples": sum(p["examples"] for p in parts), "passed": sum(p["passed"] for p in parts),
+        "name": name,
+        "theorem": prop.theorem,
+        "summary": prop.summary,
+        "kind": prop.kind,
+        "uses": prop.uses,
+        "examples": sum(p["examples"] for p in parts),
+        "passed": sum(p["passed"] for p in parts),
         "discarded": sum(p["discarded"] for p in parts),
         "timeouts": sum(p.get("timeouts", 0) for p in parts),
         "seconds": round(sum(p["seconds"] for p in parts), 3),
@@ -486,11 +632,14 @@ def _merge(name: str, parts: list, counterexamples, specs=None) -> dict:
 
 def _line(s: dict) -> str:
     status = "ok" if s["status"] == "ok" else "FAILED"
-    return (f"{s['name']:<42} {s['examples']:>6} examples {s['passed']:>6} passed {s['discarded']:>4} discarded "
-            f"{s['seconds']:>7.1f} s  {status}")
+    return (
+        f"{s['name']:<42} {s['examples']:>6} examples {s['passed']:>6} passed {s['discarded']:>4} discarded "
+        f"{s['seconds']:>7.1f} s  {status}"
+    )
 
 
 # --------------------------------------------------------------------------- counterexample files
+
 
 def plan_command(problem: dict, prop_name: str) -> str:
     """The ``peisplan plan`` command(s) that show the planner's answer on a stored problem."""
@@ -505,8 +654,10 @@ def plan_command(problem: dict, prop_name: str) -> str:
         args += list(PROPERTIES[prop_name].replay_flags)
         return " ".join(shlex.quote(a) for a in args + ["--format", "text"])
     if kind == "merge":
-        return "\n".join(" ".join(shlex.quote(a) for a in files + ["--goal", g, "--all", "--format", "text"])
-                         for g in (problem["goal_text"], problem["other_goal_text"]))
+        return "\n".join(
+            " ".join(shlex.quote(a) for a in files + ["--goal", g, "--all", "--format", "text"])
+            for g in (problem["goal_text"], problem["other_goal_text"])
+        )
     args = files + ["--goal", problem["goal_text"]]
     if prop_name == TOP_K:
         args += ["--top", str(problem.get("top_k", 1))]
@@ -531,9 +682,13 @@ def write_counterexample(directory: str, prop_name: str, failure: dict, specs=No
     option, default = IMPLEMENTATIONS[uses] if uses else (None, None)
     under_test = f" {option} {shlex.quote(specs[uses])}" if uses and specs[uses] != default else ""
     own = "\n".join("# " + line for line in plan_command(problem, prop_name).splitlines())
-    params = {"property": prop_name, "kind": problem.get("kind", "configuration"),
-              "max_functionalities": problem.get("max_functionalities"), "top_k": problem.get("top_k", 1),
-              "features": problem.get("features", [])}
+    params = {
+        "property": prop_name,
+        "kind": problem.get("kind", "configuration"),
+        "max_functionalities": problem.get("max_functionalities"),
+        "top_k": problem.get("top_k", 1),
+        "features": problem.get("features", []),
+    }
     if problem.get("max_length") is not None:
         params["max_length"] = problem["max_length"]
     files = {
@@ -542,15 +697,20 @@ def write_counterexample(directory: str, prop_name: str, failure: dict, specs=No
         "goal.txt": problem["goal_text"] + "\n",
         "params.json": dumps(params),
         "failure.txt": f"{prop_name}: {PROPERTIES[prop_name].theorem}\n\n{failure['message']}\n"
-                       + (f"\nexpected: {failure.get('expected')}\ngot:      {failure.get('got')}\n"
-                          if failure.get("expected") is not None or failure.get("got") is not None else ""),
+        + (
+            f"\nexpected: {failure.get('expected')}\ngot:      {failure.get('got')}\n"
+            if failure.get("expected") is not None or failure.get("got") is not None
+            else ""
+        ),
         "replay.sh": "#!/bin/sh\n# Replay this counterexample: the answer of the implementation that failed, then\n"
-                     "# the property on it. A MODULE:CALLABLE under test is imported from the directory\n"
-                     "# this is run from.\n"
-                     'export PYTHONPATH="$(pwd)${PYTHONPATH:+:$PYTHONPATH}"\n'
-                     'cd "$(dirname "$0")"\n'
-                     + f"peisplan verify --replay . --property {prop_name}{under_test} --answer\n"
-                     + "# peisplan's own planner on the same files, for comparison:\n" + own + "\n",
+        "# the property on it. A MODULE:CALLABLE under test is imported from the directory\n"
+        "# this is run from.\n"
+        'export PYTHONPATH="$(pwd)${PYTHONPATH:+:$PYTHONPATH}"\n'
+        'cd "$(dirname "$0")"\n'
+        + f"peisplan verify --replay . --property {prop_name}{under_test} --answer\n"
+        + "# peisplan's own planner on the same files, for comparison:\n"
+        + own
+        + "\n",
     }
     if problem.get("other_goal_text"):
         files["goal2.txt"] = problem["other_goal_text"] + "\n"
@@ -576,15 +736,33 @@ def report_text(report: dict) -> str:
     total = sum(s["examples"] for s in report["properties"])
     failed = len(report["failed"])
     run = [f"profile {report['profile']}", f"seed {report['seed']}", f"{report['jobs']} job(s)"]
-    run += [f"{kind.replace('_', ' ')} {report[kind]}" for kind in IMPLEMENTATIONS
-            if report.get(kind) and any(p.get("uses") == kind for p in report["properties"])]
-    lines.append(f"{len(report['properties'])} properties, {failed} failed, {total} examples, "
-                 f"{report['seconds']:.1f} s ({', '.join(run)})")
+    run += [
+        f"{kind.replace('_', ' ')} {report[kind]}"
+        for kind in IMPLEMENTATIONS
+        if report.get(kind) and any(p.get("uses") == kind for p in report["properties"])
+    ]
+    lines.append(
+        f"{len(report['properties'])} properties, {failed} failed, {total} examples, "
+        f"{report['seconds']:.1f} s ({', '.join(run)})"
+    )
     if report.get("known_issues_met"):
         lines.append("known issues met and tolerated (see --known-issues): " + ", ".join(report["known_issues_met"]))
     return "\n".join(lines)
 
 
-__all__ = ["DEFAULT_MERGER", "DEFAULT_PLANNER", "DEFAULT_TASK_PLANNER", "IMPLEMENTATIONS", "KNOWN_ISSUES", "PROFILES",
-           "Profile", "plan_command", "replay", "report_text",
-           "resolve_planner", "run", "run_task", "write_counterexample"]
+__all__ = [
+    "DEFAULT_MERGER",
+    "DEFAULT_PLANNER",
+    "DEFAULT_TASK_PLANNER",
+    "IMPLEMENTATIONS",
+    "KNOWN_ISSUES",
+    "PROFILES",
+    "Profile",
+    "plan_command",
+    "replay",
+    "report_text",
+    "resolve_planner",
+    "run",
+    "run_task",
+    "write_counterexample",
+]

@@ -12,6 +12,7 @@ not be copied here. Only the data model (parsed domains and states) is shared.
 Quantified variables range over the terms that appear in the state (every
 argument and value of every fact, and their sub-terms), as the language says.
 """
+
 from __future__ import annotations
 
 from itertools import product
@@ -28,6 +29,7 @@ class NotGround(Exception):
 
 
 # --------------------------------------------------------------------------- terms
+
 
 def instantiate(term, env: dict):
     """Replace bound variables by their values; unbound ones stay."""
@@ -90,6 +92,7 @@ def _sub_terms(term, acc: dict) -> None:
 
 # --------------------------------------------------------------------------- formulas as text
 
+
 def formula_text(f, env: dict | None = None) -> str:
     """A formula as the s-expression it was written as, with ``env`` applied."""
     env = env or {}
@@ -134,6 +137,7 @@ def effect_text(key, value) -> str:
 
 
 # --------------------------------------------------------------------------- the world
+
 
 class World:
     """A state read from its facts (never from the planner's indexes)."""
@@ -251,8 +255,9 @@ class World:
                     for s in self.matches(element.gen, e):
                         if element.test is None or self.holds(element.test, s):
                             nxt.append(s)
-                elif element[0] == "lit" and (has_vars(instantiate(element[1], e))
-                                               or has_vars(instantiate(element[2], e))):
+                elif element[0] == "lit" and (
+                    has_vars(instantiate(element[1], e)) or has_vars(instantiate(element[2], e))
+                ):
                     nxt.extend(self.matches(element, e))
                 elif self.holds(element, e):
                     nxt.append(e)

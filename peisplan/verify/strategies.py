@@ -26,6 +26,7 @@ ecologies are small data-flow puzzles in the style of the cross-door example:
 Every choice shrinks towards the simplest case (one robot, one kind, the local
 sensor, no extras), so a shrunk counterexample is a short, readable file.
 """
+
 from __future__ import annotations
 
 import re
@@ -70,9 +71,9 @@ class Scale:
 
     robots: int = 3
     kinds: int = 3
-    instances: int = 2            # most instances of one type on one robot
+    instances: int = 2  # most instances of one type on one robot
     top_k: int = 4
-    known_issues: bool = False    # also generate the cases of KNOWN_ISSUES
+    known_issues: bool = False  # also generate the cases of KNOWN_ISSUES
 
 
 SMALL = Scale()
@@ -102,17 +103,23 @@ class Problem:
 
     def __repr__(self) -> str:
         mf = self.max_functionalities
-        extra = "" if self.kind == "configuration" else (
-            f", kind={self.kind!r}, max_length={self.max_length}, other_goal={self.other_goal_text!r}")
-        return (f"Problem(goal={self.goal_text!r}, max_functionalities={mf}, top_k={self.top_k}{extra}, "
-                f"features={list(self.features)})\n--- domain.dom\n{self.domain_text}--- state.state\n"
-                f"{self.state_text}")
+        extra = (
+            ""
+            if self.kind == "configuration"
+            else (f", kind={self.kind!r}, max_length={self.max_length}, other_goal={self.other_goal_text!r}")
+        )
+        return (
+            f"Problem(goal={self.goal_text!r}, max_functionalities={mf}, top_k={self.top_k}{extra}, "
+            f"features={list(self.features)})\n--- domain.dom\n{self.domain_text}--- state.state\n"
+            f"{self.state_text}"
+        )
 
 
 def _templates(known_issues: bool) -> tuple:
     """The sensor precondition templates; those of an open known issue only when asked for."""
-    return SENSOR_PRECONDITIONS + tuple(t for issue, t in ISSUE_PRECONDITIONS.items()
-                                        if known_issues or issue not in KNOWN_ISSUES)
+    return SENSOR_PRECONDITIONS + tuple(
+        t for issue, t in ISSUE_PRECONDITIONS.items() if known_issues or issue not in KNOWN_ISSUES
+    )
 
 
 def _pick(draw, weighted):
@@ -123,12 +130,14 @@ def _pick(draw, weighted):
 
 # --------------------------------------------------------------------------- rendering helpers
 
+
 def _port(kind, who):
     return f"(({kind} {who}) {kind})"
 
 
-def _functionality(name, params, *, inputs=(), outputs=(), precond=(), postcond=(), resources=(), cost=None,
-                   term=False):
+def _functionality(
+    name, params, *, inputs=(), outputs=(), precond=(), postcond=(), resources=(), cost=None, term=False
+):
     lines = [f"(functionality :name ({name} {' '.join(params)})"]
     if inputs:
         lines.append(f"  :input ({' '.join(inputs)})")
@@ -163,6 +172,7 @@ def _method(m):
 
 
 # --------------------------------------------------------------------------- the strategy
+
 
 @st.composite
 def kind_specs(draw, index: int, n_robots: int, known_issues: bool = False):
@@ -200,8 +210,11 @@ def problems(draw, scale: Scale = SMALL):
     kinds = KINDS[:n_kinds]
     specs = [draw(kind_specs(i, n_robots, scale.known_issues)) for i in range(n_kinds)]
     templates = _templates(scale.known_issues)
-    needs = sorted(draw(st.sets(st.integers(0, n_kinds - 1), min_size=1, max_size=n_kinds)) | {n_kinds - 1}) \
-        if n_kinds > 1 else [0]
+    needs = (
+        sorted(draw(st.sets(st.integers(0, n_kinds - 1), min_size=1, max_size=n_kinds)) | {n_kinds - 1})
+        if n_kinds > 1
+        else [0]
+    )
     work_target = draw(st.booleans())
     work_cost = draw(st.sampled_from([5, None, 0, 2]))
     task_free_id = draw(st.booleans())
@@ -215,9 +228,18 @@ def problems(draw, scale: Scale = SMALL):
         features.append("costs")
     work_pre = ["((?p) (target ?r ?p))"] if work_target else []
     work_post = ["(done ?r)"] + (["(at ?r = ?p)"] if work_target else [])
-    forms.append(_functionality("work", ["?r", "?id"], inputs=[_port(kinds[k][0], "?r") for k in needs],
-                                precond=work_pre, postcond=work_post, resources=["(re motor ?r)"],
-                                cost=work_cost, term=True))
+    forms.append(
+        _functionality(
+            "work",
+            ["?r", "?id"],
+            inputs=[_port(kinds[k][0], "?r") for k in needs],
+            precond=work_pre,
+            postcond=work_post,
+            resources=["(re motor ?r)"],
+            cost=work_cost,
+            term=True,
+        )
+    )
     for i, (kind, sensor, _) in enumerate(kinds):
         s = specs[i]
         pre = [templates[s["pre"]]] if s["pre"] else []
@@ -226,20 +248,53 @@ def problems(draw, scale: Scale = SMALL):
                 features.append(f"case:{issue}")
         post = [f"(mode ?r = {s['mode']})"] if s["mode"] else []
         res = {"cpu": ["(re cpu ?r)"], "own": [f"(re {sensor} ?r ?id)"], None: []}[s["resource"]]
-        forms.append(_functionality(sensor, ["?r", "?id"], outputs=[_port(kind, "?r")], precond=pre,
-                                    postcond=post, resources=res, cost=s["cost"]))
+        forms.append(
+            _functionality(
+                sensor,
+                ["?r", "?id"],
+                outputs=[_port(kind, "?r")],
+                precond=pre,
+                postcond=post,
+                resources=res,
+                cost=s["cost"],
+            )
+        )
         if s["helper"]:
             pre = ["(not (= ?h ?r))"] + (["(sees ?h ?r)"] if s["track_sees"] else [])
-            forms.append(_functionality(f"track-{kind}", ["?h", "?id", "?r"], inputs=[_port(kind, "?h")],
-                                        outputs=[_port(kind, "?r")], precond=pre, cost=2))
+            forms.append(
+                _functionality(
+                    f"track-{kind}",
+                    ["?h", "?id", "?r"],
+                    inputs=[_port(kind, "?h")],
+                    outputs=[_port(kind, "?r")],
+                    precond=pre,
+                    cost=2,
+                )
+            )
         if s["convert"]:
             prev = kinds[i - 1][0]
             post = [f"(mode ?r = {s['convert_mode']})"] if s["convert_mode"] else []
-            forms.append(_functionality(f"convert-{prev}-{kind}", ["?r", "?id"], inputs=[_port(prev, "?r")],
-                                        outputs=[_port(kind, "?r")], postcond=post, cost=1))
+            forms.append(
+                _functionality(
+                    f"convert-{prev}-{kind}",
+                    ["?r", "?id"],
+                    inputs=[_port(prev, "?r")],
+                    outputs=[_port(kind, "?r")],
+                    postcond=post,
+                    cost=1,
+                )
+            )
         if s["forward"]:
-            forms.append(_functionality(f"forward-{kind}", ["?r", "?id", "?x"], inputs=[_port(kind, "?x")],
-                                        outputs=[_port(kind, "?r")], precond=["(link ?x ?r)"], cost=1))
+            forms.append(
+                _functionality(
+                    f"forward-{kind}",
+                    ["?r", "?id", "?x"],
+                    inputs=[_port(kind, "?x")],
+                    outputs=[_port(kind, "?r")],
+                    precond=["(link ?x ?r)"],
+                    cost=1,
+                )
+            )
 
     methods = []
     body = [("?a", "(work ?r ?w)")]
@@ -248,9 +303,15 @@ def problems(draw, scale: Scale = SMALL):
         kind = kinds[k][0]
         body.append((f"?g{k + 1}", f"(get-{kind} ?r)"))
         channels.append((f"?g{k + 1}", "?a", _port(kind, "?r")))
-    methods.append({"name": "task", "params": ["?r"],
-                    "precond": [] if task_free_id else ["((?w) (funct ?r work ?w))"],
-                    "channels": channels, "body": body})
+    methods.append(
+        {
+            "name": "task",
+            "params": ["?r"],
+            "precond": [] if task_free_id else ["((?w) (funct ?r work ?w))"],
+            "channels": channels,
+            "body": body,
+        }
+    )
     if duplicate_alt:
         features.append("identical-channels")
         k0 = needs[0]
@@ -260,9 +321,15 @@ def problems(draw, scale: Scale = SMALL):
         for k in needs[1:]:
             body.append((f"?g{k + 1}", f"(get-{kinds[k][0]} ?r)"))
             channels.append((f"?g{k + 1}", "?a", _port(kinds[k][0], "?r")))
-        methods.append({"name": "task", "params": ["?r"],
-                        "precond": ["((?w) (funct ?r work ?w))", f"((?c) (funct ?r {sensor} ?c))"],
-                        "channels": channels, "body": body})
+        methods.append(
+            {
+                "name": "task",
+                "params": ["?r"],
+                "precond": ["((?w) (funct ?r work ?w))", f"((?c) (funct ?r {sensor} ?c))"],
+                "channels": channels,
+                "body": body,
+            }
+        )
     recursive = False
     for i, (kind, sensor, _) in enumerate(kinds):
         s = specs[i]
@@ -275,35 +342,58 @@ def problems(draw, scale: Scale = SMALL):
                     m = {"precond": [f"((?s) (funct ?r {sensor} ?s))"], "body": [("?f", f"({sensor} ?r ?s)")]}
                 m.update(out=[("?f", out_port)], channels=[])
             elif alt == "helper":
-                m = {"precond": ["((?h) (robot ?h) (not (= ?h ?r)))"],
-                     "out": [("?t", out_port)], "channels": [("?s", "?t", _port(kind, "?h"))],
-                     "body": [("?t", f"(track-{kind} ?h ?tid ?r)"), ("?s", f"({sensor} ?h ?sid)")]}
+                m = {
+                    "precond": ["((?h) (robot ?h) (not (= ?h ?r)))"],
+                    "out": [("?t", out_port)],
+                    "channels": [("?s", "?t", _port(kind, "?h"))],
+                    "body": [("?t", f"(track-{kind} ?h ?tid ?r)"), ("?s", f"({sensor} ?h ?sid)")],
+                }
             elif alt == "convert" and s["convert_method"]:
                 # the converter wrapped in a method with an :in port: channels into a method goal
                 prev = kinds[i - 1][0]
                 wrapper = f"run-convert-{prev}-{kind}"
-                methods.append({"name": wrapper, "params": ["?r"],
-                                "precond": [f"((?cid) (funct ?r convert-{prev}-{kind} ?cid))"],
-                                "in": [("?c", _port(prev, "?r"))], "out": [("?c", out_port)], "channels": [],
-                                "body": [("?c", f"(convert-{prev}-{kind} ?r ?cid)")]})
+                methods.append(
+                    {
+                        "name": wrapper,
+                        "params": ["?r"],
+                        "precond": [f"((?cid) (funct ?r convert-{prev}-{kind} ?cid))"],
+                        "in": [("?c", _port(prev, "?r"))],
+                        "out": [("?c", out_port)],
+                        "channels": [],
+                        "body": [("?c", f"(convert-{prev}-{kind} ?r ?cid)")],
+                    }
+                )
                 features.append("method-input")
-                m = {"precond": [], "out": [("?m", out_port)], "channels": [("?g", "?m", _port(prev, "?r"))],
-                     "body": [("?m", f"({wrapper} ?r)"), ("?g", f"(get-{prev} ?r)")]}
+                m = {
+                    "precond": [],
+                    "out": [("?m", out_port)],
+                    "channels": [("?g", "?m", _port(prev, "?r"))],
+                    "body": [("?m", f"({wrapper} ?r)"), ("?g", f"(get-{prev} ?r)")],
+                }
             elif alt == "convert":
                 prev = kinds[i - 1][0]
-                m = {"precond": [], "out": [("?c", out_port)], "channels": [("?g", "?c", _port(prev, "?r"))],
-                     "body": [("?c", f"(convert-{prev}-{kind} ?r ?cid)"), ("?g", f"(get-{prev} ?r)")]}
+                m = {
+                    "precond": [],
+                    "out": [("?c", out_port)],
+                    "channels": [("?g", "?c", _port(prev, "?r"))],
+                    "body": [("?c", f"(convert-{prev}-{kind} ?r ?cid)"), ("?g", f"(get-{prev} ?r)")],
+                }
             else:
                 recursive = True
-                m = {"precond": ["((?x) (link ?x ?r))"], "out": [("?f", out_port)],
-                     "channels": [("?g", "?f", _port(kind, "?x"))],
-                     "body": [("?f", f"(forward-{kind} ?r ?fid ?x)"), ("?g", f"(get-{kind} ?x)")]}
+                m = {
+                    "precond": ["((?x) (link ?x ?r))"],
+                    "out": [("?f", out_port)],
+                    "channels": [("?g", "?f", _port(kind, "?x"))],
+                    "body": [("?f", f"(forward-{kind} ?r ?fid ?x)"), ("?g", f"(get-{kind} ?x)")],
+                }
             m.update(name=f"get-{kind}", params=["?r"])
             methods.append(m)
             features.append(alt)
 
-    breakage = _pick(draw, [(None, 14), ("drop-channel", 1), ("wrong-sender", 1), ("wrong-variable", 1),
-                            ("wrong-out", 1), ("drop-in", 1)])
+    breakage = _pick(
+        draw,
+        [(None, 14), ("drop-channel", 1), ("wrong-sender", 1), ("wrong-variable", 1), ("wrong-out", 1), ("drop-in", 1)],
+    )
     if breakage is not None:
         target = draw(st.sampled_from(range(len(methods))))
         if _break(methods[target], breakage, {m["name"] for m in methods}, scale.known_issues):
@@ -365,7 +455,7 @@ def problems(draw, scale: Scale = SMALL):
         if _pick(draw, [(False, 3), (True, 1)]):
             facts.append(f"(blocked {r} box1)")
         if work_target:
-            for place in ROOMS[:_pick(draw, [(1, 8), (2, 7), (0, 1)])]:
+            for place in ROOMS[: _pick(draw, [(1, 8), (2, 7), (0, 1)])]:
                 facts.append(f"(target {r} {place})")
     for rm in ROOMS:
         if _pick(draw, [(True, 3), (False, 1)]):
@@ -394,8 +484,14 @@ def problems(draw, scale: Scale = SMALL):
     mentioned = set(re.findall(r"\(([a-z][a-z0-9-]*)", domain_text)) | RESERVED
     facts = [f for f in facts if f[1:].split(" ", 1)[0].rstrip(")") in mentioned]
     state_text = "(state\n" + "".join(f"  {f}\n" for f in facts) + ")\n"
-    return Problem(domain_text=domain_text, state_text=state_text, goal_text=f"(task {goal_robot})",
-                   max_functionalities=max_f, top_k=top_k, features=tuple(sorted(set(features))))
+    return Problem(
+        domain_text=domain_text,
+        state_text=state_text,
+        goal_text=f"(task {goal_robot})",
+        max_functionalities=max_f,
+        top_k=top_k,
+        features=tuple(sorted(set(features))),
+    )
 
 
 def _break(m, how, method_names=(), known_issues=False) -> bool:
@@ -408,9 +504,13 @@ def _break(m, how, method_names=(), known_issues=False) -> bool:
     if how == "wrong-sender" and m.get("channels") and len(labels) > 1:
         a, b, p = m["channels"][0]
         other = next(lb for lb in labels if lb != a)
-        if other == b and terms[b][1:].split(" ")[0] in method_names \
-                and "method-self-loop" in KNOWN_ISSUES and not known_issues:
-            return False          # a channel from a method element to itself
+        if (
+            other == b
+            and terms[b][1:].split(" ")[0] in method_names
+            and "method-self-loop" in KNOWN_ISSUES
+            and not known_issues
+        ):
+            return False  # a channel from a method element to itself
         m["channels"] = [(other, b, p)] + m["channels"][1:]
         return True
     if how == "wrong-variable" and m.get("channels"):

@@ -15,6 +15,7 @@ first step sees the resources the initial state says are busy (footnote 3). A co
 of at most ``m`` actions, each configuration of at most ``n`` members, solves the task when the
 task holds in its last state; its cost is the sum of its actions' costs.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -33,6 +34,7 @@ DEFAULT_MAX_NODES = 200_000
 
 # --------------------------------------------------------------------------- states and actions
 
+
 def state_values(state) -> dict:
     """A parsed state as an ordered map state variable -> value."""
     return {f.key: f.value for f in state.facts}
@@ -46,8 +48,7 @@ def _resources_at_max(values: dict) -> dict:
     """Footnote 3: after a step every resource is free again (``AVAIL = MAX``)."""
     out = {}
     for k, v in values.items():
-        if (k[0] == "re" and v == "t" and len(k) >= 4 and _number(k[-1]) and _number(k[-2])
-                and k[-2] < k[-1]):
+        if k[0] == "re" and v == "t" and len(k) >= 4 and _number(k[-1]) and _number(k[-2]) and k[-2] < k[-1]:
             k = k[:-2] + (k[-1], k[-1])
         out[k] = v
     return out
@@ -74,8 +75,8 @@ class Action:
     """A ground action: its term, results, configuration goals and cost."""
 
     head: tuple
-    results: tuple          # (key, value) terms
-    execute: tuple          # goal terms
+    results: tuple  # (key, value) terms
+    execute: tuple  # goal terms
     cost: float | int
 
     def __str__(self) -> str:
@@ -88,9 +89,12 @@ def ground_actions(domain, world: World) -> list:
     for alternatives in domain.actions.values():
         for op in alternatives:
             for env in world.solutions(op.precond, {}):
-                a = Action(instantiate((op.name,) + tuple(op.params), env),
-                           tuple((instantiate(k, env), instantiate(v, env)) for k, v in op.results),
-                           tuple(instantiate(g, env) for g in op.execute), op.cost)
+                a = Action(
+                    instantiate((op.name,) + tuple(op.params), env),
+                    tuple((instantiate(k, env), instantiate(v, env)) for k, v in op.results),
+                    tuple(instantiate(g, env) for g in op.execute),
+                    op.cost,
+                )
                 if has_vars((a.head, a.results, a.execute)) or a in seen:
                     continue
                 seen.add(a)
@@ -119,17 +123,18 @@ def _terminating(config) -> bool:
 
 # --------------------------------------------------------------------------- the brute force
 
+
 @dataclass(frozen=True)
 class OracleStep:
     action: Action
-    configuration: object          # CanonicalConfiguration
-    state: dict                    # the state it runs in
+    configuration: object  # CanonicalConfiguration
+    state: dict  # the state it runs in
 
 
 @dataclass
 class TaskOracleResult:
-    cost: float | int | None       # the cheapest configuration plan's action cost; None: no plan
-    plan: tuple = ()               # a cheapest plan (OracleStep …)
+    cost: float | int | None  # the cheapest configuration plan's action cost; None: no plan
+    plan: tuple = ()  # a cheapest plan (OracleStep …)
     states: int = 0
     nodes: int = 0
 
@@ -151,13 +156,20 @@ class _Search:
         n = self.n if n == "bound" else n
         ck = (_key(values), action, n)
         if ck not in self.cache:
-            result = explore(self.domain, _facts(values), list(action.execute), max_functionalities=n,
-                             max_depth=self.max_depth, max_nodes=max(1, self.max_nodes - self.nodes))
+            result = explore(
+                self.domain,
+                _facts(values),
+                list(action.execute),
+                max_functionalities=n,
+                max_depth=self.max_depth,
+                max_nodes=max(1, self.max_nodes - self.nodes),
+            )
             self.nodes += result.nodes
             if result.truncated:
                 raise OracleLimit(f"the configurations of {action} need more than {self.max_depth} expansions")
-            self.cache[ck] = [c for c in result.configurations
-                              if _terminating(c) and _contradicts(c, action.results) is None]
+            self.cache[ck] = [
+                c for c in result.configurations if _terminating(c) and _contradicts(c, action.results) is None
+            ]
         return self.cache[ck]
 
     def steps(self, values: dict):
@@ -167,8 +179,16 @@ class _Search:
                 yield a, c, successor(values, tuple(a.results) + tuple(_effects_of(c)))
 
 
-def cheapest_plan(domain, state, task, *, max_length: int, max_functionalities=None,
-                  max_depth=DEFAULT_MAX_DEPTH, max_nodes=DEFAULT_MAX_NODES) -> TaskOracleResult:
+def cheapest_plan(
+    domain,
+    state,
+    task,
+    *,
+    max_length: int,
+    max_functionalities=None,
+    max_depth=DEFAULT_MAX_DEPTH,
+    max_nodes=DEFAULT_MAX_NODES,
+) -> TaskOracleResult:
     """The minimal action cost over every admissible configuration plan of at most ``max_length``
     actions (configurations of at most ``max_functionalities`` members) that achieves ``task``,
     with one such plan; raises :class:`OracleLimit` beyond ``max_nodes`` enumeration nodes.
@@ -206,11 +226,12 @@ def cheapest_plan(domain, state, task, *, max_length: int, max_functionalities=N
 
 # --------------------------------------------------------------------------- the plan checker
 
+
 @dataclass
 class PlanCheck:
     violations: list = field(default_factory=list)
-    cost: float | int = 0              # the plan's action cost (of the steps that could be read)
-    states: list = field(default_factory=list)   # the predicted state before each step, then the last
+    cost: float | int = 0  # the plan's action cost (of the steps that could be read)
+    states: list = field(default_factory=list)  # the predicted state before each step, then the last
 
 
 def _action_term(action):
@@ -222,8 +243,17 @@ def _action_term(action):
     return head
 
 
-def replay_plan(domain, state, task, steps, *, max_length=None, max_functionalities=None,
-                max_depth=DEFAULT_MAX_DEPTH, max_nodes=DEFAULT_MAX_NODES) -> PlanCheck:
+def replay_plan(
+    domain,
+    state,
+    task,
+    steps,
+    *,
+    max_length=None,
+    max_functionalities=None,
+    max_depth=DEFAULT_MAX_DEPTH,
+    max_nodes=DEFAULT_MAX_NODES,
+) -> PlanCheck:
     """Definition 5.2 step by step on a plan of ``(action, configuration)`` pairs: each action is
     applicable in the state the plan predicts, its configuration solves the action's goals there
     (admissible, terminating, consistent with the results), at most ``max_functionalities``
@@ -246,12 +276,16 @@ def replay_plan(domain, state, task, steps, *, max_length=None, max_functionalit
         where = f"step {i} {term_str(head)}"
         candidates = [a for a in ground_actions(domain, World(_facts(values))) if a.head == head]
         if not candidates:
-            out.violations.append(f"{where}: not applicable in the state the plan predicts "
-                                  f"(its preconditions do not hold)\n    state: {state_text(values)}")
+            out.violations.append(
+                f"{where}: not applicable in the state the plan predicts "
+                f"(its preconditions do not hold)\n    state: {state_text(values)}"
+            )
             return out
         if max_functionalities is not None and len(cc.members) > max_functionalities:
-            out.violations.append(f"{where}: the configuration has {len(cc.members)} functionalities, more than "
-                                  f"--max-functionalities {max_functionalities}")
+            out.violations.append(
+                f"{where}: the configuration has {len(cc.members)} functionalities, more than "
+                f"--max-functionalities {max_functionalities}"
+            )
         problems = None
         for a in candidates:
             found = _step_violations(domain, values, a, config, cc, search)
@@ -272,16 +306,23 @@ def replay_plan(domain, state, task, steps, *, max_length=None, max_functionalit
 
 def _step_violations(domain, values, action, config, cc, search) -> list:
     try:
-        found = [str(v) for v in check_configuration(domain, _facts(values), config, require_terminating=True,
-                                                     extra_postconditions=action.results)]
+        found = [
+            str(v)
+            for v in check_configuration(
+                domain, _facts(values), config, require_terminating=True, extra_postconditions=action.results
+            )
+        ]
     except InputError as exc:
         return [f"the configuration cannot be read: {exc}"]
     clash = _contradicts(cc, action.results)
     if clash and not any(v.startswith("postcondition-conflict") for v in found):
         found.append(f"postcondition-conflict: {clash}")
     if not found and cc not in set(search.configurations(values, action, n=len(cc.members))):
-        found.append("the configuration does not solve the action's :execute goal "
-                     + " ".join(term_str(g) for g in action.execute) + " in this state")
+        found.append(
+            "the configuration does not solve the action's :execute goal "
+            + " ".join(term_str(g) for g in action.execute)
+            + " in this state"
+        )
     return found
 
 
@@ -291,6 +332,7 @@ def check_configuration_plan(domain, state, task, steps, **bounds) -> list:
 
 
 # --------------------------------------------------------------------------- text
+
 
 def state_text(values: dict, dynamic=("loc", "open", "drift", "re")) -> str:
     """The facts of the predicates plans change, on one line."""
@@ -308,12 +350,24 @@ def plan_text(steps) -> str:
             action, config, cost = step[0], step[1], ""
         try:
             members = " ".join(canonical(config).names)
-        except Exception:            # shown as given: the message must not fail on bad output
+        except Exception:  # shown as given: the message must not fail on bad output
             members = repr(config)[:120]
         head = action if isinstance(action, str) else term_str(getattr(action, "head", action))
         lines.append(f"  {i}. {head}{cost}  by  {members}")
     return "\n".join(lines) or "  (no step)"
 
 
-__all__ = ["Action", "OracleStep", "PlanCheck", "TaskOracleResult", "check_configuration_plan", "cheapest_plan",
-           "ground_actions", "plan_text", "replay_plan", "state_text", "state_values", "successor"]
+__all__ = [
+    "Action",
+    "OracleStep",
+    "PlanCheck",
+    "TaskOracleResult",
+    "check_configuration_plan",
+    "cheapest_plan",
+    "ground_actions",
+    "plan_text",
+    "replay_plan",
+    "state_text",
+    "state_values",
+    "successor",
+]

@@ -24,6 +24,7 @@ not predict (used by the soundness property only).
 
 Every choice shrinks towards the simplest case: one robot, two places, no doors, odometry only.
 """
+
 from __future__ import annotations
 
 from hypothesis import strategies as st
@@ -51,19 +52,24 @@ def _domain(o) -> str:
         "(functionality :name (wheels ?r ?id ?t) :input (((cmd ?r) cmd)) :postcond ((loc ?r = ?t)) :term t :cost 4)",
     ]
     if o["skid"]:
-        forms.append("(functionality :name (skid ?r ?id ?t) :input (((cmd ?r) cmd)) :postcond ((loc ?r = l1))"
-                     " :term t :cost 1)")
+        forms.append(
+            "(functionality :name (skid ?r ?id ?t) :input (((cmd ?r) cmd)) :postcond ((loc ?r = l1)) :term t :cost 1)"
+        )
     if o["rush"] is not None:
-        forms.append("(functionality :name (turbo ?r ?id ?t) :input (((cmd ?r) cmd)) :postcond ((loc ?r = ?t))"
-                     " :term t :cost 6)")
+        forms.append(
+            "(functionality :name (turbo ?r ?id ?t) :input (((cmd ?r) cmd)) :postcond ((loc ?r = ?t)) :term t :cost 6)"
+        )
     if o["doors"]:
-        forms.append("(functionality :name (motor ?p ?id ?d) :precond ((door ?d)) :resource ((re motor ?p ?id))"
-                     " :term t :cost 3)")
+        forms.append(
+            "(functionality :name (motor ?p ?id ?d) :precond ((door ?d)) :resource ((re motor ?p ?id)) :term t :cost 3)"
+        )
         if o["signal"]:
             forms.append("(functionality :name (signal ?p ?id ?d) :precond ((door ?d)) :cost 0)")
         if o["push"]:
-            forms.append("(functionality :name (pusher ?r ?id ?d)\n  :precond (((?pl) (loc ?r = ?pl) (adj ?pl ?d)))"
-                         " :term t :cost 5)")
+            forms.append(
+                "(functionality :name (pusher ?r ?id ?d)\n  :precond (((?pl) (loc ?r = ?pl) (adj ?pl ?d)))"
+                " :term t :cost 5)"
+            )
     forms += [
         "(method :name (localize ?r) :out ((?f ((pose ?r) pose))) :body ((?f (ceiling ?p ?id ?r))))",
         "(method :name (localize ?r) :out ((?f ((pose ?r) pose))) :body ((?f (odo ?r ?id))))",
@@ -71,11 +77,15 @@ def _domain(o) -> str:
         "  :body ((?l (localize ?r)) (?n (nav ?r ?nid ?t)) (?w (wheels ?r ?wid ?t))))",
     ]
     if o["skid"]:
-        forms.append("(method :name (m-move ?r ?t)\n  :channels ((?l ?n ((pose ?r) pose)) (?n ?w ((cmd ?r) cmd)))\n"
-                     "  :body ((?l (localize ?r)) (?n (nav ?r ?nid ?t)) (?w (skid ?r ?sid ?t))))")
+        forms.append(
+            "(method :name (m-move ?r ?t)\n  :channels ((?l ?n ((pose ?r) pose)) (?n ?w ((cmd ?r) cmd)))\n"
+            "  :body ((?l (localize ?r)) (?n (nav ?r ?nid ?t)) (?w (skid ?r ?sid ?t))))"
+        )
     if o["rush"] is not None:
-        forms.append("(method :name (m-rush ?r ?t)\n  :channels ((?l ?n ((pose ?r) pose)) (?n ?w ((cmd ?r) cmd)))\n"
-                     "  :body ((?l (localize ?r)) (?n (nav ?r ?nid ?t)) (?w (turbo ?r ?tid ?t))))")
+        forms.append(
+            "(method :name (m-rush ?r ?t)\n  :channels ((?l ?n ((pose ?r) pose)) (?n ?w ((cmd ?r) cmd)))\n"
+            "  :body ((?l (localize ?r)) (?n (nav ?r ?nid ?t)) (?w (turbo ?r ?tid ?t))))"
+        )
     if o["doors"]:
         forms.append("(method :name (m-door ?d) :body ((?m (motor ?p ?id ?d))))")
         if o["signal"]:
@@ -83,16 +93,24 @@ def _domain(o) -> str:
         if o["push"]:
             forms.append("(method :name (m-door ?d) :body ((?m (pusher ?r ?id ?d))))")
     passable = "(or (not (door ?t)) (open ?t))" if o["doors"] else "t"
-    forms.append(f"(action :name (move ?x ?t)\n  :precond (((?x ?f) (loc ?x = ?f)) ((?t) (adj ?f ?t) {passable}))\n"
-                 f"  :results ((loc ?x = ?t)) :execute (m-move ?x ?t) :cost {o['c_move']})")
+    forms.append(
+        f"(action :name (move ?x ?t)\n  :precond (((?x ?f) (loc ?x = ?f)) ((?t) (adj ?f ?t) {passable}))\n"
+        f"  :results ((loc ?x = ?t)) :execute (m-move ?x ?t) :cost {o['c_move']})"
+    )
     if o["rush"] is not None:
-        forms.append(f"(action :name (rush ?x ?t)\n  :precond (((?x ?f) (loc ?x = ?f)) ((?t) (far ?f ?t) {passable}))"
-                     f"\n  :results ((loc ?x = ?t)) :execute (m-rush ?x ?t) :cost {o['rush']})")
+        forms.append(
+            f"(action :name (rush ?x ?t)\n  :precond (((?x ?f) (loc ?x = ?f)) ((?t) (far ?f ?t) {passable}))"
+            f"\n  :results ((loc ?x = ?t)) :execute (m-rush ?x ?t) :cost {o['rush']})"
+        )
     if o["doors"]:
-        forms.append(f"(action :name (open ?d) :precond (((?d) (door ?d) (not (open ?d))))\n"
-                     f"  :results ((open ?d)) :execute (m-door ?d) :cost {o['c_open']})")
-        forms.append("(action :name (close ?d) :precond (((?d) (open ?d) (forall (?z) (not (loc ?z = ?d)))))\n"
-                     f"  :results ((not (open ?d))) :execute (m-door ?d) :cost {o['c_close']})")
+        forms.append(
+            f"(action :name (open ?d) :precond (((?d) (door ?d) (not (open ?d))))\n"
+            f"  :results ((open ?d)) :execute (m-door ?d) :cost {o['c_open']})"
+        )
+        forms.append(
+            "(action :name (close ?d) :precond (((?d) (open ?d) (forall (?z) (not (loc ?z = ?d)))))\n"
+            f"  :results ((not (open ?d))) :execute (m-door ?d) :cost {o['c_close']})"
+        )
     return "\n\n".join(forms) + "\n"
 
 
@@ -215,9 +233,16 @@ def task_problems(draw, scale: Scale = SMALL, divergent: bool = False):
         features.append(f"max-functionalities:{n}")
     domain_text = _domain(o)
     state_text = "(state\n" + "".join(f"  {f}\n" for f in facts) + ")\n"
-    return Problem(domain_text=domain_text, state_text=state_text, goal_text="(and " + " ".join(goals) + ")",
-                   max_functionalities=n, top_k=1, features=tuple(sorted(set(features))), kind="task",
-                   max_length=m)
+    return Problem(
+        domain_text=domain_text,
+        state_text=state_text,
+        goal_text="(and " + " ".join(goals) + ")",
+        max_functionalities=n,
+        top_k=1,
+        features=tuple(sorted(set(features))),
+        kind="task",
+        max_length=m,
+    )
 
 
 def divergent_task_problems(scale: Scale = SMALL):

@@ -25,8 +25,20 @@ from .base import COMMON_EVENTS, LiveWorld, WorldConfigError, WorldKind, random_
 GROUP = "peisplan.worlds"
 DEFAULT = "pybullet"
 
-__all__ = ["COMMON_EVENTS", "DEFAULT", "GROUP", "LiveWorld", "WorldConfigError", "WorldKind", "get", "names",
-           "random_failure", "register", "registry", "runs_in"]
+__all__ = [
+    "COMMON_EVENTS",
+    "DEFAULT",
+    "GROUP",
+    "LiveWorld",
+    "WorldConfigError",
+    "WorldKind",
+    "get",
+    "names",
+    "random_failure",
+    "register",
+    "registry",
+    "runs_in",
+]
 
 _added: dict[str, WorldKind] = {}
 
@@ -89,8 +101,7 @@ def register(kind: WorldKind) -> WorldKind:
         raise TypeError(f"not a WorldKind: {kind!r}")
     found = {name: origin for name, (_kind, origin) in _discovered().items()}
     if kind.name in found or kind.name in _added:
-        raise PeisplanError(f"world kind {kind.name!r} is registered already "
-                            f"({found.get(kind.name, 'by register()')})")
+        raise PeisplanError(f"world kind {kind.name!r} is registered already ({found.get(kind.name, 'by register()')})")
     _put({}, kind, "register()")
     _added[kind.name] = kind
     return kind

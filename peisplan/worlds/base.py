@@ -35,7 +35,7 @@ from typing import Any
 from ..errors import InputError, PeisplanError
 from ..lang.terms import term_str
 
-COMMON_EVENTS = frozenset({"fail", "goal", "task", "kill-agent"})   # the executor's: every world runs them
+COMMON_EVENTS = frozenset({"fail", "goal", "task", "kill-agent"})  # the executor's: every world runs them
 
 
 class WorldConfigError(PeisplanError):
@@ -52,7 +52,7 @@ class LiveWorld(abc.ABC):
     (whose clients call the same methods by name over the fabric)."""
 
     spec: dict
-    methods: tuple = ()          # the queries and commands a client may call by name (plain data in and out)
+    methods: tuple = ()  # the queries and commands a client may call by name (plain data in and out)
 
     @property
     @abc.abstractmethod
@@ -95,16 +95,16 @@ class WorldKind(abc.ABC):
     """One kind of world as the registry knows it (a module of :mod:`peisplan.worlds`, or an entry
     point of the group ``peisplan.worlds``, defines ``WORLD``, an instance)."""
 
-    name: str = ""                     # the value of [world] kind
-    summary: str = ""                  # one line
-    events: frozenset = frozenset()    # scenario event kinds it runs besides COMMON_EVENTS
-    geometry: bool = False             # it has bodies: traces get robot poses (/tf) and scene snapshots (/scene)
-    discrete_event: bool = False       # the session may jump the clock to the next tick at which something is due
-    records_facts: bool = False        # the world keeps finished actions' results and set/unset changes itself
-    requires: tuple = ()               # modules it imports when used (an optional dependency)
-    extra: str = ""                    # how to install them
-    fabrics: tuple | None = None       # the fabrics it runs on (None: any); such a kind is opened with fabric=
-    robots_leave: bool = False         # robots may leave by themselves (their middleware goes silent): departures()
+    name: str = ""  # the value of [world] kind
+    summary: str = ""  # one line
+    events: frozenset = frozenset()  # scenario event kinds it runs besides COMMON_EVENTS
+    geometry: bool = False  # it has bodies: traces get robot poses (/tf) and scene snapshots (/scene)
+    discrete_event: bool = False  # the session may jump the clock to the next tick at which something is due
+    records_facts: bool = False  # the world keeps finished actions' results and set/unset changes itself
+    requires: tuple = ()  # modules it imports when used (an optional dependency)
+    extra: str = ""  # how to install them
+    fabrics: tuple | None = None  # the fabrics it runs on (None: any); such a kind is opened with fabric=
+    robots_leave: bool = False  # robots may leave by themselves (their middleware goes silent): departures()
 
     @abc.abstractmethod
     def load(self, table: dict, scenario) -> dict:

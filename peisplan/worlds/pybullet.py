@@ -16,7 +16,7 @@ from ..sim import World, WorldSpecError, load_world_spec
 from ..sim.acquire import PREDICATE_ORDER, fact_key
 from .base import LiveWorld, WorldConfigError, WorldKind, random_failure
 
-SENSED = frozenset(PREDICATE_ORDER) | {"failed"}        # what acquisition takes from the world and the devices
+SENSED = frozenset(PREDICATE_ORDER) | {"failed"}  # what acquisition takes from the world and the devices
 
 
 class PybulletWorld(World, LiveWorld):
@@ -34,8 +34,9 @@ class PybulletWorld(World, LiveWorld):
 class Pybullet(WorldKind):
     name = "pybullet"
     summary = "the PEIS-Home apartment simulated in pybullet: rooms, doors, robots, sensors (docs/world.md)"
-    events = frozenset({"light-off", "light-on", "remove-robot", "block-door", "unblock-door", "place-robot",
-                        "set", "unset"})
+    events = frozenset(
+        {"light-off", "light-on", "remove-robot", "block-door", "unblock-door", "place-robot", "set", "unset"}
+    )
     geometry = True
 
     def load(self, table: dict, scenario) -> dict:
@@ -54,21 +55,38 @@ class Pybullet(WorldKind):
         if event.kind in ("set", "unset"):
             predicate = event.fact[0][0]
             if predicate in SENSED:
-                hint = {"light": "light-on or light-off", "conn": "block-door or unblock-door",
-                        "blocked": "block-door or unblock-door", "at": "place-robot", "in": "place-robot"}
+                hint = {
+                    "light": "light-on or light-off",
+                    "conn": "block-door or unblock-door",
+                    "blocked": "block-door or unblock-door",
+                    "at": "place-robot",
+                    "in": "place-robot",
+                }
                 instead = f": use a {hint[predicate]} event" if predicate in hint else ""
-                return "fact", (f"the pybullet world senses {predicate} facts itself, a '{event.kind}' event cannot "
-                                f"change them{instead}")
+                return "fact", (
+                    f"the pybullet world senses {predicate} facts itself, a '{event.kind}' event cannot "
+                    f"change them{instead}"
+                )
             return None
-        where = {"fail": "device", "kill-agent": "device", "light-off": "lamp", "light-on": "lamp",
-                 "remove-robot": "robot", "place-robot": "robot", "block-door": "door",
-                 "unblock-door": "door"}.get(event.kind)
+        where = {
+            "fail": "device",
+            "kill-agent": "device",
+            "light-off": "lamp",
+            "light-on": "lamp",
+            "remove-robot": "robot",
+            "place-robot": "robot",
+            "block-door": "door",
+            "unblock-door": "door",
+        }.get(event.kind)
         if where is None:
             return None
         name = f[where]
-        ok = {"device": name in spec["robots"] or name in spec["devices"],
-              "lamp": spec["devices"].get(name, {}).get("kind") == "lamp",
-              "robot": name in spec["robots"], "door": name in spec["doors"]}[where]
+        ok = {
+            "device": name in spec["robots"] or name in spec["devices"],
+            "lamp": spec["devices"].get(name, {}).get("kind") == "lamp",
+            "robot": name in spec["robots"],
+            "door": name in spec["doors"],
+        }[where]
         if not ok:
             return where, f"the world has no {where} named {name!r}"
         if event.kind == "fail":

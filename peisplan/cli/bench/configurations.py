@@ -3,6 +3,7 @@
 Targets (core issue): the Section 4.7 example under 2 ms; the optimal
 configuration in a synthetic ecology of 64 robots under 1 s.
 """
+
 from __future__ import annotations
 
 import os
@@ -44,10 +45,25 @@ def ecology_state(n: int) -> str:
     Robot r1 must cross door1 but cannot see it; every other robot sees the door
     and r1, so each is a candidate helper (the search has n-1 equal choices).
     """
-    types = ["camera", "compass", "measure-door", "measure-robot-pos", "measure-robot-orient-compass",
-             "measure-bearing", "measure-robot-orient-camera", "transform-info", "cross-door"]
-    facts = ["(door door1)", "(room room1)", "(room room2)", "(connects door1 room1 room2)", "(open door1)",
-             "(light room1)"]
+    types = [
+        "camera",
+        "compass",
+        "measure-door",
+        "measure-robot-pos",
+        "measure-robot-orient-compass",
+        "measure-bearing",
+        "measure-robot-orient-camera",
+        "transform-info",
+        "cross-door",
+    ]
+    facts = [
+        "(door door1)",
+        "(room room1)",
+        "(room room2)",
+        "(connects door1 room1 room2)",
+        "(open door1)",
+        "(light room1)",
+    ]
     for i in range(1, n + 1):
         r = f"r{i}"
         facts += [f"(robot {r})", f"(in {r} = room1)"]
@@ -59,8 +75,13 @@ def ecology_state(n: int) -> str:
     return "(state " + " ".join(facts) + ")"
 
 
-def bench_configurations(sizes=(2, 4, 8, 16, 32, 64), repeat: int = 21, domain_path: str = CROSS_DOOR,
-                         scenario_path: str = SEC47, progress=None) -> dict:
+def bench_configurations(
+    sizes=(2, 4, 8, 16, 32, 64),
+    repeat: int = 21,
+    domain_path: str = CROSS_DOOR,
+    scenario_path: str = SEC47,
+    progress=None,
+) -> dict:
     """The Section 4.7 example and the synthetic ecologies, with the targets they are measured against;
     ``progress(done, total, case)`` is told before each case."""
     from ...lang.parser import parse_term
@@ -70,8 +91,9 @@ def bench_configurations(sizes=(2, 4, 8, 16, 32, 64), repeat: int = 21, domain_p
     out = {"benchmark": "configurations", "cases": []}
     tell(0, 1 + len(sizes), "sec4.7-cross-door")
     sec = time_planning(sc.domain, sc.state, sc.goal, repeat=repeat)
-    out["cases"].append({"case": "sec4.7-cross-door", "target_seconds": 0.002, **sec,
-                         "meets_target": sec["seconds_median"] < 0.002})
+    out["cases"].append(
+        {"case": "sec4.7-cross-door", "target_seconds": 0.002, **sec, "meets_target": sec["seconds_median"] < 0.002}
+    )
     domain = load_domain(domain_path)
     goal = parse_term("(do-cross-door r1 door1)")
     for i, n in enumerate(sizes, 1):

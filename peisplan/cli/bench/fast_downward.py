@@ -18,6 +18,7 @@ does not take either: "not docked anywhere" and "nobody docked there" are the at
 ``(undocked ?r)`` and ``(free ?x)``, kept by dock-to and undock; the conditions on devices with a
 door hold in every household (none has one) and are left out.
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -73,8 +74,11 @@ def run(domain_pddl: str, problem_pddl: str, *, search: str = LMCUT, timeout: fl
         with open(plan_path, encoding="utf-8") as handle:
             steps = [line.strip() for line in handle if line.strip() and not line.startswith(";")]
     out = {"seconds": round(seconds, 4), "plan_length": len(steps)}
-    for key, pattern in (("expanded", r"Expanded (\d+) state"), ("cost", r"Plan cost: (\d+)"),
-                         ("search_seconds", r"Search time: ([\d.]+)s")):
+    for key, pattern in (
+        ("expanded", r"Expanded (\d+) state"),
+        ("cost", r"Plan cost: (\d+)"),
+        ("search_seconds", r"Search time: ([\d.]+)s"),
+    ):
         found = re.findall(pattern, proc.stdout)
         if found:
             out[key] = float(found[-1]) if key == "search_seconds" else int(found[-1])
@@ -158,7 +162,7 @@ def household_pddl(rooms: int, robots: int, objects: int) -> tuple[str, str]:
     for fact in state.facts:
         key, value = fact.key, fact.value
         if key[0] in ("cost", "re", "covers"):
-            continue                     # read by configuration planning only
+            continue  # read by configuration planning only
         if value in ("f", "nil"):
             continue
         args = list(key[1:]) + ([] if value == "t" else [value])
@@ -171,7 +175,13 @@ def household_pddl(rooms: int, robots: int, objects: int) -> tuple[str, str]:
     atoms += [f"(free {f.key[1]})" for f in state.facts if f.key[0] == "place" and f.key[1] not in taken]
     names.update(("lamp", "gripper", "active-anchoring"))
     goal = " ".join(f"(have-object alex book{i})" for i in range(1, objects + 1))
-    problem = ("(define (problem household)\n  (:domain peis-home-household)\n  (:objects "
-               + " ".join(sorted(names)) + ")\n  (:init " + "\n         ".join(atoms) + ")\n  (:goal (and "
-               + goal + ")))\n")
+    problem = (
+        "(define (problem household)\n  (:domain peis-home-household)\n  (:objects "
+        + " ".join(sorted(names))
+        + ")\n  (:init "
+        + "\n         ".join(atoms)
+        + ")\n  (:goal (and "
+        + goal
+        + ")))\n"
+    )
     return DOMAIN, problem

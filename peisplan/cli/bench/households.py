@@ -17,6 +17,7 @@ The shortest action plan for one robot has ``rooms + 3 + 3 * objects`` actions (
 kitchen lamp, go to the kitchen and the Table, anchor and grasp each book, walk ``rooms - 1``
 doors to the last room, go to the bed, deliver each book); :func:`shortest_plan_length` says so.
 """
+
 from __future__ import annotations
 
 import os
@@ -26,9 +27,17 @@ from . import ROOT
 DOMAIN = os.path.join(ROOT, "domains", "peis-home.dom")
 
 #: Astrid's functionalities in Experiment 7: (type, identifier, cost, on|off).
-ASTRID = (("camera", "id41", 100, "on"), ("laser", "id42", 100, "off"), ("odometer", "id43", 10, "on"),
-          ("tc", "id44", 20, "on"), ("object-tracker", "id45", 130, "on"), ("self-localization", "id46", 20, "on"),
-          ("wheel-actuators", "id47", 55, "on"), ("gripper", "id48", 10, "on"), ("active-anchoring", "id55", 1, "on"))
+ASTRID = (
+    ("camera", "id41", 100, "on"),
+    ("laser", "id42", 100, "off"),
+    ("odometer", "id43", 10, "on"),
+    ("tc", "id44", 20, "on"),
+    ("object-tracker", "id45", 130, "on"),
+    ("self-localization", "id46", 20, "on"),
+    ("wheel-actuators", "id47", 55, "on"),
+    ("gripper", "id48", 10, "on"),
+    ("active-anchoring", "id55", 1, "on"),
+)
 
 
 def room_names(rooms: int) -> list[str]:
@@ -50,15 +59,20 @@ def household_state(rooms: int = 3, robots: int = 1, objects: int = 1) -> str:
     _check(rooms=rooms, robots=robots, objects=objects)
     names = room_names(rooms)
     last = names[-1]
-    lines = ["; a PEIS-Home household for Experiment 7's fetch task (peisplan.cli.bench.households:",
-             f"; {rooms} rooms, {robots} robot(s), {objects} book(s))", "(state"]
+    lines = [
+        "; a PEIS-Home household for Experiment 7's fetch task (peisplan.cli.bench.households:",
+        f"; {rooms} rooms, {robots} robot(s), {objects} book(s))",
+        "(state",
+    ]
     lines.append("  " + " ".join(f"(room {r})" for r in names))
     chain = [("living-room", "kitchen")] + list(zip(names[1:-1], names[2:]))
     lines += [f"  (conn {a} {b}) (conn {b} {a})" for a, b in chain]
-    lines += ["  (place entrance living-room) (place charger living-room) (place sofa living-room)",
-              "  (place fridge kitchen) (place table kitchen)",
-              f"  (place bed {last})",
-              "  (dockable charger) (dockable fridge)"]
+    lines += [
+        "  (place entrance living-room) (place charger living-room) (place sofa living-room)",
+        "  (place fridge kitchen) (place table kitchen)",
+        f"  (place bed {last})",
+        "  (dockable charger) (dockable fridge)",
+    ]
     robot_list = robot_names(robots)
     lines.append("  " + " ".join(f"(peis {r}) (robot {r})" for r in robot_list))
     lines.append("  (peis tracker) (peis table) (peis lamp) (peis hsm)")
@@ -67,11 +81,13 @@ def household_state(rooms: int = 3, robots: int = 1, objects: int = 1) -> str:
     lines += [f"  (object {b}) (in {b} = kitchen) (at {b} = table)" for b in object_names(objects)]
     lines += ["  (in table = kitchen) (at table = table)", "  (in lamp = kitchen)"]
     lines.append("  " + " ".join(f"(light {r})" for r in names[1:]))
-    lines += ["  (covers tracker living-room) (covers tracker kitchen)",
-              "  (funct tracker cameras id31) (cost tracker id31 20 on)",
-              "  (funct tracker tracking-system id32) (cost tracker id32 20 on)",
-              "  (funct table rfid-reader id61) (cost table id61 4 on)",
-              "  (funct lamp lamp id51) (cost lamp id51 1 on)"]
+    lines += [
+        "  (covers tracker living-room) (covers tracker kitchen)",
+        "  (funct tracker cameras id31) (cost tracker id31 20 on)",
+        "  (funct tracker tracking-system id32) (cost tracker id32 20 on)",
+        "  (funct table rfid-reader id61) (cost table id61 4 on)",
+        "  (funct lamp lamp id51) (cost lamp id51 1 on)",
+    ]
     for k, robot in enumerate(robot_list):
         for kind, ident, cost, power in ASTRID:
             ident = ident if k == 0 else f"{ident}-{k + 1}"
@@ -98,8 +114,11 @@ def load_household(rooms: int = 3, robots: int = 1, objects: int = 1):
     from ...lang.files import load_domain, read_task
     from ...lang.parser import parse_state
 
-    return (load_domain([DOMAIN]), parse_state(household_state(rooms, robots, objects), f"<household-{rooms}>"),
-            read_task(household_task(objects), "<household task>"))
+    return (
+        load_domain([DOMAIN]),
+        parse_state(household_state(rooms, robots, objects), f"<household-{rooms}>"),
+        read_task(household_task(objects), "<household task>"),
+    )
 
 
 def write_household(directory: str, rooms: int = 3, robots: int = 1, objects: int = 1) -> str:
@@ -108,11 +127,13 @@ def write_household(directory: str, rooms: int = 3, robots: int = 1, objects: in
     with open(base + ".state", "w", encoding="utf-8") as handle:
         handle.write(household_state(rooms, robots, objects))
     with open(base + ".toml", "w", encoding="utf-8") as handle:
-        handle.write(f'name = "{os.path.basename(base)}"\n'
-                     f'description = "Experiment 7\'s fetch task over {rooms} rooms (peisplan.cli.bench.households)."\n'
-                     f"domain = [{_toml_string(DOMAIN)}]\n"
-                     f"state = [{_toml_string(os.path.basename(base) + '.state')}]\n"
-                     f"task = {_toml_string(household_task(objects))}\n")
+        handle.write(
+            f'name = "{os.path.basename(base)}"\n'
+            f'description = "Experiment 7\'s fetch task over {rooms} rooms (peisplan.cli.bench.households)."\n'
+            f"domain = [{_toml_string(DOMAIN)}]\n"
+            f"state = [{_toml_string(os.path.basename(base) + '.state')}]\n"
+            f"task = {_toml_string(household_task(objects))}\n"
+        )
     return base + ".toml"
 
 

@@ -17,6 +17,7 @@ Two measurements, each in a fresh interpreter (so that nothing this process has 
 The resident set is read from ``/proc/self/statm`` where there is one (Linux), else the peak
 (``ru_maxrss``) stands for both.
 """
+
 from __future__ import annotations
 
 import json
@@ -82,9 +83,14 @@ def measure_state(path: str) -> dict:
     after, peak = _resident(), _max_resident()
     facts = len(state.values)
     held = (after - before) if after is not None and before is not None else peak - peak_before
-    return {"facts": facts, "load_seconds": round(seconds, 3), "bytes_held": held,
-            "bytes_per_fact": round(held / facts, 1) if facts else None,
-            "peak_bytes": peak, "peak_bytes_per_fact": round((peak - peak_before) / facts, 1) if facts else None}
+    return {
+        "facts": facts,
+        "load_seconds": round(seconds, 3),
+        "bytes_held": held,
+        "bytes_per_fact": round(held / facts, 1) if facts else None,
+        "peak_bytes": peak,
+        "peak_bytes_per_fact": round((peak - peak_before) / facts, 1) if facts else None,
+    }
 
 
 def _child_environment() -> dict[str, str]:
@@ -96,8 +102,9 @@ def _child_environment() -> dict[str, str]:
 def _peak_rss(argv: list[str]) -> dict:
     """Run ``argv`` to its end and report its peak resident set in bytes."""
     start = time.perf_counter()
-    proc = subprocess.Popen(argv, cwd=ROOT, env=_child_environment(), stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        argv, cwd=ROOT, env=_child_environment(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     _, status, usage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status)
     seconds = time.perf_counter() - start
@@ -122,22 +129,34 @@ def bench_memory(repeat: int = 1, facts: int = FACTS, progress=None) -> dict:
         path = os.path.join(tmp, "large.state")
         size = write_state(path, facts)
         step(1, f"reading the {facts}-fact state in a fresh process")
-        code = ("import json, sys; from peisplan.cli.bench.memory import measure_state; "
-                "print(json.dumps(measure_state(sys.argv[1])))")
-        proc = subprocess.run([sys.executable, "-c", code, path], cwd=ROOT, env=_child_environment(),
-                              capture_output=True, text=True)
+        code = (
+            "import json, sys; from peisplan.cli.bench.memory import measure_state; "
+            "print(json.dumps(measure_state(sys.argv[1])))"
+        )
+        proc = subprocess.run(
+            [sys.executable, "-c", code, path], cwd=ROOT, env=_child_environment(), capture_output=True, text=True
+        )
         if proc.returncode != 0:
             raise RuntimeError(f"reading the large state failed: {proc.stderr.strip()}")
         state = json.loads(proc.stdout)
-    state.update(file_bytes=size, target_bytes_per_fact=TARGET_BYTES_PER_FACT,
-                 meets_target=state["bytes_per_fact"] is not None
-                 and state["bytes_per_fact"] <= TARGET_BYTES_PER_FACT)
+    state.update(
+        file_bytes=size,
+        target_bytes_per_fact=TARGET_BYTES_PER_FACT,
+        meets_target=state["bytes_per_fact"] is not None and state["bytes_per_fact"] <= TARGET_BYTES_PER_FACT,
+    )
     step(2, "planning Section 4.7")
     plan = _peak_rss([sys.executable, "-m", "peisplan.cli", "plan", SCENARIO])
     step(3, "python3 -c 'import click'")
     click = _peak_rss([sys.executable, "-c", "import click"])
     step(4, None)
-    return {"benchmark": "memory", "state": state,
-            "plan": {"scenario": SCENARIO, "peak_bytes": plan["peak_bytes"], "seconds": plan["seconds"],
-                     "click_peak_bytes": click["peak_bytes"],
-                     "peak_bytes_over_click": plan["peak_bytes"] - click["peak_bytes"]}}
+    return {
+        "benchmark": "memory",
+        "state": state,
+        "plan": {
+            "scenario": SCENARIO,
+            "peak_bytes": plan["peak_bytes"],
+            "seconds": plan["seconds"],
+            "click_peak_bytes": click["peak_bytes"],
+            "peak_bytes_over_click": plan["peak_bytes"] - click["peak_bytes"],
+        },
+    }

@@ -7,6 +7,7 @@ random ecologies and plans are built here, from a seeded ``random.Random``, so t
 reproducible; the tests draw from the same generators. ``combination_growth`` counts the merges of
 the literal Algorithm 6.3 against the bounded search for k actions with m alternatives each.
 """
+
 from __future__ import annotations
 
 import os
@@ -41,7 +42,7 @@ class Ecology:
     """A pool of functionality instances (one definition per name) and the state they live in."""
 
     robots: tuple
-    producers: dict            # port -> [Instance] producing it
+    producers: dict  # port -> [Instance] producing it
     state: State
 
 
@@ -63,10 +64,19 @@ def random_ecology(rng: random.Random, *, robots: int = 4, ports: int = 5, dynam
             r = rng.choice(names)
             inputs = (_port(rng.randrange(k)),) if k and rng.random() < 0.4 else ()
             pre = (("robot", r),) + ((("ok", r),) if rng.random() < dynamic else ())
-            producers.setdefault(_port(k), []).append(Instance(
-                label="", name=(f"make{k}x{j}", r, f"m{k}x{j}"), cost=rng.randint(1, 3), terminating=False,
-                inputs=inputs, outputs=(_port(k),), preconditions=pre, postconditions=(),
-                resources=(("dev", r),) if rng.random() < 0.5 else ()))
+            producers.setdefault(_port(k), []).append(
+                Instance(
+                    label="",
+                    name=(f"make{k}x{j}", r, f"m{k}x{j}"),
+                    cost=rng.randint(1, 3),
+                    terminating=False,
+                    inputs=inputs,
+                    outputs=(_port(k),),
+                    preconditions=pre,
+                    postconditions=(),
+                    resources=(("dev", r),) if rng.random() < 0.5 else (),
+                )
+            )
     return Ecology(robots=names, producers=producers, state=State(facts))
 
 
@@ -77,9 +87,17 @@ def random_terminating(rng: random.Random, eco: Ecology, ident: str, *, modes: f
     ports = sorted(eco.producers, key=str)
     inputs = tuple(rng.sample(ports, rng.randint(1, min(2, len(ports)))))
     post = ((("mode", r), rng.choice(("a", "b"))),) if rng.random() < modes else ()
-    return Instance(label="", name=(f"do{ident}", r, ident), cost=rng.randint(1, 5), terminating=True,
-                    inputs=inputs, outputs=(), preconditions=(("robot", r),), postconditions=post,
-                    resources=(("arm", r),) if rng.random() < 0.5 else ())
+    return Instance(
+        label="",
+        name=(f"do{ident}", r, ident),
+        cost=rng.randint(1, 5),
+        terminating=True,
+        inputs=inputs,
+        outputs=(),
+        preconditions=(("robot", r),),
+        postconditions=post,
+        resources=(("arm", r),) if rng.random() < 0.5 else (),
+    )
 
 
 def domain_and_state(instances, state):
@@ -108,8 +126,9 @@ def domain_and_state(instances, state):
         if f.resources:
             fields.append(":resource (" + " ".join(text(("re",) + r) for r in f.resources) + ")")
         if f.postconditions:
-            fields.append(":postcond (" + " ".join(text(k)[:-1] + " = " + text(v) + ")"
-                                                 for k, v in f.postconditions) + ")")
+            fields.append(
+                ":postcond (" + " ".join(text(k)[:-1] + " = " + text(v) + ")" for k, v in f.postconditions) + ")"
+            )
         if f.terminating:
             fields.append(":term t")
         forms.append("(functionality " + " ".join(fields) + ")")
@@ -142,10 +161,26 @@ def random_configuration(rng: random.Random, eco: Ecology, terminating: Instance
                 stack.append(p)
             channels.add((p.name, port, f.name))
     label = {f.name: f"f{i + 1}" for i, f in enumerate(members)}
-    funcs = tuple(Instance(label[f.name], f.name, f.cost, f.terminating, f.inputs, f.outputs, f.preconditions,
-                           f.postconditions, f.resources) for f in members)
-    chans = tuple(sorted((Channel(label[s], label[t], p) for s, p, t in channels),
-                         key=lambda c: (int(c.source[1:]), int(c.target[1:]), str(c.port))))
+    funcs = tuple(
+        Instance(
+            label[f.name],
+            f.name,
+            f.cost,
+            f.terminating,
+            f.inputs,
+            f.outputs,
+            f.preconditions,
+            f.postconditions,
+            f.resources,
+        )
+        for f in members
+    )
+    chans = tuple(
+        sorted(
+            (Channel(label[s], label[t], p) for s, p, t in channels),
+            key=lambda c: (int(c.source[1:]), int(c.target[1:]), str(c.port)),
+        )
+    )
     return Configuration(functionalities=funcs, channels=chans, cost=configuration_cost(funcs, chans))
 
 
@@ -156,14 +191,15 @@ def standalone_admissible(config: Configuration, state) -> bool:
 
 @dataclass(frozen=True)
 class RandomPlan:
-    actions: tuple            # PlanAction
+    actions: tuple  # PlanAction
     state: State
-    task: tuple               # formula
-    domain: object            # the functionality operators of every instance used
+    task: tuple  # formula
+    domain: object  # the functionality operators of every instance used
 
 
-def random_plan(rng: random.Random, n: int, *, alternatives: int = 2, robots: int = 4, ports: int = 5,
-                variables: int | None = None) -> RandomPlan:
+def random_plan(
+    rng: random.Random, n: int, *, alternatives: int = 2, robots: int = 4, ports: int = 5, variables: int | None = None
+) -> RandomPlan:
     """A valid configuration plan of ``n`` actions: each action's preconditions hold and each of its
     configurations is admissible in the state the plan reaches before it; the task is part of the
     final state."""
@@ -188,8 +224,14 @@ def random_plan(rng: random.Random, n: int, *, alternatives: int = 2, robots: in
             t = Instance("f1", (f"dot{i}x0", eco.robots[0], f"t{i}x0"), 1, True, (), (), (), (), ())
             configs.append(Configuration((t,), (), configuration_cost((t,), ())))
         configs.sort(key=lambda c: c.cost)
-        action = PlanAction(key=f"(a{i})", term=(f"a{i}",), preconditions=pre, results=tuple(results),
-                            configurations=tuple(configs), duration=float(rng.choice((1, 2, 3, 5, 8))))
+        action = PlanAction(
+            key=f"(a{i})",
+            term=(f"a{i}",),
+            preconditions=pre,
+            results=tuple(results),
+            configurations=tuple(configs),
+            duration=float(rng.choice((1, 2, 3, 5, 8))),
+        )
         actions.append(action)
         state = state.updated(action.effects)
         written.extend(k for k, _ in results if k[0] == "v")
@@ -219,11 +261,19 @@ def _median_time(fn, repeat):
 
 def _schedule_case(name, actions, state, task, repeat) -> dict:
     seconds, s = _median_time(lambda: merged_schedule(actions, state, task=task), repeat)
-    return {"case": name, "actions": len(actions), "seconds_median": seconds, "makespan": s.makespan,
-            "sequential_makespan": s.sequential_makespan,
-            "ratio": (s.makespan / s.sequential_makespan) if s.sequential_makespan else 1.0,
-            "phases": len(s.phases), "merges": s.merges, "budget_exhausted": s.exhausted,
-            "complete": s.complete, "task_reached": s.task_reached}
+    return {
+        "case": name,
+        "actions": len(actions),
+        "seconds_median": seconds,
+        "makespan": s.makespan,
+        "sequential_makespan": s.sequential_makespan,
+        "ratio": (s.makespan / s.sequential_makespan) if s.sequential_makespan else 1.0,
+        "phases": len(s.phases),
+        "merges": s.merges,
+        "budget_exhausted": s.exhausted,
+        "complete": s.complete,
+        "task_reached": s.task_reached,
+    }
 
 
 def scenario_actions(name):
@@ -248,15 +298,13 @@ def independent_actions(rng: random.Random, k: int, m: int):
     """``k`` actions on separate robots with ``m`` alternatives each, all pairwise mergeable: the
     worst case of the combination step."""
     eco = random_ecology(rng, robots=k * 2, ports=3, dynamic=0.0)
-    facts = [f for f in eco.state.facts if f.key[0] != "re"] + [Fact(("re", "dev", r, 99, 99), "t")
-                                                                for r in eco.robots]
+    facts = [f for f in eco.state.facts if f.key[0] != "re"] + [Fact(("re", "dev", r, 99, 99), "t") for r in eco.robots]
     eco = Ecology(eco.robots, eco.producers, State(facts))
     out = []
     for i in range(k):
         configs = []
         for j in range(m):
-            t = Instance("", (f"dot{i}x{j}", eco.robots[i], f"t{i}x{j}"), 1 + j, True, (_port(j % 3),), (), (),
-                         (), ())
+            t = Instance("", (f"dot{i}x{j}", eco.robots[i], f"t{i}x{j}"), 1 + j, True, (_port(j % 3),), (), (), (), ())
             configs.append(random_configuration(rng, eco, t))
         out.append(PlanAction(key=f"(a{i})", term=(f"a{i}",), configurations=tuple(configs)))
     return out, eco.state
@@ -295,8 +343,14 @@ def bench_parallel(repeat: int = 5, sizes=(5, 10, 20, 30, 40, 50), seeds=(1, 2, 
     ``progress(done, total, case)`` is told before each case."""
     steps = [*SCENARIOS, *(f"random-{n}-seed{seed}" for n in sizes for seed in seeds), "combination growth"]
     tell = progress or (lambda done, total, item: None)
-    out = {"benchmark": "parallel", "max_alternatives": DEFAULT_MAX_ALTERNATIVES,
-           "combination_budget": DEFAULT_COMBINATION_BUDGET, "cases": [], "random": [], "skipped": []}
+    out = {
+        "benchmark": "parallel",
+        "max_alternatives": DEFAULT_MAX_ALTERNATIVES,
+        "combination_budget": DEFAULT_COMBINATION_BUDGET,
+        "cases": [],
+        "random": [],
+        "skipped": [],
+    }
     for name in SCENARIOS:
         tell(steps.index(name), len(steps), name)
         planned = scenario_actions(name)
@@ -310,13 +364,23 @@ def bench_parallel(repeat: int = 5, sizes=(5, 10, 20, 30, 40, 50), seeds=(1, 2, 
         for seed in seeds:
             tell(steps.index(f"random-{n}-seed{seed}"), len(steps), f"random-{n}-seed{seed}")
             plan = random_plan(random.Random(seed * 1000 + n), n)
-            rows.append(_schedule_case(f"random-{n}-seed{seed}", plan.actions, plan.state, plan.task,
-                                       max(1, repeat // 2) if n > 20 else repeat))
-        out["random"].append({
-            "actions": n, "runs": rows,
-            "seconds_median": statistics.median(r["seconds_median"] for r in rows),
-            "ratio_median": statistics.median(r["ratio"] for r in rows),
-        })
+            rows.append(
+                _schedule_case(
+                    f"random-{n}-seed{seed}",
+                    plan.actions,
+                    plan.state,
+                    plan.task,
+                    max(1, repeat // 2) if n > 20 else repeat,
+                )
+            )
+        out["random"].append(
+            {
+                "actions": n,
+                "runs": rows,
+                "seconds_median": statistics.median(r["seconds_median"] for r in rows),
+                "ratio_median": statistics.median(r["ratio"] for r in rows),
+            }
+        )
     tell(len(steps) - 1, len(steps), "combination growth")
     out["combination_growth"] = combination_growth()
     tell(len(steps), len(steps), None)

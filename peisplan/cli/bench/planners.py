@@ -12,6 +12,7 @@ and expansions to ``builtin``. An engine is a process per call, so it runs ``min
 An engine that cannot read a task (e.g. pyperplan and negative preconditions, once compiled away
 too large) is reported with its error. Progress goes to stderr once the run has taken 2 s.
 """
+
 from __future__ import annotations
 
 import glob
@@ -46,9 +47,15 @@ def _run(sc, factory, repeat: int) -> dict:
     if result.ok:
         check = replay(sc.domain, sc.state, sc.tasks[0], [(a.op, a.binding()) for a in result.actions])
         valid = check.valid and all(step.configuration is not None for step in result.steps)
-    out = {"seconds": round(statistics.median(times), 4), "expanded": result.stats.planner.get("expanded", 0),
-           "action_plans": result.stats.action_plans, "cost": result.cost, "actions": [str(a) for a in result.actions],
-           "status": result.status.value, "valid": valid}
+    out = {
+        "seconds": round(statistics.median(times), 4),
+        "expanded": result.stats.planner.get("expanded", 0),
+        "action_plans": result.stats.action_plans,
+        "cost": result.cost,
+        "actions": [str(a) for a in result.actions],
+        "status": result.status.value,
+        "valid": valid,
+    }
     if "engine_seconds" in result.stats.planner:
         out["engine_seconds"] = result.stats.planner["engine_seconds"]
         out["engine_calls"] = result.stats.planner["engine_calls"]
@@ -71,7 +78,7 @@ def _case(sc, name: str, repeat: int) -> dict:
             send.send(_run(sc, factory, runs))
         except PeisplanError as exc:
             send.send({"error": str(exc)})
-        except Exception as exc:            # the engine's own crash, reported as this case's error
+        except Exception as exc:  # the engine's own crash, reported as this case's error
             send.send({"error": f"{type(exc).__name__}: {exc}"})
 
     process = multiprocessing.get_context("fork").Process(target=child, daemon=True)
@@ -116,19 +123,30 @@ def bench_planners(repeat: int = 21, progress=None) -> dict:
                 row["planners"][name] = {"error": str(exc)}
             if progress is None and time.monotonic() - start > 2:
                 got = row["planners"][name]
-                print(f"bench planners: {row['task']} {name}: "
-                      + (f"{got['seconds']} s, {got['status']}" if "seconds" in got else got["error"][:100]),
-                      file=sys.stderr, flush=True)
+                print(
+                    f"bench planners: {row['task']} {name}: "
+                    + (f"{got['seconds']} s, {got['status']}" if "seconds" in got else got["error"][:100]),
+                    file=sys.stderr,
+                    flush=True,
+                )
         base = row["planners"].get("builtin", {})
         for name, got in row["planners"].items():
             if name == "builtin" or "seconds" not in got:
                 continue
-            got["ratio_to_builtin"] = {"seconds": _ratio(got["seconds"], base.get("seconds")),
-                                       "expanded": _ratio(got["expanded"] or None, base.get("expanded"))}
+            got["ratio_to_builtin"] = {
+                "seconds": _ratio(got["seconds"], base.get("seconds")),
+                "expanded": _ratio(got["expanded"] or None, base.get("expanded")),
+            }
             got["same_actions_as_builtin"] = got["actions"] == base.get("actions")
             got["same_cost_as_builtin"] = got["cost"] == base.get("cost")
         rows.append(row)
     if progress:
         progress(len(tasks) * len(planners), len(tasks) * len(planners), None)
-    return {"benchmark": "planners", "repeat": repeat, "engine_repeat": min(repeat, 3), "planners": planners,
-            "timeout": TIMEOUT, "tasks": rows}
+    return {
+        "benchmark": "planners",
+        "repeat": repeat,
+        "engine_repeat": min(repeat, 3),
+        "planners": planners,
+        "timeout": TIMEOUT,
+        "tasks": rows,
+    }

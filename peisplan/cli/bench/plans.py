@@ -14,6 +14,7 @@ which searched without a heuristic). The heuristic matters for the ratio: the in
 generates configurations for every action of every state it expands, so its extra work is the
 number of edges the search touches over the plan's length.
 """
+
 from __future__ import annotations
 
 import os
@@ -30,12 +31,19 @@ THESIS = {
     "4": {"loose": {"seconds": 0.06, "configurations": 5}, "integrated": {"seconds": 0.2, "configurations": 175}},
     "7": {"loose": {"seconds": 3.4, "configurations": 9}, "integrated": {"seconds": 14.0, "configurations": 14097}},
     "8": {"loose": {"seconds": 2.4, "configurations": 8}, "integrated": {"seconds": 9.1, "configurations": 8625}},
-    "7'": {"loose": {"seconds": 4.5, "configurations": 467},
-           "integrated": {"seconds": 686.8, "configurations": 414188}},
+    "7'": {
+        "loose": {"seconds": 4.5, "configurations": 467},
+        "integrated": {"seconds": 686.8, "configurations": 414188},
+    },
 }
 
-CASES = [("3", "exp3-smell-fridge.toml"), ("4", "exp4-smell-fridge-astrid.toml"), ("7", "exp7-fetch-book.toml"),
-         ("8", "exp8-get-milk.toml"), ("7'", "exp7-fetch-book.toml")]
+CASES = [
+    ("3", "exp3-smell-fridge.toml"),
+    ("4", "exp4-smell-fridge-astrid.toml"),
+    ("7", "exp7-fetch-book.toml"),
+    ("8", "exp8-get-milk.toml"),
+    ("7'", "exp7-fetch-book.toml"),
+]
 
 # Experiment 7': more ways to perform each action.
 MORE_ALTERNATIVES = """
@@ -59,6 +67,7 @@ def _scenario_dir() -> str:
 
 def _problem(case, path):
     from ...lang.scenario import load_scenario
+
     sc = load_scenario(path)
     state = sc.state
     if case == "7'":
@@ -70,8 +79,9 @@ def _run(domain, state, task, mode, heuristic, repeat, timeout):
     times, result = [], None
     for _ in range(repeat):
         t0 = time.perf_counter()
-        result = plan_task(domain, state, task, mode=mode, configs_per_action=None, heuristic=heuristic,
-                           timeout=timeout)
+        result = plan_task(
+            domain, state, task, mode=mode, configs_per_action=None, heuristic=heuristic, timeout=timeout
+        )
         times.append(time.perf_counter() - t0)
     return {
         "seconds": round(statistics.median(times), 5),
@@ -88,8 +98,14 @@ def _ratio(a, b):
     return round(a / b, 1) if b else None
 
 
-def bench_table_5_1(repeat: int = 5, *, heuristics=("hmax", "blind"), timeout: float = 600.0,
-                    integrated_repeat: int | None = None, progress=None) -> dict:
+def bench_table_5_1(
+    repeat: int = 5,
+    *,
+    heuristics=("hmax", "blind"),
+    timeout: float = 600.0,
+    integrated_repeat: int | None = None,
+    progress=None,
+) -> dict:
     """Table 5.1 side by side: loose vs integrated, per heuristic. ``repeat`` runs per loose case
     (median); the integrated coupling runs ``integrated_repeat`` times (default ``min(repeat, 3)``);
     ``progress(done, total, case)`` is told before each case."""
@@ -111,19 +127,33 @@ def bench_table_5_1(repeat: int = 5, *, heuristics=("hmax", "blind"), timeout: f
             domain, state, task = _problem(case, path)
             loose = _run(domain, state, task, "loose", heuristic, repeat, timeout)
             integrated = _run(domain, state, task, "integrated", heuristic, integrated_repeat, timeout)
-            row.update({
-                "loose": loose,
-                "integrated": integrated,
-                "ratio": {"seconds": _ratio(integrated["seconds"], loose["seconds"]),
-                          "configurations": _ratio(integrated["configurations"], loose["configurations"])},
-                "same_cost": loose["cost"] == integrated["cost"],
-                "thesis": dict(THESIS[case], ratio={
-                    "seconds": _ratio(THESIS[case]["integrated"]["seconds"], THESIS[case]["loose"]["seconds"]),
-                    "configurations": _ratio(THESIS[case]["integrated"]["configurations"],
-                                             THESIS[case]["loose"]["configurations"])}),
-            })
+            row.update(
+                {
+                    "loose": loose,
+                    "integrated": integrated,
+                    "ratio": {
+                        "seconds": _ratio(integrated["seconds"], loose["seconds"]),
+                        "configurations": _ratio(integrated["configurations"], loose["configurations"]),
+                    },
+                    "same_cost": loose["cost"] == integrated["cost"],
+                    "thesis": dict(
+                        THESIS[case],
+                        ratio={
+                            "seconds": _ratio(THESIS[case]["integrated"]["seconds"], THESIS[case]["loose"]["seconds"]),
+                            "configurations": _ratio(
+                                THESIS[case]["integrated"]["configurations"], THESIS[case]["loose"]["configurations"]
+                            ),
+                        },
+                    ),
+                }
+            )
             rows.append(row)
         planners[heuristic] = rows
     tell(total, total, None)
-    return {"benchmark": "table-5.1", "configurations_per_action": "all", "repeat": repeat,
-            "integrated_repeat": integrated_repeat, "planners": planners}
+    return {
+        "benchmark": "table-5.1",
+        "configurations_per_action": "all",
+        "repeat": repeat,
+        "integrated_repeat": integrated_repeat,
+        "planners": planners,
+    }

@@ -19,6 +19,7 @@ Two families, each measured in-process (median wall time of repeated runs; a cas
 A case that runs past :data:`CASE_TIMEOUT` seconds is reported as a timeout. Progress goes to
 stderr (the run takes minutes); the JSON to stdout.
 """
+
 from __future__ import annotations
 
 import statistics
@@ -35,15 +36,18 @@ from . import fast_downward
 from .configurations import CROSS_DOOR, ecology_state
 from .households import load_household, shortest_plan_length
 
-ECOLOGY_SIZES = tuple(2 ** k for k in range(1, 13))           # 2 … 4096
+ECOLOGY_SIZES = tuple(2**k for k in range(1, 13))  # 2 … 4096
 ECOLOGY_TARGETS = {1024: {"seconds": 0.050, "nodes_expanded": 100}, 4096: {"seconds": 0.250}}
 
 BASE = (3, 1, 1)
-HOUSEHOLDS = tuple(dict.fromkeys(
-    [(rooms, 1, 1) for rooms in (3, 9, 17, 33, 65, 129)]
-    + [(3, robots, 1) for robots in (1, 2, 3, 4, 5, 8, 16)]
-    + [(3, 1, objects) for objects in (1, 4, 16)]
-    + [(9, 4, 4), (17, 8, 1), (65, 8, 1), (3, 16, 4)]))
+HOUSEHOLDS = tuple(
+    dict.fromkeys(
+        [(rooms, 1, 1) for rooms in (3, 9, 17, 33, 65, 129)]
+        + [(3, robots, 1) for robots in (1, 2, 3, 4, 5, 8, 16)]
+        + [(3, 1, objects) for objects in (1, 4, 16)]
+        + [(9, 4, 4), (17, 8, 1), (65, 8, 1), (3, 16, 4)]
+    )
+)
 HOUSEHOLD_TARGETS = {(3, 8, 1): 0.100, (65, 1, 1): 0.100}
 
 CASE_TIMEOUT = 60.0
@@ -80,6 +84,7 @@ def _timed(fn, repeat: int):
 
 # --------------------------------------------------------------------------- ecology
 
+
 def ecology_case(domain, goal, n: int, repeat: int) -> dict:
     state = parse_state(ecology_state(n), f"<ecology-{n}>")
 
@@ -88,14 +93,21 @@ def ecology_case(domain, goal, n: int, repeat: int) -> dict:
         return stats, plan_configurations(domain, state, goal, top=1, stats=stats)
 
     median, fastest, runs, (stats, configs) = _timed(run, repeat)
-    case = {"robots": n, "seconds_median": round(median, 5), "seconds_min": round(fastest, 5), "runs": runs,
-            "nodes_expanded": stats.expanded, "nodes_generated": stats.generated,
-            "optimal_cost": configs[0].cost if configs else None}
+    case = {
+        "robots": n,
+        "seconds_median": round(median, 5),
+        "seconds_min": round(fastest, 5),
+        "runs": runs,
+        "nodes_expanded": stats.expanded,
+        "nodes_generated": stats.generated,
+        "optimal_cost": configs[0].cost if configs else None,
+    }
     target = ECOLOGY_TARGETS.get(n)
     if target:
         case["target"] = target
-        case["meets_target"] = (median < target["seconds"]
-                                and stats.expanded < target.get("nodes_expanded", float("inf")))
+        case["meets_target"] = median < target["seconds"] and stats.expanded < target.get(
+            "nodes_expanded", float("inf")
+        )
     return case
 
 
@@ -112,30 +124,41 @@ def bench_ecology(sizes=ECOLOGY_SIZES, repeat: int = 5, progress=None) -> list:
 
 # --------------------------------------------------------------------------- households
 
-def household_case(rooms: int, robots: int, objects: int, heuristic: str, repeat: int,
-                   timeout: float = CASE_TIMEOUT) -> dict:
+
+def household_case(
+    rooms: int, robots: int, objects: int, heuristic: str, repeat: int, timeout: float = CASE_TIMEOUT
+) -> dict:
     """The action planner on one household: grounding, heuristic set-up and A*, timed together."""
     domain, state, task = load_household(rooms, robots, objects)
     shortest = shortest_plan_length(rooms, objects)
 
     def run():
-        planner = ActionPlanner(domain, state, task, max_length=shortest + 4, heuristic=heuristic,
-                                deadline=time.monotonic() + timeout)
+        planner = ActionPlanner(
+            domain, state, task, max_length=shortest + 4, heuristic=heuristic, deadline=time.monotonic() + timeout
+        )
         return planner, planner.plan()
 
     try:
         median, fastest, runs, (planner, plan) = _timed(run, repeat)
     except PlanningTimeout:
         return {"heuristic": heuristic, "timeout": timeout}
-    return {"heuristic": heuristic, "seconds_median": round(median, 5), "seconds_min": round(fastest, 5),
-            "runs": runs, "expanded": planner.stats.expanded, "states": planner.stats.states,
-            "plan_length": None if plan is None else len(plan), "shortest": plan is not None and len(plan) == shortest}
+    return {
+        "heuristic": heuristic,
+        "seconds_median": round(median, 5),
+        "seconds_min": round(fastest, 5),
+        "runs": runs,
+        "expanded": planner.stats.expanded,
+        "states": planner.stats.states,
+        "plan_length": None if plan is None else len(plan),
+        "shortest": plan is not None and len(plan) == shortest,
+    }
 
 
 def fd_case(rooms: int, robots: int, objects: int, timeout: float = CASE_TIMEOUT) -> dict:
     domain, state, task = load_household(rooms, robots, objects)
-    domain_pddl, problem_pddl, encoding = fast_downward.task_pddl(domain, state, task, rooms=rooms, robots=robots,
-                                                                  objects=objects)
+    domain_pddl, problem_pddl, encoding = fast_downward.task_pddl(
+        domain, state, task, rooms=rooms, robots=robots, objects=objects
+    )
     out = fast_downward.run(domain_pddl, problem_pddl, timeout=timeout)
     out["encoding"] = encoding
     if "error" in out and encoding != DIRECT_ENCODING:
@@ -146,15 +169,26 @@ def fd_case(rooms: int, robots: int, objects: int, timeout: float = CASE_TIMEOUT
     return out
 
 
-def bench_households(cases=HOUSEHOLDS, heuristics=None, repeat: int = 3, progress=None,
-                     timeout: float = CASE_TIMEOUT, compare: bool = True) -> dict:
+def bench_households(
+    cases=HOUSEHOLDS,
+    heuristics=None,
+    repeat: int = 3,
+    progress=None,
+    timeout: float = CASE_TIMEOUT,
+    compare: bool = True,
+) -> dict:
     heuristics = tuple(heuristics or admissible_heuristics())
     heuristics = tuple(h for h in heuristics if h != "blind")
     fd_available = compare and fast_downward.driver() is not None
     rows = []
     for rooms, robots, objects in cases:
-        row = {"rooms": rooms, "robots": robots, "objects": objects,
-               "shortest_plan_length": shortest_plan_length(rooms, objects), "peisplan": []}
+        row = {
+            "rooms": rooms,
+            "robots": robots,
+            "objects": objects,
+            "shortest_plan_length": shortest_plan_length(rooms, objects),
+            "peisplan": [],
+        }
         for heuristic in heuristics:
             if progress:
                 progress(f"household {rooms} rooms, {robots} robots, {objects} books: peisplan --heuristic {heuristic}")
@@ -163,8 +197,9 @@ def bench_households(cases=HOUSEHOLDS, heuristics=None, repeat: int = 3, progres
             if progress:
                 progress(f"household {rooms} rooms, {robots} robots, {objects} books: Fast Downward")
             row["fast_downward_lmcut"] = fd_case(rooms, robots, objects, timeout)
-            fd_seconds = row["fast_downward_lmcut"].get("seconds") if "plan_length" in row["fast_downward_lmcut"] \
-                else None
+            fd_seconds = (
+                row["fast_downward_lmcut"].get("seconds") if "plan_length" in row["fast_downward_lmcut"] else None
+            )
             best = min((c["seconds_median"] for c in row["peisplan"] if "seconds_median" in c), default=None)
             if fd_seconds is not None and best is not None:
                 row["not_slower_than_fast_downward"] = best <= fd_seconds
@@ -174,16 +209,24 @@ def bench_households(cases=HOUSEHOLDS, heuristics=None, repeat: int = 3, progres
             row["target_seconds"] = target
             row["meets_target"] = best is not None and best < target
         rows.append(row)
-    return {"cases": rows, "fast_downward": ("A* + LM-cut, one process per case, translation included"
-                                             if fd_available else
-                                             "not installed: no comparison (pip install up-fast-downward)"),
-            "timeout_seconds": timeout}
+    return {
+        "cases": rows,
+        "fast_downward": (
+            "A* + LM-cut, one process per case, translation included"
+            if fd_available
+            else "not installed: no comparison (pip install up-fast-downward)"
+        ),
+        "timeout_seconds": timeout,
+    }
 
 
 def bench_scale(repeat: int = 5, progress=None) -> dict:
     """Both families (see the module docstring); ``progress(text)`` is told what runs (default: a line
     on stderr at most every few seconds)."""
     progress = progress or _Progress()
-    return {"benchmark": "scale", "repeat": repeat,
-            "ecology": bench_ecology(ECOLOGY_SIZES, repeat=repeat, progress=progress),
-            "households": bench_households(HOUSEHOLDS, repeat=min(repeat, 3), progress=progress)}
+    return {
+        "benchmark": "scale",
+        "repeat": repeat,
+        "ecology": bench_ecology(ECOLOGY_SIZES, repeat=repeat, progress=progress),
+        "households": bench_households(HOUSEHOLDS, repeat=min(repeat, 3), progress=progress),
+    }

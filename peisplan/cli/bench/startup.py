@@ -19,6 +19,7 @@ the environment as given; where it sets ``PYTHONDONTWRITEBYTECODE``, peisplan's 
 compiled at every start while the standard library and click come compiled with Python. The
 target is judged on ``cached``; ``environment`` shows what compiling costs.
 """
+
 from __future__ import annotations
 
 import json
@@ -91,7 +92,7 @@ def bench_startup(repeat: int = 21, bytecode: tuple[str, ...] = BYTECODE, progre
     tell = progress or (lambda done, total, item: None)
     with tempfile.TemporaryDirectory(prefix="peisplan-pycache-") as prefix:
         envs = {b: _environment(b, prefix) for b in bytecode}
-        for b in bytecode:                      # warm-up: fills the bytecode cache, not timed
+        for b in bytecode:  # warm-up: fills the bytecode cache, not timed
             for argv in cmds.values():
                 _run(argv, envs[b])
         for i in range(repeat):
@@ -106,8 +107,14 @@ def bench_startup(repeat: int = 21, bytecode: tuple[str, ...] = BYTECODE, progre
         click_median = statistics.median(times[b, "click"])
         for name, argv in cmds.items():
             median = statistics.median(times[b, name])
-            case = {"case": name, "bytecode": b, "argv": argv, "seconds_median": round(median, 4),
-                    "seconds_min": round(min(times[b, name]), 4), "ratio_to_click": round(median / click_median, 3)}
+            case = {
+                "case": name,
+                "bytecode": b,
+                "argv": argv,
+                "seconds_median": round(median, 4),
+                "seconds_min": round(min(times[b, name]), 4),
+                "ratio_to_click": round(median / click_median, 3),
+            }
             if name == "peisplan":
                 ratio[b] = median / click_median
                 case.update(target_ratio=TARGET_RATIO, meets_target=ratio[b] <= TARGET_RATIO)

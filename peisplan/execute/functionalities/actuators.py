@@ -9,7 +9,7 @@ from ..runtime import implements
 from .poses import distance_to
 from .simulated import Simulated
 
-STALL = 20.0    # s a door may stand still before it counts as stuck
+STALL = 20.0  # s a door may stand still before it counts as stuck
 
 
 @implements("door")

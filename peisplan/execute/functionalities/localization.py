@@ -19,8 +19,8 @@ from ..runtime import implements
 from .poses import compose, relative
 from .simulated import Simulated
 
-FIELD_RESOLUTION = 0.04   # m per cell
-FIELD_CLIP = 0.3          # m: beyond this an end point counts as an outlier (a robot not on the map)
+FIELD_RESOLUTION = 0.04  # m per cell
+FIELD_CLIP = 0.3  # m: beyond this an end point counts as an outlier (a robot not on the map)
 MAX_BEAMS = 48
 
 
@@ -28,11 +28,17 @@ def footprints_at(spec: dict, height: float) -> list:
     """The static obstacles a horizontal scan at ``height`` can hit (a low charger is not on the
     map of a laser above it): walls, furniture, device bodies and persons taller than that."""
     rooms = {n: r["rect"] for n, r in spec["rooms"].items()}
-    out = [box_footprint(w["center"], w["size"]) for w in wall_boxes(rooms, spec["doors"], spec["wall_thickness"])
-           if spec["wall_height"] > height]
+    out = [
+        box_footprint(w["center"], w["size"])
+        for w in wall_boxes(rooms, spec["doors"], spec["wall_thickness"])
+        if spec["wall_height"] > height
+    ]
     boxes = [(item["rect"], item["height"]) for item in spec["furniture"].values()]
-    boxes += [(d["rect"], d["height"]) for d in spec["devices"].values()
-              if d["kind"] != "fridge" and d.get("rect") is not None]
+    boxes += [
+        (d["rect"], d["height"])
+        for d in spec["devices"].values()
+        if d["kind"] != "fridge" and d.get("rect") is not None
+    ]
     for (x0, y0, x1, y1), top in boxes:
         if top > height:
             out.append(box_footprint(((x0 + x1) / 2, (y0 + y1) / 2), (x1 - x0, y1 - y0)))
@@ -96,8 +102,12 @@ class LikelihoodField:
         inside = (i >= 0) & (i < self.nx - 1) & (j >= 0) & (j < self.ny - 1)
         i, j = np.where(inside, i, 0), np.where(inside, j, 0)
         g = self.grid
-        value = (g[i, j] * (1 - ax) * (1 - ay) + g[i + 1, j] * ax * (1 - ay) + g[i, j + 1] * (1 - ax) * ay
-                 + g[i + 1, j + 1] * ax * ay)
+        value = (
+            g[i, j] * (1 - ax) * (1 - ay)
+            + g[i + 1, j] * ax * (1 - ay)
+            + g[i, j + 1] * (1 - ax) * ay
+            + g[i + 1, j + 1] * ax * ay
+        )
         return np.where(inside, value, FIELD_CLIP)
 
 
@@ -109,7 +119,7 @@ def field_of(ctx, height: float) -> LikelihoodField:
     return ctx.cache[key]
 
 
-BACK = 0.06              # m before an end point that must be free space (the beam came through it)
+BACK = 0.06  # m before an end point that must be free space (the beam came through it)
 
 
 def scan_points(scan: dict) -> np.ndarray:
@@ -123,23 +133,30 @@ def scan_points(scan: dict) -> np.ndarray:
         keep = np.linspace(0, len(angles) - 1, MAX_BEAMS).round().astype(int)
         angles, ranges = angles[keep], ranges[keep]
     back = np.maximum(ranges - BACK, 0.0)
-    return np.stack([ranges * np.cos(angles), ranges * np.sin(angles), back * np.cos(angles), back * np.sin(angles)],
-                    axis=1)
+    return np.stack(
+        [ranges * np.cos(angles), ranges * np.sin(angles), back * np.cos(angles), back * np.sin(angles)], axis=1
+    )
 
 
 def _world(poses: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
-    return np.stack([poses[:, 0][:, None] + c * x[None, :] - s * y[None, :],
-                     poses[:, 1][:, None] + s * x[None, :] + c * y[None, :]], axis=-1)
+    return np.stack(
+        [
+            poses[:, 0][:, None] + c * x[None, :] - s * y[None, :],
+            poses[:, 1][:, None] + s * x[None, :] + c * y[None, :],
+        ],
+        axis=-1,
+    )
 
 
-TRACK_WEIGHT = 0.5        # cost per m² of moving away from the odometric prediction while tracking
-FIX_WEIGHT = 0.002        # the same for the first, global fix (the odometry may have drifted far)
-HEADING_SCALE = 0.3       # m per radian in that cost
+TRACK_WEIGHT = 0.5  # cost per m² of moving away from the odometric prediction while tracking
+FIX_WEIGHT = 0.002  # the same for the first, global fix (the odometry may have drifted far)
+HEADING_SCALE = 0.3  # m per radian in that cost
 
 
-def _scores(field: LikelihoodField, points: np.ndarray, poses: np.ndarray, prior: np.ndarray,
-            weight: float) -> np.ndarray:
+def _scores(
+    field: LikelihoodField, points: np.ndarray, poses: np.ndarray, prior: np.ndarray, weight: float
+) -> np.ndarray:
     """Mean squared end-point distance to the map's surfaces (an end point whose beam would have
     passed through an obstacle — the far side of a thin wall — is an outlier), plus the motion
     prior: where the scan says nothing (a wall out of range) the odometry's prediction stands."""
@@ -147,11 +164,19 @@ def _scores(field: LikelihoodField, points: np.ndarray, poses: np.ndarray, prior
     d = np.where(field.inside(_world(poses, points[:, 2], points[:, 3])), FIELD_CLIP, d)
     dth = (poses[:, 2] - prior[2] + np.pi) % (2 * np.pi) - np.pi
     away = (poses[:, 0] - prior[0]) ** 2 + (poses[:, 1] - prior[1]) ** 2 + (HEADING_SCALE * dth) ** 2
-    return (d ** 2).mean(axis=1) + weight * away
+    return (d**2).mean(axis=1) + weight * away
 
 
-def match(field: LikelihoodField, points: np.ndarray, prior, *, span: float, turn: float,
-          weight: float = FIX_WEIGHT, cells: tuple = (11, 5, 5, 5)) -> tuple:
+def match(
+    field: LikelihoodField,
+    points: np.ndarray,
+    prior,
+    *,
+    span: float,
+    turn: float,
+    weight: float = FIX_WEIGHT,
+    cells: tuple = (11, 5, 5, 5),
+) -> tuple:
     """The pose near ``prior`` that best explains the scan: (pose, score).
 
     A grid of ``cells[0]`` cells a side over ±``span`` metres and ±``turn`` radians, then, around
@@ -201,8 +226,9 @@ class _ScanMatching(Simulated):
             prior = compose(self.estimate, relative(self.odom_then, odom))
             span, turn, weight, cells = self.track_span, self.track_turn, TRACK_WEIGHT, (5, 5, 5)
         height = self.world.spec["robots"][self.device]["sensors"][self.sensor]["height"]
-        pose, _score = match(field_of(self.ctx, height), scan_points(scan), prior, span=span, turn=turn,
-                             weight=weight, cells=cells)
+        pose, _score = match(
+            field_of(self.ctx, height), scan_points(scan), prior, span=span, turn=turn, weight=weight, cells=cells
+        )
         self.estimate, self.odom_then = pose, list(odom)
         self.put_all("pose", pose)
         self.put_all("global-pose", pose)

@@ -21,8 +21,8 @@ from ..runtime import implements
 from .poses import compose, inverse, relative
 from .simulated import Simulated
 
-FUSION_GAIN = 0.5          # weight of a new reference against the odometric prediction
-PROGRESS_WINDOW = 25.0     # s without getting closer before navigation gives up
+FUSION_GAIN = 0.5  # weight of a new reference against the odometric prediction
+PROGRESS_WINDOW = 25.0  # s without getting closer before navigation gives up
 
 
 def arrival_point(ctx, room: str, radius: float) -> list:
@@ -131,15 +131,19 @@ class ThinkingCap(Simulated):
         return [anchor[0] - (c * ref[0] - s * ref[1]), anchor[1] - (s * ref[0] + c * ref[1]), None]
 
     def _plan(self, start) -> PathFollower:
-        vmax, wmax = self.world.spec["robots"][self.device]["max_speed"], \
-            math.radians(self.world.spec["robots"][self.device]["max_turn"])
+        vmax, wmax = (
+            self.world.spec["robots"][self.device]["max_speed"],
+            math.radians(self.world.spec["robots"][self.device]["max_turn"]),
+        )
         follow = dict(max_speed=vmax, max_turn=wmax)
         if self.mode == "undock":
-            back = self.world.spec["places"][self.target]["approach"] if self.target in self.world.spec["places"] \
-                else 0.5
+            back = (
+                self.world.spec["places"][self.target]["approach"] if self.target in self.world.spec["places"] else 0.5
+            )
             x, y, th = start
-            return PathFollower([[x - back * math.cos(th), y - back * math.sin(th), None]], reverse=True,
-                                tolerance=0.05, **follow)
+            return PathFollower(
+                [[x - back * math.cos(th), y - back * math.sin(th), None]], reverse=True, tolerance=0.05, **follow
+            )
         if self.mode == "goto":
             radius = self.world.spec["robots"][self.device]["radius"]
             goal = arrival_point(self.ctx, self.target, radius)
@@ -149,9 +153,10 @@ class ThinkingCap(Simulated):
         if self.mode == "dock" and len(path) >= 2:
             x, y, heading = path[-1]
             ax, ay = path[-2][:2]
-            ahead = math.hypot(x - start[0], y - start[1]) < math.hypot(x - ax, y - ay) and \
-                abs(wrap(heading - start[2])) < math.radians(45)
-            if ahead:                    # already on the docking line (a docking resumed): no going back
+            ahead = math.hypot(x - start[0], y - start[1]) < math.hypot(x - ax, y - ay) and abs(
+                wrap(heading - start[2])
+            ) < math.radians(45)
+            if ahead:  # already on the docking line (a docking resumed): no going back
                 path = path[-1:]
         return PathFollower(path, tolerance=0.03 if self.mode == "dock" else 0.05, **follow)
 
@@ -167,11 +172,11 @@ class ThinkingCap(Simulated):
             if ref is not None:
                 self.fusion.correct(ref)
         if self.fusion.estimate is None and self.frame != "world":
-            self.fusion.estimate = list(odom)     # turn towards the target until the device is in view
+            self.fusion.estimate = list(odom)  # turn towards the target until the device is in view
         pose = self.fusion.estimate
         out = self.port_out("target-vel", self.device)
         if pose is None:
-            self.put(out, [0.0, 0.0])             # waiting for the first global pose
+            self.put(out, [0.0, 0.0])  # waiting for the first global pose
             return
         if self.follower is None:
             try:
@@ -301,8 +306,12 @@ class LeadRobot(_Driving):
             k = max(0.0, 1.0 - reach / max(math.hypot(dx, dy), 1e-9))
             self.goal = (person, [pose[0] + k * dx, pose[1] + k * dy])
             _vmax, wmax = self.limits()
-            self.follower = PathFollower(self.world.plan_path(self.device, self.goal[1], start=pose),
-                                         max_speed=self.cruise, max_turn=wmax, tolerance=0.08)
+            self.follower = PathFollower(
+                self.world.plan_path(self.device, self.goal[1], start=pose),
+                max_speed=self.cruise,
+                max_turn=wmax,
+                tolerance=0.08,
+            )
         self.follower.max_speed = self.cruise if distance < self.spacing + self.slack else self.crawl
         v, omega = self.follower.command(pose)
         if self.follower.done:

@@ -16,9 +16,17 @@ from ..runtime import implements
 from .poses import bearing_to, compose, distance_to, inverse, polar, relative
 from .simulated import Simulated
 
-COLORS = {"red": (0.8, 0.1, 0.1), "green": (0.1, 0.7, 0.2), "blue": (0.1, 0.2, 0.8), "yellow": (0.9, 0.85, 0.1),
-          "orange": (0.95, 0.5, 0.1), "white": (0.95, 0.95, 0.95), "black": (0.05, 0.05, 0.05),
-          "grey": (0.5, 0.5, 0.5), "brown": (0.5, 0.3, 0.15)}
+COLORS = {
+    "red": (0.8, 0.1, 0.1),
+    "green": (0.1, 0.7, 0.2),
+    "blue": (0.1, 0.2, 0.8),
+    "yellow": (0.9, 0.85, 0.1),
+    "orange": (0.95, 0.5, 0.1),
+    "white": (0.95, 0.95, 0.95),
+    "black": (0.05, 0.05, 0.05),
+    "grey": (0.5, 0.5, 0.5),
+    "brown": (0.5, 0.3, 0.15),
+}
 
 
 def color_name(rgb) -> str:
@@ -172,8 +180,10 @@ class TransformInfo(Simulated):
 
     def step(self) -> None:
         robot, door = self.params[0], self.params[1]
-        values = [self.get(self.port_in(h, self.device, x)) for h, x in
-                  (("pos", door), ("orient", door), ("pos", robot), ("orient", robot))]
+        values = [
+            self.get(self.port_in(h, self.device, x))
+            for h, x in (("pos", door), ("orient", door), ("pos", robot), ("orient", robot))
+        ]
         if any(v is None for v in values):
             return
         door_pos, door_orient, robot_pos, robot_orient = values
@@ -193,8 +203,9 @@ class MeasureRobotPose(_Watching):
         if d is None:
             return
         x, y, _ = self.world.position(self.device)
-        seen = compose([x, y, camera_heading(self.world, self.device)],
-                       polar(d["range"], d["bearing"], d.get("orientation", 0.0)))
+        seen = compose(
+            [x, y, camera_heading(self.world, self.device)], polar(d["range"], d["bearing"], d.get("orientation", 0.0))
+        )
         dx, dy = self.world.spec["doors"][door]["at"]
         rel = relative([dx, dy, door_normal(self.world.spec, door)], seen)
         self.put(self.port_out("pos", door, robot), rel[:2])
@@ -228,8 +239,11 @@ class MeasureRobotLaser(_Watching):
         scan = self.get(self.inputs[0])
         if scan is None:
             return
-        beams = [(r, a) for a, r in zip(scan["angles"], scan["ranges"])
-                 if abs(a) <= self.window and r < scan["max_range"] - 1e-6]
+        beams = [
+            (r, a)
+            for a, r in zip(scan["angles"], scan["ranges"])
+            if abs(a) <= self.window and r < scan["max_range"] - 1e-6
+        ]
         self.seen(bool(beams), f"{target} ahead in the scan")
         if not beams:
             return
@@ -291,13 +305,17 @@ class ActiveAnchoring(_Watching):
         d = detection(self.get(self.port_in("image", self.device)), obj)
         tags = self.get(self.port_in("tag-info", obj)) or ()
         tag = next((t["tag"] for t in tags if t["object"] == obj), None)
-        ok = d is not None and tag is not None and \
-            ("color" not in tag or color_name(d.get("color", (0, 0, 0))) == str(tag["color"]))
+        ok = (
+            d is not None
+            and tag is not None
+            and ("color" not in tag or color_name(d.get("color", (0, 0, 0))) == str(tag["color"]))
+        )
         self.seen(ok, f"{obj} as its tag describes it")
         self.confirmed = self.confirmed + 1 if ok else 0
         if ok:
-            self.put(self.port_out("anchors", obj), {"object": obj, "bearing": d["bearing"], "range": d["range"],
-                                                     "tag": tag})
+            self.put(
+                self.port_out("anchors", obj), {"object": obj, "bearing": d["bearing"], "range": d["range"], "tag": tag}
+            )
         if self.confirmed >= 2:
             self.done(f"anchored {obj}")
 
@@ -354,5 +372,7 @@ class PersonTracker(_Watching):
                 found.append(compose([x, y, camera_heading(self.world, camera)], polar(d["range"], d["bearing"])))
         self.seen(bool(found), target)
         if found:
-            self.put(self.port_out("pos", target), [sum(p[0] for p in found) / len(found),
-                                                   sum(p[1] for p in found) / len(found)])
+            self.put(
+                self.port_out("pos", target),
+                [sum(p[0] for p in found) / len(found), sum(p[1] for p in found) / len(found)],
+            )

@@ -126,6 +126,9 @@ class RfidReader(_Sensor):
 
     def publish(self, r) -> None:
         target = self.params[0] if self.params else None
-        tags = [t for t in r["tags"] if target in (None, self.device) or t["object"] == target
-                or self.world.container_of(t["object"]) == target]
+        tags = [
+            t
+            for t in r["tags"]
+            if target in (None, self.device) or t["object"] == target or self.world.container_of(t["object"]) == target
+        ]
         self.put_all("tag-info", tags)

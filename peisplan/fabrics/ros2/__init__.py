@@ -30,14 +30,32 @@ def check_endpoint(endpoint: str) -> str:
 
 
 OPTIONS = (
-    FabricOption("--spawn-router", "be the Zenoh router (on the --connect endpoint) when none answers there.",
-                 is_flag=True, default=False),
-    FabricOption("--ros-domain-id", "the ROS 2 domain (default: ROS_DOMAIN_ID, else 0).",
-                 type=click.IntRange(0, 232), default=0, metavar="N", envvar="ROS_DOMAIN_ID"),
-    FabricOption("--ros-types", "a TOML table of port domain -> ROS 2 message type of your own (docs/ros2.md).",
-                 metavar="FILE"),
+    FabricOption(
+        "--spawn-router",
+        "be the Zenoh router (on the --connect endpoint) when none answers there.",
+        is_flag=True,
+        default=False,
+    ),
+    FabricOption(
+        "--ros-domain-id",
+        "the ROS 2 domain (default: ROS_DOMAIN_ID, else 0).",
+        type=click.IntRange(0, 232),
+        default=0,
+        metavar="N",
+        envvar="ROS_DOMAIN_ID",
+    ),
+    FabricOption(
+        "--ros-types", "a TOML table of port domain -> ROS 2 message type of your own (docs/ros2.md).", metavar="FILE"
+    ),
 )
 
-FABRIC = FabricSpec(name="ros2", summary="everything in this process, shown on ROS 2 over rmw_zenoh",
-                    open=Ros2Fabric, requires=("zenoh", "xxhash"), extra=EXTRA, check_endpoint=check_endpoint,
-                    connects=True, options=OPTIONS)
+FABRIC = FabricSpec(
+    name="ros2",
+    summary="everything in this process, shown on ROS 2 over rmw_zenoh",
+    open=Ros2Fabric,
+    requires=("zenoh", "xxhash"),
+    extra=EXTRA,
+    check_endpoint=check_endpoint,
+    connects=True,
+    options=OPTIONS,
+)

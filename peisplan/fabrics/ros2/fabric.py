@@ -28,7 +28,7 @@ from .mapping import NotEncodable, frame_of, load_table
 from .robots import CommandMirror, RobotTopics
 
 STRING = "std_msgs/msg/String"
-EVENTS_QOS = names.QoS(history="keep_all", depth=42)     # reliable and blocking: no event is dropped
+EVENTS_QOS = names.QoS(history="keep_all", depth=42)  # reliable and blocking: no event is dropped
 
 
 def node_name(device: str) -> str:
@@ -54,16 +54,24 @@ class Ros2Fabric(InProcessFabric):
     endpoints (default ``tcp/127.0.0.1:7447``); ``ros_domain_id``; ``spawn_router``: be the router if
     none listens there; ``ros_types``: a port-domain table of one's own (a TOML file)."""
 
-    def __init__(self, *, connect=(), ros_domain_id: int = 0, spawn_router: bool = False,
-                 ros_types: str | None = None, router_wait: float = rmw.ROUTER_WAIT) -> None:
+    def __init__(
+        self,
+        *,
+        connect=(),
+        ros_domain_id: int = 0,
+        spawn_router: bool = False,
+        ros_types: str | None = None,
+        router_wait: float = rmw.ROUTER_WAIT,
+    ) -> None:
         super().__init__()
         self.table = load_table(ros_types)
         endpoints = tuple(connect) or (rmw.DEFAULT_ROUTER,)
-        self.ros = rmw.Context(connect=endpoints[0], domain_id=ros_domain_id, spawn_router=spawn_router,
-                               wait=router_wait)
+        self.ros = rmw.Context(
+            connect=endpoints[0], domain_id=ros_domain_id, spawn_router=spawn_router, wait=router_wait
+        )
         self._nodes: dict = {}
         self._cmd: dict = {}
-        self._channels_out: dict = {}      # out key -> [publisher, domain, frame, deployed channels]
+        self._channels_out: dict = {}  # out key -> [publisher, domain, frame, deployed channels]
         self.session = None
         self._configurator = self.node(None)
         self._events = self._configurator.publisher("/peisplan/events", STRING, EVENTS_QOS)
@@ -82,8 +90,9 @@ class Ros2Fabric(InProcessFabric):
         """The publisher of ``/<robot>/cmd_vel`` (on the robot's node)."""
         pub = self._cmd.get(robot)
         if pub is None:
-            pub = self._cmd[robot] = self.node(robot).publisher(f"/{names.topic_token(robot)}/cmd_vel",
-                                                                "geometry_msgs/msg/Twist")
+            pub = self._cmd[robot] = self.node(robot).publisher(
+                f"/{names.topic_token(robot)}/cmd_vel", "geometry_msgs/msg/Twist"
+            )
         return pub
 
     # -- the session ---------------------------------------------------------------------------
@@ -92,8 +101,13 @@ class Ros2Fabric(InProcessFabric):
         """Nodes for the world's robots and devices, the events and configuration topics, and — for a
         world simulated here — the robots' topics."""
         self.session = session
-        self.table.check_domains({term_str(dom) for f in _functionalities(session.execution.scenario.domain)
-                                  for _desc, dom in list(f.inputs) + list(f.outputs)})
+        self.table.check_domains(
+            {
+                term_str(dom)
+                for f in _functionalities(session.execution.scenario.domain)
+                for _desc, dom in list(f.inputs) + list(f.outputs)
+            }
+        )
         spec = session.execution.world
         self.devices = set(spec["robots"]) | set(spec["devices"])
         for device in sorted(self.devices):
@@ -101,8 +115,9 @@ class Ros2Fabric(InProcessFabric):
         self._deployed = session.deployment.deployed
         session.recorder.observers.append(self)
         if session.kind.geometry and session.kind.fabrics is None:
-            self._robots = RobotTopics(session.world, lambda robot: self.node(robot),
-                                       scan_stream=lambda robot: f"{robot}/laser/ros2")
+            self._robots = RobotTopics(
+                session.world, lambda robot: self.node(robot), scan_stream=lambda robot: f"{robot}/laser/ros2"
+            )
             session.ctx.world = CommandMirror(session.ctx.world, self.cmd_vel)
 
     def event(self, t: float, event_type: str, fields: dict) -> None:
@@ -140,7 +155,7 @@ class Ros2Fabric(InProcessFabric):
             try:
                 data = self.table.encode(domain, value["value"], value["t"], frame)
             except NotEncodable:
-                return                              # this value cannot travel as the domain's type
+                return  # this value cannot travel as the domain's type
             publisher.publish(data)
 
     def deploy_channel(self, source: str, target: str) -> None:

@@ -84,8 +84,10 @@ def _point(value, t, frame) -> dict:
 
 def _pose(value, t, frame) -> dict:
     x, y, theta = _numbers(value, (3,))
-    return {"header": _header(t, frame),
-            "pose": {"position": {"x": x, "y": y, "z": 0.0}, "orientation": types.yaw_quaternion(theta)}}
+    return {
+        "header": _header(t, frame),
+        "pose": {"position": {"x": x, "y": y, "z": 0.0}, "orientation": types.yaw_quaternion(theta)},
+    }
 
 
 def _twist(value, t, frame) -> dict:
@@ -105,8 +107,15 @@ def _image(value, t, frame) -> dict:
     height, width = int(value["height"]), int(value["width"])
     data = list(value["data"])
     step = int(value.get("step", len(data) // max(height, 1)))
-    return {"header": _header(t, frame), "height": height, "width": width, "encoding": str(value["encoding"]),
-            "is_bigendian": 0, "step": step, "data": data}
+    return {
+        "header": _header(t, frame),
+        "height": height,
+        "width": width,
+        "encoding": str(value["encoding"]),
+        "is_bigendian": 0,
+        "step": step,
+        "data": data,
+    }
 
 
 ENCODERS = {
@@ -128,10 +137,18 @@ def scan_message(angles, ranges, max_range: float, t: float, frame: str) -> dict
     """A ``sensor_msgs/msg/LaserScan`` of beams at evenly spaced ``angles`` (radians, counter-clockwise)."""
     n = len(angles)
     increment = (angles[-1] - angles[0]) / (n - 1) if n > 1 else 0.0
-    return {"header": _header(t, frame), "angle_min": float(angles[0]) if n else 0.0,
-            "angle_max": float(angles[-1]) if n else 0.0, "angle_increment": increment, "time_increment": 0.0,
-            "scan_time": 0.0, "range_min": 0.0, "range_max": float(max_range),
-            "ranges": [float(r) for r in ranges], "intensities": []}
+    return {
+        "header": _header(t, frame),
+        "angle_min": float(angles[0]) if n else 0.0,
+        "angle_max": float(angles[-1]) if n else 0.0,
+        "angle_increment": increment,
+        "time_increment": 0.0,
+        "scan_time": 0.0,
+        "range_min": 0.0,
+        "range_max": float(max_range),
+        "ranges": [float(r) for r in ranges],
+        "intensities": [],
+    }
 
 
 class Table:
@@ -140,7 +157,7 @@ class Table:
     def __init__(self, entries: dict, *, origin: str = "the default table", where=None) -> None:
         self.entries = dict(entries)
         self.origin = origin
-        self.where = where or {}           # domain -> Pos of its line (a table read from a file)
+        self.where = where or {}  # domain -> Pos of its line (a table read from a file)
 
     def type_of(self, domain: str) -> str:
         return self.entries.get(domain, FALLBACK)
@@ -155,14 +172,15 @@ class Table:
         for domain, pos in self.where.items():
             if domain not in known:
                 listed = ", ".join(sorted(known)) or "none"
-                raise InputError(f"no port of the scenario's domain has the domain {domain!r} (its port domains: "
-                                 f"{listed})", pos)
+                raise InputError(
+                    f"no port of the scenario's domain has the domain {domain!r} (its port domains: {listed})", pos
+                )
 
 
 def _line_of(path: str, text: str, section: str, key: str) -> Pos:
     """The line of ``key =`` in the ``[section]`` table of TOML text (its first line if not found)."""
     current = None
-    pattern = re.compile(r'\s*("?)' + re.escape(key) + r'\1\s*=')
+    pattern = re.compile(r'\s*("?)' + re.escape(key) + r"\1\s*=")
     for number, line in enumerate(text.splitlines(), start=1):
         header = re.match(r"\s*\[([^\]]+)\]", line)
         if header:
@@ -189,23 +207,30 @@ def load_table(path: str | None) -> Table:
         raise InputError(f"not TOML: {str(exc).split(' (at')[0]}", pos) from None
     for key in table:
         if key != "domains":
-            raise InputError(f"unknown key '{key}' (a ROS 2 type table has one table, [domains])",
-                             _line_of(path, text, "", key) if not isinstance(table[key], dict)
-                             else _header_pos(path, text, key))
+            raise InputError(
+                f"unknown key '{key}' (a ROS 2 type table has one table, [domains])",
+                _line_of(path, text, "", key) if not isinstance(table[key], dict) else _header_pos(path, text, key),
+            )
     domains = table.get("domains")
     if not isinstance(domains, dict):
-        raise InputError("a ROS 2 type table needs a [domains] table of DOMAIN = \"package/msg/Type\"", Pos(path, 1, 1))
+        raise InputError('a ROS 2 type table needs a [domains] table of DOMAIN = "package/msg/Type"', Pos(path, 1, 1))
     entries, where = dict(DEFAULT_TABLE), {}
     for domain, typename in domains.items():
         pos = _line_of(path, text, "domains", domain)
         if not isinstance(typename, str):
-            raise InputError(f"domains.{domain} must be a ROS 2 type name such as \"std_msgs/msg/Float64\"", pos)
+            raise InputError(f'domains.{domain} must be a ROS 2 type name such as "std_msgs/msg/Float64"', pos)
         if not types.known(typename):
-            raise InputError(f"unknown ROS 2 message type {typename!r} for the domain {domain!r} (rosbags' "
-                             f"{types.DISTRIBUTION.lower()} types)", pos)
+            raise InputError(
+                f"unknown ROS 2 message type {typename!r} for the domain {domain!r} (rosbags' "
+                f"{types.DISTRIBUTION.lower()} types)",
+                pos,
+            )
         if typename not in ENCODERS:
-            raise InputError(f"peisplan cannot write a port value as {typename} (domain {domain!r}); it writes "
-                             f"{', '.join(sorted(ENCODERS))}", pos)
+            raise InputError(
+                f"peisplan cannot write a port value as {typename} (domain {domain!r}); it writes "
+                f"{', '.join(sorted(ENCODERS))}",
+                pos,
+            )
         entries[domain] = typename
         where[domain] = pos
     return Table(entries, origin=path, where=where)

@@ -82,47 +82,87 @@ def data_key(domain_id: int, topic: str, typename: str, type_hash: str) -> str:
 class QoS:
     """The QoS policies rmw_zenoh writes into liveliness tokens (the rest stay at their defaults)."""
 
-    reliability: str = "reliable"        # or "best_effort"
-    durability: str = "volatile"         # or "transient_local"
-    history: str = "keep_last"           # or "keep_all"
+    reliability: str = "reliable"  # or "best_effort"
+    durability: str = "volatile"  # or "transient_local"
+    history: str = "keep_last"  # or "keep_all"
     depth: int = 10
 
-    RELIABILITY = {"system_default": 0, "reliable": 1, "best_effort": 2}     # rmw_qos_*_policy_e
+    RELIABILITY = {"system_default": 0, "reliable": 1, "best_effort": 2}  # rmw_qos_*_policy_e
     DURABILITY = {"system_default": 0, "transient_local": 1, "volatile": 2}
     HISTORY = {"system_default": 0, "keep_last": 1, "keep_all": 2}
-    DEFAULT = ("reliable", "volatile", "keep_last", 42)                      # rmw_zenoh's default profile
+    DEFAULT = ("reliable", "volatile", "keep_last", 42)  # rmw_zenoh's default profile
 
     def keyexpr(self) -> str:
         """``qos_to_keyexpr``: ``<reliability>:<durability>:<history>,<depth>:<deadline s>,<ns>:
         <lifespan s>,<ns>:<liveliness>,<lease s>,<ns>`` with the rmw enum numbers, every value equal
         to rmw_zenoh's default left empty (``::,10:,:,:,,`` is reliable, volatile, keep-last 10)."""
         fields = (self.reliability, self.durability, self.history, self.depth)
-        numbers = (self.RELIABILITY[self.reliability], self.DURABILITY[self.durability], self.HISTORY[self.history],
-                   self.depth)
-        out = ["" if value == default else str(number)
-               for value, default, number in zip(fields, self.DEFAULT, numbers)]
+        numbers = (
+            self.RELIABILITY[self.reliability],
+            self.DURABILITY[self.durability],
+            self.HISTORY[self.history],
+            self.depth,
+        )
+        out = ["" if value == default else str(number) for value, default, number in zip(fields, self.DEFAULT, numbers)]
         return f"{out[0]}:{out[1]}:{out[2]},{out[3]}:,:,:,,"
 
 
-DEFAULT_QOS = QoS()                                   # rclcpp's default: reliable, volatile, keep-last 10
+DEFAULT_QOS = QoS()  # rclcpp's default: reliable, volatile, keep-last 10
 SENSOR_QOS = QoS(reliability="best_effort", depth=5)  # rclcpp's SensorDataQoS
 LATCHED_QOS = QoS(durability="transient_local", depth=1)
 
 
 def node_token(domain_id: int, zid: str, node_id: int, namespace: str, node: str, enclave: str = "/") -> str:
     """The liveliness token of a node (``NN``)."""
-    return "/".join((ADMIN_SPACE, str(int(domain_id)), zid, str(node_id), str(node_id), NODE, mangle(enclave),
-                     mangle(namespace), mangle(node)))
+    return "/".join(
+        (
+            ADMIN_SPACE,
+            str(int(domain_id)),
+            zid,
+            str(node_id),
+            str(node_id),
+            NODE,
+            mangle(enclave),
+            mangle(namespace),
+            mangle(node),
+        )
+    )
 
 
-def entity_token(domain_id: int, zid: str, node_id: int, entity_id: int, kind: str, namespace: str, node: str,
-                 topic: str, typename: str, type_hash: str, qos: QoS, enclave: str = "/") -> str:
+def entity_token(
+    domain_id: int,
+    zid: str,
+    node_id: int,
+    entity_id: int,
+    kind: str,
+    namespace: str,
+    node: str,
+    topic: str,
+    typename: str,
+    type_hash: str,
+    qos: QoS,
+    enclave: str = "/",
+) -> str:
     """The liveliness token of a publisher (``MP``), subscription (``MS``), service (``SS``) or client (``SC``)."""
     if kind not in (PUBLISHER, SUBSCRIPTION, SERVICE, CLIENT):
         raise ValueError(f"not an entity kind: {kind!r}")
-    return "/".join((ADMIN_SPACE, str(int(domain_id)), zid, str(node_id), str(entity_id), kind, mangle(enclave),
-                     mangle(namespace), mangle(node), mangle(check_topic(topic)), dds_type_name(typename),
-                     type_hash, qos.keyexpr()))
+    return "/".join(
+        (
+            ADMIN_SPACE,
+            str(int(domain_id)),
+            zid,
+            str(node_id),
+            str(entity_id),
+            kind,
+            mangle(enclave),
+            mangle(namespace),
+            mangle(node),
+            mangle(check_topic(topic)),
+            dds_type_name(typename),
+            type_hash,
+            qos.keyexpr(),
+        )
+    )
 
 
 @dataclass(frozen=True)
@@ -149,13 +189,27 @@ def parse_token(key: str) -> Entity | None:
     if parts[0] != ADMIN_SPACE or len(parts) not in (9, 13):
         return None
     try:
-        entity = Entity(int(parts[1]), parts[2], int(parts[3]), int(parts[4]), parts[5], demangle(parts[6]),
-                        demangle(parts[7]), demangle(parts[8]))
+        entity = Entity(
+            int(parts[1]),
+            parts[2],
+            int(parts[3]),
+            int(parts[4]),
+            parts[5],
+            demangle(parts[6]),
+            demangle(parts[7]),
+            demangle(parts[8]),
+        )
         if len(parts) == 13:
-            entity = Entity(*[getattr(entity, f) for f in ("domain_id", "zid", "node_id", "entity_id", "kind",
-                                                           "enclave", "namespace", "node")],
-                            topic=demangle(parts[9]), typename=ros_type_name(parts[10]), type_hash=parts[11],
-                            qos=parts[12])
+            entity = Entity(
+                *[
+                    getattr(entity, f)
+                    for f in ("domain_id", "zid", "node_id", "entity_id", "kind", "enclave", "namespace", "node")
+                ],
+                topic=demangle(parts[9]),
+                typename=ros_type_name(parts[10]),
+                type_hash=parts[11],
+                qos=parts[12],
+            )
     except ValueError:
         return None
     return entity
@@ -184,7 +238,7 @@ def parse_attachment(data: bytes) -> tuple[int, int, bytes]:
     if len(data) < _ATTACHMENT.size:
         raise ValueError(f"an attachment has at least {_ATTACHMENT.size} bytes, not {len(data)}")
     sequence, timestamp, size = _ATTACHMENT.unpack_from(data)
-    source = bytes(data[_ATTACHMENT.size:_ATTACHMENT.size + size])
+    source = bytes(data[_ATTACHMENT.size : _ATTACHMENT.size + size])
     if len(source) != size:
         raise ValueError("the attachment's GID is cut short")
     return sequence, timestamp, source

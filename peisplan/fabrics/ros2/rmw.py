@@ -23,10 +23,10 @@ from ...errors import InputError
 from ..base import require_module
 from . import names, types
 
-EXTRA = "pip install 'peisplan[zenoh]'"    # zenoh and xxhash: the extra of both Zenoh fabrics
-DEFAULT_ROUTER = "tcp/127.0.0.1:7447"   # where rmw_zenohd listens
+EXTRA = "pip install 'peisplan[zenoh]'"  # zenoh and xxhash: the extra of both Zenoh fabrics
+DEFAULT_ROUTER = "tcp/127.0.0.1:7447"  # where rmw_zenohd listens
 LISTEN = "tcp/127.0.0.1:0"
-ROUTER_WAIT = 5.0                       # s a context waits for the router to answer
+ROUTER_WAIT = 5.0  # s a context waits for the router to answer
 
 
 def require_zenoh(what: str = "--fabric ros2"):
@@ -40,7 +40,7 @@ def _config(zenoh, mode: str, *, connect=(), listen=()):
     config.insert_json5("listen/endpoints", json.dumps(list(listen)))
     config.insert_json5("scouting/multicast/enabled", "false")
     config.insert_json5("scouting/gossip/enabled", "true")
-    config.insert_json5("timestamping/enabled", "true")          # rmw_zenoh's default (advanced publishers need it)
+    config.insert_json5("timestamping/enabled", "true")  # rmw_zenoh's default (advanced publishers need it)
     if mode == "router":
         config.insert_json5("adminspace/enabled", "true")
     else:
@@ -55,7 +55,7 @@ def start_router(endpoint: str):
     zenoh = require_zenoh()
     try:
         return zenoh.open(_config(zenoh, "router", listen=[endpoint]))
-    except Exception as exc:                      # zenoh.ZError: the address is taken
+    except Exception as exc:  # zenoh.ZError: the address is taken
         if "ddress already in use" in str(exc) or "Can not create a new listener" in str(exc):
             return None
         raise InputError(f"cannot start a Zenoh router on {endpoint}: {exc}") from None
@@ -73,8 +73,14 @@ def router_endpoints(router) -> list:
 class Context:
     """One ROS 2 context: a Zenoh session, its domain, its nodes (``peisplan_<device>`` ...)."""
 
-    def __init__(self, *, connect: str = DEFAULT_ROUTER, domain_id: int = 0, spawn_router: bool = False,
-                 wait: float = ROUTER_WAIT) -> None:
+    def __init__(
+        self,
+        *,
+        connect: str = DEFAULT_ROUTER,
+        domain_id: int = 0,
+        spawn_router: bool = False,
+        wait: float = ROUTER_WAIT,
+    ) -> None:
         zenoh = require_zenoh()
         self._z = zenoh
         self.endpoint = connect
@@ -90,8 +96,10 @@ class Context:
         while not list(self.session.info.routers_zid()):
             if time.monotonic() > deadline:
                 self.close()
-                raise InputError(f"no Zenoh router answers at {connect} after {wait:g} s: start one "
-                                 "(`ros2 run rmw_zenoh_cpp rmw_zenohd`), or give --spawn-router")
+                raise InputError(
+                    f"no Zenoh router answers at {connect} after {wait:g} s: start one "
+                    "(`ros2 run rmw_zenoh_cpp rmw_zenohd`), or give --spawn-router"
+                )
             time.sleep(0.02)
 
     def next_id(self) -> int:
@@ -169,8 +177,19 @@ class _Entity:
         self.qos = qos
         self.key = names.data_key(context.domain_id, topic, typename, self.type_hash)
         self.id = context.next_id()
-        self.token_key = names.entity_token(context.domain_id, context.zid, node.id, self.id, self.kind,
-                                            node.namespace, node.name, topic, typename, self.type_hash, qos)
+        self.token_key = names.entity_token(
+            context.domain_id,
+            context.zid,
+            node.id,
+            self.id,
+            self.kind,
+            node.namespace,
+            node.name,
+            topic,
+            typename,
+            self.type_hash,
+            qos,
+        )
         self.gid = names.gid(self.token_key)
         self._token = context.session.liveliness().declare_token(self.token_key)
 
@@ -197,8 +216,12 @@ class Publisher(_Entity):
             import zenoh.ext
 
             self._publisher = zenoh.ext.declare_advanced_publisher(
-                session, self.key, congestion_control=congestion, cache=zenoh.ext.CacheConfig(qos.depth),
-                publisher_detection=True)
+                session,
+                self.key,
+                congestion_control=congestion,
+                cache=zenoh.ext.CacheConfig(qos.depth),
+                publisher_detection=True,
+            )
         else:
             self._publisher = session.declare_publisher(self.key, congestion_control=congestion)
         self.sequence = 0
@@ -208,8 +231,9 @@ class Publisher(_Entity):
         if not hasattr(msg, "__msgtype__"):
             msg = types.message(self.typename, msg)
         self.sequence += 1
-        self._publisher.put(types.serialize(msg, self.typename),
-                            attachment=names.attachment(self.sequence, time.time_ns(), self.gid))
+        self._publisher.put(
+            types.serialize(msg, self.typename), attachment=names.attachment(self.sequence, time.time_ns(), self.gid)
+        )
 
     def close(self) -> None:
         if self._publisher is not None:
@@ -228,7 +252,7 @@ class Subscription(_Entity):
         self.callback = callback
         self._subscriber = node.context.session.declare_subscriber(self.key, self._on_sample)
 
-    def _on_sample(self, sample) -> None:          # a Zenoh thread
+    def _on_sample(self, sample) -> None:  # a Zenoh thread
         info = {}
         if sample.attachment is not None:
             try:
@@ -238,7 +262,7 @@ class Subscription(_Entity):
                 pass
         try:
             msg = types.deserialize(sample.payload.to_bytes(), self.typename)
-        except Exception:                           # not CDR of this type: a foreign publisher's fault
+        except Exception:  # not CDR of this type: a foreign publisher's fault
             return
         self.callback(msg, info)
 

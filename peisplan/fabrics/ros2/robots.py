@@ -23,10 +23,10 @@ from ...execute.worldclient import WorldClient
 from . import names, types
 from .mapping import scan_message
 
-PERIOD = 0.1          # s of simulated time between odometry, transforms and scans (10 Hz)
+PERIOD = 0.1  # s of simulated time between odometry, transforms and scans (10 Hz)
 ODOM, SCAN, TWIST = "nav_msgs/msg/Odometry", "sensor_msgs/msg/LaserScan", "geometry_msgs/msg/Twist"
 TF, CLOCK = "tf2_msgs/msg/TFMessage", "rosgraph_msgs/msg/Clock"
-TF_QOS = names.QoS(depth=100)     # tf2's broadcaster profile
+TF_QOS = names.QoS(depth=100)  # tf2's broadcaster profile
 
 
 def compose(a, b) -> tuple:
@@ -42,16 +42,22 @@ def inverse(a) -> tuple:
 
 def transform(t: float, parent: str, child: str, pose) -> dict:
     """A ``geometry_msgs/msg/TransformStamped`` of a planar pose."""
-    return {"header": {"stamp": types.stamp(t), "frame_id": parent}, "child_frame_id": child,
-            "transform": {"translation": {"x": pose[0], "y": pose[1], "z": 0.0},
-                          "rotation": types.yaw_quaternion(pose[2])}}
+    return {
+        "header": {"stamp": types.stamp(t), "frame_id": parent},
+        "child_frame_id": child,
+        "transform": {"translation": {"x": pose[0], "y": pose[1], "z": 0.0}, "rotation": types.yaw_quaternion(pose[2])},
+    }
 
 
 def odometry(t: float, robot: str, pose, v: float, omega: float) -> dict:
-    return {"header": {"stamp": types.stamp(t), "frame_id": f"{robot}/odom"}, "child_frame_id": f"{robot}/base_link",
-            "pose": {"pose": {"position": {"x": pose[0], "y": pose[1], "z": 0.0},
-                              "orientation": types.yaw_quaternion(pose[2])}},
-            "twist": {"twist": {"linear": {"x": v}, "angular": {"z": omega}}}}
+    return {
+        "header": {"stamp": types.stamp(t), "frame_id": f"{robot}/odom"},
+        "child_frame_id": f"{robot}/base_link",
+        "pose": {
+            "pose": {"position": {"x": pose[0], "y": pose[1], "z": 0.0}, "orientation": types.yaw_quaternion(pose[2])}
+        },
+        "twist": {"twist": {"linear": {"x": v}, "angular": {"z": omega}}},
+    }
 
 
 class RobotTopics:
@@ -94,13 +100,20 @@ class RobotTopics:
                 odom, (v, omega) = truth, world.velocity(robot)
             self.odom[robot].publish(odometry(t, robot, odom, v, omega))
             drift = compose(truth, inverse(odom))
-            self.tf[robot].publish({"transforms": [transform(t, "map", f"{robot}/odom", drift),
-                                                   transform(t, f"{robot}/odom", f"{robot}/base_link", odom)]})
+            self.tf[robot].publish(
+                {
+                    "transforms": [
+                        transform(t, "map", f"{robot}/odom", drift),
+                        transform(t, f"{robot}/odom", f"{robot}/base_link", odom),
+                    ]
+                }
+            )
             if robot in self.scan:
                 stream = self.scan_stream(robot) if self.scan_stream else None
                 reading = laser(world, robot, stream=stream)
-                self.scan[robot].publish(scan_message(reading["angles"], reading["ranges"], reading["max_range"],
-                                                      t, f"{robot}/base_link"))
+                self.scan[robot].publish(
+                    scan_message(reading["angles"], reading["ranges"], reading["max_range"], t, f"{robot}/base_link")
+                )
 
 
 class CommandMirror(WorldClient):

@@ -29,8 +29,10 @@ def known(typename: str) -> bool:
 def check_type(typename: str) -> str:
     """A type rosbags knows (a ValueError names an unknown one)."""
     if not known(typename):
-        raise ValueError(f"unknown ROS 2 message type {typename!r} (rosbags' {DISTRIBUTION.lower()} types: "
-                         "e.g. std_msgs/msg/String, geometry_msgs/msg/PointStamped)")
+        raise ValueError(
+            f"unknown ROS 2 message type {typename!r} (rosbags' {DISTRIBUTION.lower()} types: "
+            "e.g. std_msgs/msg/String, geometry_msgs/msg/PointStamped)"
+        )
     return typename
 
 
@@ -49,9 +51,21 @@ def deserialize(data: bytes, typename: str):
     return store().deserialize_cdr(data, typename)
 
 
-_NUMPY = {"bool": "bool", "byte": "uint8", "char": "uint8", "int8": "int8", "uint8": "uint8", "int16": "int16",
-          "uint16": "uint16", "int32": "int32", "uint32": "uint32", "int64": "int64", "uint64": "uint64",
-          "float32": "float32", "float64": "float64"}
+_NUMPY = {
+    "bool": "bool",
+    "byte": "uint8",
+    "char": "uint8",
+    "int8": "int8",
+    "uint8": "uint8",
+    "int16": "int16",
+    "uint16": "uint16",
+    "int32": "int32",
+    "uint32": "uint32",
+    "int64": "int64",
+    "uint64": "uint64",
+    "float32": "float32",
+    "float64": "float64",
+}
 
 
 def _default(node):
@@ -102,8 +116,9 @@ def message(typename: str, data: dict | None = None):
     fields, names, cls = _fields(typename)
     if not names.issuperset(data):
         raise ValueError(f"{typename} has no field(s) {', '.join(sorted(set(data) - names))}")
-    return cls(**{name: _value(node, data[name]) if name in data else _value(node, _default(node))
-                  for name, node in fields})
+    return cls(
+        **{name: _value(node, data[name]) if name in data else _value(node, _default(node)) for name, node in fields}
+    )
 
 
 def plain(msg):

@@ -17,6 +17,15 @@ from .fabric import ZenohFabric
 
 __all__ = ["EXTRA", "FABRIC", "ZenohFabric", "require_zenoh"]
 
-FABRIC = FabricSpec(name="zenoh", summary="device agents and a world server over Zenoh", open=ZenohFabric,
-                    separate_processes=True, kill_agent=True, requires=("zenoh",), extra=EXTRA,
-                    check_endpoint=check_endpoint, free_endpoint=free_endpoint, check_config=check_config)
+FABRIC = FabricSpec(
+    name="zenoh",
+    summary="device agents and a world server over Zenoh",
+    open=ZenohFabric,
+    separate_processes=True,
+    kill_agent=True,
+    requires=("zenoh",),
+    extra=EXTRA,
+    check_endpoint=check_endpoint,
+    free_endpoint=free_endpoint,
+    check_config=check_config,
+)

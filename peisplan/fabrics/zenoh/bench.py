@@ -29,16 +29,20 @@ from .config import DEFAULT_LEASE_MS, DEFAULT_LISTEN, require_zenoh
 from .fabric import ZenohFabric, encode
 
 TOKEN = "bench/holder"
-PAYLOAD = "x" * 62              # 64 bytes as JSON text
+PAYLOAD = "x" * 62  # 64 bytes as JSON text
 
 
 def _peer(lease_ms: int = DEFAULT_LEASE_MS):
     env = dict(os.environ)
     root = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, os.pardir))
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    child = subprocess.Popen([sys.executable, "-m", "peisplan.fabrics.zenoh.bench", "--serve", DEFAULT_LISTEN,
-                              "--lease", str(lease_ms)], stdout=subprocess.PIPE, stdin=subprocess.DEVNULL, env=env)
-    ready = child.stdout.readline().split()       # "ready ENDPOINT"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "peisplan.fabrics.zenoh.bench", "--serve", DEFAULT_LISTEN, "--lease", str(lease_ms)],
+        stdout=subprocess.PIPE,
+        stdin=subprocess.DEVNULL,
+        env=env,
+    )
+    ready = child.stdout.readline().split()  # "ready ENDPOINT"
     if len(ready) != 2:
         _stop(child)
         raise RuntimeError(f"the benchmark's peer process exited with status {child.returncode} before it was ready")
@@ -87,12 +91,17 @@ def _detection(sig: int, lease_ms: int) -> float:
 
 def _summary(values: list, scale: float, digits: int = 1) -> dict:
     ordered = sorted(values)
-    return {"median": round(statistics.median(ordered) * scale, digits), "min": round(ordered[0] * scale, digits),
-            "max": round(ordered[-1] * scale, digits), "n": len(ordered)}
+    return {
+        "median": round(statistics.median(ordered) * scale, digits),
+        "min": round(ordered[0] * scale, digits),
+        "max": round(ordered[-1] * scale, digits),
+        "n": len(ordered),
+    }
 
 
-def bench_fabric(repeat: int = 5, *, calls: int = 2000, messages: int = 20000,
-                 lease_ms: int = DEFAULT_LEASE_MS, progress=None) -> dict:
+def bench_fabric(
+    repeat: int = 5, *, calls: int = 2000, messages: int = 20000, lease_ms: int = DEFAULT_LEASE_MS, progress=None
+) -> dict:
     """JSON-ready measurements (milliseconds, microseconds, messages per second); ``progress(done,
     total, step)`` is told before each step. Without the Zenoh extra: the InputError naming it, before
     any process starts."""
@@ -138,12 +147,18 @@ def bench_fabric(repeat: int = 5, *, calls: int = 2000, messages: int = 20000,
             fabric.close()
     tell(total, total, None)
     return {
-        "benchmark": "fabric", "repeat": repeat, "lease_ms": lease_ms,
+        "benchmark": "fabric",
+        "repeat": repeat,
+        "lease_ms": lease_ms,
         "detection_ms": {"sigkill": _summary(killed, 1e3), "sigstop_once": round(frozen * 1e3, 1)},
-        "round_trip_us": {**_summary(times, 1e6, 0), "p99": round(sorted(times)[int(0.99 * len(times))] * 1e6),
-                          "payload_bytes": len(PAYLOAD) + 2},
-        "throughput_msgs_per_s": {kind: {"median": round(statistics.median(r)), "max": round(max(r))}
-                                  for kind, r in rates.items()},
+        "round_trip_us": {
+            **_summary(times, 1e6, 0),
+            "p99": round(sorted(times)[int(0.99 * len(times))] * 1e6),
+            "payload_bytes": len(PAYLOAD) + 2,
+        },
+        "throughput_msgs_per_s": {
+            kind: {"median": round(statistics.median(r)), "max": round(max(r))} for kind, r in rates.items()
+        },
         "messages": messages,
     }
 

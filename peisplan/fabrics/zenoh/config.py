@@ -44,8 +44,9 @@ def check_endpoint(endpoint: str) -> str:
     if m is None and not endpoint.startswith("unixsock-stream/"):
         raise ValueError(f"not a Zenoh endpoint: {quote(repr(endpoint))} needs HOST:PORT (e.g. tcp/127.0.0.1:7447)")
     if m is not None and not (m.group(3).isdigit() and int(m.group(3)) <= 65535):
-        raise ValueError(f"invalid port {quote(repr(m.group(3)))} in the Zenoh endpoint {quote(endpoint)} "
-                         "(a number from 0 to 65535)")
+        raise ValueError(
+            f"invalid port {quote(repr(m.group(3)))} in the Zenoh endpoint {quote(endpoint)} (a number from 0 to 65535)"
+        )
     return endpoint
 
 
@@ -61,13 +62,14 @@ def _base_config(zenoh, path: str | None):
         raise ValueError(f"{path}: no such Zenoh configuration file")
     try:
         return zenoh.Config.from_file(path)
-    except Exception as exc:                  # zenoh.ZError: the file's syntax or an unknown key
+    except Exception as exc:  # zenoh.ZError: the file's syntax or an unknown key
         message = " ".join(str(exc).split())
         raise ValueError(f"{path}: not a Zenoh configuration: {message[:300]}") from None
 
 
-def session_config(zenoh, *, listen: str | None = None, connect=(), lease_ms: int = DEFAULT_LEASE_MS,
-                   config: str | None = None):
+def session_config(
+    zenoh, *, listen: str | None = None, connect=(), lease_ms: int = DEFAULT_LEASE_MS, config: str | None = None
+):
     """The :class:`zenoh.Config` of a peisplan peer (over the Zenoh configuration file ``config``)."""
     listen = check_endpoint(listen or DEFAULT_LISTEN)
     base = _base_config(zenoh, config)
@@ -76,7 +78,7 @@ def session_config(zenoh, *, listen: str | None = None, connect=(), lease_ms: in
     base.insert_json5("connect/endpoints", json.dumps([check_endpoint(e) for e in connect]))
     base.insert_json5("scouting/multicast/enabled", "false")
     base.insert_json5("transport/link/tx/lease", str(int(lease_ms)))
-    if any_port(listen):                      # to read back the port the system gave (listening())
+    if any_port(listen):  # to read back the port the system gave (listening())
         base.insert_json5("adminspace/enabled", "true")
         base.insert_json5("adminspace/permissions", '{"read": true, "write": false}')
     return base

@@ -43,9 +43,9 @@ from ..inprocess import InProcessFabric
 from ..keys import check_key, device_of, key_matches
 from .config import DEFAULT_LEASE_MS, DEFAULT_LISTEN, any_port, listening, require_zenoh, session_config
 
-GRACE = 0.02            # s a reported sample may take to arrive before it is fetched from the replay
-HISTORY = 512           # samples per key a publisher keeps for replays
-CALL_TIMEOUT = 30.0     # s a call waits for its reply
+GRACE = 0.02  # s a reported sample may take to arrive before it is fetched from the replay
+HISTORY = 512  # samples per key a publisher keeps for replays
+CALL_TIMEOUT = 30.0  # s a call waits for its reply
 
 
 def replay_key(src: str, key: str) -> str:
@@ -86,8 +86,10 @@ def open_session(zenoh, *, listen, connect, lease_ms, config=None):
         reason = _reason(str(exc)).strip(" .[]")
         endpoint = listen or DEFAULT_LISTEN
         if "Address already in use" in reason:
-            raise InputError(f"cannot listen on {endpoint}: port {endpoint.rpartition(':')[2]} is already in use "
-                             "(another process listens there)") from None
+            raise InputError(
+                f"cannot listen on {endpoint}: port {endpoint.rpartition(':')[2]} is already in use "
+                "(another process listens there)"
+            ) from None
         raise InputError(f"cannot open a Zenoh session listening on {endpoint}: {reason}") from None
 
 
@@ -96,8 +98,17 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
     (their keys stay local); ``journal``: record what is published, for :meth:`journal`; ``config``: a
     Zenoh configuration file under peisplan's settings (:func:`~peisplan.fabrics.zenoh.config.session_config`)."""
 
-    def __init__(self, *, listen: str | None = None, connect=(), hosts=(), lease_ms: int = DEFAULT_LEASE_MS,
-                 journal: bool = False, timeout: float = CALL_TIMEOUT, config: str | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        listen: str | None = None,
+        connect=(),
+        hosts=(),
+        lease_ms: int = DEFAULT_LEASE_MS,
+        journal: bool = False,
+        timeout: float = CALL_TIMEOUT,
+        config: str | None = None,
+    ) -> None:
         zenoh = require_zenoh()
         super().__init__()
         self._z = zenoh
@@ -110,11 +121,11 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
         self.channel_deployer = None
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()
         self._deferred: collections.deque = collections.deque()
-        self._entities: dict[int, Any] = {}          # handle -> Zenoh subscriber, queryable or token
-        self._remote_exprs: dict[int, str] = {}      # handle -> expression bridged from other sessions
-        self._bridges: dict[str, list] = {}          # channel source key -> [Zenoh subscriber, channels]
-        self._buffer: dict[str, dict] = {}           # key -> {(src, seq): payload} not delivered yet
-        self._delivered: dict[str, tuple] = {}       # key -> (src, seq) delivered last
+        self._entities: dict[int, Any] = {}  # handle -> Zenoh subscriber, queryable or token
+        self._remote_exprs: dict[int, str] = {}  # handle -> expression bridged from other sessions
+        self._bridges: dict[str, list] = {}  # channel source key -> [Zenoh subscriber, channels]
+        self._buffer: dict[str, dict] = {}  # key -> {(src, seq): payload} not delivered yet
+        self._delivered: dict[str, tuple] = {}  # key -> (src, seq) delivered last
         self._publishers: dict[str, Any] = {}
         self._seq: dict[str, int] = {}
         self._history: dict[str, collections.deque] = {}
@@ -126,16 +137,20 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
         self._remote_channels: list = []
         self._closed = False
         self._replay = self.session.declare_queryable(
-            replay_key(self.src, "**"), lambda q: self._inbox.put(("replay", None, q)),
-            allowed_origin=zenoh.Locality.REMOTE)
+            replay_key(self.src, "**"),
+            lambda q: self._inbox.put(("replay", None, q)),
+            allowed_origin=zenoh.Locality.REMOTE,
+        )
 
     def endpoints(self) -> list:
         """Where this session listens, with the port the system gave for a ``…:0`` endpoint."""
         if self._endpoints is None:
             found = listening(self.session) if any_port(self._listen) else [self._listen]
             if not found:
-                raise PeisplanError(f"cannot read back the port of {self._listen} (a namespace in the Zenoh "
-                                    "configuration hides the admin space): listen on a port of your choice")
+                raise PeisplanError(
+                    f"cannot read back the port of {self._listen} (a namespace in the Zenoh "
+                    "configuration hides the admin space): listen on a port of your choice"
+                )
             self._endpoints = found
         return list(self._endpoints)
 
@@ -157,7 +172,8 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
         pub = self._publishers.get(key)
         if pub is None:
             pub = self._publishers[key] = self.session.declare_publisher(
-                check_key(key), congestion_control=self._z.CongestionControl.BLOCK)
+                check_key(key), congestion_control=self._z.CongestionControl.BLOCK
+            )
         return pub
 
     def journal(self) -> list:
@@ -169,7 +185,8 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
         handle = super().subscribe(expr, callback)
         if not self._hosted(expr):
             self._entities[handle] = self.session.declare_subscriber(
-                expr, self._on_sample, allowed_origin=self._z.Locality.REMOTE)
+                expr, self._on_sample, allowed_origin=self._z.Locality.REMOTE
+            )
             self._remote_exprs[handle] = expr
         return handle
 
@@ -179,14 +196,16 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
         handle = self._handle("listen")
         self._listeners[handle] = callback
         self._entities[handle] = self.session.declare_subscriber(
-            expr, lambda s, h=handle: self._inbox.put(("listen", h, str(s.key_expr), s.payload.to_bytes())),
-            allowed_origin=self._z.Locality.REMOTE)
+            expr,
+            lambda s, h=handle: self._inbox.put(("listen", h, str(s.key_expr), s.payload.to_bytes())),
+            allowed_origin=self._z.Locality.REMOTE,
+        )
         return handle
 
     def _hosted(self, expr: str) -> bool:
         return any(expr == f"peis/{d}" or expr.startswith(f"peis/{d}/") for d in self.hosts)
 
-    def _on_sample(self, sample) -> None:          # a Zenoh thread
+    def _on_sample(self, sample) -> None:  # a Zenoh thread
         tag = sample.attachment
         if tag is None:
             return
@@ -203,7 +222,7 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
         for i, (src, key, seq) in enumerate(entries):
             last = self._delivered.get(key)
             if not self._wants(key) or (last is not None and last[0] == src and seq <= last[1]):
-                continue                            # not wanted here, or delivered already
+                continue  # not wanted here, or delivered already
             payload = self._take(src, key, seq, entries, i)
             self._delivered[key] = (src, seq)
             if payload is not None:
@@ -242,13 +261,19 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
     def declare_queryable(self, expr: str, handler) -> int:
         handle = super().declare_queryable(expr, handler)
         self._entities[handle] = self.session.declare_queryable(
-            expr, lambda q, h=handle: self._inbox.put(("query", h, q)), allowed_origin=self._z.Locality.REMOTE)
+            expr, lambda q, h=handle: self._inbox.put(("query", h, q)), allowed_origin=self._z.Locality.REMOTE
+        )
         return handle
 
     def query(self, expr: str) -> list:
         found = dict(super().query(expr))
-        replies = self.session.get(expr, target=self._z.QueryTarget.ALL, consolidation=self._z.ConsolidationMode.NONE,
-                                   timeout=self.timeout, allowed_destination=self._z.Locality.REMOTE)
+        replies = self.session.get(
+            expr,
+            target=self._z.QueryTarget.ALL,
+            consolidation=self._z.ConsolidationMode.NONE,
+            timeout=self.timeout,
+            allowed_destination=self._z.Locality.REMOTE,
+        )
         for reply in replies:
             if reply.ok is not None:
                 key = str(reply.ok.key_expr)
@@ -261,14 +286,19 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
         handle = self._handle("server")
         self._servers[handle] = handler
         self._entities[handle] = self.session.declare_queryable(
-            check_key(key), lambda q, h=handle: self._inbox.put(("call", h, q)), allowed_origin=self._z.Locality.REMOTE)
+            check_key(key), lambda q, h=handle: self._inbox.put(("call", h, q)), allowed_origin=self._z.Locality.REMOTE
+        )
         return handle
 
     def call(self, key: str, request: Any = None, *, timeout: float | None = None) -> Any:
         """The reply of the server on ``key`` (in another session) to ``request``."""
-        replies = self.session.get(key, payload=encode(request), timeout=timeout or self.timeout,
-                                   congestion_control=self._z.CongestionControl.BLOCK,
-                                   allowed_destination=self._z.Locality.REMOTE)
+        replies = self.session.get(
+            key,
+            payload=encode(request),
+            timeout=timeout or self.timeout,
+            congestion_control=self._z.CongestionControl.BLOCK,
+            allowed_destination=self._z.Locality.REMOTE,
+        )
         for reply in replies:
             if reply.ok is None:
                 raise RemoteError("zenoh", reply.err.payload.to_string())
@@ -296,7 +326,8 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
             self._alive = set()
             put = self._z.SampleKind.PUT
             self._liveliness = self.session.liveliness().declare_subscriber(
-                "**", lambda s: self._inbox.put(("alive", str(s.key_expr), s.kind == put)), history=True)
+                "**", lambda s: self._inbox.put(("alive", str(s.key_expr), s.kind == put)), history=True
+            )
         return handle
 
     def mirror(self, expr: str) -> list:
@@ -328,8 +359,10 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
         if device_of(source) not in self.hosts:
             bridge = self._bridges.get(source)
             if bridge is None:
-                bridge = self._bridges[source] = [self.session.declare_subscriber(
-                    source, self._on_sample, allowed_origin=self._z.Locality.REMOTE), 0]
+                bridge = self._bridges[source] = [
+                    self.session.declare_subscriber(source, self._on_sample, allowed_origin=self._z.Locality.REMOTE),
+                    0,
+                ]
             bridge[1] += 1
 
     def undeploy_channel(self, source: str, target: str) -> None:
@@ -424,7 +457,7 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
             try:
                 request = decode(q.payload.to_bytes()) if q.payload is not None else None
                 answer = encode({"ok": handler(request)})
-            except Exception as exc:      # the caller gets the error; a bug also leaves its traceback here
+            except Exception as exc:  # the caller gets the error; a bug also leaves its traceback here
                 if not isinstance(exc, (PeisplanError, KeyError, ValueError)):
                     traceback.print_exc(file=sys.stderr)
                 answer = encode({"error": type(exc).__name__, "message": str(exc)})
@@ -435,7 +468,7 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
     def _answer_replay(self, q) -> None:
         try:
             name = str(q.key_expr)
-            key = name[len(replay_key(self.src, "")):]
+            key = name[len(replay_key(self.src, "")) :]
             wanted = decode(q.payload.to_bytes()) if q.payload is not None else {}
             lo, hi = wanted.get("from", 0), wanted.get("to", float("inf"))
             found = [[s, p.decode()] for s, p in self._history.get(key, ()) if lo <= s <= hi]
@@ -462,8 +495,11 @@ class ZenohFabric(InProcessFabric, NetworkFabric):
             return
         self._closed = True
         super().close()
-        for entity in [b[0] for b in self._bridges.values()] + list(self._publishers.values()) + \
-                [e for e in (self._liveliness, self._replay) if e is not None]:
+        for entity in (
+            [b[0] for b in self._bridges.values()]
+            + list(self._publishers.values())
+            + [e for e in (self._liveliness, self._replay) if e is not None]
+        ):
             entity.undeclare()
         self._bridges.clear()
         self._publishers.clear()

@@ -15,6 +15,7 @@ Names are looked up here by the planners (``ActionPlanner(..., heuristic="hmax")
 needs no edit elsewhere: ``register("name", Factory)`` (or ``@register("name")`` on the class);
 see ``docs/extending.md``.
 """
+
 from __future__ import annotations
 
 from typing import Any, Protocol
@@ -44,6 +45,7 @@ class HeuristicFactory(Protocol):
 
 HEURISTICS: dict[str, HeuristicFactory] = {}
 DEFAULT_HEURISTIC = "hmax"
+
 
 def register(name: str, factory: Any = None) -> Any:
     """Register ``factory`` under ``name`` and return it; without ``factory``, a class decorator that

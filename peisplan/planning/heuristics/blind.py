@@ -3,6 +3,7 @@
 Closer to PTLplan (Section 5.4.2), which searched without a heuristic; ``peisplan bench
 table-5.1`` compares it with h_max. Admissible and consistent, trivially.
 """
+
 from __future__ import annotations
 
 from typing import Any

@@ -29,6 +29,7 @@ chains; it needs no assumption on costs and stays admissible under the full form
 Goal-count variants are admissible only after dividing by the most goals one action can achieve,
 which makes them weak exactly on these single-goal tasks.
 """
+
 from __future__ import annotations
 
 import heapq
@@ -78,7 +79,7 @@ def _or(conds: Iterable[Cond]) -> Cond:
             return _T
         if c is _F:
             continue
-        for x in (c[1] if c[0] == "|" else (c,)):
+        for x in c[1] if c[0] == "|" else (c,):
             if x not in out:
                 out.append(x)
     if not out:
@@ -224,7 +225,7 @@ class _RelaxedSolver(FormulaVisitor[_Bound]):
                 if x != y:
                     yield sigma, _T
                 return
-        yield sigma, _T                                  # optimistic
+        yield sigma, _T  # optimistic
 
     def eq(self, f: Eq, sigma: Substitution, R: _RelaxedAtoms) -> _Bound:
         x, y = subst(f[1], sigma), subst(f[2], sigma)
@@ -237,8 +238,11 @@ class _RelaxedSolver(FormulaVisitor[_Bound]):
                 yield {**sigma, y: v}, c
             return
         unbound = sorted(variables(x) | variables(y), key=lambda v: v.name)
-        candidates = ([{**sigma, **dict(zip(unbound, combo))} for combo in product(R.universe, repeat=len(unbound))]
-                      if unbound else [sigma])
+        candidates = (
+            [{**sigma, **dict(zip(unbound, combo))} for combo in product(R.universe, repeat=len(unbound))]
+            if unbound
+            else [sigma]
+        )
         for s in candidates:
             opts: list[Cond] = []
             for vx, cx in R.term_values(subst(f[1], s)):
@@ -266,8 +270,9 @@ def _test(f: Formula, sigma: Substitution, R: _RelaxedAtoms) -> Cond:
     return _or([c for _, c in _csolve(f, sigma, R)])
 
 
-def _cbind(steps: Sequence[tuple[Lit | None, Formula | None]], i: int, sigma: Substitution, cond: Cond,
-           R: _RelaxedAtoms) -> _Bound:
+def _cbind(
+    steps: Sequence[tuple[Lit | None, Formula | None]], i: int, sigma: Substitution, cond: Cond, R: _RelaxedAtoms
+) -> _Bound:
     """Relaxed bindings of a precondition list (as :func:`precondition_steps` reads it) and their conditions."""
     if i == len(steps):
         yield sigma, cond
@@ -298,10 +303,10 @@ class HMax:
         for op in ops:
             preds, var_operand, whole = precondition_reads(op.precond)
             reads.append(None if (whole or var_operand) else tuple(sorted(preds, key=str)))
-        version: dict[Term, int] = {}               # predicate -> atoms added so far
+        version: dict[Term, int] = {}  # predicate -> atoms added so far
         total = [0]
-        done: dict[int, tuple[Any, dict[Any, Cond]]] = {}   # op index -> (snapshot, {(i, head, effects): cond})
-        while True:                                 # semi-naive fixpoint: re-bind only what can change
+        done: dict[int, tuple[Any, dict[Any, Cond]]] = {}  # op index -> (snapshot, {(i, head, effects): cond})
+        while True:  # semi-naive fixpoint: re-bind only what can change
             changed = False
             for i, op in enumerate(ops):
                 read = reads[i]
@@ -318,7 +323,7 @@ class HMax:
                     key = (i, head, effects)
                     found[key] = _or([found[key], cond]) if key in found else cond
                 done[i] = (snap, found)
-                for (_, _, effects) in found:
+                for _, _, effects in found:
                     for k, v in effects:
                         if R.add(k, v):
                             version[k[0]] = version.get(k[0], 0) + 1
@@ -330,7 +335,7 @@ class HMax:
             for key, cond in done[i][1].items():
                 relaxed[(key[1], key[2], i)] = (cond, ops[i].cost)
         self._ids: dict[tuple[Key, Any], int] = {}
-        self._absent: list[tuple[int, Key]] = []    # (atom id, key)
+        self._absent: list[tuple[int, Key]] = []  # (atom id, key)
         pres: list[Cond] = []
         adds: list[tuple[int, ...]] = []
         costs: list[Any] = []
@@ -346,15 +351,15 @@ class HMax:
         self._need: list[int] = []
         self._conj_watch: list[list[int]] = [[] for _ in range(n)]
         self._gen_watch: list[list[int]] = [[] for _ in range(n)]
-        self._free: list[int] = []                  # actions whose precondition is always true
+        self._free: list[int] = []  # actions whose precondition is always true
         # An action whose condition is a small disjunction of conjunctions becomes one relaxed
         # action per disjunct (same results and cost): h_max takes the cheapest anyway.
         split_pres: list[Cond] = []
         split_adds: list[tuple[int, ...]] = []
         split_costs: list[Any] = []
-        self._group: list[int] = []                 # the ground relaxed action of each relaxed action
+        self._group: list[int] = []  # the ground relaxed action of each relaxed action
         for g, (pre, add, cost) in enumerate(zip(pres, adds, costs)):
-            for conj in (_dnf(pre) or [pre]):
+            for conj in _dnf(pre) or [pre]:
                 self._group.append(g)
                 split_pres.append(conj)
                 split_adds.append(add)

@@ -30,6 +30,7 @@ properties against exact distances, as for every registered admissible heuristic
 Where the task's condition has no small disjunctive normal form, no landmarks are found and
 h is h_max.
 """
+
 from __future__ import annotations
 
 import heapq
@@ -51,7 +52,7 @@ class LMCut:
 
     def __init__(self, domain: Domain, state: State, task: Any) -> None:
         self.relax = relax = HMax(domain, state, task)
-        self.landmarks: list[frozenset[int]] = []     # ground relaxed actions, by index
+        self.landmarks: list[frozenset[int]] = []  # ground relaxed actions, by index
         self.costs: list[float] = []
         goals = _goal_conjunctions(relax._goal)
         if goals is None or relax._goal is _F:
@@ -67,13 +68,16 @@ class LMCut:
                 if g in groups:
                     own[j] |= bit
         self._own = own
-        self._missing = 1 << len(self.landmarks)     # the bit of "cannot be reached"
-        self._all = (self._missing << 1) - 1          # every landmark and that bit: an unreachable atom
+        self._missing = 1 << len(self.landmarks)  # the bit of "cannot be reached"
+        self._all = (self._missing << 1) - 1  # every landmark and that bit: an unreachable atom
         self._conj = [(_conjunction(p) or ()) for p in relax._pres]
         self._dynamic = tuple(dynamic_predicates(domain))
         dynamic = set(self._dynamic)
-        self._static0 = [i for item, i in relax._ids.items()
-                         if item[0][0] not in dynamic and state.values.get(item[0], _NONE) == item[1]]
+        self._static0 = [
+            i
+            for item, i in relax._ids.items()
+            if item[0][0] not in dynamic and state.values.get(item[0], _NONE) == item[1]
+        ]
 
     @property
     def value(self) -> float:
@@ -136,7 +140,7 @@ class LMCut:
         reached = bytearray(relax._n)
         head = 0
         while True:
-            for j, through in fire:                 # the relaxed actions that fired, and through what
+            for j, through in fire:  # the relaxed actions that fired, and through what
                 fired[j] = 1
                 for b in adds[j]:
                     old = need[b]
@@ -162,7 +166,7 @@ class LMCut:
                     continue
                 x = own[j]
                 for q in pres_conj[j]:
-                    x |= need[q]                    # type: ignore[operator]
+                    x |= need[q]  # type: ignore[operator]
                 fire.append((j, x))
             for j in gen_watch[a]:
                 x = _need_of(pres[j], need, everything)
@@ -223,13 +227,14 @@ def _goal_conjunctions(goal: Any) -> list[tuple[int, ...]] | None:
     return out
 
 
-def _lm_cut(relax: HMax, level0: list[int], goals: list[tuple[int, ...]],
-            group_cost: dict[int, float]) -> tuple[list[frozenset[int]], list[float]]:
+def _lm_cut(
+    relax: HMax, level0: list[int], goals: list[tuple[int, ...]], group_cost: dict[int, float]
+) -> tuple[list[frozenset[int]], list[float]]:
     """LM-cut's landmarks (sets of ground relaxed actions) and their costs in the state whose atoms
     are ``level0``. Relaxed actions with a condition that is not a conjunction count as having
     none (a further relaxation: fewer landmarks, still landmarks)."""
     n = relax._n
-    init, goal_atom = n, n + 1                    # an atom true everywhere, and the goal's
+    init, goal_atom = n, n + 1  # an atom true everywhere, and the goal's
     pres: list[tuple[int, ...]] = []
     adds: list[tuple[int, ...]] = []
     group: list[int] = []
@@ -298,8 +303,15 @@ def _lm_cut(relax: HMax, level0: list[int], goals: list[tuple[int, ...]],
     return landmarks, costs
 
 
-def _hmax(pres: list[tuple[int, ...]], adds: list[tuple[int, ...]], group: list[int], residual: dict[int, float],
-          watch: list[list[int]], start: list[int], size: int) -> tuple[list[float], list[int]]:
+def _hmax(
+    pres: list[tuple[int, ...]],
+    adds: list[tuple[int, ...]],
+    group: list[int],
+    residual: dict[int, float],
+    watch: list[list[int]],
+    start: list[int],
+    size: int,
+) -> tuple[list[float], list[int]]:
     """h_max of every atom under the residual costs, and each action's precondition choice (the
     precondition of greatest h_max, the first such; -1: never applicable)."""
     hm = [INF] * size

@@ -23,9 +23,9 @@ from ..base import WorldConfigError, WorldKind, runs_in
 from ..pybullet import Pybullet
 
 OPTIONS = {
-    "use_sim_time": False,      # follow /clock (a simulator's time) rather than this machine's clock
-    "odom_timeout": 1.0,        # s without odometry after which a robot has left
-    "wait": 10.0,               # s to wait at the start for every robot's first odometry (and scan, and /clock)
+    "use_sim_time": False,  # follow /clock (a simulator's time) rather than this machine's clock
+    "odom_timeout": 1.0,  # s without odometry after which a robot has left
+    "wait": 10.0,  # s to wait at the start for every robot's first odometry (and scan, and /clock)
 }
 
 
@@ -44,8 +44,9 @@ class Ros2(WorldKind):
             if key == "use_sim_time":
                 if not isinstance(value, bool):
                     raise WorldConfigError(f"must be true or false, got {value!r}", f"world.{key}")
-            elif isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or value <= 0:
+            elif (
+                isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0
+            ):
                 raise WorldConfigError(f"must be a number of seconds > 0, got {value!r}", f"world.{key}")
             own[key] = value if key == "use_sim_time" else float(value)
         spec = Pybullet().load({k: v for k, v in table.items() if k not in OPTIONS}, scenario)

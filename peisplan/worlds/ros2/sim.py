@@ -32,8 +32,9 @@ class Simulator:
     def __init__(self, execution, context, *, real_time_factor: float = 1.0, seed: int | None = None) -> None:
         if not real_time_factor > 0:
             raise ValueError("the real-time factor must be > 0")
-        self.world = PybulletWorld(pybullet_spec(execution), step=execution.step,
-                                   seed=execution.seed if seed is None else seed)
+        self.world = PybulletWorld(
+            pybullet_spec(execution), step=execution.step, seed=execution.seed if seed is None else seed
+        )
         self.factor = real_time_factor
         self.node = context.node("peisplan_sim")
         self.topics = RobotTopics(self.world, lambda _robot: self.node)
@@ -49,6 +50,7 @@ class Simulator:
             with self._lock:
                 self._commands[robot] = (float(msg.linear.x), float(msg.angular.z))
                 self.commands += 1
+
         return receive
 
     def run(self, *, duration: float | None = None, stop: threading.Event | None = None) -> float:
@@ -80,5 +82,7 @@ class Simulator:
 
 def describe(execution, context) -> str:
     robots = ", ".join(sorted(execution.world["robots"])) or "none"
-    return (f"ros2-sim: {execution.name}: robots {robots} on ROS 2 domain {context.domain_id} through the router "
-            f"at {context.endpoint} ({types.DISTRIBUTION.lower()} types)")
+    return (
+        f"ros2-sim: {execution.name}: robots {robots} on ROS 2 domain {context.domain_id} through the router "
+        f"at {context.endpoint} ({types.DISTRIBUTION.lower()} types)"
+    )

@@ -25,7 +25,7 @@ from ..pybullet import PybulletWorld
 
 ODOM, SCAN = "nav_msgs/msg/Odometry", "sensor_msgs/msg/LaserScan"
 TF, CLOCK = "tf2_msgs/msg/TFMessage", "rosgraph_msgs/msg/Clock"
-POLL = 0.002          # s between looks at the clock while a step waits
+POLL = 0.002  # s between looks at the clock while a step waits
 
 
 class NoRobot(PeisplanError):
@@ -47,26 +47,31 @@ class Ros2World(PybulletWorld):
         self.sim_time = own["use_sim_time"]
         self.odom_timeout = own["odom_timeout"]
         self._lock = threading.Lock()
-        self._odom: dict = {}              # robot -> latest nav_msgs/Odometry, as plain data
-        self._scan: dict = {}              # robot -> latest LaserScan, as plain data
-        self._edges: dict = {}             # child frame -> (parent frame, planar pose in the parent)
-        self._clock = (None, time.monotonic())      # latest /clock seconds, when it last changed
-        self._heard: dict = {}             # robot -> the middleware's time at which its last odometry arrived
+        self._odom: dict = {}  # robot -> latest nav_msgs/Odometry, as plain data
+        self._scan: dict = {}  # robot -> latest LaserScan, as plain data
+        self._edges: dict = {}  # child frame -> (parent frame, planar pose in the parent)
+        self._clock = (None, time.monotonic())  # latest /clock seconds, when it last changed
+        self._heard: dict = {}  # robot -> the middleware's time at which its last odometry arrived
         self._departed: list = []
         self._subscriptions = []
-        self._cmd = {robot: fabric.cmd_vel(robot) for robot in self.robots()
-                     if "wheels" in self.spec["robots"][robot]["actuators"]}
+        self._cmd = {
+            robot: fabric.cmd_vel(robot)
+            for robot in self.robots()
+            if "wheels" in self.spec["robots"][robot]["actuators"]
+        }
         for robot in self.robots():
             node, token = fabric.node(robot), names.topic_token(robot)
             self._subscriptions.append(node.subscription(f"/{token}/odom", ODOM, self._on(self._odom, robot)))
             if "laser" in self.spec["robots"][robot]["sensors"]:
-                self._subscriptions.append(node.subscription(f"/{token}/scan", SCAN, self._on(self._scan, robot),
-                                                             names.SENSOR_QOS))
+                self._subscriptions.append(
+                    node.subscription(f"/{token}/scan", SCAN, self._on(self._scan, robot), names.SENSOR_QOS)
+                )
         world_node = fabric.node(None)
         self._subscriptions.append(world_node.subscription("/tf", TF, self._on_tf, names.QoS(depth=100)))
         if self.sim_time:
-            self._subscriptions.append(world_node.subscription("/clock", CLOCK, self._on_clock,
-                                                               names.QoS(reliability="best_effort", depth=1)))
+            self._subscriptions.append(
+                world_node.subscription("/clock", CLOCK, self._on_clock, names.QoS(reliability="best_effort", depth=1))
+            )
         try:
             self._wait_for_robots(own["wait"])
         except BaseException:
@@ -81,15 +86,18 @@ class Ros2World(PybulletWorld):
         def receive(msg, _info):
             into[robot] = types.plain(msg)
             if into is self._odom:
-                self._heard[robot] = self._now()      # when it arrived, on the middleware's clock
+                self._heard[robot] = self._now()  # when it arrived, on the middleware's clock
+
         return receive
 
     def _on_tf(self, msg, _info) -> None:
         with self._lock:
             for tf in types.plain(msg)["transforms"]:
                 tr, q = tf["transform"]["translation"], tf["transform"]["rotation"]
-                self._edges[_frame(tf["child_frame_id"])] = (_frame(tf["header"]["frame_id"]),
-                                                            (tr["x"], tr["y"], types.quaternion_yaw(q)))
+                self._edges[_frame(tf["child_frame_id"])] = (
+                    _frame(tf["header"]["frame_id"]),
+                    (tr["x"], tr["y"], types.quaternion_yaw(q)),
+                )
 
     def _on_clock(self, msg, _info) -> None:
         value = types.seconds(types.plain(msg)["clock"])
@@ -100,17 +108,22 @@ class Ros2World(PybulletWorld):
         deadline = time.monotonic() + timeout
         while True:
             missing = [f"/{names.topic_token(r)}/odom" for r in self.robots() if r not in self._odom]
-            missing += [f"/{names.topic_token(r)}/scan" for r in self.robots()
-                        if "laser" in self.spec["robots"][r]["sensors"] and r not in self._scan]
+            missing += [
+                f"/{names.topic_token(r)}/scan"
+                for r in self.robots()
+                if "laser" in self.spec["robots"][r]["sensors"] and r not in self._scan
+            ]
             if self.sim_time and self._clock[0] is None:
                 missing.append("/clock")
             if not missing:
                 now = self._now()
-                self._heard = {robot: now for robot in self.robots()}     # every one has just answered
+                self._heard = {robot: now for robot in self.robots()}  # every one has just answered
                 return
             if time.monotonic() > deadline:
-                raise NoRobot(f"nothing arrives on {', '.join(missing)} after {timeout:g} s (ROS 2 domain "
-                              f"{self.fabric.ros.domain_id}): start `peisplan ros2-sim SCENARIO` or the robots")
+                raise NoRobot(
+                    f"nothing arrives on {', '.join(missing)} after {timeout:g} s (ROS 2 domain "
+                    f"{self.fabric.ros.domain_id}): start `peisplan ros2-sim SCENARIO` or the robots"
+                )
             time.sleep(0.01)
 
     # -- the clock --------------------------------------------------------------------------------
@@ -174,7 +187,7 @@ class Ros2World(PybulletWorld):
     # -- commands and sensors ---------------------------------------------------------------------
 
     def set_wheel_command(self, robot: str, v: float, omega: float) -> None:
-        super().set_wheel_command(robot, v, omega)          # checks the wheels and clips to the limits
+        super().set_wheel_command(robot, v, omega)  # checks the wheels and clips to the limits
         state = self._robots[robot]
         self._cmd[robot].publish(twist(state.v, state.omega))
 
@@ -192,8 +205,13 @@ class Ros2World(PybulletWorld):
             raise WorldError(f"robot {robot!r} has no odometer")
         o = self._odom[robot]
         p, tw = o["pose"]["pose"], o["twist"]["twist"]
-        return {"x": p["position"]["x"], "y": p["position"]["y"], "theta": types.quaternion_yaw(p["orientation"]),
-                "v": tw["linear"]["x"], "omega": tw["angular"]["z"]}
+        return {
+            "x": p["position"]["x"],
+            "y": p["position"]["y"],
+            "theta": types.quaternion_yaw(p["orientation"]),
+            "v": tw["linear"]["x"],
+            "omega": tw["angular"]["z"],
+        }
 
     def sense(self, sensor: str, carrier: str) -> dict:
         if sensor == "laser":
@@ -211,7 +229,7 @@ class Ros2World(PybulletWorld):
         if not self.fabric.ros.closed:
             for robot, pub in sorted(self._cmd.items()):
                 if robot in self._robots:
-                    pub.publish(twist(0.0, 0.0))        # a robot stops with the run
+                    pub.publish(twist(0.0, 0.0))  # a robot stops with the run
             for subscription in self._subscriptions:
                 subscription.close()
         self._subscriptions.clear()

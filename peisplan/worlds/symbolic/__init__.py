@@ -32,19 +32,23 @@ class Symbolic(WorldKind):
         for ftype in table.get("functionalities", {}):
             own = self._own(ftype)
             if own is not None:
-                raise WorldConfigError(f"{ftype} runs its own implementation here "
-                                       f"({own.__module__}.{own.__qualname__}); rate, duration and fail_rate are "
-                                       "those of the generic one",
-                                       f"world.functionalities.{ftype}")
+                raise WorldConfigError(
+                    f"{ftype} runs its own implementation here "
+                    f"({own.__module__}.{own.__qualname__}); rate, duration and fail_rate are "
+                    "those of the generic one",
+                    f"world.functionalities.{ftype}",
+                )
         carriers = {**spec["devices"], **spec["robots"]}
         for device, ids in spec["instances"].items():
             for fid, params in ids.items():
                 ftype = carriers[device]["functionalities"][fid]["type"]
                 own = self._own(ftype)
                 if own is not None and "duration" in params:
-                    raise WorldConfigError(f"{device}/{fid} is a {ftype}, which runs its own implementation here "
-                                           f"({own.__module__}.{own.__qualname__}); a duration is the generic one's",
-                                           f"world.instances.{device}.{fid}.duration")
+                    raise WorldConfigError(
+                        f"{device}/{fid} is a {ftype}, which runs its own implementation here "
+                        f"({own.__module__}.{own.__qualname__}); a duration is the generic one's",
+                        f"world.instances.{device}.{fid}.duration",
+                    )
         return spec
 
     def open(self, spec: dict, *, step: float, seed: int) -> SymbolicWorld:
@@ -55,15 +59,19 @@ class Symbolic(WorldKind):
         carriers = {**spec["devices"], **spec["robots"]}
         if event.kind in ("fail", "kill-agent"):
             if f["device"] not in carriers:
-                return "device", (f"the state has no device named {f['device']!r} "
-                                  f"(devices: {', '.join(sorted(carriers))})")
+                return "device", (
+                    f"the state has no device named {f['device']!r} (devices: {', '.join(sorted(carriers))})"
+                )
             instances = carriers[f["device"]]["functionalities"]
             if event.kind == "fail" and f["id"] not in instances:
-                return "id", (f"{f['device']} has no functionality instance {f['id']!r} "
-                              f"(its instances: {', '.join(instances) or 'none'})")
+                return "id", (
+                    f"{f['device']} has no functionality instance {f['id']!r} "
+                    f"(its instances: {', '.join(instances) or 'none'})"
+                )
         elif event.kind == "remove-robot" and f["robot"] not in spec["robots"]:
-            return "robot", (f"the state has no robot named {f['robot']!r} "
-                             f"(robots: {', '.join(spec['robots']) or 'none'})")
+            return "robot", (
+                f"the state has no robot named {f['robot']!r} (robots: {', '.join(spec['robots']) or 'none'})"
+            )
         return None
 
     def _own(self, ftype: str):

@@ -40,8 +40,10 @@ class Generic(Functionality):
         if self.now >= self._next_sample - EPS:
             self.samples += 1
             self._next_sample += 1.0 / self.rate
-            heard = [value.get("seq") if isinstance(value, dict) else None
-                     for value in (self.get(port) for port in self.inputs)]
+            heard = [
+                value.get("seq") if isinstance(value, dict) else None
+                for value in (self.get(port) for port in self.inputs)
+            ]
             for port in self.outputs:
                 self.put(port, {"seq": self.samples, "in": heard} if self.inputs else {"seq": self.samples})
         duration = self.settings.get("duration")
@@ -53,6 +55,13 @@ class Generic(Functionality):
 def generic_class(ftype: str, rate: float, timeout: float) -> type:
     """The generic implementation of ``ftype`` at ``rate`` samples per second, with inputs allowed
     to stay silent for ``timeout`` seconds (more than the slowest producer's period)."""
-    return type(f"Generic[{ftype}]", (Generic,), {"rate": rate, "timeout": timeout,
-                                                  "first_timeout": max(Functionality.first_timeout, timeout),
-                                                  "__doc__": f"The generic implementation of {ftype}."})
+    return type(
+        f"Generic[{ftype}]",
+        (Generic,),
+        {
+            "rate": rate,
+            "timeout": timeout,
+            "first_timeout": max(Functionality.first_timeout, timeout),
+            "__doc__": f"The generic implementation of {ftype}.",
+        },
+    )

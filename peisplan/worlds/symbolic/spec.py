@@ -31,26 +31,32 @@ from ..base import WorldConfigError
 
 TOP_KEYS = ("name", "functionalities", "instances")
 PARAMETERS = {"rate": 10.0, "duration": None, "fail_rate": 0.0}
-INSTANCE_PARAMETERS = ("duration", "fail_rate")   # the rate is the type's: its implementation class has it
-DEFAULT_DURATION = 1.0      # s: a terminating instance whose type, functionality and action give none
-ANNOUNCED = ("funct", "cost", "re")       # instance facts: the devices' PEIS-init announces them
+INSTANCE_PARAMETERS = ("duration", "fail_rate")  # the rate is the type's: its implementation class has it
+DEFAULT_DURATION = 1.0  # s: a terminating instance whose type, functionality and action give none
+ANNOUNCED = ("funct", "cost", "re")  # instance facts: the devices' PEIS-init announces them
 
 
 def load_symbolic_spec(table: dict, scenario) -> dict:
     """The spec of a symbolic ``[world]`` table (``kind`` removed) for ``scenario``."""
     for key in table:
         if key not in TOP_KEYS:
-            raise WorldConfigError(f"unknown key {key!r} of a symbolic world (known: kind, {', '.join(TOP_KEYS)})",
-                                   f"world.{key}")
+            raise WorldConfigError(
+                f"unknown key {key!r} of a symbolic world (known: kind, {', '.join(TOP_KEYS)})", f"world.{key}"
+            )
     name = table.get("name", scenario.name)
     if not isinstance(name, str) or not name:
         raise WorldConfigError("must be a non-empty string", "world.name")
     robots, devices, world_facts = _carriers(scenario.state)
-    return {"kind": "symbolic", "name": name, "facts": world_facts,
-            "order": [variable_of(str(f)) for f in scenario.state.facts],
-            "robots": robots, "devices": devices,
-            "functionalities": _functionalities(table.get("functionalities", {}), scenario.domain),
-            "instances": _instances(table.get("instances", {}), {**devices, **robots})}
+    return {
+        "kind": "symbolic",
+        "name": name,
+        "facts": world_facts,
+        "order": [variable_of(str(f)) for f in scenario.state.facts],
+        "robots": robots,
+        "devices": devices,
+        "functionalities": _functionalities(table.get("functionalities", {}), scenario.domain),
+        "instances": _instances(table.get("instances", {}), {**devices, **robots}),
+    }
 
 
 def _instances(table, carriers: dict) -> dict:
@@ -61,24 +67,29 @@ def _instances(table, carriers: dict) -> dict:
     out: dict = {}
     for device, ids in sorted(table.items()):
         if device not in carriers:
-            first = f".{next(iter(ids))}" if isinstance(ids, dict) and ids else ""   # its first [header] line
-            raise WorldConfigError(f"the state has no device named {device!r} "
-                                   f"(devices: {', '.join(sorted(carriers)) or 'none'})", f"{path}.{device}{first}")
+            first = f".{next(iter(ids))}" if isinstance(ids, dict) and ids else ""  # its first [header] line
+            raise WorldConfigError(
+                f"the state has no device named {device!r} (devices: {', '.join(sorted(carriers)) or 'none'})",
+                f"{path}.{device}{first}",
+            )
         if not isinstance(ids, dict):
             raise WorldConfigError("must be a table of instance ids: [world.instances.DEVICE.ID]", f"{path}.{device}")
         known = carriers[device]["functionalities"]
         for fid, params in sorted(ids.items()):
             where = f"{path}.{device}.{fid}"
             if fid not in known:
-                raise WorldConfigError(f"{device} has no functionality instance {fid!r} "
-                                       f"(its instances: {', '.join(known) or 'none'})", where)
+                raise WorldConfigError(
+                    f"{device} has no functionality instance {fid!r} (its instances: {', '.join(known) or 'none'})",
+                    where,
+                )
             if not isinstance(params, dict):
                 raise WorldConfigError(f"must be a table with {', '.join(INSTANCE_PARAMETERS)}", where)
             for key, value in params.items():
                 if key not in INSTANCE_PARAMETERS:
                     hint = " (the rate is per type: [world.functionalities.TYPE] rate)" if key == "rate" else ""
-                    raise WorldConfigError(f"unknown key {key!r} (known: {', '.join(INSTANCE_PARAMETERS)}){hint}",
-                                           f"{where}.{key}")
+                    raise WorldConfigError(
+                        f"unknown key {key!r} (known: {', '.join(INSTANCE_PARAMETERS)}){hint}", f"{where}.{key}"
+                    )
                 _number(key, value, f"{where}.{key}")
             out.setdefault(device, {})[fid] = {key: float(value) for key, value in sorted(params.items())}
     return out
@@ -91,8 +102,9 @@ def _functionalities(table, domain) -> dict:
     for ftype, params in table.items():
         if ftype not in domain.functionalities:
             known = ", ".join(sorted(domain.functionalities)) or "none"
-            raise WorldConfigError(f"the domain has no functionality type {ftype!r} (its types: {known})",
-                                   f"{path}.{ftype}")
+            raise WorldConfigError(
+                f"the domain has no functionality type {ftype!r} (its types: {known})", f"{path}.{ftype}"
+            )
         if not isinstance(params, dict):
             raise WorldConfigError("must be a table with rate, duration, fail_rate", f"{path}.{ftype}")
         for key, value in params.items():
@@ -105,7 +117,7 @@ def _functionalities(table, domain) -> dict:
         given = table.get(ftype, {})
         out[ftype] = {key: float(given[key]) if key in given else default for key, default in PARAMETERS.items()}
         if out[ftype]["duration"] is None and op.duration is not None:
-            out[ftype]["duration"] = float(op.duration)       # the functionality's own :duration
+            out[ftype]["duration"] = float(op.duration)  # the functionality's own :duration
     return out
 
 
@@ -133,8 +145,12 @@ def _carriers(state) -> tuple:
     for f in state.facts:
         if f.key[0] == "peis" and term_str(f.key[1]) not in robots:
             devices.setdefault(term_str(f.key[1]), {"functionalities": {}})
-    instances = {(d, fid): info for carriers in (robots, devices) for d, c in carriers.items()
-                 for fid, info in c["functionalities"].items()}
+    instances = {
+        (d, fid): info
+        for carriers in (robots, devices)
+        for d, c in carriers.items()
+        for fid, info in c["functionalities"].items()
+    }
     facts = []
     for f in state.facts:
         key = f.key

@@ -83,8 +83,11 @@ class SymbolicWorld(LiveWorld):
         fact = parse_fact(text, "<event>")
         if self.values.get(fact.key) != fact.value:
             now = self.values.get(fact.key)
-            why = "it does not hold" if fact.value == TRUE else \
-                ("the variable has no value" if now is None else f"its value is {str(Fact(fact.key, now))}")
+            why = (
+                "it does not hold"
+                if fact.value == TRUE
+                else ("the variable has no value" if now is None else f"its value is {str(Fact(fact.key, now))}")
+            )
             return {"ok": False, "reason": f"{text} was not unset: {why}"}
         del self.values[fact.key]
         return {"ok": True}
