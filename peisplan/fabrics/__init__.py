@@ -16,10 +16,8 @@ side of that).
 from __future__ import annotations
 
 import functools
-import importlib
-import pkgutil
 
-from ..errors import PeisplanError
+from ..plugins import Found, Kind
 from .base import Fabric, FabricOption, FabricSpec, NetworkFabric
 
 GROUP = "peisplan.fabrics"
@@ -44,42 +42,18 @@ __all__ = [
 _added: dict[str, FabricSpec] = {}
 
 
-def _put(found: dict, spec, origin: str) -> None:
-    if not isinstance(spec, FabricSpec):
-        raise PeisplanError(f"{origin}: FABRIC is not a FabricSpec (peisplan.fabrics.base)")
-    if spec.name in found:
-        raise PeisplanError(f"fabric {spec.name!r} is registered twice: by {found[spec.name][1]} and by {origin}")
-    found[spec.name] = (spec, origin)
+_KIND = Kind(FabricSpec, "FABRIC", GROUP, "fabric")
 
 
 @functools.cache
-def _discovered() -> dict:
+def _discovered() -> Found:
     """name -> (spec, origin) of the modules of this package and the entry points, found once."""
-    from importlib.metadata import entry_points
-
-    found: dict = {}
-    for info in sorted(pkgutil.iter_modules(__path__, __name__ + "."), key=lambda m: m.name):
-        spec = getattr(importlib.import_module(info.name), "FABRIC", None)
-        if spec is not None:
-            _put(found, spec, info.name)
-    for ep in sorted(entry_points(group=GROUP), key=lambda e: (e.name, e.value)):
-        origin = f"entry point {ep.name} = {ep.value} ({GROUP})"
-        try:
-            loaded = ep.load()
-        except Exception as exc:
-            raise PeisplanError(f"{origin} cannot be loaded: {type(exc).__name__}: {exc}") from None
-        spec = loaded if isinstance(loaded, FabricSpec) else getattr(loaded, "FABRIC", loaded)
-        _put(found, spec, origin)
-        if spec.name != ep.name:
-            raise PeisplanError(f"{origin} names the fabric {spec.name!r}: name the entry point {spec.name}")
-    return found
+    return _KIND.discover(__path__, __name__)
 
 
 def registry() -> dict[str, FabricSpec]:
     """Every registered fabric by name: the default first, then by name."""
-    found = {name: spec for name, (spec, _origin) in _discovered().items()}
-    found.update(_added)
-    return {name: found[name] for name in sorted(found, key=lambda n: (n != DEFAULT, n))}
+    return _KIND.ordered(_discovered(), _added, DEFAULT)
 
 
 def names(*, separate_processes: bool | None = None) -> list[str]:
@@ -103,18 +77,11 @@ def options() -> dict:
 
 def get(name: str) -> FabricSpec:
     """The fabric registered as ``name`` (a PeisplanError lists the known ones)."""
-    known = registry()
-    if name not in known:
-        raise PeisplanError(f"unknown fabric {name!r} (known: {', '.join(known)})")
-    return known[name]
+    spec: FabricSpec = _KIND.get(registry(), name)
+    return spec
 
 
 def register(spec: FabricSpec) -> FabricSpec:
     """Add a fabric from code (a script, a test); modules and entry points need no call."""
-    if not isinstance(spec, FabricSpec):
-        raise TypeError(f"not a FabricSpec: {spec!r}")
-    found = {name: origin for name, (_spec, origin) in _discovered().items()}
-    if spec.name in found or spec.name in _added:
-        raise PeisplanError(f"fabric {spec.name!r} is registered already ({found.get(spec.name, 'by register()')})")
-    _added[spec.name] = spec
-    return spec
+    added: FabricSpec = _KIND.add(_discovered(), _added, spec)
+    return added
