@@ -14,6 +14,7 @@ The info string after the opening fence says what a block is (GitHub shows only 
 ``python``             executed; the blocks of one file run in order in one namespace
 ``toml``               a complete scenario, loaded; ``toml in=SCENARIO`` a fragment: its tables replace
                        SCENARIO's and ``peisplan execute``'s loader must accept the result
+``toml ros-types``     a ``--ros-types FILE`` table: the ros2 fabric's reader must accept it
 ``lisp``               parsed as a domain (``(state …)``: as a state)
 ``text usage``         a command synopsis: each ``--flag`` is one of that command's options
 ``sh ci``              the README's two commands: ``.ci/run`` runs them (tests/test_readme_commands.py)
@@ -306,6 +307,13 @@ def check_toml(block, scratch, capsys):
     from peisplan.lang.scenario import load_scenario
 
     fragment = tomllib.loads(block.text)
+    if "ros-types" in block.words:  # a table of `--ros-types FILE` (docs/ros2.md)
+        from peisplan.fabrics.ros2.mapping import load_table
+
+        path = scratch / "ros-types.toml"
+        path.write_text(block.text, encoding="utf-8")
+        load_table(str(path))
+        return
     base = block.words.get("in")
     if base is None:
         assert "domain" in fragment, f"{block}: a toml block is a scenario, or a fragment `toml in=SCENARIO`"

@@ -1,4 +1,5 @@
-"""The static checks as tests: ruff (lint and format) on the code, mypy --strict on the pure core (configured in pyproject.toml).
+"""The static checks as tests: ruff (lint and format) on the code, mypy --strict on the pure core (configured in
+pyproject.toml).
 
 Each runs the tool as a developer would, from the repository root, and fails with its report. A test
 is skipped only when its tool is not installed (``pip install -e '.[test]'`` installs both).
