@@ -498,48 +498,23 @@ def _ports(domain: Domain) -> list[Finding]:
 def method_port_findings(domain: Domain, m: Method) -> list[Finding]:
     out: list[Finding] = []
     io = {label: element_ports(domain, t) for label, t in m.body}
+    INPUTS, OUTPUTS = 0, 1
+    checks = []  # (label, which of its port lists must have the port, the port, code, what is wrong)
     for src, dst, port in m.channels:
-        if not _has(io[src][1], port):
-            out.append(
-                Finding(
-                    "warning",
-                    "port-missing",
-                    f"method {m.name}: channel {term_str(src)} -> {term_str(dst)} carries "
-                    f"{term_str(port)}, which {term_str(src)} does not output",
-                    m.pos,
-                )
-            )
-        if not _has(io[dst][0], port):
-            out.append(
-                Finding(
-                    "warning",
-                    "port-missing",
-                    f"method {m.name}: channel {term_str(src)} -> {term_str(dst)} carries "
-                    f"{term_str(port)}, which {term_str(dst)} has no input for",
-                    m.pos,
-                )
-            )
+        carries = f"channel {term_str(src)} -> {term_str(dst)} carries {term_str(port)}"
+        checks.append((src, OUTPUTS, port, "port-missing", f"{carries}, which {term_str(src)} does not output"))
+        checks.append((dst, INPUTS, port, "port-missing", f"{carries}, which {term_str(dst)} has no input for"))
     for label, port in m.inputs:
-        if not _has(io[label][0], port):
-            out.append(
-                Finding(
-                    "warning",
-                    "port-missing",
-                    f"method {m.name}: :in feeds {term_str(port)} to {term_str(label)}, which has no such input",
-                    m.pos,
-                )
-            )
+        text = f":in feeds {term_str(port)} to {term_str(label)}, which has no such input"
+        checks.append((label, INPUTS, port, "port-missing", text))
     for label, port in m.outputs:
-        if not _has(io[label][1], port):
-            out.append(
-                Finding(
-                    "warning",
-                    "not-information-admissible",
-                    f"method {m.name}: :out takes {term_str(port)} from {term_str(label)}, "
-                    "which does not produce it (Section 4.8, condition 1)",
-                    m.pos,
-                )
-            )
+        text = (
+            f":out takes {term_str(port)} from {term_str(label)}, which does not produce it (Section 4.8, condition 1)"
+        )
+        checks.append((label, OUTPUTS, port, "not-information-admissible", text))
+    for label, which, port, code, text in checks:
+        if not _has(io[label][which], port):
+            out.append(Finding("warning", code, f"method {m.name}: {text}", m.pos))
     for label, _ in m.body:
         for needed in io[label][0]:
             fed = any(
