@@ -7,6 +7,8 @@ The info string after the opening fence says what a block is (GitHub shows only 
                        A block with other commands (openssl, a loop) runs as a whole in bash
 ``sh excerpt``         the commands of a block above with other options, not complete on their own:
                        each ``--flag`` must be one of its command's options
+``sh elsewhere``       commands for another machine (a ROS 2 installation): not run here; its ``peisplan``
+                       lines are checked as an excerpt
 ``json5``              a Zenoh configuration: eclipse-zenoh must accept it
 ``text output``,       what a command prints, or a sample of an output: not run. Right after an ``sh``
 ``json output`` …      block it is compared with what the commands printed: each of its lines, ``…``
@@ -25,6 +27,7 @@ so no block is skipped silently. Blocks that start the simulator or processes ar
 
 from __future__ import annotations
 
+import dataclasses
 import glob
 import os
 import re
@@ -220,6 +223,9 @@ def test_python_blocks_of_a_page(blocks, scratch, capsys):
 def run_sh(block, scratch, capsys):
     if "excerpt" in block.words:
         return check_usage(block, scratch, capsys)
+    if "elsewhere" in block.words:  # another machine's commands (ROS 2): peisplan's lines, as an excerpt
+        lines = [line for line in block.text.splitlines() if line.lstrip().startswith("peisplan ")]
+        return check_usage(dataclasses.replace(block, text="\n".join(lines)), scratch, capsys)
     cmds = commands(block.text)
     if not all(c[0] in ("peisplan", "python3") for c in cmds):
         return run_bash(block, scratch)

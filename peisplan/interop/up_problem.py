@@ -31,7 +31,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ..errors import PeisplanError
-from ..planning.actions import _re_short
+from ..planning.actions import _has_short_resources
 from .pddl_task import FALSE, ROOT_TYPE, TRUE, Action, Task, conj, disj, substitute, substitute_effects
 
 MARKER = "peisplan-initial"
@@ -59,7 +59,7 @@ class Compiler:
         self.init = set((a[1], a[2]) for a in task.init)
         self.objects = list(task.objects)
         self.root_key = frozenset(root_state.values.items())
-        self.marker = any(_re_short(f) for f in root_state.by_pred.get("re", ()))
+        self.marker = _has_short_resources(root_state)  # resources below their maximum at the start
         self.valued_names = {name for name in self.sigs if len(task.predicates.get(name, ())) > self.sigs[name][1]}
 
     # ------------------------------------------------------------------ state conditions
@@ -152,9 +152,7 @@ class Compiler:
         return True
 
     def _initial(self, state) -> bool:
-        return frozenset(state.values.items()) == self.root_key or any(
-            _re_short(f) for f in state.by_pred.get("re", ())
-        )
+        return frozenset(state.values.items()) == self.root_key or _has_short_resources(state)
 
     # ------------------------------------------------------------------ the task for one call
     def compile(self, removals, *, max_length: int | None = None) -> Task:
