@@ -10,7 +10,7 @@ removed edges compiled into the problem (:mod:`peisplan.interop.up_problem`).
 
 from __future__ import annotations
 
-from ..planning.config_plans import plan_task
+from ..verify import planners as verify_planners
 from .up_planner import factory
 
 
@@ -18,19 +18,9 @@ def _with_engine(engine: str):
     make = factory(engine)
 
     def configuration_plan(domain, state, task, *, max_length, max_functionalities=None):
-        result = plan_task(
-            domain,
-            state,
-            task,
-            configs_per_action=None,
-            max_length=max_length,
-            max_functionalities=max_functionalities,
-            timeout=None,
-            action_planner=make,
+        return verify_planners.configuration_plan(
+            domain, state, task, max_length=max_length, max_functionalities=max_functionalities, action_planner=make
         )
-        if not result.ok:
-            return None
-        return [(step.action.head, step.configuration) for step in result.steps]
 
     configuration_plan.__doc__ = f"The loop of Figure 5.2 with up:{engine} as the action planner."
     return configuration_plan

@@ -16,9 +16,10 @@ from __future__ import annotations
 from ..planning.config_plans import plan_task
 
 
-def configuration_plan(domain, state, task, *, max_length, max_functionalities=None):
+def configuration_plan(domain, state, task, *, max_length, max_functionalities=None, action_planner=None):
     """The loosely coupled planner of Figure 5.2 with every configuration per action (``r`` = all,
-    the condition of Theorem 5.8), as ``peisplan plan --task … --configs-per-action all``."""
+    the condition of Theorem 5.8), as ``peisplan plan --task … --configs-per-action all``;
+    ``action_planner``: the factory of another action planner (``plan_task``'s, default built-in)."""
     result = plan_task(
         domain,
         state,
@@ -27,6 +28,7 @@ def configuration_plan(domain, state, task, *, max_length, max_functionalities=N
         max_length=max_length,
         max_functionalities=max_functionalities,
         timeout=None,
+        action_planner=action_planner,
     )
     if not result.ok:
         return None
