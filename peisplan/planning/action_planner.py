@@ -255,7 +255,13 @@ class ActionPlanner:
                 return c
 
             def lazy(key: Any) -> Iterator[tuple[GroundAction, Any, Any, Callable[[], float]]]:
-                for a, child_key in graph.edges(nodes[key]):  # no edge is removed here
+                node = nodes[key]  # no edge is removed here; of the state's own mirror images, one
+                edges = (
+                    node.reduced
+                    if node.reduced is not None
+                    else graph.reduced_edges(node, canon.action_filter(node.state))
+                )
+                for a, child_key in edges:
                     yield a, child_key, a.cost, _value_of(nodes[child_key])
 
             return astar_up_to(

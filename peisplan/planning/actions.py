@@ -446,13 +446,14 @@ class Node:
     read: a search that skips a state (a duplicate up to symmetry) never pays for it.
     """
 
-    __slots__ = ("key", "state", "_h", "goal", "edges", "_graph")
+    __slots__ = ("key", "state", "_h", "goal", "edges", "reduced", "_graph")
 
     def __init__(
         self, key: StateKey, state: State, h: float | None, goal: bool, graph: TransitionGraph | None = None
     ) -> None:
         self.key, self.state, self._h, self.goal, self._graph = key, state, h, goal, graph
         self.edges: list[tuple[GroundAction, StateKey]] | None = None  # once expanded
+        self.reduced: list[tuple[GroundAction, StateKey]] | None = None  # once expanded up to symmetry
 
     @property
     def h(self) -> float:
@@ -504,28 +505,45 @@ class TransitionGraph:
     def edges(self, node: Node) -> list[tuple[GroundAction, StateKey]]:
         """The outgoing edges of a state (computed once, kept in the graph)."""
         if node.edges is None:
-            edges: list[tuple[GroundAction, StateKey]] = []
-            state, nodes = node.state, self.nodes
-            plain = not _has_short_resources(state)
-            for a in self.successors(self.domain, state, node.key):
-                if plain:  # the key first: most successors are known
-                    values = dict(state.values)
-                    values.update(a.effects)
-                    key = frozenset(values.items())
-                    if key == node.key:
-                        continue  # changes nothing
-                    child = nodes.get(key)
-                    if child is None:
-                        child = self.node(state.updated(a.effects))
-                else:
-                    succ = advance(state, a.effects)
-                    key = state_key(succ)
-                    if key == node.key:
-                        continue
-                    child = nodes.get(key) or self.node(succ)
-                edges.append((a, child.key))
-            node.edges = edges
+            node.edges = self._edges(node, self.successors(self.domain, node.state, node.key))
         return node.edges
+
+    def reduced_edges(self, node: Node, keep: Callable[[Term], bool] | None) -> list[tuple[GroundAction, StateKey]]:
+        """The outgoing edges of the actions ``keep`` accepts (by ``(head, results, configuration
+        goals)``; None: all), computed once per node: the successors of a search up to symmetry,
+        whose other edges lead to renamed copies (:meth:`~peisplan.planning.symmetry.StateCanon.action_filter`)."""
+        if node.reduced is None:
+            if keep is None:
+                node.reduced = self.edges(node)
+            elif node.edges is not None:
+                node.reduced = [e for e in node.edges if keep((e[0].head, e[0].effects, e[0].execute))]
+            else:
+                actions = self.successors(self.domain, node.state, node.key)
+                node.reduced = self._edges(node, [a for a in actions if keep((a.head, a.effects, a.execute))])
+        return node.reduced
+
+    def _edges(self, node: Node, actions: Iterable[GroundAction]) -> list[tuple[GroundAction, StateKey]]:
+        edges: list[tuple[GroundAction, StateKey]] = []
+        state, nodes = node.state, self.nodes
+        plain = not _has_short_resources(state)
+        for a in actions:
+            if plain:  # the key first: most successors are known
+                values = dict(state.values)
+                values.update(a.effects)
+                key = frozenset(values.items())
+                if key == node.key:
+                    continue  # changes nothing
+                child = nodes.get(key)
+                if child is None:
+                    child = self.node(state.updated(a.effects))
+            else:
+                succ = advance(state, a.effects)
+                key = state_key(succ)
+                if key == node.key:
+                    continue
+                child = nodes.get(key) or self.node(succ)
+            edges.append((a, child.key))
+        return edges
 
     # ------------------------------------------------------------------ removal (Section 5.4.4)
     def remove(self, state: State, action: GroundAction) -> None:

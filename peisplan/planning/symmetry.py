@@ -28,7 +28,7 @@ checked fact by fact.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Hashable, Iterable, Iterator
+from collections.abc import Callable, Hashable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any, TypeAlias
 
@@ -501,12 +501,13 @@ class StateCanon:
         self.dynamic = tuple(sorted(set(dynamic), key=repr))
         self._items: dict[Item, tuple[Term, ...] | tuple[Term, Item]] = {}
 
-    def __call__(self, state: State) -> Hashable:
+    def _dynamic_items(self, state: State) -> list[Item]:
         values = state.values
-        items = [(k, values[k]) for p in self.dynamic for k in state.keys_of(p)]
-        # The usual case: no dynamic fact names two class members. Then the facts of no member and,
-        # for each class, the multiset of its members' profiles (their facts, marked) determine the
-        # state up to a permutation of classes, and are its canonical form.
+        return [(k, values[k]) for p in self.dynamic for k in state.keys_of(p)]
+
+    def _profiles(self, items: list[Item]) -> tuple[list[Item], dict[Term, list[Item]]] | None:
+        """The usual case: no dynamic fact names two class members. Then ``(the facts of no member,
+        {member: its facts, marked}})``; None when some fact names two members."""
         plain: list[Item] = []
         profiles: dict[Term, list[Item]] = {}
         for item in items:
@@ -516,12 +517,69 @@ class StateCanon:
             elif len(info) == 2:
                 profiles.setdefault(info[0], []).append(info[1])  # type: ignore[arg-type]
             else:
-                return self._general(items)
+                return None
+        return plain, profiles
+
+    def __call__(self, state: State) -> Hashable:
+        items = self._dynamic_items(state)
+        # In the usual case the facts of no member and, for each class, the multiset of its
+        # members' profiles (their facts, marked) determine the state up to a permutation of
+        # classes, and are its canonical form.
+        split = self._profiles(items)
+        if split is None:
+            return self._general(items)
+        plain, profiles = split
         klass = self.sym.klass
         per_class: dict[int, Counter[frozenset[Item]]] = {}
         for device, marked in profiles.items():
             per_class.setdefault(klass[device], Counter())[frozenset(marked)] += 1
         return (frozenset(plain), frozenset((k, frozenset(c.items())) for k, c in per_class.items()))
+
+    def action_filter(self, state: State) -> Callable[[Term], bool] | None:
+        """Which of a state's successors to generate, up to the state's own symmetries (None: all).
+
+        Members of a class with equal profiles in ``state`` are *exchangeable there*: swapping two
+        of them (and their private constants) maps the state onto itself, so it maps an action
+        applicable in it to another applicable one, whose successor is the first's image — equal
+        up to renaming, the duplicate :func:`~peisplan.planning.search.astar_up_to` would skip. Of
+        such images the filter keeps one: the action whose exchangeable members, in order of first
+        appearance in it (head, results, configuration goals), are the first members of their
+        group. Only the usual case is filtered (no dynamic fact names two members)."""
+        split = self._profiles(self._dynamic_items(state))
+        if split is None:
+            return None
+        profiles = split[1]
+        groups: dict[tuple[int, frozenset[Item]], list[Term]] = {}
+        for cls in self.sym.classes:
+            for m in cls.members:
+                groups.setdefault((self.sym.klass[m], frozenset(profiles.get(m, ()))), []).append(m)
+        place: dict[Term, tuple[int, int]] = {}  # member -> (its group, its place in the group)
+        for g, members in enumerate(groups.values()):
+            if len(members) > 1:
+                for i, m in enumerate(members):
+                    place[m] = (g, i)
+        if not place:
+            return None
+        owner = self.sym.owner
+
+        def keep(term: Term) -> bool:
+            taken: dict[int, int] = {}
+            met: set[Term] = set()
+            for c in _constants_in_order(term):
+                m = owner.get(c)
+                if m is None or m in met:
+                    continue
+                met.add(m)
+                where = place.get(m)
+                if where is None:
+                    continue
+                g, i = where
+                if i != taken.get(g, 0):
+                    return False
+                taken[g] = i + 1
+            return True
+
+        return keep
 
     def _info(self, item: Item) -> tuple[Term, ...] | tuple[Term, Item]:
         """``()`` for a fact that names no class member, ``(member, the fact marked)`` for one that
@@ -572,6 +630,14 @@ class StateCanon:
             return frozenset(items)
         mapping = sym.mapping(pairs)
         return frozenset((rename(k, mapping), rename(v, mapping)) for k, v in items)
+
+
+def _constants_in_order(term: Term) -> Iterator[Term]:
+    if isinstance(term, tuple):
+        for t in term:
+            yield from _constants_in_order(t)
+    elif not isinstance(term, Var):
+        yield term
 
 
 def _map(term: Term, f: Any) -> Term:

@@ -58,6 +58,8 @@ ABSENT = _Absent()
 Cond: TypeAlias = tuple[Any, ...]
 _T: Cond = ("T",)
 _F: Cond = ("F",)
+AUXILIARY = -2
+"""The group of the zero-cost relaxed actions that reach an auxiliary atom (a disjunction)."""
 
 
 def _and(a: Cond, b: Cond) -> Cond:
@@ -94,6 +96,7 @@ class _RelaxedAtoms:
         self.s0_keys = set(state.values)
         self.vals: dict[Key, dict[Any, None]] = {}
         self.by_pred: dict[Term, list[tuple[Key, Any]]] = {}
+        self.by_arg: dict[tuple[Term, int, Term], list[tuple[Key, Any]]] = {}  # (predicate, position, argument)
         self._universe: list[Term] | None = None
         for key, value in state.values.items():
             self.add(key, value)
@@ -106,9 +109,23 @@ class _RelaxedAtoms:
         if value in vs:
             return False
         vs[value] = None
-        self.by_pred.setdefault(key[0], []).append((key, value))
+        atom = (key, value)
+        self.by_pred.setdefault(key[0], []).append(atom)
+        by_arg, pred = self.by_arg, key[0]
+        for i in range(1, len(key)):
+            by_arg.setdefault((pred, i, key[i]), []).append(atom)
         self._universe = None
         return True
+
+    def candidates(self, key: Key) -> list[tuple[Key, Any]]:
+        """The atoms a pattern ``key`` can match: those of its predicate with its first ground
+        argument (grounding binds variables over these, not over every atom of the predicate)."""
+        pred = key[0]
+        for i in range(1, len(key)):
+            arg = key[i]
+            if is_ground(arg):
+                return self.by_arg.get((pred, i, arg), [])
+        return self.by_pred.get(pred, [])
 
     def values_of(self, key: Key) -> dict[Any, None]:
         return self.vals.get(key, {})
@@ -179,7 +196,7 @@ class _RelaxedSolver(FormulaVisitor[_Bound]):
                 yield sigma, c
             return
         pred_true = key[0] == "re"
-        for k, v in R.by_pred.get(key[0], ()):
+        for k, v in R.candidates(key):
             s = match(key, k, sigma)
             if s is not None:
                 s = match(value, v, s)
@@ -303,33 +320,37 @@ class HMax:
         for op in ops:
             preds, var_operand, whole = precondition_reads(op.precond)
             reads.append(None if (whole or var_operand) else tuple(sorted(preds, key=str)))
+        steps = [tuple(precondition_steps(op.precond)) for op in ops]
         version: dict[Term, int] = {}  # predicate -> atoms added so far
         total = [0]
         done: dict[int, tuple[Any, dict[Any, Cond]]] = {}  # op index -> (snapshot, {(i, head, effects): cond})
-        while True:  # semi-naive fixpoint: re-bind only what can change
+        # Semi-naive fixpoint: re-bind only what can change. An operator is re-bound at once while
+        # its own results change what it reads (a goto reaches the next room), so a chain of rooms
+        # costs one pass over the others, not one pass per room.
+        changed = True
+        while changed:
             changed = False
             for i, op in enumerate(ops):
                 read = reads[i]
-                snap: Any = total[0] if read is None else tuple(version.get(p, 0) for p in read)
-                if i in done and done[i][0] == snap:
-                    continue
-                changed = True
-                found: dict[Any, Cond] = {}
-                for sigma, cond in _cbind(tuple(precondition_steps(op.precond)), 0, {}, _T, R):
-                    head = subst(op.head, sigma)
-                    effects = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.results)
-                    if not is_ground(head) or not is_ground(effects):
-                        continue
-                    key = (i, head, effects)
-                    found[key] = _or([found[key], cond]) if key in found else cond
-                done[i] = (snap, found)
-                for _, _, effects in found:
-                    for k, v in effects:
-                        if R.add(k, v):
-                            version[k[0]] = version.get(k[0], 0) + 1
-                            total[0] += 1
-            if not changed:
-                break
+                while True:
+                    snap: Any = total[0] if read is None else tuple(version.get(p, 0) for p in read)
+                    if i in done and done[i][0] == snap:
+                        break
+                    changed = True
+                    found: dict[Any, Cond] = {}
+                    for sigma, cond in _cbind(steps[i], 0, {}, _T, R):
+                        head = subst(op.head, sigma)
+                        effects = tuple((subst(k, sigma), subst(v, sigma)) for k, v in op.results)
+                        if not is_ground(head) or not is_ground(effects):
+                            continue
+                        key = (i, head, effects)
+                        found[key] = _or([found[key], cond]) if key in found else cond
+                    done[i] = (snap, found)
+                    for _, _, effects in found:
+                        for k, v in effects:
+                            if R.add(k, v):
+                                version[k[0]] = version.get(k[0], 0) + 1
+                                total[0] += 1
         relaxed: dict[Any, tuple[Cond, Any]] = {}
         for i in range(len(ops)):
             for key, cond in done[i][1].items():
@@ -344,20 +365,12 @@ class HMax:
             adds.append(tuple(self._id((k, v)) for k, v in effects))
             costs.append(cost)
         self._goal = self._compile(_test(task, {}, R))
-        n = len(self._ids)
-        # Conjunctions of atoms (most preconditions) are counted down; other conditions are
-        # re-evaluated when one of their atoms is reached.
-        self._n = n
-        self._need: list[int] = []
-        self._conj_watch: list[list[int]] = [[] for _ in range(n)]
-        self._gen_watch: list[list[int]] = [[] for _ in range(n)]
-        self._free: list[int] = []  # actions whose precondition is always true
         # An action whose condition is a small disjunction of conjunctions becomes one relaxed
         # action per disjunct (same results and cost): h_max takes the cheapest anyway.
         split_pres: list[Cond] = []
         split_adds: list[tuple[int, ...]] = []
         split_costs: list[Any] = []
-        self._group: list[int] = []  # the ground relaxed action of each relaxed action
+        self._group: list[int] = []  # the ground relaxed action of each relaxed action (AUXILIARY: an auxiliary one)
         for g, (pre, add, cost) in enumerate(zip(pres, adds, costs)):
             for conj in _dnf(pre) or [pre]:
                 self._group.append(g)
@@ -365,21 +378,20 @@ class HMax:
                 split_adds.append(add)
                 split_costs.append(cost)
         pres, adds, costs = split_pres, split_adds, split_costs
+        n = self._n = _auxiliary_atoms(pres, adds, costs, self._group, len(self._ids))
+        # Every precondition is now a conjunction of atoms, counted down as its atoms are reached;
+        # the goal may be any condition (evaluated when one of its atoms is reached).
+        self._need: list[int] = []
+        self._conj_watch: list[list[int]] = [[] for _ in range(n)]
+        self._free: list[int] = []  # actions whose precondition is always true
         for j, pre in enumerate(pres):
             conj_ids = _conjunction(pre)
-            if pre is _T:
+            assert conj_ids is not None
+            if not conj_ids:
                 self._free.append(j)
-                self._need.append(0)
-            elif conj_ids is not None:
-                self._need.append(len(conj_ids))
-                for a in conj_ids:
-                    self._conj_watch[a].append(j)
-            else:
-                self._need.append(-1)
-                ids: set[int] = set()
-                _atoms_of(pre, ids)
-                for a in sorted(ids):
-                    self._gen_watch[a].append(j)
+            self._need.append(len(conj_ids))
+            for a in conj_ids:
+                self._conj_watch[a].append(j)
         self._goal_conj = _conjunction(self._goal)
         goal_atoms: set[int] = set()
         _atoms_of(self._goal, goal_atoms)
@@ -438,7 +450,7 @@ class HMax:
             return 0
         goal_atoms = self._goal_atoms
         need = self._need[:]
-        conj_watch, gen_watch = self._conj_watch, self._gen_watch
+        conj_watch = self._conj_watch
         pres, adds, costs = self._pres, self._adds, self._costs
         fired = bytearray(len(pres))
         heap: list[tuple[float, int]] = []
@@ -460,9 +472,6 @@ class HMax:
                 need[j] -= 1
                 if need[j] == 0 and not fired[j]:
                     fire(j, c)
-            for j in gen_watch[a]:
-                if not fired[j] and _eval(pres[j], final):
-                    fire(j, c)
 
         for a in level0:
             reach(a, 0)
@@ -480,6 +489,56 @@ class HMax:
                     return c
             reach(a, c)
         return INF
+
+
+def _auxiliary_atoms(pres: list[Cond], adds: list[tuple[int, ...]], costs: list[Any], group: list[int], n: int) -> int:
+    """Rewrite, in place, every precondition that is not a conjunction of atoms into one: each
+    disjunction inside becomes an auxiliary atom (one per distinct disjunction), reached by a
+    zero-cost auxiliary action per disjunct (group :data:`AUXILIARY`). h_max of the auxiliary atom is the least
+    of its disjuncts', so h_max is unchanged, and LM-cut sees through disjunctions instead of
+    dropping them. Returns the number of atoms, auxiliary ones included."""
+    aux: dict[Cond, int] = {}
+    count = [n]
+
+    def atoms_of(cond: Cond) -> tuple[int, ...] | None:
+        """The atoms whose conjunction is ``cond`` (None: never true)."""
+        if cond is _T:
+            return ()
+        if cond is _F:
+            return None
+        tag = cond[0]
+        if tag == "a":
+            return (cond[1],)
+        if tag == "&":
+            out: set[int] = set()
+            for c in cond[1]:
+                got = atoms_of(c)
+                if got is None:
+                    return None
+                out.update(got)
+            return tuple(sorted(out))
+        d = aux.get(cond)
+        if d is None:
+            d = aux[cond] = count[0]
+            count[0] += 1
+            for c in cond[1]:
+                got = atoms_of(c)
+                if got is not None:
+                    pres.append(_T if not got else ("&", tuple(("a", x) for x in got)))
+                    adds.append((d,))
+                    costs.append(0)
+                    group.append(AUXILIARY)
+        return (d,)
+
+    for j in range(len(pres)):
+        pre = pres[j]
+        if _conjunction(pre) is None:
+            got = atoms_of(pre)
+            if got is None:  # never true: an atom nothing reaches
+                got = (count[0],)
+                count[0] += 1
+            pres[j] = _T if not got else ("&", tuple(("a", x) for x in got))
+    return count[0]
 
 
 def _dnf(cond: Cond, limit: int = 16) -> list[Cond] | None:

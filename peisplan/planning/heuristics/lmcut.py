@@ -78,6 +78,7 @@ class LMCut:
             for item, i in relax._ids.items()
             if item[0][0] not in dynamic and state.values.get(item[0], _NONE) == item[1]
         ]
+        self._count0, self._fire0 = self._static_start()
 
     @property
     def value(self) -> float:
@@ -103,12 +104,12 @@ class LMCut:
             got ^= low
         return total
 
-    def _level0(self, state: State) -> list[int]:
-        """:func:`_level0` of a state of the problem: the atoms of the facts no action writes are
-        those of the initial state, found once; only the others are looked up."""
+    def _dynamic_level0(self, state: State) -> list[int]:
+        """The atoms of a state that are not those of the facts no action writes (which are the
+        initial state's, found once): its dynamic facts' atoms and the absences it has."""
         relax = self.relax
         ids, values = relax._ids, state.values
-        out = list(self._static0)
+        out = []
         for p in self._dynamic:
             for key in state.keys_of(p):
                 i = ids.get((key, values[key]))
@@ -119,25 +120,40 @@ class LMCut:
                 out.append(i)
         return out
 
+    def _static_start(self) -> tuple[list[int], list[tuple[int, int]]]:
+        """What the propagation of every state starts from, found once: the relaxed actions'
+        precondition counts with the static atoms reached, and the actions that then fire (those
+        with no precondition or only static ones), each with its own landmarks."""
+        relax = self.relax
+        count = relax._need[:]
+        for a in self._static0:
+            for j in relax._conj_watch[a]:
+                count[j] -= 1
+        fire = [(j, self._own[j]) for j, c in enumerate(count) if c == 0]
+        return count, fire
+
     def _propagate(self, state: State) -> list[int | None]:
         """For every atom the landmarks every relaxed way to it from ``state`` goes through (None:
         unreachable), by forward propagation to the fixpoint (a relaxed action fires when its last
-        precondition is reached, and again whenever the set of one of them shrinks)."""
+        precondition is reached, and again whenever the set of one of them shrinks). Static atoms
+        are reached with no landmark in every state: they start as reached, their counts taken."""
         relax = self.relax
-        pres, adds, own, pres_conj = relax._pres, relax._adds, self._own, self._conj
-        conj_watch, gen_watch = relax._conj_watch, relax._gen_watch
-        everything, missing = self._all, self._missing
+        adds, own, pres_conj = relax._adds, self._own, self._conj
+        conj_watch = relax._conj_watch
         need: list[int | None] = [None] * relax._n
-        count = relax._need[:]
-        fired = bytearray(len(pres))
+        reached = bytearray(relax._n)
+        for a in self._static0:
+            need[a] = 0
+            reached[a] = 1
+        count = self._count0[:]
+        fired = bytearray(len(adds))
         queue: list[int] = []
         push = queue.append
-        for a in self._level0(state):
+        for a in self._dynamic_level0(state):
             if need[a] is None:
                 need[a] = 0
                 push(a)
-        fire: list[tuple[int, int]] = [(j, own[j]) for j in relax._free]
-        reached = bytearray(relax._n)
+        fire = self._fire0
         head = 0
         while True:
             for j, through in fire:  # the relaxed actions that fired, and through what
@@ -168,10 +184,6 @@ class LMCut:
                 for q in pres_conj[j]:
                     x |= need[q]  # type: ignore[operator]
                 fire.append((j, x))
-            for j in gen_watch[a]:
-                x = _need_of(pres[j], need, everything)
-                if not x & missing:
-                    fire.append((j, x | own[j]))
 
 
 def _need_of(cond: Any, need: list[int | None], everything: int) -> int:
