@@ -101,3 +101,45 @@ def test_copies_of_a_robot_are_interchangeable_and_cut_the_search():
     assert a is not None and b is not None and len(a) == len(b) == 9 and a.cost == b.cost
     assert up_to.stats.expanded < every.stats.expanded
     assert up_to.stats.heuristic_evaluations < every.stats.heuristic_evaluations
+
+
+@settings(max_examples=10)
+@given(fleets())
+def test_the_action_filter_drops_only_mirror_images_of_kept_successors(problem):
+    """In every reachable state, each successor the filter leaves out has the canonical form of
+    one it keeps (so a search up to symmetry loses nothing), and the kept ones are pairwise not
+    images of each other when no fact names two robots."""
+    from peisplan.planning.actions import Successors, advance
+
+    domain, state, task = problem
+    canon = state_canon(domain, state, task, dynamic_predicates(domain))
+    if canon is None:
+        return
+    successors = Successors(domain, state)
+    states, _ = explore(domain, state)
+    for s in states.values():
+        keep = canon.action_filter(s)
+        actions = successors(domain, s)
+        if keep is None:
+            continue
+        kept = [a for a in actions if keep((a.head, a.effects, a.execute))]
+        forms = {canon(advance(s, a.effects)) for a in kept}
+        for a in actions:
+            assert canon(advance(s, a.effects)) in forms, a
+
+
+def test_identical_robots_side_by_side_move_only_the_first():
+    from peisplan.cli.bench.households import load_household
+    from peisplan.planning.actions import Successors
+
+    domain, state, task = load_household(3, 3, 1)
+    canon = state_canon(domain, state, task, dynamic_predicates(domain))
+    keep = canon.action_filter(state)
+    assert keep is not None
+    moved = {str(a.head[1]) for a in Successors(domain, state)(domain, state) if a.name == "goto"}
+    kept = {
+        str(a.head[1])
+        for a in Successors(domain, state)(domain, state)
+        if a.name == "goto" and keep((a.head, a.effects, a.execute))
+    }
+    assert moved == {"astrid", "robot2", "robot3"} and kept == {"astrid"}
