@@ -31,6 +31,7 @@ from collections import Counter
 from collections.abc import Callable, Hashable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any, TypeAlias
+from weakref import WeakKeyDictionary
 
 from ..lang.formulas import BindingGroup, Lit, Precondition, holds, solve
 from ..lang.model import FALSE_VALUES, TRUE, Domain, State
@@ -139,17 +140,28 @@ def domain_constants(domain: Domain) -> frozenset[Term]:
     """Every constant the domain's operators, methods and actions mention (they fix devices)."""
     acc: set[Term] = set()
     for op in domain.functionalities.values():
-        for part in (op.params, op.inputs, op.outputs, op.precond, op.postcond, op.resources):
-            _collect(part, acc)
+        acc |= _operator_constants(op, (op.params, op.inputs, op.outputs, op.precond, op.postcond, op.resources))
     for methods in domain.methods.values():
         for m in methods:
-            for part in (m.params, m.precond, m.inputs, m.outputs, m.channels, m.body):
-                _collect(part, acc)
+            acc |= _operator_constants(m, (m.params, m.precond, m.inputs, m.outputs, m.channels, m.body))
     for ops in domain.actions.values():
         for a in ops:
-            for part in (a.params, a.precond, a.results, a.execute):
-                _collect(part, acc)
+            acc |= _operator_constants(a, (a.params, a.precond, a.results, a.execute))
     return frozenset(acc)
+
+
+_OPERATOR_CONSTANTS: WeakKeyDictionary[object, frozenset[Term]] = WeakKeyDictionary()
+
+
+def _operator_constants(op: object, parts: tuple[object, ...]) -> frozenset[Term]:
+    """The constants of one operator (operators are frozen: found once per operator, as every
+    planning call in a domain asks again)."""
+    found = _OPERATOR_CONSTANTS.get(op)
+    if found is None:
+        acc: set[Term] = set()
+        _collect(parts, acc)
+        found = _OPERATOR_CONSTANTS[op] = frozenset(acc)
+    return found
 
 
 def _collect(part: object, acc: set[Term]) -> None:
