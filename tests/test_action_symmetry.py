@@ -143,3 +143,60 @@ def test_identical_robots_side_by_side_move_only_the_first():
         if a.name == "goto" and keep((a.head, a.effects, a.execute))
     }
     assert moved == {"astrid", "robot2", "robot3"} and kept == {"astrid"}
+
+
+@st.composite
+def book_piles(draw):
+    """One or two robots and 2-3 books lying together; the task sends the books to places drawn
+    from few (often the same place: books the task treats alike stay interchangeable)."""
+    places = ["l1", "l2", "l3"]
+    facts = ["(adj l1 l2) (adj l2 l1) (adj l2 l3) (adj l3 l2)"]
+    for i in range(1, draw(st.integers(1, 2)) + 1):
+        facts.append(f"(robot r{i}) (at r{i} = {draw(st.sampled_from(places))}) (funct r{i} gripper g{i})")
+    pile = draw(st.sampled_from(places))
+    books = [f"b{i}" for i in range(1, draw(st.integers(2, 3)) + 1)]
+    facts += [f"(book {b}) (at {b} = {pile})" for b in books]
+    target = draw(st.sampled_from(places))
+    goals = [f"(at {b} = {target if draw(st.booleans()) else draw(st.sampled_from(places))})" for b in books]
+    return (
+        parse_domain(FLEET, "<piles>"),
+        parse_state("(state " + " ".join(facts) + ")", "<piles>"),
+        parse_formula(read_one("(and " + " ".join(goals) + ")")),
+    )
+
+
+@settings(max_examples=12)
+@given(book_piles())
+def test_objects_the_task_treats_alike_are_interchangeable(problem):
+    """States of one canonical form have one cost to go, and plans stay cheapest, when the
+    task's conjuncts name interchangeable books (:func:`peisplan.planning.symmetry.task_stable`)."""
+    domain, state, task = problem
+    canon = state_canon(domain, state, task, dynamic_predicates(domain))
+    states, edges = explore(domain, state)
+    dist = cost_to_go(states, edges, task)
+    forms: dict = {}
+    for k, s in states.items():
+        forms.setdefault(canon(s) if canon else k, []).append(k)
+    for keys in forms.values():
+        assert len({dist.get(k) for k in keys}) == 1
+    plan = ActionPlanner(domain, state, task).plan()
+    root = state_key(state)
+    assert (plan is None) == (root not in dist)
+    if plan is not None:
+        assert plan.cost == dist[root]
+        check_plan(domain, state, task, plan)
+
+
+def test_the_task_splits_classes_by_what_it_asks_of_each_member():
+    from peisplan.planning.symmetry import symmetry, task_stable
+
+    state = parse_state(
+        "(state (book b1) (at b1 = l1) (book b2) (at b2 = l1) (book b3) (at b3 = l1) (book b4) (at b4 = l1))", "<t>"
+    )
+    sym = symmetry(state, ())
+    assert [c.members for c in sym.classes] == [("b1", "b2", "b3", "b4")]
+    task = parse_formula(read_one("(and (at b1 = l2) (at b2 = l2) (at b3 = l3) (near b4 b1))"))
+    # b1, b2: sent to l2; b3 alone to l3; b4 and b1 in one conjunct: both fixed
+    assert [c.members for c in task_stable(sym, task).classes] == []
+    task = parse_formula(read_one("(and (at b1 = l2) (at b2 = l2) (at b3 = l3))"))
+    assert [c.members for c in task_stable(sym, task).classes] == [("b1", "b2")]

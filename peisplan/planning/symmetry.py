@@ -30,10 +30,10 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Callable, Hashable, Iterable, Iterator
 from dataclasses import dataclass
-from typing import Any, TypeAlias
+from typing import Any, TypeAlias, cast
 from weakref import WeakKeyDictionary
 
-from ..lang.formulas import BindingGroup, Lit, Precondition, holds, solve
+from ..lang.formulas import And, BindingGroup, Lit, Precondition, holds, solve
 from ..lang.model import FALSE_VALUES, TRUE, Domain, State
 from ..lang.terms import Key, Substitution, Term, Var
 
@@ -662,8 +662,45 @@ def _map(term: Term, f: Any) -> Term:
 
 def state_canon(domain: Domain, state: State, task: object, dynamic: Iterable[Term]) -> StateCanon | None:
     """The canonical form of :class:`StateCanon` for a problem, None when it has no interchangeable
-    devices (the domain's constants and the task's fix the devices they name)."""
-    fixed = set(domain_constants(domain))
-    constants(task, fixed)
-    sym = symmetry(state, fixed)
+    devices (the domain's constants fix the devices they name; the task keeps together only the
+    devices it treats alike: :func:`task_stable`)."""
+    sym = task_stable(symmetry(state, domain_constants(domain)), task)
     return StateCanon(sym, dynamic) if sym else None
+
+
+def task_stable(sym: Symmetry, task: object) -> Symmetry:
+    """The classes of ``sym`` split so that every permutation within a class maps the task onto
+    itself — its conjuncts, as a set, onto themselves. Members stay together when the conjuncts
+    naming them (or their private constants) are the same up to the member's name and no conjunct
+    names two members; a member named in a conjunct with another is fixed. "Alex has book1 and
+    Alex has book2" keeps the two books interchangeable (a plan for one order is a plan for the
+    other, renamed); a task that is not a conjunction is one conjunct."""
+    if not sym:
+        return sym
+    owner, index, klass = sym.owner, sym.index, sym.klass
+    conjuncts = task.parts if isinstance(task, And) else (task,)
+    profiles: dict[Term, set[Term]] = {}
+    fixed: set[Term] = set()
+    for c in conjuncts:
+        found: set[Term] = set()
+        constants(c, found)
+        members = {owner[x] for x in found if x in owner}
+        if len(members) > 1:
+            fixed |= members
+        elif members:
+            m = members.pop()
+
+            def mark(t: Term, m: Term = m) -> Term:
+                return ("?self", klass[m], index[t]) if owner.get(t) == m else t
+
+            profiles.setdefault(m, set()).add(_map(cast(Term, c), mark))
+    out = []
+    for cls in sym.classes:
+        groups: dict[frozenset[Term], list[int]] = {}
+        for i, m in enumerate(cls.members):
+            if m not in fixed:
+                groups.setdefault(frozenset(profiles.get(m, ())), []).append(i)
+        for picked in groups.values():
+            if len(picked) > 1:
+                out.append(DeviceClass(tuple(cls.members[i] for i in picked), tuple(cls.private[i] for i in picked)))
+    return Symmetry(out) if out else NO_SYMMETRY
