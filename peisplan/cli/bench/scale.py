@@ -4,7 +4,9 @@ Two families, each measured in-process (median wall time of repeated runs; a cas
 :data:`REPEAT_BELOW` seconds runs once), with the nodes the search expanded:
 
 * **ecology** — the synthetic cross-door ecology of ``peisplan bench configurations`` for
-  N = 2, 4, …, 4096 robots (the optimum is 46 at every N): the configuration planner, top 1.
+  N = 2, 4, …, 4096 robots (the optimum is 46 at every N): the configuration planner, top 1; the
+  first call in a fresh state (``seconds_first``: it also finds the interchangeable devices and
+  builds the fact indexes the state keeps) and the median of the calls after it.
   Targets: N = 1024 under 50 ms and under 100 nodes expanded; N = 4096 under 250 ms.
 * **households** — Experiment 7's fetch task in larger PEIS-Homes
   (:mod:`peisplan.cli.bench.households`): the action planner alone (grounding, heuristic set-up
@@ -86,15 +88,22 @@ def _timed(fn, repeat: int):
 
 
 def ecology_case(domain, goal, n: int, repeat: int) -> dict:
+    """The configuration planner on the ecology of ``n`` robots. ``seconds_first`` is the first
+    call in a freshly read state: it also finds the state's classes of interchangeable devices and
+    builds its fact indexes, which the state keeps; the median is over the later calls."""
     state = parse_state(ecology_state(n), f"<ecology-{n}>")
 
     def run():
         stats = SearchStats()
         return stats, plan_configurations(domain, state, goal, top=1, stats=stats)
 
+    start = time.perf_counter()
+    run()
+    first = time.perf_counter() - start
     median, fastest, runs, (stats, configs) = _timed(run, repeat)
     case = {
         "robots": n,
+        "seconds_first": round(first, 5),
         "seconds_median": round(median, 5),
         "seconds_min": round(fastest, 5),
         "runs": runs,
@@ -106,6 +115,9 @@ def ecology_case(domain, goal, n: int, repeat: int) -> dict:
     if target:
         case["target"] = target
         case["meets_target"] = median < target["seconds"] and stats.expanded < target.get(
+            "nodes_expanded", float("inf")
+        )
+        case["meets_target_first"] = first < target["seconds"] and stats.expanded < target.get(
             "nodes_expanded", float("inf")
         )
     return case
