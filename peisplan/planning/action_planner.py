@@ -22,8 +22,14 @@ The planner keeps its transition graph (every expanded state with its outgoing e
 heuristic value). :meth:`ActionPlanner.remove` deletes one edge — action *a* in state *s*, as in
 Section 5.4.4 and Figures 5.5-5.6 — and the next :meth:`ActionPlanner.plan` searches the graph
 without it, re-using the cached edges, so the new plan is the cheapest one that avoids exactly that
-edge. :meth:`ActionPlanner.remove_where` removes an action in every state that agrees with a given
-one on the facts of some predicates (the loop uses it for the facts configuration planning reads).
+edge. That search does not start from the root either: it starts from the previous search's
+record (:class:`~peisplan.planning.search.SearchLog`) at the first expansion of a state whose edges
+the removals since then changed — everything before is what a search from the root would do again,
+step for step — so it returns exactly the plan a search from the root returns, and
+``stats.expansions_reused`` counts the expansions it did not repeat (incremental re-planning: the
+loop of Figure 5.2 removes edges of the last plan, usually late in it).
+:meth:`ActionPlanner.remove_where` removes an action in every state that agrees with a given one
+on the facts of some predicates (the loop uses it for the facts configuration planning reads).
 :meth:`ActionPlanner.iter_plans` enumerates every plan within a length bound in cost order, removed
 edges included (A* over paths, used by the iterative deepening of Theorem 5.8).
 
@@ -45,7 +51,7 @@ from ..lang.model import Domain, State
 from .actions import GroundAction, Node, Successors, TransitionGraph, dynamic_predicates
 from .budget import Budget
 from .heuristics import DEFAULT_HEURISTIC, make_heuristic
-from .search import INF, Found, astar, astar_up_to
+from .search import INF, Found, SearchLog, astar, astar_up_to
 from .symmetry import state_canon
 
 _Found: TypeAlias = Found[Hashable, GroundAction, float]  # a goal state found, the path of actions to it
@@ -79,6 +85,7 @@ class PlannerStats:
     removed_edges: int = 0  # one per edge removed, one per state pattern removed
     heuristic_evaluations: int = 0
     deepest: int = 0  # the most actions of a state taken from the queue, over all searches
+    expansions_reused: int = 0  # expansions a search took over from the previous one's record, not repeated
 
     def as_dict(self) -> dict[str, int]:
         return dict(self.__dict__)
@@ -168,7 +175,16 @@ class ActionPlanner:
     With interchangeable devices (robots that are copies of each other:
     :class:`~peisplan.planning.symmetry.StateCanon`) and no removed edge, :meth:`plan` expands
     one state of each set of states equal up to renaming them (:func:`~peisplan.planning.search.astar_up_to`;
-    plans stay cheapest); ``symmetry=False`` expands every state (for checking).
+    plans stay cheapest); ``symmetry=False`` expands every state (for checking). A search after a
+    removal resumes the previous one where they first differ (see the module docstring);
+    ``resume=False`` searches from the root every time (the same plans, for checking).
+
+    When a search may resume the previous one: both run on this planner — the same domain, initial
+    state (the root) and task, so the same transition graph and heuristic values — without
+    symmetry (a search up to symmetry is not recorded) and with the closed list (:meth:`plan`, not
+    :meth:`iter_plans`); the removals made in between change the edges of some states, and the
+    resumed search starts at the first expansion of one of them (at the root when it is the
+    first). Nothing else changes between two searches of one planner, so nothing else is checked.
     """
 
     def __init__(
@@ -181,6 +197,7 @@ class ActionPlanner:
         heuristic: str = DEFAULT_HEURISTIC,
         deadline: Budget | float | None = None,
         symmetry: bool = True,
+        resume: bool = True,
     ) -> None:
         check_bounds(domain, max_length)
         self.domain = domain
@@ -194,6 +211,9 @@ class ActionPlanner:
         self.root = self.graph.node(state)
         self.canon = state_canon(domain, state, task, dynamic_predicates(domain)) if symmetry else None
         self._canonical: dict[Any, Any] = {}
+        self.resume = resume
+        self._log: SearchLog | None = None  # the last recorded search (plain A* with the closed list)
+        self._marks: frozenset[tuple[Any, ...]] = frozenset()  # the removals it searched without
 
     @property
     def unreachable(self) -> bool:
@@ -217,7 +237,10 @@ class ActionPlanner:
             return None
         self.budget.doing = "searching for an action plan"
         found = next(self._search(self.max_length, avoid_removed=True, closed=True), None)
-        return None if found is None else self._plan_of(found)
+        if found is None:
+            self._log = None  # no plan: the loop of Figure 5.2 asks no more, so nothing is kept
+            return None
+        return self._plan_of(found)
 
     def iter_plans(self, max_length: int | None = None) -> Iterator[ActionPlan]:
         """Every plan of at most ``max_length`` actions (default: the planner's bound), cheapest
@@ -246,6 +269,7 @@ class ActionPlanner:
 
         canon = self.canon
         if canon is not None and closed and not graph.has_removals:
+            self._log = None
             known = self._canonical
 
             def identity(key: Any) -> Any:
@@ -268,6 +292,15 @@ class ActionPlanner:
                 budget=self.budget,
                 counts=self.stats,
             )
+        log, start = None, 0
+        if closed and avoid_removed and self.resume:
+            start = self._resume_point()
+            if not start:
+                self._log = SearchLog()
+            log = self._log
+            assert log is not None
+            self.stats.expansions_reused += log.expansions_before(start)
+            self._marks = graph.removal_marks()
         return astar(
             self.root.key,
             self.root.h,
@@ -277,7 +310,31 @@ class ActionPlanner:
             closed=closed,
             budget=self.budget,
             counts=self.stats,
+            log=log,
+            resume=start,
         )
+
+    def _resume_point(self) -> int:
+        """How many entries of the last recorded search the next one can take over: up to the first
+        expansion of a state an edge of which was removed (or put back) since; 0 for none."""
+        log = self._log
+        if log is None:
+            return 0
+        point = log.complete
+        nodes, graph = self.graph.nodes, self.graph
+        for mark in graph.removal_marks() ^ self._marks:
+            if mark[0] == "edge":
+                i = log.first_expansion(mark[1])
+                if i is not None and i < point and graph.removes_edge_of(mark, nodes[mark[1]]):
+                    point = i
+                continue
+            for key, i in log.opened_keys():  # in the order they were first expanded
+                if i >= point:
+                    break
+                if graph.removes_edge_of(mark, nodes[key]):
+                    point = i
+                    break
+        return point
 
     def _plan_of(self, found: _Found) -> ActionPlan:
         nodes = self.graph.nodes

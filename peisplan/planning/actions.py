@@ -554,6 +554,25 @@ class TransitionGraph:
     def has_removals(self) -> bool:
         return bool(self.removed or self._removed_like)
 
+    def removal_marks(self) -> frozenset[tuple[Any, ...]]:
+        """Every removal made so far, one mark each: ``("edge", state key, action)`` for
+        :meth:`remove`, ``("like", action, predicates, facts)`` for :meth:`remove_where`."""
+        marks: set[tuple[Any, ...]] = {("edge", key, action) for key, action in self.removed}
+        for action, patterns in self._removed_like.items():
+            for names, projections in patterns.items():
+                marks.update(("like", action, names, facts) for facts in projections)
+        return frozenset(marks)
+
+    def removes_edge_of(self, mark: tuple[Any, ...], node: Node) -> bool:
+        """Does the removal ``mark`` (see :meth:`removal_marks`) take away an edge ``node`` has?
+        (False for a node whose edges were never computed.)"""
+        action = mark[1] if mark[0] == "like" else mark[2]
+        if node.edges is None or not any(a == action for a, _ in node.edges):
+            return False
+        if mark[0] == "edge":
+            return bool(mark[1] == node.key)
+        return bool(_project(node.state, mark[2]) == mark[3])
+
     def is_removed(self, node: Node, action: GroundAction) -> bool:
         if (node.key, action) in self.removed:
             return True

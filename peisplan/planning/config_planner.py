@@ -183,6 +183,10 @@ class ConfigurationPlanner:
         self._seq = 0
         self.sym: Symmetry = NO_SYMMETRY
         self._groups: list[_Mirrors] = []  # the mirror groups the last expansion made
+        self._heap: _Queue = []  # the queue of the search under way
+        self.excluded: frozenset[tuple[Term, Term]] = frozenset()  # (device, id) of instances to drop (search)
+        self.skipped = 0  # partial configurations dropped for using one of them
+        self.expansions: list[frozenset[tuple[Term, Term]]] | None = None  # members of each one expanded, if kept
 
     # ------------------------------------------------------------------ API
     def plan(
@@ -213,11 +217,40 @@ class ConfigurationPlanner:
         max_functionalities: int | None,
         require_terminating: bool,
     ) -> list[Configuration]:
+        for config in self.search(
+            goals, top=top, max_functionalities=max_functionalities, require_terminating=require_terminating
+        ):
+            results.append(config)
+            if top is not None and len(results) >= top:
+                break
+        # nodes left in the queue, or pruned as costlier than the top ones, may hold more configurations
+        self.stats.stopped_at_top = (
+            top is not None and len(results) >= top and (bool(self._heap) or self.stats.pruned_bound > 0)
+        )
+        return results
+
+    def search(
+        self,
+        goals: Any,
+        *,
+        top: int | None = None,
+        max_functionalities: int | None = None,
+        require_terminating: bool = False,
+    ) -> Iterator[Configuration]:
+        """The configurations for ``goals`` in cost order, one at a time (what :meth:`plan` lists).
+
+        ``top`` only prunes partial configurations that cannot give one of the ``top`` cheapest;
+        without it the search can be taken as far as the caller asks, and left and taken up again
+        later (:class:`~peisplan.planning.reconfiguration.ConfigurationStream`). A partial
+        configuration with a member in ``excluded`` (``(device, id)`` pairs) is dropped when it is
+        taken from the queue, unless it lies below a representative of parked mirrors (whose
+        bounds it holds up); ``skipped`` counts them. ``expansions``, when a list, gets the members
+        (``(device, id)``) of every partial configuration expanded, in order.
+        """
         goals = tuple(check_goal(g, self.domain) for g in goals)
         fixed = set(domain_constants(self.domain))
         constants((goals, tuple(self.fixed_post.items())), fixed)
         self.sym = symmetry(self.state, fixed) if self.use_symmetry else NO_SYMMETRY
-        budget = self.budget
         stack = tuple((f"g{i}", g) for i, g in enumerate(goals))
         root = _Node(
             stack=stack,
@@ -232,6 +265,7 @@ class ConfigurationPlanner:
         )
         root.bound = self._bound(root)
         heap: _Queue = [(root.key(), root)]
+        self._heap = heap
         incumbents: list[float] = []  # max-heap (negated) of the best complete costs seen
         seen: set[Any] = set()
         incumbent_sigs: set[Any] = set()
@@ -244,6 +278,9 @@ class ConfigurationPlanner:
                 continue
             for group in node.watch:
                 group.closed(node.bound)
+            if self.excluded and not node.watch and any((f.robot, f.ident) in self.excluded for f in node.members):
+                self.skipped += 1
+                continue
             if node.stack:
                 state_key = _canonical(node)
                 before = expanded.get(state_key)
@@ -265,25 +302,20 @@ class ConfigurationPlanner:
                     self.stats.duplicates += 1
                     continue
                 seen.add(sig)
-                results.append(config)
                 self.stats.configurations += 1
-                if top is not None and len(results) >= top:
-                    break
+                yield config
                 continue
             self.stats.expanded += 1
+            if self.expansions is not None:
+                self.expansions.append(frozenset((f.robot, f.ident) for f in node.members))
             children = list(self._expand(node))
-            if budget is not None:
-                budget.spend(len(children))
+            if self.budget is not None:
+                self.budget.spend(len(children))
             if not children:
                 self.stats.dead_ends += 1
             self._admit(children, heap, incumbents, incumbent_sigs, limits)
             for group in self._groups:
                 self._park(group, heap)
-        # nodes left in the queue, or pruned as costlier than the top ones, may hold more configurations
-        self.stats.stopped_at_top = (
-            top is not None and len(results) >= top and (bool(heap) or self.stats.pruned_bound > 0)
-        )
-        return results
 
     def _admit(
         self, children: list[_Node], heap: _Queue, incumbents: list[float], incumbent_sigs: set[Any], limits: _Limits

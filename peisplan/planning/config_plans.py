@@ -192,6 +192,73 @@ class ActionPlannerFactory(Protocol):
 
 # --------------------------------------------------------------------------- configurations per action
 
+_Counts: TypeAlias = tuple[int, ...]
+"""What one generation adds to the :class:`TaskStats` counters named in :data:`_COUNTED`."""
+_COUNTED: Final = (
+    "configuration_calls",
+    "configuration_expansions",
+    "configurations_generated",
+    "configurations_cut",
+    "functionalities_pruned",
+    "expansions_pruned",
+    "diverging_configurations",
+)
+#: The counters of work a recalled generation did not do again: added to their ``_saved`` counterparts.
+_SAVED: Final = {
+    "configuration_calls": "configuration_calls_saved",
+    "configuration_expansions": "configuration_expansions_saved",
+}
+
+
+class GenerationMemory:
+    """Generations kept across the planning runs of one domain (execution's plan and re-plans).
+
+    GENERATE-CONFIGURATIONS(a, s, n, r) is a function of the domain and of its arguments — the
+    state with every fact, failure markers included, so an instance excluded in a state gives that
+    state another key — so a run may take a generation an earlier run made instead of calling the
+    configuration planner again: the same configurations in the same order. The counters the
+    generation added to the earlier run's statistics come with it and are added to the later
+    run's (a failed run's reason reads them), so the later run's result is exactly the one it would
+    have computed; only the work counters are lower: ``configuration_calls`` by
+    ``configuration_calls_saved``, ``configuration_expansions`` by ``configuration_expansions_saved``. A
+    generation stopped by the budget is not kept. A :class:`ConfigurationGenerator` given a memory
+    looks there before it calls the configuration planner, and keeps what it computes there.
+    """
+
+    def __init__(self, domain: Domain) -> None:
+        self.domain = domain
+        self._made: dict[_GenerationKey, tuple[Generation, bool, bool, _Counts]] = {}
+        # (state key, action, n, r) -> (generation, pruned by n, complete, counters)
+        self._every: dict[_EveryKey, _GenerationKey] = {}  # the complete generations, by (state key, action, n)
+
+    def __len__(self) -> int:
+        return len(self._made)
+
+    def recall(self, ck: _GenerationKey) -> tuple[Generation, bool, bool, _Counts] | None:
+        """What generating ``ck`` gives, if an earlier run generated it — or generated every
+        configuration there is for that action and state, fewer than both its ``r`` and ``ck``'s
+        (then neither search was cut by its ``r``: they are the same search, with the same counters)."""
+        made = self._made.get(ck)
+        if made is not None:
+            return made
+        sk, action, n, r = ck
+        every = self._every.get((sk, action, n))
+        if every is None:
+            return None
+        made = self._made[every]
+        found = len(made[0][0])
+        if (r is None or found < r) and (every[3] is None or found < every[3]):
+            return made
+        return None
+
+    def keep(self, ck: _GenerationKey, generation: Generation, pruned: bool, complete: bool, counts: _Counts) -> None:
+        self._made[ck] = (generation, pruned, complete, counts)
+        if complete:
+            key = (ck[0], ck[1], ck[2])
+            prev = self._every.get(key)
+            if prev is None or (prev[3] is not None and (ck[3] is None or ck[3] > prev[3])):
+                self._every[key] = ck  # the one asked for the most: the widest recall
+
 
 class ConfigurationGenerator:
     """GENERATE-CONFIGURATIONS(a, s, D, r): cached, counted calls of the configuration planner.
@@ -201,7 +268,8 @@ class ConfigurationGenerator:
     tried them all. ``budget`` (a :class:`~peisplan.planning.budget.Budget`) bounds every call;
     ``deadline`` (a ``time.monotonic()`` time) is the older way to give a time limit. ``pruned`` is
     set when a call (or the cached call it re-uses) had partial configurations pruned by the
-    functionality bound.
+    functionality bound. ``memory`` (a :class:`GenerationMemory` of the same domain) keeps
+    generations across runs.
     """
 
     def __init__(
@@ -213,8 +281,12 @@ class ConfigurationGenerator:
         stats: TaskStats | None = None,
         deadline: float | None = None,
         budget: Budget | None = None,
+        memory: GenerationMemory | None = None,
     ) -> None:
+        if memory is not None and memory.domain is not domain:
+            raise ValueError("a generation memory serves the runs of one domain")
         self.domain = domain
+        self.memory = memory
         self.r = r
         self.max_functionalities = max_functionalities
         self.stats = stats if stats is not None else TaskStats()
@@ -252,6 +324,31 @@ class ConfigurationGenerator:
                 self.pruned = True
             return hit
         self.budget.check()
+        recalled = self.memory.recall(ck) if self.memory is not None else None
+        if recalled is not None:
+            out, pruned, complete, counts = recalled
+            for name, added in zip(_COUNTED, counts):
+                if name != "configurations_cut":
+                    name = _SAVED.get(name, name)
+                    setattr(self.stats, name, getattr(self.stats, name) + added)
+            self.stats.configurations_cut += fixed and not complete  # as _generate counts it, for this r
+        else:
+            out, pruned, complete = self._generate(ck, action, state, fixed)
+        if pruned:
+            self.pruned = True
+            self._pruned.add(ck)
+        if complete:
+            self._every[(sk, action, n)] = out
+        self._cache[ck] = out
+        return out
+
+    def _generate(
+        self, ck: _GenerationKey, action: GroundAction, state: State, fixed: bool
+    ) -> tuple[Generation, bool, bool]:
+        """Call the configuration planner for ``ck = (state key, action, n, r)``: ``(generation, pruned
+        by n, complete)``, counted in ``stats`` (and kept in the memory, if any)."""
+        n, r = ck[2], ck[3]
+        before = tuple(getattr(self.stats, name) for name in _COUNTED)
         pruned, complete = False, True
         out: Generation
         if not action.execute:
@@ -275,6 +372,7 @@ class ConfigurationGenerator:
                 )
             )
             self.stats.configurations_generated += len(configs)
+            self.stats.configuration_expansions += s.expanded
             complete = not s.stopped_at_top
             self.stats.configurations_cut += fixed and not complete
             pruned = bool(s.pruned_functionalities)
@@ -290,13 +388,10 @@ class ConfigurationGenerator:
             )
             goal = " ".join(term_str(g) for g in action.execute)
             out = (configs, None if configs else f"no admissible configuration for {goal}: {s.reason}")
-        if pruned:
-            self.pruned = True
-            self._pruned.add(ck)
-        if complete:
-            self._every[(sk, action, n)] = out
-        self._cache[ck] = out
-        return out
+        if self.memory is not None:
+            counts = cast(_Counts, tuple(getattr(self.stats, name) - b for name, b in zip(_COUNTED, before)))
+            self.memory.keep(ck, out, pruned, complete, counts)
+        return out, pruned, complete
 
     def more(
         self,

@@ -107,6 +107,9 @@ class TaskStats:
     configurations_cut: int = 0  # generations stopped at r configurations with more possible
     functionalities_pruned: int = 0  # generations where max_functionalities pruned partial configurations
     expansions_pruned: int = 0  # generations where the method-expansion bound pruned derivations
+    configuration_expansions: int = 0  # partial configurations the configuration planner expanded, all calls
+    configuration_calls_saved: int = 0  # generations taken from an earlier run's memory (GenerationMemory)
+    configuration_expansions_saved: int = 0  # the expansions those generations had made
 
 
 @dataclass

@@ -18,7 +18,11 @@ The rules, shared by all of them:
   the next one (the goal node itself is expanded too, so longer paths through it follow);
 * a :class:`~peisplan.planning.budget.Budget` is charged with the nodes each expansion puts in the
   queue (so its node limit bounds the queue's memory; it reads the clock every few dozen
-  nodes), a :class:`~peisplan.planning.budget.Deadline` is ticked once per expansion.
+  nodes), a :class:`~peisplan.planning.budget.Deadline` is ticked once per expansion;
+* a run given a :class:`SearchLog` records what it did, and a later run over a graph that differs
+  only in the edges of some nodes can start from the log (``resume``) at the first expansion where
+  the two differ: it then goes on exactly as a run from the root would (incremental re-planning,
+  used by the action planner after the loop of Figure 5.2 removes an edge).
 
 Costs are anything that adds and compares: numbers, or :class:`Lexicographic` pairs for the
 integrated coupling (action cost first, configuration cost second).
@@ -45,6 +49,7 @@ __all__ = [
     "Lexicographic",
     "PlanningTimeout",
     "SearchCounts",
+    "SearchLog",
     "Successors",
     "astar",
 ]
@@ -89,6 +94,90 @@ class Found(Generic[K, L, C]):
     labels: tuple[L, ...]
 
 
+_Entry: TypeAlias = tuple[Any, ...]
+"""A queue entry: ``(f, h, generation number, g, edges from the root, key, path)``."""
+
+
+class SearchLog:
+    """What one :func:`astar` run did, kept so that a later run can start where the two first differ.
+
+    A run is a deterministic function of its successors: two runs whose successor functions agree
+    on every node expanded before the ``n``-th entry is taken from the queue take the same first
+    ``n`` entries, queue the same entries under the same generation numbers and close the same
+    nodes. So a later run may begin with the queue, the closed list and the counters the logged
+    run had at that point (:meth:`state_at`) — nothing before it is expanded again — and from there
+    it goes on exactly as a run from the root would: the same order, the same ties, the same
+    goals. The caller says where the successors first differ (:meth:`first_expansion`: the earliest
+    expansion of a node whose edges changed); everything the queue's order depends on (f, h, the
+    generation numbers) is in the entries themselves.
+
+    ``taken[i]`` is the i-th entry taken from the queue, ``opened[i]`` whether it passed the closed
+    list (and was expanded, unless it was the goal the run stopped at), ``queued[i]`` the entries
+    its expansion put in the queue; ``complete`` counts the entries whose processing finished (a
+    run stopped at a goal, or by its budget, leaves the last one open).
+    """
+
+    __slots__ = ("root", "taken", "opened", "queued", "complete", "_first")
+
+    def __init__(self) -> None:
+        self.root: _Entry | None = None
+        self.taken: list[_Entry] = []
+        self.opened: list[bool] = []
+        self.queued: list[list[_Entry]] = []
+        self.complete = 0
+        self._first: dict[Hashable, int] = {}  # key -> index of its first opened entry, in that order
+
+    def __len__(self) -> int:
+        return len(self.taken)
+
+    def first_expansion(self, key: Hashable) -> int | None:
+        """The index of the first entry of ``key`` that passed the closed list, or None."""
+        return self._first.get(key)
+
+    def opened_keys(self) -> Iterable[tuple[Hashable, int]]:
+        """``(key, index of its first opened entry)`` in the order the run first opened them."""
+        return self._first.items()
+
+    def expansions_before(self, n: int) -> int:
+        """How many of the first ``n`` entries were expanded (what a run from the root counts for them)."""
+        return sum(self.opened[:n])
+
+    def state_at(self, n: int, closed: bool) -> tuple[list[_Entry], int, int, dict[Hashable, int] | None]:
+        """``(queue, last generation number, deepest, closed list)`` just before the ``n``-th entry was taken."""
+        if self.root is None or n > self.complete:
+            raise ValueError(f"the log has {self.complete} complete entries, not {n}")
+        live: dict[int, _Entry] = {self.root[2]: self.root}
+        done: dict[Hashable, int] | None = {} if closed else None
+        seq, deepest = 0, -1
+        for i in range(n):
+            entry = self.taken[i]
+            del live[entry[2]]
+            if self.opened[i]:
+                depth = entry[4]
+                if done is not None:
+                    done[entry[5]] = depth
+                deepest = max(deepest, depth)
+            for child in self.queued[i]:
+                live[child[2]] = child
+                seq = child[2]
+        heap = list(live.values())
+        heapq.heapify(heap)  # generation numbers are unique: the order is the logged run's
+        return heap, seq, deepest, done
+
+    def _start(self, root: _Entry) -> None:
+        self.root = root
+        self.taken, self.opened, self.queued, self.complete = [], [], [], 0
+        self._first = {}
+
+    def _truncate(self, n: int) -> None:
+        for i in range(n, len(self.taken)):
+            key = self.taken[i][5]
+            if self._first.get(key) == i:
+                del self._first[key]
+        del self.taken[n:], self.opened[n:], self.queued[n:]
+        self.complete = n
+
+
 Successors: TypeAlias = Callable[[K], Iterable[tuple[L, K, C, C]]]
 """``successors(key)`` -> (edge label, child key, edge cost, child h) for every child that is not a dead end."""
 
@@ -106,6 +195,8 @@ def astar(
     deadline: Deadline | None = None,
     budget: Budget | None = None,
     counts: SearchCounts | None = None,
+    log: SearchLog | None = None,
+    resume: int = 0,
 ) -> Iterator[Found[K, L, float]]: ...
 
 
@@ -122,6 +213,8 @@ def astar(
     deadline: Deadline | None = None,
     budget: Budget | None = None,
     counts: SearchCounts | None = None,
+    log: SearchLog | None = None,
+    resume: int = 0,
 ) -> Iterator[Found[K, L, C]]: ...
 
 
@@ -137,6 +230,8 @@ def astar(
     deadline: Deadline | None = None,
     budget: Budget | None = None,
     counts: SearchCounts | None = None,
+    log: SearchLog | None = None,
+    resume: int = 0,
 ) -> Iterator[Found[Any, Any, Any]]:
     """Yield the goal nodes in the order A* takes them from the queue (see the module docstring).
 
@@ -146,19 +241,45 @@ def astar(
     has its ``expanded`` attribute incremented for every node expanded (a goal node that ends the
     iteration is not) and its ``deepest`` attribute raised to the most edges of a node taken from
     the queue (how far the search got, for the message when a limit stops it).
+
+    ``log`` records the run (:class:`SearchLog`). With ``resume = n`` the run starts from the
+    state ``log`` had before its ``n``-th entry was taken (the same root and ``closed`` as the
+    logged run; ``successors`` must agree with the logged run's on every node expanded before
+    it) and records its own entries after them: the first ``n`` are neither taken again nor
+    counted nor charged to ``budget``.
     """
     limit: float = INF if max_depth is None else max_depth
-    heap: list[tuple[Any, ...]] = [(zero + h_root, h_root, 0, zero, 0, root, None)]
-    seq = 0
-    deepest = -1
-    done: dict[Hashable, int] | None = {} if closed else None  # key -> fewest edges it was expanded with
     push, pop = heapq.heappush, heapq.heappop
+    done: dict[Hashable, int] | None  # key -> fewest edges it was expanded with
+    if resume:
+        if log is None:
+            raise ValueError("resume needs the log of the run to resume")
+        heap, seq, deepest, done = log.state_at(resume, closed)
+        log._truncate(resume)
+    else:
+        heap = [(zero + h_root, h_root, 0, zero, 0, root, None)]
+        seq, deepest = 0, -1
+        done = {} if closed else None
+        if log is not None:
+            log._start(heap[0])
+    queued: list[_Entry] = []
     while heap:
-        _, _, _, g, depth, key, path = pop(heap)
+        entry = pop(heap)
+        _, _, _, g, depth, key, path = entry
+        if log is not None:
+            log.taken.append(entry)
+            log.opened.append(False)
+            queued = []
+            log.queued.append(queued)
         if done is not None:
             if done.get(key, INF) <= depth:
+                if log is not None:
+                    log.complete += 1
                 continue
             done[key] = depth
+        if log is not None:
+            log.opened[-1] = True
+            log._first.setdefault(key, len(log.taken) - 1)
         if depth > deepest:
             deepest = depth
             if counts is not None and depth > getattr(counts, "deepest", -1):
@@ -170,6 +291,8 @@ def astar(
         if deadline is not None:
             deadline.tick()
         if depth >= limit:
+            if log is not None:
+                log.complete += 1
             continue
         depth += 1
         before = seq
@@ -178,9 +301,14 @@ def astar(
                 continue
             seq += 1
             ng = g + cost
-            push(heap, (ng + h, h, seq, ng, depth, child, (path, key, label, child)))
+            item = (ng + h, h, seq, ng, depth, child, (path, key, label, child))
+            push(heap, item)
+            if log is not None:
+                queued.append(item)
         if budget is not None:
             budget.spend(seq - before)
+        if log is not None:
+            log.complete += 1
 
 
 def _found(root: Hashable, path: Any, cost: Any) -> Found[Any, Any, Any]:
