@@ -8,16 +8,20 @@ configurations, in the same order — and the work it says it saved is what the 
 did more.
 """
 
+import dataclasses
+import json
 import os
 import random
 
 import pytest
-from conftest import ROOT
+from conftest import ROOT, run_cli
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_action_planner import any_problems, check_plan
 
 from peisplan.cli.bench.households import load_household
+from peisplan.execute.run import execute
+from peisplan.execute.scenario import load_execution
 from peisplan.lang.files import load_domain, load_state, read_goal
 from peisplan.lang.model import TRUE
 from peisplan.lang.parser import parse_domain, parse_state
@@ -243,3 +247,54 @@ def test_a_stream_refuses_a_state_that_changed_otherwise():
     assert stream.take(3, compass) == expected and stream.resumed
     assert expected[0] == next(c for c in first if not uses(c, [("emil", "id22")]))
     assert stream.failed_in(state) is None  # fewer failures than a take dropped: the search lost those
+
+
+# --------------------------------------------------------------------------- execution's events
+
+FIGURES = ("expanded", "nodes_saved", "configuration_calls", "configuration_calls_saved", "resumed")
+
+
+def executed(name, *, incremental=True, parallel=True):
+    execution = dataclasses.replace(load_execution(os.path.join(ROOT, name)), incremental=incremental)
+    return execute(execution, parallel=parallel)
+
+
+def without_figures(events):
+    return [{k: v for k, v in e.items() if k not in FIGURES} for e in events]
+
+
+def test_a_goal_re_configured_after_a_failure_continues_its_search_and_says_so():
+    inc, fresh = (
+        executed("scenarios/exp1-cross-door.toml"),
+        executed("scenarios/exp1-cross-door.toml", incremental=False),
+    )
+    assert without_figures(inc["events"]) == without_figures(fresh["events"])  # the same run, event for event
+    [event] = inc["reconfigurations"]
+    [scratch] = fresh["reconfigurations"]
+    assert event["resumed"] and not scratch["resumed"] and scratch["nodes_saved"] == 0
+    assert event["expanded"] + event["nodes_saved"] == scratch["expanded"] > 0
+    goal_plans = [e for e in inc["events"] if e["type"] == "plan"]
+    assert all({"expanded", "nodes_saved", "resumed"} <= set(e) for e in goal_plans)
+
+
+def test_a_replan_carries_what_its_searches_expanded_and_saved():
+    inc, fresh = executed("scenarios/exp6-replan.toml"), executed("scenarios/exp6-replan.toml", incremental=False)
+    assert without_figures(inc["events"]) == without_figures(fresh["events"])
+    [replan], [scratch] = inc["replans"], fresh["replans"]
+    for e in (replan, scratch):
+        assert {"expanded", "nodes_saved", "configuration_calls", "configuration_calls_saved"} <= set(e)
+    assert replan["expanded"] + replan["nodes_saved"] == scratch["expanded"]
+    assert replan["configuration_calls"] + replan["configuration_calls_saved"] == scratch["configuration_calls"]
+    assert replan["configuration_calls_saved"] > 0  # the dark kitchen's generations of the first plan
+    plans = [e for e in inc["events"] if e["type"] == "plan"]
+    assert len(plans) == 2 and all("configuration_calls" in e for e in plans)
+
+
+def test_a_stored_alternative_taking_over_searches_nothing(tmp_path, capsys):
+    code, out, _ = run_cli(
+        capsys, "execute", os.path.join(ROOT, "examples", "warehouse", "warehouse.toml"), "--sequential", "--json",
+        "--trace", str(tmp_path / "w.mcap"),
+    )  # fmt: skip
+    assert code == 0
+    [event] = json.loads(out)["reconfigurations"]
+    assert (event["expanded"], event["nodes_saved"], event["resumed"]) == (0, 0, False)

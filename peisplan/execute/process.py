@@ -35,6 +35,7 @@ from .planning import (
     ExcludingGenerator,
     Exclusions,
     PlanningLimits,
+    PlanningMemory,
     configurations_for,
     continuing_configurations,
     goal_configurations,
@@ -116,6 +117,7 @@ class TopLevel:
         self.domain = session.execution.scenario.domain
         self.limits = getattr(session.execution, "planning", None) or PlanningLimits()
         self.exclusions = Exclusions()
+        self.memory = PlanningMemory(self.domain, incremental=getattr(session.execution, "incremental", True))
         self.intervals: list = []
         self._open: dict[str, dict] = {}
         self.replans = 0
@@ -123,6 +125,7 @@ class TopLevel:
         self._reconfigured: dict[str, int] = {}
         self._done: dict[str, set] = {}
         self._grounds: dict = {}
+        self._configured: dict[str, dict] = {}  # action -> the figures of the schedule's last configuration call for it
 
     # -- records ---------------------------------------------------------------------------
 
@@ -172,7 +175,9 @@ class TopLevel:
             helps=helpers_of(functionalities, channels),
         )
 
-    def reconfigure(self, action: str, reason: str, old, new) -> None:
+    def reconfigure(self, action: str, reason: str, old, new, figures: dict | None = None) -> None:
+        """The ``reconfigure`` event; ``figures`` are those of the planning call that found the new
+        configuration (:class:`~peisplan.execute.planning.PlanningMemory`; none: it was stored)."""
         before, after = set(instances_of(old)), set(instances_of(new))
         self._reconfigured[action] = self._reconfigured.get(action, 0) + 1
         replaced, by = sorted(before - after), sorted(after - before)
@@ -184,6 +189,7 @@ class TopLevel:
             by=by,
             replaced_detail=details_of(old, replaced),
             by_detail=details_of(new, by),
+            **(figures if figures is not None else self.memory.stored()),
         )
 
     def functionality_failed(self, sig) -> None:
@@ -260,9 +266,14 @@ class TopLevel:
     def goal(self, goal) -> str:
         text = term_str(goal)
         state = self.acquire()
-        configs = goal_configurations(self.domain, goal, state, self.exclusions, self.limits)
+        configs = goal_configurations(self.domain, goal, state, self.exclusions, self.limits, self.memory)
         self.event(
-            "plan", goal=text, actions=[text], configurations=len(configs), cost=configs[0].cost if configs else None
+            "plan",
+            goal=text,
+            actions=[text],
+            configurations=len(configs),
+            cost=configs[0].cost if configs else None,
+            **self.memory.figures,
         )
         if not configs:
             raise TaskFailed(f"no admissible configuration for {text}")
@@ -282,12 +293,12 @@ class TopLevel:
                 return f"{text} done"
             if failures:
                 state = self.failure_state(failures)
-                configs = goal_configurations(self.domain, goal, state, self.exclusions, self.limits)
+                configs = goal_configurations(self.domain, goal, state, self.exclusions, self.limits, self.memory)
                 why = "; ".join(f"{s.device}/{s.fid} failed: {s.reason}" for s in failures)
                 if not configs or self._reconfigured.get(text, 0) >= MAX_RECONFIGURATIONS:
                     self.action_end(text, "failed", why)
                     raise TaskFailed(f"no configuration left for {text} after {why}")
-                self.reconfigure(text, why, config.functionalities, configs[0].functionalities)
+                self.reconfigure(text, why, config.functionalities, configs[0].functionalities, self.memory.figures)
                 config = configs[0]
                 done = set()
                 self.deploy(config.functionalities, config.channels, lambda f: (text,), [text], state)
@@ -295,12 +306,13 @@ class TopLevel:
     # -- Chapter 5: a configuration plan, one action at a time ----------------------------
 
     def plan(self, task, state, *, replanning: str | None = None):
-        result = plan_task(self.domain, state, task, self.exclusions, limits=self.limits)
+        result = plan_task(self.domain, state, task, self.exclusions, limits=self.limits, memory=self.memory)
+        figures = dict(self.memory.figures)
         actions = [term_str(s.action.head) for s in result.steps]
         for s in result.steps:
             self.s.durations[term_str(s.action.head)] = getattr(s.action.op, "duration", None)
         if replanning is not None:
-            self.event("replan", reason=replanning, actions=actions)
+            self.event("replan", reason=replanning, actions=actions, **figures)
             self.s.recorder.log(self.t, f"re-plan ({replanning}): {' '.join(actions) or 'no plan'}", level="warning")
         self.event(
             "plan",
@@ -308,6 +320,7 @@ class TopLevel:
             configurations=len(result.steps),
             cost=result.cost,
             configuration_cost=result.configuration_cost if result.ok else None,
+            **figures,
         )
         if not result.ok:
             raise TaskFailed(f"no configuration plan: {result.reason}")
@@ -332,8 +345,9 @@ class TopLevel:
         why = inadmissible(step.configuration, key, state) or why  # the world's reason comes first
         for alt in step.alternatives:
             if inadmissible(alt, key, excluded) is None:
+                self.memory.stored()
                 return alt, why
-        configs, reason = configurations_for(self.domain, step.action, state, self.exclusions, self.limits)
+        configs, reason = configurations_for(self.domain, step.action, state, self.exclusions, self.limits, self.memory)
         if configs:
             return configs[0], why
         return None, f"no configuration for {key}: {why}" + (f" ({reason})" if reason else "")
@@ -358,9 +372,12 @@ class TopLevel:
                 steps, i, fresh = list(self.replan(task, state, why).steps), 0, True
                 continue
             if config is not step.configuration:
-                self.reconfigure(key, why, step.configuration.functionalities, config.functionalities)
+                figures = dict(self.memory.figures)
+                self.reconfigure(key, why, step.configuration.functionalities, config.functionalities, figures)
                 if frozenset(config.postconditions) != frozenset(step.configuration.postconditions):
-                    generate = ExcludingGenerator(self.domain, self.exclusions, budget=self.limits.budget())
+                    generate = ExcludingGenerator(
+                        self.domain, self.exclusions, budget=self.limits.budget(), memory=self.memory.generations
+                    )
                     rest, _failure = generate_configuration_plan(
                         [s.action for s in steps[i + 1 :]], advance(state, config.postconditions), task, generate
                     )
@@ -405,7 +422,7 @@ class TopLevel:
                 self.s.deployment.clear()
                 world = inadmissible(without_start_conditions(step.configuration), key, state)
                 return False, f"no configuration left for {key} after {why}" + (f"; {world}" if world else "")
-            self.reconfigure(key, why, config.functionalities, choice.functionalities)
+            self.reconfigure(key, why, config.functionalities, choice.functionalities, self.memory.figures)
             config, done = choice, set()
             self.deploy(config.functionalities, config.channels, lambda f: (key,), [key], state)
 
@@ -416,8 +433,9 @@ class TopLevel:
         for c in stored:
             c = without_start_conditions(c)
             if inadmissible(c, key, excluded) is None:
+                self.memory.stored()
                 return c
-        configs = continuing_configurations(self.domain, action, state, self.exclusions, self.limits)
+        configs = continuing_configurations(self.domain, action, state, self.exclusions, self.limits, self.memory)
         return configs[0] if configs else None
 
     # -- Chapter 6: merged configurations --------------------------------------------------
@@ -433,6 +451,7 @@ class TopLevel:
             if not fresh:
                 state = self.acquire()
             fresh = False
+            self._configured.clear()
             progress, step = sched.advance(progress, self.exclusions.apply(state), options, failed=failed_key)
             failed_key = None
             if step.done or step.stuck:
@@ -458,7 +477,11 @@ class TopLevel:
                     if k in interrupted:
                         old = interrupted.pop(k)
                         self.reconfigure(
-                            k, old[1], old[0], [f for f, o in zip(merged.functionalities, merged.marks) if k in o]
+                            k,
+                            old[1],
+                            old[0],
+                            [f for f, o in zip(merged.functionalities, merged.marks) if k in o],
+                            self._configured.pop(k, None),
                         )
                     self.action_start(k)
             progress, failed_key, state, fresh = self._monitor(progress, interrupted, state)
@@ -480,7 +503,9 @@ class TopLevel:
         self._grounds = grounds
 
         def configure(action, s):
-            return configurations_for(self.domain, grounds[action.key], s, self.exclusions, self.limits)[0]
+            out = configurations_for(self.domain, grounds[action.key], s, self.exclusions, self.limits, self.memory)[0]
+            self._configured[action.key] = dict(self.memory.figures)
+            return out
 
         options = sched.Options(task=task, configure=configure)
         return sched.initial(actions, state), options
@@ -565,8 +590,9 @@ class TopLevel:
                 lost.append(k)
                 continue
             candidates = [without_start_conditions(c) for c in a.configurations] + continuing_configurations(
-                self.domain, self._grounds[k], state, self.exclusions, self.limits
+                self.domain, self._grounds[k], state, self.exclusions, self.limits, self.memory
             )
+            figures = dict(self.memory.figures)
             for c in candidates:
                 m = mark(c, k, results=a.results)
                 if admissibility_reason(m, excluded) is not None:
@@ -575,7 +601,7 @@ class TopLevel:
                 if not isinstance(joined, MergeFailure):
                     merged = joined
                     self.reconfigure(
-                        k, why, before[k], [f for f, o in zip(merged.functionalities, merged.marks) if k in o]
+                        k, why, before[k], [f for f, o in zip(merged.functionalities, merged.marks) if k in o], figures
                     )
                     break
             else:

@@ -42,6 +42,7 @@ class Execution:
     world_kind: str = worlds.DEFAULT
     planning: PlanningLimits = field(default_factory=PlanningLimits)  # each planning call's limits (--timeout …)
     costs: tuple = ()  # Fact: (cost DEVICE ID V) of a costs file, over the announced costs
+    incremental: bool = True  # planning calls reuse earlier ones (PlanningMemory); False: all from scratch
 
     @property
     def name(self) -> str:
