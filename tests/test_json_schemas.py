@@ -284,6 +284,20 @@ def test_bench_memory():
     assert result["state"]["facts"] == 2000 and steps == [(k, 4) for k in range(5)]
 
 
+def test_bench_replan(monkeypatch):
+    from peisplan.cli.bench import replan
+
+    monkeypatch.setattr(replan, "LOOP_CASES", ((5, 1, 1, "late"),))
+    monkeypatch.setattr(replan, "TASK_CASES", replan.TASK_CASES[1:2])
+    monkeypatch.setattr(replan, "EXECUTE_CASES", (("scenarios/exp1-cross-door", True),))
+    monkeypatch.setattr(replan, "RECONFIGURATION_CASES", (("ecology-8", 8), ("exp2-carry-bar", "exp2-carry-bar")))
+    steps: list = []
+    result = replan.bench_replan(repeat=1, progress=lambda done, total, item: steps.append((done, total)))
+    assert_matches(result, "bench-replan.json")
+    assert result["summary"]["all_identical"] and result["summary"]["reported_exactly"]
+    assert result["summary"]["nodes_saved"] > 0 and steps == [(k, 5) for k in range(6)]
+
+
 def test_bench_table_5_1(monkeypatch):
     from peisplan.cli.bench import plans
 

@@ -465,6 +465,9 @@ BENCHMARKS = {
     "planners": Benchmark(
         "peisplan.cli.bench.planners", "bench_planners", "Every task with builtin and each unified-planning engine."
     ),
+    "replan": Benchmark(
+        "peisplan.cli.bench.replan", "bench_replan", "Incremental re-planning and re-configuration against fresh."
+    ),
 }
 
 
