@@ -159,17 +159,24 @@ class Positions:
         self.packed = array("Q")
 
     def append(self, pos: Pos | None) -> None:
-        if pos is None or pos.line >= 1 << 32 or pos.col >= self._LINE:
+        if pos is None:
+            self.packed.append(0)
+        else:
+            self.append_at(pos.file, pos.line, pos.col)
+
+    def append_at(self, file: str, line: int, col: int) -> None:
+        """:meth:`append` of ``Pos(file, line, col)``, without the object."""
+        if line >= 1 << 32 or col >= self._LINE:
             self.packed.append(0)
             return
-        i = self._source_index.get(pos.file)
+        i = self._source_index.get(file)
         if i is None:
             if len(self.sources) >= (1 << 11) - 1:
                 self.packed.append(0)
                 return
-            i = self._source_index[pos.file] = len(self.sources)
-            self.sources.append(pos.file)
-        self.packed.append((i + 1) * self._FILE + pos.line * self._LINE + pos.col)
+            i = self._source_index[file] = len(self.sources)
+            self.sources.append(file)
+        self.packed.append((i + 1) * self._FILE + line * self._LINE + col)
 
     def __len__(self) -> int:
         return len(self.packed)
@@ -522,6 +529,16 @@ class StateBuilder:
                 self.state._add(key, value, pos)
             except InputError as exc:  # reported after the checks above have seen every fact
                 self._conflict = exc
+
+    def add_at(self, key: Key, value: Term, file: str, line: int, col: int) -> None:
+        """:meth:`add` of a fact read at ``file:line:col``, making no :class:`Pos` unless one is kept
+        or reported (a state file of a million facts would make a million)."""
+        values = self.state.values
+        if key in values or (value == TRUE and key[0] in ("cost", "re")):
+            self.add(key, value, Pos(file, line, col))
+        elif self._conflict is None:
+            values[key] = value
+            self.state._positions.append_at(file, line, col)
 
     def finish(self) -> State:
         if self._conflict is not None:

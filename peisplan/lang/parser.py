@@ -47,7 +47,7 @@ from .model import (
     State,
     StateBuilder,
 )
-from .reader import pos_of, read_one, read_state_items, read_text, starts_with_list
+from .reader import pos_of, read_one, read_state_entries, read_text, starts_with_list
 from .terms import Compound, Goal, Key, Term, Var, is_goal, is_ground, plain, term_str, variables
 
 _RESERVED_HEADS = {"and", "or", "not", "exists", "forall", "="}
@@ -714,6 +714,11 @@ def fact_parts(item: Term, source: str = "<state>", intern: Interner | None = No
     """``(key, value, position)`` of the fact an item read from a state file stands for (the checks
     of :func:`parse_fact`); ``intern`` shares the atoms between facts."""
     pos = pos_of(item, Pos(source, 1, 1))
+    return (*_fact_at(item, pos, intern), pos)
+
+
+def _fact_at(item: Term, pos: Pos | None, intern: Interner | None = None) -> tuple[Key, Term]:
+    """``(key, value)`` of the fact ``item`` read at ``pos`` (:func:`fact_parts`)."""
     if not isinstance(item, tuple) or not item:
         raise InputError(f"a fact is (P args …) or (P args … = V), got {_shown(item)}", pos)
     if not isinstance(item[0], str) or isinstance(item[0], Var) or item[0] in _RESERVED_HEADS:
@@ -724,8 +729,31 @@ def fact_parts(item: Term, source: str = "<state>", intern: Interner | None = No
         raise InputError("a state fact must be ground (no ?variables)", pos)
     _check_reserved(key, pos)
     if intern is not None:
-        return intern.key(key), intern(value), pos
-    return key, value, pos
+        return intern.key(key), intern(value)
+    return key, value
+
+
+_CHECKED_HEADS = _RESERVED_HEADS | {"robot", "peis", "funct", "failed", "cost", "re", "state"}
+"""Predicates whose facts :func:`_plain_fact` leaves to :func:`_fact_at`: not predicates at all, or
+with a shape of their own (:func:`_check_reserved`), or ``state`` (an error)."""
+
+
+def _plain_fact(item: tuple[Term, ...]) -> tuple[Key, Term] | None:
+    """``(key, value)`` of a flat item of :func:`~peisplan.lang.reader.read_state_entries` (plain,
+    shared atoms, no variables) when the fact needs no check beyond its shape — what
+    :func:`_fact_at` makes of it; None: let :func:`_fact_at` read it (and word any error)."""
+    if not item:
+        return None
+    head = item[0]
+    if type(head) is not str or head in _CHECKED_HEADS:
+        return None
+    if len(item) >= 3 and item[-2] == "=":
+        key, value = item[:-2], item[-1]
+    else:
+        key, value = item, TRUE
+    if "=" in key:
+        return None
+    return key, value
 
 
 def _check_reserved(key: Key, pos: Pos | None) -> None:
@@ -787,14 +815,28 @@ def parse_state(text: str, source: str = "<state>") -> State:
 
 def add_state_text(builder: StateBuilder, text: str, source: str, intern: Interner | None = None) -> int:
     """Feed the facts of one state text to ``builder``, one item at a time (see
-    :func:`peisplan.lang.reader.read_state_items`); the number of items read."""
+    :func:`peisplan.lang.reader.read_state_entries`); the number of items read.
+
+    A flat item (nearly every fact) that needs no check beyond its shape goes straight to the
+    builder, with its line and column and no :class:`Pos` object; every other one takes the path of
+    :func:`fact_parts`, with the same checks and messages."""
     if not starts_with_list(text):
         raise InputError(f"not a peisplan state file: {source}")  # quote nothing of it (/etc/shadow …)
     intern = intern or Interner()
+    add_at = builder.add_at
     n = 0
-    for item in read_state_items(text, source):
+    for item, line, col in read_state_entries(text, source, intern):
         n += 1
+        if type(item) is tuple:  # flat: plain atoms, and its place in line and col
+            fact = _plain_fact(item)
+            if fact is not None:
+                add_at(fact[0], fact[1], source, line, col)
+                continue
+            pos: Pos | None = Pos(source, line, col)
+        else:
+            pos = pos_of(item, Pos(source, 1, 1))
         if isinstance(item, tuple) and item and item[0] == "state":
-            raise _err("(state …) must be the only form of a state file", item)
-        builder.add(*fact_parts(item, source, intern))
+            raise InputError("(state …) must be the only form of a state file", pos)
+        key, value = _fact_at(item, pos, intern)
+        builder.add(key, value, pos)
     return n

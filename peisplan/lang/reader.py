@@ -6,6 +6,12 @@ Lists come back as :class:`SList` (a tuple with a ``pos``) and symbols as
 :class:`Sym` (a ``str`` with a ``pos``) so that later stages can report
 ``file:line:column`` without a parallel structure.
 
+One compiled regular expression finds the tokens (:data:`_DATUM`), so Python runs once per
+token rather than once per character, and a line and column are counted from the offset only
+where a term keeps one or a message names one. A state file is read one item at a time
+(:func:`read_state_entries`), and its flat facts — nearly all of them — without a position on
+any atom: a 1e6-fact state is read in seconds, not minutes (issue 15).
+
 It is also where every input file is read (:func:`read_bytes`), so the bounds on input hold for
 every file of every command: only regular files, at most :func:`max_input_bytes` bytes (checked
 before reading), lists nested at most :data:`MAX_DEPTH` deep (the same bound for TOML and JSON
@@ -19,7 +25,7 @@ import os
 import re
 import stat
 import sys
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from contextvars import ContextVar
 from typing import Self
@@ -47,7 +53,7 @@ class SList(tuple[Term, ...]):
     pos: Pos
 
     def __new__(cls, items: Iterable[Term], pos: Pos) -> Self:
-        obj = super().__new__(cls, items)
+        obj = tuple.__new__(cls, items)
         obj.pos = pos
         return obj
 
@@ -58,14 +64,59 @@ class Sym(str):
     pos: Pos
 
     def __new__(cls, name: str, pos: Pos) -> Self:
-        obj = super().__new__(cls, name)
+        obj = str.__new__(cls, name)
         obj.pos = pos
         return obj
 
 
-_NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
+# The lexical rules of LANGUAGE.md Section 1 as regular expressions: one match of _DATUM is the
+# blanks before a token and the token, so the reader's Python code runs once per token, not once
+# per character. \s is exactly str.isspace, the blanks the reader skips; a token ends only at one
+# of the six ASCII white characters or a delimiter. Possessive quantifiers keep every match linear.
+_BLANKS = r"(?:\s++|;[^\n]*+)*+"
+_TOKEN_CHAR = r'[^()";| \t\n\r\f\v]'
+_TOKEN_END = r'(?![^()";| \t\n\r\f\v])'
+_INTEGER = r"[+-]?\d++"
+_FLOAT = r"[+-]?(?:\d++(?:\.\d*+)?|\.\d++)(?:[eE][+-]?\d++)?"
+_OPEN, _CLOSE, _INT, _REAL, _TOKEN, _STRING, _QUOTED, _UNTERMINATED, _END = range(1, 10)  # _DATUM's groups
+_DATUM = re.compile(
+    _BLANKS
+    + "(?:"
+    + r"(\()"
+    + r"|(\))"
+    + f"|({_INTEGER}){_TOKEN_END}"
+    + f"|({_FLOAT}){_TOKEN_END}"
+    + f"|({_TOKEN_CHAR}++)"
+    + r'|"((?:[^"\\]++|\\.)*+)"'
+    + r"|\|([^|]*+)\|"
+    + r'|(["|])'
+    + r"|()\Z"  # only blanks were left: the tokens are found one after the other, never searched for
+    + ")",
+    re.DOTALL,
+)
+_BLANKS_RE = re.compile(_BLANKS)
+_ESCAPE = re.compile(r"\\(.)", re.DOTALL)
 _DELIMS = set('()";|') | set(" \t\r\n\f\v")
 _PACKAGE_PREFIX = "cl-user::"
+_NOT_PLAIN = ("?", _PACKAGE_PREFIX)  # a (folded) token that starts so is no plain symbol
+
+# A fact of a state file is almost always a flat list of plain ASCII tokens: _FLAT_LIST finds one
+# (blanks before it included) with nothing in it that needs more than splitting at white space —
+# no string, |symbol|, comment, list or non-ASCII character. Group 1: its text when every token is
+# a symbol (no token starts like a number, no ?); group 2: when some token may be a number or a
+# variable. A variable or a cl-user:: name is left to the full reader (_flat_atoms), and so is a
+# number that might break a bound.
+_FLAT_WHITE = r"[ \t\n\r\f\v]"
+_FLAT_SYMBOL = r"[!#-'*,/:<->@-{}~][!#-'*-:<->@-{}~]*+"  # no + - . digit first, no ? anywhere
+_FLAT_LIST = re.compile(
+    _BLANKS
+    + r"\((?:"
+    + f"((?:{_FLAT_WHITE}*+{_FLAT_SYMBOL})*+{_FLAT_WHITE}*+)"
+    + r"|([ \t\n\r\f\v!#-'*-:<-{}~]*+)"
+    + r")\)"
+)
+_FLAT_INTEGER = re.compile(r"[+-]?[0-9]+")
+_FLAT_FLOAT = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:e[+-]?[0-9]+)?")
 
 
 def pos_of(item: object, default: Pos | None = None) -> Pos | None:
@@ -247,9 +298,8 @@ def read_text(text: str, source: str = "<string>", start: tuple[int, int] = (1, 
 def starts_with_list(text: str) -> bool:
     """Is the first datum of ``text`` a list (or is there none)? Every form of a domain or a state
     file is one; a file whose first datum is not is no peisplan file at all."""
-    reader = _Reader(text, "<text>")
-    reader.skip_space()
-    return reader.i >= len(reader.text) or reader.text[reader.i] == "("
+    at = _skip_blanks(text, 0)
+    return at >= len(text) or text[at] == "("
 
 
 def read_state_items(text: str, source: str = "<state>") -> Iterator[Term]:
@@ -261,37 +311,20 @@ def read_state_items(text: str, source: str = "<state>") -> Iterator[Term]:
     turned into its fact and dropped. An empty text yields nothing; a ``(state …)`` form followed
     by another form is an input error located at the ``(state``.
     """
-    reader = _Reader(text, source)
-    try:
-        reader.skip_space()
-        if reader.at_head("state"):
-            start = reader.pos()
-            reader.advance()
-            reader.skip_space()
-            reader.read()  # the head: state
-            while True:
-                reader.skip_space()
-                if reader.i >= len(reader.text):
-                    raise InputError("unclosed '(' (missing ')')", start)
-                if reader.text[reader.i] == ")":
-                    reader.advance()
-                    break
-                yield reader.read(depth=1)  # inside (state …)
-            reader.skip_space()
-            if reader.i < len(reader.text):
-                if reader.text[reader.i] == ")":
-                    raise InputError("unexpected ')'", reader.pos())
-                raise InputError("(state …) must be the only form of a state file", start)
-            return
-        while True:
-            reader.skip_space()
-            if reader.i >= len(reader.text):
-                return
-            if reader.text[reader.i] == ")":
-                raise InputError("unexpected ')'", reader.pos())
-            yield reader.read()
-    except RecursionError:
-        raise InputError("lists nested too deeply", reader.pos()) from None
+    for item, _, _ in _Reader(text, source).state_entries(None):
+        yield item
+
+
+def read_state_entries(
+    text: str, source: str = "<state>", share: Callable[[int | float], Term] = lambda n: n
+) -> Iterator[tuple[Term, int, int]]:
+    """The items of a state text as :func:`read_state_items` reads them, each with the line and
+    column where it starts, and faster: a flat list of plain tokens — nearly every fact — comes back
+    as a plain ``tuple`` of plain atoms (``str`` interned with :func:`sys.intern`, numbers passed
+    through ``share``) and no positions inside; every other item is read in full, with positions
+    (line and column are then 0: its own :func:`pos_of` says where it is). What is accepted and
+    every message are those of :func:`read_state_items`."""
+    return _Reader(text, source).state_entries(share)
 
 
 def read_one(text: str, source: str = "<string>", start: tuple[int, int] = (1, 1)) -> Term:
@@ -303,150 +336,203 @@ def read_one(text: str, source: str = "<string>", start: tuple[int, int] = (1, 1
     return items[0]
 
 
+def _skip_blanks(text: str, at: int) -> int:
+    """The offset of the first character at or after ``at`` that is no blank (white space or comment)."""
+    m = _BLANKS_RE.match(text, at)
+    return m.end() if m else at
+
+
+def _flat_atoms(inner: str, symbols: bool, share: Callable[[int | float], Term]) -> tuple[Term, ...] | None:
+    """The atoms of a list matched by :data:`_FLAT_LIST` (``inner``: its text between the
+    parentheses; ``symbols``: matched as group 1, symbols only), or None where it takes the full reader: a variable, a
+    ``cl-user::`` name, an integer that might be too long or a float out of range."""
+    folded = inner.lower()
+    if _PACKAGE_PREFIX in folded:
+        return None
+    tokens = folded.split()  # splits at the six white characters only: inner holds no other
+    if symbols:
+        return tuple(map(sys.intern, tokens))
+    atoms: list[Term] = []
+    for token in tokens:
+        if token[0] in "0123456789+-.":
+            if _FLAT_INTEGER.fullmatch(token):
+                if len(token) > MAX_INT_DIGITS:
+                    return None
+                atoms.append(share(int(token)))
+                continue
+            if _FLAT_FLOAT.fullmatch(token):
+                value = float(token)
+                if not math.isfinite(value):
+                    return None
+                atoms.append(share(value))
+                continue
+        elif token[0] == "?":
+            return None
+        atoms.append(sys.intern(token))
+    return tuple(atoms)
+
+
 class _Reader:
+    """Reads the data of one text. Tokens come from :data:`_DATUM`; a line and column are counted
+    (from the offset) only where a term keeps a position or a message names one."""
+
     def __init__(self, text: str, source: str, start: tuple[int, int] = (1, 1)):
         self.text = text
         self.source = source
-        self.i = 0
-        self.line, self.col = start
+        self.start = start
+        self._counted = 0  # newlines are counted up to this offset …
+        self._line = start[0]  # … which is on this line …
+        self._line_start = 0  # … that starts at this offset
 
-    def pos(self) -> Pos:
-        return Pos(self.source, self.line, self.col)
+    def line_col(self, at: int) -> tuple[int, int]:
+        """The line and column of offset ``at``. Offsets asked in increasing order are counted on from
+        the last one (the reader asks in text order); an earlier one is counted from the start."""
+        counted = self._counted
+        if at < counted:
+            return _Reader(self.text, self.source, self.start).line_col(at)
+        newlines = self.text.count("\n", counted, at)
+        if newlines:
+            self._line += newlines
+            self._line_start = self.text.rfind("\n", counted, at) + 1
+        self._counted = at
+        if self._line == self.start[0]:
+            return self._line, self.start[1] + at
+        return self._line, at - self._line_start + 1
 
-    def advance(self, n: int = 1) -> None:
-        for _ in range(n):
-            if self.text[self.i] == "\n":
-                self.line += 1
-                self.col = 1
-            else:
-                self.col += 1
-            self.i += 1
+    def pos(self, at: int) -> Pos:
+        return Pos(self.source, *self.line_col(at))
 
-    def at_head(self, name: str) -> bool:
-        """Is the reader at ``(`` followed by the symbol ``name`` (any case, any space between)?"""
+    def at_head(self, at: int, name: str) -> bool:
+        """Is offset ``at`` a ``(`` followed by the symbol ``name`` (any case, any blanks between)?"""
         text = self.text
-        if self.i >= len(text) or text[self.i] != "(":
+        if at >= len(text) or text[at] != "(":
             return False
-        saved = (self.i, self.line, self.col)
-        self.advance()
-        self.skip_space()
-        j = self.i
-        self.i, self.line, self.col = saved
+        j = _skip_blanks(text, at + 1)
         end = j + len(name)
         return text[j:end].lower() == name and (end == len(text) or text[end] in _DELIMS)
 
-    def skip_space(self) -> None:
-        text = self.text
-        while self.i < len(text):
-            ch = text[self.i]
-            if ch == ";":
-                while self.i < len(text) and text[self.i] != "\n":
-                    self.advance()
-            elif ch.isspace():
-                self.advance()
-            else:
-                return
-
     def read_all(self) -> list[Term]:
         items: list[Term] = []
-        while True:
-            self.skip_space()
-            if self.i >= len(self.text):
-                return items
-            if self.text[self.i] == ")":
-                raise InputError("unexpected ')'", self.pos())
-            items.append(self.read())
+        matches = _DATUM.finditer(self.text)
+        for m in matches:
+            if m.lastindex == _END:
+                break
+            if m.lastindex == _CLOSE:
+                raise InputError("unexpected ')'", self.pos(m.start(_CLOSE)))
+            items.append(self.datum(m, matches, 0)[0])
+        return items
 
-    def read(self, depth: int = 0) -> Term:
-        """One datum; lists are read with an explicit stack, at most :data:`MAX_DEPTH` deep."""
-        open_lists: list[tuple[Pos, list[Term]]] = []
-        while True:
-            self.skip_space()
-            if self.i >= len(self.text):
-                raise InputError("unclosed '(' (missing ')')", open_lists[-1][0])
-            start = self.pos()
-            ch = self.text[self.i]
-            value: Term
-            if ch == "(":
-                if depth + len(open_lists) >= MAX_DEPTH:
-                    raise InputError(f"lists nested too deeply (more than {MAX_DEPTH} levels)", start)
-                self.advance()
-                open_lists.append((start, []))
-                continue
-            if ch == ")":
-                if not open_lists:
-                    raise InputError("unexpected ')'", start)
-                self.advance()
-                list_start, items = open_lists.pop()
-                value = SList(items, list_start)
-            elif ch == '"':
-                value = self.read_string(start)
-            elif ch == "|":
-                value = self.read_quoted(start)
+    def datum(self, m: re.Match[str], matches: Iterator[re.Match[str]], depth: int) -> tuple[Term, int]:
+        """The datum that starts with the token ``m`` (not a ``)``) and the offset after it; a list's
+        further tokens are taken from ``matches``. Lists are read with an explicit stack, at most
+        :data:`MAX_DEPTH` deep counting the ``depth`` lists around this one."""
+        kind = m.lastindex
+        if kind != _OPEN:
+            return self.atom(m, kind), m.end()
+        if depth >= MAX_DEPTH:
+            raise InputError(f"lists nested too deeply (more than {MAX_DEPTH} levels)", self.pos(m.start(_OPEN)))
+        pos = self.pos(m.start(_OPEN))
+        items: list[Term] = []
+        outer: list[tuple[Pos, list[Term]]] = []  # the lists around this one, still open
+        source, line_col = self.source, self.line_col
+        for m in matches:
+            kind = m.lastindex
+            if kind == _TOKEN:  # the most frequent token, a plain symbol, without a call of atom()
+                name = m[_TOKEN].lower()
+                if not name.startswith(_NOT_PLAIN):
+                    items.append(Sym(name, Pos(source, *line_col(m.start(_TOKEN)))))
+                    continue
+                items.append(self.atom(m, kind))
+            elif kind == _OPEN:
+                if depth + len(outer) + 1 >= MAX_DEPTH:
+                    raise InputError(
+                        f"lists nested too deeply (more than {MAX_DEPTH} levels)", self.pos(m.start(_OPEN))
+                    )
+                outer.append((pos, items))
+                pos, items = self.pos(m.start(_OPEN)), []
+            elif kind == _END:
+                break
+            elif kind == _CLOSE:
+                value = SList(items, pos)
+                if not outer:
+                    return value, m.end()
+                pos, items = outer.pop()
+                items.append(value)
             else:
-                value = self.read_atom(start)
-            if not open_lists:
-                return value
-            open_lists[-1][1].append(value)
+                items.append(self.atom(m, kind))
+        raise InputError("unclosed '(' (missing ')')", pos)
 
-    def read_string(self, start: Pos) -> Str:
-        self.advance()
-        chars: list[str] = []
-        while True:
-            if self.i >= len(self.text):
-                raise InputError("unterminated string", start)
-            ch = self.text[self.i]
-            if ch == '"':
-                self.advance()
-                return Str("".join(chars))
-            if ch == "\\" and self.i + 1 < len(self.text):
-                self.advance()
-                ch = self.text[self.i]
-            chars.append(ch)
-            self.advance()
-
-    def read_quoted(self, start: Pos) -> Sym:
-        self.advance()
-        end = self.text.find("|", self.i)
-        if end < 0:
-            raise InputError("unterminated |quoted symbol|", start)
-        name = self.text[self.i : end]
-        self.advance(end - self.i + 1)
-        if not name:
-            raise InputError("empty |quoted symbol|", start)
-        return Sym(name, start)
-
-    def read_atom(self, start: Pos) -> Term:
-        j = self.i
-        text = self.text
-        while j < len(text) and text[j] not in _DELIMS:
-            j += 1
-        raw = text[self.i : j]
-        if not raw:
-            raise InputError(f"unexpected character {text[self.i]!r}", start)
-        self.advance(j - self.i)
-        if _NUMBER.match(raw):
-            return self.number(raw, start)
-        name = raw.lower()
-        if name.startswith(_PACKAGE_PREFIX):
-            name = name[len(_PACKAGE_PREFIX) :]
-            if not name:
-                raise InputError(f"empty name after {_PACKAGE_PREFIX!r}", start)
-        if name.startswith("?"):
-            if len(name) == 1:
-                raise InputError("a variable needs a name after '?'", start)
-            return Var(name, start)
-        return Sym(name, start)
-
-    @staticmethod
-    def number(raw: str, start: Pos) -> int | float:
-        """A number token's value: finite floats, integers of at most :data:`MAX_INT_DIGITS` digits."""
-        if any(c in raw for c in ".eE"):
+    def atom(self, m: re.Match[str], kind: int | None) -> Term:
+        """The atom of the token ``m`` (group ``kind`` of :data:`_DATUM`)."""
+        if kind == _TOKEN:
+            name = m[_TOKEN].lower()
+            if name.startswith(_PACKAGE_PREFIX):
+                name = name[len(_PACKAGE_PREFIX) :]
+                if not name:
+                    raise InputError(f"empty name after {_PACKAGE_PREFIX!r}", self.pos(m.start(_TOKEN)))
+            if name.startswith("?"):
+                if len(name) == 1:
+                    raise InputError("a variable needs a name after '?'", self.pos(m.start(_TOKEN)))
+                return Var(name, self.pos(m.start(_TOKEN)))
+            return Sym(name, self.pos(m.start(_TOKEN)))
+        if kind == _INT:
+            raw = m[_INT]
+            digits = len(raw.lstrip("+-"))
+            if digits > MAX_INT_DIGITS:
+                raise InputError(
+                    f"integer of {digits} digits: at most {MAX_INT_DIGITS} are read", self.pos(m.start(_INT))
+                )
+            return int(raw)
+        if kind == _REAL:
+            raw = m[_REAL]
             value = float(raw)
             if not math.isfinite(value):
-                raise InputError(f"number {quote(raw)} is out of range (not a finite float)", start)
+                raise InputError(f"number {quote(raw)} is out of range (not a finite float)", self.pos(m.start(_REAL)))
             return value
-        digits = len(raw.lstrip("+-"))
-        if digits > MAX_INT_DIGITS:
-            raise InputError(f"integer of {digits} digits: at most {MAX_INT_DIGITS} are read", start)
-        return int(raw)
+        if kind == _STRING:
+            text = m[_STRING]
+            return Str(_ESCAPE.sub(r"\1", text) if "\\" in text else text)
+        if kind == _QUOTED:
+            if not m[_QUOTED]:
+                raise InputError("empty |quoted symbol|", self.pos(m.start(_QUOTED) - 1))
+            return Sym(m[_QUOTED], self.pos(m.start(_QUOTED) - 1))
+        what = "unterminated string" if m[_UNTERMINATED] == '"' else "unterminated |quoted symbol|"
+        raise InputError(what, self.pos(m.start(_UNTERMINATED)))
+
+    def state_entries(self, share: Callable[[int | float], Term] | None) -> Iterator[tuple[Term, int, int]]:
+        """:func:`read_state_entries`; with ``share`` None, every item is read in full."""
+        text = self.text
+        at = _skip_blanks(text, 0)
+        in_state = self.at_head(at, "state")
+        if in_state:
+            start = self.pos(at)
+            head = _DATUM.match(text, at + 1)  # the symbol state
+            assert head is not None
+            at = head.end()
+        while True:
+            if share is not None:
+                flat = _FLAT_LIST.match(text, at)
+                if flat is not None:
+                    group = flat.lastindex or 0
+                    atoms = _flat_atoms(flat[group], group == 1, share)
+                    if atoms is not None:
+                        yield (atoms, *self.line_col(flat.start(group) - 1))
+                        at = flat.end()
+                        continue
+            m = _DATUM.match(text, at)
+            assert m is not None  # _DATUM matches everywhere
+            if m.lastindex == _END:
+                if in_state:
+                    raise InputError("unclosed '(' (missing ')')", start)
+                return
+            if m.lastindex == _CLOSE:
+                if not in_state:
+                    raise InputError("unexpected ')'", self.pos(m.start(_CLOSE)))
+                at = _skip_blanks(text, m.end())
+                if at < len(text):
+                    if text[at] == ")":
+                        raise InputError("unexpected ')'", self.pos(at))
+                    raise InputError("(state …) must be the only form of a state file", start)
+                return
+            item, at = self.datum(m, _DATUM.finditer(text, m.end()), 1 if in_state else 0)
+            yield item, 0, 0
