@@ -11,6 +11,8 @@ Two measurements, each in a fresh interpreter (so that nothing this process has 
   the number of facts: the state itself, plus whatever the allocator kept of the reading (an
   upper bound of the state's own size). ``peak_bytes_per_fact`` is the same for the peak resident
   set during the load. Target: ``bytes_per_fact`` at most :data:`TARGET_BYTES_PER_FACT`.
+  ``load_seconds`` is the wall time of the load (issue 15: the reader's speed; no target, a
+  figure to watch).
 * **plan** — ``peisplan plan scenarios/sec4.7-cross-door.toml`` as a whole process: its peak
   resident set, next to that of ``python3 -c "import click"`` (what any click command costs).
 
