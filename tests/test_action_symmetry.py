@@ -56,6 +56,19 @@ def fleets(draw):
     )
 
 
+def one_cost_to_go_per_form(domain, state, task) -> dict:
+    """Check that the reachable states of one canonical form have one cost to go; the costs to go."""
+    canon = state_canon(domain, state, task, dynamic_predicates(domain))
+    states, edges = explore(domain, state)
+    dist = cost_to_go(states, edges, task)
+    forms: dict = {}
+    for k, s in states.items():
+        forms.setdefault(canon(s) if canon else k, []).append(k)
+    for keys in forms.values():
+        assert len({dist.get(k) for k in keys}) == 1
+    return dist
+
+
 @settings(max_examples=12)
 @given(fleets(), st.sampled_from(admissible_heuristics()))
 def test_plans_up_to_symmetry_are_cheapest(problem, heuristic):
@@ -77,15 +90,7 @@ def test_plans_up_to_symmetry_are_cheapest(problem, heuristic):
 @settings(max_examples=8)
 @given(fleets())
 def test_states_of_one_canonical_form_have_the_same_cost_to_go(problem):
-    domain, state, task = problem
-    canon = state_canon(domain, state, task, dynamic_predicates(domain))
-    states, edges = explore(domain, state)
-    dist = cost_to_go(states, edges, task)
-    forms: dict = {}
-    for k, s in states.items():
-        forms.setdefault(canon(s) if canon else k, []).append(k)
-    for keys in forms.values():
-        assert len({dist.get(k) for k in keys}) == 1
+    one_cost_to_go_per_form(*problem)
 
 
 def test_copies_of_a_robot_are_interchangeable_and_cut_the_search():
@@ -171,14 +176,7 @@ def test_objects_the_task_treats_alike_are_interchangeable(problem):
     """States of one canonical form have one cost to go, and plans stay cheapest, when the
     task's conjuncts name interchangeable books (:func:`peisplan.planning.symmetry.task_stable`)."""
     domain, state, task = problem
-    canon = state_canon(domain, state, task, dynamic_predicates(domain))
-    states, edges = explore(domain, state)
-    dist = cost_to_go(states, edges, task)
-    forms: dict = {}
-    for k, s in states.items():
-        forms.setdefault(canon(s) if canon else k, []).append(k)
-    for keys in forms.values():
-        assert len({dist.get(k) for k in keys}) == 1
+    dist = one_cost_to_go_per_form(domain, state, task)
     plan = ActionPlanner(domain, state, task).plan()
     root = state_key(state)
     assert (plan is None) == (root not in dist)

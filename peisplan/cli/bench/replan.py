@@ -30,8 +30,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import statistics
-import time
 from functools import partial
 
 from ...lang.files import load_domain
@@ -43,7 +41,7 @@ from ...planning.action_planner import ActionPlanner
 from ...planning.config_planner import SearchStats, plan_configurations
 from ...planning.config_plans import plan_task
 from ...planning.reconfiguration import ConfigurationStream
-from . import ROOT
+from . import ROOT, timed
 from .configurations import CROSS_DOOR, ecology_state
 from .households import load_household
 
@@ -84,16 +82,10 @@ EXECUTE_REPEAT = 3
 FIGURES = ("expanded", "nodes_saved", "configuration_calls", "configuration_calls_saved", "resumed")
 
 
-def _timed(fn, repeat: int):
-    """``(median seconds, last result)``: one run, ``repeat`` when it is fast."""
-    times, result = [], None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - start)
-        if times[0] > REPEAT_BELOW:
-            break
-    return statistics.median(times), result
+def timed_median(fn, repeat: int):
+    """``(median seconds, last result)`` (:func:`peisplan.cli.bench.timed`)."""
+    median, _, _, result = timed(fn, repeat, REPEAT_BELOW)
+    return median, result
 
 
 def _path(name: str) -> str:
@@ -121,7 +113,7 @@ def loop_case(rooms: int, robots: int, books: int, where: str, repeat: int) -> d
     domain, state, task = load_household(rooms, robots, books)
     runs = {}
     for mode, resume in (("fresh", False), ("incremental", True)):
-        seconds, (plans, stats) = _timed(
+        seconds, (plans, stats) = timed_median(
             partial(_loop, domain, state, task, resume=resume, position=POSITIONS[where]), repeat
         )
         runs[mode] = {
@@ -166,7 +158,7 @@ def task_case(name: str, source, failed, repeat: int) -> dict:
     domain, state, task = _task_problem(source, failed)
     runs = {}
     for mode, factory in (("fresh", partial(ActionPlanner, resume=False)), ("incremental", None)):
-        seconds, result = _timed(partial(plan_task, domain, state, task, action_planner=factory), repeat)
+        seconds, result = timed_median(partial(plan_task, domain, state, task, action_planner=factory), repeat)
         planner = result.stats.planner
         runs[mode] = {
             "seconds_median": seconds,
@@ -237,7 +229,7 @@ def execute_case(name: str, parallel: bool, repeat: int) -> dict:
     runs = {}
     for mode, incremental in (("fresh", False), ("incremental", True)):
         ex = dataclasses.replace(execution, incremental=incremental)
-        seconds, result = _timed(partial(execute, ex, parallel=parallel), min(repeat, EXECUTE_REPEAT))
+        seconds, result = timed_median(partial(execute, ex, parallel=parallel), min(repeat, EXECUTE_REPEAT))
         runs[mode] = {"seconds_median": seconds, "result": result, **_sums(result["events"])}
     fresh, inc = runs["fresh"], runs["incremental"]
     reported = inc["configuration_nodes_saved"]
@@ -307,8 +299,8 @@ def _incremental_reconfigurations(domain, state, states, goal):
 def reconfiguration_case(name: str, source, repeat: int) -> dict:
     domain, state, goal = _goal_problem(source)
     states = _failures(domain, state, goal)
-    seconds_f, (fresh, expanded_f, _) = _timed(partial(_fresh_reconfigurations, domain, states, goal), repeat)
-    seconds_i, (inc, expanded_i, reported) = _timed(
+    seconds_f, (fresh, expanded_f, _) = timed_median(partial(_fresh_reconfigurations, domain, states, goal), repeat)
+    seconds_i, (inc, expanded_i, reported) = timed_median(
         partial(_incremental_reconfigurations, domain, state, states, goal), repeat
     )
     return {

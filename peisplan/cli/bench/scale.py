@@ -24,7 +24,6 @@ stderr (the run takes minutes); the JSON to stdout.
 
 from __future__ import annotations
 
-import statistics
 import sys
 import time
 
@@ -34,7 +33,7 @@ from ...planning.action_planner import ActionPlanner
 from ...planning.config_planner import SearchStats, plan_configurations
 from ...planning.heuristics import admissible_heuristics
 from ...planning.search import PlanningTimeout
-from . import fast_downward
+from . import fast_downward, timed
 from .configurations import CROSS_DOOR, ecology_state
 from .households import load_household, shortest_plan_length
 
@@ -72,18 +71,6 @@ class _Progress:
             self.last = now
 
 
-def _timed(fn, repeat: int):
-    """``(median seconds, min seconds, runs, last result)``: one run, more when it is fast."""
-    times, result = [], None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - start)
-        if times[0] > REPEAT_BELOW:
-            break
-    return statistics.median(times), min(times), len(times), result
-
-
 # --------------------------------------------------------------------------- ecology
 
 
@@ -100,7 +87,7 @@ def ecology_case(domain, goal, n: int, repeat: int) -> dict:
     start = time.perf_counter()
     run()
     first = time.perf_counter() - start
-    median, fastest, runs, (stats, configs) = _timed(run, repeat)
+    median, fastest, runs, (stats, configs) = timed(run, repeat, REPEAT_BELOW)
     case = {
         "robots": n,
         "seconds_first": round(first, 5),
@@ -151,7 +138,7 @@ def household_case(
         return planner, planner.plan()
 
     try:
-        median, fastest, runs, (planner, plan) = _timed(run, repeat)
+        median, fastest, runs, (planner, plan) = timed(run, repeat, REPEAT_BELOW)
     except PlanningTimeout:
         return {"heuristic": heuristic, "timeout": timeout}
     return {
