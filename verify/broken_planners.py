@@ -18,6 +18,7 @@ import time
 
 from peisplan import plan_configurations as _real
 from peisplan.lang.model import BindingGroup, State
+from peisplan.planning.symmetry import device_classes
 
 
 def _replace(config, **changes):
@@ -139,6 +140,29 @@ def drops_channel(domain, state, goal, *, top=None, max_functionalities=None):
     ]
 
 
+def _classes_as_if(state, ignored):
+    """``state`` with the interchangeable devices of the same state without the facts of the
+    ``ignored`` predicates (the planner keeps a state's classes in ``State.memo``: give it those)."""
+    twin = copy.copy(state)
+    twin._memo = {"peisplan.symmetry": device_classes(State([f for f in state.facts if f.key[0] not in ignored]))}
+    return twin
+
+
+def merges_near_copies(domain, state, goal, *, top=None, max_functionalities=None):
+    """Finds the interchangeable devices as if the state had no ``(cost R ID V)`` facts: copies that
+    differ only in a cost are merged, so a cheaper one is parked behind a dearer representative."""
+    twin = _classes_as_if(state, {"cost"})
+    return _real(domain, twin, goal, top=top, max_functionalities=max_functionalities)
+
+
+def merges_unlike_copies(domain, state, goal, *, top=None, max_functionalities=None):
+    """Finds the interchangeable devices as if the state had no ``failed``, ``sees`` or ``re`` facts:
+    copies that differ in what they can do are merged, and when the representative can do less, its
+    mirrors are dropped with its subtree."""
+    twin = _classes_as_if(state, {"failed", "sees", "re"})
+    return _real(domain, twin, goal, top=top, max_functionalities=max_functionalities)
+
+
 def hangs(domain, state, goal, *, top=None, max_functionalities=None):
     """Never returns. No property can judge it: every example runs out of the profile's time limit,
     and after ten in a row ``peisplan verify`` stops the property and reports it failed."""
@@ -159,4 +183,6 @@ CAUGHT_BY = {
     "ignores_conflicts": "theorem_4_1_soundness",
     "wrong_cost": "theorem_4_1_soundness",
     "drops_channel": "theorem_4_1_soundness",
+    "merges_near_copies": "theorem_4_3_optimality_fleets",
+    "merges_unlike_copies": "theorem_4_2_completeness_fleets",
 }

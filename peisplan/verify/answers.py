@@ -23,13 +23,21 @@ from .property import load, load_task
 
 TOP_ONE = "theorem_4_3_optimality"
 TOP_K = "theorem_4_3_top_k"
+#: the properties whose answer is the first configuration, or the first K (also on fleets)
+TOP_ONE_PROPERTIES = (TOP_ONE, TOP_ONE + "_fleets")
+TOP_K_PROPERTIES = (TOP_K, TOP_K + "_fleets")
 
 
 def top_of(prop_name: str, problem) -> int | None:
     """How many configurations the replay asks for: the K of top-K, 1 for optimality, else all (None)."""
-    if prop_name == TOP_K:
-        return problem.top_k
-    return 1 if prop_name == TOP_ONE else None
+    return asked_top(prop_name, problem.top_k)
+
+
+def asked_top(prop_name: str, top_k: int) -> int | None:
+    """``top_k`` for a top-K property, 1 for an optimality property, else None (all)."""
+    if prop_name in TOP_K_PROPERTIES:
+        return top_k
+    return 1 if prop_name in TOP_ONE_PROPERTIES else None
 
 
 def answer_text(prop, problem, implementation, spec: str) -> str:

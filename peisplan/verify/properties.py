@@ -436,6 +436,7 @@ def schema_information_problems(domain, m) -> list:
 
 
 # The Chapter 5 and 6 properties live in modules of their own (built on .property, not on this
-# module); importing them here makes this module's PROPERTIES the complete registry, in the order
-# Chapter 4, 6, 5 (the runner's seeds depend on a property's name, not on its place in it).
-from . import merge_properties, plan_properties  # noqa: E402,F401
+# module), and so do the Chapter 4 checks above on fleets of interchangeable devices (built on
+# this module); importing them here makes this module's PROPERTIES the complete registry, in the
+# order Chapter 4, fleets, 6, 5 (the runner's seeds depend on a property's name, not on its place).
+from . import fleet_properties, merge_properties, plan_properties  # noqa: E402,F401

@@ -35,7 +35,7 @@ from hypothesis.errors import Unsatisfiable
 
 from ..cli.render import dumps
 from ..errors import InputError
-from .answers import TOP_K, TOP_ONE
+from .answers import TOP_K_PROPERTIES, TOP_ONE_PROPERTIES
 from .properties import PROPERTIES, Context, PropertyFailure, Unverifiable
 from .strategies import KNOWN_ISSUES, LARGE, SMALL, Problem, Scale
 
@@ -659,9 +659,9 @@ def plan_command(problem: dict, prop_name: str) -> str:
             for g in (problem["goal_text"], problem["other_goal_text"])
         )
     args = files + ["--goal", problem["goal_text"]]
-    if prop_name == TOP_K:
+    if prop_name in TOP_K_PROPERTIES:
         args += ["--top", str(problem.get("top_k", 1))]
-    elif prop_name != TOP_ONE:
+    elif prop_name not in TOP_ONE_PROPERTIES:
         args += ["--all"]
     if problem.get("max_functionalities") is not None:
         args += ["--max-functionalities", str(problem["max_functionalities"])]

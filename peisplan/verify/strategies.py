@@ -74,10 +74,12 @@ class Scale:
     instances: int = 2  # most instances of one type on one robot
     top_k: int = 4
     known_issues: bool = False  # also generate the cases of KNOWN_ISSUES
+    fleet: int = 8  # most copies in a class of interchangeable helpers (fleet_strategies)
+    fleet_configurations: int = 150  # the fleets shrink until Pi has at most about this many
 
 
 SMALL = Scale()
-LARGE = Scale(robots=4, kinds=3, instances=3, top_k=6)
+LARGE = Scale(robots=4, kinds=3, instances=3, top_k=6, fleet_configurations=600)
 
 
 @dataclass(frozen=True)
