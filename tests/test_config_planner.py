@@ -212,3 +212,38 @@ def test_channel_from_a_method_element_to_itself_reconnects_both_ends():
     [c] = peisplan.plan_configurations(domain, state, parse_term("(task pippi)"))
     assert c.cost == 18
     assert sorted((ch.source, ch.target) for ch in c.channels) == [("f2", "f1"), ("f2", "f2")]
+
+
+class _Expansions(ConfigurationPlanner):
+    """Records the bound and choice path of every node it expands."""
+
+    def _expand(self, node):
+        self.expanded_at.append((node.bound, node.path))
+        return super()._expand(node)
+
+
+def _expanded_for_the_optimum(domain, state, goal):
+    planner = _Expansions(domain, state)
+    planner.expanded_at = []
+    [best] = planner.plan([goal], top=1)
+    return best, planner.expanded_at
+
+
+def test_equal_bounds_are_searched_depth_first_so_the_optimum_comes_before_its_later_siblings():
+    """Ties go by choice path, which is depth first: at the optimum's cost only nodes on its own path
+    or before it are expanded, and with N interchangeable helpers it takes the same expansions for
+    every N (the helpers after the first wait behind it)."""
+    from peisplan.cli.bench.configurations import CROSS_DOOR, ecology_state
+
+    domain = peisplan.load_domain(CROSS_DOOR)
+    goal = parse_term("(do-cross-door r1 door1)")
+    counts = []
+    for n in (4, 64):
+        best, expanded = _expanded_for_the_optimum(domain, parse_state(ecology_state(n)), goal)
+        at_cost = [path for bound, path in expanded if bound == best.cost]
+        assert at_cost and all(best.choices[: len(p)] == p or p < best.choices for p in at_cost)
+        counts.append(len(expanded))
+    assert counts[0] == counts[1]
+    state = DOOR_STATE.updated([(("visible", "pippi", "emil"), "t")])
+    best, expanded = _expanded_for_the_optimum(DOOR, state, GOAL)
+    assert all(path <= best.choices for bound, path in expanded if bound == best.cost)

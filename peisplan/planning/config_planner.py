@@ -7,6 +7,17 @@ bound on the cost of any completion, ties broken by the choices made (method
 alternative in file order, then binding order), so complete configurations come
 out cheapest first and in the tie order of LANGUAGE.md Section 10.
 
+That tie-break is already depth first among equal bounds: a child's choice path extends its
+parent's, and a tuple sorts before its extensions and they before any later path, so the nodes
+of one bound come out in preorder of the choice tree, deepest along the leftmost branch first.
+The first complete optimum is therefore taken before every equal-bound node whose path follows
+its own; the equal-bound nodes expanded before it are its ancestors and the nodes whose paths
+precede it, each of which may hold a configuration of the same cost that Section 10 lists first.
+Preferring more complete nodes (more members, longer paths) before the path would reorder ties,
+for too little: measured for issue 15, no expansion saved on the Section 4.7 example or the
+benchmark ecologies (17 at every size), about 2 % on fleets of interchangeable helpers (and fewer
+pending goals first is not depth first at all: a method expansion adds goals).
+
 Why the bound is admissible (never above the final cost of a completion): the
 functionalities added stay; every pending functionality goal with a ground
 name becomes a member (added or reused), so its robot and — counted once per

@@ -8,10 +8,9 @@
 * :mod:`.canon` -- configurations compared up to labels;
 * :mod:`.strategies`, :mod:`.task_strategies`, :mod:`.fleet_strategies` -- hypothesis strategies
   producing domain, state and goal or task text (the last: fleets of interchangeable helpers);
-* :mod:`.property` -- what a property is and its registry; :mod:`.properties` (Chapter 4, and the
-  complete registry), :mod:`.fleet_properties` (Chapter 4 on fleets, and the search up to
-  symmetry), :mod:`.plan_properties` (Chapter 5), :mod:`.merge_properties` (Chapter 6) -- the
-  properties, named after the theorems they check;
+* :mod:`.property` -- what a property is and its registry; :mod:`.properties` (Chapter 4, also on
+  fleets, and the complete registry), :mod:`.plan_properties` (Chapter 5), :mod:`.merge_properties`
+  (Chapter 6) -- the properties, named after the theorems they check;
 * :mod:`.planners` -- the implementations verified by default, behind the contracts of
   ``--planner``, ``--task-planner`` and ``--merger``;
 * :mod:`.runner` -- profiles, worker processes, reports and counterexample files;

@@ -11,9 +11,10 @@ two such devices; these hold several classes of them, and devices that almost be
   data on), a **pair** of distinct helpers whose sensors a ``fuse-KIND`` on pippi combines
   (sometimes only calibrated pairs, ``(paired ?h1 ?h2)``), a static PEIS device instead of a
   robot, and a helper the **domain names** (which fixes it: it is in no class);
-* one to three **classes** of helpers: 3 to ``Scale.fleet`` copies of a robot (or of a PEIS
-  camera) with the same instances by type, the same costs and resources and the same facts;
-  instance ids private to each copy (``a3-ca``) or one name on all of them (``c1``);
+* one to three **classes** of helpers: 3 to ``Scale.fleet`` (8) copies of a robot in the first,
+  2 to half as many in the others (robots, or PEIS cameras), with the same instances by type, the
+  same costs and resources and the same facts; instance ids private to each copy (``a3-ca``) or one
+  name on all of them (``ca1``);
 * **near copies**, at drawn places among the copies (so one is sometimes the first, the
   representative a wrong merge would expand): each differs from its class in one thing only --
   one cost, one resource, one fact, one instance -- so it is interchangeable with none of them;
@@ -87,7 +88,7 @@ def _class(draw, index: int, n_kinds: int, scale: Scale):
         "sort": _pick(draw, [("r", 4), ("p", 1)]) if index else "r",
         "size": draw(st.integers(3, scale.fleet)) if index == 0 else draw(st.integers(2, max(2, scale.fleet // 2))),
         "kinds": kinds,
-        "shared_ids": draw(st.booleans()),  # False: private ids, and no (re …) fact on them (see _class)
+        "shared_ids": draw(st.booleans()),  # False: private ids, and no (re …) fact on them (below)
         "cost": {k: _pick(draw, [(None, 3), (0, 1), (4, 1), (1.5, 1)]) for k in every},
         "avail": {k: _pick(draw, [(None, 3), (1, 2), (2, 1), (0, 1)]) for k in every},
         "track": {k: _pick(draw, [(True, 6), (False, 1)]) for k in every},

@@ -31,14 +31,26 @@ The configuration properties (Chapter 4):
 * ``lemmas_4_4_to_4_6_oracle_admissible`` -- every configuration of the
   oracle's Pi passes the checker (the checker and the oracle, written
   separately, agree with each other: Lemmas 4.4-4.6).
+
+On fleets of interchangeable helpers (:mod:`.fleet_strategies`, issue 15):
+
+* ``theorem_4_2_completeness_fleets``, ``theorem_4_3_optimality_fleets``,
+  ``theorem_4_3_top_k_fleets`` -- the checks above, on those ecologies
+  (completeness also finds a returned configuration that is not admissible:
+  it is not in Pi);
+* ``section_10_interchangeable_devices`` -- ``--all`` and ``--top K`` list
+  what peisplan's search without symmetry (``use_symmetry=False``) lists, in
+  its order.
 """
 
 from __future__ import annotations
 
 from ..lang import lint
 from ..lang.terms import Var, term_str
+from ..planning.config_planner import plan_configurations
 from .canon import canonical
 from .checker import check_configuration
+from .fleet_strategies import fleet_problems
 from .oracle import OracleLimit, explore
 from .property import (  # noqa: F401  (PROPERTIES, Context, Property, load_task: read from here)
     PROPERTIES,
@@ -359,6 +371,65 @@ def lemmas_4_4_to_4_6_oracle_admissible(ctx, problem):
             )
 
 
+# --------------------------------------------------------------------------- on fleets of interchangeable devices
+
+# The configuration planner expands one of several alternatives that differ only by interchangeable
+# devices and builds the others lazily (docs/language.md §10); the ecologies of .strategies seldom
+# hold two such devices, those of .fleet_strategies hold classes of 3-8 copies and near copies that
+# must not be merged. On them: completeness, optimality and top-K against the oracle (which knows
+# nothing of symmetry), and section_10_interchangeable_devices.
+
+#: the share of the profile's examples each property on fleets takes
+FLEET_SHARE = 0.25
+
+# Soundness needs no property of its own here: completeness finds every returned configuration
+# that is not in Pi, and Pi holds only configurations the checker admits (Lemmas 4.4-4.6).
+for _base in ("theorem_4_2_completeness", "theorem_4_3_optimality", "theorem_4_3_top_k"):
+    _p = PROPERTIES[_base]
+    register(_base + "_fleets", _p.theorem + " on fleets", _p.summary, strategy=fleet_problems, share=FLEET_SHARE)(
+        _p.check
+    )
+
+
+def _signatures(configs) -> list:
+    return [c.signature for c in configs]
+
+
+@register(
+    "section_10_interchangeable_devices",
+    "LANGUAGE.md Section 10 (interchangeable devices change no answer)",
+    "--all and --top K list what the search without symmetry lists, in its order",
+    strategy=fleet_problems,
+    share=FLEET_SHARE,
+)
+def section_10_interchangeable_devices(ctx, problem):
+    """Interchangeable devices change no answer: ``--all`` and ``--top K`` are the lists of peisplan's
+    search without symmetry, in the same order. That search is the reference of the order among equal
+    costs (the oracle has none), so for a third-party planner this checks that it lists ties as
+    peisplan does."""
+    domain, state, goal = load(problem)
+    mf = problem.max_functionalities
+    reference = _canon(plan_configurations(domain, state, goal, max_functionalities=mf, use_symmetry=False))
+    for top in (None, problem.top_k):
+        got = _canon(run_planner(ctx, domain, state, goal, top=top, max_functionalities=mf))
+        want = reference if top is None else reference[:top]
+        if _signatures(got) == _signatures(want):
+            continue
+        asked = "--all" if top is None else f"--top {top}"
+        differ = (i for i, (a, b) in enumerate(zip(got, want)) if a.signature != b.signature)
+        at = next(differ, min(len(got), len(want)))
+        parts = [f"{asked} differs from the search without symmetry at position {at + 1}"]
+        if at < len(want):
+            parts.append("without symmetry:\n" + _show(want[at:], 1))
+        if at < len(got):
+            parts.append("the planner:\n" + _show(got[at:], 1))
+        raise PropertyFailure(
+            "\n".join(parts),
+            expected=f"{len(want)} configuration(s), costs {[c.cost for c in want]}",
+            got=f"{len(got)} configuration(s), costs {[c.cost for c in got]}",
+        )
+
+
 # --------------------------------------------------------------------------- Section 4.8, from the definition
 
 
@@ -436,7 +507,6 @@ def schema_information_problems(domain, m) -> list:
 
 
 # The Chapter 5 and 6 properties live in modules of their own (built on .property, not on this
-# module), and so do the Chapter 4 checks above on fleets of interchangeable devices (built on
-# this module); importing them here makes this module's PROPERTIES the complete registry, in the
-# order Chapter 4, fleets, 6, 5 (the runner's seeds depend on a property's name, not on its place).
-from . import fleet_properties, merge_properties, plan_properties  # noqa: E402,F401
+# module); importing them here makes this module's PROPERTIES the complete registry, in the order
+# Chapter 4, 6, 5 (the runner's seeds depend on a property's name, not on its place in it).
+from . import merge_properties, plan_properties  # noqa: E402,F401
