@@ -18,8 +18,9 @@ two such devices; these hold several classes of them, and devices that almost be
 * **near copies**, at drawn places among the copies (so one is sometimes the first, the
   representative a wrong merge would expand): each differs from its class in one thing only --
   one cost, one resource, one fact, one instance -- so it is interchangeable with none of them;
-* ``(paired …)`` facts name two members of a class (the exchange is then checked fact by fact):
-  every ordered pair, or all but one (which splits the class);
+* ``(paired …)`` facts name two copies (every ordered pair, or all but one). The symmetry module
+  tells such copies apart (a copy's signature names the other copies), so there the planner
+  searches without mirrors: the same checks, on the same kind of ecology;
 * weights where helpers cost nothing (so many configurations tie) or much (so one helper serving
   two kinds is cheapest), counted and exclusive resources, ``max_functionalities`` bounds.
 
