@@ -14,7 +14,8 @@ two such devices; these hold several classes of them, and devices that almost be
 * one to three **classes** of helpers: 3 to ``Scale.fleet`` (8) copies of a robot in the first,
   2 to half as many in the others (robots, or PEIS cameras), with the same instances by type, the
   same costs and resources and the same facts; instance ids private to each copy (``a3-ca``) or one
-  name on all of them (``ca1``);
+  name on all of them (``ca1``); sometimes two identical sensors on each copy (private ones then
+  look alike, and the symmetry module checks the exchange fact by fact);
 * **near copies**, at drawn places among the copies (so one is sometimes the first, the
   representative a wrong merge would expand): each differs from its class in one thing only --
   one cost, one resource, one fact, one instance -- so it is interchangeable with none of them;
@@ -46,7 +47,9 @@ def _estimate(need, classes, local, alts) -> int:
     total = 1
     for k in need:
         serving = {
-            sort: sum(c["size"] + len(c["near"]) for c in classes if k in c["kinds"] and c["sort"] == sort)
+            sort: sum(
+                (c["size"] + len(c["near"])) * c["sensors"][k] for c in classes if k in c["kinds"] and c["sort"] == sort
+            )
             for sort in ("r", "p")
         }
         n = 1 if local[k] else 0
@@ -93,6 +96,7 @@ def _class(draw, index: int, n_kinds: int, scale: Scale):
         "cost": {k: _pick(draw, [(None, 3), (0, 1), (4, 1), (1.5, 1)]) for k in every},
         "avail": {k: _pick(draw, [(None, 3), (1, 2), (2, 1), (0, 1)]) for k in every},
         "track": {k: _pick(draw, [(True, 6), (False, 1)]) for k in every},
+        "sensors": {k: _pick(draw, [(1, 5), (2, 1)]) for k in every},  # identical sensors on each copy
         "sees": _pick(draw, [(True, 6), (False, 1)]),
         "charged": _pick(draw, [(True, 4), (False, 1)]),
         "cpu": _pick(draw, [(None, 2), (1, 1), (2, 1)]),
@@ -326,6 +330,8 @@ def _device_facts(cls, device, difference, kinds, uses, features) -> list:
         kind, sensor, short = kinds[k]
         sid = _ident(cls, device, short)
         facts.append(f"(funct {device} {sensor} {sid})")
+        if cls["sensors"][k] == 2:  # a twin: private twins have tied marks, so the exchange is checked
+            facts.append(f"(funct {device} {sensor} {_ident(cls, device, short + '2')})")
         cost, avail = cls["cost"][k], cls["avail"][k]
         if what == "cost" and k == target:
             cost = (0 if up else 7) if cost is None else (cost + 2 if up or not cost else 0)
