@@ -15,11 +15,12 @@ def test_the_generated_state_has_the_facts_asked_for(tmp_path):
 
 
 def test_bench_memory_reports_bytes_per_fact_and_the_plan_peak():
-    result = bench_memory(facts=4000)
+    # big enough (about 5 MB) that the resident-set growth it measures is not lost in page-sized noise
+    result = bench_memory(facts=20000)
     state, plan = result["state"], result["plan"]
-    assert result["benchmark"] == "memory" and state["facts"] == 4000
+    assert result["benchmark"] == "memory" and state["facts"] == 20000
     assert state["bytes_held"] >= 0 and state["peak_bytes"] > 0
-    assert state["bytes_per_fact"] == round(state["bytes_held"] / 4000, 1)
+    assert state["bytes_per_fact"] == round(state["bytes_held"] / 20000, 1)
     assert state["target_bytes_per_fact"] == 300 and isinstance(state["meets_target"], bool)
     assert plan["peak_bytes"] > 0 and plan["click_peak_bytes"] > 0
     assert plan["peak_bytes_over_click"] == plan["peak_bytes"] - plan["click_peak_bytes"]
