@@ -15,6 +15,7 @@ import pytest
 from peisplan.execute.run import execute
 from peisplan.execute.scenario import load_execution
 from peisplan.trace import read_trace
+from tests.thesis_plans import EXPECTED_PLANS
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STEP = 0.2
@@ -193,17 +194,7 @@ def test_exp6_parallel_replans_the_same_way():
 
 def test_exp7_tracker_loses_astrid_in_the_bedroom_and_the_laser_takes_over():
     r = run("exp7-fetch-book", sequential=True)
-    assert [a for a, _ in action_list(r)] == [
-        "(turn-on lamp kitchen)",
-        "(goto astrid kitchen)",
-        "(goto-position astrid table)",
-        "(anchor astrid book1)",
-        "(grasp astrid book1)",
-        "(goto astrid living-room)",
-        "(goto astrid bedroom)",
-        "(goto-position astrid bed)",
-        "(deliver astrid book1)",
-    ]
+    assert [a for a, _ in action_list(r)] == EXPECTED_PLANS["exp7-fetch-book"]
     (fail,) = events(r, "functionality_failed")
     assert (fail["device"], fail["id"]) == ("tracker", "id32") and "astrid" in fail["reason"]
     (rec,) = r["reconfigurations"]

@@ -30,6 +30,7 @@ from peisplan.planning.parallel import (
     select_merged,
     unique_keys,
 )
+from tests.thesis_plans import EXPECTED_PLANS
 
 
 def lit(name, value=True):
@@ -128,16 +129,7 @@ def test_unique_keys_number_repeated_actions():
 
 def test_adapter_reads_the_configuration_plan_of_experiment_8():
     sc, actions = planned("exp8-get-milk")
-    assert [a.key for a in actions] == [
-        "(goto astrid kitchen)",
-        "(open fridge door)",
-        "(dock-to astrid fridge)",
-        "(pick-up fridge milk)",
-        "(deliver fridge milk)",
-        "(undock astrid fridge)",
-        "(close fridge door)",
-        "(goto astrid living-room)",
-    ]
+    assert [a.key for a in actions] == EXPECTED_PLANS["exp8-get-milk"]
     assert [a.duration for a in actions] == [60, 10, 45, 20, 35, 30, 10, 60]
     assert all(a.configurations and all(c.terminating for c in a.configurations) for a in actions)
     assert actions[1].results == ((("open", "fridge"), "t"),)

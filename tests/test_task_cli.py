@@ -7,6 +7,8 @@ import os
 import pytest
 from conftest import DATA, ROOT, run_cli
 
+from tests.thesis_plans import EXPECTED_PLANS
+
 NEWS = ["--domain", os.path.join(DATA, "task-news.dom"), "--state", os.path.join(DATA, "task-news.state")]
 SCENARIOS = os.path.join(ROOT, "scenarios")
 
@@ -229,17 +231,7 @@ def test_experiment_6_replans_with_the_lamp(capsys):
 
 def test_experiment_7_fetch_book(capsys):
     d, _ = plan_json(capsys, scenario("exp7-fetch-book.toml"))
-    assert d["actions"] == [
-        "(turn-on lamp kitchen)",
-        "(goto astrid kitchen)",
-        "(goto-position astrid table)",
-        "(anchor astrid book1)",
-        "(grasp astrid book1)",
-        "(goto astrid living-room)",
-        "(goto astrid bedroom)",
-        "(goto-position astrid bed)",
-        "(deliver astrid book1)",
-    ]
+    assert d["actions"] == EXPECTED_PLANS["exp7-fetch-book"]
     costs = [s["configuration"]["cost"] for s in d["steps"]]
     assert costs[1] == costs[2] == costs[5] == costs[6] == 150 and costs[7] == 221
     assert names(d["steps"][0]["configuration"])[0].startswith("(lamp lamp")
@@ -248,16 +240,7 @@ def test_experiment_7_fetch_book(capsys):
 
 def test_experiment_8_get_milk(capsys):
     d, _ = plan_json(capsys, scenario("exp8-get-milk.toml"))
-    assert d["actions"] == [
-        "(goto astrid kitchen)",
-        "(open fridge door)",
-        "(dock-to astrid fridge)",
-        "(pick-up fridge milk)",
-        "(deliver fridge milk)",
-        "(undock astrid fridge)",
-        "(close fridge door)",
-        "(goto astrid living-room)",
-    ]
+    assert d["actions"] == EXPECTED_PLANS["exp8-get-milk"]
 
 
 def test_section_5_4_5_newspaper_replans_to_astrid(capsys):

@@ -299,59 +299,7 @@ def test_exp8_durations_give_270_s_sequential_and_230_s_parallel():
 
 from peisplan.lang.terms import term_str  # noqa: E402
 from peisplan.planning.config_plans import plan_task  # noqa: E402
-
-EXPECTED_PLANS = {
-    "exp3-smell-fridge": [
-        "(goto pippi kitchen)",
-        "(open fridge door)",
-        "(dock-to pippi fridge)",
-        "(smell pippi fridge)",
-    ],
-    "exp4-smell-fridge-astrid": [
-        "(undock astrid charger)",
-        "(goto astrid kitchen)",
-        "(open fridge door)",
-        "(dock-to astrid fridge)",
-        "(smell astrid fridge)",
-    ],
-    "exp5-reconfigure": [
-        "(goto pippi kitchen)",
-        "(open fridge door)",
-        "(dock-to pippi fridge)",
-        "(smell pippi fridge)",
-    ],
-    "exp6-replan": ["(turn-on lamp kitchen)", "(dock-to pippi fridge)", "(smell pippi fridge)"],
-    "exp7-fetch-book": [
-        "(turn-on lamp kitchen)",
-        "(goto astrid kitchen)",
-        "(goto-position astrid table)",
-        "(anchor astrid book1)",
-        "(grasp astrid book1)",
-        "(goto astrid living-room)",
-        "(goto astrid bedroom)",
-        "(goto-position astrid bed)",
-        "(deliver astrid book1)",
-    ],
-    "exp8-get-milk": [
-        "(goto astrid kitchen)",
-        "(open fridge door)",
-        "(dock-to astrid fridge)",
-        "(pick-up fridge milk)",
-        "(deliver fridge milk)",
-        "(undock astrid fridge)",
-        "(close fridge door)",
-        "(goto astrid living-room)",
-    ],
-    "sec5.4.5-newspaper": [
-        "(goto astrid living-room)",
-        "(dock-to astrid entrance)",
-        "(take astrid newspaper)",
-        "(undock astrid entrance)",
-        "(goto astrid bedroom)",
-        "(dock-to astrid bed)",
-        "(wake-up astrid johanna)",
-    ],
-}
+from tests.thesis_plans import EXPECTED_PLANS  # noqa: E402
 
 
 def task_result(name):
