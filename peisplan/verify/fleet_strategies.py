@@ -34,7 +34,7 @@ from __future__ import annotations
 
 from hypothesis import strategies as st
 
-from .strategies import KINDS, SMALL, Scale, _functionality, _method, _pick, _port, problem_of
+from .strategies import KINDS, SMALL, Scale, _functionality, _method, _pick, _port, problem_of, track_form
 
 GOAL_ROBOT = "pippi"
 CLASS_PREFIXES = ("a", "b", "c")
@@ -182,16 +182,7 @@ def fleet_problems(draw, scale: Scale = SMALL):
                 cost=3,
             )
         )
-        forms.append(
-            _functionality(
-                f"track-{kind}",
-                ["?h", "?id", "?r"],
-                inputs=[_port(kind, "?h")],
-                outputs=[_port(kind, "?r")],
-                precond=["(not (= ?h ?r))"] + (["(sees ?h ?r)"] if track_sees else []),
-                cost=2,
-            )
-        )
+        forms.append(track_form(kind, track_sees))
         if "pair" in alts[k]:
             forms.append(
                 _functionality(

@@ -262,17 +262,7 @@ def problems(draw, scale: Scale = SMALL):
             )
         )
         if s["helper"]:
-            pre = ["(not (= ?h ?r))"] + (["(sees ?h ?r)"] if s["track_sees"] else [])
-            forms.append(
-                _functionality(
-                    f"track-{kind}",
-                    ["?h", "?id", "?r"],
-                    inputs=[_port(kind, "?h")],
-                    outputs=[_port(kind, "?r")],
-                    precond=pre,
-                    cost=2,
-                )
-            )
+            forms.append(track_form(kind, s["track_sees"]))
         if s["convert"]:
             prev = kinds[i - 1][0]
             post = [f"(mode ?r = {s['convert_mode']})"] if s["convert_mode"] else []
@@ -496,6 +486,18 @@ def problem_of(source: str, forms, facts, goal_robot: str, max_functionalities, 
         max_functionalities=max_functionalities,
         top_k=top_k,
         features=tuple(sorted(set(features))),
+    )
+
+
+def track_form(kind: str, sees: bool) -> str:
+    """``track-KIND``: a helper ``?h`` passes what it senses of ``?r`` on to ``?r`` (if it sees it)."""
+    return _functionality(
+        f"track-{kind}",
+        ["?h", "?id", "?r"],
+        inputs=[_port(kind, "?h")],
+        outputs=[_port(kind, "?r")],
+        precond=["(not (= ?h ?r))"] + (["(sees ?h ?r)"] if sees else []),
+        cost=2,
     )
 
 
