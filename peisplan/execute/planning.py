@@ -241,10 +241,7 @@ def continuing_configurations(
         "fixed_post": dict(action.effects),
         "budget": (limits or PlanningLimits()).budget(),
     }
-    if memory is not None:
-        configs = memory.configurations(exclusions.apply(state), list(action.execute), **options)
-    else:
-        configs = plan_configurations(domain, exclusions.apply(state), list(action.execute), **options)
+    configs = _configurations(domain, memory, exclusions.apply(state), list(action.execute), **options)
     return [replace(c, extra_postconditions=tuple(action.effects)) for c in configs]
 
 
@@ -265,13 +262,22 @@ def goal_configurations(
     ``memory``, a re-configuration after a failure continues the previous search when it can."""
     budget = (limits or PlanningLimits()).budget()
     budget.doing = "searching configurations for the goal"
-    if memory is not None:
-        return memory.configurations(
-            exclusions.apply(state), [goal], top=DEFAULT_CONFIGS_PER_ACTION, require_terminating=True, budget=budget
-        )
-    return plan_configurations(
-        domain, exclusions.apply(state), goal, top=DEFAULT_CONFIGS_PER_ACTION, require_terminating=True, budget=budget
+    return _configurations(
+        domain,
+        memory,
+        exclusions.apply(state),
+        [goal],
+        top=DEFAULT_CONFIGS_PER_ACTION,
+        require_terminating=True,
+        budget=budget,
     )
+
+
+def _configurations(domain, memory: PlanningMemory | None, state, goals: list, **options) -> list:
+    """plan_configurations(domain, state, goals, …), through the run's memory when there is one."""
+    if memory is not None:
+        return memory.configurations(state, goals, **options)
+    return plan_configurations(domain, state, goals, **options)
 
 
 def inadmissible(config, key: str, state) -> str | None:
