@@ -519,7 +519,7 @@ class StateCanon:
 
     def _profiles(self, items: list[Item]) -> tuple[list[Item], dict[Term, list[Item]]] | None:
         """The usual case: no dynamic fact names two class members. Then ``(the facts of no member,
-        {member: its facts, marked}})``; None when some fact names two members."""
+        {member: its facts, marked})``; None when some fact names two members."""
         plain: list[Item] = []
         profiles: dict[Term, list[Item]] = {}
         for item in items:
